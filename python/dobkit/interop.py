@@ -1,0 +1,142 @@
+"""Conversion between dobkit systems and python-control / plain ``(num, den)`` pairs.
+
+``control`` is imported lazily: ``import dobkit`` works without python-control installed, and
+only the functions that return or read python-control objects need it.
+"""
+
+from __future__ import annotations
+
+import numbers
+from typing import TYPE_CHECKING, Any
+
+from dobkit._core import DimensionError, TransferFunction
+
+if TYPE_CHECKING:  # pragma: no cover
+    import control
+
+__all__ = ["tf", "as_tf", "to_control"]
+
+
+def _control_module() -> Any | None:
+    """The ``control`` module if it has been imported by the user (never imports it)."""
+    import sys
+
+    return sys.modules.get("control")
+
+
+def _dt_from_control(dt: Any) -> float | None:
+    if dt is None or dt is True:
+        raise TypeError(
+            "python-control system with unspecified sampling time (dt=True or None); "
+            "give dobkit the sampling time in seconds"
+        )
+    return None if dt == 0 else float(dt)
+
+
+def _from_control(sys: Any) -> TransferFunction | None:
+    """Converts a SISO ``control.TransferFunction`` (None for other types)."""
+    ct = _control_module()
+    if ct is None or not isinstance(sys, ct.TransferFunction):
+        return None
+    if sys.ninputs != 1 or sys.noutputs != 1:
+        raise DimensionError(
+            f"SISO only: got a python-control system with {sys.noutputs} outputs and "
+            f"{sys.ninputs} inputs"
+        )
+    return TransferFunction(sys.num[0][0], sys.den[0][0], dt=_dt_from_control(sys.dt))
+
+
+def as_tf(sys: Any, dt: float | None = None) -> TransferFunction:
+    """Coerces a system description to a :class:`dobkit.TransferFunction`.
+
+    Parameters
+    ----------
+    sys : TransferFunction, control.TransferFunction, (num, den) or real number
+        A dobkit transfer function is returned as is. A SISO python-control transfer function
+        is converted with its coefficients and timebase. A ``(num, den)`` pair holds
+        descending coefficients. A real number is a static gain.
+    dt : float or None, optional
+        Timebase for ``(num, den)`` pairs and gains.
+
+    Raises
+    ------
+    DimensionError
+        For MIMO python-control systems ("SISO only").
+    TypeError
+        For anything else.
+    """
+    if isinstance(sys, TransferFunction):
+        return sys
+    converted = _from_control(sys)
+    if converted is not None:
+        return converted
+    if isinstance(sys, tuple) and len(sys) == 2:
+        return TransferFunction(sys[0], sys[1], dt=dt)
+    if isinstance(sys, numbers.Real) and not isinstance(sys, bool):
+        return TransferFunction([float(sys)], [1.0], dt=dt)
+    raise TypeError(
+        "expected a dobkit.TransferFunction, a SISO control.TransferFunction, a (num, den) pair "
+        f"or a real number, got {type(sys).__name__}"
+    )
+
+
+def tf(*args: Any, dt: float | None = None) -> TransferFunction:
+    """Creates a transfer function, like ``control.tf``.
+
+    Forms
+    -----
+    ``tf(num, den)``
+        Descending coefficients, e.g. ``tf([1], [tau, 1])`` for Q of Eq. (24).
+    ``tf(sys)``
+        Conversion of a dobkit or SISO python-control transfer function or a ``(num, den)``
+        pair.
+    ``tf("s")`` / ``tf("z", dt=Ts)``
+        The Laplace variable / the shift operator, to write ``1 / (tau * s + 1)``.
+
+    Parameters
+    ----------
+    dt : float or None, optional
+        Sampling time for discrete systems; ``None`` (or 0) for continuous time.
+
+    Returns
+    -------
+    TransferFunction
+    """
+    if len(args) == 2:
+        return TransferFunction(args[0], args[1], dt=dt)
+    if len(args) == 1:
+        (arg,) = args
+        if isinstance(arg, str):
+            if arg == "s":
+                if dt:
+                    raise TypeError("tf('s') is continuous; use tf('z', dt=...) for discrete")
+                return TransferFunction([1.0, 0.0], [1.0])
+            if arg == "z":
+                if not dt:
+                    raise TypeError("tf('z') needs the sampling time: tf('z', dt=Ts)")
+                return TransferFunction([1.0, 0.0], [1.0], dt=dt)
+            raise TypeError(f"tf() takes 's' or 'z' as a string, got {arg!r}")
+        return as_tf(arg, dt=dt)
+    raise TypeError(f"tf() takes 1 or 2 positional arguments, got {len(args)}")
+
+
+def to_control(sys: TransferFunction) -> control.TransferFunction:
+    """The python-control transfer function with the same coefficients and timebase.
+
+    Imports ``control`` (a dependency of the ``test`` extra, or install ``control``).
+    """
+    import control as ct
+
+    dt = 0 if sys.dt is None else sys.dt
+    return ct.tf(sys.num, sys.den, dt=dt)
+
+
+def _coerce_operand(other: Any, dt: float | None) -> TransferFunction | None:
+    """Right-hand operand of TransferFunction arithmetic, or None for NotImplemented.
+
+    Called from the Rust operators for types they do not know natively: numpy real scalars
+    and python-control transfer functions.
+    """
+    if isinstance(other, numbers.Real) and not isinstance(other, bool):
+        return TransferFunction([float(other)], [1.0], dt=dt)
+    return _from_control(other)

@@ -1,0 +1,51 @@
+//! The one error type of the dobkit core.
+//!
+//! Every fallible core function returns [`Result`]. The binding layer maps each variant to one
+//! Python exception class (`src/py/errors.rs`), so a variant added here needs exactly one line
+//! there. Messages name the offending value: they are what the user reads.
+
+/// Errors of the dobkit numerical core.
+#[non_exhaustive]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Error {
+    /// A value outside its admissible set: NaN/inf, an empty coefficient list, an all-zero
+    /// denominator, a non-positive sampling time, ...
+    #[error("{0}")]
+    InvalidValue(String),
+    /// Array shapes or counts that do not fit together.
+    #[error("{0}")]
+    Dimension(String),
+    /// An improper transfer function where a proper one is required.
+    #[error("{0}")]
+    Improper(String),
+    /// An unstable system where a stable one is required.
+    #[error("{0}")]
+    Unstable(String),
+    /// An unobservable pair where an observer is requested.
+    #[error("{0}")]
+    Observability(String),
+    /// A computation that could not be carried out to the stated accuracy (overflow, a
+    /// verification that failed, an iteration that did not converge).
+    #[error("{0}")]
+    Numerical(String),
+    /// Division by the zero polynomial or the zero transfer function.
+    #[error("{0}")]
+    ZeroDivision(String),
+    /// Mixing continuous and discrete systems, or two different sampling times.
+    #[error("{0}")]
+    Timebase(String),
+}
+
+/// Result alias used throughout the core.
+pub type Result<T> = std::result::Result<T, Error>;
+
+/// Checks that every entry of `values` is finite; the error names `what`, the index and the value.
+pub(crate) fn check_finite(what: &str, values: &[f64]) -> Result<()> {
+    match values.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(i) => Err(Error::InvalidValue(format!(
+            "{what} must be finite, got {} at index {i}",
+            values[i]
+        ))),
+    }
+}

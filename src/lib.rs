@@ -1,0 +1,21 @@
+//! dobkit's numerical core: disturbance observers for rigid mechanical systems, after
+//! Schrijver & van Dijk, "Disturbance Observers for Rigid Mechanical Systems: Equivalence,
+//! Stability, and Design", ASME J. Dyn. Sys. Meas. Control 124 (2002).
+//!
+//! The core has no Python dependency (`cargo test --no-default-features`); the `python`
+//! feature adds the PyO3 binding layer in `py`, which only converts and maps errors.
+//!
+//! Conventions: polynomials are stored in ascending powers (`c[k]` multiplies `s^k`); the
+//! Python surface uses descending powers, converted in [`poly::Poly::from_descending`] /
+//! [`poly::Poly::to_descending`] only.
+
+pub mod error;
+pub mod poly;
+pub mod tf;
+
+pub use error::{Error, Result};
+pub use poly::Poly;
+pub use tf::TransferFunction;
+
+#[cfg(feature = "python")]
+mod py;

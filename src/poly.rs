@@ -1,0 +1,715 @@
+//! Real polynomials in ascending storage: `c[k]` is the coefficient of `s^k`.
+//!
+//! Disturbance-observer filters are low order but badly scaled (tau^n spans 1e-60 .. 1e20), so
+//! this module follows three rules (see NUMERICS.md):
+//! - only *exact* zeros are stripped, never "small" coefficients;
+//! - where a factor is known (a power of `s`, a plant numerator), it is divided out exactly
+//!   instead of being rediscovered through roots;
+//! - where roots or a gcd must be computed, the frequency axis is normalised first
+//!   (`s = w x` with `w` the geometric mean of the root magnitudes), so the work is done on
+//!   coefficients of order one.
+//!
+//! Conversion from and to the descending order used at the Python surface happens in
+//! [`Poly::from_descending`] and [`Poly::to_descending`] and nowhere else.
+
+use std::ops::{Add, Mul, Neg, Sub};
+
+use nalgebra::DMatrix;
+use num_complex::Complex64;
+
+use crate::error::{check_finite, Error, Result};
+
+/// A real polynomial `c[0] + c[1] s + ... + c[n] s^n` with `c[n] != 0`, or the zero polynomial.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Poly {
+    // Never empty; no trailing exact zero unless the polynomial is the zero polynomial `[0.0]`.
+    c: Vec<f64>,
+}
+
+impl Poly {
+    /// Builds a polynomial from ascending coefficients; trailing exact zeros are removed.
+    ///
+    /// Errors: empty input, or a NaN/inf coefficient.
+    pub fn new(ascending: Vec<f64>) -> Result<Self> {
+        if ascending.is_empty() {
+            return Err(Error::InvalidValue(
+                "polynomial coefficients must not be empty".into(),
+            ));
+        }
+        check_finite("polynomial coefficients", &ascending)?;
+        Ok(Self::from_vec_unchecked(ascending))
+    }
+
+    /// Builds a polynomial from descending coefficients (numpy / python-control order).
+    pub fn from_descending(descending: &[f64]) -> Result<Self> {
+        let mut c = descending.to_vec();
+        c.reverse();
+        Self::new(c)
+    }
+
+    /// Descending coefficients (numpy / python-control order); the zero polynomial gives `[0.0]`.
+    pub fn to_descending(&self) -> Vec<f64> {
+        let mut c = self.c.clone();
+        c.reverse();
+        c
+    }
+
+    /// Internal constructor for coefficient vectors that are finite by construction.
+    fn from_vec_unchecked(mut c: Vec<f64>) -> Self {
+        while c.len() > 1 && c[c.len() - 1] == 0.0 {
+            c.pop();
+        }
+        if c.is_empty() {
+            c.push(0.0);
+        }
+        Self { c }
+    }
+
+    /// Checks finiteness of a computed result (overflow in products of large coefficients).
+    fn checked(c: Vec<f64>, what: &str) -> Result<Self> {
+        if c.iter().any(|v| !v.is_finite()) {
+            return Err(Error::Numerical(format!(
+                "{what} overflowed: a coefficient is not finite"
+            )));
+        }
+        Ok(Self::from_vec_unchecked(c))
+    }
+
+    /// The zero polynomial.
+    pub fn zero() -> Self {
+        Self { c: vec![0.0] }
+    }
+
+    /// The constant polynomial `a`.
+    pub fn constant(a: f64) -> Self {
+        Self::from_vec_unchecked(vec![a])
+    }
+
+    /// `s^k`.
+    pub fn monomial(k: usize) -> Self {
+        let mut c = vec![0.0; k + 1];
+        c[k] = 1.0;
+        Self { c }
+    }
+
+    /// The real polynomial `prod (s - r_i)` for a conjugate-closed list of roots.
+    ///
+    /// Complex roots are paired with their conjugates and multiplied as real quadratics, so the
+    /// result is real by construction. Errors if a complex root has no conjugate partner.
+    pub fn from_roots(roots: &[Complex64]) -> Result<Self> {
+        for r in roots {
+            if !r.re.is_finite() || !r.im.is_finite() {
+                return Err(Error::InvalidValue(format!("root must be finite, got {r}")));
+            }
+        }
+        let mut pending: Vec<Complex64> = roots.to_vec();
+        let mut p = Poly::constant(1.0);
+        while let Some(r) = pending.pop() {
+            if r.im == 0.0 {
+                p = &p * &Poly::from_vec_unchecked(vec![-r.re, 1.0]);
+                continue;
+            }
+            let partner = pending
+                .iter()
+                .position(|q| q.re == r.re && q.im == -r.im)
+                .ok_or_else(|| {
+                    Error::InvalidValue(format!(
+                        "complex root {r} has no conjugate partner; roots must come in conjugate pairs"
+                    ))
+                })?;
+            pending.swap_remove(partner);
+            p = &p * &Poly::from_vec_unchecked(vec![r.norm_sqr(), -2.0 * r.re, 1.0]);
+        }
+        Ok(p)
+    }
+
+    /// Ascending coefficients.
+    pub fn coeffs(&self) -> &[f64] {
+        &self.c
+    }
+
+    /// Degree; the zero polynomial has degree 0 (use [`Poly::is_zero`] to tell it apart).
+    pub fn degree(&self) -> usize {
+        self.c.len() - 1
+    }
+
+    /// True for the zero polynomial.
+    pub fn is_zero(&self) -> bool {
+        self.c.len() == 1 && self.c[0] == 0.0
+    }
+
+    /// Leading (highest-power) coefficient.
+    pub fn leading(&self) -> f64 {
+        self.c[self.c.len() - 1]
+    }
+
+    /// Multiplicity of the root at `s = 0`: the number of exactly-zero low-order coefficients.
+    pub fn valuation(&self) -> usize {
+        if self.is_zero() {
+            return 0;
+        }
+        self.c.iter().take_while(|&&v| v == 0.0).count()
+    }
+
+    /// Divides by `s^k` exactly (drops the `k` lowest coefficients, which must be exact zeros).
+    pub fn shift_down(&self, k: usize) -> Result<Self> {
+        if k > self.valuation() {
+            return Err(Error::Numerical(format!(
+                "s^{k} is not a factor: the polynomial has only {} roots at s = 0",
+                self.valuation()
+            )));
+        }
+        Ok(Self::from_vec_unchecked(self.c[k..].to_vec()))
+    }
+
+    /// Multiplies by `s^k`.
+    pub fn shift_up(&self, k: usize) -> Self {
+        if self.is_zero() {
+            return self.clone();
+        }
+        let mut c = vec![0.0; k];
+        c.extend_from_slice(&self.c);
+        Self { c }
+    }
+
+    /// `a * p(s)`.
+    pub fn scale(&self, a: f64) -> Result<Self> {
+        Self::checked(self.c.iter().map(|v| v * a).collect(), "scaling")
+    }
+
+    /// `p(a s)`: the coefficient of `s^k` is multiplied by `a^k` (frequency scaling).
+    pub fn scale_var(&self, a: f64) -> Result<Self> {
+        let mut ak = 1.0;
+        let c = self
+            .c
+            .iter()
+            .map(|v| {
+                let r = v * ak;
+                ak *= a;
+                r
+            })
+            .collect();
+        Self::checked(c, "frequency scaling")
+    }
+
+    /// Derivative `dp/ds`.
+    pub fn deriv(&self) -> Self {
+        if self.c.len() == 1 {
+            return Self::zero();
+        }
+        Self::from_vec_unchecked(
+            self.c
+                .iter()
+                .enumerate()
+                .skip(1)
+                .map(|(k, v)| v * k as f64)
+                .collect(),
+        )
+    }
+
+    /// Reversed polynomial `s^n p(1/s)`, with `n = degree()`.
+    pub fn reversed(&self) -> Self {
+        let mut c = self.c.clone();
+        c.reverse();
+        Self::from_vec_unchecked(c)
+    }
+
+    /// Largest coefficient magnitude.
+    pub fn norm_inf(&self) -> f64 {
+        self.c.iter().fold(0.0, |m, v| m.max(v.abs()))
+    }
+
+    /// Evaluation at a real point (Horner).
+    pub fn eval(&self, x: f64) -> f64 {
+        self.c.iter().rev().fold(0.0, |acc, &v| acc * x + v)
+    }
+
+    /// Evaluation at a complex point (Horner). For `|s| >> 1` prefer [`crate::tf`]'s ratio
+    /// evaluation, which works on the reversed polynomials and cannot overflow.
+    pub fn eval_complex(&self, s: Complex64) -> Complex64 {
+        self.c
+            .iter()
+            .rev()
+            .fold(Complex64::new(0.0, 0.0), |acc, &v| acc * s + v)
+    }
+
+    /// Vectorised evaluation at complex points.
+    pub fn eval_many(&self, s: &[Complex64]) -> Vec<Complex64> {
+        s.iter().map(|&z| self.eval_complex(z)).collect()
+    }
+
+    /// Value and derivative at a complex point in one Horner sweep.
+    fn eval_with_deriv(&self, s: Complex64) -> (Complex64, Complex64) {
+        let zero = Complex64::new(0.0, 0.0);
+        let (mut p, mut dp) = (zero, zero);
+        for &v in self.c.iter().rev() {
+            dp = dp * s + p;
+            p = p * s + v;
+        }
+        (p, dp)
+    }
+
+    /// Quotient and remainder of division by `d` (`self = q d + r`, `deg r < deg d`).
+    pub fn div_rem(&self, d: &Poly) -> Result<(Poly, Poly)> {
+        if d.is_zero() {
+            return Err(Error::ZeroDivision(
+                "division by the zero polynomial".into(),
+            ));
+        }
+        let n = self.degree();
+        let m = d.degree();
+        if self.is_zero() || n < m {
+            return Ok((Poly::zero(), self.clone()));
+        }
+        let mut r = self.c.clone();
+        let mut q = vec![0.0; n - m + 1];
+        let lead = d.leading();
+        for k in (0..=n - m).rev() {
+            let f = r[k + m] / lead;
+            q[k] = f;
+            for (j, dj) in d.c.iter().enumerate() {
+                r[k + j] -= f * dj;
+            }
+            r[k + m] = 0.0;
+        }
+        r.truncate(m.max(1));
+        Ok((
+            Self::checked(q, "polynomial division")?,
+            Self::checked(r, "polynomial division")?,
+        ))
+    }
+
+    /// Exact division by a known factor `d`: the quotient, after checking that the remainder is
+    /// at most `tol` relative to the dividend (in frequency-normalised coordinates).
+    pub fn div_exact(&self, d: &Poly, tol: f64) -> Result<Poly> {
+        if d.is_zero() {
+            return Err(Error::ZeroDivision(
+                "division by the zero polynomial".into(),
+            ));
+        }
+        let w = freq_scale(d);
+        let a = self.scale_var(w)?;
+        let b = d.scale_var(w)?;
+        let (q, r) = a.div_rem(&b)?;
+        let rel = r.norm_inf() / a.norm_inf().max(f64::MIN_POSITIVE);
+        if rel > tol {
+            return Err(Error::Numerical(format!(
+                "the divisor is not a factor: relative remainder {rel:.3e} exceeds tolerance {tol:.1e}"
+            )));
+        }
+        q.scale_var(1.0 / w)
+    }
+
+    /// Roots, by companion-matrix eigenvalues in frequency-normalised coordinates followed by
+    /// Newton polishing on the original polynomial. Roots at `s = 0` are exact (they come from
+    /// exactly-zero coefficients).
+    ///
+    /// Use only where roots are not known: the roots of a polynomial with repeated roots are
+    /// intrinsically accurate to about `eps^(1/multiplicity)` only (NUMERICS.md).
+    pub fn roots(&self) -> Result<Vec<Complex64>> {
+        if self.is_zero() {
+            return Err(Error::InvalidValue(
+                "the zero polynomial has no isolated roots".into(),
+            ));
+        }
+        let k0 = self.valuation();
+        let mut roots = vec![Complex64::new(0.0, 0.0); k0];
+        let p = self.shift_down(k0)?;
+        let n = p.degree();
+        match n {
+            0 => {}
+            1 => roots.push(Complex64::new(-p.c[0] / p.c[1], 0.0)),
+            2 => roots.extend(quadratic_roots(p.c[2], p.c[1], p.c[0])),
+            _ => {
+                let w = freq_scale(&p);
+                let q = p.scale_var(w)?;
+                let lead = q.leading();
+                // Companion matrix of the monic x^n + sum a_k x^k, eigenvalues = roots in x.
+                let mut comp = DMatrix::<f64>::zeros(n, n);
+                for i in 1..n {
+                    comp[(i, i - 1)] = 1.0;
+                }
+                for k in 0..n {
+                    comp[(k, n - 1)] = -q.c[k] / lead;
+                }
+                let eig = comp.complex_eigenvalues();
+                for x in eig.iter() {
+                    roots.push(polish(&p, x * w));
+                }
+            }
+        }
+        roots.sort_by(|a, b| a.re.total_cmp(&b.re).then(a.im.total_cmp(&b.im)));
+        Ok(roots)
+    }
+}
+
+/// Newton-polishes an approximate root of `p`, keeping a step only while it lowers `|p|`.
+fn polish(p: &Poly, mut z: Complex64) -> Complex64 {
+    let (mut val, _) = p.eval_with_deriv(z);
+    for _ in 0..4 {
+        let (v, dv) = p.eval_with_deriv(z);
+        if dv.norm() == 0.0 || v.norm() == 0.0 {
+            break;
+        }
+        let cand = z - v / dv;
+        let (vc, _) = p.eval_with_deriv(cand);
+        if vc.norm().partial_cmp(&val.norm()) != Some(std::cmp::Ordering::Less) {
+            break;
+        }
+        z = cand;
+        val = vc;
+    }
+    z
+}
+
+/// Roots of `a x^2 + b x + c` without cancellation.
+fn quadratic_roots(a: f64, b: f64, c: f64) -> [Complex64; 2] {
+    let disc = b * b - 4.0 * a * c;
+    if disc >= 0.0 {
+        let q = -0.5 * (b + b.signum() * disc.sqrt());
+        if q == 0.0 {
+            return [Complex64::new(0.0, 0.0); 2];
+        }
+        [Complex64::new(q / a, 0.0), Complex64::new(c / q, 0.0)]
+    } else {
+        let re = -b / (2.0 * a);
+        let im = (-disc).sqrt() / (2.0 * a).abs();
+        [Complex64::new(re, -im), Complex64::new(re, im)]
+    }
+}
+
+/// Frequency scale `w` such that `p(w x)` has coefficients of comparable size: the geometric
+/// mean of the magnitudes of the nonzero roots, `|c_lo / c_hi|^(1 / (hi - lo))`.
+pub(crate) fn freq_scale(p: &Poly) -> f64 {
+    let lo = p.valuation();
+    let hi = p.degree();
+    if hi <= lo {
+        return 1.0;
+    }
+    // In logs, so that tau^12 = 1e-60 coefficients do not underflow the ratio.
+    let lw = (p.c[lo].abs().ln() - p.c[hi].abs().ln()) / (hi - lo) as f64;
+    let w = lw.exp();
+    if w.is_finite() && w > 0.0 {
+        w
+    } else {
+        1.0
+    }
+}
+
+/// Greatest common divisor with a stated tolerance, and the two cofactors: `(g, a/g, b/g)`.
+///
+/// Common powers of `s` are extracted exactly. The rest is found by the Euclidean algorithm on
+/// frequency-normalised, unit-norm polynomials; a remainder whose largest coefficient is at most
+/// `tol` times that of the dividend counts as zero. The candidate is then verified by dividing
+/// both inputs by it (relative remainder <= `tol`); if the verification fails, no factor other
+/// than the power of `s` is cancelled. `g` is monic.
+pub fn gcd_cofactors(a: &Poly, b: &Poly, tol: f64) -> Result<(Poly, Poly, Poly)> {
+    if a.is_zero() || b.is_zero() {
+        return Err(Error::InvalidValue(
+            "gcd of the zero polynomial is not defined here".into(),
+        ));
+    }
+    // Powers of s are known factors: split them off exactly, so that cofactors keep exact
+    // zeros at s = 0 and only the remainders a1, b1 (nonzero at s = 0) go through Euclid.
+    let (ka, kb) = (a.valuation(), b.valuation());
+    let k = ka.min(kb);
+    let a1 = a.shift_down(ka)?;
+    let b1 = b.shift_down(kb)?;
+    let big = if a1.degree() >= b1.degree() { &a1 } else { &b1 };
+    let w = freq_scale(big);
+    let sa = a1.scale_var(w)?;
+    let sb = b1.scale_var(w)?;
+    let g_scaled = euclid(&sa, &sb, tol)?;
+    let (g, ca, cb) = match verify_factor(&sa, &sb, &g_scaled, tol)? {
+        Some((ca, cb)) => (g_scaled, ca, cb),
+        None => (Poly::constant(1.0), sa, sb),
+    };
+    // Back to s: g(x) with x = s / w; make g monic in s.
+    let g_s = g.scale_var(1.0 / w)?;
+    let lead = g_s.leading();
+    let g_monic = g_s.scale(1.0 / lead)?;
+    let ca_s = ca.scale_var(1.0 / w)?.scale(lead)?.shift_up(ka - k);
+    let cb_s = cb.scale_var(1.0 / w)?.scale(lead)?.shift_up(kb - k);
+    Ok((g_monic.shift_up(k), ca_s, cb_s))
+}
+
+fn euclid(a: &Poly, b: &Poly, tol: f64) -> Result<Poly> {
+    let (mut x, mut y) = if a.degree() >= b.degree() {
+        (a.clone(), b.clone())
+    } else {
+        (b.clone(), a.clone())
+    };
+    x = x.scale(1.0 / x.norm_inf())?;
+    y = y.scale(1.0 / y.norm_inf())?;
+    loop {
+        if y.degree() == 0 {
+            return Ok(Poly::constant(1.0));
+        }
+        let (_, r) = x.div_rem(&y)?;
+        let rn = r.norm_inf();
+        if rn <= tol * x.norm_inf() {
+            return Ok(y);
+        }
+        x = y;
+        y = r.scale(1.0 / rn)?;
+    }
+}
+
+/// Cofactors `(a/g, b/g)` if `g` divides both to the tolerance, else `None`.
+fn verify_factor(a: &Poly, b: &Poly, g: &Poly, tol: f64) -> Result<Option<(Poly, Poly)>> {
+    if g.degree() == 0 {
+        return Ok(Some((a.scale(1.0 / g.c[0])?, b.scale(1.0 / g.c[0])?)));
+    }
+    let (qa, ra) = a.div_rem(g)?;
+    let (qb, rb) = b.div_rem(g)?;
+    let ok = ra.norm_inf() <= tol * a.norm_inf() && rb.norm_inf() <= tol * b.norm_inf();
+    Ok(ok.then_some((qa, qb)))
+}
+
+fn add_vecs(a: &[f64], b: &[f64], sign: f64) -> Vec<f64> {
+    let n = a.len().max(b.len());
+    (0..n)
+        .map(|k| a.get(k).copied().unwrap_or(0.0) + sign * b.get(k).copied().unwrap_or(0.0))
+        .collect()
+}
+
+impl Add for &Poly {
+    type Output = Poly;
+    fn add(self, rhs: &Poly) -> Poly {
+        Poly::from_vec_unchecked(add_vecs(&self.c, &rhs.c, 1.0))
+    }
+}
+
+impl Sub for &Poly {
+    type Output = Poly;
+    fn sub(self, rhs: &Poly) -> Poly {
+        Poly::from_vec_unchecked(add_vecs(&self.c, &rhs.c, -1.0))
+    }
+}
+
+impl Mul for &Poly {
+    type Output = Poly;
+    fn mul(self, rhs: &Poly) -> Poly {
+        if self.is_zero() || rhs.is_zero() {
+            return Poly::zero();
+        }
+        let mut c = vec![0.0; self.c.len() + rhs.c.len() - 1];
+        for (i, a) in self.c.iter().enumerate() {
+            for (j, b) in rhs.c.iter().enumerate() {
+                c[i + j] += a * b;
+            }
+        }
+        Poly::from_vec_unchecked(c)
+    }
+}
+
+impl Neg for &Poly {
+    type Output = Poly;
+    fn neg(self) -> Poly {
+        Poly::from_vec_unchecked(self.c.iter().map(|v| -v).collect())
+    }
+}
+
+impl Poly {
+    /// `self + rhs`, with an overflow check.
+    pub fn try_add(&self, rhs: &Poly) -> Result<Poly> {
+        Self::checked(add_vecs(&self.c, &rhs.c, 1.0), "polynomial sum")
+    }
+
+    /// `self - rhs`, with an overflow check.
+    pub fn try_sub(&self, rhs: &Poly) -> Result<Poly> {
+        Self::checked(add_vecs(&self.c, &rhs.c, -1.0), "polynomial difference")
+    }
+
+    /// `self * rhs`, with an overflow check.
+    pub fn try_mul(&self, rhs: &Poly) -> Result<Poly> {
+        let p = self * rhs;
+        Self::checked(p.c, "polynomial product")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn p(c: &[f64]) -> Poly {
+        Poly::new(c.to_vec()).unwrap()
+    }
+
+    fn binomial(tau: f64, n: usize) -> Poly {
+        // (tau s + 1)^n by repeated multiplication: exact integers times powers of tau.
+        let mut r = Poly::constant(1.0);
+        for _ in 0..n {
+            r = &r * &p(&[1.0, tau]);
+        }
+        r
+    }
+
+    #[test]
+    fn strips_exact_trailing_zeros_only() {
+        let q = p(&[1.0, 1e-300, 0.0, 0.0]);
+        assert_eq!(q.coeffs(), &[1.0, 1e-300]);
+        assert_eq!(p(&[0.0, 0.0]).coeffs(), &[0.0]);
+        assert!(p(&[0.0]).is_zero());
+    }
+
+    #[test]
+    fn rejects_bad_input() {
+        assert!(matches!(Poly::new(vec![]), Err(Error::InvalidValue(_))));
+        let e = Poly::new(vec![1.0, f64::NAN]).unwrap_err();
+        assert!(e.to_string().contains("NaN") && e.to_string().contains("index 1"));
+        assert!(Poly::new(vec![f64::INFINITY]).is_err());
+    }
+
+    #[test]
+    fn descending_round_trip() {
+        let q = Poly::from_descending(&[3.0, 2.0, 1.0]).unwrap();
+        assert_eq!(q.coeffs(), &[1.0, 2.0, 3.0]);
+        assert_eq!(q.to_descending(), vec![3.0, 2.0, 1.0]);
+        // Leading zeros in descending order are exact zeros of the highest power.
+        assert_eq!(Poly::from_descending(&[0.0, 1.0, 2.0]).unwrap().degree(), 1);
+    }
+
+    #[test]
+    fn arithmetic_matches_hand_expansion() {
+        let a = p(&[1.0, 2.0]); // 1 + 2s
+        let b = p(&[-1.0, 0.0, 3.0]); // -1 + 3s^2
+        assert_eq!((&a * &b).coeffs(), &[-1.0, -2.0, 3.0, 6.0]);
+        assert_eq!((&a + &b).coeffs(), &[0.0, 2.0, 3.0]);
+        assert_eq!((&a - &a).coeffs(), &[0.0]);
+        assert_eq!((-&a).coeffs(), &[-1.0, -2.0]);
+        assert_eq!(b.deriv().coeffs(), &[0.0, 6.0]);
+        assert_eq!(b.scale_var(2.0).unwrap().coeffs(), &[-1.0, 0.0, 12.0]);
+        assert_eq!(p(&[5.0]).deriv().coeffs(), &[0.0]);
+    }
+
+    #[test]
+    fn overflow_is_an_error_not_inf() {
+        let big = p(&[1e300]);
+        assert!(matches!(big.try_mul(&big), Err(Error::Numerical(_))));
+        assert!(big.scale(1e10).is_err());
+    }
+
+    #[test]
+    fn div_rem_reconstructs() {
+        let a = p(&[1.0, -3.0, 0.0, 2.0, 5.0]);
+        let d = p(&[2.0, 1.0, 1.0]);
+        let (q, r) = a.div_rem(&d).unwrap();
+        assert!(r.degree() < d.degree());
+        let back = &(&q * &d) + &r;
+        for (x, y) in back.coeffs().iter().zip(a.coeffs()) {
+            assert!((x - y).abs() <= 1e-14 * 5.0);
+        }
+        assert!(matches!(
+            a.div_rem(&Poly::zero()),
+            Err(Error::ZeroDivision(_))
+        ));
+    }
+
+    #[test]
+    fn div_exact_of_badly_scaled_known_factor() {
+        for &tau in &[1e-5, 1e-2, 1.0, 1e2] {
+            let f = binomial(tau, 5);
+            let g = p(&[3.0, tau]);
+            let prod = &f * &g;
+            let q = prod.div_exact(&g, 1e-12).unwrap();
+            for (x, y) in q.coeffs().iter().zip(f.coeffs()) {
+                assert!((x - y).abs() <= 1e-12 * y.abs(), "tau={tau}: {x} vs {y}");
+            }
+            assert!(prod.div_exact(&p(&[1.0, 2.0 * tau]), 1e-12).is_err());
+        }
+    }
+
+    #[test]
+    fn evaluation() {
+        let q = p(&[1.0, -2.0, 3.0]);
+        assert_eq!(q.eval(2.0), 9.0);
+        let z = q.eval_complex(Complex64::new(0.0, 1.0));
+        assert_eq!(z, Complex64::new(-2.0, -2.0));
+    }
+
+    #[test]
+    fn exact_roots_at_zero_and_quadratics() {
+        let q = p(&[0.0, 0.0, 2.0, 1.0]); // s^2 (s + 2)
+        let r = q.roots().unwrap();
+        assert_eq!(
+            r.iter().filter(|z| **z == Complex64::new(0.0, 0.0)).count(),
+            2
+        );
+        assert!((r[0] - Complex64::new(-2.0, 0.0)).norm() < 1e-15);
+        // s^2 + 1e8 s + 1: no cancellation in the small root.
+        let r = p(&[1.0, 1e8, 1.0]).roots().unwrap();
+        let small = r.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max);
+        assert!((small - (-1e-8)).abs() < 1e-22);
+    }
+
+    #[test]
+    fn roots_of_scaled_distinct_poles() {
+        // (s + 1)(s + 2)(s^2 + 2 s + 5) at frequency scales 1e-5 .. 1e5
+        for &w in &[1e-5, 1.0, 1e5] {
+            let roots: Vec<Complex64> = [
+                Complex64::new(-1.0, 0.0),
+                Complex64::new(-2.0, 0.0),
+                Complex64::new(-1.0, 2.0),
+                Complex64::new(-1.0, -2.0),
+            ]
+            .iter()
+            .map(|z| z * w)
+            .collect();
+            let q = Poly::from_roots(&roots).unwrap();
+            let got = q.roots().unwrap();
+            for r in &roots {
+                let best = got
+                    .iter()
+                    .map(|g| (g - r).norm())
+                    .fold(f64::INFINITY, f64::min);
+                assert!(best <= 1e-13 * w, "w={w} root {r}: {best}");
+            }
+        }
+    }
+
+    #[test]
+    fn from_roots_requires_conjugates() {
+        let e = Poly::from_roots(&[Complex64::new(-1.0, 1.0)]).unwrap_err();
+        assert!(e.to_string().contains("conjugate"));
+        let q = Poly::from_roots(&[Complex64::new(-1.0, 1.0), Complex64::new(-1.0, -1.0)]).unwrap();
+        assert_eq!(q.coeffs(), &[2.0, 2.0, 1.0]);
+    }
+
+    #[test]
+    fn gcd_cancels_repeated_factors_and_powers_of_s() {
+        for k in 1..=8 {
+            for &tau in &[1e-5, 1e-3, 1.0, 1e2] {
+                let a = binomial(tau, k).shift_up(2);
+                let b = binomial(tau, k + 1).shift_up(3);
+                let (g, ca, cb) = gcd_cofactors(&a, &b, 1e-8).unwrap();
+                assert_eq!(g.degree(), k + 2, "k={k} tau={tau}");
+                assert_eq!(g.valuation(), 2);
+                assert_eq!(ca.degree(), 0);
+                // cb = s (tau s + 1) times the constant that makes g monic
+                assert_eq!(cb.degree(), 2);
+                assert_eq!(cb.coeffs()[0], 0.0);
+                let ratio = cb.coeffs()[2] / cb.coeffs()[1];
+                assert!(
+                    (ratio - tau).abs() <= 1e-10 * tau,
+                    "k={k} tau={tau}: {ratio}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn gcd_of_coprime_is_one() {
+        let (g, ca, cb) = gcd_cofactors(&p(&[1.0, 1.0]), &p(&[2.0, 1.0]), 1e-8).unwrap();
+        assert_eq!(g.degree(), 0);
+        assert_eq!(ca.degree(), 1);
+        assert_eq!(cb.degree(), 1);
+    }
+
+    #[test]
+    fn freq_scale_survives_tiny_coefficients() {
+        let q = binomial(1e-5, 12); // constant 1, leading 1e-60
+        let w = freq_scale(&q);
+        assert!((w - 1e5).abs() <= 1e-9 * 1e5);
+    }
+}

@@ -1,0 +1,146 @@
+//! Conversion of Python inputs to core values: coefficient arrays, sampling times, points.
+//!
+//! Every rejection here names the argument and the offending value, and is either a dobkit
+//! error or a `TypeError`; nothing in this module may panic.
+
+use num_complex::Complex64;
+use numpy::{PyArrayDescrMethods, PyReadonlyArrayDyn, PyUntypedArray, PyUntypedArrayMethods};
+use pyo3::exceptions::PyTypeError;
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyFloat, PyInt};
+
+use super::errors::{DimensionError, InvalidValueError};
+use crate::error::check_finite;
+
+/// `numpy.asarray(obj)` with a failure reported as `TypeError` naming `what`.
+fn as_ndarray<'py>(obj: &Bound<'py, PyAny>, what: &str) -> PyResult<Bound<'py, PyUntypedArray>> {
+    let py = obj.py();
+    let arr = py
+        .import("numpy")?
+        .call_method1("asarray", (obj,))
+        .map_err(|e| {
+            PyTypeError::new_err(format!(
+                "{what}: cannot be read as an array of real numbers ({e})"
+            ))
+        })?;
+    arr.cast_into::<PyUntypedArray>()
+        .map_err(|_| PyTypeError::new_err(format!("{what}: numpy.asarray did not give an array")))
+}
+
+/// A 1-D array of finite reals from a scalar, a sequence or an array. `what` names the argument.
+///
+/// Complex input -> `InvalidValueError`; 2-D or higher -> `DimensionError`; empty ->
+/// `InvalidValueError`; NaN/inf -> `InvalidValueError` naming the index; anything that is not
+/// numeric (strings, objects, bools) -> `TypeError`.
+pub(crate) fn real_vec(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<f64>> {
+    if obj.is_instance_of::<PyBool>() {
+        return Err(PyTypeError::new_err(format!(
+            "{what}: expected real numbers, got a bool"
+        )));
+    }
+    let v = if obj.is_instance_of::<PyFloat>() || obj.is_instance_of::<PyInt>() {
+        vec![obj
+            .extract::<f64>()
+            .map_err(|e| InvalidValueError::new_err(format!("{what}: {e}")))?]
+    } else {
+        let arr = as_ndarray(obj, what)?;
+        let kind = arr.dtype().kind();
+        match kind {
+            b'f' | b'i' | b'u' => {}
+            b'c' => {
+                return Err(InvalidValueError::new_err(format!(
+                    "{what}: complex coefficients are not supported (got dtype {}); \
+                     dobkit's systems have real coefficients",
+                    arr.dtype()
+                )))
+            }
+            _ => {
+                return Err(PyTypeError::new_err(format!(
+                    "{what}: expected real numbers, got dtype {}",
+                    arr.dtype()
+                )))
+            }
+        }
+        if arr.ndim() > 1 {
+            return Err(DimensionError::new_err(format!(
+                "{what}: expected a 1-D array, got shape {:?} (SISO only: one polynomial per system)",
+                arr.shape()
+            )));
+        }
+        let f = arr
+            .call_method1("astype", ("float64",))?
+            .call_method0("ravel")?;
+        let ro: PyReadonlyArrayDyn<f64> = f.extract()?;
+        ro.as_slice()
+            .map(|s| s.to_vec())
+            .unwrap_or_else(|_| ro.as_array().iter().copied().collect())
+    };
+    if v.is_empty() {
+        return Err(InvalidValueError::new_err(format!(
+            "{what} must not be empty"
+        )));
+    }
+    check_finite(what, &v)?;
+    Ok(v)
+}
+
+/// A sampling time: `None` or `0` -> continuous; a finite float `> 0` -> discrete.
+pub(crate) fn sampling_time(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<f64>> {
+    let Some(obj) = obj else { return Ok(None) };
+    if obj.is_none() {
+        return Ok(None);
+    }
+    if obj.is_instance_of::<PyBool>() {
+        return Err(PyTypeError::new_err(
+            "dt must be None (continuous) or the sampling time in seconds; \
+             dt=True (unspecified sampling time) is not supported",
+        ));
+    }
+    let t: f64 = obj.extract().map_err(|_| {
+        PyTypeError::new_err(format!(
+            "dt must be None or a number, got {}",
+            obj.get_type()
+                .name()
+                .map(|n| n.to_string())
+                .unwrap_or_default()
+        ))
+    })?;
+    if t == 0.0 {
+        return Ok(None);
+    }
+    if !(t.is_finite() && t > 0.0) {
+        return Err(InvalidValueError::new_err(format!(
+            "dt must be finite and > 0 (or None / 0 for continuous time), got {t}"
+        )));
+    }
+    Ok(Some(t))
+}
+
+/// A complex array of finite evaluation points, any shape.
+pub(crate) fn complex_points<'py>(
+    obj: &Bound<'py, PyAny>,
+    what: &str,
+) -> PyResult<PyReadonlyArrayDyn<'py, Complex64>> {
+    let arr = as_ndarray(obj, what)?;
+    match arr.dtype().kind() {
+        b'f' | b'i' | b'u' | b'c' => {}
+        _ => {
+            return Err(PyTypeError::new_err(format!(
+                "{what}: expected numbers, got dtype {}",
+                arr.dtype()
+            )))
+        }
+    }
+    let c = arr.call_method1("astype", ("complex128",))?;
+    let ro: PyReadonlyArrayDyn<Complex64> = c.extract()?;
+    if let Some(bad) = ro
+        .as_array()
+        .iter()
+        .find(|z| !(z.re.is_finite() && z.im.is_finite()))
+    {
+        return Err(InvalidValueError::new_err(format!(
+            "{what} must be finite, got {bad}"
+        )));
+    }
+    Ok(ro)
+}

@@ -1,0 +1,17 @@
+//! The PyO3 binding layer: thin wrappers, numpy conversion and error mapping only.
+//! Numerics stay in the core modules.
+
+use pyo3::prelude::*;
+
+mod convert;
+pub(crate) mod errors;
+mod format;
+mod tf;
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    errors::register(m)?;
+    tf::register(m)?;
+    Ok(())
+}

@@ -1,0 +1,428 @@
+//! `dobkit.TransferFunction`: a frozen wrapper of [`crate::tf::TransferFunction`].
+
+use num_complex::Complex64;
+use numpy::{PyArray1, PyArrayMethods};
+use pyo3::exceptions::PyTypeError;
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyComplex, PyFloat, PyInt, PyTuple};
+
+use super::convert::{complex_points, real_vec, sampling_time};
+use super::errors::InvalidValueError;
+use super::format;
+use crate::poly::Poly;
+use crate::tf::TransferFunction;
+
+/// Above this many points the frequency response is computed with the GIL released.
+const DETACH_POINTS: usize = 4096;
+
+/// SISO transfer function ``num(s)/den(s)`` (continuous) or ``num(z)/den(z)`` (discrete).
+///
+/// Parameters
+/// ----------
+/// num, den : array_like
+///     Coefficients in descending powers, as ``numpy.polyval`` and ``control.tf``.
+/// dt : float or None, optional
+///     Sampling time in seconds for a discrete-time system; ``None`` or ``0`` for continuous
+///     time.
+///
+/// Notes
+/// -----
+/// Coefficients are stored as given; only exact leading zeros are removed, never small ones
+/// (python-control strips coefficients below machine epsilon, which deletes the states of
+/// ``(tau s)^4 / (tau s + 1)^4`` at ``tau = 1e-4``). Arithmetic never cancels factors on its own;
+/// call :meth:`minreal` for that. The paper's filters, e.g. ``Q = 1/(tau s + 1)`` of Eq. (24),
+/// are built with ordinary algebra on these objects.
+///
+/// Raises
+/// ------
+/// InvalidValueError
+///     NaN/inf or complex coefficients, empty arrays, an all-zero denominator, ``dt < 0``.
+/// DimensionError
+///     2-D coefficient arrays.
+/// TypeError
+///     Inputs that are not numbers.
+#[pyclass(frozen, module = "dobkit._core", name = "TransferFunction")]
+#[derive(Clone)]
+pub struct PyTransferFunction {
+    pub(crate) inner: TransferFunction,
+}
+
+impl PyTransferFunction {
+    pub(crate) fn wrap(inner: TransferFunction) -> Self {
+        Self { inner }
+    }
+
+    /// The right-hand operand of an arithmetic operator as a transfer function in `self`'s
+    /// timebase, or `None` (-> `NotImplemented`) for types we do not know.
+    fn operand(&self, other: &Bound<'_, PyAny>) -> PyResult<Option<TransferFunction>> {
+        if let Ok(tf) = other.cast::<PyTransferFunction>() {
+            return Ok(Some(tf.get().inner.clone()));
+        }
+        if other.is_instance_of::<PyBool>() {
+            return Ok(None);
+        }
+        if other.is_instance_of::<PyFloat>() || other.is_instance_of::<PyInt>() {
+            let k: f64 = other.extract()?;
+            return Ok(Some(TransferFunction::gain(k, self.inner.dt())?));
+        }
+        // numpy scalars, python-control systems: converted in Python (control is optional).
+        let coerced = other
+            .py()
+            .import("dobkit.interop")?
+            .call_method1("_coerce_operand", (other, self.inner.dt()))?;
+        if coerced.is_none() {
+            return Ok(None);
+        }
+        Ok(Some(
+            coerced.cast::<PyTransferFunction>()?.get().inner.clone(),
+        ))
+    }
+
+    fn binary(
+        &self,
+        other: &Bound<'_, PyAny>,
+        op: impl FnOnce(&TransferFunction, &TransferFunction) -> crate::Result<TransferFunction>,
+    ) -> PyResult<Py<PyAny>> {
+        let py = other.py();
+        match self.operand(other)? {
+            None => Ok(py.NotImplemented()),
+            Some(o) => Ok(Py::new(py, Self::wrap(op(&self.inner, &o)?))?.into_any()),
+        }
+    }
+
+    fn var(&self) -> &'static str {
+        if self.inner.is_discrete() {
+            "z"
+        } else {
+            "s"
+        }
+    }
+}
+
+#[pymethods]
+impl PyTransferFunction {
+    #[new]
+    #[pyo3(signature = (num, den, dt = None))]
+    fn new(
+        num: &Bound<'_, PyAny>,
+        den: &Bound<'_, PyAny>,
+        dt: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let n = Poly::from_descending(&real_vec(num, "numerator")?)?;
+        let d = Poly::from_descending(&real_vec(den, "denominator")?)?;
+        if d.is_zero() {
+            return Err(InvalidValueError::new_err(
+                "denominator: all coefficients are zero",
+            ));
+        }
+        Ok(Self::wrap(TransferFunction::new(n, d, sampling_time(dt)?)?))
+    }
+
+    // numpy must defer to our reflected operators (np.float64(2) * G).
+    #[classattr]
+    fn __array_ufunc__(py: Python<'_>) -> Py<PyAny> {
+        py.None()
+    }
+
+    /// Numerator coefficients, descending powers.
+    #[getter]
+    fn num<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_vec(py, self.inner.num().to_descending())
+    }
+
+    /// Denominator coefficients, descending powers.
+    #[getter]
+    fn den<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_vec(py, self.inner.den().to_descending())
+    }
+
+    /// Sampling time in seconds, or ``None`` for continuous time.
+    #[getter]
+    fn dt(&self) -> Option<f64> {
+        self.inner.dt()
+    }
+
+    /// ``deg den - deg num``; ``None`` for the zero transfer function.
+    #[getter]
+    fn relative_degree(&self) -> Option<i64> {
+        self.inner.relative_degree()
+    }
+
+    /// Poles (roots of the denominator) as a complex array.
+    ///
+    /// Roots at ``s = 0`` are exact; others come from companion-matrix eigenvalues in
+    /// frequency-normalised coordinates, Newton-polished. Repeated poles are intrinsically
+    /// accurate to about ``eps**(1/multiplicity)``.
+    fn poles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<Complex64>>> {
+        Ok(PyArray1::from_vec(py, self.inner.poles()?))
+    }
+
+    /// Zeros (roots of the numerator) as a complex array; empty for the zero function.
+    fn zeros<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<Complex64>>> {
+        Ok(PyArray1::from_vec(py, self.inner.zeros()?))
+    }
+
+    /// DC gain as a limit (``s -> 0``, or ``z -> 1`` in discrete time).
+    ///
+    /// Common factors ``s**k`` cancel exactly first: ``s/s`` gives ``1.0`` where
+    /// python-control gives ``nan``. Leftover integrators give ``+-inf``.
+    fn dcgain(&self) -> f64 {
+        self.inner.dcgain()
+    }
+
+    /// True when ``deg num <= deg den``.
+    fn is_proper(&self) -> bool {
+        self.inner.is_proper()
+    }
+
+    /// True when ``deg num < deg den``.
+    fn is_strictly_proper(&self) -> bool {
+        self.inner.is_strictly_proper()
+    }
+
+    /// True when every pole lies in the open left half plane (discrete: open unit disc).
+    fn is_stable(&self) -> PyResult<bool> {
+        Ok(self.inner.is_stable()?)
+    }
+
+    /// True for discrete-time systems.
+    fn is_discrete(&self) -> bool {
+        self.inner.is_discrete()
+    }
+
+    /// Evaluates the transfer function at complex point(s) ``s`` (or ``z``).
+    ///
+    /// Scalars give a Python complex, arrays a complex array of the same shape. Evaluation is
+    /// overflow-free for large ``|s|`` (reversed polynomials in ``1/s``).
+    fn __call__<'py>(&self, s: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        let py = s.py();
+        if s.is_instance_of::<PyFloat>()
+            || s.is_instance_of::<PyInt>()
+            || s.is_instance_of::<PyComplex>()
+        {
+            if s.is_instance_of::<PyBool>() {
+                return Err(PyTypeError::new_err("s: expected a number, got a bool"));
+            }
+            let z: Complex64 = s.extract()?;
+            if !(z.re.is_finite() && z.im.is_finite()) {
+                return Err(InvalidValueError::new_err(format!(
+                    "s must be finite, got {z}"
+                )));
+            }
+            return Ok(self.inner.eval(z).into_pyobject(py)?.into_any());
+        }
+        let pts = complex_points(s, "s")?;
+        let view = pts.as_array();
+        let flat: Vec<Complex64> = view.iter().copied().collect();
+        let vals = self.inner.eval_many(&flat);
+        let shape = view.shape().to_vec();
+        let arr = PyArray1::from_vec(py, vals);
+        Ok(arr.reshape(shape)?.into_any())
+    }
+
+    /// Frequency response ``G(j omega)`` (discrete: ``G(exp(j omega dt))``).
+    ///
+    /// Parameters
+    /// ----------
+    /// omega : array_like
+    ///     Angular frequencies in rad/s, 1-D.
+    ///
+    /// Returns
+    /// -------
+    /// numpy.ndarray
+    ///     Complex response, one value per frequency.
+    ///
+    /// Notes
+    /// -----
+    /// On the imaginary axis a real polynomial splits into even and odd parts in ``-omega**2``,
+    /// so the response costs real arithmetic; above ``|omega| = 1`` the reversed polynomials are
+    /// used so nothing overflows. The GIL is released for large inputs.
+    fn frequency_response<'py>(
+        &self,
+        py: Python<'py>,
+        omega: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<Complex64>>> {
+        let w = real_vec(omega, "omega")?;
+        let inner = &self.inner;
+        let out = if w.len() >= DETACH_POINTS {
+            py.detach(|| inner.frequency_response(&w))?
+        } else {
+            inner.frequency_response(&w)?
+        };
+        Ok(PyArray1::from_vec(py, out))
+    }
+
+    /// Minimal realisation: cancels common factors of numerator and denominator.
+    ///
+    /// Powers of ``s`` cancel exactly (they are exact zeros of the coefficients). Other
+    /// factors are found by a Euclidean gcd on frequency-normalised polynomials, in which a
+    /// remainder counts as zero when its largest coefficient is at most ``tol`` times the
+    /// dividend's (default ``1e-8``); the factor is verified by division before it is
+    /// cancelled. The result has a monic denominator.
+    #[pyo3(signature = (tol = None))]
+    fn minreal(&self, tol: Option<f64>) -> PyResult<Self> {
+        Ok(Self::wrap(self.inner.minreal(tol)?))
+    }
+
+    /// Closed loop ``G / (1 - sign G H)`` with ``H = other`` in the feedback path.
+    ///
+    /// ``sign = -1`` (default) is negative feedback, as ``control.feedback``.
+    #[pyo3(signature = (other = None, sign = -1.0))]
+    fn feedback(&self, other: Option<&Bound<'_, PyAny>>, sign: f64) -> PyResult<Self> {
+        let h = match other {
+            None => TransferFunction::gain(1.0, self.inner.dt())?,
+            Some(o) => self.operand(o)?.ok_or_else(|| {
+                PyTypeError::new_err("feedback: other must be a transfer function or a number")
+            })?,
+        };
+        Ok(Self::wrap(self.inner.feedback(&h, sign)?))
+    }
+
+    /// True when ``other`` has the same coefficients after normalisation.
+    ///
+    /// Both are written in the frequency scale of ``self``'s denominator with monic
+    /// denominators; numerator and denominator are then compared by
+    /// ``max|a - b| <= atol + rtol * max(max|a|, max|b|)``. Degrees must agree.
+    #[pyo3(signature = (other, rtol = 1e-9, atol = 0.0))]
+    fn allclose(&self, other: &Bound<'_, PyAny>, rtol: f64, atol: f64) -> PyResult<bool> {
+        let o = self.operand(other)?.ok_or_else(|| {
+            PyTypeError::new_err("allclose: other must be a transfer function or a number")
+        })?;
+        Ok(self.inner.allclose(&o, rtol, atol)?)
+    }
+
+    /// A ``control.TransferFunction`` with the same coefficients and timebase.
+    fn to_control<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
+        slf.py()
+            .import("dobkit.interop")?
+            .call_method1("to_control", (slf,))
+    }
+
+    fn __add__(&self, other: &Bound<'_, PyAny>) -> PyResult<Py<PyAny>> {
+        self.binary(other, |a, b| a.try_add(b))
+    }
+
+    fn __radd__(&self, other: &Bound<'_, PyAny>) -> PyResult<Py<PyAny>> {
+        self.binary(other, |a, b| b.try_add(a))
+    }
+
+    fn __sub__(&self, other: &Bound<'_, PyAny>) -> PyResult<Py<PyAny>> {
+        self.binary(other, |a, b| a.try_sub(b))
+    }
+
+    fn __rsub__(&self, other: &Bound<'_, PyAny>) -> PyResult<Py<PyAny>> {
+        self.binary(other, |a, b| b.try_sub(a))
+    }
+
+    fn __mul__(&self, other: &Bound<'_, PyAny>) -> PyResult<Py<PyAny>> {
+        self.binary(other, |a, b| a.try_mul(b))
+    }
+
+    fn __rmul__(&self, other: &Bound<'_, PyAny>) -> PyResult<Py<PyAny>> {
+        self.binary(other, |a, b| b.try_mul(a))
+    }
+
+    fn __truediv__(&self, other: &Bound<'_, PyAny>) -> PyResult<Py<PyAny>> {
+        self.binary(other, |a, b| a.try_div(b))
+    }
+
+    fn __rtruediv__(&self, other: &Bound<'_, PyAny>) -> PyResult<Py<PyAny>> {
+        self.binary(other, |a, b| b.try_div(a))
+    }
+
+    fn __neg__(&self) -> Self {
+        Self::wrap(self.inner.neg())
+    }
+
+    fn __pos__(&self) -> Self {
+        self.clone()
+    }
+
+    /// Integer powers; negative powers invert.
+    fn __pow__(
+        &self,
+        exponent: &Bound<'_, PyAny>,
+        modulo: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        if modulo.is_some_and(|m| !m.is_none()) {
+            return Err(PyTypeError::new_err(
+                "pow() with a modulus is not defined for transfer functions",
+            ));
+        }
+        if exponent.is_instance_of::<PyBool>() || !exponent.is_instance_of::<PyInt>() {
+            return Err(PyTypeError::new_err(
+                "transfer functions can only be raised to integer powers",
+            ));
+        }
+        let k: i64 = exponent.extract().map_err(|_| {
+            InvalidValueError::new_err("exponent out of range: |k| must be <= 1000")
+        })?;
+        if k.unsigned_abs() > 1000 {
+            return Err(InvalidValueError::new_err(format!(
+                "exponent out of range: |k| must be <= 1000, got {k}"
+            )));
+        }
+        let base = if k < 0 {
+            self.inner.inv()?
+        } else {
+            self.inner.clone()
+        };
+        let mut acc = TransferFunction::gain(1.0, self.inner.dt())?;
+        for _ in 0..k.unsigned_abs() {
+            acc = acc.try_mul(&base)?;
+        }
+        Ok(Self::wrap(acc))
+    }
+
+    fn __repr__(&self) -> String {
+        let n = format::list(&self.inner.num().to_descending());
+        let d = format::list(&self.inner.den().to_descending());
+        match self.inner.dt() {
+            None => format!("TransferFunction({n}, {d})"),
+            Some(t) => format!("TransferFunction({n}, {d}, dt={t:?})"),
+        }
+    }
+
+    fn __str__(&self) -> String {
+        let n = format::poly(self.inner.num(), self.var(), false);
+        let d = format::poly(self.inner.den(), self.var(), false);
+        let width = n.len().max(d.len());
+        let pad = |s: &str| format!("{}{s}", " ".repeat((width - s.len()) / 2));
+        let mut out = format!("{}\n{}\n{}", pad(&n), "-".repeat(width), pad(&d));
+        if let Some(t) = self.inner.dt() {
+            out.push_str(&format!("\n\ndt = {t}"));
+        }
+        out
+    }
+
+    fn _repr_latex_(&self) -> String {
+        let n = format::poly(self.inner.num(), self.var(), true);
+        let d = format::poly(self.inner.den(), self.var(), true);
+        match self.inner.dt() {
+            None => format!("$$\\frac{{{n}}}{{{d}}}$$"),
+            Some(t) => format!("$$\\frac{{{n}}}{{{d}}}\\quad (dt = {t})$$"),
+        }
+    }
+
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
+        let py = slf.py();
+        let me = slf.get();
+        let args = (
+            me.inner.num().to_descending(),
+            me.inner.den().to_descending(),
+            me.inner.dt(),
+        );
+        PyTuple::new(
+            py,
+            [
+                py.get_type::<Self>().into_any(),
+                args.into_pyobject(py)?.into_any(),
+            ],
+        )
+    }
+}
+
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyTransferFunction>()?;
+    Ok(())
+}
