@@ -106,7 +106,7 @@ impl Poly {
         let mut p = Poly::constant(1.0);
         while let Some(r) = pending.pop() {
             if r.im == 0.0 {
-                p = &p * &Poly::from_vec_unchecked(vec![-r.re, 1.0]);
+                p = p.try_mul(&Poly::from_vec_unchecked(vec![-r.re, 1.0]))?;
                 continue;
             }
             let partner = pending
@@ -118,7 +118,11 @@ impl Poly {
                     ))
                 })?;
             pending.swap_remove(partner);
-            p = &p * &Poly::from_vec_unchecked(vec![r.norm_sqr(), -2.0 * r.re, 1.0]);
+            p = p.try_mul(&Poly::from_vec_unchecked(vec![
+                r.norm_sqr(),
+                -2.0 * r.re,
+                1.0,
+            ]))?;
         }
         Ok(p)
     }
@@ -332,8 +336,19 @@ impl Poly {
                 for k in 0..n {
                     comp[(k, n - 1)] = -q.c[k] / lead;
                 }
-                let eig = comp.complex_eigenvalues();
-                for x in eig.iter() {
+                if comp.iter().any(|v| !v.is_finite()) {
+                    return Err(Error::Numerical(
+                        "roots: the normalised companion matrix is not finite".into(),
+                    ));
+                }
+                // Bounded iteration: a failed Schur decomposition is an error, never a hang.
+                let schur = nalgebra::linalg::Schur::try_new(comp, f64::EPSILON, 100 * n)
+                    .ok_or_else(|| {
+                        Error::Numerical(format!(
+                            "roots: the eigenvalue iteration did not converge for degree {n}"
+                        ))
+                    })?;
+                for x in schur.complex_eigenvalues().iter() {
                     roots.push(polish(&p, x * w));
                 }
             }

@@ -383,14 +383,12 @@ impl TransferFunction {
         })
     }
 
-    /// Coefficient comparison after normalisation: both functions are written in the frequency
-    /// scale of `self`'s denominator and scaled so that the denominators are monic; then
-    /// `||a - b||_inf <= atol + rtol * max(||a||_inf, ||b||_inf)` for numerator and denominator
-    /// separately. Degrees must agree; no cancellation is attempted.
-    pub fn allclose(&self, other: &Self, rtol: f64, atol: f64) -> Result<bool> {
+    /// Both functions written in the frequency scale of `self`'s denominator, with monic
+    /// denominators: `(n1, d1, n2, d2)`. `None` when the degrees differ.
+    fn normalised_pair(&self, other: &Self) -> Result<Option<[Poly; 4]>> {
         self.common_dt(other)?;
         if self.num.degree() != other.num.degree() || self.den.degree() != other.den.degree() {
-            return Ok(self.is_zero() && other.is_zero());
+            return Ok(None);
         }
         let w = crate::poly::freq_scale(&self.den);
         let norm = |tf: &Self| -> Result<(Poly, Poly)> {
@@ -401,6 +399,45 @@ impl TransferFunction {
         };
         let (n1, d1) = norm(self)?;
         let (n2, d2) = norm(other)?;
+        Ok(Some([n1, d1, n2, d2]))
+    }
+
+    /// Relative coefficient error between `self` and `other` after normalisation (see
+    /// [`TransferFunction::allclose`]): the larger, over numerator and denominator, of
+    /// `max|a - b| / max(max|a|, max|b|)`. Infinite when the degrees differ; 0 for two zero
+    /// transfer functions.
+    pub fn coefficient_error(&self, other: &Self) -> Result<f64> {
+        if self.is_zero() && other.is_zero() {
+            self.common_dt(other)?;
+            return Ok(0.0);
+        }
+        let Some([n1, d1, n2, d2]) = self.normalised_pair(other)? else {
+            return Ok(f64::INFINITY);
+        };
+        let rel = |a: &Poly, b: &Poly| {
+            let scale = a.norm_inf().max(b.norm_inf());
+            let diff = a.try_sub(b).map(|p| p.norm_inf()).unwrap_or(f64::INFINITY);
+            if scale == 0.0 {
+                0.0
+            } else {
+                diff / scale
+            }
+        };
+        Ok(rel(&n1, &n2).max(rel(&d1, &d2)))
+    }
+
+    /// Coefficient comparison after normalisation: both functions are written in the frequency
+    /// scale of `self`'s denominator and scaled so that the denominators are monic; then
+    /// `||a - b||_inf <= atol + rtol * max(||a||_inf, ||b||_inf)` for numerator and denominator
+    /// separately. Degrees must agree; no cancellation is attempted.
+    pub fn allclose(&self, other: &Self, rtol: f64, atol: f64) -> Result<bool> {
+        if self.is_zero() && other.is_zero() {
+            self.common_dt(other)?;
+            return Ok(true);
+        }
+        let Some([n1, d1, n2, d2]) = self.normalised_pair(other)? else {
+            return Ok(false);
+        };
         let close = |a: &Poly, b: &Poly| {
             let diff = a.try_sub(b).map(|p| p.norm_inf()).unwrap_or(f64::INFINITY);
             diff <= atol + rtol * a.norm_inf().max(b.norm_inf())

@@ -291,6 +291,17 @@ impl PyTransferFunction {
         Ok(self.inner.allclose(&o, rtol, atol)?)
     }
 
+    /// Relative coefficient error to ``other`` after the normalisation of :meth:`allclose`.
+    ///
+    /// Returns the larger, over numerator and denominator, of
+    /// ``max|a - b| / max(max|a|, max|b|)``; ``inf`` when the degrees differ.
+    fn coefficient_error(&self, other: &Bound<'_, PyAny>) -> PyResult<f64> {
+        let o = self.operand(other)?.ok_or_else(|| {
+            PyTypeError::new_err("coefficient_error: other must be a transfer function or a number")
+        })?;
+        Ok(self.inner.coefficient_error(&o)?)
+    }
+
     /// A ``control.TransferFunction`` with the same coefficients and timebase.
     fn to_control<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
         slf.py()

@@ -1,0 +1,72 @@
+"""matplotlib figures for dobkit systems (matplotlib is imported lazily)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from dobkit.interop import as_tf
+
+__all__ = ["bode_plot", "default_omega"]
+
+
+def default_omega(systems: Sequence[Any], points: int = 600) -> np.ndarray:
+    """A log-spaced grid two decades beyond the smallest and largest nonzero pole and zero."""
+    mags: list[float] = []
+    for sys in systems:
+        g = as_tf(sys)
+        for r in (*g.poles(), *g.zeros()):
+            if abs(r) > 0:
+                mags.append(abs(r))
+    lo, hi = (min(mags), max(mags)) if mags else (1.0, 1.0)
+    return np.logspace(np.log10(lo) - 2, np.log10(hi) + 2, points)
+
+
+def bode_plot(
+    systems: Mapping[str, Any],
+    omega: Sequence[float] | np.ndarray | None = None,
+    *,
+    title: str | None = None,
+    phase: bool = True,
+) -> Any:
+    """Bode magnitude (dB) and phase (deg) of labelled SISO systems on one figure.
+
+    Parameters
+    ----------
+    systems : mapping of label -> system
+        Anything :func:`dobkit.as_tf` accepts.
+    omega : array_like, optional
+        Angular frequencies in rad/s; by default :func:`default_omega` of all systems.
+    title : str, optional
+    phase : bool
+        Draw the phase panel.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    import matplotlib.pyplot as plt
+
+    tfs = {label: as_tf(sys) for label, sys in systems.items()}
+    w = np.asarray(default_omega(list(tfs.values())) if omega is None else omega, dtype=float)
+    nrows = 2 if phase else 1
+    fig, axes = plt.subplots(nrows, 1, sharex=True, figsize=(7, 5 if phase else 3.2), squeeze=False)
+    for label, g in tfs.items():
+        resp = g.frequency_response(w)
+        mag = 20 * np.log10(np.maximum(np.abs(resp), 1e-300))
+        axes[0, 0].semilogx(w, mag, label=label)
+        if phase:
+            axes[1, 0].semilogx(w, np.degrees(np.unwrap(np.angle(resp))), label=label)
+    axes[0, 0].set_ylabel("magnitude [dB]")
+    axes[0, 0].grid(True, which="both", alpha=0.3)
+    axes[0, 0].legend(fontsize=8)
+    if phase:
+        axes[1, 0].set_ylabel("phase [deg]")
+        axes[1, 0].grid(True, which="both", alpha=0.3)
+    axes[-1, 0].set_xlabel("angular frequency [rad/s]")
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    return fig

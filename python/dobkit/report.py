@@ -1,0 +1,161 @@
+"""The main job: ``python -m dobkit report`` runs the paper's examples end to end.
+
+Each capability contributes one section function ``(out_dir) -> Section``; :data:`SECTIONS`
+lists them in paper order. The report folder holds ``report.md`` and the PNG figures.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import dobkit
+from dobkit import TransferFunction
+
+__all__ = ["Section", "SECTIONS", "run", "feedback_form_section"]
+
+#: Time constants swept by the report, the whole scale range of NUMERICS.md.
+TAUS = (1e-5, 1e-3, 1e-1, 1.0, 1e2)
+#: Moving mass of the paper's examples, kg.
+MASS = 2.0
+
+
+@dataclass
+class Section:
+    """One section of the report: Markdown body, figure files and terminal summary lines."""
+
+    title: str
+    body: str
+    figures: list[str] = field(default_factory=list)
+    summary: list[str] = field(default_factory=list)
+    ok: bool = True
+
+
+def _eq24(tau: float, m: float) -> tuple[TransferFunction, TransferFunction]:
+    s = dobkit.tf("s")
+    return 1 / (tau * s + 1), 1 / (m * s)
+
+
+def _eq29(tau: float, m: float) -> tuple[TransferFunction, TransferFunction]:
+    s = dobkit.tf("s")
+    ts = tau * s
+    return (2 * ts + 1) / (ts**3 + 2 * ts**2 + 2 * ts + 1), 1 / (m * s**2)
+
+
+def _feedback_block(Q: TransferFunction, Pn: TransferFunction) -> TransferFunction:
+    """(1 - Q)^-1 Q Pn^-1 of Fig. 4, by plain algebra and an explicit minreal."""
+    return ((1 - Q) ** -1 * Q * Pn**-1).minreal()
+
+
+def feedback_form_section(out_dir: Path) -> Section:
+    """Eqs. (24)-(30): the DOB of a moving mass in feedback form, over tau = 1e-5 .. 1e2."""
+    m = MASS
+    rows = []
+    worst = 0.0
+    for tau in TAUS:
+        Q1, Pn1 = _eq24(tau, m)
+        K1 = _feedback_block(Q1, Pn1)
+        e26 = K1.coefficient_error(dobkit.tf([m / tau], [1.0]))
+        H = (Pn1**-1 * Q1 * (1 - Q1) ** -1 * Pn1).feedback().minreal()  # eq. (27), P = P_n
+        e27 = H.coefficient_error(Q1)
+        Q2, Pn2 = _eq29(tau, m)
+        K2 = _feedback_block(Q2, Pn2)
+        e30 = K2.coefficient_error(dobkit.tf([2 * m * tau, m], [tau**3, 2 * tau**2]))
+        worst = max(worst, e26, e27, e30)
+        rows.append(
+            f"| {tau:g} | {K1.num[0] / K1.den[0]:.6g} | {m / tau:.6g} | {e26:.1e} | {e27:.1e} "
+            f"| {e30:.1e} | {K2.relative_degree} |"
+        )
+    ok = worst <= 1e-12
+
+    figures = []
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        from dobkit.plotting import bode_plot
+
+        tau = 1e-3
+        Q1, Pn1 = _eq24(tau, m)
+        Q2, Pn2 = _eq29(tau, m)
+        fig = bode_plot(
+            {
+                "Q, eq. (24)": Q1,
+                "1 - Q, eq. (24)": 1 - Q1,
+                "Q, eq. (29)": Q2,
+                "1 - Q, eq. (29)": 1 - Q2,
+            },
+            title=f"DOB filters of section 2.5, tau = {tau:g} s",
+        )
+        fig.savefig(out_dir / "bode_eq24_eq29.png", dpi=120)
+        figures.append("bode_eq24_eq29.png")
+        fig = bode_plot(
+            {
+                "(1-Q)^-1 Q Pn^-1, eq. (26)": _feedback_block(Q1, Pn1),
+                "(1-Q)^-1 Q Pn^-1, eq. (30)": _feedback_block(Q2, Pn2),
+            },
+            title=f"Feedback-form controllers (Fig. 4), m = {m:g} kg, tau = {tau:g} s",
+        )
+        fig.savefig(out_dir / "bode_eq26_eq30.png", dpi=120)
+        figures.append("bode_eq26_eq30.png")
+        import matplotlib.pyplot as plt
+
+        plt.close("all")
+    except ImportError:
+        pass
+
+    header = (
+        "| tau [s] | eq. 26 gain | m/tau | eq. 26 rel. error | eq. 27 rel. error "
+        "| eq. 30 rel. error | rel. degree of eq. 30 |"
+    )
+    body = f"""\
+A moving mass with velocity output, P_n = 1/(m s) (eq. 23), and the simplest DOB filter
+Q = 1/(tau s + 1) (eq. 24); and the position output P_n = 1/(m s^2) (eq. 28) with the
+third-order Q of eq. (29). The feedback-form block (1 - Q)^-1 Q P_n^-1 of Fig. 4 is computed
+by plain transfer-function algebra followed by one `minreal()` (powers of s cancel exactly,
+the rest by a verified gcd), and compared coefficient by coefficient (normalised) with the
+paper's closed forms: the static gain m/tau (eq. 26) and the lead-lag
+m (2 tau s + 1)/(tau^3 s + 2 tau^2) (eq. 30). Eq. (27): the inner loop of Fig. 4 with P = P_n
+is Q itself. m = {m:g} kg.
+
+{header}
+| --- | --- | --- | --- | --- | --- | --- |
+{chr(10).join(rows)}
+
+Worst relative coefficient error over the sweep: {worst:.1e} (limit 1e-12):
+**{"pass" if ok else "FAIL"}**.
+"""
+    summary = [
+        f"eqs. 26, 27, 30 over tau = {TAUS[0]:g} .. {TAUS[-1]:g} s: worst relative error "
+        f"{worst:.1e} ({'pass' if ok else 'FAIL'})"
+    ]
+    return Section("Feedback form of the DOB (section 2.5, eqs. 24-30)", body, figures, summary, ok)
+
+
+#: Report sections in paper order; each capability adds its own.
+SECTIONS: list[Callable[[Path], Section]] = [feedback_form_section]
+
+
+def run(out_dir: str | Path = "dobkit-report") -> list[Section]:
+    """Runs every section, writes ``out_dir/report.md`` and the figures, returns the sections."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    sections = [section(out) for section in SECTIONS]
+    elapsed = time.perf_counter() - t0
+    lines = [
+        "# dobkit report",
+        "",
+        "Schrijver & van Dijk, *Disturbance Observers for Rigid Mechanical Systems: Equivalence, "
+        "Stability, and Design*, ASME JDSMC 124 (2002), computed end to end with dobkit "
+        f"{dobkit.__version__} on built-in defaults in {elapsed:.2f} s.",
+        "",
+    ]
+    for sec in sections:
+        lines += [f"## {sec.title}", "", sec.body, ""]
+        lines += [f"![{name}]({name})" for name in sec.figures]
+        lines.append("")
+    (out / "report.md").write_text("\n".join(lines))
+    return sections
