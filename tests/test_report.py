@@ -1,0 +1,59 @@
+"""The main job and the paper identities it reports, checked against sympy."""
+
+import subprocess
+import sys
+
+import pytest
+import sympy as sp
+
+import dobkit
+from dobkit.report import TAUS, run
+
+s, tau, m = sp.symbols("s tau m", positive=True)
+
+
+def test_eq26_and_eq30_hold_symbolically():
+    # The paper's closed forms follow from Q and P_n (derived here, not read from the code).
+    Q24, Pn23 = 1 / (s * tau + 1), 1 / (m * s)
+    K26 = sp.cancel((1 - Q24) ** -1 * Q24 / Pn23)
+    assert sp.simplify(K26 - m / tau) == 0
+    Q29 = (2 * tau * s + 1) / ((tau * s) ** 3 + 2 * (tau * s) ** 2 + 2 * tau * s + 1)
+    Pn28 = 1 / (m * s**2)
+    K30 = sp.cancel((1 - Q29) ** -1 * Q29 / Pn28)
+    assert sp.simplify(K30 - m * (2 * tau * s + 1) / (tau**3 * s + 2 * tau**2)) == 0
+    # Eq. (27): inner loop with P = P_n
+    L = Q24 / (1 - Q24)
+    assert sp.simplify(L / (1 + L) - Q24) == 0
+
+
+@pytest.mark.parametrize("tau_v", TAUS)
+def test_dobkit_feedback_form_matches_closed_forms(tau_v):
+    mv = 2.0
+    sd = dobkit.tf("s")
+    Q = 1 / (tau_v * sd + 1)
+    K = ((1 - Q) ** -1 * Q * (mv * sd)).minreal()
+    assert K.num.size == 1 and K.den.size == 1
+    assert K.dcgain() == pytest.approx(mv / tau_v, rel=1e-14)
+    ts = tau_v * sd
+    Q2 = (2 * ts + 1) / (ts**3 + 2 * ts**2 + 2 * ts + 1)
+    K2 = ((1 - Q2) ** -1 * Q2 * (mv * sd**2)).minreal()
+    want = dobkit.tf([2 * mv * tau_v, mv], [tau_v**3, 2 * tau_v**2])
+    assert K2.coefficient_error(want) <= 1e-12
+
+
+def test_report_writes_markdown_and_figures(tmp_path):
+    sections = run(tmp_path)
+    assert all(sec.ok for sec in sections)
+    text = (tmp_path / "report.md").read_text()
+    assert "eq. 26" in text and "**pass**" in text
+    for sec in sections:
+        for fig in sec.figures:
+            assert (tmp_path / fig).stat().st_size > 10_000
+
+
+def test_command_line(tmp_path):
+    out = subprocess.run(
+        [sys.executable, "-m", "dobkit", "report", "--out", str(tmp_path / "r")],
+        capture_output=True, text=True, check=True,
+    )
+    assert "report written" in out.stdout and "pass" in out.stdout
