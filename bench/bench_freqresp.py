@@ -59,14 +59,18 @@ def main() -> None:
     t_c = best(run_control, args.repeat, 5)
     t_p = best(run_polyval, args.repeat, 5)
 
-    print(f"frequency_response, 6th-order SISO, {args.points} frequencies "
-          f"({platform.processor() or platform.machine()}, python-control {ct.__version__}, "
-          f"numpy {np.__version__})\n")
+    print(
+        f"frequency_response, 6th-order SISO, {args.points} frequencies "
+        f"({platform.processor() or platform.machine()}, python-control {ct.__version__}, "
+        f"numpy {np.__version__})\n"
+    )
     print("| method | time per call | ratio to dobkit | max rel. deviation from polyval |")
     print("| --- | --- | --- | --- |")
     print(f"| dobkit `frequency_response` | {t_d * 1e3:.3f} ms | 1.0 | {err:.1e} |")
-    print(f"| `control.frequency_response` | {t_c * 1e3:.3f} ms | {t_c / t_d:.1f}x slower "
-          f"| {err_ct:.1e} |")
+    print(
+        f"| `control.frequency_response` | {t_c * 1e3:.3f} ms | {t_c / t_d:.1f}x slower "
+        f"| {err_ct:.1e} |"
+    )
     print(f"| `numpy.polyval` ratio | {t_p * 1e3:.3f} ms | {t_p / t_d:.1f}x slower | 0 |")
 
 

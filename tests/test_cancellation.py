@@ -10,7 +10,6 @@ import dobkit
 TAUS = [1e-5, 1e-4, 1e-3, 1e-2, 1e-1, 1.0, 10.0, 1e2]
 
 
-
 def tau_binomial(tau: float, n: int) -> np.ndarray:
     asc = np.array([1.0])
     for _ in range(n):

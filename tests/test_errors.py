@@ -23,9 +23,16 @@ G = dobkit.tf([1.0], [1.0, 1.0])
 
 
 def test_hierarchy():
-    for exc in (InvalidValueError, DimensionError, NumericalError, DivisionByZeroError,
-                TimebaseError, dobkit.ImproperError, dobkit.UnstableError,
-                dobkit.ObservabilityError):
+    for exc in (
+        InvalidValueError,
+        DimensionError,
+        NumericalError,
+        DivisionByZeroError,
+        TimebaseError,
+        dobkit.ImproperError,
+        dobkit.UnstableError,
+        dobkit.ObservabilityError,
+    ):
         assert issubclass(exc, DobkitError)
     assert issubclass(DobkitError, ValueError)
     assert dobkit.exceptions.DobkitError is DobkitError
@@ -112,9 +119,9 @@ def test_bad_evaluation_points_and_tolerances():
     with pytest.raises(InvalidValueError, match="tolerance"):
         G.minreal(tol=-1.0)
     with pytest.raises(TypeError):
-        G ** 1.5
+        G**1.5
     with pytest.raises(InvalidValueError, match="exponent"):
-        G ** 10**6
+        G**10**6
 
 
 # --- hypothesis: garbage in, only dobkit errors or TypeError out ---------------------------
@@ -166,10 +173,21 @@ def test_constructors_with_garbage(num, den, dt):
 @given(garbage)
 def test_operators_and_methods_with_garbage(x):
     for op in (
-        lambda: G + x, lambda: x + G, lambda: G - x, lambda: x - G, lambda: G * x,
-        lambda: x * G, lambda: G / x, lambda: x / G, lambda: G ** x,
-        lambda: G(x), lambda: G.frequency_response(x), lambda: G.minreal(x),
-        lambda: G.feedback(x), lambda: G.feedback(G, x), lambda: G.allclose(x),
+        lambda: G + x,
+        lambda: x + G,
+        lambda: G - x,
+        lambda: x - G,
+        lambda: G * x,
+        lambda: x * G,
+        lambda: G / x,
+        lambda: x / G,
+        lambda: G**x,
+        lambda: G(x),
+        lambda: G.frequency_response(x),
+        lambda: G.minreal(x),
+        lambda: G.feedback(x),
+        lambda: G.feedback(G, x),
+        lambda: G.allclose(x),
         lambda: G.coefficient_error(x),
     ):
         only_allowed(op)
@@ -186,10 +204,19 @@ def test_extreme_but_finite_coefficients(num, den, k):
         H = dobkit.tf(num, den)
     except DobkitError:
         return
-    for op in (lambda: H * H, lambda: H + H, lambda: H ** k, lambda: H.minreal(),
-               lambda: H.poles(), lambda: H.zeros(), lambda: H.feedback(H),
-               lambda: H.frequency_response([0.0, 1.0, 1e10]), lambda: H.dcgain(),
-               lambda: H.is_stable(), lambda: pickle.loads(pickle.dumps(H))):
+    for op in (
+        lambda: H * H,
+        lambda: H + H,
+        lambda: H**k,
+        lambda: H.minreal(),
+        lambda: H.poles(),
+        lambda: H.zeros(),
+        lambda: H.feedback(H),
+        lambda: H.frequency_response([0.0, 1.0, 1e10]),
+        lambda: H.dcgain(),
+        lambda: H.is_stable(),
+        lambda: pickle.loads(pickle.dumps(H)),
+    ):
         try:
             out = op()
         except BaseException as e:  # noqa: BLE001

@@ -54,6 +54,8 @@ def test_report_writes_markdown_and_figures(tmp_path):
 def test_command_line(tmp_path):
     out = subprocess.run(
         [sys.executable, "-m", "dobkit", "report", "--out", str(tmp_path / "r")],
-        capture_output=True, text=True, check=True,
+        capture_output=True,
+        text=True,
+        check=True,
     )
     assert "report written" in out.stdout and "pass" in out.stdout

@@ -76,8 +76,10 @@ def test_minreal_cancels_the_common_factor_exactly(f, n, d, k):
     assert G.den.size - 1 == sp.degree(D, s_sym)
     assert G.num.size - 1 == sp.degree(N, s_sym)
     # Coefficients to rounding: compare with the exact N/D after the same normalisation.
-    want = dobkit.tf([float(c) for c in sp.Poly(N, s_sym).all_coeffs()],
-                     [float(c) for c in sp.Poly(D, s_sym).all_coeffs()])
+    want = dobkit.tf(
+        [float(c) for c in sp.Poly(N, s_sym).all_coeffs()],
+        [float(c) for c in sp.Poly(D, s_sym).all_coeffs()],
+    )
     assert G.coefficient_error(want) <= 1e-10
 
 

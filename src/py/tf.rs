@@ -267,7 +267,7 @@ impl PyTransferFunction {
     /// Closed loop ``G / (1 - sign G H)`` with ``H = other`` in the feedback path.
     ///
     /// ``sign = -1`` (default) is negative feedback, as ``control.feedback``.
-    #[pyo3(signature = (other = None, sign = -1.0))]
+    #[pyo3(signature = (other = None, sign = -1.0), text_signature = "(self, /, other=None, sign=-1.0)")]
     fn feedback(&self, other: Option<&Bound<'_, PyAny>>, sign: f64) -> PyResult<Self> {
         let h = match other {
             None => TransferFunction::gain(1.0, self.inner.dt())?,
