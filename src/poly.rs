@@ -182,14 +182,25 @@ impl Poly {
     }
 
     /// `p(a s)`: the coefficient of `s^k` is multiplied by `a^k` (frequency scaling).
+    ///
+    /// `a^k` is carried as mantissa power times an exact power of two, so an intermediate
+    /// `a^k` below the floating-point range (tau^12 with tau = 1e-30) does not underflow when
+    /// the scaled coefficient itself is representable.
     pub fn scale_var(&self, a: f64) -> Result<Self> {
-        let mut ak = 1.0;
+        if a == 0.0 || !a.is_finite() {
+            return Err(Error::InvalidValue(format!(
+                "frequency scale must be finite and nonzero, got {a}"
+            )));
+        }
+        let (m, e) = frexp(a);
+        let mut mk = 1.0;
         let c = self
             .c
             .iter()
-            .map(|v| {
-                let r = v * ak;
-                ak *= a;
+            .enumerate()
+            .map(|(k, v)| {
+                let r = ldexp(v * mk, e * k as i64);
+                mk *= m;
                 r
             })
             .collect();
@@ -327,6 +338,14 @@ impl Poly {
             _ => {
                 let w = freq_scale(&p);
                 let q = p.scale_var(w)?;
+                if q.degree() != n || q.c[0] == 0.0 {
+                    return Err(Error::Numerical(format!(
+                        "roots: the coefficients span more than the floating-point range \
+                         (lowest {:e}, highest {:e})",
+                        p.c[0],
+                        p.leading()
+                    )));
+                }
                 let lead = q.leading();
                 // Companion matrix of the monic x^n + sum a_k x^k, eigenvalues = roots in x.
                 let mut comp = DMatrix::<f64>::zeros(n, n);
@@ -356,6 +375,33 @@ impl Poly {
         roots.sort_by(|a, b| a.re.total_cmp(&b.re).then(a.im.total_cmp(&b.im)));
         Ok(roots)
     }
+}
+
+/// `x = m 2^e` with `0.5 <= |m| < 1` (finite, nonzero `x`).
+fn frexp(x: f64) -> (f64, i64) {
+    let e = x.abs().log2().floor() as i64 + 1;
+    let m = ldexp(x, -e);
+    // log2 rounding at exact powers of two: renormalise into [0.5, 1).
+    if m.abs() >= 1.0 {
+        (m / 2.0, e + 1)
+    } else if m.abs() < 0.5 {
+        (m * 2.0, e - 1)
+    } else {
+        (m, e)
+    }
+}
+
+/// `x 2^e`, exact unless the result leaves the normal range.
+fn ldexp(mut x: f64, mut e: i64) -> f64 {
+    while e > 1000 {
+        x *= 2f64.powi(1000);
+        e -= 1000;
+    }
+    while e < -1000 {
+        x *= 2f64.powi(-1000);
+        e += 1000;
+    }
+    x * 2f64.powi(e as i32)
 }
 
 /// Newton-polishes an approximate root of `p`, keeping a step only while it lowers `|p|`.
@@ -434,6 +480,11 @@ pub fn gcd_cofactors(a: &Poly, b: &Poly, tol: f64) -> Result<(Poly, Poly, Poly)>
     let w = freq_scale(big);
     let sa = a1.scale_var(w)?;
     let sb = b1.scale_var(w)?;
+    if sa.degree() != a1.degree() || sb.degree() != b1.degree() {
+        return Err(Error::Numerical(
+            "gcd: the coefficients span more than the floating-point range".into(),
+        ));
+    }
     let g_scaled = euclid(&sa, &sb, tol)?;
     let (g, ca, cb) = match verify_factor(&sa, &sb, &g_scaled, tol)? {
         Some((ca, cb)) => (g_scaled, ca, cb),
@@ -719,6 +770,30 @@ mod tests {
         assert_eq!(g.degree(), 0);
         assert_eq!(ca.degree(), 1);
         assert_eq!(cb.degree(), 1);
+    }
+
+    #[test]
+    fn scale_var_does_not_underflow_in_between() {
+        // 1e178 s^3 scaled by 1e-108: a^3 = 1e-324 underflows, the result 1e-146 does not.
+        let q = p(&[1.0, 0.0, 0.0, 1e178]).scale_var(1e-108).unwrap();
+        assert_eq!(q.degree(), 3);
+        assert!((q.coeffs()[3] - 1e-146).abs() <= 1e-14 * 1e-146);
+        for &a in &[0.5, 1.0, 2.0, 3.0, 1e-5, 7.3e12] {
+            let (m, e) = frexp(a);
+            assert!((0.5..1.0).contains(&m) && ldexp(m, e) == a, "{a}");
+        }
+    }
+
+    #[test]
+    fn roots_of_extreme_coefficients_do_not_panic() {
+        let q = p(&[4.5e-146, 0.0, 0.0, 1.8e178]);
+        let r = q.roots().unwrap();
+        assert_eq!(r.len(), 3);
+        // |r|^3 = 4.5e-146 / 1.8e178
+        let mag = 4.5e-146f64.cbrt() / 1.8e178f64.cbrt();
+        for z in r {
+            assert!((z.norm() - mag).abs() <= 1e-12 * mag);
+        }
     }
 
     #[test]
