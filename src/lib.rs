@@ -10,10 +10,12 @@
 //! [`poly::Poly::to_descending`] only.
 
 pub mod error;
+pub mod norm;
 pub mod poly;
 pub mod tf;
 
 pub use error::{Error, Result};
+pub use norm::{hinf_norm, peak_gain, Peak};
 pub use poly::Poly;
 pub use tf::TransferFunction;
 

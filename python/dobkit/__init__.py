@@ -7,7 +7,7 @@ plotting and the ``python -m dobkit report`` main job.
 """
 
 from dobkit import exceptions
-from dobkit._core import TransferFunction, __version__
+from dobkit._core import TransferFunction, __version__, hinf_norm, peak_gain
 from dobkit.exceptions import (
     DimensionError,
     DivisionByZeroError,
@@ -27,6 +27,8 @@ __all__ = [
     "tf",
     "as_tf",
     "to_control",
+    "peak_gain",
+    "hinf_norm",
     "exceptions",
     "DobkitError",
     "InvalidValueError",

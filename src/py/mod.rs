@@ -6,6 +6,7 @@ use pyo3::prelude::*;
 mod convert;
 pub(crate) mod errors;
 mod format;
+mod norm;
 mod tf;
 
 #[pymodule]
@@ -13,5 +14,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     errors::register(m)?;
     tf::register(m)?;
+    norm::register(m)?;
     Ok(())
 }

@@ -1,0 +1,76 @@
+//! `dobkit.peak_gain`, `dobkit.hinf_norm`.
+
+use pyo3::prelude::*;
+
+use super::tf::PyTransferFunction;
+use crate::norm;
+
+/// Coerces any system description through ``dobkit.as_tf`` (python-control objects, pairs).
+fn system(sys: &Bound<'_, PyAny>) -> PyResult<crate::tf::TransferFunction> {
+    if let Ok(tf) = sys.cast::<PyTransferFunction>() {
+        return Ok(tf.get().inner.clone());
+    }
+    let coerced = sys
+        .py()
+        .import("dobkit.interop")?
+        .call_method1("as_tf", (sys,))?;
+    Ok(coerced.cast::<PyTransferFunction>()?.get().inner.clone())
+}
+
+/// Peak gain ``sup_omega |G(j omega)|`` of a SISO system, exactly to rounding.
+///
+/// Parameters
+/// ----------
+/// sys : TransferFunction, control.TransferFunction or (num, den)
+///     Continuous or discrete (then the supremum over the unit circle, ``omega`` in
+///     ``[0, pi/dt]``). Stability is not required.
+///
+/// Returns
+/// -------
+/// peak : float
+/// omega : float
+///     Where the supremum is attained, rad/s; ``inf`` when it is approached as
+///     ``omega -> inf``, ``0.0`` at DC.
+///
+/// Raises
+/// ------
+/// UnstableError
+///     A pole on the imaginary axis (unit circle): the peak is infinite.
+/// ImproperError
+///     An improper system: the peak is infinite at ``omega -> inf``.
+///
+/// Notes
+/// -----
+/// With ``x = omega**2``, ``|G|**2 = A(x)/B(x)`` for real polynomials, and an interior maximum is
+/// a real positive root of ``A' B - A B'``. dobkit takes every such root (generously), DC and
+/// infinity as candidates and *evaluates* ``|G|`` at each in frequency-normalised coordinates,
+/// so no grid can miss a narrow peak (python-control's ``linfnorm`` and log grids do). This is
+/// the check of section 2.4, step 5: ``||Q||inf`` and ``||1 - Q||inf``.
+#[pyfunction]
+pub(crate) fn peak_gain(sys: &Bound<'_, PyAny>) -> PyResult<(f64, f64)> {
+    let p = norm::peak_gain(&system(sys)?)?;
+    Ok((p.gain, p.omega))
+}
+
+/// H-infinity norm of a stable SISO system: :func:`peak_gain` after a stability check.
+///
+/// Returns
+/// -------
+/// peak : float
+/// omega : float
+///
+/// Raises
+/// ------
+/// UnstableError
+///     For an unstable system, naming its rightmost pole.
+#[pyfunction]
+pub(crate) fn hinf_norm(sys: &Bound<'_, PyAny>) -> PyResult<(f64, f64)> {
+    let p = norm::hinf_norm(&system(sys)?)?;
+    Ok((p.gain, p.omega))
+}
+
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(peak_gain, m)?)?;
+    m.add_function(wrap_pyfunction!(hinf_norm, m)?)?;
+    Ok(())
+}
