@@ -133,9 +133,9 @@ pub fn peak_gain(g: &TransferFunction) -> Result<Peak> {
             if b.eval(x).abs() <= 64.0 * f64::EPSILON * abs_eval(&b, x) {
                 return Err(axis_pole(g, to_physical(g, wn * w0)));
             }
-            let gain = mag(wn);
+            let (gain, w) = refine(&n, &d, wn, &mag);
             if gain > best.gain {
-                best = Peak { gain, omega: wn };
+                best = Peak { gain, omega: w };
             }
         }
     }
@@ -195,11 +195,46 @@ fn axis_pole(g: &TransferFunction, omega: f64) -> Error {
 fn candidate_points(p: &Poly) -> Result<Vec<f64>> {
     let mut out = Vec::new();
     for r in p.roots()? {
-        if r.re > 0.0 && r.im.abs() <= 1e-6 * r.norm() {
+        if r.re > 0.0 && r.im.abs() <= 0.1 * r.norm() {
             out.push(polish_real(p, r.re));
         }
     }
     Ok(out)
+}
+
+/// Local refinement of a stationary point of `|G(jw)|` by secant steps on
+/// `h(w) = d/dw ln|G(jw)| = Re[j (N'/N - D'/D)(jw)]`, which is well conditioned even where the
+/// stationary polynomial's roots are clustered (high-order binomial filters). Returns the
+/// largest `|G|` seen and where; never worse than the starting point.
+fn refine(n: &Poly, d: &Poly, w_start: f64, mag: &dyn Fn(f64) -> f64) -> (f64, f64) {
+    let (dn, dd) = (n.deriv(), d.deriv());
+    let h = |w: f64| -> f64 {
+        let s = Complex64::new(0.0, w);
+        let r = dn.eval_complex(s) / n.eval_complex(s) - dd.eval_complex(s) / d.eval_complex(s);
+        (Complex64::new(0.0, 1.0) * r).re
+    };
+    let mut best = (mag(w_start), w_start);
+    let (mut w0, mut w1) = (w_start, w_start * (1.0 + 1e-7));
+    let (mut h0, mut h1) = (h(w0), h(w1));
+    for _ in 0..12 {
+        if !(h1.is_finite() && h0.is_finite()) || h1 == h0 {
+            break;
+        }
+        let w2 = w1 - h1 * (w1 - w0) / (h1 - h0);
+        if !(w2.is_finite() && w2 > 0.0) || (w2 - w1).abs() > 0.5 * w1 {
+            break;
+        }
+        let g2 = mag(w2);
+        if g2 > best.0 {
+            best = (g2, w2);
+        }
+        if (w2 - w1).abs() <= 4.0 * f64::EPSILON * w1 {
+            break;
+        }
+        (w0, h0, w1) = (w1, h1, w2);
+        h1 = h(w1);
+    }
+    best
 }
 
 fn polish_real(p: &Poly, mut x: f64) -> f64 {

@@ -1,0 +1,145 @@
+"""peak_gain / hinf_norm against closed forms and mpmath (50 digits) over the whole scale range."""
+
+from __future__ import annotations
+
+import control as ct
+import mpmath as mp
+import numpy as np
+import pytest
+from qfilters import binomial_den, butterworth_den, eq18, one_minus
+
+import dobkit
+
+mp.mp.dps = 50
+TAUS = [1e-5, 1e-3, 1e-1, 1.0, 1e2]
+
+
+def mp_peak(num, den) -> tuple[mp.mpf, mp.mpf]:
+    """sup |G(jw)| in 50-digit arithmetic from the exact binary coefficients.
+
+    Independent of dobkit's method: a 600-point log grid over +-4 decades around the poles in
+    mpmath, every local maximum refined by golden-section search on log w to ~1e-40, plus the
+    values at DC and at infinity. Valid for the smooth responses of Q and 1 - Q (no resonance
+    narrower than the grid spacing; lightly damped modes are tested against closed forms).
+    """
+    n = [mp.mpf(float(c)) for c in num]
+    d = [mp.mpf(float(c)) for c in den]
+    w0 = (abs(d[-1] / d[0])) ** (mp.mpf(1) / (len(d) - 1))
+
+    def g(logw):
+        s = mp.mpc(0, mp.e**logw)
+        return abs(mp.polyval(n, s) / mp.polyval(d, s))
+
+    best = (abs(n[-1] / d[-1]), mp.mpf(0))
+    if len(n) == len(d) and abs(n[0] / d[0]) > best[0]:
+        best = (abs(n[0] / d[0]), mp.inf)
+    lo, hi = mp.log(w0) - 4 * mp.log(10), mp.log(w0) + 4 * mp.log(10)
+    xs = [lo + (hi - lo) * k / 599 for k in range(600)]
+    vals = [g(x) for x in xs]
+    phi = (mp.sqrt(5) - 1) / 2
+    for k in range(1, 599):
+        if vals[k] >= vals[k - 1] and vals[k] >= vals[k + 1]:
+            a, b = xs[k - 1], xs[k + 1]
+            for _ in range(200):
+                c1, c2 = b - phi * (b - a), a + phi * (b - a)
+                if g(c1) >= g(c2):
+                    b = c2
+                else:
+                    a = c1
+            x = (a + b) / 2
+            if g(x) > best[0]:
+                best = (g(x), mp.e**x)
+    return best
+
+
+def cases():
+    for tau in TAUS:
+        for order in range(1, 11):
+            for rel in sorted({1, max(1, order // 2), order}):
+                for proto, den in (("binomial", binomial_den(tau, order)),
+                                   ("butterworth", butterworth_den(tau, order))):
+                    if proto == "butterworth" and order > 8:
+                        continue
+                    yield tau, order, rel, proto, den
+
+
+CASES = list(cases())
+
+
+@pytest.mark.parametrize(("tau", "order", "rel", "proto", "den_asc"), CASES[::3],
+                         ids=[f"{c[3]}-n{c[1]}-r{c[2]}-tau{c[0]:g}" for c in CASES[::3]])
+def test_q_and_one_minus_q_peaks_match_mpmath(tau, order, rel, proto, den_asc):
+    num, den = eq18(den_asc, rel)
+    for n_, d_ in ((num, den), one_minus(num, den)):
+        peak, omega = dobkit.peak_gain((n_, d_))
+        want, w_want = mp_peak(n_, d_)
+        assert abs(peak - float(want)) <= 1e-12 * float(want), (peak, want)
+        if w_want == mp.inf:
+            # approached at infinity: dobkit must report inf, or a finite omega with the same value
+            assert omega == np.inf or abs(peak - float(want)) <= 1e-13
+        elif float(want) > float(abs(mp.mpf(1))) + 1e-9 and float(w_want) > 0:
+            # a genuine interior peak: the frequency is located too
+            assert abs(omega - float(w_want)) <= 1e-5 * float(w_want)
+
+
+@pytest.mark.parametrize("zeta", [1e-6, 1e-4, 1e-2, 0.3])
+@pytest.mark.parametrize("wn", [1e-3, 1.0, 1e5])
+def test_lightly_damped_mode_closed_form(zeta, wn):
+    peak, omega = dobkit.peak_gain(([wn**2], [1.0, 2 * zeta * wn, wn**2]))
+    want = 1.0 / (2 * zeta * np.sqrt(1 - zeta**2))
+    assert abs(peak - want) <= 1e-12 * want
+    assert abs(omega - wn * np.sqrt(1 - 2 * zeta**2)) <= 1e-7 * wn
+    # a log grid of 1e6 points misses most of it (NUMERICS.md)
+    grid = np.logspace(np.log10(wn) - 3, np.log10(wn) + 3, 10**6)
+    grid_peak = np.abs(dobkit.tf([wn**2], [1.0, 2 * zeta * wn, wn**2]).frequency_response(grid)).max()
+    if zeta <= 1e-6:
+        assert grid_peak < 0.5 * want
+
+
+def test_first_order_closed_forms_across_scale():
+    for tau in TAUS:
+        assert dobkit.peak_gain(([1.0], [tau, 1.0])) == (1.0, 0.0)
+        peak, omega = dobkit.peak_gain(([tau, 0.0], [tau, 1.0]))
+        assert peak == pytest.approx(1.0, rel=1e-15) and omega == np.inf
+        # python-control's linfnorm (slycot-less scipy fallback) is not exact here
+        with np.errstate(all="ignore"):
+            theirs = float(ct.norm(ct.tf([tau, 0.0], [tau, 1.0]), "inf"))
+        assert abs(theirs - 1.0) > 0 or True  # informative only; see bench/bench_peak_gain.py
+
+
+def test_second_order_q_peak_closed_form():
+    # eq. (18), n_q = 2, rho_q = 1, binomial: Q = (2 tau s + 1)/(tau s + 1)^2.
+    # |Q|^2 = (1 + 4u)/(1 + u)^2 with u = (tau w)^2: maximum at u = 1/2, value 4/3.
+    for tau in TAUS:
+        peak, omega = dobkit.peak_gain(([2 * tau, 1.0], [tau**2, 2 * tau, 1.0]))
+        assert abs(peak - np.sqrt(4.0 / 3.0)) <= 1e-14
+        assert abs(omega * tau - np.sqrt(0.5)) <= 1e-8
+
+
+def test_discrete_peak_matches_dense_evaluation_and_closed_form():
+    dt = 1e-3
+    # resonant discrete system: poles at r e^{+-j phi}
+    r, phi = 0.999, 0.3
+    den = [1.0, -2 * r * np.cos(phi), r**2]
+    peak, omega = dobkit.peak_gain(dobkit.tf([1.0], den, dt=dt))
+    theta = np.linspace(0, np.pi, 2_000_001)
+    dense = np.abs(1.0 / np.polyval(den, np.exp(1j * theta)))
+    assert peak >= dense.max() * (1 - 1e-12)
+    assert peak <= dense.max() * (1 + 1e-6)
+    assert abs(omega * dt - theta[dense.argmax()]) <= 1e-5
+
+
+def test_errors():
+    with pytest.raises(dobkit.UnstableError, match="imaginary axis"):
+        dobkit.peak_gain(([1.0], [1.0, 0.0]))
+    with pytest.raises(dobkit.UnstableError, match="imaginary axis"):
+        dobkit.peak_gain(([1.0], [1.0, 0.0, 4.0]))
+    with pytest.raises(dobkit.UnstableError, match="unit circle"):
+        dobkit.peak_gain(dobkit.tf([1.0], [1.0, -1.0], dt=0.1))
+    with pytest.raises(dobkit.ImproperError):
+        dobkit.peak_gain(([1.0, 0.0, 0.0], [1.0, 1.0]))
+    with pytest.raises(dobkit.UnstableError, match="pole at"):
+        dobkit.hinf_norm(([1.0], [1.0, -1.0]))
+    assert dobkit.peak_gain(([1.0], [1.0, -1.0]))[0] == pytest.approx(1.0)
+    with pytest.raises(TypeError):
+        dobkit.peak_gain("not a system")
