@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import control as ct
 import mpmath as mp
 import numpy as np
 import pytest
@@ -91,7 +90,8 @@ def test_lightly_damped_mode_closed_form(zeta, wn):
     assert abs(omega - wn * np.sqrt(1 - 2 * zeta**2)) <= 1e-7 * wn
     # a log grid of 1e6 points misses most of it (NUMERICS.md)
     grid = np.logspace(np.log10(wn) - 3, np.log10(wn) + 3, 10**6)
-    grid_peak = np.abs(dobkit.tf([wn**2], [1.0, 2 * zeta * wn, wn**2]).frequency_response(grid)).max()
+    resonance = dobkit.tf([wn**2], [1.0, 2 * zeta * wn, wn**2])
+    grid_peak = np.abs(resonance.frequency_response(grid)).max()
     if zeta <= 1e-6:
         assert grid_peak < 0.5 * want
 
@@ -101,10 +101,6 @@ def test_first_order_closed_forms_across_scale():
         assert dobkit.peak_gain(([1.0], [tau, 1.0])) == (1.0, 0.0)
         peak, omega = dobkit.peak_gain(([tau, 0.0], [tau, 1.0]))
         assert peak == pytest.approx(1.0, rel=1e-15) and omega == np.inf
-        # python-control's linfnorm (slycot-less scipy fallback) is not exact here
-        with np.errstate(all="ignore"):
-            theirs = float(ct.norm(ct.tf([tau, 0.0], [tau, 1.0]), "inf"))
-        assert abs(theirs - 1.0) > 0 or True  # informative only; see bench/bench_peak_gain.py
 
 
 def test_second_order_q_peak_closed_form():
