@@ -1,0 +1,73 @@
+"""peak_gain against control.linfnorm (slycot ab13dd) on binomial and Butterworth Q and 1 - Q.
+
+Sweep: orders 1-8, every relative degree 1..n, tau in {1e-5, 1e-3, 1e-1, 1, 1e2}, prototypes
+binomial and Butterworth, Q of eq. (18) and 1 - Q. For each: time per call (best of repeats) and
+whether the answer is wrong (relative error > 1e-6 against a 50-digit mpmath reference computed
+by golden-section refinement of a log grid, the method of tests/test_peak_gain.py). One run.
+
+    python -m pip install slycot   # bench-only; python-control's linfnorm needs it
+    python bench/bench_peak_gain.py
+"""
+
+from __future__ import annotations
+
+import sys
+import timeit
+import warnings
+from pathlib import Path
+
+import control as ct
+import numpy as np
+
+import dobkit
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
+from qfilters import binomial_den, butterworth_den, eq18, one_minus  # noqa: E402
+from test_peak_gain import mp_peak  # noqa: E402
+
+
+def best_time(fn, number: int = 20, repeat: int = 3) -> float:
+    return min(timeit.repeat(fn, number=number, repeat=repeat)) / number
+
+
+def main() -> None:
+    rows = []
+    for tau in (1e-5, 1e-3, 1e-1, 1.0, 1e2):
+        for order in range(1, 9):
+            for rel in range(1, order + 1):
+                for den_asc in (binomial_den(tau, order), butterworth_den(tau, order)):
+                    num, den = eq18(den_asc, rel)
+                    for n_, d_ in ((num, den), one_minus(num, den)):
+                        rows.append((n_, d_))
+    t_d, t_c, wrong_d, wrong_c, fail_c = [], [], 0, 0, 0
+    for n_, d_ in rows:
+        want = float(mp_peak(n_, d_)[0])
+        G = dobkit.tf(n_, d_)
+        C = ct.tf(n_, d_)
+        ours = dobkit.peak_gain(G)[0]
+        wrong_d += abs(ours - want) > 1e-6 * want
+        t_d.append(best_time(lambda G=G: dobkit.peak_gain(G)))
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                theirs = float(ct.linfnorm(C)[0])
+            wrong_c += abs(theirs - want) > 1e-6 * want
+            t_c.append(best_time(lambda C=C: ct.linfnorm(C), number=5))
+        except Exception:  # noqa: BLE001 - a failure is counted, whatever it is
+            fail_c += 1
+    n = len(rows)
+    t_d, t_c = np.array(t_d), np.array(t_c)
+    print(f"peak gain over {n} systems (Q and 1 - Q of eq. 18, binomial and Butterworth, orders "
+          f"1-8, all relative degrees, tau 1e-5..1e2); python-control {ct.__version__}\n")
+    print("| method | median time per call | max time per call | wrong (> 1e-6 rel.) | raised |")
+    print("| --- | --- | --- | --- | --- |")
+    print(f"| `dobkit.peak_gain` | {np.median(t_d) * 1e6:.1f} us | {t_d.max() * 1e6:.1f} us "
+          f"| {wrong_d} / {n} | 0 |")
+    if t_c.size:
+        print(f"| `control.linfnorm` (slycot ab13dd) | {np.median(t_c) * 1e6:.1f} us "
+              f"| {t_c.max() * 1e6:.1f} us | {wrong_c} / {n} | {fail_c} |")
+    print(f"\nmedian speed ratio: {np.median(t_c) / np.median(t_d):.1f}x" if t_c.size else "")
+
+
+if __name__ == "__main__":
+    main()
