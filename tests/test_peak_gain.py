@@ -139,3 +139,23 @@ def test_errors():
     assert dobkit.peak_gain(([1.0], [1.0, -1.0]))[0] == pytest.approx(1.0)
     with pytest.raises(TypeError):
         dobkit.peak_gain("not a system")
+
+
+def test_eq29_peaks_closed_form():
+    # Q of eq. (29): |Q|^2 = (1 + 4x)/(1 + x^3), x = (tau w)^2 (Butterworth denominator), and
+    # |1 - Q|^2 is the same function of 1/x. Stationary: 8 x^3 + 3 x^2 - 4 = 0 (derived here).
+    import sympy as sp
+
+    x = sp.Symbol("x", positive=True)
+    f = (1 + 4 * x) / (1 + x**3)
+    assert sp.expand(sp.numer(sp.together(sp.diff(f, x))) + (8 * x**3 + 3 * x**2 - 4)) == 0
+    (xs,) = [r for r in sp.Poly(8 * x**3 + 3 * x**2 - 4, x).nroots(n=40) if r.is_real and r > 0]
+    want = float(sp.sqrt(f.subs(x, xs)).evalf(40))
+    for tau in [1e-5, 1e-2, 1.0, 1e2]:
+        t = dobkit.tf("s") * tau
+        Q = (2 * t + 1) / (t**3 + 2 * t**2 + 2 * t + 1)
+        pq, wq = dobkit.peak_gain(Q)
+        ps, ws = dobkit.peak_gain(1 - Q)
+        assert abs(pq - want) <= 1e-14 * want and abs(ps - want) <= 1e-14 * want
+        assert abs(wq * tau - float(sp.sqrt(xs))) <= 1e-9
+        assert abs(ws * tau - float(1 / sp.sqrt(xs))) <= 1e-9
