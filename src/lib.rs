@@ -12,11 +12,13 @@
 pub mod error;
 pub mod norm;
 pub mod poly;
+pub mod ss;
 pub mod tf;
 
 pub use error::{Error, Result};
 pub use norm::{hinf_norm, peak_gain, Peak};
 pub use poly::Poly;
+pub use ss::{place_observer, tf_to_ss, Form, StateSpace};
 pub use tf::TransferFunction;
 
 #[cfg(feature = "python")]

@@ -1,0 +1,725 @@
+//! State space `x' = A x + B u`, `y = C x + D u` (or `x[k+1] = ...` with a sampling time),
+//! canonical forms, exact `ss <-> tf` for SISO systems, observability and observer placement.
+//!
+//! NUMERICS.md: python-control/slycot lose states and invent zeros in `ss -> tf` for badly
+//! scaled systems. Here a realisation with `n` states always gives a transfer function of
+//! order `n`: the characteristic polynomial comes from an upper Hessenberg form by the exact
+//! recurrence for Hessenberg determinants, the numerator from the matrix determinant lemma
+//! `C (sI - A)^-1 B = det(sI - A + B C) / det(sI - A) - 1`, both in time-scaled coordinates
+//! (`s = w0 s'`). The observer and controller canonical forms that [`tf_to_ss`] produces are
+//! read back exactly.
+
+use nalgebra::{DMatrix, DVector};
+use num_complex::Complex64;
+
+use crate::error::{check_finite, Error, Result};
+use crate::poly::Poly;
+use crate::tf::TransferFunction;
+
+/// A state-space system; `dt == None` is continuous time.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StateSpace {
+    a: DMatrix<f64>,
+    b: DMatrix<f64>,
+    c: DMatrix<f64>,
+    d: DMatrix<f64>,
+    dt: Option<f64>,
+}
+
+/// Canonical forms of [`tf_to_ss`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Form {
+    /// Eqs. (34)-(38) of the paper: ones on the subdiagonal, `-a` in the last column,
+    /// `B` = numerator coefficients, `C = [0 ... 0 1]`.
+    Observer,
+    /// The dual: ones on the superdiagonal, `-a` in the last row, `B = [0 ... 0 1]^T`,
+    /// `C` = numerator coefficients.
+    Controller,
+}
+
+fn check_matrix(name: &str, m: &DMatrix<f64>) -> Result<()> {
+    if let Some(i) = m.iter().position(|v| !v.is_finite()) {
+        let (r, c) = (i % m.nrows(), i / m.nrows());
+        return Err(Error::InvalidValue(format!(
+            "{name} must be finite, got {} at ({r}, {c})",
+            m[(r, c)]
+        )));
+    }
+    Ok(())
+}
+
+impl StateSpace {
+    /// Builds and validates a system: `A` square `n x n`, `B` `n x m`, `C` `p x n`, `D` `p x m`,
+    /// finite entries, `dt` finite and positive when given.
+    pub fn new(
+        a: DMatrix<f64>,
+        b: DMatrix<f64>,
+        c: DMatrix<f64>,
+        d: DMatrix<f64>,
+        dt: Option<f64>,
+    ) -> Result<Self> {
+        let n = a.nrows();
+        if a.ncols() != n {
+            return Err(Error::Dimension(format!(
+                "A must be square, got {}x{}",
+                a.nrows(),
+                a.ncols()
+            )));
+        }
+        if b.nrows() != n {
+            return Err(Error::Dimension(format!(
+                "B must have {n} rows (the number of states), got {}x{}",
+                b.nrows(),
+                b.ncols()
+            )));
+        }
+        if c.ncols() != n {
+            return Err(Error::Dimension(format!(
+                "C must have {n} columns (the number of states), got {}x{}",
+                c.nrows(),
+                c.ncols()
+            )));
+        }
+        if d.nrows() != c.nrows() || d.ncols() != b.ncols() {
+            return Err(Error::Dimension(format!(
+                "D must be {}x{} (outputs x inputs), got {}x{}",
+                c.nrows(),
+                b.ncols(),
+                d.nrows(),
+                d.ncols()
+            )));
+        }
+        if b.ncols() == 0 || c.nrows() == 0 {
+            return Err(Error::Dimension(
+                "a system needs at least one input and one output".into(),
+            ));
+        }
+        for (name, m) in [("A", &a), ("B", &b), ("C", &c), ("D", &d)] {
+            check_matrix(name, m)?;
+        }
+        if let Some(t) = dt {
+            if !(t.is_finite() && t > 0.0) {
+                return Err(Error::InvalidValue(format!(
+                    "sampling time dt must be finite and > 0 (or None for continuous time), got {t}"
+                )));
+            }
+        }
+        Ok(Self { a, b, c, d, dt })
+    }
+
+    /// `A`.
+    pub fn a(&self) -> &DMatrix<f64> {
+        &self.a
+    }
+    /// `B`.
+    pub fn b(&self) -> &DMatrix<f64> {
+        &self.b
+    }
+    /// `C`.
+    pub fn c(&self) -> &DMatrix<f64> {
+        &self.c
+    }
+    /// `D`.
+    pub fn d(&self) -> &DMatrix<f64> {
+        &self.d
+    }
+    /// Sampling time, `None` for continuous time.
+    pub fn dt(&self) -> Option<f64> {
+        self.dt
+    }
+    /// Number of states.
+    pub fn n_states(&self) -> usize {
+        self.a.nrows()
+    }
+    /// True for one input and one output.
+    pub fn is_siso(&self) -> bool {
+        self.b.ncols() == 1 && self.c.nrows() == 1
+    }
+
+    fn require_siso(&self, what: &str) -> Result<()> {
+        if self.is_siso() {
+            Ok(())
+        } else {
+            Err(Error::Dimension(format!(
+                "{what}: SISO only, got {} outputs and {} inputs",
+                self.c.nrows(),
+                self.b.ncols()
+            )))
+        }
+    }
+
+    /// Eigenvalues of `A`.
+    pub fn poles(&self) -> Result<Vec<Complex64>> {
+        eigenvalues(&self.a)
+    }
+
+    /// `det(sI - A)`, monic of degree `n`.
+    pub fn char_poly(&self) -> Result<Poly> {
+        let w0 = time_scale(&self.a)?;
+        let p = hessenberg_char_poly(&(&self.a / w0))?;
+        unscale(&p, w0, self.n_states())
+    }
+
+    /// The transfer function of a SISO system, of order `n` (no states are lost; call
+    /// `minreal` to cancel). Exact for the two canonical forms of [`tf_to_ss`].
+    pub fn to_tf(&self) -> Result<TransferFunction> {
+        self.require_siso("to_tf")?;
+        let n = self.n_states();
+        let d0 = self.d[(0, 0)];
+        if n == 0 {
+            return TransferFunction::new(Poly::constant(d0), Poly::constant(1.0), self.dt);
+        }
+        if let Some((num, den)) = self.read_canonical() {
+            let num = num.try_add(&den.scale(d0)?)?;
+            return TransferFunction::new(num, den, self.dt);
+        }
+        let w0 = time_scale(&self.a)?;
+        let a = &self.a / w0;
+        let b = &self.b / w0;
+        let den_s = hessenberg_char_poly(&a)?;
+        let bc = &b * &self.c;
+        let closed = hessenberg_char_poly(&(&a - &bc))?;
+        // C (s'I - A')^-1 B' = det(s'I - A' + B'C) / det(s'I - A') - 1
+        let num_s = closed.try_sub(&den_s)?.try_add(&den_s.scale(d0)?)?;
+        TransferFunction::new(unscale(&num_s, w0, n)?, unscale(&den_s, w0, n)?, self.dt)
+    }
+
+    /// Reads `(num, den)` (strictly proper part) off an exact observer or controller canonical
+    /// form, or `None` when the matrices are not in one.
+    fn read_canonical(&self) -> Option<(Poly, Poly)> {
+        let n = self.n_states();
+        let a = &self.a;
+        let observer = (0..n)
+            .all(|i| (0..n - 1).all(|j| a[(i, j)] == if i == j + 1 { 1.0 } else { 0.0 }))
+            && (0..n - 1).all(|j| self.c[(0, j)] == 0.0);
+        if observer {
+            let mut den: Vec<f64> = (0..n).map(|i| -a[(i, n - 1)]).collect();
+            den.push(1.0);
+            let cn = self.c[(0, n - 1)];
+            let num: Vec<f64> = (0..n).map(|i| cn * self.b[(i, 0)]).collect();
+            return Some((Poly::new(num).ok()?, Poly::new(den).ok()?));
+        }
+        let controller = (0..n - 1)
+            .all(|i| (0..n).all(|j| a[(i, j)] == if j == i + 1 { 1.0 } else { 0.0 }))
+            && (0..n - 1).all(|i| self.b[(i, 0)] == 0.0);
+        if controller {
+            let mut den: Vec<f64> = (0..n).map(|j| -a[(n - 1, j)]).collect();
+            den.push(1.0);
+            let bn = self.b[(n - 1, 0)];
+            let num: Vec<f64> = (0..n).map(|j| bn * self.c[(0, j)]).collect();
+            return Some((Poly::new(num).ok()?, Poly::new(den).ok()?));
+        }
+        None
+    }
+
+    /// Zeros of a SISO system: roots of the numerator of [`StateSpace::to_tf`].
+    pub fn zeros(&self) -> Result<Vec<Complex64>> {
+        self.to_tf()?.zeros()
+    }
+
+    /// Observability matrix `[C; C A; ...; C A^(n-1)]`.
+    pub fn obsv(&self) -> DMatrix<f64> {
+        obsv(&self.a, &self.c)
+    }
+
+    /// Controllability matrix `[B, A B, ..., A^(n-1) B]`.
+    pub fn ctrb(&self) -> DMatrix<f64> {
+        let n = self.n_states();
+        let m = self.b.ncols();
+        let mut out = DMatrix::zeros(n, n * m);
+        let mut blk = self.b.clone();
+        for k in 0..n {
+            out.view_mut((0, k * m), (n, m)).copy_from(&blk);
+            blk = &self.a * blk;
+        }
+        out
+    }
+
+    /// The same system in coordinates `x = T z`: `(T^-1 A T, T^-1 B, C T, D)`.
+    pub fn similarity(&self, t: &DMatrix<f64>) -> Result<Self> {
+        let n = self.n_states();
+        if t.nrows() != n || t.ncols() != n {
+            return Err(Error::Dimension(format!(
+                "T must be {n}x{n}, got {}x{}",
+                t.nrows(),
+                t.ncols()
+            )));
+        }
+        check_matrix("T", t)?;
+        let lu = t.clone().lu();
+        let a = lu
+            .solve(&(&self.a * t))
+            .ok_or_else(|| Error::Numerical("T is singular".into()))?;
+        let b = lu
+            .solve(&self.b)
+            .ok_or_else(|| Error::Numerical("T is singular".into()))?;
+        Self::new(a, b, &self.c * t, self.d.clone(), self.dt)
+    }
+
+    /// Frequency response of a SISO system, `C (jw I - A)^-1 B + D` by a complex LU solve per
+    /// frequency (discrete: at `z = e^{jw dt}`).
+    pub fn frequency_response(&self, omega: &[f64]) -> Result<Vec<Complex64>> {
+        self.require_siso("frequency_response")?;
+        check_finite("omega", omega)?;
+        let n = self.n_states();
+        let ac = self.a.map(|v| Complex64::new(v, 0.0));
+        let bc = self.b.map(|v| Complex64::new(v, 0.0));
+        let cc = self.c.map(|v| Complex64::new(v, 0.0));
+        let d = Complex64::new(self.d[(0, 0)], 0.0);
+        omega
+            .iter()
+            .map(|&w| {
+                let s = match self.dt {
+                    None => Complex64::new(0.0, w),
+                    Some(dt) => Complex64::from_polar(1.0, w * dt),
+                };
+                if n == 0 {
+                    return Ok(d);
+                }
+                let m = DMatrix::<Complex64>::identity(n, n) * s - &ac;
+                let x = m.lu().solve(&bc).ok_or_else(|| {
+                    Error::Numerical(format!("sI - A is singular at omega = {w}: a pole"))
+                })?;
+                Ok((&cc * x)[(0, 0)] + d)
+            })
+            .collect()
+    }
+}
+
+/// Observability matrix of `(A, C)`.
+pub fn obsv(a: &DMatrix<f64>, c: &DMatrix<f64>) -> DMatrix<f64> {
+    let n = a.nrows();
+    let p = c.nrows();
+    let mut out = DMatrix::zeros(n * p, n);
+    let mut blk = c.clone();
+    for k in 0..n {
+        out.view_mut((k * p, 0), (p, n)).copy_from(&blk);
+        blk *= a;
+    }
+    out
+}
+
+/// Eigenvalues by a bounded Schur iteration (an error instead of a hang).
+pub(crate) fn eigenvalues(a: &DMatrix<f64>) -> Result<Vec<Complex64>> {
+    let n = a.nrows();
+    if n == 0 {
+        return Ok(Vec::new());
+    }
+    let (m, sigma) = balanced(a);
+    let schur =
+        nalgebra::linalg::Schur::try_new(m, f64::EPSILON, 100 * n.max(10)).ok_or_else(|| {
+            Error::Numerical(format!(
+                "eigenvalues: the Schur iteration did not converge for a {n}x{n} matrix"
+            ))
+        })?;
+    let mut ev: Vec<Complex64> = schur
+        .complex_eigenvalues()
+        .iter()
+        .map(|z| z * sigma)
+        .collect();
+    ev.sort_by(|x, y| x.re.total_cmp(&y.re).then(x.im.total_cmp(&y.im)));
+    Ok(ev)
+}
+
+/// Time scale `w0` of `A`: the geometric mean of its nonzero eigenvalue magnitudes (1 if none).
+fn time_scale(a: &DMatrix<f64>) -> Result<f64> {
+    let ev = eigenvalues(a)?;
+    let logs: Vec<f64> = ev
+        .iter()
+        .map(|z| z.norm())
+        .filter(|&m| m > 0.0)
+        .map(f64::ln)
+        .collect();
+    if logs.is_empty() {
+        // Nilpotent A: scale by its norm instead, if any.
+        let nrm = a.amax();
+        return Ok(if nrm > 0.0 { nrm } else { 1.0 });
+    }
+    let w = (logs.iter().sum::<f64>() / logs.len() as f64).exp();
+    Ok(if w.is_finite() && w > 0.0 { w } else { 1.0 })
+}
+
+/// `w0^n p(s / w0)`: undoes the time scaling `s = w0 s'` of a polynomial of an `n`-state
+/// realisation (numerator and denominator share the factor `w0^n`, so their ratio is exact).
+fn unscale(p: &Poly, w0: f64, n: usize) -> Result<Poly> {
+    let c: Vec<f64> = p
+        .coeffs()
+        .iter()
+        .enumerate()
+        .map(|(k, v)| v * w0.powi(n as i32 - k as i32))
+        .collect();
+    Poly::new(c).map_err(|_| {
+        Error::Numerical("ss -> tf: a coefficient overflowed while undoing the time scaling".into())
+    })
+}
+
+/// `A / sigma` balanced by an exact diagonal similarity (powers of two, Parlett-Reinsch), with
+/// `sigma` a power of two that brings the largest entry to about one (so the balancing's
+/// squared norms cannot overflow). Eigenvalues of `A` are `sigma` times those of the result.
+fn balanced(a: &DMatrix<f64>) -> (DMatrix<f64>, f64) {
+    let amax = a.amax();
+    let sigma = if amax > 0.0 {
+        2f64.powi(amax.log2().ceil() as i32)
+    } else {
+        1.0
+    };
+    let mut m = a / sigma;
+    nalgebra::linalg::balancing::balance_parlett_reinsch(&mut m);
+    (m, sigma)
+}
+
+/// `det(sI - A)` by the exact recurrence for upper Hessenberg determinants, after exact
+/// balancing and scaling; a non-Hessenberg matrix is reduced by orthogonal similarity first.
+pub(crate) fn hessenberg_char_poly(a: &DMatrix<f64>) -> Result<Poly> {
+    let n = a.nrows();
+    let (m, sigma) = balanced(a);
+    let is_hess = (0..n).all(|i| (0..i.saturating_sub(1)).all(|j| m[(i, j)] == 0.0));
+    let h = if is_hess {
+        m
+    } else {
+        nalgebra::linalg::Hessenberg::new(m).h()
+    };
+    let mut p: Vec<Poly> = Vec::with_capacity(n + 1);
+    p.push(Poly::constant(1.0));
+    let s = Poly::monomial(1);
+    for k in 1..=n {
+        let mut pk = s
+            .try_sub(&Poly::constant(h[(k - 1, k - 1)]))?
+            .try_mul(&p[k - 1])?;
+        let mut prod = 1.0;
+        for i in (1..k).rev() {
+            prod *= h[(i, i - 1)];
+            if prod == 0.0 {
+                break;
+            }
+            let hik = h[(i - 1, k - 1)];
+            if hik != 0.0 {
+                pk = pk.try_sub(&p[i - 1].scale(prod * hik)?)?;
+            }
+        }
+        p.push(pk);
+    }
+    let p = p.pop().unwrap_or_else(|| Poly::constant(1.0));
+    unscale(&p, sigma, n)
+}
+
+/// A proper SISO transfer function in the requested canonical form, with `n = deg den` states.
+pub fn tf_to_ss(g: &TransferFunction, form: Form) -> Result<StateSpace> {
+    if !g.is_proper() {
+        return Err(Error::Improper(format!(
+            "an improper transfer function has no state-space realisation (numerator degree {} > denominator degree {})",
+            g.num().degree(),
+            g.den().degree()
+        )));
+    }
+    let n = g.den().degree();
+    let lead = g.den().leading();
+    let den = g.den().scale(1.0 / lead)?;
+    let num = g.num().scale(1.0 / lead)?;
+    // G = d + r(s)/den(s), deg r < n
+    let (q, r) = num.div_rem(&den)?;
+    let d0 = q.coeffs()[0];
+    let rc = |k: usize| r.coeffs().get(k).copied().unwrap_or(0.0);
+    let mut a = DMatrix::zeros(n, n);
+    let mut b = DMatrix::zeros(n, 1);
+    let mut c = DMatrix::zeros(1, n);
+    match form {
+        Form::Observer => {
+            for i in 1..n {
+                a[(i, i - 1)] = 1.0;
+            }
+            for i in 0..n {
+                a[(i, n - 1)] = -den.coeffs()[i];
+                b[(i, 0)] = rc(i);
+            }
+            if n > 0 {
+                c[(0, n - 1)] = 1.0;
+            }
+        }
+        Form::Controller => {
+            for i in 0..n.saturating_sub(1) {
+                a[(i, i + 1)] = 1.0;
+            }
+            for j in 0..n {
+                a[(n - 1, j)] = -den.coeffs()[j];
+                c[(0, j)] = rc(j);
+            }
+            if n > 0 {
+                b[(n - 1, 0)] = 1.0;
+            }
+        }
+    }
+    StateSpace::new(a, b, c, DMatrix::from_element(1, 1, d0), g.dt())
+}
+
+/// Observer gain `L` (n x 1) such that `det(sI - A + L C)` equals `target` (degree `n`, made
+/// monic), for one output.
+///
+/// In observer canonical form (eqs. 36, 38) `det(sI - A + L C) = det(sI - A) + sum_i l_i s^(i-1)`
+/// is linear in `L`, so `L` is the coefficient difference, exactly (this is eq. 51's structure).
+/// Any other observable pair is brought to that form by the similarity built from the
+/// observability matrices, in time-scaled coordinates (`s = w0 s'`). The result is verified by
+/// recomputing `det(sI - A + L C)`; a relative coefficient mismatch above `1e-8` is an error.
+pub fn place_observer(a: &DMatrix<f64>, c: &DMatrix<f64>, target: &Poly) -> Result<DVector<f64>> {
+    let n = a.nrows();
+    if a.ncols() != n {
+        return Err(Error::Dimension(format!(
+            "A must be square, got {}x{}",
+            a.nrows(),
+            a.ncols()
+        )));
+    }
+    if c.nrows() != 1 || c.ncols() != n {
+        return Err(Error::Dimension(format!(
+            "C must be 1x{n} (one output), got {}x{}",
+            c.nrows(),
+            c.ncols()
+        )));
+    }
+    check_matrix("A", a)?;
+    check_matrix("C", c)?;
+    if target.degree() != n {
+        return Err(Error::Dimension(format!(
+            "the target characteristic polynomial must have degree {n} (the number of states), got degree {}",
+            target.degree()
+        )));
+    }
+    let target = &target.scale(1.0 / target.leading())?;
+    if n == 0 {
+        return Ok(DVector::zeros(0));
+    }
+    let observer_form = (0..n)
+        .all(|i| (0..n - 1).all(|j| a[(i, j)] == if i == j + 1 { 1.0 } else { 0.0 }))
+        && (0..n - 1).all(|j| c[(0, j)] == 0.0)
+        && c[(0, n - 1)] != 0.0;
+    let l = if observer_form {
+        // det(sI - A + L C) = s^n + sum_k (a_k + c_n l_{k+1}) s^k
+        let cn = c[(0, n - 1)];
+        DVector::from_iterator(n, (0..n).map(|k| (target.coeffs()[k] + a[(k, n - 1)]) / cn))
+    } else {
+        general_observer_gain(a, c, target)?
+    };
+    // Verification by recomputation, not by eigenvalues.
+    let got = StateSpace::new(
+        a - &l * c,
+        DMatrix::zeros(n, 1),
+        c.clone(),
+        DMatrix::zeros(1, 1),
+        None,
+    )?
+    .char_poly()?;
+    let w = crate::poly::freq_scale(target);
+    let (gs, ts) = (got.scale_var(w)?, target.scale_var(w)?);
+    let err = gs.try_sub(&ts)?.norm_inf() / ts.norm_inf();
+    if err.is_nan() || err > 1e-8 {
+        return Err(Error::Numerical(format!(
+            "observer placement failed verification: det(sI - A + L C) differs from the target by {err:.2e} (relative, normalised); the pair is badly conditioned"
+        )));
+    }
+    Ok(l)
+}
+
+fn general_observer_gain(
+    a: &DMatrix<f64>,
+    c: &DMatrix<f64>,
+    target: &Poly,
+) -> Result<DVector<f64>> {
+    let n = a.nrows();
+    let w0 = time_scale(a)?;
+    let a_s = a / w0;
+    let o = obsv(&a_s, c);
+    let sv = o.clone().svd(false, false).singular_values;
+    let (smax, smin) = (sv.max(), sv.min());
+    if smin.is_nan() || smin <= 1e-12 * smax {
+        return Err(Error::Observability(format!(
+            "the pair (A, C) is not observable: the observability matrix has rank < {n} \
+             (smallest singular value {smin:.2e} of {smax:.2e}, time-scaled)"
+        )));
+    }
+    // Observer canonical form (A_o, C_o) with the same characteristic polynomial; O_o its
+    // observability matrix. T = O^-1 O_o maps observer-form coordinates to ours: x = T z.
+    let p = hessenberg_char_poly(&a_s)?;
+    let mut ao = DMatrix::zeros(n, n);
+    for i in 1..n {
+        ao[(i, i - 1)] = 1.0;
+    }
+    for i in 0..n {
+        ao[(i, n - 1)] = -p.coeffs()[i];
+    }
+    let mut co = DMatrix::zeros(1, n);
+    co[(0, n - 1)] = 1.0;
+    let oo = obsv(&ao, &co);
+    let t = o
+        .lu()
+        .solve(&oo)
+        .ok_or_else(|| Error::Observability("the observability matrix is singular".into()))?;
+    // Target in s' = s / w0.
+    let tgt = target.scale_var(w0)?;
+    let lead = tgt.leading();
+    let tgt = tgt.scale(1.0 / lead)?;
+    let lo = DVector::from_iterator(n, (0..n).map(|k| tgt.coeffs()[k] - p.coeffs()[k]));
+    // A' - T L_o C_o T^-1 = T (A_o - L_o C_o) T^-1 and C_o T^-1 = C, so L' = T L_o.
+    Ok((&t * lo) * w0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tf(n: &[f64], d: &[f64]) -> TransferFunction {
+        TransferFunction::new(
+            Poly::new(n.to_vec()).unwrap(),
+            Poly::new(d.to_vec()).unwrap(),
+            None,
+        )
+        .unwrap()
+    }
+
+    fn binomial(tau: f64, n: usize) -> Poly {
+        let mut r = Poly::constant(1.0);
+        for _ in 0..n {
+            r = &r * &Poly::new(vec![1.0, tau]).unwrap();
+        }
+        r
+    }
+
+    #[test]
+    fn canonical_forms_round_trip_exactly() {
+        let g = tf(&[3.0, -1.0, 2.0], &[4.0, 5.0, 2.0, 1.0]);
+        for form in [Form::Observer, Form::Controller] {
+            let s = tf_to_ss(&g, form).unwrap();
+            let back = s.to_tf().unwrap();
+            assert_eq!(back.num().coeffs(), g.num().coeffs(), "{form:?}");
+            assert_eq!(back.den().coeffs(), g.den().coeffs(), "{form:?}");
+        }
+        // eq. (36)-(38) layout
+        let s = tf_to_ss(&g, Form::Observer).unwrap();
+        assert_eq!(s.a()[(1, 0)], 1.0);
+        assert_eq!(s.a()[(0, 2)], -4.0);
+        assert_eq!(s.b()[(2, 0)], 2.0);
+        assert_eq!(s.c()[(0, 2)], 1.0);
+    }
+
+    /// A rotation-like well-conditioned similarity.
+    fn scramble(n: usize) -> DMatrix<f64> {
+        DMatrix::from_fn(n, n, |i, j| {
+            if i == j {
+                2.0
+            } else {
+                0.3 * ((i + 2 * j) as f64).sin()
+            }
+        })
+    }
+
+    #[test]
+    fn general_realisation_keeps_its_order_at_small_tau() {
+        // S = (tau s / (tau s + 1))^4 at tau = 1e-4 as a series of four first-order blocks
+        // (A = -1/tau, B = 1/tau, C = -1, D = 1), scrambled: python-control drops its states.
+        let tau: f64 = 1e-4;
+        let n = 4;
+        let mut a = DMatrix::zeros(n, n);
+        let mut b = DMatrix::zeros(n, 1);
+        // x_k' = (-x_k + u_k)/tau, y_k = u_k - x_k, u_{k+1} = y_k, u_1 = u
+        for k in 0..n {
+            a[(k, k)] = -1.0 / tau;
+            for j in 0..k {
+                // u_k = u - x_1 - ... - x_{k-1} (telescoping of y_j = u_j - x_j)
+                a[(k, j)] = -1.0 / tau;
+            }
+            b[(k, 0)] = 1.0 / tau;
+        }
+        let c = DMatrix::from_element(1, n, -1.0);
+        let d = DMatrix::from_element(1, 1, 1.0);
+        let sys = StateSpace::new(a, b, c, d, None).unwrap();
+        let st = sys.similarity(&scramble(n)).unwrap();
+        let back = st.to_tf().unwrap();
+        assert_eq!(back.den().degree(), 4);
+        let mut num = vec![0.0; 5];
+        num[4] = tau.powi(4);
+        let want = TransferFunction::new(Poly::new(num).unwrap(), binomial(tau, 4), None).unwrap();
+        assert!(back.coefficient_error(&want).unwrap() <= 1e-9, "{back:?}");
+    }
+
+    #[test]
+    fn observer_placement_canonical_exact_and_general() {
+        let n = 6;
+        let plant = tf(&[1.0], &{
+            let mut d = vec![0.0; n + 1];
+            d[0] = 2.0;
+            d[1] = 3.0;
+            d[n] = 1.0;
+            d
+        });
+        let s = tf_to_ss(&plant, Form::Observer).unwrap();
+        for &w in &[1.0, 1e3, 1e5] {
+            let target = binomial(1.0 / w, n).scale(w.powi(n as i32)).unwrap();
+            let l = place_observer(s.a(), s.c(), &target).unwrap();
+            let got = StateSpace::new(
+                s.a() - &l * s.c(),
+                s.b().clone(),
+                s.c().clone(),
+                s.d().clone(),
+                None,
+            )
+            .unwrap()
+            .char_poly()
+            .unwrap();
+            let f = crate::poly::freq_scale(&target);
+            let t_s = target.scale_var(f).unwrap();
+            let e = got.scale_var(f).unwrap().try_sub(&t_s).unwrap().norm_inf();
+            assert!(e <= 1e-12 * t_s.norm_inf(), "w={w}: {e}");
+        }
+        // General path: a scrambled realisation of a well-conditioned plant.
+        let st = s.similarity(&scramble(n)).unwrap();
+        for &w in &[1.0, 3.0] {
+            let target = binomial(1.0 / w, n).scale(w.powi(n as i32)).unwrap();
+            assert!(place_observer(st.a(), st.c(), &target).is_ok(), "w={w}");
+        }
+    }
+
+    #[test]
+    fn unobservable_pair_is_an_error() {
+        let a = DMatrix::from_row_slice(2, 2, &[-1.0, 0.0, 0.0, -2.0]);
+        let c = DMatrix::from_row_slice(1, 2, &[1.0, 0.0]);
+        let target = binomial(1.0, 2);
+        assert!(matches!(
+            place_observer(&a, &c, &target),
+            Err(Error::Observability(_))
+        ));
+    }
+
+    #[test]
+    fn bad_shapes() {
+        let e = StateSpace::new(
+            DMatrix::zeros(2, 3),
+            DMatrix::zeros(2, 1),
+            DMatrix::zeros(1, 2),
+            DMatrix::zeros(1, 1),
+            None,
+        );
+        assert!(matches!(e, Err(Error::Dimension(_))));
+        let e = StateSpace::new(
+            DMatrix::zeros(2, 2),
+            DMatrix::zeros(3, 1),
+            DMatrix::zeros(1, 2),
+            DMatrix::zeros(1, 1),
+            None,
+        );
+        assert!(matches!(e, Err(Error::Dimension(_))));
+        let mut a = DMatrix::zeros(2, 2);
+        a[(1, 0)] = f64::NAN;
+        let e = StateSpace::new(
+            a,
+            DMatrix::zeros(2, 1),
+            DMatrix::zeros(1, 2),
+            DMatrix::zeros(1, 1),
+            None,
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("(1, 0)"));
+        assert!(matches!(
+            tf_to_ss(&tf(&[0.0, 0.0, 1.0], &[1.0, 1.0]), Form::Observer),
+            Err(Error::Improper(_))
+        ));
+    }
+}
