@@ -9,12 +9,14 @@
 //! Python surface uses descending powers, converted in [`poly::Poly::from_descending`] /
 //! [`poly::Poly::to_descending`] only.
 
+pub mod discrete;
 pub mod error;
 pub mod norm;
 pub mod poly;
 pub mod ss;
 pub mod tf;
 
+pub use discrete::{c2d, c2d_tf, Method};
 pub use error::{Error, Result};
 pub use norm::{hinf_norm, peak_gain, Peak};
 pub use poly::Poly;

@@ -217,6 +217,26 @@ impl StateSpace {
         self.to_tf()?.zeros()
     }
 
+    /// DC gain of a SISO system: `D - C A^-1 B` (continuous), `D + C (I - A)^-1 B` (discrete),
+    /// by an LU solve on the realisation (no z-polynomial). A pole at DC gives the limit of
+    /// the transfer function (`+-inf` or the cancelled value).
+    pub fn dcgain(&self) -> Result<f64> {
+        self.require_siso("dcgain")?;
+        let n = self.n_states();
+        let d0 = self.d[(0, 0)];
+        if n == 0 {
+            return Ok(d0);
+        }
+        let (m, sign) = match self.dt {
+            None => (self.a.clone(), -1.0),
+            Some(_) => (DMatrix::identity(n, n) - &self.a, 1.0),
+        };
+        match m.lu().solve(&self.b) {
+            Some(x) if x.iter().all(|v| v.is_finite()) => Ok(d0 + sign * (&self.c * x)[(0, 0)]),
+            _ => Ok(self.to_tf()?.dcgain()),
+        }
+    }
+
     /// Observability matrix `[C; C A; ...; C A^(n-1)]`.
     pub fn obsv(&self) -> DMatrix<f64> {
         obsv(&self.a, &self.c)

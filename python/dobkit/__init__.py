@@ -7,7 +7,15 @@ plotting and the ``python -m dobkit report`` main job.
 """
 
 from dobkit import exceptions
-from dobkit._core import TransferFunction, __version__, hinf_norm, peak_gain
+from dobkit._core import (
+    StateSpace,
+    TransferFunction,
+    __version__,
+    c2d,
+    hinf_norm,
+    peak_gain,
+    place_observer,
+)
 from dobkit.exceptions import (
     DimensionError,
     DivisionByZeroError,
@@ -19,13 +27,18 @@ from dobkit.exceptions import (
     TimebaseError,
     UnstableError,
 )
-from dobkit.interop import as_tf, tf, to_control
+from dobkit.interop import as_system, as_tf, ss, tf, to_control
 
 __all__ = [
     "__version__",
     "TransferFunction",
+    "StateSpace",
     "tf",
+    "ss",
     "as_tf",
+    "as_system",
+    "c2d",
+    "place_observer",
     "to_control",
     "peak_gain",
     "hinf_norm",

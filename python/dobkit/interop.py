@@ -7,14 +7,11 @@ only the functions that return or read python-control objects need it.
 from __future__ import annotations
 
 import numbers
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
-from dobkit._core import DimensionError, TransferFunction
+from dobkit._core import DimensionError, StateSpace, TransferFunction
 
-if TYPE_CHECKING:  # pragma: no cover
-    import control
-
-__all__ = ["tf", "as_tf", "to_control"]
+__all__ = ["tf", "ss", "as_tf", "as_system", "to_control"]
 
 
 def _control_module() -> Any | None:
@@ -46,14 +43,34 @@ def _from_control(sys: Any) -> TransferFunction | None:
     return TransferFunction(sys.num[0][0], sys.den[0][0], dt=_dt_from_control(sys.dt))
 
 
+def _ss_from_control(sys: Any) -> StateSpace | None:
+    """Converts a ``control.StateSpace`` (None for other types)."""
+    ct = _control_module()
+    if ct is None or not isinstance(sys, ct.StateSpace):
+        return None
+    return StateSpace(sys.A, sys.B, sys.C, sys.D, dt=_dt_from_control(sys.dt))
+
+
+def as_system(sys: Any, dt: float | None = None) -> StateSpace | TransferFunction:
+    """Like :func:`as_tf`, but state-space inputs (dobkit or python-control) stay state space."""
+    if isinstance(sys, StateSpace):
+        return sys
+    converted = _ss_from_control(sys)
+    if converted is not None:
+        return converted
+    return as_tf(sys, dt=dt)
+
+
 def as_tf(sys: Any, dt: float | None = None) -> TransferFunction:
     """Coerces a system description to a :class:`dobkit.TransferFunction`.
 
     Parameters
     ----------
-    sys : TransferFunction, control.TransferFunction, (num, den) or real number
+    sys : TransferFunction, StateSpace, control.TransferFunction, control.StateSpace,
+          (num, den) or real number
         A dobkit transfer function is returned as is. A SISO python-control transfer function
-        is converted with its coefficients and timebase. A ``(num, den)`` pair holds
+        is converted with its coefficients and timebase; state-space systems through
+        dobkit's order-preserving ``StateSpace.to_tf``. A ``(num, den)`` pair holds
         descending coefficients. A real number is a static gain.
     dt : float or None, optional
         Timebase for ``(num, den)`` pairs and gains.
@@ -67,6 +84,16 @@ def as_tf(sys: Any, dt: float | None = None) -> TransferFunction:
     """
     if isinstance(sys, TransferFunction):
         return sys
+    if isinstance(sys, StateSpace):
+        return sys.to_tf()
+    state_space = _ss_from_control(sys)
+    if state_space is not None:
+        if state_space.ninputs != 1 or state_space.noutputs != 1:
+            raise DimensionError(
+                f"SISO only: got a python-control system with {state_space.noutputs} outputs "
+                f"and {state_space.ninputs} inputs"
+            )
+        return state_space.to_tf()  # dobkit's order-preserving conversion, not slycot's
     converted = _from_control(sys)
     if converted is not None:
         return converted
@@ -120,14 +147,40 @@ def tf(*args: Any, dt: float | None = None) -> TransferFunction:
     raise TypeError(f"tf() takes 1 or 2 positional arguments, got {len(args)}")
 
 
-def to_control(sys: TransferFunction) -> control.TransferFunction:
-    """The python-control transfer function with the same coefficients and timebase.
+def ss(*args: Any, dt: float | None = None) -> StateSpace:
+    """Creates a state-space system, like ``control.ss``.
+
+    Forms
+    -----
+    ``ss(A, B, C, D)``
+        Matrices (scalars and 1-D sequences as ``numpy.atleast_2d``).
+    ``ss(sys)``
+        A dobkit or python-control state space, or a transfer function (realised in the
+        observer canonical form of eqs. 34-38).
+    """
+    if len(args) == 4:
+        return StateSpace(*args, dt=dt)
+    if len(args) == 1:
+        (arg,) = args
+        if isinstance(arg, StateSpace):
+            return arg
+        converted = _ss_from_control(arg)
+        if converted is not None:
+            return converted
+        return as_tf(arg, dt=dt).to_ss()
+    raise TypeError(f"ss() takes 1 or 4 positional arguments, got {len(args)}")
+
+
+def to_control(sys: TransferFunction | StateSpace) -> Any:
+    """The python-control system with the same coefficients (matrices) and timebase.
 
     Imports ``control`` (a dependency of the ``test`` extra, or install ``control``).
     """
     import control as ct
 
     dt = 0 if sys.dt is None else sys.dt
+    if isinstance(sys, StateSpace):
+        return ct.ss(sys.A, sys.B, sys.C, sys.D, dt=dt)
     return ct.tf(sys.num, sys.den, dt=dt)
 
 

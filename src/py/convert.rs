@@ -144,3 +144,54 @@ pub(crate) fn complex_points<'py>(
     }
     Ok(ro)
 }
+
+/// A real matrix from a scalar (1x1), a 1-D sequence (one row, as numpy.atleast_2d) or a 2-D
+/// array; finite entries. `what` names the argument.
+pub(crate) fn real_matrix(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<nalgebra::DMatrix<f64>> {
+    if obj.is_instance_of::<PyBool>() {
+        return Err(PyTypeError::new_err(format!(
+            "{what}: expected real numbers, got a bool"
+        )));
+    }
+    let arr = as_ndarray(obj, what)?;
+    match arr.dtype().kind() {
+        b'f' | b'i' | b'u' => {}
+        b'c' => {
+            return Err(InvalidValueError::new_err(format!(
+                "{what}: complex entries are not supported (got dtype {})",
+                arr.dtype()
+            )))
+        }
+        _ => {
+            return Err(PyTypeError::new_err(format!(
+                "{what}: expected real numbers, got dtype {}",
+                arr.dtype()
+            )))
+        }
+    }
+    let shape = arr.shape().to_vec();
+    let (r, c) = match shape.len() {
+        0 => (1, 1),
+        1 => (1, shape[0]),
+        2 => (shape[0], shape[1]),
+        _ => {
+            return Err(DimensionError::new_err(format!(
+                "{what}: expected a 2-D array, got shape {shape:?}"
+            )))
+        }
+    };
+    let f = arr
+        .call_method1("astype", ("float64",))?
+        .call_method0("ravel")?;
+    let ro: PyReadonlyArrayDyn<f64> = f.extract()?;
+    let v: Vec<f64> = ro.as_array().iter().copied().collect();
+    if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+        return Err(InvalidValueError::new_err(format!(
+            "{what} must be finite, got {} at ({}, {})",
+            v[i],
+            i / c.max(1),
+            i % c.max(1)
+        )));
+    }
+    Ok(nalgebra::DMatrix::from_row_slice(r, c, &v))
+}

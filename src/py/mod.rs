@@ -7,6 +7,7 @@ mod convert;
 pub(crate) mod errors;
 mod format;
 mod norm;
+mod ss;
 mod tf;
 
 #[pymodule]
@@ -15,5 +16,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
     tf::register(m)?;
     norm::register(m)?;
+    ss::register(m)?;
     Ok(())
 }

@@ -302,6 +302,29 @@ impl PyTransferFunction {
         Ok(self.inner.coefficient_error(&o)?)
     }
 
+    /// A state-space realisation with ``n = deg den`` states.
+    ///
+    /// Parameters
+    /// ----------
+    /// form : {"observer", "controller"}
+    ///     ``"observer"`` is the observer canonical form of eqs. (34)-(38): ones on the
+    ///     subdiagonal, ``-a_0 .. -a_{n-1}`` in the last column, ``B`` the numerator
+    ///     coefficients of the strictly proper part, ``C = [0 ... 0 1]``. ``"controller"`` is
+    ///     its dual. Coefficients are normalised to a monic denominator.
+    ///
+    /// Raises
+    /// ------
+    /// ImproperError
+    ///     For an improper transfer function.
+    #[pyo3(signature = (form = "observer"))]
+    fn to_ss(&self, form: &str) -> PyResult<super::ss::PyStateSpace> {
+        let f = super::ss::parse_form(form)?;
+        Ok(super::ss::PyStateSpace::wrap(crate::ss::tf_to_ss(
+            &self.inner,
+            f,
+        )?))
+    }
+
     /// A ``control.TransferFunction`` with the same coefficients and timebase.
     fn to_control<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
         slf.py()

@@ -1,0 +1,138 @@
+//! Discretisation: exact zero-order hold by the matrix exponential, and Tustin (bilinear) with
+//! optional frequency prewarping. Always in state space: a high-order Q as a z-polynomial loses
+//! its unit DC gain to coefficient rounding (NUMERICS.md), its state-space form does not.
+
+use nalgebra::DMatrix;
+
+use crate::error::{Error, Result};
+use crate::ss::{tf_to_ss, Form, StateSpace};
+use crate::tf::TransferFunction;
+
+/// Discretisation methods.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Method {
+    /// Zero-order hold on the input: exact for piecewise-constant inputs.
+    Zoh,
+    /// Tustin / bilinear `s = (2/T) (z - 1)/(z + 1)`; with `prewarp = Some(w)` the map is
+    /// scaled so that the response at `w` rad/s is matched exactly.
+    Tustin { prewarp: Option<f64> },
+}
+
+fn check_ts(ts: f64) -> Result<()> {
+    if ts.is_finite() && ts > 0.0 {
+        Ok(())
+    } else {
+        Err(Error::InvalidValue(format!(
+            "sampling time Ts must be finite and > 0, got {ts}"
+        )))
+    }
+}
+
+/// Discretises a continuous-time state-space system with sampling time `ts`.
+///
+/// ZOH: `exp([[A, B], [0, 0]] Ts) = [[Phi, Gamma], [0, I]]`, `C` and `D` unchanged.
+/// Tustin: with `h = Ts` (or `2 tan(w Ts / 2) / w` when prewarped at `w`),
+/// `M = I - h A / 2`, `Phi = M^-1 (I + h A / 2)`, `Gamma = M^-1 B h`, `Cd = C M^-1`,
+/// `Dd = D + Cd B h / 2`.
+pub fn c2d(sys: &StateSpace, ts: f64, method: Method) -> Result<StateSpace> {
+    check_ts(ts)?;
+    if sys.dt().is_some() {
+        return Err(Error::Timebase(
+            "c2d needs a continuous-time system; this one is already discrete".into(),
+        ));
+    }
+    let n = sys.n_states();
+    let m = sys.b().ncols();
+    match method {
+        Method::Zoh => {
+            let mut aug = DMatrix::zeros(n + m, n + m);
+            aug.view_mut((0, 0), (n, n)).copy_from(&(sys.a() * ts));
+            aug.view_mut((0, n), (n, m)).copy_from(&(sys.b() * ts));
+            let e = aug.exp();
+            if e.iter().any(|v| !v.is_finite()) {
+                return Err(Error::Numerical(format!(
+                    "zoh: the matrix exponential overflowed (|A| Ts too large at Ts = {ts})"
+                )));
+            }
+            let phi = e.view((0, 0), (n, n)).into_owned();
+            let gamma = e.view((0, n), (n, m)).into_owned();
+            StateSpace::new(phi, gamma, sys.c().clone(), sys.d().clone(), Some(ts))
+        }
+        Method::Tustin { prewarp } => {
+            let h = match prewarp {
+                None => ts,
+                Some(w) => {
+                    if !(w.is_finite() && w > 0.0 && w * ts < std::f64::consts::PI) {
+                        return Err(Error::InvalidValue(format!(
+                            "prewarp frequency must be finite, > 0 and below the Nyquist frequency pi/Ts = {:e} rad/s, got {w}",
+                            std::f64::consts::PI / ts
+                        )));
+                    }
+                    2.0 * (w * ts / 2.0).tan() / w
+                }
+            };
+            let eye = DMatrix::<f64>::identity(n, n);
+            let half = sys.a() * (h / 2.0);
+            let lu = (&eye - &half).lu();
+            let singular = || {
+                Error::Numerical(format!(
+                    "tustin: I - A h/2 is singular (a pole at s = 2/h = {:e})",
+                    2.0 / h
+                ))
+            };
+            let phi = lu.solve(&(&eye + &half)).ok_or_else(singular)?;
+            let gamma = lu.solve(&(sys.b() * h)).ok_or_else(singular)?;
+            let minv_t = lu.try_inverse().ok_or_else(singular)?;
+            let cd = sys.c() * &minv_t;
+            let dd = sys.d() + &cd * sys.b() * (h / 2.0);
+            StateSpace::new(phi, gamma, cd, dd, Some(ts))
+        }
+    }
+}
+
+/// Discretises a continuous-time transfer function through its observer canonical form; the
+/// result is the transfer function of the discretised state space (use [`c2d`] on the state
+/// space for simulation).
+pub fn c2d_tf(g: &TransferFunction, ts: f64, method: Method) -> Result<TransferFunction> {
+    let sys = tf_to_ss(g, Form::Observer)?;
+    c2d(&sys, ts, method)?.to_tf()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::poly::Poly;
+
+    #[test]
+    fn zoh_of_double_integrator_closed_form() {
+        // 1/(m s^2): Phi = [[1, T], [0, 1]], Gamma = [T^2/(2m), T/m] in (position, velocity).
+        let (m, t) = (2.0, 1e-3);
+        let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, 0.0, 0.0]);
+        let b = DMatrix::from_row_slice(2, 1, &[0.0, 1.0 / m]);
+        let c = DMatrix::from_row_slice(1, 2, &[1.0, 0.0]);
+        let sys = StateSpace::new(a, b, c, DMatrix::zeros(1, 1), None).unwrap();
+        let d = c2d(&sys, t, Method::Zoh).unwrap();
+        let close = |x: f64, y: f64| (x - y).abs() <= 1e-15 * y.abs().max(1e-300);
+        assert!(close(d.a()[(0, 0)], 1.0) && close(d.a()[(0, 1)], t) && d.a()[(1, 0)] == 0.0);
+        assert!(close(d.b()[(0, 0)], t * t / (2.0 * m)), "{}", d.b()[(0, 0)]);
+        assert!(close(d.b()[(1, 0)], t / m));
+    }
+
+    #[test]
+    fn bad_arguments() {
+        let g = TransferFunction::new(
+            Poly::constant(1.0),
+            Poly::new(vec![1.0, 1.0]).unwrap(),
+            None,
+        )
+        .unwrap();
+        for ts in [0.0, -1.0, f64::NAN] {
+            assert!(matches!(
+                c2d_tf(&g, ts, Method::Zoh),
+                Err(Error::InvalidValue(_))
+            ));
+        }
+        let bad = Method::Tustin { prewarp: Some(1e4) };
+        assert!(matches!(c2d_tf(&g, 1e-3, bad), Err(Error::InvalidValue(_))));
+    }
+}

@@ -1,0 +1,392 @@
+//! `dobkit.StateSpace`, `place_observer`, `c2d`: thin wrappers of the core.
+
+use nalgebra::DMatrix;
+use num_complex::Complex64;
+use numpy::{PyArray1, PyArray2, PyArrayMethods};
+use pyo3::exceptions::PyTypeError;
+use pyo3::prelude::*;
+use pyo3::types::PyTuple;
+
+use super::convert::{real_matrix, real_vec, sampling_time};
+use super::errors::InvalidValueError;
+use super::tf::PyTransferFunction;
+use crate::discrete::{self, Method};
+use crate::poly::Poly;
+use crate::ss::{self, Form, StateSpace};
+
+fn to_numpy<'py>(py: Python<'py>, m: &DMatrix<f64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let rows: Vec<Vec<f64>> = (0..m.nrows())
+        .map(|i| m.row(i).iter().copied().collect())
+        .collect();
+    if m.nrows() == 0 || m.ncols() == 0 {
+        return PyArray1::<f64>::zeros(py, m.nrows() * m.ncols(), false)
+            .reshape([m.nrows(), m.ncols()]);
+    }
+    PyArray2::from_vec2(py, &rows).map_err(|e| InvalidValueError::new_err(e.to_string()))
+}
+
+pub(crate) fn parse_form(form: &str) -> PyResult<Form> {
+    match form {
+        "observer" => Ok(Form::Observer),
+        "controller" => Ok(Form::Controller),
+        _ => Err(InvalidValueError::new_err(format!(
+            "form must be 'observer' or 'controller', got {form:?}"
+        ))),
+    }
+}
+
+/// State-space system ``x' = A x + B u, y = C x + D u`` (discrete: ``x[k+1] = ...``).
+///
+/// Parameters
+/// ----------
+/// A, B, C, D : array_like
+///     ``n x n``, ``n x m``, ``p x n``, ``p x m``. Scalars are 1x1, 1-D sequences one row (as
+///     ``numpy.atleast_2d``).
+/// dt : float or None, optional
+///     Sampling time; ``None`` or ``0`` for continuous time.
+///
+/// Notes
+/// -----
+/// SISO first: ``to_tf``, ``zeros``, ``frequency_response`` and ``dcgain`` need one input and
+/// one output. ``to_tf`` keeps all ``n`` states (python-control/slycot drop states of badly
+/// scaled systems, NUMERICS.md): the characteristic polynomial comes from a balanced Hessenberg
+/// form, the numerator from the determinant lemma, both time-scaled; the observer canonical
+/// form of eqs. (34)-(38) and the controller form are read back exactly.
+///
+/// Raises
+/// ------
+/// DimensionError
+///     Non-square ``A`` or mismatched ``B``, ``C``, ``D``.
+/// InvalidValueError
+///     NaN/inf entries, ``dt < 0``.
+#[pyclass(frozen, module = "dobkit._core", name = "StateSpace")]
+#[derive(Clone)]
+pub struct PyStateSpace {
+    pub(crate) inner: StateSpace,
+}
+
+impl PyStateSpace {
+    pub(crate) fn wrap(inner: StateSpace) -> Self {
+        Self { inner }
+    }
+}
+
+#[pymethods]
+impl PyStateSpace {
+    #[new]
+    #[pyo3(signature = (A, B, C, D, dt = None))]
+    #[allow(non_snake_case)]
+    fn new(
+        A: &Bound<'_, PyAny>,
+        B: &Bound<'_, PyAny>,
+        C: &Bound<'_, PyAny>,
+        D: &Bound<'_, PyAny>,
+        dt: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let a = real_matrix(A, "A")?;
+        let mut b = real_matrix(B, "B")?;
+        let mut c = real_matrix(C, "C")?;
+        let d = real_matrix(D, "D")?;
+        // A 1-D B for a single input is a column, as users write it.
+        if b.nrows() == 1 && a.nrows() > 1 && b.ncols() == a.nrows() {
+            b = b.transpose();
+        }
+        if c.nrows() > 1 && c.ncols() == 1 && a.nrows() == 1 {
+            c = c.transpose();
+        }
+        Ok(Self::wrap(StateSpace::new(a, b, c, d, sampling_time(dt)?)?))
+    }
+
+    #[allow(non_snake_case)]
+    #[getter]
+    fn A<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        to_numpy(py, self.inner.a())
+    }
+    #[allow(non_snake_case)]
+    #[getter]
+    fn B<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        to_numpy(py, self.inner.b())
+    }
+    #[allow(non_snake_case)]
+    #[getter]
+    fn C<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        to_numpy(py, self.inner.c())
+    }
+    #[allow(non_snake_case)]
+    #[getter]
+    fn D<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        to_numpy(py, self.inner.d())
+    }
+    /// Sampling time, ``None`` for continuous time.
+    #[getter]
+    fn dt(&self) -> Option<f64> {
+        self.inner.dt()
+    }
+    /// Number of states.
+    #[getter]
+    fn nstates(&self) -> usize {
+        self.inner.n_states()
+    }
+    /// Number of inputs.
+    #[getter]
+    fn ninputs(&self) -> usize {
+        self.inner.b().ncols()
+    }
+    /// Number of outputs.
+    #[getter]
+    fn noutputs(&self) -> usize {
+        self.inner.c().nrows()
+    }
+
+    /// Eigenvalues of ``A`` (balanced, bounded Schur iteration).
+    fn poles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<Complex64>>> {
+        Ok(PyArray1::from_vec(py, self.inner.poles()?))
+    }
+
+    /// Zeros of a SISO system: roots of the numerator of :meth:`to_tf`.
+    fn zeros<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<Complex64>>> {
+        Ok(PyArray1::from_vec(py, self.inner.zeros()?))
+    }
+
+    /// ``det(sI - A)`` as descending coefficients (monic).
+    fn char_poly<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        Ok(PyArray1::from_vec(
+            py,
+            self.inner.char_poly()?.to_descending(),
+        ))
+    }
+
+    /// The transfer function of a SISO system, of order ``nstates`` (see the class notes).
+    fn to_tf(&self) -> PyResult<PyTransferFunction> {
+        Ok(PyTransferFunction::wrap(self.inner.to_tf()?))
+    }
+
+    /// DC gain: ``D - C A^-1 B`` (continuous) or ``D + C (I - A)^-1 B`` (discrete), solved on
+    /// the realisation; a pole at DC gives the transfer-function limit.
+    fn dcgain(&self) -> PyResult<f64> {
+        Ok(self.inner.dcgain()?)
+    }
+
+    /// True when every pole is in the open left half plane (discrete: open unit disc).
+    fn is_stable(&self) -> PyResult<bool> {
+        let poles = self.inner.poles()?;
+        Ok(match self.inner.dt() {
+            None => poles.iter().all(|p| p.re < 0.0),
+            Some(_) => poles.iter().all(|p| p.norm() < 1.0),
+        })
+    }
+
+    /// Observability matrix ``[C; C A; ...; C A^(n-1)]``.
+    fn obsv<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        to_numpy(py, &self.inner.obsv())
+    }
+
+    /// Controllability matrix ``[B, A B, ..., A^(n-1) B]``.
+    fn ctrb<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        to_numpy(py, &self.inner.ctrb())
+    }
+
+    /// The system in coordinates ``x = T z``: ``(T^-1 A T, T^-1 B, C T, D)``.
+    #[allow(non_snake_case)]
+    fn similarity(&self, T: &Bound<'_, PyAny>) -> PyResult<Self> {
+        Ok(Self::wrap(self.inner.similarity(&real_matrix(T, "T")?)?))
+    }
+
+    /// Frequency response ``C (j omega I - A)^-1 B + D`` of a SISO system (LU solve per
+    /// frequency; discrete: at ``exp(j omega dt)``).
+    fn frequency_response<'py>(
+        &self,
+        py: Python<'py>,
+        omega: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<Complex64>>> {
+        let w = real_vec(omega, "omega")?;
+        let inner = &self.inner;
+        let out = py.detach(|| inner.frequency_response(&w))?;
+        Ok(PyArray1::from_vec(py, out))
+    }
+
+    /// A ``control.StateSpace`` with the same matrices and timebase.
+    fn to_control<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
+        slf.py()
+            .import("dobkit.interop")?
+            .call_method1("to_control", (slf,))
+    }
+
+    fn __repr__(&self) -> String {
+        let fmt = |m: &DMatrix<f64>| {
+            let rows: Vec<String> = (0..m.nrows())
+                .map(|i| {
+                    let r: Vec<String> = m.row(i).iter().map(|v| format!("{v:?}")).collect();
+                    format!("[{}]", r.join(", "))
+                })
+                .collect();
+            format!("[{}]", rows.join(", "))
+        };
+        let dt = self
+            .inner
+            .dt()
+            .map_or(String::new(), |t| format!(", dt={t:?}"));
+        format!(
+            "StateSpace({}, {}, {}, {}{dt})",
+            fmt(self.inner.a()),
+            fmt(self.inner.b()),
+            fmt(self.inner.c()),
+            fmt(self.inner.d())
+        )
+    }
+
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
+        let py = slf.py();
+        let me = slf.get();
+        let args = PyTuple::new(
+            py,
+            [
+                to_numpy(py, me.inner.a())?.into_any(),
+                to_numpy(py, me.inner.b())?.into_any(),
+                to_numpy(py, me.inner.c())?.into_any(),
+                to_numpy(py, me.inner.d())?.into_any(),
+                me.inner.dt().into_pyobject(py)?.into_any(),
+            ],
+        )?;
+        PyTuple::new(py, [py.get_type::<Self>().into_any(), args.into_any()])
+    }
+}
+
+/// Observer gain ``L`` with ``det(sI - A + L C)`` equal to the requested polynomial.
+///
+/// Parameters
+/// ----------
+/// A : array_like, (n, n)
+/// C : array_like, (1, n)
+///     One output.
+/// poles : array_like of complex, optional
+///     ``n`` desired poles, conjugate-closed; repeated poles are the normal case.
+/// char_poly : array_like, optional
+///     Desired characteristic polynomial, descending coefficients, degree ``n``.
+///
+/// Returns
+/// -------
+/// numpy.ndarray, (n, 1)
+///
+/// Notes
+/// -----
+/// In observer canonical form (eqs. 36, 38) ``det(sI - A + L C)`` is linear in ``L`` (the
+/// structure of eq. 51), so ``L`` is a coefficient difference, exact for repeated poles where
+/// ``control.place`` refuses them. Other pairs are transformed to that form in time-scaled
+/// coordinates. The result is verified by recomputing ``det(sI - A + L C)``.
+///
+/// Raises
+/// ------
+/// ObservabilityError
+///     Unobservable ``(A, C)``.
+/// DimensionError
+///     Wrong number of poles, or ``C`` with more than one row.
+/// InvalidValueError
+///     Complex poles without their conjugates, NaN/inf.
+#[pyfunction]
+#[pyo3(signature = (A, C, *, poles = None, char_poly = None))]
+#[allow(non_snake_case)]
+pub(crate) fn place_observer<'py>(
+    py: Python<'py>,
+    A: &Bound<'py, PyAny>,
+    C: &Bound<'py, PyAny>,
+    poles: Option<&Bound<'py, PyAny>>,
+    char_poly: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let a = real_matrix(A, "A")?;
+    let c = real_matrix(C, "C")?;
+    let target = match (poles, char_poly) {
+        (Some(p), None) => {
+            let pts = super::convert::complex_points(p, "poles")?;
+            let roots: Vec<Complex64> = pts.as_array().iter().copied().collect();
+            if roots.len() != a.nrows() {
+                return Err(super::errors::DimensionError::new_err(format!(
+                    "poles: expected {} poles (the number of states), got {}",
+                    a.nrows(),
+                    roots.len()
+                )));
+            }
+            Poly::from_roots(&roots)?
+        }
+        (None, Some(cp)) => Poly::from_descending(&real_vec(cp, "char_poly")?)?,
+        _ => {
+            return Err(PyTypeError::new_err(
+                "place_observer: give exactly one of poles= or char_poly=",
+            ))
+        }
+    };
+    let l = ss::place_observer(&a, &c, &target)?;
+    to_numpy(py, &DMatrix::from_column_slice(l.len(), 1, l.as_slice()))
+}
+
+/// Discretises a continuous-time system with sampling time ``Ts``.
+///
+/// Parameters
+/// ----------
+/// sys : StateSpace or TransferFunction (or anything ``dobkit.as_tf`` accepts)
+/// Ts : float
+///     Sampling time in seconds, > 0.
+/// method : {"zoh", "tustin"}
+///     ``"zoh"``: exact zero-order hold by the matrix exponential of ``[[A, B], [0, 0]] Ts``.
+///     ``"tustin"``: bilinear transform.
+/// prewarp : float, optional
+///     Tustin only: the frequency (rad/s, below ``pi/Ts``) at which the discrete response
+///     equals the continuous one.
+///
+/// Returns
+/// -------
+/// StateSpace or TransferFunction
+///     The same kind as ``sys``. For simulation keep the state space: a high-order Q as a
+///     z-polynomial loses its unit DC gain to rounding, its state-space form does not.
+#[pyfunction]
+#[pyo3(signature = (sys, Ts, method = "zoh", prewarp = None))]
+#[allow(non_snake_case)]
+pub(crate) fn c2d<'py>(
+    sys: &Bound<'py, PyAny>,
+    Ts: f64,
+    method: &str,
+    prewarp: Option<f64>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let py = sys.py();
+    let m = match (method, prewarp) {
+        ("zoh", None) => Method::Zoh,
+        ("zoh", Some(_)) => {
+            return Err(InvalidValueError::new_err(
+                "prewarp applies to method='tustin' only",
+            ))
+        }
+        ("tustin", p) => Method::Tustin { prewarp: p },
+        (other, _) => {
+            return Err(InvalidValueError::new_err(format!(
+                "method must be 'zoh' or 'tustin', got {other:?}"
+            )))
+        }
+    };
+    if let Ok(s) = sys.cast::<PyStateSpace>() {
+        let out = discrete::c2d(&s.get().inner, Ts, m)?;
+        return Ok(Py::new(py, PyStateSpace::wrap(out))?
+            .into_bound(py)
+            .into_any());
+    }
+    let coerced = py
+        .import("dobkit.interop")?
+        .call_method1("as_system", (sys,))?;
+    if let Ok(s) = coerced.cast::<PyStateSpace>() {
+        let out = discrete::c2d(&s.get().inner, Ts, m)?;
+        return Ok(Py::new(py, PyStateSpace::wrap(out))?
+            .into_bound(py)
+            .into_any());
+    }
+    let g = coerced.cast::<PyTransferFunction>()?.get().inner.clone();
+    let out = discrete::c2d_tf(&g, Ts, m)?;
+    Ok(Py::new(py, PyTransferFunction::wrap(out))?
+        .into_bound(py)
+        .into_any())
+}
+
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyStateSpace>()?;
+    m.add_function(wrap_pyfunction!(place_observer, m)?)?;
+    m.add_function(wrap_pyfunction!(c2d, m)?)?;
+    Ok(())
+}
