@@ -378,7 +378,7 @@ impl Poly {
 }
 
 /// `x = m 2^e` with `0.5 <= |m| < 1` (finite, nonzero `x`).
-fn frexp(x: f64) -> (f64, i64) {
+pub(crate) fn frexp(x: f64) -> (f64, i64) {
     let e = x.abs().log2().floor() as i64 + 1;
     let m = ldexp(x, -e);
     // log2 rounding at exact powers of two: renormalise into [0.5, 1).
@@ -392,7 +392,7 @@ fn frexp(x: f64) -> (f64, i64) {
 }
 
 /// `x 2^e`, exact unless the result leaves the normal range.
-fn ldexp(mut x: f64, mut e: i64) -> f64 {
+pub(crate) fn ldexp(mut x: f64, mut e: i64) -> f64 {
     while e > 1000 {
         x *= 2f64.powi(1000);
         e -= 1000;

@@ -178,9 +178,18 @@ impl StateSpace {
         let b = &self.b / w0;
         let den_s = hessenberg_char_poly(&a)?;
         let bc = &b * &self.c;
-        let closed = hessenberg_char_poly(&(&a - &bc))?;
-        // C (s'I - A')^-1 B' = det(s'I - A' + B'C) / det(s'I - A') - 1
-        let num_s = closed.try_sub(&den_s)?.try_add(&den_s.scale(d0)?)?;
+        // det(s'I - A' + t B'C) = det(s'I - A') (1 + t C (s'I - A')^-1 B') is affine in t
+        // (a rank-one update), so N = (det(.. + t B'C) - det(..)) / t for any t; t of the size
+        // |A'| / |B'C| avoids the cancellation a small B (a ZOH Gamma) would cause.
+        let t = match bc.amax() {
+            x if x > 0.0 => crate::poly::ldexp(1.0, (a.amax().max(1.0) / x).log2().round() as i64),
+            _ => 1.0,
+        };
+        let closed = hessenberg_char_poly(&(&a - &bc * t))?;
+        let num_s = closed
+            .try_sub(&den_s)?
+            .scale(1.0 / t)?
+            .try_add(&den_s.scale(d0)?)?;
         TransferFunction::new(unscale(&num_s, w0, n)?, unscale(&den_s, w0, n)?, self.dt)
     }
 
@@ -227,12 +236,13 @@ impl StateSpace {
         if n == 0 {
             return Ok(d0);
         }
+        let (ab, bb, cb) = self.balanced_matrices();
         let (m, sign) = match self.dt {
-            None => (self.a.clone(), -1.0),
-            Some(_) => (DMatrix::identity(n, n) - &self.a, 1.0),
+            None => (ab, -1.0),
+            Some(_) => (DMatrix::identity(n, n) - &ab, 1.0),
         };
-        match m.lu().solve(&self.b) {
-            Some(x) if x.iter().all(|v| v.is_finite()) => Ok(d0 + sign * (&self.c * x)[(0, 0)]),
+        match m.lu().solve(&bb) {
+            Some(x) if x.iter().all(|v| v.is_finite()) => Ok(d0 + sign * (&cb * x)[(0, 0)]),
             _ => Ok(self.to_tf()?.dcgain()),
         }
     }
@@ -282,9 +292,10 @@ impl StateSpace {
         self.require_siso("frequency_response")?;
         check_finite("omega", omega)?;
         let n = self.n_states();
-        let ac = self.a.map(|v| Complex64::new(v, 0.0));
-        let bc = self.b.map(|v| Complex64::new(v, 0.0));
-        let cc = self.c.map(|v| Complex64::new(v, 0.0));
+        let (ab, bb, cb) = self.balanced_matrices();
+        let ac = ab.map(|v| Complex64::new(v, 0.0));
+        let bc = bb.map(|v| Complex64::new(v, 0.0));
+        let cc = cb.map(|v| Complex64::new(v, 0.0));
         let d = Complex64::new(self.d[(0, 0)], 0.0);
         omega
             .iter()
@@ -362,11 +373,16 @@ fn time_scale(a: &DMatrix<f64>) -> Result<f64> {
 /// `w0^n p(s / w0)`: undoes the time scaling `s = w0 s'` of a polynomial of an `n`-state
 /// realisation (numerator and denominator share the factor `w0^n`, so their ratio is exact).
 fn unscale(p: &Poly, w0: f64, n: usize) -> Result<Poly> {
+    // w0^(n-k) as mantissa power times an exact power of two: no intermediate overflow.
+    let (m, e) = crate::poly::frexp(w0);
     let c: Vec<f64> = p
         .coeffs()
         .iter()
         .enumerate()
-        .map(|(k, v)| v * w0.powi(n as i32 - k as i32))
+        .map(|(k, v)| {
+            let j = n as i32 - k as i32;
+            crate::poly::ldexp(v * m.powi(j), e * j as i64)
+        })
         .collect();
     Poly::new(c).map_err(|_| {
         Error::Numerical("ss -> tf: a coefficient overflowed while undoing the time scaling".into())
@@ -374,18 +390,40 @@ fn unscale(p: &Poly, w0: f64, n: usize) -> Result<Poly> {
 }
 
 /// `A / sigma` balanced by an exact diagonal similarity (powers of two, Parlett-Reinsch), with
-/// `sigma` a power of two that brings the largest entry to about one (so the balancing's
-/// squared norms cannot overflow). Eigenvalues of `A` are `sigma` times those of the result.
+/// `sigma` a power of two, 1 unless the entries are so large (small) that the balancing's
+/// squared norms would overflow (underflow). Eigenvalues of `A` are `sigma` times those of the
+/// result.
 fn balanced(a: &DMatrix<f64>) -> (DMatrix<f64>, f64) {
+    let (m, sigma, _) = balanced_with_scaling(a);
+    (m, sigma)
+}
+
+/// As [`balanced`], also returning `d` with `result = D^-1 (A / sigma) D`, `D = diag(d)`.
+fn balanced_with_scaling(a: &DMatrix<f64>) -> (DMatrix<f64>, f64, DVector<f64>) {
+    // Scale only when the balancing's squared norms could overflow or underflow: an
+    // unnecessary scaling would push the low-order coefficients of the characteristic
+    // polynomial (sigma^-n times their size) out of range.
     let amax = a.amax();
-    let sigma = if amax > 0.0 {
-        2f64.powi(amax.log2().ceil() as i32)
+    let sigma = if amax > 1e100 || (amax > 0.0 && amax < 1e-100) {
+        crate::poly::ldexp(1.0, amax.log2().ceil() as i64)
     } else {
         1.0
     };
     let mut m = a / sigma;
-    nalgebra::linalg::balancing::balance_parlett_reinsch(&mut m);
-    (m, sigma)
+    let d = nalgebra::linalg::balancing::balance_parlett_reinsch(&mut m);
+    (m, sigma, d)
+}
+
+impl StateSpace {
+    /// `(D^-1 A D, D^-1 B, C D)` for the power-of-two balancing `D` of `A`: the same system,
+    /// exactly (no rounding), in better-scaled coordinates for LU solves.
+    pub(crate) fn balanced_matrices(&self) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
+        let (m, sigma, d) = balanced_with_scaling(&self.a);
+        let a = m * sigma;
+        let b = DMatrix::from_fn(self.b.nrows(), self.b.ncols(), |i, j| self.b[(i, j)] / d[i]);
+        let c = DMatrix::from_fn(self.c.nrows(), self.c.ncols(), |i, j| self.c[(i, j)] * d[j]);
+        (a, b, c)
+    }
 }
 
 /// `det(sI - A)` by the exact recurrence for upper Hessenberg determinants, after exact
