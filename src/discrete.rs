@@ -30,15 +30,28 @@ fn check_ts(ts: f64) -> Result<()> {
 
 /// `exp(M)` computed on the power-of-two balancing `D^-1 M D` and transformed back exactly
 /// (`exp(M) = D exp(D^-1 M D) D^-1`): the observer canonical form of a high-order Q has entries
-/// spanning 1/tau^n, which the Pade approximation handles far better balanced.
-fn expm_balanced(m: &DMatrix<f64>) -> DMatrix<f64> {
-    if m.amax() > 1e150 {
-        return m.exp(); // balancing's squared norms would overflow
+/// spanning 1/tau^n, which the Pade approximation handles far better balanced. A balanced
+/// `|M|` above 1e6 means `|lambda| Ts` of that order: the exponential is meaningless (it
+/// overflows, or the step skips the dynamics entirely), so it is refused rather than computed.
+fn expm_balanced(m: &DMatrix<f64>) -> Result<DMatrix<f64>> {
+    const LIMIT: f64 = 1e6;
+    let too_large = |x: f64| {
+        Error::Numerical(format!(
+            "zoh: |A| Ts = {x:.3e} (balanced) is too large for the matrix exponential; use a smaller Ts"
+        ))
+    };
+    if m.amax() > 1e100 {
+        return Err(too_large(m.amax()));
     }
     let mut b = m.clone();
     let d = nalgebra::linalg::balancing::balance_parlett_reinsch(&mut b);
+    if b.amax() > LIMIT {
+        return Err(too_large(b.amax()));
+    }
     let e = b.exp();
-    DMatrix::from_fn(m.nrows(), m.ncols(), |i, j| e[(i, j)] * d[i] / d[j])
+    Ok(DMatrix::from_fn(m.nrows(), m.ncols(), |i, j| {
+        e[(i, j)] * d[i] / d[j]
+    }))
 }
 
 /// Discretises a continuous-time state-space system with sampling time `ts`.
@@ -61,7 +74,7 @@ pub fn c2d(sys: &StateSpace, ts: f64, method: Method) -> Result<StateSpace> {
             let mut aug = DMatrix::zeros(n + m, n + m);
             aug.view_mut((0, 0), (n, n)).copy_from(&(sys.a() * ts));
             aug.view_mut((0, n), (n, m)).copy_from(&(sys.b() * ts));
-            let e = expm_balanced(&aug);
+            let e = expm_balanced(&aug)?;
             if e.iter().any(|v| !v.is_finite()) {
                 return Err(Error::Numerical(format!(
                     "zoh: the matrix exponential overflowed (|A| Ts too large at Ts = {ts})"

@@ -336,6 +336,11 @@ pub(crate) fn eigenvalues(a: &DMatrix<f64>) -> Result<Vec<Complex64>> {
     if n == 0 {
         return Ok(Vec::new());
     }
+    if a.iter().any(|v| !v.is_finite()) {
+        return Err(Error::Numerical(
+            "eigenvalues: the matrix is not finite (an intermediate overflowed)".into(),
+        ));
+    }
     let (m, sigma) = balanced(a);
     let schur =
         nalgebra::linalg::Schur::try_new(m, f64::EPSILON, 100 * n.max(10)).ok_or_else(|| {
@@ -410,6 +415,10 @@ fn balanced_with_scaling(a: &DMatrix<f64>) -> (DMatrix<f64>, f64, DVector<f64>) 
         1.0
     };
     let mut m = a / sigma;
+    if m.iter().any(|v| !v.is_finite()) {
+        // Balancing loops forever on inf/NaN; callers check finiteness and report it.
+        return (m, sigma, DVector::from_element(a.nrows(), 1.0));
+    }
     let d = nalgebra::linalg::balancing::balance_parlett_reinsch(&mut m);
     (m, sigma, d)
 }
@@ -430,6 +439,12 @@ impl StateSpace {
 /// balancing and scaling; a non-Hessenberg matrix is reduced by orthogonal similarity first.
 pub(crate) fn hessenberg_char_poly(a: &DMatrix<f64>) -> Result<Poly> {
     let n = a.nrows();
+    if a.iter().any(|v| !v.is_finite()) {
+        return Err(Error::Numerical(
+            "characteristic polynomial: the (scaled) matrix is not finite; A spans too many decades"
+                .into(),
+        ));
+    }
     let (m, sigma) = balanced(a);
     let is_hess = (0..n).all(|i| (0..i.saturating_sub(1)).all(|j| m[(i, j)] == 0.0));
     let h = if is_hess {
@@ -586,7 +601,20 @@ fn general_observer_gain(
     let w0 = time_scale(a)?;
     let a_s = a / w0;
     let o = obsv(&a_s, c);
-    let sv = o.clone().svd(false, false).singular_values;
+    if o.iter().any(|v| !v.is_finite()) {
+        return Err(Error::Numerical(
+            "observer placement: the observability matrix overflowed (A spans too many decades)"
+                .into(),
+        ));
+    }
+    // Bounded iteration: a failed SVD is an error, never a hang.
+    let sv = nalgebra::linalg::SVD::try_new(o.clone(), false, false, f64::EPSILON, 200 * n.max(5))
+        .ok_or_else(|| {
+            Error::Numerical(
+                "observer placement: the SVD of the observability matrix did not converge".into(),
+            )
+        })?
+        .singular_values;
     let (smax, smin) = (sv.max(), sv.min());
     if smin.is_nan() || smin <= 1e-12 * smax {
         return Err(Error::Observability(format!(

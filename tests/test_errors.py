@@ -224,3 +224,47 @@ def test_extreme_but_finite_coefficients(num, den, k):
             continue
         if isinstance(out, dobkit.TransferFunction):
             assert np.all(np.isfinite(out.num)) and np.all(np.isfinite(out.den))
+
+
+S = dobkit.tf([1.0, 2.0], [1.0, 3.0, 5.0]).to_ss()
+
+
+@given(garbage, garbage, garbage, garbage)
+def test_state_space_constructors_with_garbage(a, b, c, d):
+    only_allowed(dobkit.StateSpace, a, b, c, d)
+    only_allowed(dobkit.ss, a, b, c, d)
+    only_allowed(dobkit.ss, a)
+    only_allowed(dobkit.place_observer, a, b, poles=c)
+    only_allowed(dobkit.place_observer, a, b, char_poly=d)
+
+
+@given(garbage, garbage)
+def test_state_space_functions_with_garbage(x, y):
+    for op in (
+        lambda: S.similarity(x), lambda: S.frequency_response(x), lambda: dobkit.c2d(x, 0.1),
+        lambda: dobkit.c2d(S, x), lambda: dobkit.c2d(S, 0.1, method=x),
+        lambda: dobkit.c2d(S, 0.1, "tustin", prewarp=x), lambda: dobkit.peak_gain(x),
+        lambda: dobkit.hinf_norm(x), lambda: dobkit.tf([1.0], [1.0, 1.0]).to_ss(x),
+        lambda: dobkit.place_observer(S.A, S.C, poles=x),
+        lambda: dobkit.place_observer(S.A, x, char_poly=y),
+    ):
+        only_allowed(op)
+
+
+@given(
+    hnp.arrays(np.float64, st.tuples(st.integers(1, 5), st.integers(1, 5)),
+               elements=st.floats(-1e200, 1e200)),
+    st.floats(1e-9, 1e3),
+)
+def test_extreme_state_space_never_panics(a, ts):
+    n = a.shape[0]
+    A = a[:, :n] if a.shape[1] >= n else np.pad(a, ((0, 0), (0, n - a.shape[1])))
+    try:
+        sys = dobkit.ss(A, np.ones((n, 1)), np.ones((1, n)), 0.0)
+    except DobkitError:
+        return
+    for op in (sys.to_tf, sys.poles, sys.zeros, sys.char_poly, sys.dcgain,
+               lambda: sys.frequency_response([0.0, 1.0, 1e6]), lambda: dobkit.c2d(sys, ts),
+               lambda: dobkit.c2d(sys, ts, "tustin"), lambda: dobkit.peak_gain(sys),
+               lambda: dobkit.place_observer(A, np.ones((1, n)), poles=[-1.0] * n)):
+        only_allowed(op)
