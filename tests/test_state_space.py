@@ -244,3 +244,23 @@ def test_c2d_and_to_ss_bad_input():
         G.to_ss("modal")
     with pytest.raises(dobkit.TimebaseError):
         dobkit.c2d(dobkit.c2d(G, 0.1), 0.1)
+
+
+@pytest.mark.parametrize("w", [1e2, 1e3, 1e4])
+def test_uido_dhat_over_y_keeps_order_and_has_no_rhp_zero(w):
+    # NUMERICS.md regression: the UIDO of 1/(m s^2) with a constant-disturbance generator
+    # (eqs. 36-43, k = 1), all observer poles at -w. H_yd = K (sI - A + L C)^-1 L (eq. 44) is
+    # l_3 s^2 / (s + w)^3 by eq. (56) (det(sI - A) = s^2, Xi = l_3). slycot's ss2tf loses the
+    # double zero at 0 and reports a right-half-plane zero at w = 1e4.
+    m = 2.0
+    A = np.array([[0.0, 0.0, 1 / m], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
+    C = np.array([[0.0, 1.0, 0.0]])
+    K = np.array([[0.0, 0.0, 1.0]])
+    L = dobkit.place_observer(A, C, poles=[-w] * 3)
+    H = dobkit.ss(A - L @ C, L, K, 0.0).to_tf()
+    assert H.den.size - 1 == 3
+    closed = dobkit.tf([L[2, 0], 0.0, 0.0], np.poly([-w] * 3))
+    assert H.coefficient_error(closed) <= 1e-12
+    z = H.zeros()
+    assert np.all(np.abs(z) <= 1e-6 * w)  # the double zero at s = 0, to rounding
+    assert np.all(z.real <= 1e-9 * w)  # and no right-half-plane zero

@@ -14,7 +14,14 @@ from pathlib import Path
 import dobkit
 from dobkit import TransferFunction
 
-__all__ = ["Section", "SECTIONS", "run", "feedback_form_section", "peak_gain_section"]
+__all__ = [
+    "Section",
+    "SECTIONS",
+    "run",
+    "feedback_form_section",
+    "peak_gain_section",
+    "state_space_section",
+]
 
 #: Time constants swept by the report, the whole scale range of NUMERICS.md.
 TAUS = (1e-5, 1e-3, 1e-1, 1.0, 1e2)
@@ -176,8 +183,46 @@ Largest relative spread of the peak values over tau = {TAUS[0]:g} .. {TAUS[-1]:g
     return Section("Peak gains of Q and 1 - Q (section 2.4, step 5)", body, [], summary, ok)
 
 
+def state_space_section(out_dir: Path) -> Section:
+    """Eqs. (34)-(38) realisation of the eq. (29) Q and its exact ZOH discretisation."""
+    rows = []
+    worst_dc = 0.0
+    worst_rt = 0.0
+    for tau in TAUS:
+        Q, _ = _eq29(tau, MASS)
+        S = Q.to_ss("observer")  # eqs. (34)-(38)
+        worst_rt = max(worst_rt, S.to_tf().coefficient_error(Q))
+        for ratio in (0.01, 0.1, 1.0):
+            Qd = dobkit.c2d(S, ratio * tau, "zoh")
+            err = abs(Qd.dcgain() - 1.0)
+            worst_dc = max(worst_dc, err)
+            rows.append(f"| {tau:g} | {ratio * tau:g} | {S.nstates} | {err:.1e} |")
+    ok = worst_dc <= 1e-12 and worst_rt <= 1e-15
+    body = f"""\
+Q of eq. (29) realised in the observer canonical form of eqs. (34)-(38) (`to_ss("observer")`),
+read back exactly (worst coefficient error of the round trip {worst_rt:.1e}), and discretised by
+exact zero-order hold (matrix exponential of the augmented [A B; 0 0] Ts, balanced). The
+discrete DC gain C (I - Phi)^-1 Gamma must stay 1: a z-polynomial of the same filter loses it.
+
+| tau [s] | Ts [s] | states | abs(DC gain - 1) |
+| --- | --- | --- | --- |
+{chr(10).join(rows)}
+
+Worst: {worst_dc:.1e} (limit 1e-12): **{"pass" if ok else "FAIL"}**.
+"""
+    summary = [
+        f"eq. (29) Q in observer form, ZOH over Ts/tau = 0.01 .. 1: DC gain error {worst_dc:.1e} "
+        f"({'pass' if ok else 'FAIL'})"
+    ]
+    return Section("State space and exact discretisation (eqs. 34-38)", body, [], summary, ok)
+
+
 #: Report sections in paper order; each capability adds its own.
-SECTIONS: list[Callable[[Path], Section]] = [feedback_form_section, peak_gain_section]
+SECTIONS: list[Callable[[Path], Section]] = [
+    feedback_form_section,
+    peak_gain_section,
+    state_space_section,
+]
 
 
 def run(out_dir: str | Path = "dobkit-report") -> list[Section]:
