@@ -186,10 +186,17 @@ impl StateSpace {
             _ => 1.0,
         };
         let closed = hessenberg_char_poly(&(&a - &bc * t))?;
-        let num_s = closed
-            .try_sub(&den_s)?
-            .scale(1.0 / t)?
-            .try_add(&den_s.scale(d0)?)?;
+        let strict = closed.try_sub(&den_s)?.scale(1.0 / t)?;
+        // The top r - 1 numerator coefficients are Markov parameters that vanish: make them
+        // exact zeros, so the relative degree (and the zero count) is right, not rounding.
+        let (ab, bb, cb) = self.balanced_matrices();
+        let r = Self::markov_relative_degree(&(&ab / w0), &bb, &cb).unwrap_or(n + 1);
+        let mut c = strict.coeffs().to_vec();
+        c.resize(n, 0.0);
+        for v in c.iter_mut().skip(n + 1 - r.min(n + 1)) {
+            *v = 0.0;
+        }
+        let num_s = Poly::new(c)?.try_add(&den_s.scale(d0)?)?;
         TransferFunction::new(unscale(&num_s, w0, n)?, unscale(&den_s, w0, n)?, self.dt)
     }
 
@@ -224,6 +231,96 @@ impl StateSpace {
     /// Zeros of a SISO system: roots of the numerator of [`StateSpace::to_tf`].
     pub fn zeros(&self) -> Result<Vec<Complex64>> {
         self.to_tf()?.zeros()
+    }
+
+    /// Relative degree `r` of a SISO system with `D = 0` (`C A^k B = 0` for `k < r - 1`), from
+    /// the Markov parameters in balanced, time-scaled coordinates `(A', B, C)`; `None` when all
+    /// of the first `n` vanish (the zero transfer function). A Markov parameter counts as zero
+    /// when it is below `1e-12` times the sum of the magnitudes of the terms it is made of,
+    /// `sum_i |c_i| |(A'^k B)_i|`: the rounding level of that dot product, independent of how
+    /// large the other Markov parameters are.
+    pub(crate) fn markov_relative_degree(
+        a: &DMatrix<f64>,
+        b: &DMatrix<f64>,
+        c: &DMatrix<f64>,
+    ) -> Option<usize> {
+        let n = a.nrows();
+        let mut akb = b.clone();
+        for k in 0..n {
+            let (mut dot, mut mag) = (0.0, 0.0);
+            for i in 0..n {
+                dot += c[(0, i)] * akb[(i, 0)];
+                mag += (c[(0, i)] * akb[(i, 0)]).abs();
+            }
+            if dot.abs() > 1e-12 * mag {
+                return Some(k + 1);
+            }
+            akb = a * akb;
+        }
+        None
+    }
+
+    /// Invariant zeros of a SISO system from its zero dynamics, without any polynomial: the
+    /// independent cross-check of [`StateSpace::zeros`].
+    ///
+    /// With `D != 0` they are the eigenvalues of `A - B D^-1 C`. With `D = 0` and relative
+    /// degree `r` (`C A^k B = 0` for `k < r - 1`), the output stays zero on
+    /// `ker [C; C A; ...; C A^(r-1)]` under the input that cancels `C A^(r-1)` — the projector
+    /// `P = I - B (C A^(r-1) B)^-1 C A^(r-1)` — and the zeros are the eigenvalues of
+    /// `V^T P A V` for an orthonormal basis `V` of that kernel (dimension `n - r`). This is the
+    /// Rosenbrock pencil's finite spectrum reduced to a standard eigenproblem (nalgebra has no
+    /// QZ); it runs in time-scaled coordinates. Uncontrollable or unobservable modes are zeros
+    /// of the pencil too and appear here, while the transfer-function numerator may lose them.
+    pub fn invariant_zeros(&self) -> Result<Vec<Complex64>> {
+        self.require_siso("invariant_zeros")?;
+        let n = self.n_states();
+        if n == 0 {
+            return Ok(Vec::new());
+        }
+        let w0 = time_scale(&self.a)?;
+        let (ab, bb, cb) = self.balanced_matrices();
+        let a = &ab / w0;
+        let d0 = self.d[(0, 0)];
+        if d0 != 0.0 {
+            let z = &a - &bb * (&cb / d0) / w0;
+            return Ok(eigenvalues(&z)?.into_iter().map(|v| v * w0).collect());
+        }
+        let Some(r) = Self::markov_relative_degree(&a, &bb, &cb) else {
+            return Err(Error::Numerical(
+                "invariant_zeros: C A^k B = 0 for all k < n: the transfer function is zero".into(),
+            ));
+        };
+        if r == n {
+            return Ok(Vec::new());
+        }
+        let mut rows = DMatrix::zeros(r, n);
+        let mut cak = cb.clone();
+        for k in 0..r {
+            rows.row_mut(k).copy_from(&cak.row(0));
+            if k + 1 < r {
+                cak = &cak * &a;
+            }
+        }
+        // cak = C A^(r-1) now; the projector along B onto the kernel.
+        let gain = (&cak * &bb)[(0, 0)];
+        let p = DMatrix::<f64>::identity(n, n) - &bb * &cak / gain;
+        // Orthonormal basis of ker(rows): the last n - r right singular vectors.
+        let svd = nalgebra::linalg::SVD::try_new(rows, false, true, f64::EPSILON, 200 * n.max(5))
+            .ok_or_else(|| {
+            Error::Numerical("invariant_zeros: the SVD did not converge".into())
+        })?;
+        let vt = svd
+            .v_t
+            .ok_or_else(|| Error::Numerical("invariant_zeros: no right singular vectors".into()))?;
+        // nalgebra's thin SVD of an r x n matrix gives r rows of V^T; complete the basis by
+        // projecting the identity onto the orthogonal complement.
+        let vr = vt.transpose(); // n x r, orthonormal columns spanning the row space
+        let comp = DMatrix::<f64>::identity(n, n) - &vr * vr.transpose();
+        let qr = comp.col_piv_qr();
+        let q = qr.q();
+        let v = q.columns(0, n - r).into_owned();
+        let az = v.transpose() * p * &a * &v;
+        Ok(eigenvalues(&az)?.into_iter().map(|z| z * w0).collect())
     }
 
     /// DC gain of a SISO system: `D - C A^-1 B` (continuous), `D + C (I - A)^-1 B` (discrete),
@@ -761,6 +858,51 @@ mod tests {
             let target = binomial(1.0 / w, n).scale(w.powi(n as i32)).unwrap();
             assert!(place_observer(st.a(), st.c(), &target).is_ok(), "w={w}");
         }
+    }
+
+    #[test]
+    fn invariant_zeros_match_numerator_roots() {
+        // (s - 2)(s + 3) / ((s + 1)(s + 4)(s + 5)(s + 6)): zeros 2 and -3, at several scales
+        for &w in &[1e-3, 1.0, 1e4] {
+            let num =
+                Poly::from_roots(&[Complex64::new(2.0 * w, 0.0), Complex64::new(-3.0 * w, 0.0)])
+                    .unwrap();
+            let den = Poly::from_roots(&[1.0, 4.0, 5.0, 6.0].map(|p| Complex64::new(-p * w, 0.0)))
+                .unwrap();
+            // Modal realisation (well conditioned at every scale): B = 1, C = residues.
+            let poles = [1.0, 4.0, 5.0, 6.0].map(|p| -p * w);
+            let dd = den.deriv();
+            let a = DMatrix::from_diagonal(&DVector::from_row_slice(&poles));
+            let c = DMatrix::from_fn(1, 4, |_, j| num.eval(poles[j]) / dd.eval(poles[j]));
+            let s = StateSpace::new(
+                a,
+                DMatrix::from_element(4, 1, 1.0),
+                c,
+                DMatrix::zeros(1, 1),
+                None,
+            )
+            .unwrap()
+            .similarity(&scramble(4))
+            .unwrap();
+            let mut z = s.invariant_zeros().unwrap();
+            z.sort_by(|a, b| a.re.total_cmp(&b.re));
+            assert_eq!(z.len(), 2);
+            assert!(
+                (z[0] - Complex64::new(-3.0 * w, 0.0)).norm() <= 1e-9 * w,
+                "{z:?}"
+            );
+            assert!(
+                (z[1] - Complex64::new(2.0 * w, 0.0)).norm() <= 1e-9 * w,
+                "{z:?}"
+            );
+        }
+        // D != 0
+        let g = tf(&[3.0, 1.0], &[1.0, 1.0]); // (s + 3)/(s + 1)
+        let z = tf_to_ss(&g, Form::Controller)
+            .unwrap()
+            .invariant_zeros()
+            .unwrap();
+        assert!((z[0] - Complex64::new(-3.0, 0.0)).norm() <= 1e-14);
     }
 
     #[test]

@@ -264,3 +264,28 @@ def test_uido_dhat_over_y_keeps_order_and_has_no_rhp_zero(w):
     z = H.zeros()
     assert np.all(np.abs(z) <= 1e-6 * w)  # the double zero at s = 0, to rounding
     assert np.all(z.real <= 1e-9 * w)  # and no right-half-plane zero
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_zeros_two_independent_ways(seed):
+    # roots of the ss -> tf numerator vs the zero-dynamics eigenvalues, on well-conditioned
+    # modal realisations; both against the zeros the system was built from.
+    rng = np.random.default_rng(200 + seed)
+    n = int(rng.integers(2, 7))
+    nz = int(rng.integers(0, n))
+    scale = 10.0 ** rng.uniform(-3, 4)
+    poles = -rng.uniform(0.5, 5.0, n) * scale
+    zeros = rng.uniform(0.5, 5.0, nz) * rng.choice([-1.0, 1.0], nz) * scale
+    num = np.poly(zeros) if nz else np.array([1.0])
+    den = np.poly(poles)
+    residues = np.polyval(num, poles) / np.polyval(np.polyder(den), poles)
+    T = np.eye(n) * 2 + 0.3 * np.sin(np.add.outer(np.arange(n), 2 * np.arange(n)))
+    S = dobkit.ss(np.diag(poles), np.ones((n, 1)), residues[None, :], 0.0).similarity(T)
+    # Zeros are ill-conditioned functions of the realisation (seed 8: five zeros from -69 to
+    # 273, relative condition ~1e11, and the residues carry rounding of their own), so the
+    # intended zeros are matched to 1e-3 and the two methods to each other to 1e-4.
+    a, b = S.zeros(), S.invariant_zeros()
+    assert a.size == nz and b.size == nz
+    np.testing.assert_allclose(np.sort(a.real), np.sort(zeros), rtol=1e-3, atol=1e-9 * scale)
+    np.testing.assert_allclose(np.sort(b.real), np.sort(a.real), rtol=1e-4, atol=1e-9 * scale)
+    np.testing.assert_allclose(a.imag, 0.0, atol=1e-3 * scale)

@@ -148,6 +148,17 @@ impl PyStateSpace {
         Ok(PyArray1::from_vec(py, self.inner.zeros()?))
     }
 
+    /// Invariant zeros from the zero dynamics (no polynomial): the independent cross-check of
+    /// :meth:`zeros`.
+    ///
+    /// ``D != 0``: eigenvalues of ``A - B D^-1 C``. ``D = 0`` with relative degree ``r``:
+    /// eigenvalues of ``V^T P A V``, ``P = I - B (C A^(r-1) B)^-1 C A^(r-1)``, ``V`` an
+    /// orthonormal basis of ``ker [C; ...; C A^(r-1)]`` — the finite spectrum of the Rosenbrock
+    /// pencil (the zeros of eqs. 53-55) as a standard eigenproblem, time-scaled.
+    fn invariant_zeros<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<Complex64>>> {
+        Ok(PyArray1::from_vec(py, self.inner.invariant_zeros()?))
+    }
+
     /// ``det(sI - A)`` as descending coefficients (monic).
     fn char_poly<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         Ok(PyArray1::from_vec(
