@@ -13,6 +13,7 @@ pub mod discrete;
 pub mod error;
 pub mod norm;
 pub mod poly;
+pub mod qfilter;
 pub mod ss;
 pub mod tf;
 
@@ -20,6 +21,7 @@ pub use discrete::{c2d, c2d_tf, Method};
 pub use error::{Error, Result};
 pub use norm::{hinf_norm, peak_gain, Peak};
 pub use poly::Poly;
+pub use qfilter::{design_q, Prototype, QFilter, QSpec, UnstableZeros};
 pub use ss::{place_observer, tf_to_ss, Form, StateSpace};
 pub use tf::TransferFunction;
 

@@ -8,10 +8,12 @@ plotting and the ``python -m dobkit report`` main job.
 
 from dobkit import exceptions
 from dobkit._core import (
+    QFilter,
     StateSpace,
     TransferFunction,
     __version__,
     c2d,
+    design_q,
     hinf_norm,
     peak_gain,
     place_observer,
@@ -39,6 +41,8 @@ __all__ = [
     "as_system",
     "c2d",
     "place_observer",
+    "design_q",
+    "QFilter",
     "to_control",
     "peak_gain",
     "hinf_norm",

@@ -4,6 +4,7 @@ from typing import Any, final
 
 import numpy as np
 import numpy.typing as npt
+from typing_extensions import disjoint_base
 
 __version__: str
 __all__ = [
@@ -13,13 +14,16 @@ __all__ = [
     "ImproperError",
     "InvalidValueError",
     "NumericalError",
+    "QFilter",
     "StateSpace",
     "ObservabilityError",
     "TimebaseError",
     "TransferFunction",
     "UnstableError",
     "__version__",
+    "_design_q",
     "c2d",
+    "design_q",
     "hinf_norm",
     "peak_gain",
     "place_observer",
@@ -35,7 +39,7 @@ class NumericalError(DobkitError): ...
 class DivisionByZeroError(DobkitError): ...
 class TimebaseError(DobkitError): ...
 
-@final
+@disjoint_base
 class TransferFunction:
     __array_ufunc__: None
     def __new__(
@@ -132,3 +136,46 @@ def place_observer(
 def c2d(
     sys: Any, Ts: float, method: str = "zoh", prewarp: float | None = None
 ) -> StateSpace | TransferFunction: ...
+
+@final
+class QFilter(TransferFunction):
+    @property
+    def order(self) -> int: ...
+    @property
+    def rel_degree(self) -> int: ...
+    @property
+    def integrators(self) -> int: ...
+    @property
+    def n_u(self) -> int: ...
+    @property
+    def f(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def g(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def cutoff(self) -> float | None: ...
+    @property
+    def prototype(self) -> str: ...
+    @property
+    def design_poles(self) -> npt.NDArray[np.complex128]: ...
+    @property
+    def N_u(self) -> npt.NDArray[np.float64]: ...
+    def one_minus(self) -> TransferFunction: ...
+    def QPn_inv(self, plant: Any) -> TransferFunction: ...
+
+def design_q(
+    plant: Any,
+    *,
+    cutoff: float | None = None,
+    integrators: int = 1,
+    rel_degree: int | None = None,
+    prototype: Any = None,
+    unstable_zeros: Any = None,
+) -> QFilter: ...
+def _design_q(
+    plant: Any,
+    cutoff: float | None,
+    integrators: int,
+    rel_degree: int | None,
+    prototype: Any,
+    unstable_zeros: Any,
+) -> QFilter: ...

@@ -7,6 +7,7 @@ mod convert;
 pub(crate) mod errors;
 mod format;
 mod norm;
+mod qfilter;
 mod ss;
 mod tf;
 
@@ -17,5 +18,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     tf::register(m)?;
     norm::register(m)?;
     ss::register(m)?;
+    qfilter::register(m)?;
     Ok(())
 }

@@ -6,7 +6,7 @@ use super::tf::PyTransferFunction;
 use crate::norm;
 
 /// Coerces any system description through ``dobkit.as_tf`` (python-control objects, pairs).
-fn system(sys: &Bound<'_, PyAny>) -> PyResult<crate::tf::TransferFunction> {
+pub(crate) fn system_tf(sys: &Bound<'_, PyAny>) -> PyResult<crate::tf::TransferFunction> {
     if let Ok(tf) = sys.cast::<PyTransferFunction>() {
         return Ok(tf.get().inner.clone());
     }
@@ -48,7 +48,7 @@ fn system(sys: &Bound<'_, PyAny>) -> PyResult<crate::tf::TransferFunction> {
 /// the check of section 2.4, step 5: ``||Q||inf`` and ``||1 - Q||inf``.
 #[pyfunction]
 pub(crate) fn peak_gain(sys: &Bound<'_, PyAny>) -> PyResult<(f64, f64)> {
-    let p = norm::peak_gain(&system(sys)?)?;
+    let p = norm::peak_gain(&system_tf(sys)?)?;
     Ok((p.gain, p.omega))
 }
 
@@ -65,7 +65,7 @@ pub(crate) fn peak_gain(sys: &Bound<'_, PyAny>) -> PyResult<(f64, f64)> {
 ///     For an unstable system, naming its rightmost pole.
 #[pyfunction]
 pub(crate) fn hinf_norm(sys: &Bound<'_, PyAny>) -> PyResult<(f64, f64)> {
-    let p = norm::hinf_norm(&system(sys)?)?;
+    let p = norm::hinf_norm(&system_tf(sys)?)?;
     Ok((p.gain, p.omega))
 }
 

@@ -41,7 +41,7 @@ const DETACH_POINTS: usize = 4096;
 ///     2-D coefficient arrays.
 /// TypeError
 ///     Inputs that are not numbers.
-#[pyclass(frozen, module = "dobkit._core", name = "TransferFunction")]
+#[pyclass(frozen, subclass, module = "dobkit._core", name = "TransferFunction")]
 #[derive(Clone)]
 pub struct PyTransferFunction {
     pub(crate) inner: TransferFunction,

@@ -1,0 +1,289 @@
+//! `dobkit.design_q` and `dobkit.QFilter` (a TransferFunction subclass with the design data).
+
+use num_complex::Complex64;
+use numpy::PyArray1;
+use pyo3::prelude::*;
+use pyo3::types::{PyString, PyTuple};
+
+use super::convert::complex_points;
+use super::errors::InvalidValueError;
+use super::tf::PyTransferFunction;
+use crate::qfilter::{self, Prototype, QFilter, QSpec, UnstableZeros};
+
+/// A Q filter designed by :func:`design_q`: a :class:`TransferFunction` with the design
+/// quantities of eqs. (18)-(22) as attributes.
+///
+/// Attributes
+/// ----------
+/// order : int
+///     ``n_q = n_i + rho_q + n_u - 1`` (eq. 22).
+/// rel_degree : int
+///     ``rho_q``.
+/// integrators : int
+///     ``n_i``, the integrators of ``1/(1 - Q)`` (eq. 19).
+/// n_u : int
+///     Degree of ``N_u`` (the plant zeros Q's numerator contains, eq. 20).
+/// f : numpy.ndarray
+///     ``f_1 .. f_nq`` of the denominator, ascending (``f[0]`` multiplies ``s``).
+/// g : numpy.ndarray
+///     ``g_1 .. g_nu`` of eq. (21).
+/// cutoff : float or None
+/// prototype : str
+///     ``"binomial"``, ``"butterworth"`` or ``"poles"``.
+#[pyclass(frozen, extends = PyTransferFunction, module = "dobkit._core", name = "QFilter")]
+pub struct PyQFilter {
+    inner: QFilter,
+    cutoff: Option<f64>,
+    prototype: String,
+    args: Py<PyTuple>,
+}
+
+#[pymethods]
+impl PyQFilter {
+    /// ``n_q`` (eq. 22).
+    #[getter]
+    fn order(&self) -> usize {
+        self.inner.order()
+    }
+    /// ``rho_q``.
+    #[getter]
+    fn rel_degree(&self) -> usize {
+        self.inner.rel_degree()
+    }
+    /// ``n_i``: integrators of ``1/(1 - Q)`` (eq. 19).
+    #[getter]
+    fn integrators(&self) -> usize {
+        self.inner.integrators()
+    }
+    /// ``n_u = deg N_u``.
+    #[getter]
+    fn n_u(&self) -> usize {
+        self.inner.n_u()
+    }
+    /// ``f_1 .. f_nq``, ascending (``f[0]`` is the coefficient of ``s``).
+    #[getter]
+    fn f<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_vec(py, self.inner.f())
+    }
+    /// ``g_1 .. g_nu`` of eq. (21), ascending.
+    #[getter]
+    fn g<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_vec(py, self.inner.g())
+    }
+    /// Prototype cutoff in rad/s (``None`` for explicit poles).
+    #[getter]
+    fn cutoff(&self) -> Option<f64> {
+        self.cutoff
+    }
+    /// ``"binomial"``, ``"butterworth"`` or ``"poles"``.
+    #[getter]
+    fn prototype(&self) -> &str {
+        &self.prototype
+    }
+    /// The designed poles of Q (known exactly, never recomputed from coefficients).
+    #[getter]
+    fn design_poles<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<Complex64>> {
+        PyArray1::from_vec(py, self.inner.poles().to_vec())
+    }
+    /// ``N_u`` (descending, ``N_u(0) = 1``): the plant zeros in Q's numerator.
+    #[getter]
+    #[allow(non_snake_case)]
+    fn N_u<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_vec(py, self.inner.nu_poly().to_descending())
+    }
+
+    /// ``1 - Q``: its numerator has exactly ``n_i`` zeros at ``s = 0`` (eq. 19).
+    fn one_minus(&self) -> PyResult<PyTransferFunction> {
+        Ok(PyTransferFunction::wrap(self.inner.one_minus()?))
+    }
+
+    /// ``Q P_n^-1`` with ``N_u`` cancelled by construction: ``R D / (F N_s)`` where the
+    /// numerator of Q is ``N_u R``. Proper (``rho_q >= rho_p``) and stable (``F``, ``N_s``
+    /// stable), also for non-minimum-phase plants (section 2.3).
+    ///
+    /// Parameters
+    /// ----------
+    /// plant : system
+    ///     The nominal plant Q was designed for.
+    #[allow(non_snake_case)]
+    fn QPn_inv(&self, plant: &Bound<'_, PyAny>) -> PyResult<PyTransferFunction> {
+        let p = super::norm::system_tf(plant)?;
+        Ok(PyTransferFunction::wrap(self.inner.q_pn_inv(&p)?))
+    }
+
+    fn __repr__(&self) -> String {
+        let cutoff = self.cutoff.map_or("None".to_string(), |w| format!("{w:?}"));
+        format!(
+            "QFilter(order={}, rel_degree={}, integrators={}, n_u={}, prototype={:?}, cutoff={cutoff})",
+            self.inner.order(),
+            self.inner.rel_degree(),
+            self.inner.integrators(),
+            self.inner.n_u(),
+            self.prototype,
+        )
+    }
+
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
+        let py = slf.py();
+        let f = py.import("dobkit._core")?.getattr("_design_q")?;
+        PyTuple::new(py, [f, slf.get().args.bind(py).clone().into_any()])
+    }
+}
+
+fn parse_prototype(obj: &Bound<'_, PyAny>) -> PyResult<(Prototype, String)> {
+    if let Ok(s) = obj.cast::<PyString>() {
+        return match s.to_str()? {
+            "binomial" => Ok((Prototype::Binomial, "binomial".into())),
+            "butterworth" => Ok((Prototype::Butterworth, "butterworth".into())),
+            other => Err(InvalidValueError::new_err(format!(
+                "prototype must be 'binomial', 'butterworth' or a list of poles, got {other:?}"
+            ))),
+        };
+    }
+    let pts = complex_points(obj, "prototype poles")?;
+    Ok((
+        Prototype::Poles(pts.as_array().iter().copied().collect()),
+        "poles".into(),
+    ))
+}
+
+fn parse_unstable(obj: &Bound<'_, PyAny>) -> PyResult<UnstableZeros> {
+    if let Ok(s) = obj.cast::<PyString>() {
+        return match s.to_str()? {
+            "auto" => Ok(UnstableZeros::Auto),
+            other => Err(InvalidValueError::new_err(format!(
+                "unstable_zeros must be 'auto' or a list of plant zeros, got {other:?}"
+            ))),
+        };
+    }
+    let pts = complex_points(obj, "unstable_zeros")?;
+    Ok(UnstableZeros::Given(
+        pts.as_array().iter().copied().collect(),
+    ))
+}
+
+/// Positional form used by pickling; see :func:`design_q`.
+#[pyfunction]
+#[pyo3(name = "_design_q")]
+pub(crate) fn design_q_positional<'py>(
+    plant: &Bound<'py, PyAny>,
+    cutoff: Option<f64>,
+    integrators: i64,
+    rel_degree: Option<i64>,
+    prototype: &Bound<'py, PyAny>,
+    unstable_zeros: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyQFilter>> {
+    let py = plant.py();
+    let p = super::norm::system_tf(plant)?;
+    if integrators < 0 {
+        return Err(InvalidValueError::new_err(format!(
+            "integrators must be >= 1, got {integrators}"
+        )));
+    }
+    if let Some(r) = rel_degree {
+        if r < 0 {
+            return Err(InvalidValueError::new_err(format!(
+                "rel_degree must be >= rho_p >= 0, got {r}"
+            )));
+        }
+    }
+    let (proto, name) = parse_prototype(prototype)?;
+    let spec = QSpec {
+        cutoff,
+        integrators: integrators as usize,
+        rel_degree: rel_degree.map(|r| r as usize),
+        prototype: proto,
+        unstable_zeros: parse_unstable(unstable_zeros)?,
+    };
+    let q = qfilter::design_q(&p, &spec)?;
+    let args = PyTuple::new(
+        py,
+        [
+            plant.clone(),
+            cutoff.into_pyobject(py)?.into_any(),
+            integrators.into_pyobject(py)?.into_any(),
+            rel_degree.into_pyobject(py)?.into_any(),
+            prototype.clone(),
+            unstable_zeros.clone(),
+        ],
+    )?
+    .unbind();
+    let init = PyClassInitializer::from(PyTransferFunction::wrap(q.tf().clone())).add_subclass(
+        PyQFilter {
+            cutoff: if name == "poles" { None } else { cutoff },
+            inner: q,
+            prototype: name,
+            args,
+        },
+    );
+    Bound::new(py, init)
+}
+
+/// Designs the Q filter of a Disturbance Estimating Filter (eqs. 18, 21, 22).
+///
+/// Parameters
+/// ----------
+/// plant : system
+///     Nominal plant ``P_n = N/D`` (eq. 20), proper, continuous time.
+/// cutoff : float
+///     Prototype cutoff in rad/s (section 2.4, step 4); not needed with explicit poles.
+/// integrators : int, default 1
+///     ``n_i``: integrators of ``1/(1 - Q)``, the disturbance model ``1/s^n_i`` (eq. 19).
+/// rel_degree : int, optional
+///     ``rho_q >= rho_p``; default ``rho_p`` (section 2.4, step 2).
+/// prototype : {"binomial", "butterworth"} or array_like of complex
+///     Poles of Q: all at ``-cutoff``, Butterworth on the circle of radius ``cutoff``, or an
+///     explicit conjugate-closed list of ``n_q`` stable poles.
+/// unstable_zeros : "auto" or array_like of complex
+///     ``N_u``: by default every plant zero with ``Re >= 0``; or an explicit list of plant
+///     zeros (``N_s`` must stay stable).
+///
+/// Returns
+/// -------
+/// QFilter
+///     Order ``n_q = n_i + rho_q + n_u - 1`` (eq. 22). The lowest ``n_i`` numerator
+///     coefficients equal the denominator's (so ``1 - Q`` has ``s^n_i`` exactly); the
+///     remaining ``g_1 .. g_nu`` make ``N_u`` divide the numerator (eq. 21), found from the
+///     triangular system ``N_u R = F (mod s^n_i)``. With ``n_u = 0`` this is eq. (18).
+///
+/// Raises
+/// ------
+/// InvalidValueError
+///     ``rho_q < rho_p``, ``cutoff <= 0`` or not finite, ``integrators < 1``, zeros that are
+///     not plant zeros.
+/// UnstableError
+///     An unstable zero left out of ``N_u``; unstable prototype poles.
+/// ObservabilityError
+///     A plant zero at ``s = 0`` in ``N_u`` with ``n_i >= 1``: it cancels an integrator (the
+///     unobservable augmented plant of section 3.4.4).
+/// ImproperError
+///     An improper plant.
+#[pyfunction]
+#[pyo3(signature = (plant, *, cutoff = None, integrators = 1, rel_degree = None, prototype = None, unstable_zeros = None))]
+pub(crate) fn design_q<'py>(
+    plant: &Bound<'py, PyAny>,
+    cutoff: Option<f64>,
+    integrators: i64,
+    rel_degree: Option<i64>,
+    prototype: Option<&Bound<'py, PyAny>>,
+    unstable_zeros: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyQFilter>> {
+    let py = plant.py();
+    let binomial = PyString::new(py, "binomial").into_any();
+    let auto = PyString::new(py, "auto").into_any();
+    design_q_positional(
+        plant,
+        cutoff,
+        integrators,
+        rel_degree,
+        prototype.unwrap_or(&binomial),
+        unstable_zeros.unwrap_or(&auto),
+    )
+}
+
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyQFilter>()?;
+    m.add_function(wrap_pyfunction!(design_q, m)?)?;
+    m.add_function(wrap_pyfunction!(design_q_positional, m)?)?;
+    Ok(())
+}
