@@ -304,6 +304,11 @@ impl QFilter {
             .collect()
     }
 
+    /// The design plant's `(N_s, D)`: `P_n = N_u N_s / D` with `N_u(0) = 1`.
+    pub fn design_plant(&self) -> (&Poly, &Poly) {
+        (&self.plant_ns, &self.plant_den)
+    }
+
     /// `1 - Q`, whose numerator has exactly `n_i` zeros at `s = 0` (eq. 19).
     pub fn one_minus(&self) -> Result<TransferFunction> {
         TransferFunction::gain(1.0, None)?.try_sub(&self.tf)

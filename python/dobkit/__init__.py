@@ -14,10 +14,13 @@ from dobkit._core import (
     __version__,
     c2d,
     design_q,
+    dob_loop,
+    feedback_form,
     hinf_norm,
     peak_gain,
     place_observer,
 )
+from dobkit.def_design import Check, DefDesign, design_def
 from dobkit.exceptions import (
     DimensionError,
     DivisionByZeroError,
@@ -43,6 +46,11 @@ __all__ = [
     "place_observer",
     "design_q",
     "QFilter",
+    "design_def",
+    "dob_loop",
+    "feedback_form",
+    "DefDesign",
+    "Check",
     "to_control",
     "peak_gain",
     "hinf_norm",

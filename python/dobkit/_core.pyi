@@ -24,6 +24,8 @@ __all__ = [
     "_design_q",
     "c2d",
     "design_q",
+    "dob_loop",
+    "feedback_form",
     "hinf_norm",
     "peak_gain",
     "place_observer",
@@ -179,3 +181,5 @@ def _design_q(
     prototype: Any,
     unstable_zeros: Any,
 ) -> QFilter: ...
+def dob_loop(P: Any, Q: QFilter, C: Any = None) -> dict[str, Any]: ...
+def feedback_form(Q: QFilter) -> tuple[TransferFunction, TransferFunction]: ...

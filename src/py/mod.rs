@@ -4,6 +4,7 @@
 use pyo3::prelude::*;
 
 mod convert;
+mod def;
 pub(crate) mod errors;
 mod format;
 mod norm;
@@ -19,5 +20,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     norm::register(m)?;
     ss::register(m)?;
     qfilter::register(m)?;
+    def::register(m)?;
     Ok(())
 }

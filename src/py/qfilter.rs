@@ -38,6 +38,12 @@ pub struct PyQFilter {
     args: Py<PyTuple>,
 }
 
+impl PyQFilter {
+    pub(crate) fn inner(&self) -> &QFilter {
+        &self.inner
+    }
+}
+
 #[pymethods]
 impl PyQFilter {
     /// ``n_q`` (eq. 22).

@@ -1,0 +1,230 @@
+"""The DEF design procedure of section 2.4: ``design_def`` and ``DefDesign``.
+
+The numerics (Q design, loop transfer functions, peaks, the feedback form) are Rust calls;
+this module assembles them into the design object and its named checks.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from dobkit import _core
+from dobkit._core import QFilter, TransferFunction, design_q, peak_gain
+from dobkit.interop import as_tf
+
+__all__ = ["Check", "DefDesign", "design_def"]
+
+
+@dataclass(frozen=True)
+class Check:
+    """One design check: ``passed`` is ``value`` compared with ``limit`` as ``rule`` says."""
+
+    name: str
+    value: float
+    limit: float
+    rule: str
+    passed: bool
+    note: str = ""
+
+    def __str__(self) -> str:
+        mark = "pass" if self.passed else "FAIL"
+        return f"[{mark}] {self.name}: {self.value:.6g} ({self.rule} {self.limit:.6g}) {self.note}"
+
+
+def _max_real(tf: TransferFunction) -> float:
+    poles = tf.poles()
+    return float(np.max(poles.real)) if poles.size else -np.inf
+
+
+class DefDesign:
+    """A Disturbance Estimating Filter design: nominal plant, Q and (optionally) a controller.
+
+    Built by :func:`design_def`. Attributes ``Q`` (a :class:`QFilter`), ``plant`` (P_n) and
+    ``controller`` (C or None).
+    """
+
+    def __init__(self, plant: Any, Q: QFilter, controller: Any = None) -> None:
+        self.plant = as_tf(plant)
+        self.Q = Q
+        self.controller = None if controller is None else as_tf(controller)
+
+    def __repr__(self) -> str:
+        return f"DefDesign(Q={self.Q!r}, controller={'None' if self.controller is None else 'C'})"
+
+    def closed_loop(self, P: Any = None) -> dict[str, Any]:
+        """Transfer functions of Fig. 2 (Fig. 1 without controller) for the true plant ``P``.
+
+        Eqs. (1)-(3) and (13)-(17) with ``y_m = y + xi`` (so ``H_xiy = -T``; the paper drops
+        the sign). Default ``P = P_n``. Returns the dict of :func:`dobkit._core.dob_loop` with
+        every transfer function made minimal.
+        """
+        loop = _core.dob_loop(self.plant if P is None else P, self.Q, self.controller)
+        return {k: (v.minreal() if isinstance(v, TransferFunction) else v) for k, v in loop.items()}
+
+    def is_internally_stable(self, P: Any = None) -> bool:
+        """Stability of the whole loop from its characteristic polynomial (not one TF)."""
+        cp = _core.dob_loop(self.plant if P is None else P, self.Q, self.controller)["char_poly"]
+        return TransferFunction([1.0], cp).is_stable()
+
+    def feedback_form(self) -> tuple[TransferFunction, TransferFunction]:
+        """``(K, prefilter)`` of Fig. 4: eqs. (26) and (30) for the paper's examples."""
+        return _core.feedback_form(self.Q)
+
+    def checks(
+        self, *, max_q_peak: float = 2.0, max_s_peak: float = 2.0, min_separation: float = 2.0
+    ) -> list[Check]:
+        """The checks of section 2.4 as named :class:`Check` objects.
+
+        Parameters
+        ----------
+        max_q_peak, max_s_peak : float
+            Limits for ``||Q||inf`` / ``||T||inf`` and ``||1 - Q||inf`` / ``||S||inf``
+            (default 2, i.e. 6 dB).
+        min_separation : float
+            With a controller, the factor by which the peak frequencies of ``1 - Q`` and
+            ``S_c`` (and of ``Q`` and ``T_c``) must differ (section 2.2: they should not
+            coincide).
+        """
+        Q, P = self.Q, self.plant
+        rho_p = P.relative_degree or 0
+        out = [Check("rho_q >= rho_p", Q.rel_degree, rho_p, ">=", Q.rel_degree >= rho_p)]
+        out.append(Check("Q stable (max Re pole)", _max_real(Q), 0.0, "<", _max_real(Q) < 0))
+        K = Q.QPn_inv(P)
+        out.append(
+            Check(
+                "Q P_n^-1 proper (relative degree)", K.relative_degree or 0, 0, ">=", K.is_proper()
+            )
+        )
+        out.append(Check("Q P_n^-1 stable (max Re pole)", _max_real(K), 0.0, "<", K.is_stable()))
+        S = Q.one_minus()
+        exact_zeros = int(np.argmax(S.num[::-1] != 0.0))
+        out.append(
+            Check(
+                "exact integrators of 1/(1 - Q)",
+                exact_zeros,
+                Q.integrators,
+                "==",
+                exact_zeros == Q.integrators,
+                "zeros of 1 - Q at s = 0 (eq. 19)",
+            )
+        )
+        q_peak, q_w = peak_gain(Q)
+        s_peak, s_w = peak_gain(S)
+        out.append(
+            Check(
+                "||Q||inf",
+                q_peak,
+                max_q_peak,
+                "<=",
+                q_peak <= max_q_peak,
+                f"at omega = {q_w:.4g} rad/s",
+            )
+        )
+        out.append(
+            Check(
+                "||1 - Q||inf",
+                s_peak,
+                max_s_peak,
+                "<=",
+                s_peak <= max_s_peak,
+                f"at omega = {s_w:.4g} rad/s",
+            )
+        )
+        if self.controller is not None:
+            C = self.controller
+            loop = self.closed_loop()
+            cp = TransferFunction([1.0], loop["char_poly"])
+            out.append(
+                Check(
+                    "internal stability (max Re root of the loop)",
+                    _max_real(cp),
+                    0.0,
+                    "<",
+                    cp.is_stable(),
+                )
+            )
+            so, so_w = peak_gain(loop["S"])
+            to, to_w = peak_gain(loop["T"])
+            out.append(
+                Check(
+                    "||S||inf (overall)",
+                    so,
+                    max_s_peak,
+                    "<=",
+                    so <= max_s_peak,
+                    f"at omega = {so_w:.4g} rad/s",
+                )
+            )
+            out.append(
+                Check(
+                    "||T||inf (overall)",
+                    to,
+                    max_q_peak,
+                    "<=",
+                    to <= max_q_peak,
+                    f"at omega = {to_w:.4g} rad/s",
+                )
+            )
+            Sc = (1 + P * C) ** -1
+            Tc = (P * C * Sc).minreal()
+            _, sc_w = peak_gain(Sc.minreal())
+            _, tc_w = peak_gain(Tc)
+            for label, a, b in (("1 - Q vs S_c", s_w, sc_w), ("Q vs T_c", q_w, tc_w)):
+                finite = [w for w in (a, b) if np.isfinite(w) and w > 0]
+                ratio = max(finite) / min(finite) if len(finite) == 2 else np.inf
+                out.append(
+                    Check(
+                        f"peak separation {label}",
+                        ratio,
+                        min_separation,
+                        ">=",
+                        ratio >= min_separation,
+                        "ratio of the peak frequencies",
+                    )
+                )
+        return out
+
+    def report(self) -> str:
+        """The checks as a Markdown list."""
+        lines = [f"DEF design: {self.Q!r}", ""]
+        lines += [f"- {c}" for c in self.checks()]
+        return "\n".join(lines)
+
+    def plot(self, omega: Any = None) -> Any:
+        """Bode magnitude of Q, 1 - Q and, with a controller, the overall S and T."""
+        from dobkit.plotting import bode_plot
+
+        systems: dict[str, Any] = {"Q": self.Q, "1 - Q": self.Q.one_minus()}
+        if self.controller is not None:
+            loop = self.closed_loop()
+            systems.update({"S (overall)": loop["S"], "T (overall)": loop["T"]})
+        return bode_plot(systems, omega, phase=False, title="DEF design (section 2.4)")
+
+
+def design_def(
+    plant: Any,
+    *,
+    cutoff: float | None = None,
+    integrators: int = 1,
+    rel_degree: int | None = None,
+    prototype: Any = "binomial",
+    unstable_zeros: Any = "auto",
+    controller: Any = None,
+) -> DefDesign:
+    """The design procedure of section 2.4: Q by :func:`dobkit.design_q`, plus the checks.
+
+    Parameters are those of :func:`dobkit.design_q`; ``controller`` is the feedback
+    controller C of Fig. 2 (needed for the overall sensitivities and the separation checks).
+    """
+    Q = design_q(
+        plant,
+        cutoff=cutoff,
+        integrators=integrators,
+        rel_degree=rel_degree,
+        prototype=prototype,
+        unstable_zeros=unstable_zeros,
+    )
+    return DefDesign(plant, Q, controller)

@@ -1,0 +1,219 @@
+//! The DEF loop of Figs. 1-2: transfer functions (eqs. 1-3, 13-17) for a true plant `P` that
+//! may differ from the nominal `P_n`, internal stability from the loop's characteristic
+//! polynomial, and the feedback form of section 2.5 (eqs. 24-30).
+//!
+//! Signals (DESIGN.md): `u = u_a - d_hat` drives the plant, which sees `u + d`; the measurement
+//! is `y_m = y + xi`; the DOB computes `d_hat = Q P_n^-1 y_m - Q u`; with a controller,
+//! `u_a = C (r - y_m)`. The DOB is realised as the two filters `Q P_n^-1 = R D_n / (F N_s)` and
+//! `Q = N_u R / F` (numerator of Q `= N_u R`, the `N_u` cancelled by construction).
+//!
+//! With `P = N_p / D_p`, `C = N_c / D_c`, `G = F N_s`, `A = R D_n`, `B = N_u R N_s`, eliminating
+//! the loop gives
+//! `Delta y = N_p G N_c r + D_c N_p (G - B) d - (N_p G N_c + D_c N_p A) xi` with the
+//! characteristic polynomial `Delta = D_c (D_p (G - B) + N_p A) + N_p G N_c` (no controller:
+//! `D_c = 1`, `N_c = 0`, and `u_a` enters like `r` with `N_c` replaced by 1). Internal stability
+//! is `Delta` Hurwitz: a cancellation hidden in one transfer function cannot hide there.
+//!
+//! Sign of the noise: with `y_m = y + xi` the paper's eq. (3) is `H_xi_y = -P Q / (Q (P - P_n)
+//! + P_n)` and eq. (17) `H_xi_y = -T`; the printed equations drop the minus (eq. 12's
+//! "`-P/P = 1`" shows the slip). `T = 1 - S` holds with our sign.
+
+use crate::error::{Error, Result};
+use crate::poly::Poly;
+use crate::qfilter::QFilter;
+use crate::tf::TransferFunction;
+
+/// The loop's closed-loop transfer functions.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LoopTfs {
+    /// `y / r` (eq. 15) with a controller, `y / u_a` (eq. 1) without.
+    pub h_ry: TransferFunction,
+    /// `y / d` (eqs. 2, 16).
+    pub h_dy: TransferFunction,
+    /// `y / xi` (eqs. 3, 17, with our sign).
+    pub h_xiy: TransferFunction,
+    /// Sensitivity `S` (eq. 14; `S_c (1 - Q)` for `P = P_n` with a controller): `H_dy / P`.
+    pub s: TransferFunction,
+    /// Complementary sensitivity `T = 1 - S` (eqs. 13, 17): `-H_xi_y`.
+    pub t: TransferFunction,
+    /// Characteristic polynomial `Delta` of the whole loop.
+    pub char_poly: Poly,
+}
+
+/// The DOB's polynomial pieces for a plant it was designed for: `(G, A, B)` of the module docs.
+fn dob_polys(q: &QFilter) -> Result<(Poly, Poly, Poly)> {
+    let (ns, dn) = q.design_plant();
+    let f = q.tf().den();
+    let g = f.try_mul(ns)?;
+    let a = q.r_poly().try_mul(dn)?;
+    // Q's own numerator (lowest n_i coefficients = F's exactly), so G - B = N_s (F - num Q)
+    // keeps the exact s^n_i of eq. (19); it equals N_u R to rounding.
+    let b = q.tf().num().try_mul(ns)?;
+    Ok((g, a, b))
+}
+
+fn check_continuous(what: &str, g: &TransferFunction) -> Result<()> {
+    if g.is_discrete() {
+        return Err(Error::Timebase(format!(
+            "{what} must be continuous time for the DEF loop"
+        )));
+    }
+    Ok(())
+}
+
+/// The transfer functions and characteristic polynomial of Fig. 2 (Fig. 1 when `c` is None)
+/// for the true plant `p` and the DOB `q` (designed for its own nominal plant).
+pub fn loop_tfs(
+    p: &TransferFunction,
+    q: &QFilter,
+    c: Option<&TransferFunction>,
+) -> Result<LoopTfs> {
+    check_continuous("the plant", p)?;
+    if let Some(c) = c {
+        check_continuous("the controller", c)?;
+    }
+    let (g, a, b) = dob_polys(q)?;
+    let (np, dp) = (p.num(), p.den());
+    let one = Poly::constant(1.0);
+    let (nc, dc, reference) = match c {
+        Some(c) => (c.num().clone(), c.den().clone(), c.num().clone()),
+        None => (Poly::zero(), one.clone(), one.clone()),
+    };
+    let g_minus_b = g.try_sub(&b)?;
+    let delta = dc
+        .try_mul(&dp.try_mul(&g_minus_b)?.try_add(&np.try_mul(&a)?)?)?
+        .try_add(&np.try_mul(&g)?.try_mul(&nc)?)?;
+    if delta.is_zero() {
+        return Err(Error::Numerical(
+            "the loop's characteristic polynomial is identically zero".into(),
+        ));
+    }
+    let tf = |n: Poly| TransferFunction::new(n, delta.clone(), None);
+    let h_ry = tf(np.try_mul(&g)?.try_mul(&reference)?)?;
+    let h_dy = tf(dc.try_mul(np)?.try_mul(&g_minus_b)?)?;
+    let t_num = np
+        .try_mul(&g)?
+        .try_mul(&nc)?
+        .try_add(&dc.try_mul(np)?.try_mul(&a)?)?;
+    let h_xiy = tf(-&t_num)?;
+    let s = tf(dc.try_mul(dp)?.try_mul(&g_minus_b)?)?;
+    let t = tf(t_num)?;
+    Ok(LoopTfs {
+        h_ry,
+        h_dy,
+        h_xiy,
+        s,
+        t,
+        char_poly: delta,
+    })
+}
+
+/// True when the loop's characteristic polynomial has all roots in the open left half plane.
+pub fn is_internally_stable(l: &LoopTfs) -> Result<bool> {
+    TransferFunction::new(Poly::constant(1.0), l.char_poly.clone(), None)?.is_stable()
+}
+
+/// The feedback form of Fig. 4 (section 2.5): `K = (1 - Q)^-1 Q P_n^-1` and the prefilter
+/// `P_n Q^-1`, with the integrators of `1/(1 - Q)` cancelled exactly against the `s` factors of
+/// `Q P_n^-1` and `N_u` by construction. Needs `rho_q = rho_p` (the paper's condition); the
+/// results are minimal (`minreal` with exact powers of `s`).
+pub fn feedback_form(q: &QFilter) -> Result<(TransferFunction, TransferFunction)> {
+    let (ns, dn) = q.design_plant();
+    let rho_p = dn.degree() - ns.degree() - q.nu_poly().degree();
+    if q.rel_degree() != rho_p {
+        return Err(Error::InvalidValue(format!(
+            "the feedback form of Fig. 4 needs rho_q = rho_p (section 2.5); this Q has rho_q = {} and the plant rho_p = {rho_p}",
+            q.rel_degree()
+        )));
+    }
+    // K = (1 - Q)^-1 Q P_n^-1 = F / (F - N_u R) * R D_n / (F N_s) = R D_n / ((F - N_u R) N_s)
+    let s_num = q.one_minus()?.num().clone(); // F - numerator, exact s^n_i factor
+    let k =
+        TransferFunction::new(q.r_poly().try_mul(dn)?, s_num.try_mul(ns)?, None)?.minreal(None)?;
+    // P_n Q^-1 = N_u N_s / D_n * F / (N_u R) = N_s F / (D_n R)
+    let pre = TransferFunction::new(ns.try_mul(q.tf().den())?, dn.try_mul(q.r_poly())?, None)?
+        .minreal(None)?;
+    Ok((k, pre))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::qfilter::{design_q, Prototype, QSpec, UnstableZeros};
+
+    fn tf(n: &[f64], d: &[f64]) -> TransferFunction {
+        TransferFunction::new(
+            Poly::new(n.to_vec()).unwrap(),
+            Poly::new(d.to_vec()).unwrap(),
+            None,
+        )
+        .unwrap()
+    }
+
+    fn spec(w: f64, n_i: usize, proto: Prototype) -> QSpec {
+        QSpec {
+            cutoff: Some(w),
+            integrators: n_i,
+            rel_degree: None,
+            prototype: proto,
+            unstable_zeros: UnstableZeros::Auto,
+        }
+    }
+
+    #[test]
+    fn feedback_form_eq26_and_eq30() {
+        let m = 2.0;
+        for &tau in &[1e-5, 1e-2, 1.0, 1e2] {
+            let q = design_q(
+                &tf(&[1.0], &[0.0, m]),
+                &spec(1.0 / tau, 1, Prototype::Binomial),
+            )
+            .unwrap();
+            let (k, _) = feedback_form(&q).unwrap();
+            assert!(
+                k.allclose(&tf(&[m / tau], &[1.0]), 1e-13, 0.0).unwrap(),
+                "{k:?}"
+            );
+            let q = design_q(
+                &tf(&[1.0], &[0.0, 0.0, m]),
+                &spec(1.0 / tau, 2, Prototype::Butterworth),
+            )
+            .unwrap();
+            let (k, pre) = feedback_form(&q).unwrap();
+            let want = tf(&[m, 2.0 * m * tau], &[2.0 * tau * tau, tau.powi(3)]);
+            assert!(k.coefficient_error(&want).unwrap() <= 1e-13, "{k:?}");
+            // prefilter P_n Q^-1 = F / (m s^2 (2 tau s + 1))
+            assert_eq!(pre.den().valuation(), 2);
+        }
+    }
+
+    #[test]
+    fn separation_property_and_char_poly() {
+        // P = P_n = 1/(m s), Q = 1/(tau s + 1), C = kp: Delta = F (D_c D_p + N_c N_p) up to scale
+        let (m, tau, kp) = (2.0, 1e-2, 30.0);
+        let p = tf(&[1.0], &[0.0, m]);
+        let q = design_q(&p, &spec(1.0 / tau, 1, Prototype::Binomial)).unwrap();
+        let c = tf(&[kp], &[1.0]);
+        let l = loop_tfs(&p, &q, Some(&c)).unwrap();
+        // T_c = P C / (1 + P C) = kp / (m s + kp)
+        let want = tf(&[kp], &[kp, m]);
+        assert!(l
+            .h_ry
+            .minreal(None)
+            .unwrap()
+            .allclose(&want.minreal(None).unwrap(), 1e-12, 0.0)
+            .unwrap());
+        assert!(is_internally_stable(&l).unwrap());
+        // Without a controller the velocity loop has the plant's integrator: not stable.
+        let l0 = loop_tfs(&p, &q, None).unwrap();
+        assert!(!is_internally_stable(&l0).unwrap());
+    }
+
+    #[test]
+    fn rho_mismatch_for_feedback_form() {
+        let mut s = spec(10.0, 1, Prototype::Binomial);
+        s.rel_degree = Some(2);
+        let q = design_q(&tf(&[1.0], &[0.0, 1.0]), &s).unwrap();
+        assert!(matches!(feedback_form(&q), Err(Error::InvalidValue(_))));
+    }
+}
