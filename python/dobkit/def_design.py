@@ -201,7 +201,9 @@ class DefDesign:
         if self.controller is not None:
             loop = self.closed_loop()
             systems.update({"S (overall)": loop["S"], "T (overall)": loop["T"]})
-        return bode_plot(systems, omega, phase=False, title="DEF design (section 2.4)")
+        return bode_plot(
+            systems, omega, phase=False, mark_peaks=True, title="DEF design (section 2.4)"
+        )
 
 
 def design_def(

@@ -30,6 +30,7 @@ def bode_plot(
     *,
     title: str | None = None,
     phase: bool = True,
+    mark_peaks: bool = False,
 ) -> Any:
     """Bode magnitude (dB) and phase (deg) of labelled SISO systems on one figure.
 
@@ -42,6 +43,9 @@ def bode_plot(
     title : str, optional
     phase : bool
         Draw the phase panel.
+    mark_peaks : bool
+        Mark each system's exact peak (:func:`dobkit.peak_gain`) when it is at a finite,
+        nonzero frequency inside the plotted range.
 
     Returns
     -------
@@ -56,7 +60,16 @@ def bode_plot(
     for label, g in tfs.items():
         resp = g.frequency_response(w)
         mag = 20 * np.log10(np.maximum(np.abs(resp), 1e-300))
-        axes[0, 0].semilogx(w, mag, label=label)
+        (line,) = axes[0, 0].semilogx(w, mag, label=label)
+        if mark_peaks:
+            from dobkit._core import peak_gain
+
+            try:
+                peak, w_pk = peak_gain(g)
+            except ValueError:  # DobkitError: infinite peak (axis pole) or improper
+                peak, w_pk = np.inf, np.nan
+            if np.isfinite(peak) and w[0] <= w_pk <= w[-1]:
+                axes[0, 0].plot(w_pk, 20 * np.log10(peak), "o", color=line.get_color(), ms=5)
         if phase:
             axes[1, 0].semilogx(w, np.degrees(np.unwrap(np.angle(resp))), label=label)
     axes[0, 0].set_ylabel("magnitude [dB]")
