@@ -174,3 +174,40 @@ def test_design_def_checks_and_plot():
     matplotlib.use("Agg")
     fig = D.plot()
     assert len(fig.axes) == 1
+
+
+def test_robust_stability_against_closed_forms():
+    # P_n = 1/(m s), Q = 1/(tau s + 1), C = kp; true plants 1/(m_t s). The loop polynomial is
+    # Delta = m_t tau s^2 + (m + kp tau) s + kp (derived from the module docs' formula).
+    m, tau, kp = 2.0, 1e-2, 30.0
+    s = dobkit.tf("s")
+    D = dobkit.design_def(1 / (m * s), cutoff=1 / tau, controller=kp)
+    masses = [0.1, 0.5, 1.0, 2.0, 8.0, 40.0]
+    family = [1 / (mt * s) for mt in masses]
+    margins = [-np.max(np.roots([mt * tau, m + kp * tau, kp]).real) for mt in masses]
+    (check,) = D.robust_stability(plants=family)
+    assert check.passed and check.value == pytest.approx(min(margins), rel=1e-9)
+    assert f"'index': {int(np.argmin(margins))}" in check.note
+    (box,) = D.robust_stability(plants=lambda mt: 1 / (mt * s), parameters={"mt": (0.1, 40.0)},
+                                grid=5)
+    grid = np.linspace(0.1, 40.0, 5)
+    want = min(-np.max(np.roots([mt * tau, m + kp * tau, kp]).real) for mt in grid)
+    assert box.value == pytest.approx(want, rel=1e-9)
+    # small gain: ||W T|| = |W| ||T||
+    T = D.closed_loop()["T"]
+    for w in (0.3, 3.0):
+        (sg,) = D.robust_stability(W=w)
+        assert sg.value == pytest.approx(w * dobkit.peak_gain(T)[0], rel=1e-12)
+        assert sg.passed == (w * dobkit.peak_gain(T)[0] < 1)
+
+
+def test_stable_cutoff_interval_against_routh_hurwitz():
+    # True plants 1/(m_t s (eps s + 1)): Delta = m_t eps tau s^3 + m_t tau s^2 + (m + kp tau) s
+    # + kp, Hurwitz iff tau > eps - m/kp (Routh), for every m_t: cutoff < 1/(eps - m/kp) = 100.
+    m, kp, eps = 1.0, 100.0, 0.02
+    s = dobkit.tf("s")
+    plants = [1 / (mt * s * (eps * s + 1)) for mt in (0.5, 1.0, 2.0)]
+    grid = np.logspace(0, 3, 31)
+    lo, hi = dobkit.stable_cutoffs(1 / (m * s), plants, grid, controller=kp)
+    stable = grid[grid < 1 / (eps - m / kp)]
+    assert lo == pytest.approx(grid[0]) and hi == pytest.approx(stable.max())

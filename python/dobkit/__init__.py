@@ -20,7 +20,7 @@ from dobkit._core import (
     peak_gain,
     place_observer,
 )
-from dobkit.def_design import Check, DefDesign, design_def
+from dobkit.def_design import Check, DefDesign, design_def, stable_cutoffs
 from dobkit.exceptions import (
     DimensionError,
     DivisionByZeroError,
@@ -50,6 +50,7 @@ __all__ = [
     "dob_loop",
     "feedback_form",
     "DefDesign",
+    "stable_cutoffs",
     "Check",
     "to_control",
     "peak_gain",

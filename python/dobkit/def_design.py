@@ -6,6 +6,7 @@ this module assembles them into the design object and its named checks.
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 from typing import Any
 
@@ -15,7 +16,7 @@ from dobkit import _core
 from dobkit._core import QFilter, TransferFunction, design_q, peak_gain
 from dobkit.interop import as_tf
 
-__all__ = ["Check", "DefDesign", "design_def"]
+__all__ = ["Check", "DefDesign", "design_def", "stable_cutoffs"]
 
 
 @dataclass(frozen=True)
@@ -187,6 +188,72 @@ class DefDesign:
                 )
         return out
 
+    def loop_margin(self, P: Any = None) -> float:
+        """Stability margin of the loop with true plant ``P``: ``-max Re`` of the roots of its
+        characteristic polynomial (positive when internally stable)."""
+        cp = _core.dob_loop(self.plant if P is None else P, self.Q, self.controller)["char_poly"]
+        return -_max_real(TransferFunction([1.0], cp))
+
+    def robust_stability(
+        self,
+        *,
+        W: Any = None,
+        plants: Any = None,
+        parameters: dict[str, Any] | None = None,
+        grid: int = 9,
+    ) -> list[Check]:
+        """Section 2.4, step 6: robust stability against model error.
+
+        Parameters
+        ----------
+        W : system, optional
+            Multiplicative uncertainty weight, ``P = P_n (1 + Delta W)`` with
+            ``||Delta||inf <= 1``: small-gain test ``||W T||inf < 1`` with the overall ``T``
+            (``Q`` without a controller).
+        plants : iterable of systems, or callable
+            A family of true plants: a list, or a function of keyword parameters evaluated on
+            the box ``parameters`` (``name -> (low, high)``), ``grid`` points per parameter
+            (ends included). Each is checked by the roots of the loop's characteristic
+            polynomial; the worst plant and its margin are reported.
+        """
+        out: list[Check] = []
+        if W is not None:
+            T = self.closed_loop()["T"] if self.controller is not None else self.Q
+            peak, w = peak_gain((as_tf(W) * T).minreal())
+            out.append(
+                Check(
+                    "small gain ||W T||inf", peak, 1.0, "<", peak < 1.0, f"at omega = {w:.4g} rad/s"
+                )
+            )
+        if plants is not None:
+            if callable(plants):
+                if not parameters:
+                    raise TypeError("a plant family given as a function needs parameters=")
+                names = list(parameters)
+                axes = [np.linspace(lo, hi, grid) for lo, hi in parameters.values()]
+                family = [
+                    (
+                        dict(zip(names, point, strict=True)),
+                        plants(**dict(zip(names, point, strict=True))),
+                    )
+                    for point in itertools.product(*axes)
+                ]
+            else:
+                family = [({"index": i}, p) for i, p in enumerate(plants)]
+            margins = [(self.loop_margin(p), label) for label, p in family]
+            worst, where = min(margins, key=lambda m: m[0])
+            out.append(
+                Check(
+                    "robust stability over the plant family (worst margin)",
+                    worst,
+                    0.0,
+                    ">",
+                    worst > 0,
+                    f"worst plant {where}, {len(family)} plants",
+                )
+            )
+        return out
+
     def report(self) -> str:
         """The checks as a Markdown list."""
         lines = [f"DEF design: {self.Q!r}", ""]
@@ -230,3 +297,36 @@ def design_def(
         unstable_zeros=unstable_zeros,
     )
     return DefDesign(plant, Q, controller)
+
+
+def stable_cutoffs(
+    plant: Any,
+    plants: Any,
+    cutoffs: Any,
+    *,
+    controller: Any = None,
+    **design: Any,
+) -> tuple[float, float] | None:
+    """The largest interval of cutoffs (from the given grid) for which the DEF keeps every
+    true plant of ``plants`` (a list of systems) internally stable.
+
+    Each cutoff is designed with :func:`design_def` (``design`` are its keyword arguments) and
+    checked by the roots of the loop's characteristic polynomial for every plant. Returns
+    ``(low, high)`` of the longest run of consecutive stable grid points, or ``None``.
+    """
+    grid = np.sort(np.asarray(cutoffs, dtype=float))
+    plants = list(plants)
+    ok = []
+    for w in grid:
+        D = design_def(plant, cutoff=float(w), controller=controller, **design)
+        ok.append(all(D.loop_margin(p) > 0 for p in plants))
+    best: tuple[int, int] | None = None
+    start = None
+    for i, good in enumerate([*ok, False]):
+        if good and start is None:
+            start = i
+        elif not good and start is not None:
+            if best is None or i - start > best[1] - best[0] + 1:
+                best = (start, i - 1)
+            start = None
+    return None if best is None else (float(grid[best[0]]), float(grid[best[1]]))
