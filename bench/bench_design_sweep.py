@@ -1,15 +1,15 @@
 """10,000 DEF designs with both peaks, dobkit against python-control, in one run.
 
-Grid: 100 cutoffs (1e-1 .. 1e5 rad/s, log) x plants 1/s^rho_p (rho_p = 1..4) x integrators
-n_i = 1..5 x prototypes (binomial, Butterworth) x rel_degree in {rho_p} : 100 * 4 * 5 * 2 = 4000,
-plus rho_q = rho_p + 1 for n_i <= 3 and rho_p <= 3 ... until 10,000 designs. For each design:
-Q (eq. 18 / 21), 1 - Q, and ||Q||inf, ||1 - Q||inf.
+Grid: 125 cutoffs (1e-1 .. 1e5 rad/s, log) x plants 1/s^rho_p (rho_p = 1..4) x integrators
+n_i = 1..5 x prototypes (binomial, Butterworth) x rho_q in {rho_p, rho_p + 1} = 10,000 designs.
+For each design: Q (eq. 18), 1 - Q, and ||Q||inf, ||1 - Q||inf.
 
 dobkit: `design_q` + `one_minus` + `peak_gain` (x2). python-control: the same Q built with
 `control.tf` arithmetic from the prototype polynomial (numpy), 1 - Q by `1 - Q`, and
 `control.linfnorm` (slycot ab13dd) for both peaks. A python-control peak is counted wrong when it
 differs from dobkit's by more than 1e-6 relative (dobkit's peaks agree with 50-digit mpmath to
-1e-12 on the sweep of tests/test_peak_gain.py).
+1e-12 on the sweep of tests/test_peak_gain.py; here a sample of 100 designs is re-checked
+against the 50-digit mpmath reference of that test, for both tools).
 
     python -m pip install ".[bench]"
     python bench/bench_design_sweep.py
@@ -18,17 +18,22 @@ differs from dobkit's by more than 1e-6 relative (dobkit's peaks agree with 50-d
 from __future__ import annotations
 
 import itertools
+import sys
 import time
 import warnings
+from pathlib import Path
 
 import control as ct
 import numpy as np
 
 import dobkit
 
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
+from test_peak_gain import mp_peak  # noqa: E402
+
 
 def designs(n_total: int = 10_000):
-    cutoffs = np.logspace(-1, 5, 100)
+    cutoffs = np.logspace(-1, 5, 125)
     combos = []
     for rho_p, n_i, proto, extra in itertools.product(range(1, 5), range(1, 6),
                                                        ("binomial", "butterworth"), (0, 1)):
@@ -91,6 +96,19 @@ def main() -> None:
           f"| {t_theirs / n * 1e6:.0f} us | {int(wrong[:, 0].sum())} | {int(wrong[:, 1].sum())} "
           f"| {failed} |")
     print(f"\nspeed ratio: {t_theirs / t_ours:.1f}x")
+    # mpmath re-check on a sample: every 100th design, both peaks
+    wrong_d = wrong_c = 0
+    sample = range(0, n, 100)
+    for i in sample:
+        rho_p, n_i, proto, rho_q, w = cases[i]
+        Q = dobkit.design_q(([1.0], [1.0] + [0.0] * rho_p), cutoff=w, integrators=n_i,
+                            rel_degree=rho_q, prototype=proto)
+        for k, G in enumerate((Q, Q.one_minus())):
+            want = float(mp_peak(G.num, G.den)[0])
+            wrong_d += abs(ours_a[i, k] - want) > 1e-9 * want
+            wrong_c += not abs(theirs_a[i, k] - want) <= 1e-6 * want
+    print(f"mpmath sample of {2 * len(sample)} peaks: dobkit wrong (> 1e-9) {wrong_d}, "
+          f"python-control wrong (> 1e-6) {wrong_c}")
 
 
 if __name__ == "__main__":

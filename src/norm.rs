@@ -108,7 +108,7 @@ pub fn peak_gain(g: &TransferFunction) -> Result<Peak> {
     let d = den.scale_var(w0)?;
     let a = mag2_poly(&n)?;
     let b = mag2_poly(&d)?;
-    let stationary = a.deriv().try_mul(&b)?.try_sub(&a.try_mul(&b.deriv())?)?;
+    let stationary = stationary_poly(&a, &b)?;
     let scaled = TransferFunction::new(n.clone(), d.clone(), None)?;
     let mag = |wn: f64| -> f64 {
         scaled
@@ -160,6 +160,28 @@ pub fn peak_gain(g: &TransferFunction) -> Result<Peak> {
         gain: best.gain,
         omega,
     })
+}
+
+/// `A' B - A B' = sum_{i,j} (i - j) a_i b_j x^(i+j-1)`, with the `i = j` terms left out: they
+/// cancel exactly, and computing them would leave rounding where the polynomial has an exact
+/// zero (for `1 - Q` over a Butterworth denominator all non-constant terms cancel).
+fn stationary_poly(a: &Poly, b: &Poly) -> Result<Poly> {
+    let (ac, bc) = (a.coeffs(), b.coeffs());
+    let n = (ac.len() + bc.len()).saturating_sub(2).max(1);
+    let mut out = vec![0.0; n];
+    for (i, &ai) in ac.iter().enumerate() {
+        for (j, &bj) in bc.iter().enumerate() {
+            if i != j && i + j >= 1 {
+                out[i + j - 1] += (i as f64 - j as f64) * ai * bj;
+            }
+        }
+    }
+    if out.iter().any(|v| !v.is_finite()) {
+        return Err(Error::Numerical(
+            "peak gain: the stationary polynomial overflowed".into(),
+        ));
+    }
+    Poly::new(out)
 }
 
 /// `sum |c_k| x^k`: the scale against which a polynomial value counts as zero.

@@ -360,14 +360,29 @@ impl Poly {
                         "roots: the normalised companion matrix is not finite".into(),
                     ));
                 }
-                // Bounded iteration: a failed Schur decomposition is an error, never a hang.
-                let schur = nalgebra::linalg::Schur::try_new(comp, f64::EPSILON, 100 * n)
-                    .ok_or_else(|| {
-                        Error::Numerical(format!(
-                            "roots: the eigenvalue iteration did not converge for degree {n}"
-                        ))
-                    })?;
-                for x in schur.complex_eigenvalues().iter() {
+                // Balanced (exact power-of-two similarity, as LAPACK's eigenvalue drivers do)
+                // and bounded: a failed Schur decomposition is an error, never a hang.
+                let mut comp = comp;
+                nalgebra::linalg::balancing::balance_parlett_reinsch(&mut comp);
+                // Roots evenly spread on a circle about 0 (x^n + c: the stationary polynomial of
+                // a Butterworth filter) make the companion matrix a scaled permutation, on which
+                // shifted QR can stall; a diagonal shift sigma breaks the symmetry and the
+                // eigenvalues are moved back (Newton polish below removes the rounding).
+                let eig = [0.0, 0.375, -0.625, 1.25].iter().find_map(|&sigma| {
+                    let shifted = &comp + DMatrix::<f64>::identity(n, n) * sigma;
+                    nalgebra::linalg::Schur::try_new(shifted, f64::EPSILON, 1000 * n).map(|sch| {
+                        sch.complex_eigenvalues()
+                            .iter()
+                            .map(|z| z - sigma)
+                            .collect::<Vec<_>>()
+                    })
+                });
+                let eig = eig.ok_or_else(|| {
+                    Error::Numerical(format!(
+                        "roots: the eigenvalue iteration did not converge for degree {n}"
+                    ))
+                })?;
+                for x in eig {
                     roots.push(polish(&p, x * w));
                 }
             }
@@ -732,6 +747,24 @@ mod tests {
                 assert!(best <= 1e-13 * w, "w={w} root {r}: {best}");
             }
         }
+    }
+
+    #[test]
+    fn roots_on_a_circle_converge() {
+        // x^n + 1 (companion = scaled permutation) and the noisy stationary polynomial of
+        // 1 - Q over a 5th-order Butterworth filter, which stalled unshifted QR.
+        for n in 3..=10 {
+            let mut c = vec![0.0; n + 1];
+            c[0] = 1.0;
+            c[n] = 1.0;
+            let r = p(&c).roots().unwrap();
+            assert_eq!(r.len(), n);
+            for z in r {
+                assert!((z.norm() - 1.0).abs() <= 1e-13, "n={n}: {z}");
+            }
+        }
+        let q = p(&[5.0, 3e-16, -2e-16, 4e-16, 1e-16]);
+        assert_eq!(q.roots().unwrap().len(), 4);
     }
 
     #[test]
