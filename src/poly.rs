@@ -362,7 +362,6 @@ impl Poly {
                 }
                 // Balanced (exact power-of-two similarity, as LAPACK's eigenvalue drivers do)
                 // and bounded: a failed Schur decomposition is an error, never a hang.
-                let mut comp = comp;
                 nalgebra::linalg::balancing::balance_parlett_reinsch(&mut comp);
                 // Roots evenly spread on a circle about 0 (x^n + c: the stationary polynomial of
                 // a Butterworth filter) make the companion matrix a scaled permutation, on which

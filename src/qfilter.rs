@@ -26,6 +26,9 @@ pub enum Prototype {
     Butterworth,
     /// Explicit stable poles, conjugate-closed, `n_q` of them.
     Poles(Vec<Complex64>),
+    /// An explicit denominator of degree `n_q` (any scaling; normalised to `F(0) = 1`). Its
+    /// poles are not known, so they are computed once, for the stability check.
+    Denominator(Poly),
 }
 
 /// Which plant zeros form `N_u` (eq. 20).
@@ -193,7 +196,33 @@ pub fn design_q(plant: &TransferFunction, spec: &QSpec) -> Result<QFilter> {
     let n_q = n_i + rho_q + n_u - 1; // eq. (22)
 
     // Poles of Q.
+    let explicit_den = match &spec.prototype {
+        Prototype::Denominator(d) => {
+            if d.degree() != n_q {
+                return Err(Error::Dimension(format!(
+                    "the prototype denominator must have degree n_q = n_i + rho_q + n_u - 1 = {n_i} + {rho_q} + {n_u} - 1 = {n_q} (eq. 22), got {}",
+                    d.degree()
+                )));
+            }
+            if d.coeffs()[0] == 0.0 {
+                return Err(Error::Unstable(
+                    "the prototype denominator has a root at s = 0".into(),
+                ));
+            }
+            Some(d.scale(1.0 / d.coeffs()[0])?)
+        }
+        _ => None,
+    };
     let poles = match &spec.prototype {
+        Prototype::Denominator(d) => {
+            let r = d.roots()?;
+            if let Some(bad) = r.iter().find(|z| z.re.is_nan() || z.re >= 0.0) {
+                return Err(Error::Unstable(format!(
+                    "prototype poles must be in the open left half plane, got {bad}"
+                )));
+            }
+            r
+        }
         Prototype::Poles(p) => {
             if p.len() != n_q {
                 return Err(Error::Dimension(format!(
@@ -225,7 +254,10 @@ pub fn design_q(plant: &TransferFunction, spec: &QSpec) -> Result<QFilter> {
             }
         }
     };
-    let f = unit_dc_poly(&poles)?;
+    let f = match explicit_den {
+        Some(f) => f,
+        None => unit_dc_poly(&poles)?,
+    };
 
     // R = F / N_u mod s^n_i (power series; N_u(0) = 1), then numerator = N_u R with its lowest
     // n_i coefficients set to those of F exactly (eq. 21).

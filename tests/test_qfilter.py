@@ -124,3 +124,18 @@ def test_explicit_poles_and_pickling():
 def test_bad_designs(kwargs, plant, exc, match):
     with pytest.raises(exc, match=match):
         dobkit.design_q(plant, **kwargs)
+
+
+def test_explicit_denominator_prototype():
+    # A denominator given as a transfer function (any scaling): Q of eq. (29) from s^3 + 2s^2 +
+    # 2s + 1 at tau = 1e-3, i.e. F(s) = B_3(tau s).
+    tau = 1e-3
+    proto = dobkit.tf([1.0], [tau**3, 2 * tau**2, 2 * tau, 1.0]) * 7.0
+    Q = dobkit.design_q(([1.0], [2.0, 0.0, 0.0]), integrators=2, prototype=proto)
+    want = dobkit.tf([2 * tau, 1.0], [tau**3, 2 * tau**2, 2 * tau, 1.0])
+    assert Q.coefficient_error(want) <= 1e-15 and Q.prototype == "denominator"
+    with pytest.raises(dobkit.DimensionError, match="degree n_q"):
+        dobkit.design_q(([1.0], [2.0, 0.0, 0.0]), integrators=2, prototype=dobkit.tf([1], [1, 1]))
+    with pytest.raises(dobkit.UnstableError, match="left half plane"):
+        dobkit.design_q(([1.0], [2.0, 0.0, 0.0]), integrators=2,
+                        prototype=dobkit.tf([1.0], [1.0, -1.0, 2.0, 1.0]))

@@ -29,7 +29,7 @@ use crate::qfilter::{self, Prototype, QFilter, QSpec, UnstableZeros};
 ///     ``g_1 .. g_nu`` of eq. (21).
 /// cutoff : float or None
 /// prototype : str
-///     ``"binomial"``, ``"butterworth"`` or ``"poles"``.
+///     ``"binomial"``, ``"butterworth"``, ``"poles"`` or ``"denominator"``.
 #[pyclass(frozen, extends = PyTransferFunction, module = "dobkit._core", name = "QFilter")]
 pub struct PyQFilter {
     inner: QFilter,
@@ -137,6 +137,12 @@ impl PyQFilter {
 }
 
 fn parse_prototype(obj: &Bound<'_, PyAny>) -> PyResult<(Prototype, String)> {
+    if let Ok(g) = obj.cast::<PyTransferFunction>() {
+        return Ok((
+            Prototype::Denominator(g.get().inner.den().clone()),
+            "denominator".into(),
+        ));
+    }
     if let Ok(s) = obj.cast::<PyString>() {
         return match s.to_str()? {
             "binomial" => Ok((Prototype::Binomial, "binomial".into())),
@@ -216,7 +222,11 @@ pub(crate) fn design_q_positional<'py>(
     .unbind();
     let init = PyClassInitializer::from(PyTransferFunction::wrap(q.tf().clone())).add_subclass(
         PyQFilter {
-            cutoff: if name == "poles" { None } else { cutoff },
+            cutoff: if name == "poles" || name == "denominator" {
+                None
+            } else {
+                cutoff
+            },
             inner: q,
             prototype: name,
             args,
@@ -237,9 +247,10 @@ pub(crate) fn design_q_positional<'py>(
 ///     ``n_i``: integrators of ``1/(1 - Q)``, the disturbance model ``1/s^n_i`` (eq. 19).
 /// rel_degree : int, optional
 ///     ``rho_q >= rho_p``; default ``rho_p`` (section 2.4, step 2).
-/// prototype : {"binomial", "butterworth"} or array_like of complex
-///     Poles of Q: all at ``-cutoff``, Butterworth on the circle of radius ``cutoff``, or an
-///     explicit conjugate-closed list of ``n_q`` stable poles.
+/// prototype : {"binomial", "butterworth"}, array_like of complex, or TransferFunction
+///     Poles of Q: all at ``-cutoff``, Butterworth on the circle of radius ``cutoff``, an
+///     explicit conjugate-closed list of ``n_q`` stable poles, or a transfer function whose
+///     denominator (degree ``n_q``, any scaling) becomes Q's.
 /// unstable_zeros : "auto" or array_like of complex
 ///     ``N_u``: by default every plant zero with ``Re >= 0``; or an explicit list of plant
 ///     zeros (``N_s`` must stay stable).
