@@ -140,15 +140,7 @@ pub fn feedback_form(q: &QFilter) -> Result<(TransferFunction, TransferFunction)
 mod tests {
     use super::*;
     use crate::qfilter::{design_q, Prototype, QSpec, UnstableZeros};
-
-    fn tf(n: &[f64], d: &[f64]) -> TransferFunction {
-        TransferFunction::new(
-            Poly::new(n.to_vec()).unwrap(),
-            Poly::new(d.to_vec()).unwrap(),
-            None,
-        )
-        .unwrap()
-    }
+    use crate::test_util::tf;
 
     fn spec(w: f64, n_i: usize, proto: Prototype) -> QSpec {
         QSpec {

@@ -19,6 +19,9 @@ pub mod ss;
 pub mod tf;
 
 pub use discrete::{c2d, c2d_tf, Method};
+#[cfg(test)]
+mod test_util;
+
 pub use error::{Error, Result};
 pub use norm::{hinf_norm, peak_gain, Peak};
 pub use poly::Poly;

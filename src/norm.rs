@@ -297,15 +297,7 @@ pub fn hinf_norm(g: &TransferFunction) -> Result<Peak> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn tf(n: &[f64], d: &[f64]) -> TransferFunction {
-        TransferFunction::new(
-            Poly::new(n.to_vec()).unwrap(),
-            Poly::new(d.to_vec()).unwrap(),
-            None,
-        )
-        .unwrap()
-    }
+    use crate::test_util::tf;
 
     #[test]
     fn first_order_low_pass_peaks_at_dc() {

@@ -369,7 +369,8 @@ impl Poly {
                 // eigenvalues are moved back (Newton polish below removes the rounding).
                 let eig = [0.0, 0.375, -0.625, 1.25].iter().find_map(|&sigma| {
                     let shifted = &comp + DMatrix::<f64>::identity(n, n) * sigma;
-                    nalgebra::linalg::Schur::try_new(shifted, f64::EPSILON, 1000 * n).map(|sch| {
+                    // 30 sweeps per eigenvalue, as LAPACK allows, before trying the next shift.
+                    nalgebra::linalg::Schur::try_new(shifted, f64::EPSILON, 30 * n).map(|sch| {
                         sch.complex_eigenvalues()
                             .iter()
                             .map(|z| z - sigma)
@@ -611,18 +612,10 @@ impl Poly {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::test_util::binomial;
 
     fn p(c: &[f64]) -> Poly {
         Poly::new(c.to_vec()).unwrap()
-    }
-
-    fn binomial(tau: f64, n: usize) -> Poly {
-        // (tau s + 1)^n by repeated multiplication: exact integers times powers of tau.
-        let mut r = Poly::constant(1.0);
-        for _ in 0..n {
-            r = &r * &p(&[1.0, tau]);
-        }
-        r
     }
 
     #[test]

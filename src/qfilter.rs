@@ -386,15 +386,7 @@ impl QFilter {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn tf(n: &[f64], d: &[f64]) -> TransferFunction {
-        TransferFunction::new(
-            Poly::new(n.to_vec()).unwrap(),
-            Poly::new(d.to_vec()).unwrap(),
-            None,
-        )
-        .unwrap()
-    }
+    use crate::test_util::tf;
 
     fn spec(cutoff: f64, n_i: usize) -> QSpec {
         QSpec {

@@ -471,23 +471,7 @@ fn shift_to_one(p: &Poly) -> Poly {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn tf(n: &[f64], d: &[f64]) -> TransferFunction {
-        TransferFunction::new(
-            Poly::new(n.to_vec()).unwrap(),
-            Poly::new(d.to_vec()).unwrap(),
-            None,
-        )
-        .unwrap()
-    }
-
-    fn binomial(tau: f64, n: usize) -> Poly {
-        let mut r = Poly::constant(1.0);
-        for _ in 0..n {
-            r = &r * &Poly::new(vec![1.0, tau]).unwrap();
-        }
-        r
-    }
+    use crate::test_util::{binomial, tf};
 
     #[test]
     fn construction_errors() {
