@@ -17,6 +17,7 @@ pub mod poly;
 pub mod qfilter;
 pub mod ss;
 pub mod tf;
+pub mod uido;
 
 pub use discrete::{c2d, c2d_tf, Method};
 #[cfg(test)]

@@ -361,8 +361,18 @@ impl Poly {
                     ));
                 }
                 // Balanced (exact power-of-two similarity, as LAPACK's eigenvalue drivers do)
-                // and bounded: a failed Schur decomposition is an error, never a hang.
+                // and bounded: a failed Schur decomposition is an error, never a hang. The
+                // balancing's squared norms overflow (and it then loops forever) for entries
+                // near 1e154: scale by an exact power of two around it.
+                let amax = comp.amax();
+                let sigma = if amax > 1e100 {
+                    ldexp(1.0, amax.log2().ceil() as i64)
+                } else {
+                    1.0
+                };
+                comp /= sigma;
                 nalgebra::linalg::balancing::balance_parlett_reinsch(&mut comp);
+                comp *= sigma;
                 // Roots evenly spread on a circle about 0 (x^n + c: the stationary polynomial of
                 // a Butterworth filter) make the companion matrix a scaled permutation, on which
                 // shifted QR can stall; a diagonal shift sigma breaks the symmetry and the

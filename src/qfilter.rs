@@ -94,7 +94,7 @@ fn unit_dc_poly(poles: &[Complex64]) -> Result<Poly> {
 
 /// Pairs approximately conjugate roots exactly (averaging), so that a real polynomial can be
 /// built from computed roots.
-fn conjugate_closed(roots: &[Complex64], tol: f64) -> Result<Vec<Complex64>> {
+pub(crate) fn conjugate_closed(roots: &[Complex64], tol: f64) -> Result<Vec<Complex64>> {
     let mut out = Vec::with_capacity(roots.len());
     let mut used = vec![false; roots.len()];
     for i in 0..roots.len() {

@@ -414,6 +414,38 @@ impl StateSpace {
     }
 }
 
+/// How far `det(sI - M)` is from `target` (monic, degree n): the largest mismatch of the two
+/// at `2 n + 2` points on the circle `|s| = w` (`w` the target's frequency scale), relative to
+/// the largest `|target|` there. Determinants by complex LU of the exactly balanced matrix, so
+/// the check does not depend on a polynomial computed from `M` (the quantity being verified).
+pub(crate) fn char_poly_mismatch(m: &DMatrix<f64>, target: &Poly) -> Result<f64> {
+    let n = m.nrows();
+    let (mb, sigma, _) = balanced_with_scaling(m);
+    let mb = mb * sigma;
+    let w = crate::poly::freq_scale(target);
+    let mc = mb.map(|v| Complex64::new(v, 0.0));
+    let pts = 2 * n + 2;
+    let (mut worst, mut scale) = (0.0f64, 0.0f64);
+    for k in 0..pts {
+        let theta = std::f64::consts::PI * (k as f64 + 0.5) / pts as f64; // upper half circle
+        let s = Complex64::from_polar(w, theta);
+        let det = (DMatrix::<Complex64>::identity(n, n) * s - &mc)
+            .lu()
+            .determinant();
+        let t = target.eval_complex(s);
+        worst = worst.max((det - t).norm());
+        scale = scale.max(t.norm());
+    }
+    let e = worst / scale;
+    if e.is_finite() {
+        Ok(e)
+    } else {
+        Err(Error::Numerical(
+            "verification: a determinant overflowed".into(),
+        ))
+    }
+}
+
 /// Observability matrix of `(A, C)`.
 pub fn obsv(a: &DMatrix<f64>, c: &DMatrix<f64>) -> DMatrix<f64> {
     let n = a.nrows();
@@ -670,17 +702,7 @@ pub fn place_observer(a: &DMatrix<f64>, c: &DMatrix<f64>, target: &Poly) -> Resu
         general_observer_gain(a, c, target)?
     };
     // Verification by recomputation, not by eigenvalues.
-    let got = StateSpace::new(
-        a - &l * c,
-        DMatrix::zeros(n, 1),
-        c.clone(),
-        DMatrix::zeros(1, 1),
-        None,
-    )?
-    .char_poly()?;
-    let w = crate::poly::freq_scale(target);
-    let (gs, ts) = (got.scale_var(w)?, target.scale_var(w)?);
-    let err = gs.try_sub(&ts)?.norm_inf() / ts.norm_inf();
+    let err = char_poly_mismatch(&(a - &l * c), target)?;
     if err.is_nan() || err > 1e-8 {
         return Err(Error::Numerical(format!(
             "observer placement failed verification: det(sI - A + L C) differs from the target by {err:.2e} (relative, normalised); the pair is badly conditioned"

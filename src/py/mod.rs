@@ -11,6 +11,7 @@ mod norm;
 mod qfilter;
 mod ss;
 mod tf;
+mod uido;
 
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -21,5 +22,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     ss::register(m)?;
     qfilter::register(m)?;
     def::register(m)?;
+    uido::register(m)?;
     Ok(())
 }

@@ -14,7 +14,10 @@ use crate::discrete::{self, Method};
 use crate::poly::Poly;
 use crate::ss::{self, Form, StateSpace};
 
-fn to_numpy<'py>(py: Python<'py>, m: &DMatrix<f64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+pub(crate) fn to_numpy<'py>(
+    py: Python<'py>,
+    m: &DMatrix<f64>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let rows: Vec<Vec<f64>> = (0..m.nrows())
         .map(|i| m.row(i).iter().copied().collect())
         .collect();

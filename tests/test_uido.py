@@ -1,0 +1,138 @@
+"""UIDO (section 3): eqs. 41-59 against sympy and the state space, equivalence with a DEF."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import sympy as sp
+
+import dobkit
+
+s = sp.Symbol("s")
+
+
+def sym_matrix(M):
+    return sp.Matrix(np.atleast_2d(M).tolist()).applyfunc(lambda v: sp.Rational(float(v)))
+
+
+def to_float_tf(expr) -> dobkit.TransferFunction:
+    num, den = sp.fraction(sp.cancel(sp.together(expr)))
+    pn, pd = sp.Poly(num, s), sp.Poly(den, s)
+    lc = pd.LC()
+    return dobkit.tf([float(c / lc) for c in pn.all_coeffs()],
+                     [float(c / lc) for c in pd.all_coeffs()])
+
+
+@pytest.mark.parametrize("k", [1, 2, 3])
+@pytest.mark.parametrize("w", [1.0, 1e2, 1e4])
+@pytest.mark.parametrize("m", [0.5, 3.0])
+def test_double_integrator_closed_form_gain(k, w, m):
+    # det(sI - A_uido + L C_uido) = (s^2 + l2 s + l1) s^k + (1/m) Xi(s) = (s + w)^(2 + k):
+    # derived here with sympy, compared coefficient by coefficient.
+    U = dobkit.Uido(dobkit.tf([1.0], [m, 0.0, 0.0]), disturbance=k, bandwidth=w)
+    ls = sp.symbols(f"l1:{3 + k}")
+    lhs = (s**2 + ls[1] * s + ls[0]) * s**k + sum(ls[2 + j] * s**j for j in range(k)) / m
+    eqs = sp.Poly(sp.expand(lhs - (s + w) ** (2 + k)), s).all_coeffs()
+    sol = sp.solve(eqs, ls, dict=True)[0]
+    want = np.array([float(sol[v]) for v in ls])
+    np.testing.assert_allclose(U.L.ravel(), want, rtol=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("num", "den", "k", "w", "tol"),
+    [
+        ([1.0], [2.0, 0.0, 0.0], 8, 1e5, 1e-12),  # n_p + k = 10 at 1e5 rad/s
+        ([1.0], [2.0, 0.0, 0.0], 3, 1e4, 1e-12),
+        ([1.0, 2.0], [1.0, 3.0, 3.0, 1.0], 2, 1.0, 1e-12),
+        ([1.0, 2.0], [1.0, 3.0, 3.0, 1.0], 2, 1e3, 1e-12),
+        # the zero at -2 sits next to the generator's double eigenvalue at 0 on the scale of
+        # the bandwidth: the Bezout system's conditioning ~ (w/2)^2 costs ~9 digits here
+        ([1.0, 2.0], [1.0, 3.0, 3.0, 1.0], 2, 1e5, 1e-6),
+    ],
+)
+def test_gain_places_the_poles_exactly_sympy(num, den, k, w, tol):
+    U = dobkit.Uido(dobkit.tf(num, den), disturbance=k, bandwidth=w)
+    n = U.A.shape[0]
+    A, L, C = sym_matrix(U.A), sym_matrix(U.L), sym_matrix(U.C)
+    got = sp.Poly((s * sp.eye(n) - A + L * C).det(method="berkowitz"), s).all_coeffs()
+    want = sp.Poly((s + sp.Rational(w)) ** n, s).all_coeffs()
+    for g, v in zip(got, want, strict=True):
+        assert abs(float(g - v)) <= tol * float(abs(v))
+
+
+def test_closed_forms_54_to_59_against_the_state_space():
+    P = dobkit.tf([-0.5, 1.0], [1.0, 2.0, 3.0])  # non-minimum-phase zero at s = 2
+    U = dobkit.Uido(P, disturbance=2, bandwidth=4.0)
+    A, B, C, K, L = (sym_matrix(M) for M in (U.A, U.B, U.C, U.K, U.L))
+    Minv = (s * sp.eye(A.shape[0]) - A + L * C).inv()
+    Hyd = to_float_tf((K * Minv * L)[0, 0])  # eq. (44)
+    Hud = to_float_tf((K * Minv * B)[0, 0])  # eq. (45)
+    assert U.H_yd.coefficient_error(Hyd) <= 1e-12  # eq. (56)
+    assert U.H_ud.coefficient_error(Hud) <= 1e-12  # eq. (57)
+    assert (-U.H_ud).coefficient_error(U.Q) == 0.0  # eq. (59)
+    # eq. (58): H_yd = Q P_n^-1
+    for sv in (0.3j, 1.1 + 2j):
+        assert abs(U.H_yd(sv) - U.Q(sv) / P(sv)) <= 1e-10 * abs(U.H_yd(sv))
+    # relative degree rho_p + 1 (section 3.4.1)
+    assert U.Q.relative_degree == 2
+    # observer_ss realises the same transfer functions
+    obs = U.observer_ss()
+    assert obs.ninputs == 2 and obs.noutputs == 1 + 2
+    ud = dobkit.ss(obs.A, obs.B[:, :1], obs.C[:1, :], 0.0)
+    assert ud.to_tf().coefficient_error(U.H_ud) <= 1e-10
+
+
+@pytest.mark.parametrize("k", [1, 2, 3])
+def test_all_poles_at_one_place_is_the_binomial_q_of_eq18(k):
+    # P_n = 1/(m s^2): Q_UIDO equals the binomial Q of eq. (18) with n_q = n_p + k,
+    # rho_q = rho_p + 1 (sections 3.3, 3.4.1)
+    w, m = 50.0, 2.0
+    P = dobkit.tf([1.0], [m, 0.0, 0.0])
+    U = dobkit.Uido(P, disturbance=k, bandwidth=w)
+    Qb = dobkit.design_q(P, cutoff=w, integrators=k, rel_degree=3)
+    assert Qb.order == 2 + k
+    assert U.Q.coefficient_error(Qb) <= 1e-12
+
+
+@pytest.mark.parametrize("w", [1.0, 1e2, 1e4])
+def test_to_def_reproduces_q_uido(w):
+    P = dobkit.tf([-1.0, 1.0], [1.0, 3.0, 2.0])  # NMP: N_u = N
+    U = dobkit.Uido(P, disturbance=2, bandwidth=w)
+    Q = U.to_def()
+    assert isinstance(Q, dobkit.QFilter)
+    assert Q.order == 2 + 2 and Q.n_u == 1 and Q.integrators == 2 and Q.rel_degree == 2
+    assert Q.coefficient_error(U.Q) <= 1e-12
+
+
+def test_sinusoidal_generator():
+    w0 = 3.0
+    P = dobkit.tf([1.0], [1.0, 0.0, 0.0])
+    U = dobkit.Uido(P, disturbance=[1.0, 0.0, w0**2], bandwidth=20.0)
+    S = U.one_minus_q()
+    assert abs(S(1j * w0)) <= 1e-12  # 1 - Q vanishes at the generator's frequency
+    assert abs(1 - U.Q(1j * w0)) <= 1e-12
+    Q = U.to_def()  # eq. (62): not an eq. (21) QFilter
+    assert not isinstance(Q, dobkit.QFilter) and Q.coefficient_error(U.Q) == 0.0
+
+
+def test_bad_input():
+    P = dobkit.tf([1.0], [1.0, 0.0, 0.0])
+    with pytest.raises(dobkit.ObservabilityError, match="coincide"):
+        dobkit.Uido(dobkit.tf([1.0, 0.0], [1.0, 2.0, 1.0]), disturbance=1, bandwidth=5.0)
+    with pytest.raises(dobkit.ImproperError):
+        dobkit.Uido(dobkit.tf([1.0, 1.0], [1.0, 2.0]), bandwidth=5.0)
+    with pytest.raises(dobkit.InvalidValueError, match="monic"):
+        dobkit.Uido(P, disturbance=[2.0, 0.0, 1.0], bandwidth=5.0)
+    with pytest.raises(dobkit.InvalidValueError, match="monic"):
+        dobkit.Uido(P, disturbance=[1.0], bandwidth=5.0)
+    with pytest.raises(dobkit.UnstableError):
+        dobkit.Uido(P, poles=[-1.0, -2.0, 3.0])
+    with pytest.raises(dobkit.DimensionError, match="n_p \\+ k = 3"):
+        dobkit.Uido(P, poles=[-1.0, -2.0])
+    with pytest.raises(dobkit.InvalidValueError, match="conjugate"):
+        dobkit.Uido(P, poles=[-1.0, -1 + 1j, -2 + 1j])
+    for w in (0.0, -1.0, float("inf"), float("nan")):
+        with pytest.raises(dobkit.InvalidValueError, match="bandwidth"):
+            dobkit.Uido(P, bandwidth=w)
+    with pytest.raises(dobkit.InvalidValueError, match="k must be >= 1"):
+        dobkit.Uido(P, disturbance=0, bandwidth=1.0)
