@@ -136,3 +136,72 @@ def test_bad_input():
             dobkit.Uido(P, bandwidth=w)
     with pytest.raises(dobkit.InvalidValueError, match="k must be >= 1"):
         dobkit.Uido(P, disturbance=0, bandwidth=1.0)
+
+
+def test_equivalent_uido_both_directions():
+    P = dobkit.tf([-1.0, 1.0], [1.0, 3.0, 2.0])  # N = 1 - s, rho_p = 1
+    q = dobkit.design_q(P, cutoff=5.0, integrators=2, rel_degree=2)  # N_u = N automatically
+    U = dobkit.equivalent_uido(q, P)
+    assert U.Q.coefficient_error(q) <= 1e-12
+    back = dobkit.Uido(P, disturbance=2, poles=q.design_poles).to_def()
+    assert back.coefficient_error(q) <= 1e-12
+    with pytest.raises(dobkit.InvalidValueError, match="rho_q = 1"):
+        dobkit.equivalent_uido(dobkit.design_q(P, cutoff=5.0), P)
+    Pz = dobkit.tf([1.0, 5.0], [1.0, 3.0, 2.0, 0.0])  # stable zero: a DEF leaves it out of N_u
+    with pytest.raises(dobkit.InvalidValueError, match="N_u = N"):
+        dobkit.equivalent_uido(dobkit.design_q(Pz, cutoff=5.0, rel_degree=3), Pz)
+
+
+def _simulate_estimation_error(U, generator_state, w_sim, t_end, steps):
+    """Plant + generator (true, eqs. 31-43) and the observer of observer_ss(), stepped
+    exactly by ZOH (the combined system is autonomous: u = 0, d from the generator)."""
+    A, C, K = U.A, U.C, U.K
+    obs = U.observer_ss()
+    n = A.shape[0]
+    big = np.block([[A, np.zeros((n, n))], [obs.B[:, 1:2] @ C, obs.A]])
+    sysd = dobkit.c2d(dobkit.ss(big, np.zeros((2 * n, 1)), np.zeros((1, 2 * n)), 0.0),
+                      t_end / steps)
+    Phi = sysd.A
+    x = np.concatenate([np.zeros(n - generator_state.size), generator_state, np.zeros(n)])
+    err = []
+    for _ in range(steps):
+        x = Phi @ x
+        d = (K @ x[:n])[0]
+        d_hat = (obs.C[0] @ x[n:])
+        err.append(abs(d - d_hat))
+    return np.array(err)
+
+
+@pytest.mark.parametrize(
+    ("generator", "z0"),
+    [
+        (1, np.array([2.5])),  # constant disturbance 2.5
+        (2, np.array([1.0, 0.7])),  # ramp (generator 1/s^2)
+        ([1.0, 0.0, 9.0], np.array([0.0, 1.5])),  # sinusoid at w0 = 3
+    ],
+)
+def test_observer_estimates_matching_disturbances(generator, z0):
+    P = dobkit.tf([1.0], [2.0, 0.0, 0.0])
+    U = dobkit.Uido(P, disturbance=generator, bandwidth=30.0)
+    err = _simulate_estimation_error(U, z0, 30.0, t_end=3.0, steps=3000)
+    assert err[:50].max() > 1e-3  # the estimate starts wrong (observer starts at zero) ...
+    assert err[-100:].max() <= 1e-9 * max(1.0, err.max())  # ... and converges exactly
+
+
+def test_mismatched_generator_leaves_an_error():
+    # a constant-disturbance UIDO against a sinusoid: the error does not vanish
+    P = dobkit.tf([1.0], [2.0, 0.0, 0.0])
+    U_sin = dobkit.Uido(P, disturbance=[1.0, 0.0, 9.0], bandwidth=30.0)
+    U_const = dobkit.Uido(P, disturbance=1, bandwidth=30.0)
+    # the true sinusoid through U_sin's augmented plant, estimated by U_const's observer
+    n_true, n_obs = U_sin.A.shape[0], U_const.A.shape[0]
+    obs = U_const.observer_ss()
+    big = np.block([[U_sin.A, np.zeros((n_true, n_obs))], [obs.B[:, 1:2] @ U_sin.C, obs.A]])
+    Phi = dobkit.c2d(dobkit.ss(big, np.zeros((n_true + n_obs, 1)),
+                               np.zeros((1, n_true + n_obs)), 0.0), 1e-3).A
+    x = np.concatenate([[0.0, 0.0, 0.0, 1.5], np.zeros(n_obs)])
+    errs = []
+    for _ in range(3000):
+        x = Phi @ x
+        errs.append(abs((U_sin.K @ x[:n_true])[0] - obs.C[0] @ x[n_true:]))
+    assert np.max(errs[-500:]) > 1e-3

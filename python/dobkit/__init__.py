@@ -34,6 +34,7 @@ from dobkit.exceptions import (
     UnstableError,
 )
 from dobkit.interop import as_system, as_tf, ss, tf, to_control
+from dobkit.uido_tools import equivalent_uido
 
 __all__ = [
     "__version__",
@@ -53,6 +54,7 @@ __all__ = [
     "DefDesign",
     "stable_cutoffs",
     "Uido",
+    "equivalent_uido",
     "Check",
     "to_control",
     "peak_gain",
