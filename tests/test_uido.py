@@ -205,3 +205,18 @@ def test_mismatched_generator_leaves_an_error():
         x = Phi @ x
         errs.append(abs((U_sin.K @ x[:n_true])[0] - obs.C[0] @ x[n_true:]))
     assert np.max(errs[-500:]) > 1e-3
+
+
+def test_zeros_of_h_yd_and_pickling():
+    # H_yd = det(sI - A) Xi / Delta (eq. 56): its zeros are the plant's poles and Xi's roots
+    P = dobkit.tf([1.0], [1.0, 3.0, 2.0])  # poles -1, -2
+    U = dobkit.Uido(P, disturbance=2, bandwidth=10.0)
+    z = np.sort_complex(U.H_yd.zeros())
+    want = np.sort_complex(np.concatenate([[-2.0, -1.0], np.roots(U.Xi)]))
+    np.testing.assert_allclose(z, want, rtol=1e-9)
+    import pickle
+
+    V = pickle.loads(pickle.dumps(U))
+    np.testing.assert_array_equal(V.L, U.L)
+    W = pickle.loads(pickle.dumps(dobkit.Uido(P, disturbance=1, poles=[-3.0, -4.0, -5.0])))
+    assert W.Q.coefficient_error(dobkit.Uido(P, disturbance=1, poles=[-3.0, -4.0, -5.0]).Q) == 0

@@ -23,6 +23,7 @@ __all__ = [
     "UnstableError",
     "__version__",
     "_design_q",
+    "_uido_from_args",
     "c2d",
     "design_q",
     "dob_loop",
@@ -220,3 +221,8 @@ class Uido:
     def char_poly(self) -> npt.NDArray[np.float64]: ...
     def to_def(self) -> QFilter | TransferFunction: ...
     def observer_ss(self) -> StateSpace: ...
+    def __reduce__(self) -> tuple[Any, ...]: ...
+
+def _uido_from_args(
+    plant: Any, disturbance: Any, bandwidth: float | None, poles: Any, prototype: str
+) -> Uido: ...

@@ -250,6 +250,11 @@ impl PyUido {
         self.args.bind(py).clone()
     }
 
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        let f = py.import("dobkit._core")?.getattr("_uido_from_args")?;
+        PyTuple::new(py, [f, self.args.bind(py).clone().into_any()])
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "Uido(n_p={}, k={}, poles={})",
@@ -260,7 +265,23 @@ impl PyUido {
     }
 }
 
+/// Rebuilds a :class:`Uido` from its constructor arguments (pickling).
+#[pyfunction]
+#[pyo3(name = "_uido_from_args")]
+fn uido_from_args(
+    py: Python<'_>,
+    plant: &Bound<'_, PyAny>,
+    disturbance: &Bound<'_, PyAny>,
+    bandwidth: Option<f64>,
+    poles: &Bound<'_, PyAny>,
+    prototype: &str,
+) -> PyResult<PyUido> {
+    let poles = (!poles.is_none()).then_some(poles);
+    PyUido::new(py, plant, Some(disturbance), bandwidth, poles, prototype)
+}
+
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyUido>()?;
+    m.add_function(wrap_pyfunction!(uido_from_args, m)?)?;
     Ok(())
 }
