@@ -15,6 +15,7 @@ pub mod error;
 pub mod norm;
 pub mod poly;
 pub mod qfilter;
+pub mod robot;
 pub mod ss;
 pub mod tf;
 pub mod uido;

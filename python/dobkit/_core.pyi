@@ -19,6 +19,7 @@ __all__ = [
     "ObservabilityError",
     "TimebaseError",
     "TransferFunction",
+    "TwoLinkArm",
     "Uido",
     "UnstableError",
     "__version__",
@@ -226,3 +227,36 @@ class Uido:
 def _uido_from_args(
     plant: Any, disturbance: Any, bandwidth: float | None, poles: Any, prototype: str
 ) -> Uido: ...
+
+@final
+class TwoLinkArm:
+    def __new__(
+        cls,
+        m: npt.ArrayLike,
+        l: npt.ArrayLike,
+        lc: npt.ArrayLike,
+        inertia: npt.ArrayLike,
+        g: float = 9.81,
+    ) -> TwoLinkArm: ...
+    @property
+    def n_joints(self) -> int: ...
+    @property
+    def m(self) -> tuple[float, float]: ...
+    @property
+    def l(self) -> tuple[float, float]: ...  # noqa: E743 - the paper's link length
+    @property
+    def lc(self) -> tuple[float, float]: ...
+    @property
+    def inertia(self) -> tuple[float, float]: ...
+    @property
+    def g(self) -> float: ...
+    def mass_matrix(self, q: npt.ArrayLike) -> npt.NDArray[np.float64]: ...
+    def coriolis_matrix(self, q: npt.ArrayLike, qd: npt.ArrayLike) -> npt.NDArray[np.float64]: ...
+    def gravity(self, q: npt.ArrayLike) -> npt.NDArray[np.float64]: ...
+    def inverse_dynamics(
+        self, q: npt.ArrayLike, qd: npt.ArrayLike, qdd: npt.ArrayLike
+    ) -> npt.NDArray[np.float64]: ...
+    def forward_dynamics(
+        self, q: npt.ArrayLike, qd: npt.ArrayLike, tau: npt.ArrayLike
+    ) -> npt.NDArray[np.float64]: ...
+    def __reduce__(self) -> tuple[Any, ...]: ...

@@ -9,6 +9,7 @@ pub(crate) mod errors;
 mod format;
 mod norm;
 mod qfilter;
+mod robot;
 mod ss;
 mod tf;
 mod uido;
@@ -23,5 +24,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     qfilter::register(m)?;
     def::register(m)?;
     uido::register(m)?;
+    robot::register(m)?;
     Ok(())
 }
