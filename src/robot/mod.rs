@@ -1,6 +1,7 @@
 //! Rigid robots for section 4 of the paper: models with the dynamics of eq. (63),
 //! `M(q) qdd + C(q, qd) qd + G(q) + d = u`.
 
+pub mod control;
 pub mod two_link;
 
 pub use two_link::TwoLinkArm;
