@@ -63,3 +63,83 @@ def test_bad_input_and_pickling():
         to_mjcf("not a robot")
     back = pickle.loads(pickle.dumps(ARM))
     np.testing.assert_array_equal(back.mass_matrix([0.3, 0.4]), ARM.mass_matrix([0.3, 0.4]))
+
+
+TRUE = TwoLinkArm(m=(1.3, 0.8), l=(0.6, 0.45), lc=(0.3, 0.2), inertia=(0.04, 0.02))
+MODEL = TwoLinkArm(m=(1.1, 0.9), l=(0.6, 0.45), lc=(0.28, 0.22), inertia=(0.05, 0.02))
+TRAJ = dobkit.robots.Sinusoid(c=(0.2, -0.4), a=(0.5, 0.3), w=(2.0, 3.0), phi=(0.0, 0.5))
+
+
+def controller(model=None, dt=1e-3):
+    return dobkit.robots.DobTrackingController(
+        mbar=(0.5, 0.1), tau=(0.01, 0.02), zeta=0.9, lam=(20.0, 25.0), trajectory=TRAJ,
+        model=model, dt=dt)
+
+
+@pytest.mark.parametrize("model", [None, MODEL], ids=["no model", "model error"])
+def test_rust_simulation_matches_a_mujoco_loop(model):
+    # The same controller stepping in a MuJoCo RK4 loop (torque held per step, time k dt) and in
+    # dobkit's Rust simulation: the same trajectories to 1e-9 rad over 3 s.
+    dt, steps = 1e-3, 3000
+    run = dobkit.robots.simulate(TRUE, controller(model, dt), t_final=steps * dt, dt=dt)
+    mj_model, data = load(TRUE, timestep=dt)
+    q0, qd0, _ = TRAJ(0.0)
+    data.qpos[:], data.qvel[:] = q0, qd0
+    ctl = controller(model, dt)
+    ctl.reset(q0, qd0)
+    q_mj = np.empty((2, steps))
+    for k in range(steps):
+        q_mj[:, k] = data.qpos
+        data.ctrl[:] = ctl.step(k * dt, data.qpos.copy(), data.qvel.copy())
+        mujoco.mj_step(mj_model, data)
+    np.testing.assert_allclose(run["q"], q_mj, rtol=0, atol=1e-9)
+    assert np.sqrt(np.mean(run["e"][:, 500:] ** 2)) < 2e-3  # it tracks
+
+
+def test_dob_and_passivity_controllers_are_equivalent_in_closed_loop():
+    # Section 4.4 in a MuJoCo loop with model error: both controllers see the same states;
+    # the DOB drives the robot, the passivity controller of equivalent_passivity shadows it.
+    dt = 1e-3
+    mj_model, data = load(TRUE, timestep=dt)
+    q0, qd0, _ = TRAJ(0.0)
+    data.qpos[:], data.qvel[:] = q0, qd0
+    dob = controller(MODEL, dt)
+    dob.reset(q0, qd0)
+    pas = dobkit.robots.equivalent_passivity(dob)
+    assert pas.Kv == pytest.approx((0.5 / 0.01, 0.1 / 0.02))  # eq. (69): Mbar / tau
+    worst = 0.0
+    for k in range(3000):
+        q, qd = data.qpos.copy(), data.qvel.copy()
+        a, b = dob.step(k * dt, q, qd), pas.step(k * dt, q, qd)
+        worst = max(worst, float(np.max(np.abs(a - b) / np.maximum(np.abs(a), 1.0))))
+        data.ctrl[:] = a
+        mujoco.mj_step(mj_model, data)
+    assert worst <= 1e-9
+
+
+def test_dob_rejects_friction_and_model_error():
+    # With Coulomb + viscous friction and model error, the DOB (tau small) tracks far better
+    # than the same tracking law with a slow DOB (tau large: nearly no disturbance rejection).
+    dt = 1e-3
+    fast = dobkit.robots.simulate(TRUE, controller(MODEL, dt), t_final=4.0, dt=dt,
+                                  coulomb=(0.5, 0.3), viscous=(0.2, 0.1))
+    slow_ctl = dobkit.robots.DobTrackingController(
+        mbar=(0.5, 0.1), tau=(2.0, 2.0), zeta=0.9, lam=(20.0, 25.0), trajectory=TRAJ,
+        model=MODEL, dt=dt)
+    slow = dobkit.robots.simulate(TRUE, slow_ctl, t_final=4.0, dt=dt,
+                                  coulomb=(0.5, 0.3), viscous=(0.2, 0.1))
+    rms = lambda r: float(np.sqrt(np.mean(r["e"][:, 1000:] ** 2)))  # noqa: E731
+    assert rms(fast) * 10 <= rms(slow), (rms(fast), rms(slow))
+
+
+def test_controller_bad_input():
+    with pytest.raises(dobkit.InvalidValueError, match=r"tau\[0\] must be > 0"):
+        dobkit.robots.DobTrackingController(mbar=1.0, tau=(0.0, 0.1), zeta=1.0, lam=1.0,
+                                            trajectory=TRAJ, dt=1e-3)
+    with pytest.raises(dobkit.InvalidValueError, match="dt must be"):
+        dobkit.robots.DobTrackingController(mbar=1.0, tau=0.1, zeta=1.0, lam=1.0,
+                                            trajectory=TRAJ, dt=0.0)
+    with pytest.raises(dobkit.DimensionError):
+        controller().step(0.0, [0.1, 0.2, 0.3], [0.0, 0.0])
+    with pytest.raises(dobkit.InvalidValueError, match="samples at dt"):
+        dobkit.robots.simulate(TRUE, controller(dt=1e-3), t_final=1.0, dt=2e-3)

@@ -10,13 +10,16 @@ __version__: str
 __all__ = [
     "DimensionError",
     "DivisionByZeroError",
+    "DobTrackingController",
     "DobkitError",
     "ImproperError",
     "InvalidValueError",
     "NumericalError",
     "QFilter",
+    "Sinusoid",
     "StateSpace",
     "ObservabilityError",
+    "PassivityController",
     "TimebaseError",
     "TransferFunction",
     "TwoLinkArm",
@@ -28,10 +31,12 @@ __all__ = [
     "c2d",
     "design_q",
     "dob_loop",
+    "equivalent_passivity",
     "feedback_form",
     "hinf_norm",
     "peak_gain",
     "place_observer",
+    "simulate",
 ]
 
 class DobkitError(ValueError): ...
@@ -260,3 +265,49 @@ class TwoLinkArm:
         self, q: npt.ArrayLike, qd: npt.ArrayLike, tau: npt.ArrayLike
     ) -> npt.NDArray[np.float64]: ...
     def __reduce__(self) -> tuple[Any, ...]: ...
+
+@final
+class Sinusoid:
+    def __new__(
+        cls, c: npt.ArrayLike, a: npt.ArrayLike, w: npt.ArrayLike, phi: npt.ArrayLike | None = None
+    ) -> Sinusoid: ...
+    def __call__(
+        self, t: float
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]: ...
+
+@final
+class DobTrackingController:
+    def __new__(
+        cls,
+        mbar: npt.ArrayLike,
+        tau: npt.ArrayLike,
+        zeta: npt.ArrayLike,
+        lam: npt.ArrayLike,
+        trajectory: Sinusoid,
+        *,
+        model: TwoLinkArm | None = None,
+        dt: float,
+    ) -> DobTrackingController: ...
+    def reset(self, q0: npt.ArrayLike, qd0: npt.ArrayLike) -> None: ...
+    def step(self, t: float, q: npt.ArrayLike, qd: npt.ArrayLike) -> npt.NDArray[np.float64]: ...
+    @property
+    def Kv(self) -> tuple[float, float]: ...
+
+@final
+class PassivityController:
+    def step(self, t: float, q: npt.ArrayLike, qd: npt.ArrayLike) -> npt.NDArray[np.float64]: ...
+    @property
+    def Kv(self) -> tuple[float, float]: ...
+
+def equivalent_passivity(dob: DobTrackingController) -> PassivityController: ...
+def simulate(
+    robot: TwoLinkArm,
+    controller: DobTrackingController,
+    *,
+    t_final: float,
+    dt: float,
+    q0: npt.ArrayLike | None = None,
+    qd0: npt.ArrayLike | None = None,
+    coulomb: npt.ArrayLike | None = None,
+    viscous: npt.ArrayLike | None = None,
+) -> dict[str, Any]: ...

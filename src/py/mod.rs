@@ -3,6 +3,7 @@
 
 use pyo3::prelude::*;
 
+mod control;
 mod convert;
 mod def;
 pub(crate) mod errors;
@@ -25,5 +26,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     def::register(m)?;
     uido::register(m)?;
     robot::register(m)?;
+    control::register(m)?;
     Ok(())
 }
