@@ -9,6 +9,15 @@ use super::errors::{DimensionError, InvalidValueError};
 use super::robot::PyTwoLinkArm;
 use crate::robot::control::{self, DobTracking, Passivity, Sinusoid, Tracking};
 
+/// One simulation sample `(q, qd, tau)`.
+type Sample = ([f64; 2], [f64; 2], [f64; 2]);
+/// `(q_d, qd_d, qdd_d)` as numpy arrays.
+type Desired<'py> = (
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+);
+
 fn pair(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<[f64; 2]> {
     let v = real_vec(obj, what)?;
     match v.len() {
@@ -52,15 +61,7 @@ impl PySinusoid {
     }
 
     /// ``(q_d, qd_d, qdd_d)`` at time ``t``.
-    fn __call__<'py>(
-        &self,
-        py: Python<'py>,
-        t: f64,
-    ) -> (
-        Bound<'py, PyArray1<f64>>,
-        Bound<'py, PyArray1<f64>>,
-        Bound<'py, PyArray1<f64>>,
-    ) {
+    fn __call__<'py>(&self, py: Python<'py>, t: f64) -> Desired<'py> {
         let (q, qd, qdd) = self.inner.eval(t);
         (
             PyArray1::from_slice(py, &q),
@@ -279,7 +280,7 @@ pub(crate) fn simulate<'py>(
         )
     })?;
     let t: Vec<f64> = (0..steps).map(|k| k as f64 * dt).collect();
-    let rows = |f: &dyn Fn(&([f64; 2], [f64; 2], [f64; 2]), usize) -> f64| -> Vec<Vec<f64>> {
+    let rows = |f: &dyn Fn(&Sample, usize) -> f64| -> Vec<Vec<f64>> {
         (0..2)
             .map(|i| run.iter().map(|r| f(r, i)).collect())
             .collect()
