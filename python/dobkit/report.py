@@ -11,6 +11,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 import dobkit
 from dobkit import TransferFunction
 
@@ -23,6 +25,7 @@ __all__ = [
     "state_space_section",
     "def_design_section",
     "uido_section",
+    "robot_section",
 ]
 
 #: Time constants swept by the report, the whole scale range of NUMERICS.md.
@@ -338,6 +341,97 @@ Worst coefficient error {max(worst_eq, worst_def):.1e} (limit 1e-12):
     return Section("UIDO and its equivalence with the DEF (section 3)", body, [], summary, ok)
 
 
+def robot_section(out_dir: Path) -> Section:
+    """Section 4: the DOB tracking controller of a two-link arm and its passivity equivalent."""
+    from dobkit.robots import (
+        DobTrackingController,
+        Sinusoid,
+        TwoLinkArm,
+        equivalent_passivity,
+        simulate,
+    )
+
+    true = TwoLinkArm(m=(1.3, 0.8), l=(0.6, 0.45), lc=(0.3, 0.2), inertia=(0.04, 0.02))
+    model = TwoLinkArm(m=(1.1, 0.9), l=(0.6, 0.45), lc=(0.28, 0.22), inertia=(0.05, 0.02))
+    traj = Sinusoid(c=(0.2, -0.4), a=(0.5, 0.3), w=(2.0, 3.0), phi=(0.0, 0.5))
+    dt = 1e-3
+    friction = dict(coulomb=(0.5, 0.3), viscous=(0.2, 0.1))
+    rows = []
+    results = {}
+    for label, tau, mdl in (
+        ("DOB, tau = 10/20 ms, model feedforward", (0.01, 0.02), model),
+        ("DOB, tau = 10/20 ms, no feedforward (Remark, 4.4)", (0.01, 0.02), None),
+        ("slow DOB, tau = 2 s (almost no rejection)", (2.0, 2.0), model),
+    ):
+        ctl = DobTrackingController(
+            mbar=(0.5, 0.1), tau=tau, zeta=0.9, lam=(20.0, 25.0), trajectory=traj, model=mdl, dt=dt
+        )
+        run = simulate(true, ctl, t_final=4.0, dt=dt, **friction)
+        rms = float(np.sqrt(np.mean(run["e"][:, 1000:] ** 2)))
+        results[label] = run
+        rows.append(f"| {label} | {rms:.3e} | {float(np.abs(run['tau']).max()):.3g} |")
+    # Section 4.4: equivalence of the torques along a closed-loop run
+    ctl = DobTrackingController(
+        mbar=(0.5, 0.1),
+        tau=(0.01, 0.02),
+        zeta=0.9,
+        lam=(20.0, 25.0),
+        trajectory=traj,
+        model=model,
+        dt=dt,
+    )
+    run = results["DOB, tau = 10/20 ms, model feedforward"]
+    q0, qd0, _ = traj(0.0)
+    ctl.reset(q0, qd0)
+    pas = equivalent_passivity(ctl)
+    worst = 0.0
+    for k in range(run["t"].size):
+        q, qd = run["q"][:, k], run["qd"][:, k]
+        a, b = ctl.step(k * dt, q, qd), pas.step(k * dt, q, qd)
+        worst = max(worst, float(np.max(np.abs(a - b) / np.maximum(np.abs(a), 1.0))))
+    ok = worst <= 1e-9
+    figures = []
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(figsize=(7, 3.2))
+        for label, r in results.items():
+            ax.semilogy(r["t"], np.abs(r["e"][0]) + 1e-12, label=label, lw=0.8)
+        ax.set_xlabel("t [s]")
+        ax.set_ylabel("|e_1| [rad]")
+        ax.legend(fontsize=7)
+        ax.grid(True, alpha=0.3)
+        fig.tight_layout()
+        fig.savefig(out_dir / "robot_tracking.png", dpi=120)
+        figures.append("robot_tracking.png")
+        plt.close("all")
+    except ImportError:
+        pass
+    body = f"""\
+A planar two-link arm (true masses 1.3/0.8 kg) tracks a sinusoid with the DOB controller of
+sections 4.1-4.3: P_n = 1/(Mbar s), Q = 1/(tau s + 1) per joint (eq. 67), the feedforward of
+eq. (66) from an estimated model with 15-25 % parameter errors, and the tracking law of eq. (71)
+(Z = 0.9, Lambda = 20/25 rad/s), against Coulomb + viscous friction (0.5/0.3 N m, 0.2/0.1
+N m s). Simulated in Rust: RK4 at 1 kHz with the torque held per step, 4 s.
+
+| controller | RMS tracking error after 1 s [rad] | max abs torque [N m] |
+| --- | --- | --- |
+{chr(10).join(rows)}
+
+Section 4.4: the passivity controller of eq. (70) built by `equivalent_passivity`
+(K_v = Mbar/tau, eq. 69, with the integrator step that matches the DOB's exact ZOH filter)
+gives the same torques along the run: worst relative difference {worst:.1e} (limit 1e-9):
+**{"pass" if ok else "FAIL"}**.
+"""
+    summary = [
+        f"two-link arm, DOB vs passivity torques: worst {worst:.1e} ({'pass' if ok else 'FAIL'})"
+    ]
+    return Section("DOB robot tracking control (section 4)", body, figures, summary, ok)
+
+
 #: Report sections in paper order; each capability adds its own.
 SECTIONS: list[Callable[[Path], Section]] = [
     def_design_section,
@@ -345,6 +439,7 @@ SECTIONS: list[Callable[[Path], Section]] = [
     peak_gain_section,
     state_space_section,
     uido_section,
+    robot_section,
 ]
 
 
