@@ -71,7 +71,7 @@ pub struct QFilter {
 }
 
 /// Butterworth poles of radius `w`, order `n`, exactly conjugate-paired.
-fn butterworth_poles(n: usize, w: f64) -> Vec<Complex64> {
+pub(crate) fn butterworth_poles(n: usize, w: f64) -> Vec<Complex64> {
     let mut out = Vec::with_capacity(n);
     for k in 0..n / 2 {
         let theta = std::f64::consts::PI * (2 * k + 1) as f64 / (2 * n) as f64;

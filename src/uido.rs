@@ -249,17 +249,7 @@ pub fn prototype_poly(n: usize, w: f64, butterworth: bool) -> Result<Poly> {
         )));
     }
     let poles: Vec<Complex64> = if butterworth {
-        let mut out = Vec::with_capacity(n);
-        for k in 0..n / 2 {
-            let theta = std::f64::consts::PI * (2 * k + 1) as f64 / (2 * n) as f64;
-            let z = Complex64::new(-w * theta.sin(), w * theta.cos());
-            out.push(z);
-            out.push(z.conj());
-        }
-        if n % 2 == 1 {
-            out.push(Complex64::new(-w, 0.0));
-        }
-        out
+        crate::qfilter::butterworth_poles(n, w)
     } else {
         vec![Complex64::new(-w, 0.0); n]
     };
