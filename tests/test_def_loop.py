@@ -165,7 +165,10 @@ def test_design_def_checks_and_plot():
                           controller=2000.0 * (s / 10 + 1) / (s / 300 + 1))
     checks = {c.name: c for c in D.checks()}
     assert checks["exact integrators of 1/(1 - Q)"].passed
-    assert checks["||Q||inf"].value == pytest.approx(1.682349154881, rel=1e-10)
+    # ||Q|| of eq. (29) in closed form: |Q|^2 = (1 + 4x)/(1 + x^3) is stationary where
+    # 8 x^3 + 3 x^2 - 4 = 0 (derived in tests/test_peak_gain.py::test_eq29_peaks_closed_form)
+    x = max(r.real for r in np.roots([8.0, 3.0, 0.0, -4.0]) if abs(r.imag) < 1e-12)
+    assert checks["||Q||inf"].value == pytest.approx(np.sqrt((1 + 4 * x) / (1 + x**3)), rel=1e-12)
     assert checks["internal stability (max Re root of the loop)"].passed
     assert "peak separation 1 - Q vs S_c" in checks
     assert "pass" in D.report()
