@@ -7,10 +7,8 @@ use pyo3::types::PyDict;
 use super::convert::real_vec;
 use super::errors::{DimensionError, InvalidValueError};
 use super::robot::PyTwoLinkArm;
-use crate::robot::control::{self, DobTracking, Passivity, Sinusoid, Tracking};
+use crate::robot::control::{self, DobTracking, Friction, Passivity, Sinusoid, Tracking};
 
-/// One simulation sample `(q, qd, tau)`.
-type Sample = ([f64; 2], [f64; 2], [f64; 2]);
 /// `(q_d, qd_d, qdd_d)` as numpy arrays.
 type Desired<'py> = (
     Bound<'py, PyArray1<f64>>,
@@ -234,77 +232,45 @@ pub(crate) fn simulate<'py>(
     coulomb: Option<&Bound<'py, PyAny>>,
     viscous: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    if !(dt.is_finite() && dt > 0.0 && t_final.is_finite() && t_final > 0.0) {
-        return Err(InvalidValueError::new_err(format!(
-            "dt and t_final must be finite and > 0, got dt = {dt}, t_final = {t_final}"
-        )));
-    }
-    if (dt - controller.inner.dt).abs() > 1e-12 * dt {
+    if (dt - controller.inner.dt).abs() > 1e-12 * dt.abs() || !dt.is_finite() {
         return Err(InvalidValueError::new_err(format!(
             "the controller samples at dt = {}, the simulation at dt = {dt}",
             controller.inner.dt
         )));
     }
-    let steps = (t_final / dt).round() as usize;
-    if steps > 100_000_000 {
-        return Err(InvalidValueError::new_err(format!(
-            "t_final / dt = {steps} steps is too many"
-        )));
-    }
-    let (q_start, qd_start, _) = controller.traj.eval(0.0);
-    let q0 = q0.map(|v| pair(v, "q0")).transpose()?.unwrap_or(q_start);
-    let qd0 = qd0.map(|v| pair(v, "qd0")).transpose()?.unwrap_or(qd_start);
-    let fc = coulomb
-        .map(|v| pair(v, "coulomb"))
-        .transpose()?
-        .unwrap_or([0.0; 2]);
-    let fv = viscous
-        .map(|v| pair(v, "viscous"))
-        .transpose()?
-        .unwrap_or([0.0; 2]);
-    let mut ctl = controller.inner.clone();
-    ctl.reset(qd0);
-    let traj = controller.traj;
-    let arm = robot.inner;
-    let friction =
-        move |_q: [f64; 2], qd: [f64; 2]| [0, 1].map(|i| fc[i] * qd[i].signum() + fv[i] * qd[i]);
-    let run = py.detach(|| {
-        control::simulate(
-            &arm,
-            |k, q, qd| ctl.step(q, qd, traj.eval(k as f64 * dt)),
-            q0,
-            qd0,
-            dt,
-            steps,
-            &friction,
-        )
-    })?;
-    let t: Vec<f64> = (0..steps).map(|k| k as f64 * dt).collect();
-    let rows = |f: &dyn Fn(&Sample, usize) -> f64| -> Vec<Vec<f64>> {
-        (0..2)
-            .map(|i| run.iter().map(|r| f(r, i)).collect())
-            .collect()
+    let start = match (q0, qd0) {
+        (None, None) => None,
+        (q0, qd0) => {
+            let (q_s, qd_s, _) = controller.traj.eval(0.0);
+            Some((
+                q0.map(|v| pair(v, "q0")).transpose()?.unwrap_or(q_s),
+                qd0.map(|v| pair(v, "qd0")).transpose()?.unwrap_or(qd_s),
+            ))
+        }
     };
-    let q = rows(&|r, i| r.0[i]);
-    let qd = rows(&|r, i| r.1[i]);
-    let tau = rows(&|r, i| r.2[i]);
-    let e: Vec<Vec<f64>> = (0..2)
-        .map(|i| {
-            t.iter()
-                .zip(&q[i])
-                .map(|(&tk, &qk)| qk - traj.eval(tk).0[i])
-                .collect()
-        })
-        .collect();
+    let friction = Friction {
+        coulomb: coulomb
+            .map(|v| pair(v, "coulomb"))
+            .transpose()?
+            .unwrap_or([0.0; 2]),
+        viscous: viscous
+            .map(|v| pair(v, "viscous"))
+            .transpose()?
+            .unwrap_or([0.0; 2]),
+    };
+    let (arm, ctl, traj) = (robot.inner, &controller.inner, &controller.traj);
+    let run = py.detach(|| control::run_tracking(&arm, ctl, traj, start, t_final, friction))?;
+    // (samples, 2) -> (2, samples), the python-control (signal, time) layout
+    let rows = |v: &[[f64; 2]]| -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let r: Vec<Vec<f64>> = (0..2).map(|i| v.iter().map(|x| x[i]).collect()).collect();
+        PyArray2::from_vec2(py, &r).map_err(|err| InvalidValueError::new_err(err.to_string()))
+    };
     let d = PyDict::new(py);
-    let arr = |v: &Vec<Vec<f64>>| {
-        PyArray2::from_vec2(py, v).map_err(|err| InvalidValueError::new_err(err.to_string()))
-    };
-    d.set_item("t", PyArray1::from_vec(py, t.clone()))?;
-    d.set_item("q", arr(&q)?)?;
-    d.set_item("qd", arr(&qd)?)?;
-    d.set_item("tau", arr(&tau)?)?;
-    d.set_item("e", arr(&e)?)?;
+    d.set_item("t", PyArray1::from_vec(py, run.t.clone()))?;
+    d.set_item("q", rows(&run.q)?)?;
+    d.set_item("qd", rows(&run.qd)?)?;
+    d.set_item("tau", rows(&run.tau)?)?;
+    d.set_item("e", rows(&run.e)?)?;
     Ok(d)
 }
 

@@ -256,6 +256,93 @@ where
     Ok(out)
 }
 
+/// Joint friction opposing the motion: `coulomb sign(qd) + viscous qd`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Friction {
+    /// Coulomb torques, N m.
+    pub coulomb: V2,
+    /// Viscous coefficients, N m s.
+    pub viscous: V2,
+}
+
+impl Friction {
+    /// The friction torque at velocity `qd`.
+    pub fn torque(&self, qd: V2) -> V2 {
+        [0, 1].map(|i| self.coulomb[i] * qd[i].signum() + self.viscous[i] * qd[i])
+    }
+}
+
+/// A closed-loop tracking run: per sample `q`, `qd`, the torque and `e = q - q_d`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrackingRun {
+    /// Sample times `k dt`.
+    pub t: Vec<f64>,
+    /// Joint positions.
+    pub q: Vec<V2>,
+    /// Joint velocities.
+    pub qd: Vec<V2>,
+    /// Torques held over each step.
+    pub tau: Vec<V2>,
+    /// Tracking errors `q - q_d(t)`.
+    pub e: Vec<V2>,
+}
+
+/// Runs a copy of `dob` on `robot` along `traj` for `t_final`, starting at `(q0, qd0)` (the
+/// trajectory's start by default), with `friction` acting on the robot.
+pub fn run_tracking(
+    robot: &TwoLinkArm,
+    dob: &DobTracking,
+    traj: &Sinusoid,
+    start: Option<(V2, V2)>,
+    t_final: f64,
+    friction: Friction,
+) -> Result<TrackingRun> {
+    let dt = dob.dt;
+    if !(t_final.is_finite() && t_final > 0.0) {
+        return Err(Error::InvalidValue(format!(
+            "t_final must be finite and > 0, got {t_final}"
+        )));
+    }
+    let steps = (t_final / dt).round();
+    if steps > 1e8 {
+        return Err(Error::InvalidValue(format!(
+            "t_final / dt = {steps:e} steps is too many"
+        )));
+    }
+    let steps = steps as usize;
+    let (q0, qd0) = start.unwrap_or_else(|| {
+        let (q, qd, _) = traj.eval(0.0);
+        (q, qd)
+    });
+    let mut ctl = dob.clone();
+    ctl.reset(qd0);
+    let run = simulate(
+        robot,
+        |k, q, qd| ctl.step(q, qd, traj.eval(k as f64 * dt)),
+        q0,
+        qd0,
+        dt,
+        steps,
+        &|_q, qd| friction.torque(qd),
+    )?;
+    let t: Vec<f64> = (0..steps).map(|k| k as f64 * dt).collect();
+    let e = run
+        .iter()
+        .zip(&t)
+        .map(|(r, &tk)| {
+            let qd_ = traj.eval(tk).0;
+            [r.0[0] - qd_[0], r.0[1] - qd_[1]]
+        })
+        .collect();
+    Ok(TrackingRun {
+        q: run.iter().map(|r| r.0).collect(),
+        qd: run.iter().map(|r| r.1).collect(),
+        tau: run.iter().map(|r| r.2).collect(),
+        t,
+        e,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
