@@ -19,7 +19,7 @@
 //! "`-P/P = 1`" shows the slip). `T = 1 - S` holds with our sign.
 
 use crate::error::{Error, Result};
-use crate::poly::Poly;
+use crate::poly::{gcd_cofactors, Poly};
 use crate::qfilter::QFilter;
 use crate::tf::TransferFunction;
 
@@ -40,16 +40,67 @@ pub struct LoopTfs {
     pub char_poly: Poly,
 }
 
-/// The DOB's polynomial pieces for a plant it was designed for: `(G, A, B)` of the module docs.
-fn dob_polys(q: &QFilter) -> Result<(Poly, Poly, Poly)> {
-    let (ns, dn) = q.design_plant();
-    let f = q.tf().den();
-    let g = f.try_mul(ns)?;
-    let a = q.r_poly().try_mul(dn)?;
-    // Q's own numerator (lowest n_i coefficients = F's exactly), so G - B = N_s (F - num Q)
-    // keeps the exact s^n_i of eq. (19); it equals N_u R to rounding.
-    let b = q.tf().num().try_mul(ns)?;
-    Ok((g, a, b))
+/// The DOB of a loop, as the two filters it runs: `d_hat = Q P_n^-1 y_m - Q u = (A y_m - B u) / G`.
+#[derive(Clone, Copy, Debug)]
+pub enum Dob<'a> {
+    /// No DOB: `d_hat = 0` (the plain feedback loop).
+    None,
+    /// A designed Q (eqs. 18, 21) on the plant it was designed for: `G = F N_s`, `A = R D_n`,
+    /// `B = num(Q) N_s`, with `N_u` cancelled by construction.
+    Def(&'a QFilter),
+    /// Any proper Q with its nominal plant: `Q P_n^-1` made minimal by a gcd, both filters over
+    /// their least common denominator. Use [`Dob::Def`] when `P_n` has right-half-plane zeros:
+    /// only a Q with the eq. (21) structure cancels them exactly.
+    Filter {
+        q: &'a TransferFunction,
+        nominal: &'a TransferFunction,
+    },
+}
+
+impl Dob<'_> {
+    /// `(G, A, B)` with `Q P_n^-1 = A / G` and `Q = B / G`; `(1, 0, 0)` without a DOB.
+    pub fn polys(&self) -> Result<(Poly, Poly, Poly)> {
+        match self {
+            Dob::None => Ok((Poly::constant(1.0), Poly::zero(), Poly::zero())),
+            Dob::Def(q) => {
+                let (ns, dn) = q.design_plant();
+                let f = q.tf().den();
+                let g = f.try_mul(ns)?;
+                let a = q.r_poly().try_mul(dn)?;
+                // Q's own numerator (lowest n_i coefficients = F's exactly), so G - B = N_s (F - num Q)
+                // keeps the exact s^n_i of eq. (19); it equals N_u R to rounding.
+                let b = q.tf().num().try_mul(ns)?;
+                Ok((g, a, b))
+            }
+            Dob::Filter { q, nominal } => {
+                check_continuous("Q", q)?;
+                check_continuous("the nominal plant", nominal)?;
+                if !q.is_proper() {
+                    return Err(Error::Improper(format!(
+                        "Q must be proper, its numerator degree {} exceeds its denominator degree {}",
+                        q.num().degree(),
+                        q.den().degree()
+                    )));
+                }
+                let qpn = q.try_mul(&nominal.inv()?)?.minreal(None)?;
+                if !qpn.is_proper() {
+                    return Err(Error::Improper(format!(
+                        "Q P_n^-1 is improper: Q's relative degree {} is below the nominal plant's {}",
+                        q.relative_degree().unwrap_or(0),
+                        nominal.relative_degree().unwrap_or(0)
+                    )));
+                }
+                if qpn.is_zero() {
+                    return Ok((q.den().clone(), Poly::zero(), q.num().clone()));
+                }
+                let (_, dq, d2) = gcd_cofactors(q.den(), qpn.den(), crate::tf::MINREAL_TOL)?;
+                let g = q.den().try_mul(&d2)?;
+                let a = qpn.num().try_mul(&dq)?;
+                let b = q.num().try_mul(&d2)?;
+                Ok((g, a, b))
+            }
+        }
+    }
 }
 
 fn check_continuous(what: &str, g: &TransferFunction) -> Result<()> {
@@ -62,17 +113,17 @@ fn check_continuous(what: &str, g: &TransferFunction) -> Result<()> {
 }
 
 /// The transfer functions and characteristic polynomial of Fig. 2 (Fig. 1 when `c` is None)
-/// for the true plant `p` and the DOB `q` (designed for its own nominal plant).
+/// for the true plant `p` and the DOB `dob` (with its own nominal plant).
 pub fn loop_tfs(
     p: &TransferFunction,
-    q: &QFilter,
+    dob: Dob<'_>,
     c: Option<&TransferFunction>,
 ) -> Result<LoopTfs> {
     check_continuous("the plant", p)?;
     if let Some(c) = c {
         check_continuous("the controller", c)?;
     }
-    let (g, a, b) = dob_polys(q)?;
+    let (g, a, b) = dob.polys()?;
     let (np, dp) = (p.num(), p.den());
     let one = Poly::constant(1.0);
     let (nc, dc, reference) = match c {
@@ -186,7 +237,7 @@ mod tests {
         let p = tf(&[1.0], &[0.0, m]);
         let q = design_q(&p, &spec(1.0 / tau, 1, Prototype::Binomial)).unwrap();
         let c = tf(&[kp], &[1.0]);
-        let l = loop_tfs(&p, &q, Some(&c)).unwrap();
+        let l = loop_tfs(&p, Dob::Def(&q), Some(&c)).unwrap();
         // T_c = P C / (1 + P C) = kp / (m s + kp)
         let want = tf(&[kp], &[kp, m]);
         assert!(l
@@ -197,7 +248,7 @@ mod tests {
             .unwrap());
         assert!(is_internally_stable(&l).unwrap());
         // Without a controller the velocity loop has the plant's integrator: not stable.
-        let l0 = loop_tfs(&p, &q, None).unwrap();
+        let l0 = loop_tfs(&p, Dob::Def(&q), None).unwrap();
         assert!(!is_internally_stable(&l0).unwrap());
     }
 

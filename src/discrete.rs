@@ -54,6 +54,46 @@ fn expm_balanced(m: &DMatrix<f64>) -> Result<DMatrix<f64>> {
     }))
 }
 
+/// The one-step matrices of `x' = A x + B w` over a step `h` for a held input:
+/// `x(h) = Phi x(0) + Gamma0 w(0) + Gamma1 (w(h) - w(0))`.
+///
+/// Zero-order hold (`foh = false`): `Gamma1 = 0`. First-order hold (`w` linear over the step,
+/// python-control's `forced_response` interpretation): from `exp(M h)` with
+/// `M = [[A, B, 0], [0, 0, I/h], [0, 0, 0]]`, whose blocks are `Phi`, `Gamma0 = int_0^h e^(A s) ds B`
+/// and `Gamma1 = int_0^h e^(A (h - s)) B s/h ds` (the response to the unit ramp `s/h`).
+pub fn hold_matrices(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    h: f64,
+    foh: bool,
+) -> Result<(DMatrix<f64>, DMatrix<f64>, DMatrix<f64>)> {
+    check_ts(h)?;
+    let (n, m) = (a.nrows(), b.ncols());
+    let size = if foh { n + 2 * m } else { n + m };
+    let mut aug = DMatrix::zeros(size, size);
+    aug.view_mut((0, 0), (n, n)).copy_from(&(a * h));
+    aug.view_mut((0, n), (n, m)).copy_from(&(b * h));
+    if foh {
+        for i in 0..m {
+            aug[(n + i, n + m + i)] = 1.0;
+        }
+    }
+    let e = expm_balanced(&aug)?;
+    if e.iter().any(|v| !v.is_finite()) {
+        return Err(Error::Numerical(format!(
+            "the matrix exponential overflowed (|A| h too large at h = {h})"
+        )));
+    }
+    let phi = e.view((0, 0), (n, n)).into_owned();
+    let gamma0 = e.view((0, n), (n, m)).into_owned();
+    let gamma1 = if foh {
+        e.view((0, n + m), (n, m)).into_owned()
+    } else {
+        DMatrix::zeros(n, m)
+    };
+    Ok((phi, gamma0, gamma1))
+}
+
 /// Discretises a continuous-time state-space system with sampling time `ts`.
 ///
 /// ZOH: `exp([[A, B], [0, 0]] Ts) = [[Phi, Gamma], [0, I]]`, `C` and `D` unchanged.
@@ -68,20 +108,9 @@ pub fn c2d(sys: &StateSpace, ts: f64, method: Method) -> Result<StateSpace> {
         ));
     }
     let n = sys.n_states();
-    let m = sys.b().ncols();
     match method {
         Method::Zoh => {
-            let mut aug = DMatrix::zeros(n + m, n + m);
-            aug.view_mut((0, 0), (n, n)).copy_from(&(sys.a() * ts));
-            aug.view_mut((0, n), (n, m)).copy_from(&(sys.b() * ts));
-            let e = expm_balanced(&aug)?;
-            if e.iter().any(|v| !v.is_finite()) {
-                return Err(Error::Numerical(format!(
-                    "zoh: the matrix exponential overflowed (|A| Ts too large at Ts = {ts})"
-                )));
-            }
-            let phi = e.view((0, 0), (n, n)).into_owned();
-            let gamma = e.view((0, n), (n, m)).into_owned();
+            let (phi, gamma, _) = hold_matrices(sys.a(), sys.b(), ts, false)?;
             StateSpace::new(phi, gamma, sys.c().clone(), sys.d().clone(), Some(ts))
         }
         Method::Tustin { prewarp } => {
@@ -142,6 +171,28 @@ mod tests {
         assert!(close(d.a()[(0, 0)], 1.0) && close(d.a()[(0, 1)], t) && d.a()[(1, 0)] == 0.0);
         assert!(close(d.b()[(0, 0)], t * t / (2.0 * m)), "{}", d.b()[(0, 0)]);
         assert!(close(d.b()[(1, 0)], t / m));
+    }
+
+    #[test]
+    fn foh_of_integrator_closed_form() {
+        // x' = w with w linear over the step: x(h) = x0 + h w0 + (h/2)(w1 - w0).
+        let a = DMatrix::zeros(1, 1);
+        let b = DMatrix::from_element(1, 1, 3.0);
+        let h = 0.25;
+        let (phi, g0, g1) = hold_matrices(&a, &b, h, true).unwrap();
+        assert_eq!(phi[(0, 0)], 1.0);
+        assert!((g0[(0, 0)] - 3.0 * h).abs() < 1e-15);
+        assert!((g1[(0, 0)] - 1.5 * h).abs() < 1e-15, "{}", g1[(0, 0)]);
+        // a pole at -p: Gamma1 = b (1/p - (1 - e^(-p h))/(p^2 h))
+        let p = 40.0;
+        let a = DMatrix::from_element(1, 1, -p);
+        let (_, _, g1) = hold_matrices(&a, &b, h, true).unwrap();
+        let exact = 3.0 * (1.0 / p - (1.0 - (-p * h).exp()) / (p * p * h));
+        assert!(
+            (g1[(0, 0)] - exact).abs() < 1e-14 * exact,
+            "{} {exact}",
+            g1[(0, 0)]
+        );
     }
 
     #[test]

@@ -16,6 +16,7 @@ pub mod norm;
 pub mod poly;
 pub mod qfilter;
 pub mod robot;
+pub mod sim;
 pub mod ss;
 pub mod tf;
 pub mod uido;

@@ -341,6 +341,15 @@ impl QFilter {
         (&self.plant_ns, &self.plant_den)
     }
 
+    /// The design plant `P_n = N_u N_s / D`.
+    pub fn nominal(&self) -> Result<TransferFunction> {
+        TransferFunction::new(
+            self.n_u.try_mul(&self.plant_ns)?,
+            self.plant_den.clone(),
+            None,
+        )
+    }
+
     /// `1 - Q`, whose numerator has exactly `n_i` zeros at `s = 0` (eq. 19).
     pub fn one_minus(&self) -> Result<TransferFunction> {
         TransferFunction::gain(1.0, None)?.try_sub(&self.tf)

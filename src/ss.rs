@@ -605,6 +605,43 @@ pub(crate) fn hessenberg_char_poly(a: &DMatrix<f64>) -> Result<Poly> {
     unscale(&p, sigma, n)
 }
 
+/// The one-output, many-input row `[num_1, ..., num_m] / den` in observer canonical form
+/// (eqs. 34-38 with one `B` column per numerator), `n = deg den` states: minimal when the
+/// numerators and `den` have no common factor. Each numerator must have degree `<= deg den`.
+pub fn row_observer_ss(nums: &[Poly], den: &Poly) -> Result<StateSpace> {
+    let n = den.degree();
+    let lead = den.leading();
+    let den = den.scale(1.0 / lead)?;
+    let mut a = DMatrix::zeros(n, n);
+    for i in 1..n {
+        a[(i, i - 1)] = 1.0;
+    }
+    for i in 0..n {
+        a[(i, n - 1)] = -den.coeffs()[i];
+    }
+    let mut b = DMatrix::zeros(n, nums.len());
+    let mut d = DMatrix::zeros(1, nums.len());
+    for (j, num) in nums.iter().enumerate() {
+        if num.degree() > n && !num.is_zero() {
+            return Err(Error::Improper(format!(
+                "an improper transfer function has no state-space realisation (numerator degree {} > denominator degree {n})",
+                num.degree()
+            )));
+        }
+        // num / den = d + r / den, deg r < n
+        let (q, r) = num.scale(1.0 / lead)?.div_rem(&den)?;
+        d[(0, j)] = q.coeffs()[0];
+        for i in 0..n {
+            b[(i, j)] = r.coeffs().get(i).copied().unwrap_or(0.0);
+        }
+    }
+    let mut c = DMatrix::zeros(1, n);
+    if n > 0 {
+        c[(0, n - 1)] = 1.0;
+    }
+    StateSpace::new(a, b, c, d, None)
+}
+
 /// A proper SISO transfer function in the requested canonical form, with `n = deg den` states.
 pub fn tf_to_ss(g: &TransferFunction, form: Form) -> Result<StateSpace> {
     if !g.is_proper() {

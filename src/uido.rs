@@ -214,6 +214,10 @@ impl Uido {
     pub fn one_minus_q(&self) -> Result<TransferFunction> {
         TransferFunction::new(self.det_x()?.try_mul(&self.g)?, self.target.clone(), None)
     }
+    /// The nominal plant `N / D` the observer was designed for.
+    pub fn nominal(&self) -> Result<TransferFunction> {
+        TransferFunction::new(self.n.clone(), self.d.clone(), None)
+    }
     /// The plant numerator `N` and monic denominator `D` (eq. 33), the generator `G`.
     pub fn polys(&self) -> (&Poly, &Poly, &Poly) {
         (&self.n, &self.d, &self.g)
