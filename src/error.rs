@@ -36,11 +36,41 @@ pub enum Error {
     Timebase(String),
 }
 
+impl Error {
+    /// The same error with `prefix: ` in front of its message (e.g. which run of a batch).
+    pub fn context(self, prefix: &str) -> Self {
+        let p = |m: String| format!("{prefix}: {m}");
+        match self {
+            Error::InvalidValue(m) => Error::InvalidValue(p(m)),
+            Error::Dimension(m) => Error::Dimension(p(m)),
+            Error::Improper(m) => Error::Improper(p(m)),
+            Error::Unstable(m) => Error::Unstable(p(m)),
+            Error::Observability(m) => Error::Observability(p(m)),
+            Error::Numerical(m) => Error::Numerical(p(m)),
+            Error::ZeroDivision(m) => Error::ZeroDivision(p(m)),
+            Error::Timebase(m) => Error::Timebase(p(m)),
+        }
+    }
+}
+
 /// Result alias used throughout the core.
 pub type Result<T> = std::result::Result<T, Error>;
 
 /// Checks that every entry of `values` is finite; the error names `what`, the index and the value.
 pub(crate) fn check_finite(what: &str, values: &[f64]) -> Result<()> {
+    // Fast path for long signals: `x * 0` is NaN exactly for inf / NaN, and eight independent
+    // lanes vectorise.
+    let mut acc = [0.0f64; 8];
+    let chunks = values.chunks_exact(8);
+    let tail = chunks.remainder();
+    for c in chunks {
+        for j in 0..8 {
+            acc[j] += c[j] * 0.0;
+        }
+    }
+    if acc.iter().chain(tail).all(|v| v.is_finite()) {
+        return Ok(());
+    }
     match values.iter().position(|v| !v.is_finite()) {
         None => Ok(()),
         Some(i) => Err(Error::InvalidValue(format!(

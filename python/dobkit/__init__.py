@@ -6,7 +6,7 @@ The numerics live in a Rust core (``dobkit._core``); this package adds python-co
 plotting and the ``python -m dobkit report`` main job.
 """
 
-from dobkit import exceptions, robots
+from dobkit import exceptions, robots, signals
 from dobkit._core import (
     QFilter,
     StateSpace,
@@ -19,6 +19,7 @@ from dobkit._core import (
     feedback_form,
     hinf_norm,
     peak_gain,
+    pid,
     place_observer,
 )
 from dobkit.def_design import Check, DefDesign, design_def, stable_cutoffs
@@ -34,6 +35,7 @@ from dobkit.exceptions import (
     UnstableError,
 )
 from dobkit.interop import as_system, as_tf, ss, tf, to_control
+from dobkit.simulation import BatchResult, Loop, SimResult, simulate_batch
 from dobkit.uido_tools import equivalent_uido
 
 __all__ = [
@@ -55,6 +57,12 @@ __all__ = [
     "stable_cutoffs",
     "Uido",
     "equivalent_uido",
+    "Loop",
+    "SimResult",
+    "BatchResult",
+    "simulate_batch",
+    "pid",
+    "signals",
     "Check",
     "to_control",
     "peak_gain",

@@ -67,8 +67,10 @@ pub(crate) fn real_vec(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<f64>>
                 arr.shape()
             )));
         }
+        let kw = pyo3::types::PyDict::new(arr.py());
+        kw.set_item("copy", false)?;
         let f = arr
-            .call_method1("astype", ("float64",))?
+            .call_method("astype", ("float64",), Some(&kw))?
             .call_method0("ravel")?;
         let ro: PyReadonlyArrayDyn<f64> = f.extract()?;
         ro.as_slice()

@@ -4,10 +4,11 @@ use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use super::errors::InvalidValueError;
 use super::norm::system_tf;
 use super::qfilter::PyQFilter;
 use super::tf::PyTransferFunction;
-use crate::def;
+use crate::def::{self, Dob};
 
 /// Closed-loop transfer functions of the DOB loop of Fig. 2 (Fig. 1 without a controller).
 ///
@@ -15,10 +16,14 @@ use crate::def;
 /// ----------
 /// P : system
 ///     The true plant (may differ from the nominal plant Q was designed for).
-/// Q : QFilter
-///     The DOB filter, realised as ``Q P_n^-1 = R D_n / (F N_s)`` and ``Q``.
+/// Q : QFilter, system or None
+///     The DOB filter. A :class:`QFilter` is realised as ``Q P_n^-1 = R D_n / (F N_s)`` and
+///     ``Q`` on the plant it was designed for; any other proper Q needs ``nominal`` and its
+///     ``Q P_n^-1`` is made minimal by a gcd; None is the loop without DOB.
 /// C : system, optional
 ///     Feedback controller, ``u_a = C (r - y_m)`` with ``y_m = y + xi``.
+/// nominal : system, optional
+///     ``P_n`` for a Q that is not a QFilter.
 ///
 /// Returns
 /// -------
@@ -30,20 +35,36 @@ use crate::def;
 ///
 /// Notes
 /// -----
-/// ``Delta = D_c (D_p (G - B) + N_p A) + N_p G N_c`` with ``G = F N_s``, ``A = R D_n``,
-/// ``B = num(Q) N_s``; internal stability of the loop is ``Delta`` Hurwitz.
+/// ``Delta = D_c (D_p (G - B) + N_p A) + N_p G N_c`` with ``Q P_n^-1 = A / G``, ``Q = B / G``;
+/// internal stability of the loop is ``Delta`` Hurwitz.
 #[pyfunction]
-#[pyo3(name = "dob_loop", signature = (P, Q, C = None))]
+#[pyo3(name = "dob_loop", signature = (P, Q, C = None, *, nominal = None))]
 #[allow(non_snake_case)]
 pub(crate) fn dob_loop<'py>(
     P: &Bound<'py, PyAny>,
-    Q: &Bound<'py, PyQFilter>,
+    Q: Option<&Bound<'py, PyAny>>,
     C: Option<&Bound<'py, PyAny>>,
+    nominal: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let py = P.py();
     let p = system_tf(P)?;
-    let c = C.map(system_tf).transpose()?;
-    let l = def::loop_tfs(&p, Q.get().inner(), c.as_ref())?;
+    let c = C.filter(|c| !c.is_none()).map(system_tf).transpose()?;
+    let l = match Q.filter(|q| !q.is_none()) {
+        None => def::loop_tfs(&p, Dob::None, c.as_ref())?,
+        Some(q) => match q.cast::<PyQFilter>() {
+            Ok(qf) => def::loop_tfs(&p, Dob::Def(qf.get().inner()), c.as_ref())?,
+            Err(_) => {
+                let n = nominal.filter(|n| !n.is_none()).ok_or_else(|| {
+                    InvalidValueError::new_err(
+                        "a Q that is not a QFilter needs its nominal plant: dob_loop(P, Q, C, nominal=P_n)",
+                    )
+                })?;
+                let (q, n) = (system_tf(q)?, system_tf(n)?);
+                let dob = Dob::Filter { q: &q, nominal: &n };
+                def::loop_tfs(&p, dob, c.as_ref())?
+            }
+        },
+    };
     let d = PyDict::new(py);
     d.set_item("H_ry", PyTransferFunction::wrap(l.h_ry))?;
     d.set_item("H_dy", PyTransferFunction::wrap(l.h_dy))?;

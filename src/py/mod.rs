@@ -11,6 +11,7 @@ mod format;
 mod norm;
 mod qfilter;
 mod robot;
+mod sim;
 mod ss;
 mod tf;
 mod uido;
@@ -27,5 +28,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     uido::register(m)?;
     robot::register(m)?;
     control::register(m)?;
+    sim::register(m)?;
     Ok(())
 }

@@ -46,6 +46,12 @@ impl PyQFilter {
 
 #[pymethods]
 impl PyQFilter {
+    /// The nominal plant ``P_n = N_u N_s / D`` this Q was designed for.
+    #[getter]
+    fn nominal(&self) -> PyResult<PyTransferFunction> {
+        Ok(PyTransferFunction::wrap(self.inner.nominal()?))
+    }
+
     /// ``n_q`` (eq. 22).
     #[getter]
     fn order(&self) -> usize {

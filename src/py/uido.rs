@@ -49,7 +49,7 @@ use crate::uido::{self, Uido};
 ///     Bad generator, bandwidth, pole count or unstable poles.
 #[pyclass(frozen, module = "dobkit._core", name = "Uido")]
 pub struct PyUido {
-    inner: Uido,
+    pub(crate) inner: Uido,
     args: Py<PyTuple>,
 }
 
@@ -74,6 +74,12 @@ fn generator(obj: &Bound<'_, PyAny>) -> PyResult<Poly> {
 
 #[pymethods]
 impl PyUido {
+    /// The nominal plant ``P_n = N / D`` the observer was designed for (eq. 33).
+    #[getter]
+    fn nominal(&self) -> PyResult<PyTransferFunction> {
+        Ok(PyTransferFunction::wrap(self.inner.nominal()?))
+    }
+
     #[new]
     #[pyo3(signature = (plant, *, disturbance = None, bandwidth = None, poles = None, prototype = "binomial"))]
     fn new(

@@ -100,12 +100,10 @@ impl SimSpec {
     }
 }
 
-/// The recorded signals on the grid, in the order of [`OUTPUTS`].
+/// The recorded signals on the grid of the [`SimSpec`], in the order of [`OUTPUTS`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct SimOutput {
-    /// The time grid.
-    pub t: Vec<f64>,
-    /// `y, y_m, e, u_a, d_hat, u, u_p`, each of `len(t)`.
+    /// `y, y_m, e, u_a, d_hat, u, u_p`, each of `len(t)` (empty when not recorded).
     pub signals: [Vec<f64>; 7],
 }
 
@@ -538,42 +536,15 @@ impl LoopSystem {
             Integrator::Exact => {
                 let foh = spec.hold == Hold::Foh;
                 let (phi, g0, g1) = hold_matrices(cl.a(), cl.b(), h, foh)?;
-                let (phi, g0, g1) = (row_major(&phi), row_major(&g0), row_major(&g1));
-                // y, u_a and u from the state; the other four follow from them exactly.
-                let rows = [0usize, 3, 5].map(|i| {
-                    (
-                        (0..n).map(|j| cl.c()[(i, j)]).collect::<Vec<_>>(),
-                        [0, 1, 2].map(|j| cl.d()[(i, j)]),
-                    )
-                });
-                let mut xn = vec![0.0; n];
-                for k in 0..len {
-                    let wk = w(k);
-                    let [y, u_a, u] = rows
-                        .each_ref()
-                        .map(|(c, d)| dot(c, &x) + d[0] * wk[0] + d[1] * wk[1] + d[2] * wk[2]);
-                    let [r, d, xi] = wk;
-                    let z = [y, y + xi, r - (y + xi), u_a, u_a - u, u, u + d];
-                    record(&mut out, z, &spec.record);
-                    if k + 1 == len {
-                        break;
-                    }
-                    let dw = if foh {
-                        let w1 = w(k + 1);
-                        [w1[0] - wk[0], w1[1] - wk[1], w1[2] - wk[2]]
-                    } else {
-                        [0.0; 3]
-                    };
-                    for i in 0..n {
-                        let mut acc = dot(&phi[i * n..(i + 1) * n], &x);
-                        for j in 0..3 {
-                            acc += g0[i * 3 + j] * wk[j] + g1[i * 3 + j] * dw[j];
-                        }
-                        xn[i] = acc;
-                    }
-                    std::mem::swap(&mut x, &mut xn);
-                    check_state(&x, k + 1, spec.t[k + 1])?;
-                }
+                let sys = super::exact::Discrete {
+                    phi: &phi,
+                    g0: &g0,
+                    g1: foh.then_some(&g1),
+                    c: cl.c(),
+                    d: cl.d(),
+                };
+                let w = [&spec.r[..], &spec.d[..], &spec.xi[..]];
+                out = super::exact::run(&sys, &x, w, &spec.t, &spec.record)?;
             }
             Integrator::Rk4 { substeps } => {
                 self.check_rk4(cl.a(), &spec.nonlinear, h, substeps)?;
@@ -604,10 +575,7 @@ impl LoopSystem {
                 }
             }
         }
-        Ok(SimOutput {
-            t: spec.t.clone(),
-            signals: out,
-        })
+        Ok(SimOutput { signals: out })
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -756,10 +724,7 @@ impl LoopSystem {
             }
             check_state(&xp, k + 1, spec.t[k + 1])?;
         }
-        Ok(SimOutput {
-            t: spec.t.clone(),
-            signals: out,
-        })
+        Ok(SimOutput { signals: out })
     }
 }
 
@@ -817,6 +782,18 @@ pub fn check_grid(t: &[f64]) -> Result<f64> {
     crate::error::check_finite("t", t)?;
     let n = t.len();
     let h = (t[n - 1] - t[0]) / (n - 1) as f64;
+    // One vectorisable pass for the common case: uniform within 1e-6 h implies increasing.
+    let dev = t.windows(2).fold(0.0f64, |a, w| {
+        let d = ((w[1] - w[0]) - h).abs();
+        if d > a {
+            d
+        } else {
+            a
+        }
+    });
+    if h > 0.0 && dev <= 1e-6 * h {
+        return Ok(h);
+    }
     if let Some(k) = (0..n - 1).find(|&k| t[k + 1] <= t[k]) {
         return Err(Error::InvalidValue(format!(
             "t must be strictly increasing, but t[{}] = {} <= t[{k}] = {}",
@@ -889,7 +866,7 @@ mod tests {
         let mut spec = SimSpec::new(grid(1.0, 1000));
         spec.r = vec![1.0; spec.t.len()];
         let out = sys.simulate(&spec).unwrap();
-        for (t, y) in out.t.iter().zip(&out.signals[0]) {
+        for (t, y) in spec.t.iter().zip(&out.signals[0]) {
             let want = k / (a + k) * (1.0 - (-(a + k) * t).exp());
             assert!((y - want).abs() < 1e-14, "t = {t}: {y} vs {want}");
         }
@@ -909,13 +886,13 @@ mod tests {
         let mut spec = SimSpec::new(grid(0.5, 5000));
         spec.r = vec![1.0; spec.t.len()];
         let out = sys.simulate(&spec).unwrap();
-        for (t, y) in out.t.iter().zip(&out.signals[0]) {
+        for (t, y) in spec.t.iter().zip(&out.signals[0]) {
             assert!((y - (1.0 - (-a * t).exp())).abs() < 1e-13, "t = {t}: {y}");
         }
         let mut spec = SimSpec::new(grid(0.5, 5000));
         spec.d = vec![1.0; spec.t.len()];
         let out = sys.simulate(&spec).unwrap();
-        for (t, y) in out.t.iter().zip(&out.signals[0]) {
+        for (t, y) in spec.t.iter().zip(&out.signals[0]) {
             let want = ((-a * t).exp() - (-t / tau).exp()) / (m * (1.0 / tau - a));
             assert!((y - want).abs() < 1e-14, "t = {t}: {y} vs {want}");
         }

@@ -2,6 +2,7 @@
 //! plant-side nonlinear elements of mechanical systems, and batch runs in parallel.
 
 mod dob_loop;
+mod exact;
 pub mod signal;
 
 pub use dob_loop::{
@@ -51,9 +52,11 @@ pub fn pid(kp: f64, ki: f64, kd: f64, tf: Option<f64>) -> Result<crate::tf::Tran
                 "pid: the derivative filter time constant tf must be finite and > 0, got {t}"
             )))
         }
-        (true, None) => return Err(Error::Improper(format!(
+        (true, None) => {
+            return Err(Error::Improper(format!(
             "pid: kd = {kd} without a derivative filter is improper; give tf > 0 (kd s/(tf s + 1))"
-        ))),
+        )))
+        }
         (_, t) => t.unwrap_or(0.0),
     };
     // [(kp tf + kd) s^2 + (kp + ki tf) s + ki] / [s (tf s + 1)], ascending coefficients; the

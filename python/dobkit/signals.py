@@ -1,0 +1,278 @@
+"""Signals for the time-domain engine: time signals and plant-side nonlinear elements.
+
+Time signals (:func:`step`, :func:`ramp`, :func:`sine`, :func:`chirp`, :func:`noise`) are small
+immutable values, evaluated in Rust on a time grid (``signal(t)``); they add and scale
+(``0.5 * step() + sine(omega=10)``). Anywhere a loop takes a signal it also takes an array
+sampled on ``t``, a scalar, or a Python callable ``f(t) -> array``.
+
+The plant-side elements of real mechanical systems, which the paper names as the reason DOBs
+exist, act on the plant input ``u_p`` of :class:`dobkit.Loop`: :class:`Friction` (Coulomb +
+viscous, exact sign or smoothed) opposes the velocity, :class:`Cogging` is periodic in the
+position, :class:`Saturation` limits the command. Give friction and cogging in the ``d``
+argument of :meth:`dobkit.Loop.simulate` (alone or in a list with time signals), saturation as
+``saturation=``. Frequencies are angular (rad/s) throughout.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from dobkit import _core
+from dobkit.exceptions import DimensionError, InvalidValueError
+
+__all__ = [
+    "Signal",
+    "step",
+    "ramp",
+    "sine",
+    "chirp",
+    "noise",
+    "Friction",
+    "Cogging",
+    "Saturation",
+    "sample",
+]
+
+
+class Signal:
+    """A time signal evaluated in Rust; ``signal(t)`` gives its values on ``t``."""
+
+    def _spec(self) -> tuple[Any, ...]:
+        raise NotImplementedError
+
+    def __post_init__(self) -> None:
+        _core.check_signal(self._spec())
+
+    def __call__(self, t: npt.ArrayLike) -> npt.NDArray[np.float64]:
+        return _core.sample_signal(self._spec(), np.asarray(t, dtype=float))
+
+    def __add__(self, other: object) -> Signal:
+        if isinstance(other, Signal):
+            return _Sum(((1.0, self), (1.0, other)))
+        if other == 0:  # sum() starts from 0
+            return self
+        return NotImplemented
+
+    __radd__ = __add__
+
+    def __sub__(self, other: object) -> Signal:
+        if isinstance(other, Signal):
+            return _Sum(((1.0, self), (-1.0, other)))
+        return NotImplemented
+
+    def __mul__(self, k: object) -> Signal:
+        if isinstance(k, (int, float)) and not isinstance(k, bool):
+            return _Sum(((float(k), self),))
+        return NotImplemented
+
+    __rmul__ = __mul__
+
+    def __neg__(self) -> Signal:
+        return _Sum(((-1.0, self),))
+
+
+@dataclass(frozen=True)
+class _Step(Signal):
+    amplitude: float
+    t0: float
+
+    def _spec(self) -> tuple[Any, ...]:
+        return ("step", self.amplitude, self.t0)
+
+
+@dataclass(frozen=True)
+class _Ramp(Signal):
+    slope: float
+    t0: float
+
+    def _spec(self) -> tuple[Any, ...]:
+        return ("ramp", self.slope, self.t0)
+
+
+@dataclass(frozen=True)
+class _Sine(Signal):
+    amplitude: float
+    omega: float
+    phase: float
+
+    def _spec(self) -> tuple[Any, ...]:
+        return ("sine", self.amplitude, self.omega, self.phase)
+
+
+@dataclass(frozen=True)
+class _Chirp(Signal):
+    amplitude: float
+    omega0: float
+    omega1: float
+    t1: float
+
+    def _spec(self) -> tuple[Any, ...]:
+        return ("chirp", self.amplitude, self.omega0, self.omega1, self.t1)
+
+
+@dataclass(frozen=True)
+class _Noise(Signal):
+    rms: float
+    bandwidth: float
+    seed: int
+    components: int
+
+    def _spec(self) -> tuple[Any, ...]:
+        return ("noise", self.rms, self.bandwidth, self.seed, self.components)
+
+
+@dataclass(frozen=True)
+class _Sum(Signal):
+    terms: tuple[tuple[float, Signal], ...]
+
+    def _spec(self) -> tuple[Any, ...]:
+        return ("sum", [(g, s._spec()) for g, s in self.terms])
+
+
+def step(amplitude: float = 1.0, t0: float = 0.0) -> Signal:
+    """``amplitude`` for ``t >= t0``, 0 before."""
+    return _Step(float(amplitude), float(t0))
+
+
+def ramp(slope: float = 1.0, t0: float = 0.0) -> Signal:
+    """``slope (t - t0)`` for ``t >= t0``, 0 before."""
+    return _Ramp(float(slope), float(t0))
+
+
+def sine(amplitude: float = 1.0, omega: float = 1.0, phase: float = 0.0) -> Signal:
+    """``amplitude sin(omega t + phase)``, ``omega`` in rad/s."""
+    return _Sine(float(amplitude), float(omega), float(phase))
+
+
+def chirp(amplitude: float = 1.0, *, omega0: float, omega1: float, t1: float) -> Signal:
+    """Linear chirp: instantaneous frequency from ``omega0`` at ``t = 0`` to ``omega1`` at ``t1``.
+
+    ``amplitude sin(omega0 t + (omega1 - omega0) t^2 / (2 t1))``, rad/s.
+    """
+    return _Chirp(float(amplitude), float(omega0), float(omega1), float(t1))
+
+
+def noise(rms: float, *, bandwidth: float, seed: int = 0, components: int = 64) -> Signal:
+    """Band-limited noise with a seed: reproducible on every machine and thread count.
+
+    A sum of ``components`` sinusoids with frequencies uniform in ``(0, bandwidth]`` rad/s and
+    uniform phases, drawn from ``seed`` (SplitMix64), each of amplitude ``rms sqrt(2/k)``: mean
+    square ``rms**2``, no power above ``bandwidth``, and a continuous function of ``t``.
+    """
+    return _Noise(float(rms), float(bandwidth), int(seed), int(components))
+
+
+@dataclass(frozen=True)
+class Friction:
+    """Friction opposing the plant velocity ``v``: ``F = coulomb sgn(v) + viscous v``.
+
+    ``smoothing=None`` uses the exact sign (0 at rest); ``smoothing=v_s`` uses
+    ``tanh(v / v_s)``. The plant then sees ``u_p = sat(u) + d - F(v) + cogging(y)``; the
+    velocity is the plant state ``y'`` (relative degree >= 2, as for ``1/(m s^2)``).
+    """
+
+    coulomb: float = 0.0
+    viscous: float = 0.0
+    smoothing: float | None = None
+
+    def __post_init__(self) -> None:
+        _core.check_nonlinear(friction=self._args())
+
+    def _args(self) -> tuple[float, float, float | None]:
+        return (float(self.coulomb), float(self.viscous), self.smoothing)
+
+    def __call__(self, v: npt.ArrayLike) -> npt.NDArray[np.float64]:
+        """The friction force at velocities ``v`` (for plots; the simulation uses Rust's)."""
+        v = np.asarray(v, dtype=float)
+        sgn = np.sign(v) if self.smoothing is None else np.tanh(v / self.smoothing)
+        return self.coulomb * sgn + self.viscous * v
+
+
+@dataclass(frozen=True)
+class Cogging:
+    """Position-periodic cogging force ``amplitude sin(2 pi y / period + phase)`` on the plant."""
+
+    amplitude: float
+    period: float
+    phase: float = 0.0
+
+    def __post_init__(self) -> None:
+        _core.check_nonlinear(cogging=self._args())
+
+    def _args(self) -> tuple[float, float, float]:
+        return (float(self.amplitude), float(self.period), float(self.phase))
+
+
+@dataclass(frozen=True)
+class Saturation:
+    """Actuator saturation ``|u| <= limit`` on the plant command.
+
+    The DOB is fed the applied (saturated) command, as a drive that knows its current limit
+    does; fed the unsaturated one it would take the deficit for a disturbance and wind up.
+    """
+
+    limit: float
+
+    def __post_init__(self) -> None:
+        _core.check_nonlinear(saturation=float(self.limit))
+
+
+SignalLike = Signal | npt.ArrayLike | Callable[[npt.NDArray[np.float64]], Any] | None
+
+
+def sample(signal: SignalLike, t: npt.NDArray[np.float64], what: str = "signal") -> Any:
+    """``signal`` on the grid ``t``: a Signal, a callable, a scalar or an array of len(t)."""
+    if signal is None:
+        return None
+    if isinstance(signal, Signal):
+        return signal(t)
+    if callable(signal):
+        v = np.asarray(signal(t), dtype=float)
+        if v.ndim == 0:
+            return np.full(t.shape, float(v))
+        if v.shape != t.shape:
+            raise DimensionError(f"{what}: the callable gave shape {v.shape} for t of {t.shape}")
+        return v
+    v = np.asarray(signal)
+    if v.ndim == 0 and v.dtype.kind in "fiu":
+        return np.full(t.shape, float(v))
+    return signal
+
+
+def split_disturbance(
+    d: Any, t: npt.NDArray[np.float64]
+) -> tuple[Any, Friction | None, list[Cogging]]:
+    """Separates the plant-side elements from the time signals in ``d`` (one item or a list)."""
+    items: Sequence[Any]
+    is_list = isinstance(d, (list, tuple)) and any(
+        isinstance(x, (Friction, Cogging, Signal)) or callable(x) for x in d
+    )
+    items = list(d) if is_list else [d]
+    friction: Friction | None = None
+    cogging: list[Cogging] = []
+    parts: list[Any] = []
+    for x in items:
+        if isinstance(x, Friction):
+            if friction is not None:
+                raise InvalidValueError(
+                    "d: give at most one Friction (it already sums Coulomb and viscous parts)"
+                )
+            friction = x
+        elif isinstance(x, Cogging):
+            cogging.append(x)
+        elif isinstance(x, Saturation):
+            raise InvalidValueError("d: saturation acts on the command; pass saturation=...")
+        elif x is not None:
+            parts.append(np.asarray(sample(x, t, "d"), dtype=float))
+    for v in parts:
+        if v.shape != t.shape:
+            raise DimensionError(f"d: a part has shape {v.shape}, the time grid {t.shape}")
+    signal = None
+    if parts:
+        signal = parts[0] if len(parts) == 1 else np.sum(parts, axis=0)
+    return signal, friction, cogging

@@ -1,0 +1,367 @@
+"""The DOB loop of Fig. 2 in the time domain: :class:`Loop`, :class:`SimResult`,
+:func:`simulate_batch`.
+
+The loop is realised and stepped in Rust (``dobkit._core.LoopSystem``); this module accepts
+dobkit / python-control / ``(num, den)`` systems, signals in every form, and returns results
+with plots.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from dobkit import _core
+from dobkit._core import QFilter, TransferFunction, Uido
+from dobkit.exceptions import DimensionError, InvalidValueError
+from dobkit.interop import as_tf
+from dobkit.signals import Saturation, sample, split_disturbance
+
+__all__ = ["Loop", "SimResult", "BatchResult", "simulate_batch", "SIGNALS"]
+
+#: The recorded signals, in the order of ``SimResult.outputs``.
+SIGNALS = ("y", "y_m", "e", "u_a", "d_hat", "u", "u_p")
+
+
+@dataclass(frozen=True)
+class SimResult:
+    """One simulation of a :class:`Loop`: 1-D arrays on ``t``.
+
+    Signals not recorded (``signals=`` of :meth:`Loop.simulate`) are None. ``y`` plant output,
+    ``y_m = y + xi`` measurement, ``e = r - y_m``, ``u_a`` controller output
+    (the reference itself without a controller), ``d_hat`` the DOB's estimate, ``u = u_a - d_hat``
+    the command, ``u_p`` what reaches the plant (``sat(u) + d`` plus friction and cogging).
+    """
+
+    t: npt.NDArray[np.float64]
+    y: npt.NDArray[np.float64] | None
+    y_m: npt.NDArray[np.float64] | None
+    e: npt.NDArray[np.float64] | None
+    u_a: npt.NDArray[np.float64] | None
+    d_hat: npt.NDArray[np.float64] | None
+    u: npt.NDArray[np.float64] | None
+    u_p: npt.NDArray[np.float64] | None
+
+    @property
+    def output_labels(self) -> tuple[str, ...]:
+        """The recorded signals, in the order of :data:`SIGNALS`."""
+        return tuple(name for name in SIGNALS if getattr(self, name) is not None)
+
+    @property
+    def outputs(self) -> npt.NDArray[np.float64]:
+        """The recorded signals as one ``(n_signals, len(t))`` array (python-control's
+        (signal, time) layout), rows named by :attr:`output_labels`."""
+        return np.vstack([getattr(self, name) for name in self.output_labels])
+
+    def plot(self, signals: Sequence[str] = ("y", "u", "d_hat"), ax: Any = None) -> Any:
+        """One axis per signal against time; returns the figure."""
+        import matplotlib.pyplot as plt
+
+        if ax is None:
+            fig, axes = plt.subplots(len(signals), 1, sharex=True, squeeze=False)
+            axes = axes[:, 0]
+        else:
+            axes = np.atleast_1d(ax)
+            fig = axes[0].figure
+        for a, name in zip(axes, signals, strict=False):
+            a.plot(self.t, getattr(self, name))
+            a.set_ylabel(name)
+            a.grid(True, alpha=0.3)
+        axes[-1].set_xlabel("t [s]")
+        return fig
+
+
+@dataclass(frozen=True)
+class BatchResult:
+    """Many simulations: ``t`` (N,) and each recorded signal as ``(n_runs, N)``."""
+
+    t: npt.NDArray[np.float64]
+    signals: dict[str, npt.NDArray[np.float64]] = field(default_factory=dict)
+
+    def __getattr__(self, name: str) -> npt.NDArray[np.float64]:
+        try:
+            return self.signals[name]
+        except KeyError:
+            raise AttributeError(name) from None
+
+    def __len__(self) -> int:
+        return next(iter(self.signals.values())).shape[0]
+
+
+class Loop:
+    """The DOB loop of Fig. 2: true plant ``P``, nominal ``P_n``, DOB and controller ``C``.
+
+    Signals (the same names everywhere in dobkit): ``y_m = y + xi``, ``u_a = C (r - y_m)``
+    (``u_a = r`` without a controller: Fig. 1), ``d_hat = Q P_n^-1 y_m - Q u``,
+    ``u = u_a - d_hat``, and the plant sees ``u + d``.
+
+    Parameters
+    ----------
+    plant : system
+        The true plant P (a dobkit or python-control system, or ``(num, den)``).
+    nominal : system, optional
+        ``P_n``. A :class:`QFilter`, :class:`DefDesign` or :class:`Uido` carries the nominal it
+        was designed for; a different one here is an error. For a plain transfer function Q
+        the default is ``plant``.
+    dob : QFilter, DefDesign, Uido, system or None
+        The DOB: a designed Q (eqs. 18, 21), a design of section 2.4 (its controller is used
+        when ``controller`` is not given), Johnson's UIDO (run as its observer state space,
+        eqs. 41-47), or any proper Q with ``nominal``. None: the loop without DOB.
+    controller : system, optional
+        ``C``, e.g. :func:`dobkit.pid`. Proper (give a derivative filter).
+    """
+
+    def __init__(
+        self, plant: Any, *, nominal: Any = None, dob: Any = None, controller: Any = None
+    ) -> None:
+        from dobkit.def_design import DefDesign
+
+        self.plant = as_tf(plant)
+        if isinstance(dob, DefDesign):
+            if controller is None:
+                controller = dob.controller
+            dob = dob.Q
+        self.controller = None if controller is None else as_tf(controller)
+        self.dob = dob
+        if dob is None:
+            if nominal is not None:
+                raise InvalidValueError("nominal without a dob: P_n only enters through the DOB")
+            self.nominal = None
+        elif isinstance(dob, (QFilter, Uido)):
+            own = dob.nominal
+            if nominal is not None and not as_tf(nominal).allclose(own, rtol=1e-9, atol=0.0):
+                raise InvalidValueError(
+                    f"the dob was designed for P_n = {own!r}, not the given nominal {nominal!r}"
+                )
+            self.nominal = own
+        else:
+            self.dob = as_tf(dob)
+            self.nominal = self.plant if nominal is None else as_tf(nominal)
+        self._system = self._realise()
+
+    def _realise(self) -> _core.LoopSystem:
+        dob: Any = self.dob
+        if isinstance(dob, TransferFunction) and not isinstance(dob, QFilter):
+            dob = (dob, self.nominal)
+        return _core.LoopSystem(self.plant, dob, self.controller)
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = dict(self.__dict__)
+        del state["_system"]
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._system = self._realise()
+
+    def __repr__(self) -> str:
+        kind = type(self.dob).__name__ if self.dob is not None else "None"
+        return (
+            f"Loop(plant={self.plant!r}, dob={kind}, "
+            f"controller={'None' if self.controller is None else repr(self.controller)})"
+        )
+
+    @property
+    def n_states(self) -> int:
+        """States of the realised loop (plant, controller, DOB)."""
+        return self._system.n_states
+
+    def transfer_functions(self) -> dict[str, Any]:
+        """Eqs. (1)-(3) / (13)-(17) of this loop, made minimal: ``H_ry``, ``H_dy``, ``H_xiy``
+        (``= -T`` for ``y_m = y + xi``), ``S``, ``T`` and ``char_poly``.
+
+        The same code as :func:`dobkit.dob_loop`; a UIDO enters through its equivalent DEF
+        (``to_def()``, eqs. 60-62).
+        """
+        dob: Any = self.dob
+        if isinstance(dob, Uido):
+            dob = dob.to_def()
+        loop = _core.dob_loop(self.plant, dob, self.controller, nominal=self.nominal)
+        return {k: (v.minreal() if isinstance(v, TransferFunction) else v) for k, v in loop.items()}
+
+    def closed_loop(self) -> _core.StateSpace:
+        """The LTI loop as one state space, inputs ``(r, d, xi)``, outputs in :data:`SIGNALS`."""
+        return self._system.closed_loop()
+
+    def _spec(
+        self,
+        t: npt.ArrayLike,
+        r: Any = None,
+        d: Any = None,
+        xi: Any = None,
+        *,
+        saturation: Any = None,
+        Ts: float | None = None,
+        method: str | None = None,
+        hold: str = "zoh",
+        discretization: str = "zoh",
+        prewarp: float | None = None,
+        substeps: int = 1,
+        x0: npt.ArrayLike | None = None,
+        record: Sequence[str] | None = None,
+    ) -> _core.SimSpec:
+        t = np.asarray(t, dtype=float)
+        if t.ndim != 1:
+            raise DimensionError(f"t must be 1-D, got shape {t.shape}")
+        d_signal, friction, cogging = split_disturbance(d, t)
+        limit = saturation.limit if isinstance(saturation, Saturation) else saturation
+        if limit is not None:
+            Saturation(float(limit))  # validates, naming the value
+        return _core.SimSpec(
+            t,
+            sample(r, t, "r"),
+            d_signal,
+            sample(xi, t, "xi"),
+            friction=None if friction is None else friction._args(),
+            cogging=[c._args() for c in cogging],
+            saturation=None if limit is None else float(limit),
+            method=method,
+            substeps=substeps,
+            hold=hold,
+            Ts=Ts,
+            discretization=discretization,
+            prewarp=prewarp,
+            x0=x0,
+            record=None if record is None else list(record),
+        )
+
+    def simulate(
+        self,
+        t: npt.ArrayLike,
+        r: Any = None,
+        d: Any = None,
+        xi: Any = None,
+        *,
+        saturation: Any = None,
+        Ts: float | None = None,
+        method: str | None = None,
+        hold: str = "zoh",
+        discretization: str = "zoh",
+        prewarp: float | None = None,
+        substeps: int = 1,
+        x0: npt.ArrayLike | None = None,
+        signals: Sequence[str] = SIGNALS,
+    ) -> SimResult:
+        """Simulates the loop on the uniform grid ``t``.
+
+        Parameters
+        ----------
+        t : array
+            Uniformly spaced, strictly increasing time points.
+        r, d, xi : signal, optional
+            Reference, input disturbance, measurement noise: arrays on ``t``, scalars,
+            callables ``f(t)``, or :mod:`dobkit.signals` values. ``d`` also takes
+            :class:`~dobkit.signals.Friction` and :class:`~dobkit.signals.Cogging` (alone or in a
+            list with time signals): forces on the plant that depend on its velocity / position.
+        saturation : float or Saturation, optional
+            Limit on the command ``u``; the DOB is fed the applied (saturated) command.
+        Ts : float, optional
+            Sampled data: controller and DOB discretised (``discretization`` = ``"zoh"`` or
+            ``"tustin"``, with ``prewarp`` in rad/s) and updated every ``Ts`` (a multiple of the
+            step of ``t``), outputs held; the plant stays continuous.
+        method : {"exact", "rk4"}, optional
+            ``"exact"`` (default for LTI loops): the exact discretisation of the whole loop for
+            the held inputs. ``"rk4"`` (default with friction, cogging or saturation): fixed-step
+            RK4 with ``substeps`` per step; refused when ``h max|lambda|`` of the linearised loop
+            exceeds 2.5.
+        hold : {"zoh", "foh"}
+            Inputs between grid points: constant, or linear (python-control's
+            ``forced_response`` interpretation).
+        x0 : array, optional
+            Initial plant output and its derivatives ``(y(0), y'(0), ...)``; controller and DOB
+            start at rest.
+        signals : sequence of str
+            Which of :data:`SIGNALS` to record (the others are None): long runs save memory.
+
+        Returns
+        -------
+        SimResult
+        """
+        spec = self._spec(
+            t, r, d, xi, saturation=saturation, Ts=Ts, method=method, hold=hold,
+            discretization=discretization, prewarp=prewarp, substeps=substeps, x0=x0,
+            record=signals,
+        )  # fmt: skip
+        out = self._system.simulate(spec)
+        return SimResult(np.asarray(t, dtype=float), *(out.get(name) for name in SIGNALS))
+
+
+def simulate_batch(
+    loops: Loop | Sequence[Loop],
+    t: npt.ArrayLike,
+    *,
+    r: Any = None,
+    d: Any = None,
+    xi: Any = None,
+    runs: int | None = None,
+    signals: Sequence[str] = SIGNALS,
+    threads: int | None = None,
+    **options: Any,
+) -> BatchResult:
+    """Runs many loop simulations in parallel in Rust (rayon, GIL released).
+
+    Parameters
+    ----------
+    loops : Loop or sequence of Loop
+        One loop per run, or one loop for every run.
+    t : array
+        The common time grid.
+    r, d, xi : signal, list or 2-D array, optional
+        A list (or a 2-D array, one row per run) gives one value per run; anything else,
+        including a tuple of disturbance components such as ``(Friction(...), step())``, is
+        the same for every run.
+    runs : int, optional
+        Number of runs when ``loops`` and the signals are all single.
+    signals : sequence of str
+        Which of :data:`SIGNALS` to keep (memory: ``8 n_runs len(t)`` bytes each).
+    threads : int, optional
+        Worker threads (default: all cores). The numbers do not depend on it: every run is
+        sequential and independent, noise is seeded.
+    **options
+        As :meth:`Loop.simulate` (``saturation``, ``Ts``, ``method``, ``substeps``, ...).
+
+    Returns
+    -------
+    BatchResult
+        ``t`` and each kept signal as an ``(n_runs, len(t))`` array.
+    """
+    t = np.asarray(t, dtype=float)
+
+    def per_run(x: Any) -> list[Any] | None:
+        if isinstance(x, np.ndarray) and x.ndim == 2:
+            return list(x)
+        if isinstance(x, list):
+            return x
+        return None
+
+    lists = {"loops": list(loops) if not isinstance(loops, Loop) else None}
+    for name, x in (("r", r), ("d", d), ("xi", xi)):
+        lists[name] = per_run(x)
+    sizes = {k: len(v) for k, v in lists.items() if v is not None}
+    if runs is not None:
+        sizes["runs"] = runs
+    if len(set(sizes.values())) > 1:
+        raise DimensionError(f"simulate_batch: inconsistent numbers of runs {sizes}")
+    n = next(iter(sizes.values()), 1)
+    if n < 1:
+        raise DimensionError("simulate_batch: no runs")
+
+    def pick(name: str, single: Any, i: int) -> Any:
+        v = lists[name]
+        return single if v is None else v[i]
+
+    systems, specs = [], []
+    for i in range(n):
+        lp = loops if isinstance(loops, Loop) else lists["loops"][i]  # type: ignore[index]
+        systems.append(lp._system)
+        specs.append(
+            lp._spec(t, pick("r", r, i), pick("d", d, i), pick("xi", xi, i),
+                     record=signals, **options)
+        )  # fmt: skip
+    out = _core.simulate_batch(systems, specs, threads)
+    return BatchResult(t, out)
+

@@ -1,0 +1,413 @@
+//! Bindings of the time-domain engine (`crate::sim`): conversion of the loop's blocks and the
+//! simulation options, GIL released while Rust runs.
+
+use numpy::{PyArray1, PyArray2, PyArrayMethods};
+use pyo3::exceptions::PyTypeError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use super::convert::real_vec;
+use super::errors::{DimensionError, InvalidValueError};
+use super::norm::system_tf;
+use super::qfilter::PyQFilter;
+use super::ss::PyStateSpace;
+use super::tf::PyTransferFunction;
+use super::uido::PyUido;
+use crate::def::Dob;
+use crate::discrete::Method;
+use crate::sim::{
+    self, Cogging, Friction, Hold, Integrator, LoopDob, LoopSystem, Nonlinear, Signal, SimSpec,
+    OUTPUTS,
+};
+
+/// The realised loop of Fig. 2 (internal: use :class:`dobkit.Loop`).
+///
+/// Parameters
+/// ----------
+/// plant : system
+///     The true plant P (continuous, proper).
+/// dob : QFilter, Uido, (Q, nominal) or None
+///     A designed Q (realised as ``Q P_n^-1`` and ``Q`` over ``F N_s``), a UIDO (its observer
+///     state space, eqs. 41-47), or any proper Q with its nominal plant.
+/// controller : system or None
+///     ``u_a = C (r - y_m)``; without it ``u_a = r`` (Fig. 1).
+#[pyclass(frozen, module = "dobkit._core", name = "LoopSystem")]
+pub struct PyLoopSystem {
+    pub(crate) inner: LoopSystem,
+}
+
+#[pymethods]
+impl PyLoopSystem {
+    #[new]
+    #[pyo3(signature = (plant, dob = None, controller = None))]
+    fn new(
+        plant: &Bound<'_, PyAny>,
+        dob: Option<&Bound<'_, PyAny>>,
+        controller: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let p = system_tf(plant)?;
+        let c = controller
+            .filter(|c| !c.is_none())
+            .map(system_tf)
+            .transpose()?;
+        let inner = match dob.filter(|d| !d.is_none()) {
+            None => LoopSystem::new(&p, LoopDob::None, c.as_ref())?,
+            Some(d) => {
+                if let Ok(q) = d.cast::<PyQFilter>() {
+                    LoopSystem::new(&p, LoopDob::Def(Dob::Def(q.get().inner())), c.as_ref())?
+                } else if let Ok(u) = d.cast::<PyUido>() {
+                    LoopSystem::new(&p, LoopDob::Uido(&u.get().inner), c.as_ref())?
+                } else if let Ok((q, n)) = d.extract::<(Bound<'_, PyAny>, Bound<'_, PyAny>)>() {
+                    let (q, n) = (system_tf(&q)?, system_tf(&n)?);
+                    let dob = Dob::Filter { q: &q, nominal: &n };
+                    LoopSystem::new(&p, LoopDob::Def(dob), c.as_ref())?
+                } else {
+                    return Err(PyTypeError::new_err(
+                        "dob must be a QFilter, a Uido, a (Q, nominal) pair or None",
+                    ));
+                }
+            }
+        };
+        Ok(Self { inner })
+    }
+
+    /// Number of states of the whole loop (plant, controller, DOB).
+    #[getter]
+    fn n_states(&self) -> usize {
+        self.inner.n_states()
+    }
+
+    /// The LTI loop as one state space: inputs ``(r, d, xi)``, outputs
+    /// ``(y, y_m, e, u_a, d_hat, u, u_p)``.
+    fn closed_loop(&self) -> PyResult<PyStateSpace> {
+        Ok(PyStateSpace::wrap(self.inner.closed_loop()?))
+    }
+
+    /// Runs one simulation; returns a dict of the recorded signals (arrays on ``spec``'s ``t``).
+    fn simulate<'py>(&self, py: Python<'py>, spec: &PySimSpec) -> PyResult<Bound<'py, PyDict>> {
+        let out = py.detach(|| self.inner.simulate(&spec.inner))?;
+        let d = PyDict::new(py);
+        for (name, (v, keep)) in OUTPUTS
+            .iter()
+            .zip(out.signals.into_iter().zip(spec.inner.record))
+        {
+            if keep {
+                d.set_item(*name, PyArray1::from_vec(py, v))?;
+            }
+        }
+        Ok(d)
+    }
+}
+
+/// The inputs and options of one simulation (internal: built by :meth:`dobkit.Loop.simulate`).
+#[pyclass(frozen, module = "dobkit._core", name = "SimSpec")]
+pub struct PySimSpec {
+    inner: SimSpec,
+}
+
+fn signal_or_zeros(obj: Option<&Bound<'_, PyAny>>, what: &str, n: usize) -> PyResult<Vec<f64>> {
+    match obj.filter(|o| !o.is_none()) {
+        None => Ok(vec![0.0; n]),
+        Some(o) => {
+            let v = real_vec(o, what)?;
+            if v.len() != n {
+                return Err(DimensionError::new_err(format!(
+                    "{what} has {} samples for {n} time points",
+                    v.len()
+                )));
+            }
+            Ok(v)
+        }
+    }
+}
+
+#[pymethods]
+impl PySimSpec {
+    #[new]
+    #[pyo3(signature = (t, r = None, d = None, xi = None, *, friction = None, cogging = Vec::new(),
+                        saturation = None, method = None, substeps = 1, hold = "zoh", Ts = None,
+                        discretization = "zoh", prewarp = None, x0 = None, record = None))]
+    #[allow(clippy::too_many_arguments, non_snake_case)]
+    fn new(
+        t: &Bound<'_, PyAny>,
+        r: Option<&Bound<'_, PyAny>>,
+        d: Option<&Bound<'_, PyAny>>,
+        xi: Option<&Bound<'_, PyAny>>,
+        friction: Option<(f64, f64, Option<f64>)>,
+        cogging: Vec<(f64, f64, f64)>,
+        saturation: Option<f64>,
+        method: Option<&str>,
+        substeps: usize,
+        hold: &str,
+        Ts: Option<f64>,
+        discretization: &str,
+        prewarp: Option<f64>,
+        x0: Option<&Bound<'_, PyAny>>,
+        record: Option<Vec<String>>,
+    ) -> PyResult<Self> {
+        let t = real_vec(t, "t")?;
+        sim::check_grid(&t)?;
+        let n = t.len();
+        let mut spec = SimSpec::new(t);
+        spec.r = signal_or_zeros(r, "r", n)?;
+        spec.d = signal_or_zeros(d, "d", n)?;
+        spec.xi = signal_or_zeros(xi, "xi", n)?;
+        spec.nonlinear = Nonlinear {
+            friction: friction.map(|(coulomb, viscous, smoothing)| Friction {
+                coulomb,
+                viscous,
+                smoothing,
+            }),
+            cogging: cogging
+                .into_iter()
+                .map(|(amplitude, period, phase)| Cogging {
+                    amplitude,
+                    period,
+                    phase,
+                })
+                .collect(),
+            saturation,
+        };
+        spec.nonlinear.validate()?;
+        spec.integrator = match method {
+            None => None,
+            Some("exact") => Some(Integrator::Exact),
+            Some("rk4") => Some(Integrator::Rk4 { substeps }),
+            Some(other) => {
+                return Err(InvalidValueError::new_err(format!(
+                    "method must be 'exact' or 'rk4', got {other:?}"
+                )))
+            }
+        };
+        if method.is_none() && substeps != 1 {
+            spec.integrator = Some(Integrator::Rk4 { substeps });
+        }
+        spec.hold = match hold {
+            "zoh" => Hold::Zoh,
+            "foh" => Hold::Foh,
+            other => {
+                return Err(InvalidValueError::new_err(format!(
+                    "hold must be 'zoh' or 'foh', got {other:?}"
+                )))
+            }
+        };
+        let disc = match discretization {
+            "zoh" => Method::Zoh,
+            "tustin" => Method::Tustin { prewarp },
+            other => {
+                return Err(InvalidValueError::new_err(format!(
+                    "discretization must be 'zoh' or 'tustin', got {other:?}"
+                )))
+            }
+        };
+        spec.sampling = Ts.map(|ts| (ts, disc));
+        if let Some(x0) = x0.filter(|o| !o.is_none()) {
+            spec.y0 = real_vec(x0, "x0")?;
+        }
+        if let Some(names) = record {
+            let mut keep = [false; 7];
+            for name in &names {
+                let i = OUTPUTS.iter().position(|o| o == name).ok_or_else(|| {
+                    InvalidValueError::new_err(format!(
+                        "record: unknown signal {name:?}; choose from {OUTPUTS:?}"
+                    ))
+                })?;
+                keep[i] = true;
+            }
+            spec.record = keep;
+        }
+        Ok(Self { inner: spec })
+    }
+
+    /// Number of time points.
+    fn __len__(&self) -> usize {
+        self.inner.t.len()
+    }
+}
+
+/// A time signal evaluated on ``t`` in Rust: ``spec`` is the tuple form of
+/// :mod:`dobkit.signals` (``("step", amplitude, t0)``, ``("ramp", slope, t0)``,
+/// ``("sine", amplitude, omega, phase)``, ``("chirp", amplitude, omega0, omega1, t1)``,
+/// ``("noise", rms, bandwidth, seed, components)``, ``("sum", [(gain, spec), ...])``).
+#[pyfunction]
+pub(crate) fn sample_signal<'py>(
+    py: Python<'py>,
+    spec: &Bound<'py, PyAny>,
+    t: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let sig = parse_signal(spec)?;
+    let t = real_vec(t, "t")?;
+    let v = py.detach(|| sig.sample(&t))?;
+    Ok(PyArray1::from_vec(py, v))
+}
+
+/// Validates a signal spec without sampling it (raised at construction, before any work).
+#[pyfunction]
+pub(crate) fn check_signal(spec: &Bound<'_, PyAny>) -> PyResult<()> {
+    Ok(parse_signal(spec)?.validate()?)
+}
+
+/// Validates friction ``(coulomb, viscous, smoothing)``, cogging ``(amplitude, period, phase)``
+/// and a saturation limit.
+#[pyfunction]
+#[pyo3(signature = (friction = None, cogging = None, saturation = None))]
+pub(crate) fn check_nonlinear(
+    friction: Option<(f64, f64, Option<f64>)>,
+    cogging: Option<(f64, f64, f64)>,
+    saturation: Option<f64>,
+) -> PyResult<()> {
+    let nl = Nonlinear {
+        friction: friction.map(|(coulomb, viscous, smoothing)| Friction {
+            coulomb,
+            viscous,
+            smoothing,
+        }),
+        cogging: cogging
+            .map(|(amplitude, period, phase)| Cogging {
+                amplitude,
+                period,
+                phase,
+            })
+            .into_iter()
+            .collect(),
+        saturation,
+    };
+    Ok(nl.validate()?)
+}
+
+fn parse_signal(spec: &Bound<'_, PyAny>) -> PyResult<Signal> {
+    let kind: String = spec
+        .get_item(0)
+        .and_then(|k| k.extract())
+        .map_err(|_| PyTypeError::new_err("a signal spec is a tuple starting with its kind"))?;
+    let f = |i: usize| -> PyResult<f64> { spec.get_item(i)?.extract() };
+    Ok(match kind.as_str() {
+        "step" => Signal::Step {
+            amplitude: f(1)?,
+            t0: f(2)?,
+        },
+        "ramp" => Signal::Ramp {
+            slope: f(1)?,
+            t0: f(2)?,
+        },
+        "sine" => Signal::Sine {
+            amplitude: f(1)?,
+            omega: f(2)?,
+            phase: f(3)?,
+        },
+        "chirp" => Signal::Chirp {
+            amplitude: f(1)?,
+            omega0: f(2)?,
+            omega1: f(3)?,
+            t1: f(4)?,
+        },
+        "noise" => Signal::Noise {
+            rms: f(1)?,
+            bandwidth: f(2)?,
+            seed: spec.get_item(3)?.extract()?,
+            components: spec.get_item(4)?.extract()?,
+        },
+        "sum" => {
+            let terms: Vec<(f64, Bound<'_, PyAny>)> = spec.get_item(1)?.extract()?;
+            Signal::Sum(
+                terms
+                    .iter()
+                    .map(|(g, s)| Ok((*g, parse_signal(s)?)))
+                    .collect::<PyResult<_>>()?,
+            )
+        }
+        other => {
+            return Err(InvalidValueError::new_err(format!(
+                "unknown signal kind {other:?}"
+            )))
+        }
+    })
+}
+
+/// Runs many simulations in parallel (rayon, GIL released). ``systems`` and ``specs`` have the
+/// same length; all specs the same number of time points. Returns a dict of 2-D arrays
+/// ``(n_runs, len(t))`` for each recorded signal. Deterministic: each run is
+/// sequential, so the numbers do not depend on ``threads``.
+#[pyfunction]
+#[pyo3(signature = (systems, specs, threads = None))]
+pub(crate) fn simulate_batch<'py>(
+    py: Python<'py>,
+    systems: Vec<PyRef<'py, PyLoopSystem>>,
+    specs: Vec<PyRef<'py, PySimSpec>>,
+    threads: Option<usize>,
+) -> PyResult<Bound<'py, PyDict>> {
+    if systems.len() != specs.len() || systems.is_empty() {
+        return Err(DimensionError::new_err(format!(
+            "simulate_batch: {} systems for {} input sets (need the same, at least one)",
+            systems.len(),
+            specs.len()
+        )));
+    }
+    let n = specs[0].inner.t.len();
+    let record = specs[0].inner.record;
+    if let Some(i) = specs
+        .iter()
+        .position(|s| s.inner.t.len() != n || s.inner.record != record)
+    {
+        return Err(DimensionError::new_err(format!(
+            "simulate_batch: run {i} has {} time points or other recorded signals than run 0 ({n})",
+            specs[i].inner.t.len()
+        )));
+    }
+    let jobs: Vec<(&LoopSystem, &SimSpec)> = systems
+        .iter()
+        .zip(&specs)
+        .map(|(l, s)| (&l.inner, &s.inner))
+        .collect();
+    let runs = py.detach(|| sim::simulate_batch(&jobs, threads))?;
+    let outs = runs
+        .into_iter()
+        .enumerate()
+        .map(|(i, r)| r.map_err(|e| e.context(&format!("run {i}"))))
+        .collect::<Result<Vec<_>, _>>()?;
+    let d = PyDict::new(py);
+    for (j, name) in OUTPUTS.iter().enumerate() {
+        if !record[j] {
+            continue;
+        }
+        let mut flat = Vec::with_capacity(outs.len() * n);
+        for o in &outs {
+            flat.extend_from_slice(&o.signals[j]);
+        }
+        let arr = PyArray1::from_vec(py, flat).reshape([outs.len(), n])?;
+        let arr: Bound<'py, PyArray2<f64>> = arr;
+        d.set_item(*name, arr)?;
+    }
+    Ok(d)
+}
+
+/// The PID controller ``kp + ki/s + kd s/(tf s + 1)`` as one proper transfer function.
+///
+/// Parameters
+/// ----------
+/// kp, ki, kd : float
+///     Proportional, integral and derivative gains.
+/// tf : float, optional
+///     Time constant of the derivative filter (required when ``kd != 0``: a pure derivative is
+///     improper).
+///
+/// Returns
+/// -------
+/// TransferFunction
+///     With the factors ``s`` / ``(tf s + 1)`` cancelled exactly where a gain is zero.
+#[pyfunction]
+#[pyo3(signature = (kp, ki = 0.0, kd = 0.0, *, tf = None))]
+pub(crate) fn pid(kp: f64, ki: f64, kd: f64, tf: Option<f64>) -> PyResult<PyTransferFunction> {
+    Ok(PyTransferFunction::wrap(sim::pid(kp, ki, kd, tf)?))
+}
+
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyLoopSystem>()?;
+    m.add_class::<PySimSpec>()?;
+    m.add_function(wrap_pyfunction!(sample_signal, m)?)?;
+    m.add_function(wrap_pyfunction!(check_signal, m)?)?;
+    m.add_function(wrap_pyfunction!(check_nonlinear, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(pid, m)?)?;
+    Ok(())
+}

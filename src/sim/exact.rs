@@ -1,0 +1,148 @@
+//! The exact stepper of an LTI loop, `x[k+1] = Phi x[k] + Gamma0 w[k] + Gamma1 (w[k+1] - w[k])`,
+//! with the state size a compile-time constant: the state lives in registers and the update
+//! vectorises across rows (column-wise accumulation, no reductions). Sizes above 16 are padded
+//! with zero states, which stay exactly zero.
+
+// Index loops over fixed-size arrays are the kernel; zips would hide the column-wise layout.
+#![allow(clippy::needless_range_loop)]
+
+use nalgebra::DMatrix;
+
+use crate::error::{Error, Result};
+
+/// The discretised loop and what to record: rows 0 (`y`), 3 (`u_a`) and 5 (`u`) of `C`, `D` give
+/// the rest of the signals exactly (`y_m = y + xi`, `e = r - y_m`, `d_hat = u_a - u`, `u_p = u + d`).
+pub(crate) struct Discrete<'a> {
+    pub phi: &'a DMatrix<f64>,
+    pub g0: &'a DMatrix<f64>,
+    pub g1: Option<&'a DMatrix<f64>>,
+    pub c: &'a DMatrix<f64>,
+    pub d: &'a DMatrix<f64>,
+}
+
+/// Steps `sys` from `x0` with inputs `(r, d, xi)` on the grid `t`; returns the seven signals.
+pub(crate) fn run(
+    sys: &Discrete<'_>,
+    x0: &[f64],
+    w: [&[f64]; 3],
+    t: &[f64],
+    keep: &[bool; 7],
+) -> Result<[Vec<f64>; 7]> {
+    macro_rules! dispatch {
+        ($($n:literal)*) => {
+            match sys.phi.nrows() {
+                $($n => kernel::<$n>(sys, x0, w, t, keep),)*
+                n if n <= 24 => kernel::<24>(sys, x0, w, t, keep),
+                n if n <= 32 => kernel::<32>(sys, x0, w, t, keep),
+                n if n <= 64 => kernel::<64>(sys, x0, w, t, keep),
+                n => Err(Error::InvalidValue(format!(
+                    "the exact stepper handles loops of up to 64 states, this one has {n}; use method='rk4'"
+                ))),
+            }
+        };
+    }
+    dispatch!(0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16)
+}
+
+fn kernel<const N: usize>(
+    sys: &Discrete<'_>,
+    x0: &[f64],
+    w: [&[f64]; 3],
+    t: &[f64],
+    keep: &[bool; 7],
+) -> Result<[Vec<f64>; 7]> {
+    let n = sys.phi.nrows();
+    let len = t.len();
+    let w = w.map(|v| &v[..len]);
+    // column-major copies padded to N
+    let mut phi = [[0.0; N]; N];
+    for j in 0..n {
+        for i in 0..n {
+            phi[j][i] = sys.phi[(i, j)];
+        }
+    }
+    // inputs that are not identically zero, with their Gamma0 / Gamma1 columns
+    let active: Vec<(usize, [f64; N], [f64; N])> = (0..3)
+        .filter(|&j| w[j].iter().any(|v| *v != 0.0))
+        .map(|j| {
+            let mut g0 = [0.0; N];
+            let mut g1 = [0.0; N];
+            for i in 0..n {
+                g0[i] = sys.g0[(i, j)];
+                g1[i] = sys.g1.map_or(0.0, |g| g[(i, j)]);
+            }
+            (j, g0, g1)
+        })
+        .collect();
+    let rows = [0usize, 3, 5].map(|r| {
+        let mut c = [0.0; N];
+        for i in 0..n {
+            c[i] = sys.c[(r, i)];
+        }
+        (c, [0, 1, 2].map(|j| sys.d[(r, j)]))
+    });
+    let mut x = [0.0; N];
+    x[..n].copy_from_slice(x0);
+    let mut out: [Vec<f64>; 7] =
+        std::array::from_fn(|j| Vec::with_capacity(if keep[j] { len } else { 0 }));
+    for k in 0..len {
+        let wk = [w[0][k], w[1][k], w[2][k]];
+        let [y, u_a, u] = rows.each_ref().map(|(c, d)| {
+            let mut acc = d[0] * wk[0] + d[1] * wk[1] + d[2] * wk[2];
+            for i in 0..N {
+                acc += c[i] * x[i];
+            }
+            acc
+        });
+        let [r, d, xi] = wk;
+        let z = [y, y + xi, r - (y + xi), u_a, u_a - u, u, u + d];
+        for ((o, v), keep) in out.iter_mut().zip(z).zip(keep) {
+            if *keep {
+                o.push(v);
+            }
+        }
+        if k + 1 == len {
+            break;
+        }
+        // two partial sums halve the dependency chain x[k] -> x[k+1], the critical path
+        let (mut xn, mut xb) = ([0.0; N], [0.0; N]);
+        for j in (0..N - N % 2).step_by(2) {
+            let (xj, xj1) = (x[j], x[j + 1]);
+            for i in 0..N {
+                xn[i] += phi[j][i] * xj;
+                xb[i] += phi[j + 1][i] * xj1;
+            }
+        }
+        if N % 2 == 1 {
+            let xj = x[N - 1];
+            for i in 0..N {
+                xn[i] += phi[N - 1][i] * xj;
+            }
+        }
+        for i in 0..N {
+            xn[i] += xb[i];
+        }
+        for (j, g0, g1) in &active {
+            let wj = wk[*j];
+            for i in 0..N {
+                xn[i] += g0[i] * wj;
+            }
+            if sys.g1.is_some() {
+                let dw = w[*j][k + 1] - wj;
+                for i in 0..N {
+                    xn[i] += g1[i] * dw;
+                }
+            }
+        }
+        // an unstable loop overflows to inf / NaN, which the sum carries
+        if !xn.iter().sum::<f64>().is_finite() {
+            return Err(Error::Numerical(format!(
+                "the simulation diverged at step {} (t = {}): a state overflowed; the loop is unstable",
+                k + 1,
+                t[k + 1]
+            )));
+        }
+        x = xn;
+    }
+    Ok(out)
+}
