@@ -14,12 +14,14 @@ __all__ = [
     "DobkitError",
     "ImproperError",
     "InvalidValueError",
+    "LoopSystem",
     "NumericalError",
     "QFilter",
     "Sinusoid",
     "StateSpace",
     "ObservabilityError",
     "PassivityController",
+    "SimSpec",
     "TimebaseError",
     "TransferFunction",
     "TwoLinkArm",
@@ -29,14 +31,19 @@ __all__ = [
     "_design_q",
     "_uido_from_args",
     "c2d",
+    "check_nonlinear",
+    "check_signal",
     "design_q",
     "dob_loop",
     "equivalent_passivity",
     "feedback_form",
     "hinf_norm",
     "peak_gain",
+    "pid",
     "place_observer",
+    "sample_signal",
     "simulate",
+    "simulate_batch",
 ]
 
 class DobkitError(ValueError): ...
@@ -150,6 +157,8 @@ def c2d(
 @final
 class QFilter(TransferFunction):
     @property
+    def nominal(self) -> TransferFunction: ...
+    @property
     def order(self) -> int: ...
     @property
     def rel_degree(self) -> int: ...
@@ -189,7 +198,7 @@ def _design_q(
     prototype: Any,
     unstable_zeros: Any,
 ) -> QFilter: ...
-def dob_loop(P: Any, Q: QFilter, C: Any = None) -> dict[str, Any]: ...
+def dob_loop(P: Any, Q: Any, C: Any = None, *, nominal: Any = None) -> dict[str, Any]: ...
 def feedback_form(Q: QFilter) -> tuple[TransferFunction, TransferFunction]: ...
 
 @final
@@ -203,6 +212,8 @@ class Uido:
         poles: npt.ArrayLike | None = None,
         prototype: str = "binomial",
     ) -> Uido: ...
+    @property
+    def nominal(self) -> TransferFunction: ...
     @property
     def A(self) -> npt.NDArray[np.float64]: ...
     @property
@@ -311,3 +322,48 @@ def simulate(
     coulomb: npt.ArrayLike | None = None,
     viscous: npt.ArrayLike | None = None,
 ) -> dict[str, Any]: ...
+
+@final
+class LoopSystem:
+    def __new__(cls, plant: Any, dob: Any = None, controller: Any = None) -> LoopSystem: ...
+    @property
+    def n_states(self) -> int: ...
+    def closed_loop(self) -> StateSpace: ...
+    def simulate(self, spec: SimSpec) -> dict[str, npt.NDArray[np.float64]]: ...
+
+@final
+class SimSpec:
+    def __new__(
+        cls,
+        t: Any,
+        r: Any = None,
+        d: Any = None,
+        xi: Any = None,
+        *,
+        friction: tuple[float, float, float | None] | None = None,
+        cogging: list[tuple[float, float, float]] = ...,
+        saturation: float | None = None,
+        method: str | None = None,
+        substeps: int = 1,
+        hold: str = "zoh",
+        Ts: float | None = None,
+        discretization: str = "zoh",
+        prewarp: float | None = None,
+        x0: Any = None,
+        record: list[str] | None = None,
+    ) -> SimSpec: ...
+    def __len__(self) -> int: ...
+
+def sample_signal(spec: Any, t: Any) -> npt.NDArray[np.float64]: ...
+def check_signal(spec: Any) -> None: ...
+def check_nonlinear(
+    friction: tuple[float, float, float | None] | None = None,
+    cogging: tuple[float, float, float] | None = None,
+    saturation: float | None = None,
+) -> None: ...
+def simulate_batch(
+    systems: list[LoopSystem], specs: list[SimSpec], threads: int | None = None
+) -> dict[str, npt.NDArray[np.float64]]: ...
+def pid(
+    kp: float, ki: float = 0.0, kd: float = 0.0, *, tf: float | None = None
+) -> TransferFunction: ...
