@@ -105,9 +105,20 @@ pub struct PySimSpec {
     inner: SimSpec,
 }
 
+/// The uniform grid of a time array, read in place when it is contiguous float64.
+fn times(t: &Bound<'_, PyAny>) -> PyResult<sim::Grid> {
+    if let Ok(a) = t.extract::<numpy::PyReadonlyArray1<'_, f64>>() {
+        if let Ok(s) = a.as_slice() {
+            return Ok(sim::Grid::from_times(s)?);
+        }
+    }
+    Ok(sim::Grid::from_times(&real_vec(t, "t")?)?)
+}
+
+/// A signal of `n` samples, or empty (zero) for None.
 fn signal_or_zeros(obj: Option<&Bound<'_, PyAny>>, what: &str, n: usize) -> PyResult<Vec<f64>> {
     match obj.filter(|o| !o.is_none()) {
-        None => Ok(vec![0.0; n]),
+        None => Ok(Vec::new()),
         Some(o) => {
             let v = real_vec(o, what)?;
             if v.len() != n {
@@ -145,10 +156,9 @@ impl PySimSpec {
         x0: Option<&Bound<'_, PyAny>>,
         record: Option<Vec<String>>,
     ) -> PyResult<Self> {
-        let t = real_vec(t, "t")?;
-        sim::check_grid(&t)?;
-        let n = t.len();
-        let mut spec = SimSpec::new(t);
+        let grid = times(t)?;
+        let n = grid.len;
+        let mut spec = SimSpec::new(grid);
         spec.r = signal_or_zeros(r, "r", n)?;
         spec.d = signal_or_zeros(d, "d", n)?;
         spec.xi = signal_or_zeros(xi, "xi", n)?;
@@ -221,7 +231,7 @@ impl PySimSpec {
 
     /// Number of time points.
     fn __len__(&self) -> usize {
-        self.inner.t.len()
+        self.inner.grid.len
     }
 }
 
@@ -343,15 +353,15 @@ pub(crate) fn simulate_batch<'py>(
             specs.len()
         )));
     }
-    let n = specs[0].inner.t.len();
+    let n = specs[0].inner.grid.len;
     let record = specs[0].inner.record;
     if let Some(i) = specs
         .iter()
-        .position(|s| s.inner.t.len() != n || s.inner.record != record)
+        .position(|s| s.inner.grid.len != n || s.inner.record != record)
     {
         return Err(DimensionError::new_err(format!(
             "simulate_batch: run {i} has {} time points or other recorded signals than run 0 ({n})",
-            specs[i].inner.t.len()
+            specs[i].inner.grid.len
         )));
     }
     let jobs: Vec<(&LoopSystem, &SimSpec)> = systems

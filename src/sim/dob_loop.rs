@@ -59,13 +59,13 @@ pub enum Integrator {
 /// One simulation's inputs.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SimSpec {
-    /// Uniform time grid.
-    pub t: Vec<f64>,
-    /// Reference (or `u_a` without a controller), on `t`.
+    /// The uniform time grid.
+    pub grid: Grid,
+    /// Reference (or `u_a` without a controller), on `t`; empty means zero.
     pub r: Vec<f64>,
-    /// Input disturbance, on `t`.
+    /// Input disturbance, on `t`; empty means zero.
     pub d: Vec<f64>,
-    /// Measurement noise, on `t`.
+    /// Measurement noise, on `t`; empty means zero.
     pub xi: Vec<f64>,
     /// Friction, cogging, saturation.
     pub nonlinear: Nonlinear,
@@ -82,14 +82,13 @@ pub struct SimSpec {
 }
 
 impl SimSpec {
-    /// A spec on `t` with zero inputs, default options.
-    pub fn new(t: Vec<f64>) -> Self {
-        let n = t.len();
+    /// A spec on `grid` with zero inputs, default options.
+    pub fn new(grid: Grid) -> Self {
         Self {
-            t,
-            r: vec![0.0; n],
-            d: vec![0.0; n],
-            xi: vec![0.0; n],
+            grid,
+            r: Vec::new(),
+            d: Vec::new(),
+            xi: Vec::new(),
             nonlinear: Nonlinear::default(),
             integrator: None,
             hold: Hold::Zoh,
@@ -467,15 +466,16 @@ impl LoopSystem {
         Ok(())
     }
 
-    /// Simulates the loop on `spec.t`.
+    /// Simulates the loop on `spec.grid`.
     pub fn simulate(&self, spec: &SimSpec) -> Result<SimOutput> {
-        let h = check_grid(&spec.t)?;
+        spec.grid.validate()?;
+        let h = spec.grid.h;
         for (name, v) in [("r", &spec.r), ("d", &spec.d), ("xi", &spec.xi)] {
-            if v.len() != spec.t.len() {
+            if !v.is_empty() && v.len() != spec.grid.len {
                 return Err(Error::Dimension(format!(
                     "{name} has {} samples for {} time points",
                     v.len(),
-                    spec.t.len()
+                    spec.grid.len
                 )));
             }
             crate::error::check_finite(name, v)?;
@@ -525,10 +525,10 @@ impl LoopSystem {
         xp0: Vec<f64>,
     ) -> Result<SimOutput> {
         let n = self.n_states();
-        let len = spec.t.len();
+        let len = spec.grid.len;
         let mut x = vec![0.0; n];
         x[..xp0.len()].copy_from_slice(&xp0);
-        let w = |k: usize| [spec.r[k], spec.d[k], spec.xi[k]];
+        let w = |k: usize| [at(&spec.r, k), at(&spec.d, k), at(&spec.xi, k)];
         let mut out: [Vec<f64>; 7] =
             std::array::from_fn(|j| Vec::with_capacity(if spec.record[j] { len } else { 0 }));
         let cl = self.closed_loop()?;
@@ -544,7 +544,7 @@ impl LoopSystem {
                     d: cl.d(),
                 };
                 let w = [&spec.r[..], &spec.d[..], &spec.xi[..]];
-                out = super::exact::run(&sys, &x, w, &spec.t, &spec.record)?;
+                out = super::exact::run(&sys, &x, w, &spec.grid, &spec.record)?;
             }
             Integrator::Rk4 { substeps } => {
                 self.check_rk4(cl.a(), &spec.nonlinear, h, substeps)?;
@@ -571,7 +571,7 @@ impl LoopSystem {
                             self.eval(xs, at(f0 + frac * df), &spec.nonlinear, out);
                         });
                     }
-                    check_state(&x, k + 1, spec.t[k + 1])?;
+                    check_state(&x, k + 1, spec.grid.time(k + 1))?;
                 }
             }
         }
@@ -649,7 +649,7 @@ impl LoopSystem {
             ctrl.as_ref().map_or(0, |c| c.n),
             obs.as_ref().map_or(0, |o| o.n),
         );
-        let len = spec.t.len();
+        let len = spec.grid.len;
         let mut xp = xp0;
         let mut xc = vec![0.0; nc];
         let mut xo = vec![0.0; no];
@@ -663,7 +663,7 @@ impl LoopSystem {
             nl.plant_force(dot(&p.c, xs), v)
         };
         for k in 0..len {
-            let (r, d, xi) = (spec.r[k], spec.d[k], spec.xi[k]);
+            let (r, d, xi) = (at(&spec.r, k), at(&spec.d, k), at(&spec.xi, k));
             let y = dot(&p.c, &xp);
             let y_m = y + xi;
             if k % every == 0 {
@@ -691,7 +691,7 @@ impl LoopSystem {
             if k + 1 == len {
                 break;
             }
-            let d1 = spec.d[k + 1];
+            let d1 = at(&spec.d, k + 1);
             match (&exact, integrator) {
                 (Some((phi, g0, g1)), _) => {
                     let dd = if foh { d1 - d } else { 0.0 };
@@ -722,7 +722,7 @@ impl LoopSystem {
                 }
                 (None, Integrator::Exact) => unreachable!("exact stepping has its matrices"),
             }
-            check_state(&xp, k + 1, spec.t[k + 1])?;
+            check_state(&xp, k + 1, spec.grid.time(k + 1))?;
         }
         Ok(SimOutput { signals: out })
     }
@@ -771,45 +771,93 @@ impl Rk4 {
     }
 }
 
-/// The uniform step of `t`, or an error naming the first offending index.
-pub fn check_grid(t: &[f64]) -> Result<f64> {
-    if t.len() < 2 {
-        return Err(Error::InvalidValue(format!(
-            "t needs at least 2 time points, got {}",
-            t.len()
-        )));
-    }
-    crate::error::check_finite("t", t)?;
-    let n = t.len();
-    let h = (t[n - 1] - t[0]) / (n - 1) as f64;
-    // One vectorisable pass for the common case: uniform within 1e-6 h implies increasing.
-    let dev = t.windows(2).fold(0.0f64, |a, w| {
-        let d = ((w[1] - w[0]) - h).abs();
-        if d > a {
-            d
-        } else {
-            a
+/// A uniform time grid `t_k = t0 + k h`, `k = 0 .. len - 1`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Grid {
+    /// First time point.
+    pub t0: f64,
+    /// Step, > 0.
+    pub h: f64,
+    /// Number of time points, >= 2.
+    pub len: usize,
+}
+
+impl Grid {
+    /// The grid of the time points `t`, or an error naming the first offending index: `t`
+    /// must be finite, strictly increasing and uniformly spaced (to 1e-6 of the step).
+    pub fn from_times(t: &[f64]) -> Result<Self> {
+        if t.len() < 2 {
+            return Err(Error::InvalidValue(format!(
+                "t needs at least 2 time points, got {}",
+                t.len()
+            )));
         }
-    });
-    if h > 0.0 && dev <= 1e-6 * h {
-        return Ok(h);
-    }
-    if let Some(k) = (0..n - 1).find(|&k| t[k + 1] <= t[k]) {
-        return Err(Error::InvalidValue(format!(
-            "t must be strictly increasing, but t[{}] = {} <= t[{k}] = {}",
-            k + 1,
-            t[k + 1],
-            t[k]
-        )));
-    }
-    if let Some(k) = (0..n - 1).find(|&k| ((t[k + 1] - t[k]) - h).abs() > 1e-6 * h) {
-        return Err(Error::InvalidValue(format!(
+        crate::error::check_finite("t", t)?;
+        let n = t.len();
+        let h = (t[n - 1] - t[0]) / (n - 1) as f64;
+        // One vectorisable pass for the common case (four independent maxima): uniform within
+        // 1e-6 h implies strictly increasing.
+        let mut dev = [0.0f64; 4];
+        let (a, b) = (&t[1..], &t[..n - 1]);
+        for (ca, cb) in a.chunks(4).zip(b.chunks(4)) {
+            for j in 0..ca.len() {
+                let d = ((ca[j] - cb[j]) - h).abs();
+                dev[j] = if d > dev[j] { d } else { dev[j] };
+            }
+        }
+        let grid = Self {
+            t0: t[0],
+            h,
+            len: n,
+        };
+        if h > 0.0 && dev.iter().all(|d| *d <= 1e-6 * h) {
+            return Ok(grid);
+        }
+        if let Some(k) = (0..n - 1).find(|&k| t[k + 1] <= t[k]) {
+            return Err(Error::InvalidValue(format!(
+                "t must be strictly increasing, but t[{}] = {} <= t[{k}] = {}",
+                k + 1,
+                t[k + 1],
+                t[k]
+            )));
+        }
+        let k = (0..n - 1)
+            .find(|&k| ((t[k + 1] - t[k]) - h).abs() > 1e-6 * h)
+            .unwrap_or(0);
+        Err(Error::InvalidValue(format!(
             "t must be uniformly spaced (step {h:e}), but t[{}] - t[{k}] = {:e}",
             k + 1,
             t[k + 1] - t[k]
-        )));
+        )))
     }
-    Ok(h)
+
+    /// Checks the fields of a grid built by hand.
+    pub fn validate(&self) -> Result<()> {
+        if !(self.t0.is_finite() && self.h.is_finite() && self.h > 0.0 && self.len >= 2) {
+            return Err(Error::InvalidValue(format!(
+                "a time grid needs finite t0, a finite step h > 0 and at least 2 points, got t0 = {}, h = {}, {} points",
+                self.t0, self.h, self.len
+            )));
+        }
+        Ok(())
+    }
+
+    /// `t_k`.
+    #[inline]
+    pub fn time(&self, k: usize) -> f64 {
+        self.t0 + k as f64 * self.h
+    }
+
+    /// All time points.
+    pub fn times(&self) -> Vec<f64> {
+        (0..self.len).map(|k| self.time(k)).collect()
+    }
+}
+
+/// `v[k]`, with an empty signal meaning zero.
+#[inline]
+fn at(v: &[f64], k: usize) -> f64 {
+    v.get(k).copied().unwrap_or(0.0)
 }
 
 #[inline]
@@ -838,8 +886,12 @@ mod tests {
     use crate::sim::signal::Friction;
     use crate::test_util::tf;
 
-    fn grid(t_end: f64, n: usize) -> Vec<f64> {
-        (0..=n).map(|k| t_end * k as f64 / n as f64).collect()
+    fn grid(t_end: f64, n: usize) -> Grid {
+        Grid {
+            t0: 0.0,
+            h: t_end / n as f64,
+            len: n + 1,
+        }
     }
 
     fn q_for(p: &TransferFunction, w: f64, n_i: usize) -> crate::qfilter::QFilter {
@@ -864,9 +916,9 @@ mod tests {
         )
         .unwrap();
         let mut spec = SimSpec::new(grid(1.0, 1000));
-        spec.r = vec![1.0; spec.t.len()];
+        spec.r = vec![1.0; spec.grid.len];
         let out = sys.simulate(&spec).unwrap();
-        for (t, y) in spec.t.iter().zip(&out.signals[0]) {
+        for (t, y) in spec.grid.times().iter().zip(&out.signals[0]) {
             let want = k / (a + k) * (1.0 - (-(a + k) * t).exp());
             assert!((y - want).abs() < 1e-14, "t = {t}: {y} vs {want}");
         }
@@ -884,15 +936,15 @@ mod tests {
         let sys = LoopSystem::new(&p, LoopDob::Def(Dob::Def(&q)), Some(&c)).unwrap();
         let a = kp / m;
         let mut spec = SimSpec::new(grid(0.5, 5000));
-        spec.r = vec![1.0; spec.t.len()];
+        spec.r = vec![1.0; spec.grid.len];
         let out = sys.simulate(&spec).unwrap();
-        for (t, y) in spec.t.iter().zip(&out.signals[0]) {
+        for (t, y) in spec.grid.times().iter().zip(&out.signals[0]) {
             assert!((y - (1.0 - (-a * t).exp())).abs() < 1e-13, "t = {t}: {y}");
         }
         let mut spec = SimSpec::new(grid(0.5, 5000));
-        spec.d = vec![1.0; spec.t.len()];
+        spec.d = vec![1.0; spec.grid.len];
         let out = sys.simulate(&spec).unwrap();
-        for (t, y) in spec.t.iter().zip(&out.signals[0]) {
+        for (t, y) in spec.grid.times().iter().zip(&out.signals[0]) {
             let want = ((-a * t).exp() - (-t / tau).exp()) / (m * (1.0 / tau - a));
             assert!((y - want).abs() < 1e-14, "t = {t}: {y} vs {want}");
         }
@@ -904,7 +956,7 @@ mod tests {
         let p = tf(&[1.0], &[0.0, 0.0, 0.5]);
         let c = tf(&[400.0, 40.0], &[1.0, 1e-3]);
         let mut spec = SimSpec::new(grid(4.0, 4000));
-        spec.d = spec.t.clone(); // a unit ramp
+        spec.d = spec.grid.times(); // a unit ramp
         let end = |n_i| {
             let q = q_for(&p, 200.0, n_i);
             let sys = LoopSystem::new(&p, LoopDob::Def(Dob::Def(&q)), Some(&c)).unwrap();
@@ -931,8 +983,8 @@ mod tests {
         let sys = LoopSystem::new(&p, LoopDob::Def(Dob::Def(&q)), Some(&c)).unwrap();
         let spec = |n| {
             let mut spec = SimSpec::new(grid(0.2, n));
-            spec.r = spec.t.iter().map(|t| (5.0 * t).sin()).collect();
-            spec.d = vec![1.0; spec.t.len()];
+            spec.r = spec.grid.times().iter().map(|t| (5.0 * t).sin()).collect();
+            spec.d = vec![1.0; spec.grid.len];
             spec
         };
         let coarse = spec(1000);
@@ -980,7 +1032,7 @@ mod tests {
         };
         let b = LoopSystem::new(&p, LoopDob::Def(filt), Some(&c)).unwrap();
         let mut spec = SimSpec::new(grid(1.0, 1000));
-        spec.d = vec![1.0; spec.t.len()];
+        spec.d = vec![1.0; spec.grid.len];
         let (ya, yb) = (a.simulate(&spec).unwrap(), b.simulate(&spec).unwrap());
         assert!(max_diff(&ya.signals[0], &yb.signals[0]) < 1e-12);
         assert!(max_diff(&ya.signals[4], &yb.signals[4]) < 1e-9);
@@ -990,7 +1042,7 @@ mod tests {
     fn bad_input() {
         let p = tf(&[1.0], &[0.0, 0.0, 0.5]);
         let sys = LoopSystem::new(&p, LoopDob::None, Some(&tf(&[4.0, 4.0], &[1.0, 1e-2]))).unwrap();
-        let run = |t: Vec<f64>| sys.simulate(&SimSpec::new(t));
+        let run = |t: Vec<f64>| Grid::from_times(&t).and_then(|g| sys.simulate(&SimSpec::new(g)));
         assert!(
             matches!(run(vec![0.0, 1.0, 1.0]), Err(Error::InvalidValue(m)) if m.contains("strictly increasing"))
         );
@@ -999,9 +1051,10 @@ mod tests {
         );
         assert!(matches!(run(vec![0.0]), Err(Error::InvalidValue(_))));
         let mut s = SimSpec::new(grid(1.0, 100));
-        s.d.pop();
+        s.d = vec![0.0; 100];
         assert!(matches!(sys.simulate(&s), Err(Error::Dimension(_))));
         let mut s = SimSpec::new(grid(1.0, 100));
+        s.r = vec![0.0; 101];
         s.r[3] = f64::NAN;
         assert!(matches!(sys.simulate(&s), Err(Error::InvalidValue(m)) if m.contains("index 3")));
         let mut s = SimSpec::new(grid(1.0, 100));

@@ -8,6 +8,7 @@
 
 use nalgebra::DMatrix;
 
+use super::dob_loop::Grid;
 use crate::error::{Error, Result};
 
 /// The discretised loop and what to record: rows 0 (`y`), 3 (`u_a`) and 5 (`u`) of `C`, `D` give
@@ -20,12 +21,13 @@ pub(crate) struct Discrete<'a> {
     pub d: &'a DMatrix<f64>,
 }
 
-/// Steps `sys` from `x0` with inputs `(r, d, xi)` on the grid `t`; returns the seven signals.
+/// Steps `sys` from `x0` with inputs `(r, d, xi)` (empty = zero) on the grid `t`; returns the
+/// seven signals (those not in `keep` empty).
 pub(crate) fn run(
     sys: &Discrete<'_>,
     x0: &[f64],
     w: [&[f64]; 3],
-    t: &[f64],
+    t: &Grid,
     keep: &[bool; 7],
 ) -> Result<[Vec<f64>; 7]> {
     macro_rules! dispatch {
@@ -48,12 +50,20 @@ fn kernel<const N: usize>(
     sys: &Discrete<'_>,
     x0: &[f64],
     w: [&[f64]; 3],
-    t: &[f64],
+    t: &Grid,
     keep: &[bool; 7],
 ) -> Result<[Vec<f64>; 7]> {
     let n = sys.phi.nrows();
-    let len = t.len();
-    let w = w.map(|v| &v[..len]);
+    let len = t.len;
+    let zeros = vec![
+        0.0;
+        if w.iter().any(|v| v.is_empty()) {
+            len
+        } else {
+            0
+        }
+    ];
+    let w = w.map(|v| if v.is_empty() { &zeros[..] } else { &v[..len] });
     // column-major copies padded to N
     let mut phi = [[0.0; N]; N];
     for j in 0..n {
@@ -63,7 +73,7 @@ fn kernel<const N: usize>(
     }
     // inputs that are not identically zero, with their Gamma0 / Gamma1 columns
     let active: Vec<(usize, [f64; N], [f64; N])> = (0..3)
-        .filter(|&j| w[j].iter().any(|v| *v != 0.0))
+        .filter(|&j| !std::ptr::eq(w[j], &zeros[..]) && w[j].iter().any(|v| *v != 0.0))
         .map(|j| {
             let mut g0 = [0.0; N];
             let mut g1 = [0.0; N];
@@ -81,13 +91,23 @@ fn kernel<const N: usize>(
         }
         (c, [0, 1, 2].map(|j| sys.d[(r, j)]))
     });
+    // y feeds y, y_m, e; u_a feeds u_a, d_hat; u feeds d_hat, u, u_p
+    let need = [
+        keep[0] || keep[1] || keep[2],
+        keep[3] || keep[4],
+        keep[4] || keep[5] || keep[6],
+    ];
     let mut x = [0.0; N];
     x[..n].copy_from_slice(x0);
     let mut out: [Vec<f64>; 7] =
         std::array::from_fn(|j| Vec::with_capacity(if keep[j] { len } else { 0 }));
     for k in 0..len {
         let wk = [w[0][k], w[1][k], w[2][k]];
-        let [y, u_a, u] = rows.each_ref().map(|(c, d)| {
+        let [y, u_a, u] = [0, 1, 2].map(|r| {
+            if !need[r] {
+                return 0.0;
+            }
+            let (c, d) = &rows[r];
             let mut acc = d[0] * wk[0] + d[1] * wk[1] + d[2] * wk[2];
             for i in 0..N {
                 acc += c[i] * x[i];
@@ -139,7 +159,7 @@ fn kernel<const N: usize>(
             return Err(Error::Numerical(format!(
                 "the simulation diverged at step {} (t = {}): a state overflowed; the loop is unstable",
                 k + 1,
-                t[k + 1]
+                t.time(k + 1)
             )));
         }
         x = xn;

@@ -6,7 +6,7 @@ mod exact;
 pub mod signal;
 
 pub use dob_loop::{
-    check_grid, Hold, Integrator, LoopDob, LoopSystem, SimOutput, SimSpec, OUTPUTS, RK4_BOUND,
+    Grid, Hold, Integrator, LoopDob, LoopSystem, SimOutput, SimSpec, OUTPUTS, RK4_BOUND,
 };
 pub use signal::{Cogging, Friction, Nonlinear, Signal};
 
