@@ -13,6 +13,8 @@ import numpy as np
 import pytest
 import scipy.signal
 import sympy as sp
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import dobkit
 from dobkit import signals as sg
@@ -393,3 +395,36 @@ def test_bad_loops():
     unstable = dobkit.Loop(dobkit.tf([1.0], [1.0, -50.0]))
     with pytest.raises(dobkit.NumericalError, match="diverged at step"):
         unstable.simulate(np.linspace(0, 100, 1001), x0=[1.0])
+
+
+finite_or_not = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.floats(min_value=-1e300, max_value=1e300),
+    st.sampled_from([0.0, -1.0, 1e-300, 1e300, np.nan, np.inf]),
+)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    h=finite_or_not,
+    n=st.integers(min_value=0, max_value=50),
+    level=finite_or_not,
+    ts=st.one_of(st.none(), finite_or_not),
+    sat=st.one_of(st.none(), finite_or_not),
+    coulomb=finite_or_not,
+    smoothing=st.one_of(st.none(), finite_or_not),
+    method=st.sampled_from([None, "exact", "rk4"]),
+    substeps=st.integers(min_value=-2, max_value=3),
+)
+def test_simulate_with_garbage(h, n, level, ts, sat, coulomb, smoothing, method, substeps):
+    """Whatever comes in: a result or a typed error, never a panic or a hang."""
+    loop = dobkit.Loop(P, dob=q_filter(), controller=C)
+    try:
+        with np.errstate(all="ignore"):
+            t = np.arange(n) * h
+        d = [sg.Friction(coulomb=coulomb, smoothing=smoothing), level]
+        res = loop.simulate(t, r=level, d=d, Ts=ts, saturation=sat, method=method,
+                            substeps=substeps)  # fmt: skip
+    except (dobkit.DobkitError, TypeError):
+        return
+    assert np.all(np.isfinite(res.y))

@@ -148,7 +148,7 @@ impl PySimSpec {
         cogging: Vec<(f64, f64, f64)>,
         saturation: Option<f64>,
         method: Option<&str>,
-        substeps: usize,
+        substeps: i64,
         hold: &str,
         Ts: Option<f64>,
         discretization: &str,
@@ -157,6 +157,14 @@ impl PySimSpec {
         record: Option<Vec<String>>,
     ) -> PyResult<Self> {
         let grid = times(t)?;
+        let substeps = usize::try_from(substeps)
+            .ok()
+            .filter(|s| (1..=1_000_000).contains(s))
+            .ok_or_else(|| {
+                InvalidValueError::new_err(format!(
+                    "substeps must be in 1..=1000000, got {substeps}"
+                ))
+            })?;
         let n = grid.len;
         let mut spec = SimSpec::new(grid);
         spec.r = signal_or_zeros(r, "r", n)?;
