@@ -10,8 +10,9 @@ n_i = 1, rho_q = 3 (third order), cutoff 200 rad/s; six states in all.
     ZOH-discretised closed-loop transfer function (a C loop over a difference equation: the
     floor of what any stepping can cost).
 (b) With Coulomb friction (tanh-smoothed, v_s = 1e-3) and actuator saturation (|u| <= 20):
-    10 s at 1 kHz. dobkit RK4 (2 substeps) against `control.input_output_response` on the
-    same interconnection with a nonlinear plant block (solve_ivp, RK45, rtol 1e-8).
+    10 s at 1 kHz. dobkit RK4 (2 substeps, inputs linear between samples) against
+    `control.input_output_response` on the same interconnection with a nonlinear plant block
+    (solve_ivp, RK45, rtol 1e-8; about 5 minutes).
 (c) A batch of 1000 such nonlinear loops (cutoffs 100..400 rad/s), 1 s each at 1 kHz:
     `dobkit.simulate_batch` on 1 and on 2 threads.
 
@@ -105,23 +106,24 @@ def lti(n_steps=1_000_000):
     return t_ct / t_ours
 
 
-def nonlinear():
+def nonlinear(t_final=10.0):
     q = dobkit.design_q(P, cutoff=200.0, integrators=1, rel_degree=3)
     loop = dobkit.Loop(P, dob=q, controller=C)
-    t = np.linspace(0.0, 10.0, 10001)
+    t = np.linspace(0.0, t_final, round(1000 * t_final) + 1)
     r = sg.sine(0.05, omega=2 * np.pi)
     d = (sg.Friction(coulomb=FC, smoothing=VS), sg.step(1.0, t0=5.0))
-    run = lambda: loop.simulate(t, r, d, saturation=LIMIT, method="rk4", substeps=2)  # noqa: E731
+    run = lambda: loop.simulate(t, r, d, saturation=LIMIT, method="rk4", substeps=2,  # noqa: E731
+                                hold="foh")  # fmt: skip
     t_ours, ours = best(run)
     sys = interconnect(q, nonlinear=True)
     u = np.vstack([r(t), sg.step(1.0, t0=5.0)(t), 0 * t])
     t_ct, ref = best(lambda: ct.input_output_response(
         sys, t, u, solve_ivp_kwargs={"rtol": 1e-8, "atol": 1e-12, "max_step": 1e-3}), repeat=1)
     dev = np.max(np.abs(ours.y - ref.outputs)) / np.max(np.abs(ref.outputs))
-    print("(b) friction + saturation, 10 s at 1 kHz")
+    print(f"(b) friction + saturation, {t_final:g} s at 1 kHz")
     print(f"  dobkit Loop.simulate (rk4)       {t_ours * 1e3:8.2f} ms   1.0")
     print(f"  control.input_output_response    {t_ct * 1e3:8.0f} ms   {t_ct / t_ours:.0f}x slower"
-          f"  (max rel. deviation in y {dev:.1e}; inputs held vs interpolated)")  # fmt: skip
+          f"  (max rel. deviation in y {dev:.1e})")  # fmt: skip
     return t_ct / t_ours
 
 
@@ -142,5 +144,5 @@ def batch(n=1000):
 
 if __name__ == "__main__":
     lti()
-    nonlinear()
     batch()
+    nonlinear()
