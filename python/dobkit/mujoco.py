@@ -1,15 +1,59 @@
-"""MuJoCo adapters (mujoco is imported lazily): MJCF export of dobkit robots."""
+"""MuJoCo adapters (mujoco is imported lazily): MJCF export of dobkit robots and
+:func:`from_mujoco` for arms users bring as MJCF."""
 
 from __future__ import annotations
 
 from typing import Any
 
-from dobkit._core import TwoLinkArm
+import numpy as np
 
-__all__ = ["to_mjcf", "load"]
+from dobkit._core import SerialChain, TwoLinkArm
+from dobkit.exceptions import InvalidValueError
+
+__all__ = ["to_mjcf", "load", "from_mujoco"]
+
+_JOINT = 'type="hinge" damping="0" armature="0" frictionloss="0" limited="false"'
 
 
-def to_mjcf(robot: TwoLinkArm, *, timestep: float = 1e-3) -> str:
+def _f(values: Any) -> str:
+    """Floats in shortest round-trip form: MJCF then carries the exact binary values."""
+    return " ".join(repr(float(v)) for v in np.ravel(values))
+
+
+def _chain_mjcf(robot: SerialChain, timestep: float) -> str:
+    n = robot.n_joints
+    pos, rot, axis, jpos = robot.pos, robot.rot, robot.axis, robot.joint_pos
+    mass, com, inertia = robot.mass, robot.com, robot.inertia
+    body, close = [], []
+    for i in range(n):
+        ind = "  " * (i + 2)
+        r = rot[i]
+        full = [inertia[i][0, 0], inertia[i][1, 1], inertia[i][2, 2],
+                inertia[i][0, 1], inertia[i][0, 2], inertia[i][1, 2]]  # fmt: skip
+        body.append(
+            f'{ind}<body name="link{i}" pos="{_f(pos[i])}" xyaxes="{_f(r[:, 0])} {_f(r[:, 1])}">\n'
+            f'{ind}  <joint name="j{i}" {_JOINT} pos="{_f(jpos[i])}" axis="{_f(axis[i])}"/>\n'
+            f'{ind}  <inertial pos="{_f(com[i])}" mass="{_f(mass[i])}" fullinertia="{_f(full)}"/>'
+        )
+        close.append(f"{ind}</body>")
+    motors = "\n".join(f'    <motor joint="j{i}" gear="1" ctrllimited="false"/>' for i in range(n))
+    return f"""<mujoco model="dobkit_serial_chain">
+  <compiler angle="radian" inertiafromgeom="false"/>
+  <option timestep="{timestep!r}" integrator="RK4" gravity="{_f(robot.gravity_vector)}">
+    <flag contact="disable"/>
+  </option>
+  <worldbody>
+{chr(10).join(body)}
+{chr(10).join(reversed(close))}
+  </worldbody>
+  <actuator>
+{motors}
+  </actuator>
+</mujoco>
+"""
+
+
+def to_mjcf(robot: TwoLinkArm | SerialChain, *, timestep: float = 1e-3) -> str:
     """An MJCF model of ``robot`` with the same rigid-body dynamics.
 
     Explicit inertials, no contacts, damping, armature or friction loss, RK4 integration and
@@ -17,6 +61,8 @@ def to_mjcf(robot: TwoLinkArm, *, timestep: float = 1e-3) -> str:
     ``qfrc_bias`` are the robot's ``M(q)`` and ``C(q, qd) qd + G(q)`` (eq. 63). Planar arms move
     in the x-y plane with gravity along -y.
     """
+    if isinstance(robot, SerialChain):
+        return _chain_mjcf(robot, timestep)
     if not isinstance(robot, TwoLinkArm):
         raise TypeError(f"to_mjcf: expected a dobkit robot, got {type(robot).__name__}")
     (m1, m2), (l1, _l2), (c1, c2), (i1, i2) = robot.m, robot.l, robot.lc, robot.inertia
@@ -52,9 +98,91 @@ def to_mjcf(robot: TwoLinkArm, *, timestep: float = 1e-3) -> str:
 """
 
 
-def load(robot: TwoLinkArm, **kwargs: Any) -> tuple[Any, Any]:
+def load(robot: TwoLinkArm | SerialChain, **kwargs: Any) -> tuple[Any, Any]:
     """``(model, data)`` of :func:`to_mjcf`'s model (imports mujoco)."""
     import mujoco
 
     model = mujoco.MjModel.from_xml_string(to_mjcf(robot, **kwargs))
     return model, mujoco.MjData(model)
+
+
+def from_mujoco(model: Any) -> SerialChain:
+    """The :class:`SerialChain` of a MuJoCo model whose joints are hinges in one serial chain.
+
+    Reads ``body_pos``/``body_quat`` (link frames), ``jnt_axis``/``jnt_pos`` (joint axes),
+    ``body_mass``, ``body_ipos`` and ``body_inertia`` rotated by ``body_iquat`` (inertia
+    tensors) and ``opt.gravity``. Bodies without a joint are allowed when they are welded to
+    the world (their mass does not enter the joint dynamics) or massless (their frame is folded
+    into the next link's). Joint damping, armature and friction loss are not rigid-body
+    dynamics and are not part of the chain: compare with MuJoCo with them off.
+
+    Raises
+    ------
+    InvalidValueError
+        For a joint that is not a hinge (naming it and its type), a body with several joints,
+        a tree that branches, or a welded body with mass inside the chain.
+    """
+    import mujoco
+
+    def mat(quat: Any) -> np.ndarray:
+        out = np.zeros(9)
+        mujoco.mju_quat2Mat(out, np.asarray(quat, dtype=float))
+        return out.reshape(3, 3)
+
+    names = {int(v): k for k, v in vars(mujoco.mjtJoint).items() if k.startswith("mjJNT_")}
+    rows: dict[str, list[Any]] = {k: [] for k in ("pos", "rot", "axis", "joint_pos", "mass",
+                                                   "com", "inertia")}  # fmt: skip
+    off_r, off_p = np.eye(3), np.zeros(3)
+    last = 0
+    for b in range(1, model.nbody):
+        name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b) or f"body {b}"
+        if int(model.body_parentid[b]) != last:
+            raise InvalidValueError(
+                f"from_mujoco: body {name!r} does not continue the chain (its parent is body "
+                f"{int(model.body_parentid[b])}, the chain ends at body {last}); trees are not "
+                "serial chains"
+            )
+        r_b, p_b = mat(model.body_quat[b]), np.asarray(model.body_pos[b], dtype=float)
+        r, p = off_r @ r_b, off_p + off_r @ p_b
+        nj = int(model.body_jntnum[b])
+        if nj == 0:
+            if last != 0 and model.body_mass[b] > 0:
+                raise InvalidValueError(
+                    f"from_mujoco: body {name!r} is welded to the chain and has mass "
+                    f"{model.body_mass[b]}; merge it into its parent link"
+                )
+            off_r, off_p = r, p
+            last = b
+            continue
+        if nj > 1:
+            raise InvalidValueError(f"from_mujoco: body {name!r} has {nj} joints; one hinge each")
+        j = int(model.body_jntadr[b])
+        jtype = int(model.jnt_type[j])
+        if jtype != int(mujoco.mjtJoint.mjJNT_HINGE):
+            jname = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j) or f"joint {j}"
+            raise InvalidValueError(
+                f"from_mujoco: joint {jname!r} is a {names.get(jtype, jtype)}; only hinge "
+                "joints make a SerialChain"
+            )
+        ri = mat(model.body_iquat[b])
+        rows["pos"].append(p)
+        rows["rot"].append(r)
+        rows["axis"].append(np.asarray(model.jnt_axis[j], dtype=float))
+        rows["joint_pos"].append(np.asarray(model.jnt_pos[j], dtype=float))
+        rows["mass"].append(float(model.body_mass[b]))
+        rows["com"].append(np.asarray(model.body_ipos[b], dtype=float))
+        rows["inertia"].append(ri @ np.diag(model.body_inertia[b]) @ ri.T)
+        off_r, off_p = np.eye(3), np.zeros(3)
+        last = b
+    if not rows["mass"]:
+        raise InvalidValueError("from_mujoco: the model has no hinge joints")
+    if model.nv != len(rows["mass"]):
+        raise InvalidValueError(
+            f"from_mujoco: the model has {model.nv} degrees of freedom, "
+            f"the chain {len(rows['mass'])}"
+        )
+    return SerialChain(
+        np.array(rows["pos"]), np.array(rows["rot"]), np.array(rows["axis"]),
+        np.array(rows["mass"]), np.array(rows["com"]), np.array(rows["inertia"]),
+        joint_pos=np.array(rows["joint_pos"]), gravity=tuple(model.opt.gravity),
+    )  # fmt: skip

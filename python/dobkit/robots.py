@@ -4,6 +4,7 @@ and its passivity-based equivalent (section 4.4), and the closed-loop simulation
 from dobkit._core import (
     DobTrackingController,
     PassivityController,
+    SerialChain,
     Sinusoid,
     TwoLinkArm,
     equivalent_passivity,
@@ -12,6 +13,7 @@ from dobkit._core import (
 
 __all__ = [
     "TwoLinkArm",
+    "SerialChain",
     "Sinusoid",
     "DobTrackingController",
     "PassivityController",

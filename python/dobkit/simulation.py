@@ -355,13 +355,15 @@ def simulate_batch(
         return single if v is None else v[i]
 
     systems, specs = [], []
+    shared = None  # one spec serves every run when no input varies per run
     for i in range(n):
         lp = loops if isinstance(loops, Loop) else lists["loops"][i]  # type: ignore[index]
         systems.append(lp._system)
-        specs.append(
-            lp._spec(t, pick("r", r, i), pick("d", d, i), pick("xi", xi, i),
-                     record=signals, **options)
-        )  # fmt: skip
+        if shared is None or any(lists[k] is not None for k in ("r", "d", "xi")):
+            spec = lp._spec(t, pick("r", r, i), pick("d", d, i), pick("xi", xi, i),
+                            record=signals, **options)  # fmt: skip
+            shared = spec
+        specs.append(shared)
     out = _core.simulate_batch(systems, specs, threads)
     return BatchResult(t, out)
 

@@ -197,3 +197,39 @@ pub(crate) fn real_matrix(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<nalgeb
     }
     Ok(nalgebra::DMatrix::from_row_slice(r, c, &v))
 }
+
+/// A real array of exactly `shape` (C order, flattened), finite entries; `what` names it.
+pub(crate) fn real_array(
+    obj: &Bound<'_, PyAny>,
+    what: &str,
+    shape: &[usize],
+) -> PyResult<Vec<f64>> {
+    if obj.is_instance_of::<PyBool>() {
+        return Err(PyTypeError::new_err(format!(
+            "{what}: expected real numbers, got a bool"
+        )));
+    }
+    let arr = as_ndarray(obj, what)?;
+    match arr.dtype().kind() {
+        b'f' | b'i' | b'u' => {}
+        _ => {
+            return Err(PyTypeError::new_err(format!(
+                "{what}: expected real numbers, got dtype {}",
+                arr.dtype()
+            )))
+        }
+    }
+    if arr.shape() != shape {
+        return Err(DimensionError::new_err(format!(
+            "{what}: expected shape {shape:?}, got {:?}",
+            arr.shape()
+        )));
+    }
+    let f = arr
+        .call_method1("astype", ("float64",))?
+        .call_method1("reshape", (-1,))?;
+    let ro: PyReadonlyArrayDyn<f64> = f.extract()?;
+    let v: Vec<f64> = ro.as_array().iter().copied().collect();
+    check_finite(what, &v)?;
+    Ok(v)
+}

@@ -1,12 +1,13 @@
-//! `dobkit.robots.TwoLinkArm`.
+//! `dobkit.robots.TwoLinkArm` and `dobkit.robots.SerialChain`.
 
-use numpy::{PyArray1, PyArray2};
+use nalgebra::{DMatrix, Matrix3, Vector3};
+use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
-use pyo3::types::PyTuple;
+use pyo3::types::{PyDict, PyTuple};
 
-use super::convert::real_vec;
+use super::convert::{real_array, real_vec};
 use super::errors::DimensionError;
-use crate::robot::TwoLinkArm;
+use crate::robot::{Link, SerialChain, TwoLinkArm};
 
 fn joints(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<[f64; 2]> {
     let v = real_vec(obj, what)?;
@@ -181,7 +182,355 @@ impl PyTwoLinkArm {
     }
 }
 
+/// A serial chain of revolute joints from a parameter table (section 4, eq. 63).
+///
+/// Parameters
+/// ----------
+/// pos : (n, 3) array
+///     Origin of each link frame in its parent's frame (the world for link 0), m.
+/// rot : (n, 3, 3) array
+///     Orientation of each link frame in its parent's frame at ``q = 0`` (rotation matrices).
+/// axis : (n, 3) array
+///     Joint axes in the link frames (normalised).
+/// mass : (n,) array
+///     Link masses, kg, > 0.
+/// com : (n, 3) array
+///     Centres of mass in the link frames, m.
+/// inertia : (n, 3, 3) array
+///     Inertia tensors about the centres of mass in the link frames, kg m^2: symmetric,
+///     positive definite, principal moments satisfying the triangle inequality.
+/// joint_pos : (n, 3) array, optional
+///     A point of each joint axis in its link frame (default the link origin).
+/// gravity : 3 floats, default (0, 0, -9.81)
+///     World gravity, MuJoCo's default.
+///
+/// Notes
+/// -----
+/// Recursive Newton-Euler for ``inverse_dynamics``, composite rigid bodies for ``M``, and the
+/// Christoffel-form ``C`` from the exact derivatives of ``M`` (``Mdot = C + C^T``: the
+/// skew-symmetry of ``Mdot - 2 C`` the passivity argument of section 4.4 needs).
+#[pyclass(frozen, module = "dobkit._core", name = "SerialChain")]
+pub struct PySerialChain {
+    pub(crate) inner: SerialChain,
+}
+
+/// One ``(n_joints, N)`` array.
+type Rows<'py> = Bound<'py, PyArray2<f64>>;
+
+fn vec3(v: &[f64], i: usize) -> Vector3<f64> {
+    Vector3::new(v[3 * i], v[3 * i + 1], v[3 * i + 2])
+}
+
+fn mat3(v: &[f64], i: usize) -> Matrix3<f64> {
+    Matrix3::from_row_slice(&v[9 * i..9 * i + 9])
+}
+
+fn dmat<'py>(py: Python<'py>, m: &DMatrix<f64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let rows: Vec<Vec<f64>> = m.row_iter().map(|r| r.iter().copied().collect()).collect();
+    PyArray2::from_vec2(py, &rows).map_err(|e| DimensionError::new_err(e.to_string()))
+}
+
+impl PySerialChain {
+    fn joints(&self, obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<f64>> {
+        let v = real_vec(obj, what)?;
+        if v.len() != self.inner.n_joints() {
+            return Err(DimensionError::new_err(format!(
+                "{what} has {} entries, the chain has {} joints",
+                v.len(),
+                self.inner.n_joints()
+            )));
+        }
+        Ok(v)
+    }
+
+    fn table<'py>(
+        &self,
+        py: Python<'py>,
+        f: impl Fn(&Link) -> Vec<f64>,
+        shape: &[usize],
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let flat: Vec<f64> = self.inner.links().iter().flat_map(f).collect();
+        Ok(PyArray1::from_vec(py, flat).reshape(shape)?.into_any())
+    }
+}
+
+#[pymethods]
+impl PySerialChain {
+    #[new]
+    #[pyo3(signature = (pos, rot, axis, mass, com, inertia, *, joint_pos = None, gravity = (0.0, 0.0, -9.81)))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        pos: &Bound<'_, PyAny>,
+        rot: &Bound<'_, PyAny>,
+        axis: &Bound<'_, PyAny>,
+        mass: &Bound<'_, PyAny>,
+        com: &Bound<'_, PyAny>,
+        inertia: &Bound<'_, PyAny>,
+        joint_pos: Option<&Bound<'_, PyAny>>,
+        gravity: (f64, f64, f64),
+    ) -> PyResult<Self> {
+        let mass = real_vec(mass, "mass")?;
+        let n = mass.len();
+        let pos = real_array(pos, "pos", &[n, 3])?;
+        let rot = real_array(rot, "rot", &[n, 3, 3])?;
+        let axis = real_array(axis, "axis", &[n, 3])?;
+        let com = real_array(com, "com", &[n, 3])?;
+        let inertia = real_array(inertia, "inertia", &[n, 3, 3])?;
+        let joint_pos = match joint_pos.filter(|j| !j.is_none()) {
+            Some(j) => real_array(j, "joint_pos", &[n, 3])?,
+            None => vec![0.0; 3 * n],
+        };
+        let links = (0..n)
+            .map(|i| Link {
+                pos: vec3(&pos, i),
+                rot: mat3(&rot, i),
+                axis: vec3(&axis, i),
+                joint_pos: vec3(&joint_pos, i),
+                mass: mass[i],
+                com: vec3(&com, i),
+                inertia: mat3(&inertia, i),
+            })
+            .collect();
+        let g = Vector3::new(gravity.0, gravity.1, gravity.2);
+        Ok(Self {
+            inner: SerialChain::new(links, g)?,
+        })
+    }
+
+    /// Number of joints.
+    #[getter]
+    fn n_joints(&self) -> usize {
+        self.inner.n_joints()
+    }
+    #[getter]
+    fn pos<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.table(
+            py,
+            |l| l.pos.iter().copied().collect(),
+            &[self.inner.n_joints(), 3],
+        )
+    }
+    #[getter]
+    fn rot<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.table(
+            py,
+            |l| l.rot.transpose().iter().copied().collect(),
+            &[self.inner.n_joints(), 3, 3],
+        )
+    }
+    #[getter]
+    fn axis<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.table(
+            py,
+            |l| l.axis.iter().copied().collect(),
+            &[self.inner.n_joints(), 3],
+        )
+    }
+    #[getter]
+    fn joint_pos<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.table(
+            py,
+            |l| l.joint_pos.iter().copied().collect(),
+            &[self.inner.n_joints(), 3],
+        )
+    }
+    #[getter]
+    fn mass<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.table(py, |l| vec![l.mass], &[self.inner.n_joints()])
+    }
+    #[getter]
+    fn com<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.table(
+            py,
+            |l| l.com.iter().copied().collect(),
+            &[self.inner.n_joints(), 3],
+        )
+    }
+    #[getter]
+    fn inertia<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.table(
+            py,
+            |l| l.inertia.transpose().iter().copied().collect(),
+            &[self.inner.n_joints(), 3, 3],
+        )
+    }
+    #[getter]
+    fn gravity_vector(&self) -> (f64, f64, f64) {
+        let g = self.inner.gravity_vector();
+        (g.x, g.y, g.z)
+    }
+
+    /// ``M(q)`` by composite rigid bodies (eq. 63).
+    fn mass_matrix<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        dmat(py, &self.inner.mass_matrix(&self.joints(q, "q")?)?)
+    }
+
+    /// ``C(q, qd)`` in the Christoffel form (eq. 63): ``Mdot = C + C^T``.
+    fn coriolis_matrix<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        dmat(
+            py,
+            &self
+                .inner
+                .coriolis_matrix(&self.joints(q, "q")?, &self.joints(qd, "qd")?)?,
+        )
+    }
+
+    /// ``Mdot(q, qd) = sum_k dM/dq_k qd_k``, from the exact derivatives of ``M``.
+    fn mass_matrix_dot<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        dmat(
+            py,
+            &self
+                .inner
+                .mass_matrix_dot(&self.joints(q, "q")?, &self.joints(qd, "qd")?)?,
+        )
+    }
+
+    /// ``G(q)`` (eq. 63).
+    fn gravity<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        Ok(PyArray1::from_vec(
+            py,
+            self.inner.gravity(&self.joints(q, "q")?)?,
+        ))
+    }
+
+    /// ``C(q, qd) qd + G(q)``: MuJoCo's ``qfrc_bias``.
+    fn bias<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        Ok(PyArray1::from_vec(
+            py,
+            self.inner
+                .bias(&self.joints(q, "q")?, &self.joints(qd, "qd")?)?,
+        ))
+    }
+
+    /// ``M qdd + C qd + G`` by recursive Newton-Euler.
+    fn inverse_dynamics<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        qdd: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let t = self.inner.inverse_dynamics(
+            &self.joints(q, "q")?,
+            &self.joints(qd, "qd")?,
+            &self.joints(qdd, "qdd")?,
+        )?;
+        Ok(PyArray1::from_vec(py, t))
+    }
+
+    /// ``qdd = M^-1 (tau - C qd - G)``.
+    fn forward_dynamics<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        tau: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let a = self.inner.forward_dynamics(
+            &self.joints(q, "q")?,
+            &self.joints(qd, "qd")?,
+            &self.joints(tau, "tau")?,
+        )?;
+        Ok(PyArray1::from_vec(py, a))
+    }
+
+    /// Open-loop RK4 rollout, the torque ``tau[:, k]`` held over step ``k`` (as MuJoCo's
+    /// ``ctrl`` with gear 1): returns ``(q, qd)``, each ``(n_joints, N + 1)``.
+    fn rollout<'py>(
+        &self,
+        py: Python<'py>,
+        q0: &Bound<'py, PyAny>,
+        qd0: &Bound<'py, PyAny>,
+        tau: &Bound<'py, PyAny>,
+        dt: f64,
+    ) -> PyResult<(Rows<'py>, Rows<'py>)> {
+        let n = self.inner.n_joints();
+        let (q0, qd0) = (self.joints(q0, "q0")?, self.joints(qd0, "qd0")?);
+        let steps = tau
+            .getattr("shape")
+            .and_then(|s| s.get_item(1))
+            .and_then(|s| s.extract::<usize>())
+            .map_err(|_| DimensionError::new_err(format!("tau must be an ({n}, N) array")))?;
+        let flat = real_array(tau, "tau", &[n, steps])?;
+        let tau: Vec<Vec<f64>> = (0..steps)
+            .map(|k| (0..n).map(|i| flat[i * steps + k]).collect())
+            .collect();
+        let (qs, qds) = py.detach(|| self.inner.rollout(&q0, &qd0, &tau, dt))?;
+        let rows = |v: &[Vec<f64>]| -> PyResult<Bound<'py, PyArray2<f64>>> {
+            let r: Vec<Vec<f64>> = (0..n).map(|i| v.iter().map(|x| x[i]).collect()).collect();
+            PyArray2::from_vec2(py, &r).map_err(|e| DimensionError::new_err(e.to_string()))
+        };
+        Ok((rows(&qs)?, rows(&qds)?))
+    }
+
+    fn __repr__(&self) -> String {
+        let masses: Vec<f64> = self.inner.links().iter().map(|l| l.mass).collect();
+        format!(
+            "SerialChain(n_joints={}, mass={masses:?})",
+            self.inner.n_joints()
+        )
+    }
+
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
+        let py = slf.py();
+        let me = slf.get();
+        let kw = PyDict::new(py);
+        kw.set_item("joint_pos", me.joint_pos(py)?)?;
+        kw.set_item("gravity", me.gravity_vector())?;
+        let args = (
+            me.pos(py)?,
+            me.rot(py)?,
+            me.axis(py)?,
+            me.mass(py)?,
+            me.com(py)?,
+            me.inertia(py)?,
+        );
+        let ctor = py.import("dobkit._core")?.getattr("_serial_chain")?;
+        PyTuple::new(
+            py,
+            [ctor.into_any(), (args, kw).into_pyobject(py)?.into_any()],
+        )
+    }
+}
+
+/// Rebuilds a pickled :class:`SerialChain` (``(args, kwargs)`` of its constructor).
+#[pyfunction]
+#[pyo3(name = "_serial_chain")]
+fn serial_chain_from_args<'py>(
+    args: &Bound<'py, PyTuple>,
+    kwargs: &Bound<'py, PyDict>,
+) -> PyResult<Bound<'py, PyAny>> {
+    args.py()
+        .get_type::<PySerialChain>()
+        .call(args, Some(kwargs))
+}
+
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyTwoLinkArm>()?;
+    m.add_class::<PySerialChain>()?;
+    m.add_function(wrap_pyfunction!(serial_chain_from_args, m)?)?;
     Ok(())
 }

@@ -2,6 +2,8 @@
 //! `M(q) qdd + C(q, qd) qd + G(q) + d = u`.
 
 pub mod control;
+pub mod serial;
 pub mod two_link;
 
+pub use serial::{Link, SerialChain};
 pub use two_link::TwoLinkArm;

@@ -1,0 +1,548 @@
+//! A serial chain of `n` revolute joints from a parameter table, with the dynamics of eq. (63)
+//! `M(q) qdd + C(q, qd) qd + G(q) = tau` computed in world-frame spatial vectors (Plücker
+//! coordinates `[angular; linear]`, Featherstone's conventions).
+//!
+//! Link `i`'s frame sits at `pos_i`, rotated by `rot_i`, in link `i - 1`'s frame (the world for
+//! `i = 0`) at `q = 0`; joint `i` turns link `i` about `axis_i` through the point `joint_pos_i`,
+//! both given in link `i`'s frame (MuJoCo's `jnt_axis`, `jnt_pos`). Link `i` has mass `m_i`,
+//! centre of mass `com_i` and inertia tensor `I_i` about it, in its frame.
+//!
+//! With the joint twists `S_i = [w_i; o_i x w_i]` (world axis `w_i` through the world point
+//! `o_i`) and the world spatial inertias `I_i`:
+//! - inverse dynamics by recursive Newton-Euler: `v_i = v_(i-1) + S_i qd_i`,
+//!   `a_i = a_(i-1) + (v_i x) S_i qd_i + S_i qdd_i` from `a_0 = -[0; g]`,
+//!   `f_i = I_i a_i + (v_i x*) I_i v_i`, `tau_i = S_i^T sum_(j >= i) f_j`;
+//! - the mass matrix by composite rigid bodies: `M_jl = S_j^T Ic_max(j,l) S_l`,
+//!   `Ic_m = sum_(i >= m) I_i`;
+//! - `C` in the Christoffel form `C_ij = sum_k (dM_ij/dq_k + dM_ik/dq_j - dM_jk/dq_i) qd_k / 2`
+//!   from the exact derivatives `dS_j/dq_k = (S_k x) S_j` (`k < j`) and
+//!   `dI_i/dq_k = (S_k x*) I_i - I_i (S_k x)` (`k <= i`), so that `Mdot = C + C^T`
+//!   (`Mdot - 2 C` skew-symmetric) holds to rounding, and `C qd + G` is the RNEA bias.
+
+use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Vector3, Vector6};
+
+use crate::error::{check_finite, Error, Result};
+
+/// One link of the table.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Link {
+    /// Origin of the link frame in the parent frame, m.
+    pub pos: Vector3<f64>,
+    /// Orientation of the link frame in the parent frame at `q = 0` (orthonormal, det +1).
+    pub rot: Matrix3<f64>,
+    /// Joint axis in the link frame (normalised on construction).
+    pub axis: Vector3<f64>,
+    /// A point of the joint axis in the link frame, m.
+    pub joint_pos: Vector3<f64>,
+    /// Mass, kg, > 0.
+    pub mass: f64,
+    /// Centre of mass in the link frame, m.
+    pub com: Vector3<f64>,
+    /// Inertia tensor about the centre of mass in the link frame, kg m^2: symmetric positive
+    /// definite with principal moments satisfying the triangle inequality.
+    pub inertia: Matrix3<f64>,
+}
+
+/// Joint vectors at successive time points.
+pub type Trajectory = Vec<Vec<f64>>;
+
+/// A serial chain of revolute joints.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SerialChain {
+    links: Vec<Link>,
+    gravity: Vector3<f64>,
+}
+
+fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
+}
+
+/// Motion cross product matrix `(v x)`.
+fn crm(v: &Vector6<f64>) -> Matrix6<f64> {
+    let w = skew(&Vector3::new(v[0], v[1], v[2]));
+    let l = skew(&Vector3::new(v[3], v[4], v[5]));
+    let mut m = Matrix6::zeros();
+    m.fixed_view_mut::<3, 3>(0, 0).copy_from(&w);
+    m.fixed_view_mut::<3, 3>(3, 0).copy_from(&l);
+    m.fixed_view_mut::<3, 3>(3, 3).copy_from(&w);
+    m
+}
+
+/// Force cross product matrix `(v x*) = -(v x)^T`.
+fn crf(v: &Vector6<f64>) -> Matrix6<f64> {
+    -crm(v).transpose()
+}
+
+/// Rotation by `angle` about the unit vector `k` (Rodrigues).
+fn rodrigues(k: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
+    let kx = skew(k);
+    let (s, c) = angle.sin_cos();
+    Matrix3::identity() + kx * s + kx * kx * (1.0 - c)
+}
+
+/// The world-frame quantities at one configuration.
+struct Kinematics {
+    s: Vec<Vector6<f64>>,
+    inertia: Vec<Matrix6<f64>>,
+    composite: Vec<Matrix6<f64>>,
+}
+
+impl SerialChain {
+    /// Validates the table: finite values, positive masses, orthonormal rotations, nonzero
+    /// axes, physically consistent inertia tensors; `gravity` is the world acceleration of
+    /// gravity (MuJoCo's default `(0, 0, -9.81)`).
+    pub fn new(mut links: Vec<Link>, gravity: Vector3<f64>) -> Result<Self> {
+        if links.is_empty() {
+            return Err(Error::InvalidValue(
+                "a serial chain needs at least one link".into(),
+            ));
+        }
+        check_finite("gravity", gravity.as_slice())?;
+        for (i, l) in links.iter_mut().enumerate() {
+            let what = |f: &str| format!("link {i}: {f}");
+            check_finite(&what("pos"), l.pos.as_slice())?;
+            check_finite(&what("rot"), l.rot.as_slice())?;
+            check_finite(&what("axis"), l.axis.as_slice())?;
+            check_finite(&what("joint_pos"), l.joint_pos.as_slice())?;
+            check_finite(&what("com"), l.com.as_slice())?;
+            check_finite(&what("inertia"), l.inertia.as_slice())?;
+            if !(l.mass.is_finite() && l.mass > 0.0) {
+                return Err(Error::InvalidValue(format!(
+                    "link {i}: mass must be finite and > 0, got {}",
+                    l.mass
+                )));
+            }
+            let orth = (l.rot.transpose() * l.rot - Matrix3::identity()).amax();
+            if orth > 1e-9 || l.rot.determinant() < 0.0 {
+                return Err(Error::InvalidValue(format!(
+                    "link {i}: rot must be a rotation matrix (orthonormal, det +1); |R^T R - I| = {orth:.1e}, det = {:.6}",
+                    l.rot.determinant()
+                )));
+            }
+            let norm = l.axis.norm();
+            if norm == 0.0 {
+                return Err(Error::InvalidValue(format!(
+                    "link {i}: the joint axis is the zero vector"
+                )));
+            }
+            l.axis /= norm;
+            let asym = (l.inertia - l.inertia.transpose()).amax();
+            if asym > 1e-12 * l.inertia.amax() {
+                return Err(Error::InvalidValue(format!(
+                    "link {i}: the inertia tensor is not symmetric (|I - I^T| = {asym:.1e})"
+                )));
+            }
+            let sym = (l.inertia + l.inertia.transpose()) * 0.5;
+            let mut ev: Vec<f64> = sym.symmetric_eigenvalues().iter().copied().collect();
+            ev.sort_by(f64::total_cmp);
+            if ev[0] <= 0.0 {
+                return Err(Error::InvalidValue(format!(
+                    "link {i}: the inertia tensor must be positive definite, its smallest principal moment is {:e}",
+                    ev[0]
+                )));
+            }
+            if ev[0] + ev[1] < ev[2] * (1.0 - 1e-12) {
+                return Err(Error::InvalidValue(format!(
+                    "link {i}: principal moments {:e}, {:e}, {:e} violate the triangle inequality (no rigid body has them)",
+                    ev[0], ev[1], ev[2]
+                )));
+            }
+            l.inertia = sym;
+        }
+        Ok(Self { links, gravity })
+    }
+
+    /// The links (axes normalised).
+    pub fn links(&self) -> &[Link] {
+        &self.links
+    }
+
+    /// World gravity vector.
+    pub fn gravity_vector(&self) -> Vector3<f64> {
+        self.gravity
+    }
+
+    /// Number of joints.
+    pub fn n_joints(&self) -> usize {
+        self.links.len()
+    }
+
+    fn check(&self, what: &str, v: &[f64]) -> Result<()> {
+        if v.len() != self.n_joints() {
+            return Err(Error::Dimension(format!(
+                "{what} has {} entries, the chain has {} joints",
+                v.len(),
+                self.n_joints()
+            )));
+        }
+        check_finite(what, v)
+    }
+
+    fn kinematics(&self, q: &[f64]) -> Kinematics {
+        let n = self.n_joints();
+        let (mut r, mut p) = (Matrix3::identity(), Vector3::zeros());
+        let mut s = Vec::with_capacity(n);
+        let mut inertia = Vec::with_capacity(n);
+        for (l, &qi) in self.links.iter().zip(q) {
+            // frame of link i at q_i = 0, then the turn about the axis through joint_pos
+            let r0 = r * l.rot;
+            let p0 = p + r * l.pos;
+            let w = r0 * l.axis;
+            let o = p0 + r0 * l.joint_pos;
+            let rq = rodrigues(&l.axis, qi);
+            r = r0 * rq;
+            p = p0 + r0 * (l.joint_pos - rq * l.joint_pos);
+            let ow = o.cross(&w);
+            s.push(Vector6::new(w.x, w.y, w.z, ow.x, ow.y, ow.z));
+            let c = p + r * l.com;
+            let cx = skew(&c);
+            let ic = r * l.inertia * r.transpose();
+            let mut i6 = Matrix6::zeros();
+            i6.fixed_view_mut::<3, 3>(0, 0)
+                .copy_from(&(ic + cx * cx.transpose() * l.mass));
+            i6.fixed_view_mut::<3, 3>(0, 3).copy_from(&(cx * l.mass));
+            i6.fixed_view_mut::<3, 3>(3, 0)
+                .copy_from(&(cx.transpose() * l.mass));
+            i6.fixed_view_mut::<3, 3>(3, 3)
+                .copy_from(&(Matrix3::identity() * l.mass));
+            inertia.push(i6);
+        }
+        let mut composite = inertia.clone();
+        for i in (0..n.saturating_sub(1)).rev() {
+            composite[i] = composite[i] + composite[i + 1];
+        }
+        Kinematics {
+            s,
+            inertia,
+            composite,
+        }
+    }
+
+    /// Inverse dynamics `M qdd + C qd + G` by recursive Newton-Euler.
+    pub fn inverse_dynamics(&self, q: &[f64], qd: &[f64], qdd: &[f64]) -> Result<Vec<f64>> {
+        self.check("q", q)?;
+        self.check("qd", qd)?;
+        self.check("qdd", qdd)?;
+        Ok(self.rnea(&self.kinematics(q), qd, qdd, true))
+    }
+
+    fn rnea(&self, k: &Kinematics, qd: &[f64], qdd: &[f64], gravity: bool) -> Vec<f64> {
+        let n = self.n_joints();
+        let g = if gravity {
+            -self.gravity
+        } else {
+            Vector3::zeros()
+        };
+        let (mut v, mut a) = (Vector6::zeros(), Vector6::new(0.0, 0.0, 0.0, g.x, g.y, g.z));
+        let mut f = Vec::with_capacity(n);
+        for i in 0..n {
+            v += k.s[i] * qd[i];
+            a += crm(&v) * k.s[i] * qd[i] + k.s[i] * qdd[i];
+            f.push(k.inertia[i] * a + crf(&v) * (k.inertia[i] * v));
+        }
+        let mut tau = vec![0.0; n];
+        let mut acc = Vector6::zeros();
+        for i in (0..n).rev() {
+            acc += f[i];
+            tau[i] = k.s[i].dot(&acc);
+        }
+        tau
+    }
+
+    /// The joint-space mass matrix `M(q)` (composite rigid bodies).
+    pub fn mass_matrix(&self, q: &[f64]) -> Result<DMatrix<f64>> {
+        self.check("q", q)?;
+        Ok(Self::crba(&self.kinematics(q)))
+    }
+
+    fn crba(k: &Kinematics) -> DMatrix<f64> {
+        let n = k.s.len();
+        DMatrix::from_fn(n, n, |j, l| k.s[j].dot(&(k.composite[j.max(l)] * k.s[l])))
+    }
+
+    /// `G(q)`: the joint torques that hold the chain still against gravity.
+    pub fn gravity(&self, q: &[f64]) -> Result<Vec<f64>> {
+        self.check("q", q)?;
+        let z = vec![0.0; self.n_joints()];
+        Ok(self.rnea(&self.kinematics(q), &z, &z, true))
+    }
+
+    /// `dM/dq_k` for every `k`, exactly.
+    fn mass_matrix_derivatives(k: &Kinematics) -> Vec<DMatrix<f64>> {
+        let n = k.s.len();
+        let crm_s: Vec<Matrix6<f64>> = k.s.iter().map(crm).collect();
+        let crf_s: Vec<Matrix6<f64>> = k.s.iter().map(crf).collect();
+        // dIc_m/dq_k: the bodies of Ic_m that joint k moves are those of Ic_max(k, m)
+        let d_ic = |kk: usize, m: usize| {
+            let ic = &k.composite[kk.max(m)];
+            crf_s[kk] * ic - ic * crm_s[kk]
+        };
+        let d_s = |kk: usize, j: usize| {
+            if kk < j {
+                crm_s[kk] * k.s[j]
+            } else {
+                Vector6::zeros()
+            }
+        };
+        (0..n)
+            .map(|kk| {
+                DMatrix::from_fn(n, n, |j, l| {
+                    let m = j.max(l);
+                    let ic = &k.composite[m];
+                    d_s(kk, j).dot(&(ic * k.s[l]))
+                        + k.s[j].dot(&(d_ic(kk, m) * k.s[l]))
+                        + k.s[j].dot(&(ic * d_s(kk, l)))
+                })
+            })
+            .collect()
+    }
+
+    /// `Mdot = sum_k dM/dq_k qd_k`, exactly.
+    pub fn mass_matrix_dot(&self, q: &[f64], qd: &[f64]) -> Result<DMatrix<f64>> {
+        self.check("q", q)?;
+        self.check("qd", qd)?;
+        let dm = Self::mass_matrix_derivatives(&self.kinematics(q));
+        let n = self.n_joints();
+        Ok(dm
+            .iter()
+            .zip(qd)
+            .fold(DMatrix::zeros(n, n), |acc, (d, v)| acc + d * *v))
+    }
+
+    /// The Coriolis matrix in the Christoffel form (module docs): `Mdot - 2 C` is
+    /// skew-symmetric and `C qd + G` equals the RNEA bias.
+    pub fn coriolis_matrix(&self, q: &[f64], qd: &[f64]) -> Result<DMatrix<f64>> {
+        self.check("q", q)?;
+        self.check("qd", qd)?;
+        let dm = Self::mass_matrix_derivatives(&self.kinematics(q));
+        let n = self.n_joints();
+        Ok(DMatrix::from_fn(n, n, |i, j| {
+            (0..n)
+                .map(|k| 0.5 * (dm[k][(i, j)] + dm[j][(i, k)] - dm[i][(j, k)]) * qd[k])
+                .sum()
+        }))
+    }
+
+    /// `C(q, qd) qd + G(q)` (RNEA with `qdd = 0`).
+    pub fn bias(&self, q: &[f64], qd: &[f64]) -> Result<Vec<f64>> {
+        self.check("q", q)?;
+        self.check("qd", qd)?;
+        let z = vec![0.0; self.n_joints()];
+        Ok(self.rnea(&self.kinematics(q), qd, &z, true))
+    }
+
+    /// Forward dynamics `qdd = M^-1 (tau - C qd - G)` (Cholesky of `M`).
+    pub fn forward_dynamics(&self, q: &[f64], qd: &[f64], tau: &[f64]) -> Result<Vec<f64>> {
+        self.check("q", q)?;
+        self.check("qd", qd)?;
+        self.check("tau", tau)?;
+        let k = self.kinematics(q);
+        let z = vec![0.0; self.n_joints()];
+        let bias = self.rnea(&k, qd, &z, true);
+        let rhs = DVector::from_iterator(tau.len(), tau.iter().zip(&bias).map(|(t, b)| t - b));
+        let chol = Self::crba(&k).cholesky().ok_or_else(|| {
+            Error::Numerical("the mass matrix is not positive definite at this q".into())
+        })?;
+        Ok(chol.solve(&rhs).iter().copied().collect())
+    }
+}
+
+impl SerialChain {
+    /// Open-loop RK4 rollout with the torque `tau[k]` held over step `k` (zero-order hold, as
+    /// MuJoCo's `ctrl`): returns `(q, qd)` at the `tau.len() + 1` time points. A state that
+    /// stops being finite is an error naming the step.
+    pub fn rollout(
+        &self,
+        q0: &[f64],
+        qd0: &[f64],
+        tau: &[Vec<f64>],
+        dt: f64,
+    ) -> Result<(Trajectory, Trajectory)> {
+        self.check("q0", q0)?;
+        self.check("qd0", qd0)?;
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(Error::InvalidValue(format!(
+                "dt must be finite and > 0, got {dt}"
+            )));
+        }
+        for (k, t) in tau.iter().enumerate() {
+            self.check(&format!("tau[{k}]"), t)?;
+        }
+        let n = self.n_joints();
+        let (mut q, mut qd) = (q0.to_vec(), qd0.to_vec());
+        let (mut qs, mut qds) = (vec![q.clone()], vec![qd.clone()]);
+        let f = |q: &[f64], qd: &[f64], t: &[f64]| self.forward_dynamics(q, qd, t);
+        let add = |x: &[f64], k: &[f64], h: f64| -> Vec<f64> {
+            x.iter().zip(k).map(|(a, b)| a + h * b).collect()
+        };
+        for (k, t) in tau.iter().enumerate() {
+            let a1 = f(&q, &qd, t)?;
+            let (q2, qd2) = (add(&q, &qd, dt / 2.0), add(&qd, &a1, dt / 2.0));
+            let a2 = f(&q2, &qd2, t)?;
+            let (q3, qd3) = (add(&q, &qd2, dt / 2.0), add(&qd, &a2, dt / 2.0));
+            let a3 = f(&q3, &qd3, t)?;
+            let (q4, qd4) = (add(&q, &qd3, dt), add(&qd, &a3, dt));
+            let a4 = f(&q4, &qd4, t)?;
+            for i in 0..n {
+                q[i] += dt / 6.0 * (qd[i] + 2.0 * qd2[i] + 2.0 * qd3[i] + qd4[i]);
+                qd[i] += dt / 6.0 * (a1[i] + 2.0 * a2[i] + 2.0 * a3[i] + a4[i]);
+            }
+            if q.iter().chain(&qd).any(|v| !v.is_finite()) {
+                return Err(Error::Numerical(format!(
+                    "the rollout diverged at step {} (t = {}): the state is no longer finite",
+                    k + 1,
+                    (k + 1) as f64 * dt
+                )));
+            }
+            qs.push(q.clone());
+            qds.push(qd.clone());
+        }
+        Ok((qs, qds))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::robot::TwoLinkArm;
+
+    /// The planar two-link arm as a serial chain: joints about z, links along x, gravity -y.
+    fn planar(arm: &TwoLinkArm) -> SerialChain {
+        let link = |pos: f64, m: f64, lc: f64, i: f64| Link {
+            pos: Vector3::new(pos, 0.0, 0.0),
+            rot: Matrix3::identity(),
+            axis: Vector3::z(),
+            joint_pos: Vector3::zeros(),
+            mass: m,
+            com: Vector3::new(lc, 0.0, 0.0),
+            inertia: Matrix3::from_diagonal(&Vector3::new(i, i, i)),
+        };
+        SerialChain::new(
+            vec![
+                link(0.0, arm.m[0], arm.lc[0], arm.inertia[0]),
+                link(arm.l[0], arm.m[1], arm.lc[1], arm.inertia[1]),
+            ],
+            Vector3::new(0.0, -arm.g, 0.0),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn reproduces_the_two_link_closed_form() {
+        let arm = TwoLinkArm::new([1.3, 0.8], [0.6, 0.45], [0.3, 0.2], [0.04, 0.02], 9.81).unwrap();
+        let chain = planar(&arm);
+        let (q, qd) = ([0.3, -0.7], [1.1, -0.4]);
+        let m = chain.mass_matrix(&q).unwrap();
+        let mm = arm.mass_matrix(q);
+        let c = chain.coriolis_matrix(&q, &qd).unwrap();
+        let cc = arm.coriolis_matrix(q, qd);
+        let g = chain.gravity(&q).unwrap();
+        let gg = arm.gravity(q);
+        for i in 0..2 {
+            assert!((g[i] - gg[i]).abs() < 1e-13, "{g:?} {gg:?}");
+            for j in 0..2 {
+                assert!((m[(i, j)] - mm[i][j]).abs() < 1e-14, "{m} {mm:?}");
+                assert!((c[(i, j)] - cc[i][j]).abs() < 1e-14, "{c} {cc:?}");
+            }
+        }
+    }
+
+    fn seven_dof() -> SerialChain {
+        let axes = [
+            Vector3::z(),
+            Vector3::y(),
+            Vector3::z(),
+            Vector3::y(),
+            Vector3::z(),
+            Vector3::y(),
+            Vector3::z(),
+        ];
+        let links = axes
+            .iter()
+            .enumerate()
+            .map(|(i, a)| Link {
+                pos: Vector3::new(0.02 * i as f64, 0.01, 0.3 - 0.02 * i as f64),
+                rot: rodrigues(&Vector3::new(1.0, 0.5, 0.2).normalize(), 0.3 * i as f64),
+                axis: *a,
+                joint_pos: Vector3::new(0.0, 0.0, 0.01 * i as f64),
+                mass: 3.0 - 0.3 * i as f64,
+                com: Vector3::new(0.01, -0.02, 0.1),
+                inertia: Matrix3::new(0.05, 0.001, 0.0, 0.001, 0.04, 0.002, 0.0, 0.002, 0.03),
+            })
+            .collect();
+        SerialChain::new(links, Vector3::new(0.0, 0.0, -9.81)).unwrap()
+    }
+
+    #[test]
+    fn christoffel_form_and_consistency() {
+        let chain = seven_dof();
+        let q = [0.1, -0.4, 0.7, 1.2, -0.3, 0.5, 0.9];
+        let qd = [0.5, -1.0, 0.3, 0.8, -0.6, 1.5, -0.2];
+        let qdd = [0.2, 0.1, -0.3, 0.4, 0.0, -1.0, 0.5];
+        let m = chain.mass_matrix(&q).unwrap();
+        let c = chain.coriolis_matrix(&q, &qd).unwrap();
+        let md = chain.mass_matrix_dot(&q, &qd).unwrap();
+        let g = chain.gravity(&q).unwrap();
+        // Mdot = C + C^T, i.e. Mdot - 2C skew
+        let skew_err = (&md - &c - c.transpose()).amax();
+        assert!(skew_err < 1e-13 * md.amax().max(1.0), "{skew_err}");
+        // M qdd + C qd + G = RNEA
+        let id = chain.inverse_dynamics(&q, &qd, &qdd).unwrap();
+        let lhs = &m * DVector::from_column_slice(&qdd)
+            + &c * DVector::from_column_slice(&qd)
+            + DVector::from_column_slice(&g);
+        for i in 0..7 {
+            assert!((lhs[i] - id[i]).abs() < 1e-12 * id[i].abs().max(1.0), "{i}");
+        }
+        // Mdot against central differences of M along qd (h^2 accurate)
+        let h = 1e-6;
+        let shift =
+            |s: f64| -> Vec<f64> { q.iter().zip(&qd).map(|(a, b)| a + s * h * b).collect() };
+        let fd = (chain.mass_matrix(&shift(1.0)).unwrap()
+            - chain.mass_matrix(&shift(-1.0)).unwrap())
+            / (2.0 * h);
+        assert!(
+            (&fd - &md).amax() < 1e-7 * md.amax(),
+            "{}",
+            (&fd - &md).amax()
+        );
+        // forward dynamics inverts inverse dynamics
+        let back = chain.forward_dynamics(&q, &qd, &id).unwrap();
+        for i in 0..7 {
+            assert!((back[i] - qdd[i]).abs() < 1e-10, "{back:?}");
+        }
+    }
+
+    #[test]
+    fn bad_tables() {
+        let mut links = seven_dof().links().to_vec();
+        links[2].mass = 0.0;
+        assert!(
+            matches!(SerialChain::new(links, Vector3::zeros()), Err(Error::InvalidValue(m)) if m.contains("link 2: mass"))
+        );
+        let mut links = seven_dof().links().to_vec();
+        links[1].inertia = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, -0.1));
+        assert!(
+            matches!(SerialChain::new(links, Vector3::zeros()), Err(Error::InvalidValue(m)) if m.contains("positive definite"))
+        );
+        let mut links = seven_dof().links().to_vec();
+        links[1].inertia = Matrix3::from_diagonal(&Vector3::new(0.1, 0.1, 1.0));
+        assert!(
+            matches!(SerialChain::new(links, Vector3::zeros()), Err(Error::InvalidValue(m)) if m.contains("triangle"))
+        );
+        let mut links = seven_dof().links().to_vec();
+        links[0].rot[(0, 0)] = 2.0;
+        assert!(
+            matches!(SerialChain::new(links, Vector3::zeros()), Err(Error::InvalidValue(m)) if m.contains("rotation"))
+        );
+        let chain = seven_dof();
+        assert!(matches!(
+            chain.mass_matrix(&[0.0; 6]),
+            Err(Error::Dimension(_))
+        ));
+        assert!(matches!(
+            chain.gravity(&[f64::NAN; 7]),
+            Err(Error::InvalidValue(_))
+        ));
+    }
+}
