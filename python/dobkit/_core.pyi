@@ -18,7 +18,10 @@ __all__ = [
     "NumericalError",
     "QFilter",
     "SerialChain",
-    "Sinusoid",
+    "ComputedTorqueController",
+    "PdController",
+    "TrackingController",
+    "Trajectory",
     "StateSpace",
     "ObservabilityError",
     "PassivityController",
@@ -46,6 +49,7 @@ __all__ = [
     "sample_signal",
     "simulate",
     "simulate_batch",
+    "simulate_robots",
 ]
 
 class DobkitError(ValueError): ...
@@ -280,50 +284,110 @@ class TwoLinkArm:
     def __reduce__(self) -> tuple[Any, ...]: ...
 
 @final
-class Sinusoid:
-    def __new__(
-        cls, c: npt.ArrayLike, a: npt.ArrayLike, w: npt.ArrayLike, phi: npt.ArrayLike | None = None
-    ) -> Sinusoid: ...
+class Trajectory:
+    @staticmethod
+    def sinusoid(c: Any, a: Any, w: Any, phi: Any = None) -> Trajectory: ...
+    @staticmethod
+    def quintic(q0: Any, q1: Any, t0: float, t1: float) -> Trajectory: ...
+    @staticmethod
+    def sampled(
+        q: Any, dt: float, t0: float = 0.0, qd: Any = None, qdd: Any = None
+    ) -> Trajectory: ...
+    @property
+    def n_joints(self) -> int: ...
     def __call__(
         self, t: float
     ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]: ...
 
-@final
-class DobTrackingController:
-    def __new__(
-        cls,
-        mbar: npt.ArrayLike,
-        tau: npt.ArrayLike,
-        zeta: npt.ArrayLike,
-        lam: npt.ArrayLike,
-        trajectory: Sinusoid,
-        *,
-        model: TwoLinkArm | None = None,
-        dt: float,
-    ) -> DobTrackingController: ...
-    def reset(self, q0: npt.ArrayLike, qd0: npt.ArrayLike) -> None: ...
-    def step(self, t: float, q: npt.ArrayLike, qd: npt.ArrayLike) -> npt.NDArray[np.float64]: ...
+@disjoint_base
+class TrackingController:
     @property
-    def Kv(self) -> tuple[float, float]: ...
+    def n_joints(self) -> int: ...
+    @property
+    def trajectory(self) -> Trajectory: ...
+    @property
+    def d_hat(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def Kv(self) -> tuple[float, ...] | None: ...
+    def reset(self, q0: Any, qd0: Any) -> None: ...
+    def step(self, t: float, q: Any, qd: Any) -> npt.NDArray[np.float64]: ...
 
 @final
-class PassivityController:
-    def step(self, t: float, q: npt.ArrayLike, qd: npt.ArrayLike) -> npt.NDArray[np.float64]: ...
-    @property
-    def Kv(self) -> tuple[float, float]: ...
+class DobTrackingController(TrackingController):
+    def __new__(
+        cls,
+        mbar: Any,
+        tau: Any,
+        zeta: Any,
+        lam: Any,
+        trajectory: Trajectory,
+        *,
+        model: TwoLinkArm | SerialChain | None = None,
+        dt: float,
+    ) -> DobTrackingController: ...
+
+@final
+class PassivityController(TrackingController):
+    def __new__(
+        cls,
+        Kv: Any,
+        zeta: Any,
+        lam: Any,
+        trajectory: Trajectory,
+        *,
+        mbar: Any,
+        model: TwoLinkArm | SerialChain | None = None,
+        dt: float,
+    ) -> PassivityController: ...
+
+@final
+class ComputedTorqueController(TrackingController):
+    def __new__(
+        cls, zeta: Any, lam: Any, trajectory: Trajectory, *, model: TwoLinkArm | SerialChain
+    ) -> ComputedTorqueController: ...
+
+@final
+class PdController(TrackingController):
+    def __new__(
+        cls,
+        kp: Any,
+        kd: Any,
+        trajectory: Trajectory,
+        *,
+        model: TwoLinkArm | SerialChain | None = None,
+    ) -> PdController: ...
 
 def equivalent_passivity(dob: DobTrackingController) -> PassivityController: ...
 def simulate(
-    robot: TwoLinkArm,
-    controller: DobTrackingController,
+    robot: TwoLinkArm | SerialChain,
+    controller: TrackingController,
+    trajectory: Trajectory | None = None,
     *,
     t_final: float,
     dt: float,
-    q0: npt.ArrayLike | None = None,
-    qd0: npt.ArrayLike | None = None,
-    coulomb: npt.ArrayLike | None = None,
-    viscous: npt.ArrayLike | None = None,
-) -> dict[str, Any]: ...
+    q0: Any = None,
+    qd0: Any = None,
+    constant: Any = None,
+    coulomb: Any = None,
+    viscous: Any = None,
+    integrator: str = "rk4",
+    torque_limit: Any = None,
+) -> dict[str, npt.NDArray[np.float64]]: ...
+def simulate_robots(
+    robots: list[Any],
+    controllers: list[TrackingController],
+    *,
+    t_final: float,
+    dt: float,
+    q0: Any = None,
+    qd0: Any = None,
+    constant: Any = None,
+    coulomb: Any = None,
+    viscous: Any = None,
+    integrator: str = "rk4",
+    torque_limit: Any = None,
+    threads: int | None = None,
+) -> dict[str, npt.NDArray[np.float64]]: ...
 
 @final
 class LoopSystem:

@@ -10,7 +10,7 @@ import numpy as np
 from dobkit._core import SerialChain, TwoLinkArm
 from dobkit.exceptions import InvalidValueError
 
-__all__ = ["to_mjcf", "load", "from_mujoco"]
+__all__ = ["to_mjcf", "load", "from_mujoco", "run_controller"]
 
 _JOINT = 'type="hinge" damping="0" armature="0" frictionloss="0" limited="false"'
 
@@ -186,3 +186,45 @@ def from_mujoco(model: Any) -> SerialChain:
         np.array(rows["mass"]), np.array(rows["com"]), np.array(rows["inertia"]),
         joint_pos=np.array(rows["joint_pos"]), gravity=tuple(model.opt.gravity),
     )  # fmt: skip
+
+
+def run_controller(
+    model: Any,
+    data: Any,
+    controller: Any,
+    *,
+    t_final: float,
+    dt: float | None = None,
+    disturbance: Any = None,
+) -> dict[str, np.ndarray]:
+    """Runs a dobkit controller on a MuJoCo model: per step ``mj_forward``, the torque from
+    ``controller.step(k dt, qpos, qvel)`` into ``ctrl`` (gear-1 motors), then ``mj_step``.
+
+    Time is ``k dt`` (MuJoCo's ``data.time`` accumulates rounding); ``dt`` defaults to the
+    model's timestep and must equal it. ``disturbance(t, q, qd)``, if given, returns joint
+    torques subtracted from the robot's (``qfrc_applied = -d``), as in
+    :func:`dobkit.robots.simulate`. The controller is reset at the current state first.
+
+    Returns
+    -------
+    dict
+        ``t`` (N,), ``q``, ``qd``, ``tau`` as ``(n_joints, N)``.
+    """
+    import mujoco
+
+    dt = float(model.opt.timestep) if dt is None else float(dt)
+    if abs(dt - model.opt.timestep) > 1e-12 * dt:
+        raise InvalidValueError(f"dt = {dt} differs from the model's timestep {model.opt.timestep}")
+    steps = int(round(t_final / dt))
+    n = model.nv
+    q, qd, tau = (np.zeros((n, steps)) for _ in range(3))
+    controller.reset(data.qpos.copy(), data.qvel.copy())
+    for k in range(steps):
+        mujoco.mj_forward(model, data)
+        q[:, k], qd[:, k] = data.qpos, data.qvel
+        tau[:, k] = controller.step(k * dt, q[:, k], qd[:, k])
+        data.ctrl[:] = tau[:, k]
+        if disturbance is not None:
+            data.qfrc_applied[:] = -np.asarray(disturbance(k * dt, q[:, k], qd[:, k]))
+        mujoco.mj_step(model, data)
+    return {"t": dt * np.arange(steps), "q": q, "qd": qd, "tau": tau}

@@ -1,13 +1,17 @@
-//! Bindings of the section 4 controllers and the closed-loop simulation.
+//! Bindings of the section 4 trajectories, controllers and the closed-loop simulation.
 
-use numpy::{PyArray1, PyArray2};
+use numpy::{PyArray1, PyArray3, PyArrayMethods};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyTuple};
 
-use super::convert::real_vec;
+use super::convert::{real_array, real_vec};
 use super::errors::{DimensionError, InvalidValueError};
-use super::robot::PyTwoLinkArm;
-use crate::robot::control::{self, DobTracking, Friction, Passivity, Sinusoid, Tracking};
+use super::robot::{PySerialChain, PyTwoLinkArm};
+use crate::robot::control::{
+    self, ComputedTorque, Controller, Disturbance, DobTracking, Integrator, Passivity, Pd, RunSpec,
+    Tracking, TrackingRun,
+};
+use crate::robot::{Robot, Trajectory};
 
 /// `(q_d, qd_d, qdd_d)` as numpy arrays.
 type Desired<'py> = (
@@ -16,85 +20,261 @@ type Desired<'py> = (
     Bound<'py, PyArray1<f64>>,
 );
 
-fn pair(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<[f64; 2]> {
+/// A per-joint parameter: `n` values, or one value for every joint.
+fn per_joint(obj: &Bound<'_, PyAny>, n: usize, what: &str) -> PyResult<Vec<f64>> {
     let v = real_vec(obj, what)?;
     match v.len() {
-        1 => Ok([v[0], v[0]]),
-        2 => Ok([v[0], v[1]]),
-        n => Err(DimensionError::new_err(format!(
-            "{what}: expected 1 or 2 values (one per joint), got {n}"
+        1 => Ok(vec![v[0]; n]),
+        m if m == n => Ok(v),
+        m => Err(DimensionError::new_err(format!(
+            "{what}: expected 1 or {n} values (one per joint), got {m}"
         ))),
     }
 }
 
-/// Desired joint trajectory ``q_d(t) = c + a sin(w t + phi)`` per joint.
-#[pyclass(frozen, module = "dobkit._core", name = "Sinusoid")]
+/// A dobkit robot (TwoLinkArm or SerialChain) as the core's [`Robot`].
+pub(crate) fn robot(obj: &Bound<'_, PyAny>) -> PyResult<Robot> {
+    if let Ok(a) = obj.cast::<PyTwoLinkArm>() {
+        return Ok(Robot::TwoLink(a.get().inner));
+    }
+    if let Ok(c) = obj.cast::<PySerialChain>() {
+        return Ok(Robot::Chain(c.get().inner.clone()));
+    }
+    Err(pyo3::exceptions::PyTypeError::new_err(format!(
+        "expected a TwoLinkArm or a SerialChain, got {}",
+        obj.get_type().name()?
+    )))
+}
+
+/// A desired joint trajectory: ``traj(t) -> (q_d, qd_d, qdd_d)``.
+///
+/// Build it with :meth:`sinusoid`, :meth:`quintic` or :meth:`sampled`.
+#[pyclass(frozen, module = "dobkit._core", name = "Trajectory")]
 #[derive(Clone)]
-pub struct PySinusoid {
-    pub(crate) inner: Sinusoid,
+pub struct PyTrajectory {
+    pub(crate) inner: Trajectory,
 }
 
 #[pymethods]
-impl PySinusoid {
-    #[new]
+impl PyTrajectory {
+    /// ``q_d(t) = c + a sin(w t + phi)`` per joint (scalars apply to every joint).
+    #[staticmethod]
     #[pyo3(signature = (c, a, w, phi = None))]
-    fn new(
+    fn sinusoid(
         c: &Bound<'_, PyAny>,
         a: &Bound<'_, PyAny>,
         w: &Bound<'_, PyAny>,
         phi: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
+        let n = [c, a, w]
+            .iter()
+            .map(|x| real_vec(x, "trajectory").map(|v| v.len()))
+            .collect::<PyResult<Vec<_>>>()?
+            .into_iter()
+            .max()
+            .unwrap_or(1);
         let phi = match phi {
-            Some(p) => pair(p, "phi")?,
-            None => [0.0; 2],
+            Some(p) => per_joint(p, n, "phi")?,
+            None => vec![0.0; n],
         };
         Ok(Self {
-            inner: Sinusoid {
-                c: pair(c, "c")?,
-                a: pair(a, "a")?,
-                w: pair(w, "w")?,
+            inner: Trajectory::sinusoid(
+                per_joint(c, n, "c")?,
+                per_joint(a, n, "a")?,
+                per_joint(w, n, "w")?,
                 phi,
-            },
+            )?,
         })
+    }
+
+    /// A rest-to-rest quintic move from ``q0`` at ``t0`` to ``q1`` at ``t1`` (zero velocity
+    /// and acceleration at both ends), held outside ``[t0, t1]``.
+    #[staticmethod]
+    fn quintic(q0: &Bound<'_, PyAny>, q1: &Bound<'_, PyAny>, t0: f64, t1: f64) -> PyResult<Self> {
+        Ok(Self {
+            inner: Trajectory::quintic(real_vec(q0, "q0")?, real_vec(q1, "q1")?, t0, t1)?,
+        })
+    }
+
+    /// Samples ``q`` of shape ``(n_joints, N)`` at ``t0 + k dt``, linearly interpolated;
+    /// ``qd`` and ``qdd`` by second-order differences unless given (same shape).
+    #[staticmethod]
+    #[pyo3(signature = (q, dt, t0 = 0.0, qd = None, qdd = None))]
+    fn sampled(
+        q: &Bound<'_, PyAny>,
+        dt: f64,
+        t0: f64,
+        qd: Option<&Bound<'_, PyAny>>,
+        qdd: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let shape: Vec<usize> = q
+            .getattr("shape")
+            .and_then(|s| s.extract())
+            .map_err(|_| DimensionError::new_err("q must be an (n_joints, N) array"))?;
+        if shape.len() != 2 {
+            return Err(DimensionError::new_err(format!(
+                "q must be an (n_joints, N) array, got shape {shape:?}"
+            )));
+        }
+        let (n, m) = (shape[0], shape[1]);
+        let rows = |obj: &Bound<'_, PyAny>, what: &str| -> PyResult<Vec<Vec<f64>>> {
+            let flat = real_array(obj, what, &[n, m])?;
+            Ok((0..m)
+                .map(|k| (0..n).map(|i| flat[i * m + k]).collect())
+                .collect())
+        };
+        Ok(Self {
+            inner: Trajectory::sampled(
+                t0,
+                dt,
+                rows(q, "q")?,
+                qd.map(|v| rows(v, "qd")).transpose()?,
+                qdd.map(|v| rows(v, "qdd")).transpose()?,
+            )?,
+        })
+    }
+
+    /// Number of joints.
+    #[getter]
+    fn n_joints(&self) -> usize {
+        self.inner.n_joints()
     }
 
     /// ``(q_d, qd_d, qdd_d)`` at time ``t``.
     fn __call__<'py>(&self, py: Python<'py>, t: f64) -> Desired<'py> {
         let (q, qd, qdd) = self.inner.eval(t);
         (
-            PyArray1::from_slice(py, &q),
-            PyArray1::from_slice(py, &qd),
-            PyArray1::from_slice(py, &qdd),
+            PyArray1::from_vec(py, q),
+            PyArray1::from_vec(py, qd),
+            PyArray1::from_vec(py, qdd),
         )
     }
+}
+
+/// The interface shared by the tracking controllers: ``reset(q0, qd0)``, then
+/// ``step(t, q, qd) -> tau`` once per sample, the desired trajectory evaluated at ``t``.
+#[pyclass(subclass, module = "dobkit._core", name = "TrackingController")]
+#[derive(Clone)]
+pub struct PyController {
+    pub(crate) inner: Controller,
+    pub(crate) traj: Trajectory,
+}
+
+impl PyController {
+    fn joints(&self, obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<f64>> {
+        let v = real_vec(obj, what)?;
+        if v.len() != self.inner.n_joints() {
+            return Err(DimensionError::new_err(format!(
+                "{what} has {} entries, the controller has {} joints",
+                v.len(),
+                self.inner.n_joints()
+            )));
+        }
+        Ok(v)
+    }
+
+    fn with(inner: Controller, traj: &PyTrajectory) -> PyResult<Self> {
+        if traj.inner.n_joints() != inner.n_joints() {
+            return Err(DimensionError::new_err(format!(
+                "the trajectory has {} joints, the controller {}",
+                traj.inner.n_joints(),
+                inner.n_joints()
+            )));
+        }
+        Ok(Self {
+            inner,
+            traj: traj.inner.clone(),
+        })
+    }
+}
+
+#[pymethods]
+impl PyController {
+    /// Number of joints.
+    #[getter]
+    fn n_joints(&self) -> usize {
+        self.inner.n_joints()
+    }
+
+    /// The desired trajectory.
+    #[getter]
+    fn trajectory(&self) -> PyTrajectory {
+        PyTrajectory {
+            inner: self.traj.clone(),
+        }
+    }
+
+    /// Starts a run at ``(q0, qd0)`` (DOB: ``qd_r = qd0``, no disturbance estimate).
+    fn reset(&mut self, q0: &Bound<'_, PyAny>, qd0: &Bound<'_, PyAny>) -> PyResult<()> {
+        let (q0, qd0) = (self.joints(q0, "q0")?, self.joints(qd0, "qd0")?);
+        self.inner.reset(&q0, &qd0);
+        Ok(())
+    }
+
+    /// The torque for the sample at ``t`` (then the controller's state advances by ``dt``).
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        t: f64,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let (q, qd) = (self.joints(q, "q")?, self.joints(qd, "qd")?);
+        let u = self.inner.step(&q, &qd, &self.traj.eval(t))?;
+        Ok(PyArray1::from_vec(py, u))
+    }
+
+    /// The DOB's last disturbance estimate (zeros without a DOB).
+    #[getter]
+    fn d_hat<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_vec(py, self.inner.d_hat())
+    }
+
+    /// ``K_v``: of eq. (70), or ``Mbar / tau`` for the DOB (eq. 69); None otherwise.
+    #[getter]
+    #[allow(non_snake_case)]
+    fn Kv<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyTuple>>> {
+        let kv: Vec<f64> = match &self.inner {
+            Controller::Dob(d) => d.mbar.iter().zip(&d.tau).map(|(m, t)| m / t).collect(),
+            Controller::Passivity(p) => p.kv.clone(),
+            _ => return Ok(None),
+        };
+        Ok(Some(PyTuple::new(py, kv)?))
+    }
+}
+
+fn gains(zeta: &Bound<'_, PyAny>, lam: &Bound<'_, PyAny>, n: usize) -> PyResult<Tracking> {
+    Ok(Tracking::new(
+        per_joint(zeta, n, "zeta")?,
+        per_joint(lam, n, "lam")?,
+    )?)
+}
+
+fn model(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Robot>> {
+    obj.filter(|m| !m.is_none()).map(robot).transpose()
 }
 
 /// The DOB-based robot tracking controller of sections 4.1-4.3.
 ///
 /// Parameters
 /// ----------
-/// mbar : pair of float
-///     Diagonal ``Mbar`` (eq. 64), the constant part of the inertia.
-/// tau : pair of float
+/// mbar : float or array
+///     Diagonal ``Mbar`` (eq. 64), the constant part of the inertia, per joint.
+/// tau : float or array
 ///     Time constants of the per-joint ``Q = 1/(tau s + 1)`` (eq. 67).
-/// zeta, lam : pair of float
+/// zeta, lam : float or array
 ///     Damping ``Z`` and bandwidth ``Lambda`` of the tracking law (eq. 71).
-/// trajectory : Sinusoid
-/// model : TwoLinkArm, optional
+/// trajectory : Trajectory
+///     The desired motion (its joint count sets the controller's).
+/// model : TwoLinkArm or SerialChain, optional
 ///     Estimated model for the feedforward of eq. (66); ``None`` (default) is the Remark of
 ///     section 4.4 (all nonlinear terms left to the DOB).
 /// dt : float
-///     Sampling time: the DOB filter is stepped by exact zero-order hold.
-///
-/// Notes
-/// -----
-/// ``reset(q0, qd0)`` then ``step(t, q, qd) -> tau`` once per sample.
-#[pyclass(module = "dobkit._core", name = "DobTrackingController")]
-#[derive(Clone)]
-pub struct PyDob {
-    inner: DobTracking,
-    traj: Sinusoid,
-}
+///     Sampling time: the DOB filter is stepped by exact zero-order hold; ``dt <= tau`` is
+///     required (the filter must be sampled at least once per time constant; it also keeps
+///     the sampled velocity feedback ``Mbar dt / tau`` below its stability limit ``2 M``).
+#[pyclass(extends = PyController, module = "dobkit._core", name = "DobTrackingController")]
+pub struct PyDob;
 
 #[pymethods]
 impl PyDob {
@@ -106,88 +286,130 @@ impl PyDob {
         tau: &Bound<'_, PyAny>,
         zeta: &Bound<'_, PyAny>,
         lam: &Bound<'_, PyAny>,
-        trajectory: &PySinusoid,
-        model: Option<&PyTwoLinkArm>,
+        trajectory: &PyTrajectory,
+        model: Option<&Bound<'_, PyAny>>,
         dt: f64,
-    ) -> PyResult<Self> {
-        let gains = Tracking {
-            zeta: pair(zeta, "zeta")?,
-            lam: pair(lam, "lam")?,
-        };
-        Ok(Self {
-            inner: DobTracking::new(
-                pair(mbar, "mbar")?,
-                pair(tau, "tau")?,
-                gains,
-                model.map(|m| m.inner),
-                dt,
-            )?,
-            traj: trajectory.inner,
-        })
-    }
-
-    /// Starts a run: ``qd_r = qd0`` and no disturbance estimate.
-    #[pyo3(signature = (q0, qd0))]
-    fn reset(&mut self, q0: &Bound<'_, PyAny>, qd0: &Bound<'_, PyAny>) -> PyResult<()> {
-        pair(q0, "q0")?;
-        self.inner.reset(pair(qd0, "qd0")?);
-        Ok(())
-    }
-
-    /// The torque for the sample at ``t`` (then the state advances by ``dt``).
-    fn step<'py>(
-        &mut self,
-        py: Python<'py>,
-        t: f64,
-        q: &Bound<'py, PyAny>,
-        qd: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let u = self
-            .inner
-            .step(pair(q, "q")?, pair(qd, "qd")?, self.traj.eval(t));
-        Ok(PyArray1::from_slice(py, &u))
-    }
-
-    /// ``K_v = Mbar / tau`` of the equivalent passivity controller (eq. 69).
-    #[getter]
-    #[allow(non_snake_case)]
-    fn Kv(&self) -> (f64, f64) {
-        (
-            self.inner.mbar[0] / self.inner.tau[0],
-            self.inner.mbar[1] / self.inner.tau[1],
+    ) -> PyResult<PyClassInitializer<Self>> {
+        let n = trajectory.inner.n_joints();
+        let c = DobTracking::new(
+            per_joint(mbar, n, "mbar")?,
+            per_joint(tau, n, "tau")?,
+            gains(zeta, lam, n)?,
+            self::model(model)?,
+            dt,
+        )?;
+        Ok(
+            PyClassInitializer::from(PyController::with(Controller::Dob(c), trajectory)?)
+                .add_subclass(Self),
         )
     }
 }
 
-/// The passivity-based controller of eq. (70); build it with :func:`equivalent_passivity`.
-#[pyclass(module = "dobkit._core", name = "PassivityController")]
-#[derive(Clone)]
-pub struct PyPassivity {
-    inner: Passivity,
-    traj: Sinusoid,
-}
+/// The passivity-based controller of eq. (70):
+/// ``u = M_hat qdd_r + C_hat qd_r + G_hat - K_v (qd - qd_r)``, ``qd_r' = qdd_r``.
+///
+/// Build the one equal to a DOB controller with :func:`equivalent_passivity`; constructed
+/// directly, its integrator takes forward-Euler steps of ``dt``.
+#[pyclass(extends = PyController, module = "dobkit._core", name = "PassivityController")]
+pub struct PyPassivity;
 
 #[pymethods]
 impl PyPassivity {
-    /// The torque for the sample at ``t`` (then ``qd_r`` advances by the matching step).
-    fn step<'py>(
-        &mut self,
-        py: Python<'py>,
-        t: f64,
-        q: &Bound<'py, PyAny>,
-        qd: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let u = self
-            .inner
-            .step(pair(q, "q")?, pair(qd, "qd")?, self.traj.eval(t));
-        Ok(PyArray1::from_slice(py, &u))
+    #[new]
+    #[pyo3(signature = (Kv, zeta, lam, trajectory, *, mbar, model = None, dt))]
+    #[allow(non_snake_case, clippy::too_many_arguments)]
+    fn new(
+        Kv: &Bound<'_, PyAny>,
+        zeta: &Bound<'_, PyAny>,
+        lam: &Bound<'_, PyAny>,
+        trajectory: &PyTrajectory,
+        mbar: &Bound<'_, PyAny>,
+        model: Option<&Bound<'_, PyAny>>,
+        dt: f64,
+    ) -> PyResult<PyClassInitializer<Self>> {
+        let n = trajectory.inner.n_joints();
+        let c = Passivity::new(
+            per_joint(Kv, n, "Kv")?,
+            gains(zeta, lam, n)?,
+            self::model(model)?,
+            per_joint(mbar, n, "mbar")?,
+            dt,
+        )?;
+        Ok(
+            PyClassInitializer::from(PyController::with(Controller::Passivity(c), trajectory)?)
+                .add_subclass(Self),
+        )
     }
+}
 
-    /// ``K_v`` (eq. 70).
-    #[getter]
-    #[allow(non_snake_case)]
-    fn Kv(&self) -> (f64, f64) {
-        (self.inner.kv[0], self.inner.kv[1])
+/// Computed torque without a DOB: ``u = M_hat u_a + C_hat qd + G_hat`` with the tracking law
+/// of eq. (71) as ``u_a`` (the baseline the DOB is measured against).
+#[pyclass(extends = PyController, module = "dobkit._core", name = "ComputedTorqueController")]
+pub struct PyComputedTorque;
+
+#[pymethods]
+impl PyComputedTorque {
+    #[new]
+    #[pyo3(signature = (zeta, lam, trajectory, *, model))]
+    fn new(
+        zeta: &Bound<'_, PyAny>,
+        lam: &Bound<'_, PyAny>,
+        trajectory: &PyTrajectory,
+        model: &Bound<'_, PyAny>,
+    ) -> PyResult<PyClassInitializer<Self>> {
+        let n = trajectory.inner.n_joints();
+        let c = ComputedTorque {
+            gains: gains(zeta, lam, n)?,
+            model: robot(model)?,
+        };
+        if c.model.n_joints() != n {
+            return Err(DimensionError::new_err(format!(
+                "the model has {} joints, the trajectory {n}",
+                c.model.n_joints()
+            )));
+        }
+        Ok(PyClassInitializer::from(PyController::with(
+            Controller::ComputedTorque(c),
+            trajectory,
+        )?)
+        .add_subclass(Self))
+    }
+}
+
+/// Independent-joint PD ``u = K_p (q_d - q) + K_d (qd_d - qd)``, plus ``G_hat(q)`` when a
+/// model is given.
+#[pyclass(extends = PyController, module = "dobkit._core", name = "PdController")]
+pub struct PyPd;
+
+#[pymethods]
+impl PyPd {
+    #[new]
+    #[pyo3(signature = (kp, kd, trajectory, *, model = None))]
+    fn new(
+        kp: &Bound<'_, PyAny>,
+        kd: &Bound<'_, PyAny>,
+        trajectory: &PyTrajectory,
+        model: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<PyClassInitializer<Self>> {
+        let n = trajectory.inner.n_joints();
+        let (kp, kd) = (per_joint(kp, n, "kp")?, per_joint(kd, n, "kd")?);
+        for (name, v) in [("kp", &kp), ("kd", &kd)] {
+            if let Some(i) = v.iter().position(|x| !(x.is_finite() && *x >= 0.0)) {
+                return Err(InvalidValueError::new_err(format!(
+                    "{name}[{i}] must be finite and >= 0, got {}",
+                    v[i]
+                )));
+            }
+        }
+        let c = Pd {
+            kp,
+            kd,
+            model: self::model(model)?,
+        };
+        Ok(
+            PyClassInitializer::from(PyController::with(Controller::Pd(c), trajectory)?)
+                .add_subclass(Self),
+        )
     }
 }
 
@@ -195,90 +417,264 @@ impl PyPassivity {
 /// integrator step matching the DOB's exact ZOH filter, and the initial ``qd_r`` that makes
 /// the two produce the same torques from the current state on.
 #[pyfunction]
-pub(crate) fn equivalent_passivity(dob: &PyDob) -> PyPassivity {
-    PyPassivity {
-        inner: control::equivalent_passivity(&dob.inner),
-        traj: dob.traj,
-    }
+pub(crate) fn equivalent_passivity(
+    py: Python<'_>,
+    dob: PyRef<'_, PyDob>,
+) -> PyResult<Py<PyPassivity>> {
+    let base = dob.as_super();
+    let Controller::Dob(d) = &base.inner else {
+        return Err(InvalidValueError::new_err(
+            "equivalent_passivity needs a DobTrackingController",
+        ));
+    };
+    let init = PyClassInitializer::from(PyController {
+        inner: Controller::Passivity(control::equivalent_passivity(d)),
+        traj: base.traj.clone(),
+    })
+    .add_subclass(PyPassivity);
+    Py::new(py, init)
 }
 
-/// Closed-loop run of the two-link arm in Rust: RK4 with the torque held over each step.
+/// The options of a run, parsed from the keyword arguments of `simulate`.
+#[allow(clippy::too_many_arguments)]
+fn run_spec(
+    n: usize,
+    t_final: f64,
+    q0: Option<&Bound<'_, PyAny>>,
+    qd0: Option<&Bound<'_, PyAny>>,
+    start: &Trajectory,
+    constant: Option<&Bound<'_, PyAny>>,
+    coulomb: Option<&Bound<'_, PyAny>>,
+    viscous: Option<&Bound<'_, PyAny>>,
+    integrator: &str,
+    torque_limit: Option<&Bound<'_, PyAny>>,
+) -> PyResult<RunSpec> {
+    let opt = |o: Option<&Bound<'_, PyAny>>, what: &str| -> PyResult<Vec<f64>> {
+        o.filter(|v| !v.is_none())
+            .map(|v| per_joint(v, n, what))
+            .transpose()
+            .map(Option::unwrap_or_default)
+    };
+    let start = match (q0.filter(|v| !v.is_none()), qd0.filter(|v| !v.is_none())) {
+        (None, None) => None,
+        (a, b) => {
+            let (qs, qds, _) = start.eval(0.0);
+            Some((
+                a.map(|v| per_joint(v, n, "q0")).transpose()?.unwrap_or(qs),
+                b.map(|v| per_joint(v, n, "qd0"))
+                    .transpose()?
+                    .unwrap_or(qds),
+            ))
+        }
+    };
+    let integrator = match integrator {
+        "rk4" => Integrator::Rk4,
+        "semi_implicit_euler" => Integrator::SemiImplicitEuler,
+        other => {
+            return Err(InvalidValueError::new_err(format!(
+                "integrator must be 'rk4' or 'semi_implicit_euler', got {other:?}"
+            )))
+        }
+    };
+    Ok(RunSpec {
+        t_final,
+        start,
+        disturbance: Disturbance {
+            constant: opt(constant, "constant")?,
+            coulomb: opt(coulomb, "coulomb")?,
+            viscous: opt(viscous, "viscous")?,
+        },
+        integrator,
+        torque_limit: torque_limit
+            .filter(|v| !v.is_none())
+            .map(|v| per_joint(v, n, "torque_limit"))
+            .transpose()?,
+    })
+}
+
+/// `(n_joints, N)` rows of a per-sample list, as one flat row-major vector.
+fn rows(v: &[Vec<f64>], n: usize) -> Vec<f64> {
+    (0..n).flat_map(|i| v.iter().map(move |x| x[i])).collect()
+}
+
+/// The runs' arrays: `(n_joints, N)` for one unstacked run, else `(n_runs, n_joints, N)`.
+fn run_dict<'py>(
+    py: Python<'py>,
+    runs: &[TrackingRun],
+    n: usize,
+    stacked: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let len = runs[0].t.len();
+    d.set_item("t", PyArray1::from_vec(py, runs[0].t.clone()))?;
+    type Field = fn(&TrackingRun) -> &Vec<Vec<f64>>;
+    let pick: [(&str, Field); 5] = [
+        ("q", |r| &r.q),
+        ("qd", |r| &r.qd),
+        ("tau", |r| &r.tau),
+        ("e", |r| &r.e),
+        ("d_hat", |r| &r.d_hat),
+    ];
+    for (name, f) in pick {
+        let flat: Vec<f64> = runs.iter().flat_map(|r| rows(f(r), n)).collect();
+        let arr: Bound<'py, PyArray3<f64>> =
+            PyArray1::from_vec(py, flat).reshape([runs.len(), n, len])?;
+        if stacked {
+            d.set_item(name, arr)?;
+        } else {
+            d.set_item(name, arr.reshape([n, len])?)?;
+        }
+    }
+    Ok(d)
+}
+
+/// Closed-loop run in Rust: the torque held over each step, the robot integrated by RK4 (or
+/// semi-implicit Euler).
 ///
 /// Parameters
 /// ----------
-/// robot : TwoLinkArm
-///     The true robot.
-/// controller : DobTrackingController
+/// robot : TwoLinkArm or SerialChain
+///     The true robot (model error: a controller model that differs from it).
+/// controller : TrackingController
 ///     Copied and reset at ``(q0, qd0)`` (the trajectory's start by default).
+/// trajectory : Trajectory, optional
+///     Replaces the controller's trajectory.
 /// t_final, dt : float
-/// coulomb, viscous : pair of float, optional
-///     Friction torques ``coulomb sign(qd) + viscous qd`` opposing the motion.
+/// constant, coulomb, viscous : float or array, optional
+///     Disturbance torques on the robot ``d = constant + coulomb sign(qd) + viscous qd``
+///     (the robot gets ``u - d``: friction opposes the motion).
+/// integrator : {"rk4", "semi_implicit_euler"}
+/// torque_limit : float or array, optional
+///     Symmetric limits; the applied (clipped) torque is what ``tau`` records.
 ///
 /// Returns
 /// -------
 /// dict
-///     ``t`` (N,), ``q``, ``qd``, ``tau`` (2, N), ``e = q - q_d`` (2, N).
+///     ``t`` (N,), ``q``, ``qd``, ``tau``, ``e = q - q_d``, ``d_hat`` as ``(n_joints, N)``.
 #[pyfunction]
-#[pyo3(signature = (robot, controller, *, t_final, dt, q0 = None, qd0 = None, coulomb = None, viscous = None))]
+#[pyo3(signature = (robot, controller, trajectory = None, *, t_final, dt, q0 = None, qd0 = None,
+                    constant = None, coulomb = None, viscous = None, integrator = "rk4",
+                    torque_limit = None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn simulate<'py>(
     py: Python<'py>,
-    robot: &PyTwoLinkArm,
-    controller: &PyDob,
+    robot: &Bound<'py, PyAny>,
+    controller: PyRef<'py, PyController>,
+    trajectory: Option<PyRef<'py, PyTrajectory>>,
     t_final: f64,
     dt: f64,
     q0: Option<&Bound<'py, PyAny>>,
     qd0: Option<&Bound<'py, PyAny>>,
+    constant: Option<&Bound<'py, PyAny>>,
     coulomb: Option<&Bound<'py, PyAny>>,
     viscous: Option<&Bound<'py, PyAny>>,
+    integrator: &str,
+    torque_limit: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    if (dt - controller.inner.dt).abs() > 1e-12 * dt.abs() || !dt.is_finite() {
-        return Err(InvalidValueError::new_err(format!(
-            "the controller samples at dt = {}, the simulation at dt = {dt}",
-            controller.inner.dt
+    let r = self::robot(robot)?;
+    let traj = trajectory.map_or_else(|| controller.traj.clone(), |t| t.inner.clone());
+    let n = r.n_joints();
+    let spec = run_spec(
+        n,
+        t_final,
+        q0,
+        qd0,
+        &traj,
+        constant,
+        coulomb,
+        viscous,
+        integrator,
+        torque_limit,
+    )?;
+    let ctl = controller.inner.clone();
+    let run = py.detach(|| control::run(&r, &ctl, &traj, dt, &spec))?;
+    run_dict(py, &[run], n, false)
+}
+
+/// Many closed-loop runs in parallel in Rust (rayon, GIL released): one per
+/// ``(robot, controller)`` pair, the same options for all. Returns the arrays of
+/// :func:`simulate` stacked as ``(n_runs, n_joints, N)``; the numbers do not depend on
+/// ``threads``.
+#[pyfunction]
+#[pyo3(name = "simulate_robots", signature = (robots, controllers, *, t_final, dt, q0 = None, qd0 = None, constant = None,
+                    coulomb = None, viscous = None, integrator = "rk4", torque_limit = None,
+                    threads = None))]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn simulate_robots<'py>(
+    py: Python<'py>,
+    robots: Vec<Bound<'py, PyAny>>,
+    controllers: Vec<PyRef<'py, PyController>>,
+    t_final: f64,
+    dt: f64,
+    q0: Option<&Bound<'py, PyAny>>,
+    qd0: Option<&Bound<'py, PyAny>>,
+    constant: Option<&Bound<'py, PyAny>>,
+    coulomb: Option<&Bound<'py, PyAny>>,
+    viscous: Option<&Bound<'py, PyAny>>,
+    integrator: &str,
+    torque_limit: Option<&Bound<'py, PyAny>>,
+    threads: Option<usize>,
+) -> PyResult<Bound<'py, PyDict>> {
+    if robots.len() != controllers.len() || robots.is_empty() {
+        return Err(DimensionError::new_err(format!(
+            "simulate_robots: {} robots for {} controllers (need the same, at least one)",
+            robots.len(),
+            controllers.len()
         )));
     }
-    let start = match (q0, qd0) {
-        (None, None) => None,
-        (q0, qd0) => {
-            let (q_s, qd_s, _) = controller.traj.eval(0.0);
-            Some((
-                q0.map(|v| pair(v, "q0")).transpose()?.unwrap_or(q_s),
-                qd0.map(|v| pair(v, "qd0")).transpose()?.unwrap_or(qd_s),
-            ))
-        }
-    };
-    let friction = Friction {
-        coulomb: coulomb
-            .map(|v| pair(v, "coulomb"))
-            .transpose()?
-            .unwrap_or([0.0; 2]),
-        viscous: viscous
-            .map(|v| pair(v, "viscous"))
-            .transpose()?
-            .unwrap_or([0.0; 2]),
-    };
-    let (arm, ctl, traj) = (robot.inner, &controller.inner, &controller.traj);
-    let run = py.detach(|| control::run_tracking(&arm, ctl, traj, start, t_final, friction))?;
-    // (samples, 2) -> (2, samples), the python-control (signal, time) layout
-    let rows = |v: &[[f64; 2]]| -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let r: Vec<Vec<f64>> = (0..2).map(|i| v.iter().map(|x| x[i]).collect()).collect();
-        PyArray2::from_vec2(py, &r).map_err(|err| InvalidValueError::new_err(err.to_string()))
-    };
-    let d = PyDict::new(py);
-    d.set_item("t", PyArray1::from_vec(py, run.t.clone()))?;
-    d.set_item("q", rows(&run.q)?)?;
-    d.set_item("qd", rows(&run.qd)?)?;
-    d.set_item("tau", rows(&run.tau)?)?;
-    d.set_item("e", rows(&run.e)?)?;
-    Ok(d)
+    let rs = robots.iter().map(robot).collect::<PyResult<Vec<_>>>()?;
+    let n = rs[0].n_joints();
+    if let Some(i) = rs.iter().position(|r| r.n_joints() != n) {
+        return Err(DimensionError::new_err(format!(
+            "simulate_robots: robot {i} has {} joints, robot 0 has {n}",
+            rs[i].n_joints()
+        )));
+    }
+    let specs = controllers
+        .iter()
+        .map(|c| {
+            run_spec(
+                n,
+                t_final,
+                q0,
+                qd0,
+                &c.traj,
+                constant,
+                coulomb,
+                viscous,
+                integrator,
+                torque_limit,
+            )
+        })
+        .collect::<PyResult<Vec<_>>>()?;
+    let ctls: Vec<(Controller, Trajectory)> = controllers
+        .iter()
+        .map(|c| (c.inner.clone(), c.traj.clone()))
+        .collect();
+    let jobs: Vec<_> = rs
+        .iter()
+        .zip(&ctls)
+        .zip(&specs)
+        .map(|((r, (c, t)), s)| (r, c, t, dt, s))
+        .collect();
+    let runs = py.detach(|| control::run_batch(&jobs, threads))?;
+    let runs = runs
+        .into_iter()
+        .enumerate()
+        .map(|(i, r)| r.map_err(|e| e.context(&format!("run {i}"))))
+        .collect::<Result<Vec<_>, _>>()?;
+    run_dict(py, &runs, n, true)
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add_class::<PySinusoid>()?;
+    m.add_class::<PyTrajectory>()?;
+    m.add_class::<PyController>()?;
     m.add_class::<PyDob>()?;
     m.add_class::<PyPassivity>()?;
+    m.add_class::<PyComputedTorque>()?;
+    m.add_class::<PyPd>()?;
     m.add_function(wrap_pyfunction!(equivalent_passivity, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate_robots, m)?)?;
     Ok(())
 }

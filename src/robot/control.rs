@@ -1,4 +1,5 @@
-//! The tracking controllers of section 4 for the two-link arm, sampled every `dt`.
+//! The tracking controllers of section 4 for any robot ([`Robot`]), sampled every `dt`, and
+//! the closed-loop simulation with the torque held over each step.
 //!
 //! DOB tracking controller (sections 4.1-4.3): per joint the DOB of Fig. 7 with
 //! `P_n = 1/(Mbar s)` and `Q = 1/(tau s + 1)` (eq. 67) on the measured velocity, the
@@ -15,87 +16,93 @@
 //! `x_f[k+1] = x_f[k] + (1 - e^(-dt/tau)) Mbar u_a[k]`; the passivity controller keeps the
 //! torques equal when its integrator takes the matching step
 //! `qd_r[k+1] = qd_r[k] + tau (1 - e^(-dt/tau)) u_a[k]` (not `dt u_a[k]`).
+//!
+//! Baselines: computed torque `u = M_hat (qdd_d - 2 Z Lambda e_dot - Lambda^2 e) + C_hat qd +
+//! G_hat` (the same tracking law, no DOB), and PD `u = -K_p e - K_d e_dot (+ G_hat)`.
 
 use crate::error::{check_finite, Error, Result};
-use crate::robot::TwoLinkArm;
+use crate::robot::model::Robot;
+use crate::robot::trajectory::{Desired, Trajectory};
 
-type V2 = [f64; 2];
-
-/// Desired joint trajectory `q_d(t) = c + a sin(w t + phi)` per joint.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Sinusoid {
-    /// Offsets, rad.
-    pub c: V2,
-    /// Amplitudes, rad.
-    pub a: V2,
-    /// Angular frequencies, rad/s.
-    pub w: V2,
-    /// Phases, rad.
-    pub phi: V2,
-}
-
-impl Sinusoid {
-    /// `(q_d, qd_d, qdd_d)` at time `t`.
-    pub fn eval(&self, t: f64) -> (V2, V2, V2) {
-        let mut out = ([0.0; 2], [0.0; 2], [0.0; 2]);
-        for i in 0..2 {
-            let th = self.w[i] * t + self.phi[i];
-            out.0[i] = self.c[i] + self.a[i] * th.sin();
-            out.1[i] = self.a[i] * self.w[i] * th.cos();
-            out.2[i] = -self.a[i] * self.w[i] * self.w[i] * th.sin();
-        }
-        out
+fn positive(name: &str, v: &[f64]) -> Result<()> {
+    check_finite(name, v)?;
+    if let Some(i) = v.iter().position(|x| *x <= 0.0) {
+        return Err(Error::InvalidValue(format!(
+            "{name}[{i}] must be > 0, got {}",
+            v[i]
+        )));
     }
+    Ok(())
 }
 
-/// Gains shared by both controllers.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Tracking {
-    /// Damping `Z` of eq. (71).
-    pub zeta: V2,
-    /// Bandwidth `Lambda` of eq. (71), rad/s.
-    pub lam: V2,
-}
-
-fn tracking_law(g: &Tracking, q: V2, qd: V2, (q_d, qd_d, qdd_d): (V2, V2, V2)) -> V2 {
-    [0, 1].map(|i| {
-        qdd_d[i]
-            - 2.0 * g.zeta[i] * g.lam[i] * (qd[i] - qd_d[i])
-            - g.lam[i] * g.lam[i] * (q[i] - q_d[i])
-    })
-}
-
-/// `(M_hat - Mbar) qdd_r + C_hat qd_r + G_hat` (eq. 66), zero without a model.
-fn feedforward(model: Option<&TwoLinkArm>, mbar: V2, q: V2, qd: V2, qd_r: V2, qdd_r: V2) -> V2 {
-    let Some(m) = model else { return [0.0; 2] };
-    let mm = m.mass_matrix(q);
-    let c = m.coriolis_matrix(q, qd);
-    let g = m.gravity(q);
-    [0, 1].map(|i| {
-        let mut acc = g[i];
-        for j in 0..2 {
-            let mij = mm[i][j] - if i == j { mbar[i] } else { 0.0 };
-            acc += mij * qdd_r[j] + c[i][j] * qd_r[j];
-        }
-        acc
-    })
-}
-
-fn check_gains(mbar: V2, tau: V2, g: &Tracking, dt: f64) -> Result<()> {
-    for (name, v) in [
-        ("mbar", mbar),
-        ("tau", tau),
-        ("zeta", g.zeta),
-        ("lam", g.lam),
-    ] {
-        check_finite(name, &v)?;
-        if let Some(i) = v.iter().position(|x| *x <= 0.0) {
-            return Err(Error::InvalidValue(format!(
-                "{name}[{i}] must be > 0, got {}",
-                v[i]
+fn same_len(n: usize, items: &[(&str, &[f64])]) -> Result<()> {
+    for (name, v) in items {
+        if v.len() != n {
+            return Err(Error::Dimension(format!(
+                "{name} has {} entries, expected {n} (one per joint)",
+                v.len()
             )));
         }
     }
+    Ok(())
+}
+
+/// Gains of the tracking law of eq. (71): damping `Z` and bandwidth `Lambda` per joint.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Tracking {
+    /// `Z` of eq. (71).
+    pub zeta: Vec<f64>,
+    /// `Lambda` of eq. (71), rad/s.
+    pub lam: Vec<f64>,
+}
+
+impl Tracking {
+    /// Validated gains (positive, finite, equal lengths).
+    pub fn new(zeta: Vec<f64>, lam: Vec<f64>) -> Result<Self> {
+        same_len(zeta.len(), &[("lam", &lam)])?;
+        positive("zeta", &zeta)?;
+        positive("lam", &lam)?;
+        Ok(Self { zeta, lam })
+    }
+
+    /// `qdd_d - 2 Z Lambda (qd - qd_d) - Lambda^2 (q - q_d)` (eq. 71).
+    fn law(&self, q: &[f64], qd: &[f64], (q_d, qd_d, qdd_d): &Desired) -> Vec<f64> {
+        (0..q.len())
+            .map(|i| {
+                qdd_d[i]
+                    - 2.0 * self.zeta[i] * self.lam[i] * (qd[i] - qd_d[i])
+                    - self.lam[i] * self.lam[i] * (q[i] - q_d[i])
+            })
+            .collect()
+    }
+}
+
+/// `(M_hat - Mbar) qdd_r + C_hat qd_r + G_hat` (eq. 66), zero without a model.
+fn feedforward(
+    model: Option<&Robot>,
+    mbar: &[f64],
+    q: &[f64],
+    qd: &[f64],
+    qd_r: &[f64],
+    qdd_r: &[f64],
+) -> Result<Vec<f64>> {
+    let n = q.len();
+    let Some(m) = model else {
+        return Ok(vec![0.0; n]);
+    };
+    let mm = m.mass_matrix(q)?;
+    let c = m.coriolis_matrix(q, qd)?;
+    let mut u = m.gravity(q)?;
+    for i in 0..n {
+        for j in 0..n {
+            let mij = mm[(i, j)] - if i == j { mbar[i] } else { 0.0 };
+            u[i] += mij * qdd_r[j] + c[(i, j)] * qd_r[j];
+        }
+    }
+    Ok(u)
+}
+
+fn check_dt(dt: f64) -> Result<()> {
     if !(dt.is_finite() && dt > 0.0) {
         return Err(Error::InvalidValue(format!(
             "dt must be finite and > 0, got {dt}"
@@ -108,62 +115,89 @@ fn check_gains(mbar: V2, tau: V2, g: &Tracking, dt: f64) -> Result<()> {
 #[derive(Clone, Debug, PartialEq)]
 pub struct DobTracking {
     /// `Mbar` (diagonal), eq. (64).
-    pub mbar: V2,
+    pub mbar: Vec<f64>,
     /// `tau` of eq. (67).
-    pub tau: V2,
+    pub tau: Vec<f64>,
     /// Tracking gains of eq. (71).
     pub gains: Tracking,
     /// Estimated model for the feedforward of eq. (66); `None` is the Remark of section 4.4.
-    pub model: Option<TwoLinkArm>,
+    pub model: Option<Robot>,
     /// Sampling time.
     pub dt: f64,
     /// DOB filter states `x_f`.
-    pub x_f: V2,
+    pub x_f: Vec<f64>,
     /// Reference velocity `qd_r` (for the feedforward), stepped like `x_f`.
-    pub qd_r: V2,
+    pub qd_r: Vec<f64>,
+    /// The last disturbance estimate `d_hat`.
+    pub d_hat: Vec<f64>,
 }
 
 impl DobTracking {
-    /// A controller with zero filter state (call [`DobTracking::reset`] before a run).
+    /// A controller with zero filter state (call [`DobTracking::reset`] before a run). The
+    /// filter is stepped exactly (ZOH) for any `dt`; `dt` above `tau` is refused: the DOB then
+    /// updates more slowly than it is meant to estimate (`dt <= tau` is the stated bound).
     pub fn new(
-        mbar: V2,
-        tau: V2,
+        mbar: Vec<f64>,
+        tau: Vec<f64>,
         gains: Tracking,
-        model: Option<TwoLinkArm>,
+        model: Option<Robot>,
         dt: f64,
     ) -> Result<Self> {
-        check_gains(mbar, tau, &gains, dt)?;
+        let n = mbar.len();
+        same_len(n, &[("tau", &tau), ("zeta", &gains.zeta)])?;
+        positive("mbar", &mbar)?;
+        positive("tau", &tau)?;
+        check_dt(dt)?;
+        if let Some(i) = tau.iter().position(|t| dt > *t) {
+            return Err(Error::InvalidValue(format!(
+                "dt = {dt} exceeds the DOB filter's tau[{i}] = {}: the filter must be sampled at least once per time constant (dt <= tau)",
+                tau[i]
+            )));
+        }
+        if let Some(m) = &model {
+            if m.n_joints() != n {
+                return Err(Error::Dimension(format!(
+                    "the model has {} joints, the gains {n}",
+                    m.n_joints()
+                )));
+            }
+        }
         Ok(Self {
             mbar,
             tau,
             gains,
             model,
             dt,
-            x_f: [0.0; 2],
-            qd_r: [0.0; 2],
+            x_f: vec![0.0; n],
+            qd_r: vec![0.0; n],
+            d_hat: vec![0.0; n],
         })
     }
 
     /// Starts at rest relative to the measured velocity: `qd_r = qd0`, `x_f = (Mbar/tau) qd0`
     /// (no initial disturbance estimate: `d_hat(0) = 0`).
-    pub fn reset(&mut self, qd0: V2) {
-        self.qd_r = qd0;
-        self.x_f = [0, 1].map(|i| self.mbar[i] / self.tau[i] * qd0[i]);
+    pub fn reset(&mut self, qd0: &[f64]) {
+        self.qd_r = qd0.to_vec();
+        self.x_f = (0..qd0.len())
+            .map(|i| self.mbar[i] / self.tau[i] * qd0[i])
+            .collect();
+        self.d_hat = vec![0.0; qd0.len()];
     }
 
-    /// The torque for the sample at time `t`, then the state update over one `dt`.
-    pub fn step(&mut self, q: V2, qd: V2, desired: (V2, V2, V2)) -> V2 {
-        let u_a = tracking_law(&self.gains, q, qd, desired);
-        let mut u = feedforward(self.model.as_ref(), self.mbar, q, qd, self.qd_r, u_a);
-        for i in 0..2 {
+    /// The torque for the sample, then the state update over one `dt`.
+    pub fn step(&mut self, q: &[f64], qd: &[f64], desired: &Desired) -> Result<Vec<f64>> {
+        let u_a = self.gains.law(q, qd, desired);
+        let mut u = feedforward(self.model.as_ref(), &self.mbar, q, qd, &self.qd_r, &u_a)?;
+        for i in 0..q.len() {
             let kv = self.mbar[i] / self.tau[i];
             let d_hat = kv * qd[i] - self.x_f[i];
+            self.d_hat[i] = d_hat;
             u[i] += self.mbar[i] * u_a[i] - d_hat;
             let decay = (-self.dt / self.tau[i]).exp_m1(); // e^(-dt/tau) - 1, accurate
             self.x_f[i] -= decay * self.mbar[i] * u_a[i];
             self.qd_r[i] -= decay * self.tau[i] * u_a[i];
         }
-        u
+        Ok(u)
     }
 }
 
@@ -171,84 +205,397 @@ impl DobTracking {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Passivity {
     /// `K_v` (diagonal).
-    pub kv: V2,
+    pub kv: Vec<f64>,
     /// Tracking gains of eq. (71).
     pub gains: Tracking,
     /// Estimated model (`M_hat`, `C_hat`, `G_hat`); `None` uses `M_hat = mbar`, no C, G.
-    pub model: Option<TwoLinkArm>,
+    pub model: Option<Robot>,
     /// `M_hat` used without a model (diagonal).
-    pub mbar: V2,
+    pub mbar: Vec<f64>,
     /// Integrator steps per joint: `qd_r[k+1] = qd_r[k] + step u_a[k]`.
-    pub step_gain: V2,
+    pub step_gain: Vec<f64>,
     /// Reference velocity `qd_r`.
-    pub qd_r: V2,
+    pub qd_r: Vec<f64>,
 }
 
 impl Passivity {
+    /// Eq. (70) with the integrator step `dt` (forward Euler of `qd_r' = qdd_r`).
+    pub fn new(
+        kv: Vec<f64>,
+        gains: Tracking,
+        model: Option<Robot>,
+        mbar: Vec<f64>,
+        dt: f64,
+    ) -> Result<Self> {
+        let n = kv.len();
+        same_len(n, &[("mbar", &mbar), ("zeta", &gains.zeta)])?;
+        positive("Kv", &kv)?;
+        positive("mbar", &mbar)?;
+        check_dt(dt)?;
+        Ok(Self {
+            kv,
+            gains,
+            model,
+            mbar,
+            step_gain: vec![dt; n],
+            qd_r: vec![0.0; n],
+        })
+    }
+
+    /// Starts with `qd_r = qd0`.
+    pub fn reset(&mut self, qd0: &[f64]) {
+        self.qd_r = qd0.to_vec();
+    }
+
     /// The torque for one sample, then the integrator update.
-    pub fn step(&mut self, q: V2, qd: V2, desired: (V2, V2, V2)) -> V2 {
-        let qdd_r = tracking_law(&self.gains, q, qd, desired);
-        let mut u = feedforward(self.model.as_ref(), self.mbar, q, qd, self.qd_r, qdd_r);
-        for i in 0..2 {
+    pub fn step(&mut self, q: &[f64], qd: &[f64], desired: &Desired) -> Result<Vec<f64>> {
+        let qdd_r = self.gains.law(q, qd, desired);
+        let mut u = feedforward(self.model.as_ref(), &self.mbar, q, qd, &self.qd_r, &qdd_r)?;
+        for i in 0..q.len() {
             u[i] += self.mbar[i] * qdd_r[i] - self.kv[i] * (qd[i] - self.qd_r[i]);
             self.qd_r[i] += self.step_gain[i] * qdd_r[i];
         }
-        u
+        Ok(u)
     }
 }
 
 /// The passivity controller equal to `dob` (section 4.4): `K_v = Mbar/tau` (eq. 69), the
 /// integrator step that matches the DOB's exact ZOH filter, and `qd_r` from `x_f / K_v`.
 pub fn equivalent_passivity(dob: &DobTracking) -> Passivity {
+    let n = dob.mbar.len();
     Passivity {
-        kv: [0, 1].map(|i| dob.mbar[i] / dob.tau[i]),
-        gains: dob.gains,
-        model: dob.model,
-        mbar: dob.mbar,
-        step_gain: [0, 1].map(|i| -dob.tau[i] * (-dob.dt / dob.tau[i]).exp_m1()),
-        qd_r: [0, 1].map(|i| dob.x_f[i] * dob.tau[i] / dob.mbar[i]),
+        kv: (0..n).map(|i| dob.mbar[i] / dob.tau[i]).collect(),
+        gains: dob.gains.clone(),
+        model: dob.model.clone(),
+        mbar: dob.mbar.clone(),
+        step_gain: (0..n)
+            .map(|i| -dob.tau[i] * (-dob.dt / dob.tau[i]).exp_m1())
+            .collect(),
+        qd_r: (0..n)
+            .map(|i| dob.x_f[i] * dob.tau[i] / dob.mbar[i])
+            .collect(),
     }
 }
 
-/// Closed-loop run of the arm with a controller, RK4 on the rigid body with the torque held
-/// over each step (zero-order hold) and an input disturbance `d(q, qd)` added to the torque.
-/// Returns `(q, qd, tau)` per sample. Errors on a non-finite state, naming the step.
-pub fn simulate<F>(
-    robot: &TwoLinkArm,
-    mut controller: F,
-    q0: V2,
-    qd0: V2,
-    dt: f64,
-    steps: usize,
-    disturbance: &dyn Fn(V2, V2) -> V2,
-) -> Result<Vec<(V2, V2, V2)>>
-where
-    F: FnMut(usize, V2, V2) -> V2,
-{
-    let mut out = Vec::with_capacity(steps);
-    let (mut q, mut qd) = (q0, qd0);
-    for k in 0..steps {
-        let tau = controller(k, q, qd);
-        out.push((q, qd, tau));
-        let f = |q: V2, qd: V2| -> (V2, V2) {
-            let d = disturbance(q, qd);
-            (
-                qd,
-                robot.forward_dynamics(q, qd, [tau[0] - d[0], tau[1] - d[1]]),
-            )
-        };
-        let add = |a: V2, b: V2, h: f64| [a[0] + h * b[0], a[1] + h * b[1]];
-        let (k1q, k1v) = f(q, qd);
-        let (k2q, k2v) = f(add(q, k1q, dt / 2.0), add(qd, k1v, dt / 2.0));
-        let (k3q, k3v) = f(add(q, k2q, dt / 2.0), add(qd, k2v, dt / 2.0));
-        let (k4q, k4v) = f(add(q, k3q, dt), add(qd, k3v, dt));
-        for i in 0..2 {
-            q[i] += dt / 6.0 * (k1q[i] + 2.0 * k2q[i] + 2.0 * k3q[i] + k4q[i]);
-            qd[i] += dt / 6.0 * (k1v[i] + 2.0 * k2v[i] + 2.0 * k3v[i] + k4v[i]);
+/// Computed torque without a DOB: `u = M_hat u_a + C_hat qd + G_hat` with the tracking law of
+/// eq. (71) as `u_a`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ComputedTorque {
+    /// Tracking gains.
+    pub gains: Tracking,
+    /// The (estimated) model.
+    pub model: Robot,
+}
+
+impl ComputedTorque {
+    /// The torque for one sample.
+    pub fn step(&self, q: &[f64], qd: &[f64], desired: &Desired) -> Result<Vec<f64>> {
+        let u_a = self.gains.law(q, qd, desired);
+        let m = self.model.mass_matrix(q)?;
+        let c = self.model.coriolis_matrix(q, qd)?;
+        let mut u = self.model.gravity(q)?;
+        for i in 0..q.len() {
+            for j in 0..q.len() {
+                u[i] += m[(i, j)] * u_a[j] + c[(i, j)] * qd[j];
+            }
         }
-        if q.iter().chain(qd.iter()).any(|v| !v.is_finite()) {
+        Ok(u)
+    }
+}
+
+/// Independent-joint PD: `u = K_p (q_d - q) + K_d (qd_d - qd)`, plus `G_hat(q)` with a model.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Pd {
+    /// Proportional gains.
+    pub kp: Vec<f64>,
+    /// Derivative gains.
+    pub kd: Vec<f64>,
+    /// Model for gravity compensation.
+    pub model: Option<Robot>,
+}
+
+impl Pd {
+    /// The torque for one sample.
+    pub fn step(&self, q: &[f64], qd: &[f64], (q_d, qd_d, _): &Desired) -> Result<Vec<f64>> {
+        let mut u = match &self.model {
+            Some(m) => m.gravity(q)?,
+            None => vec![0.0; q.len()],
+        };
+        for i in 0..q.len() {
+            u[i] += self.kp[i] * (q_d[i] - q[i]) + self.kd[i] * (qd_d[i] - qd[i]);
+        }
+        Ok(u)
+    }
+}
+
+/// Any of the controllers, with the interface `reset(q0, qd0)`, `step(q, qd, desired)`.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Controller {
+    /// Sections 4.1-4.3.
+    Dob(DobTracking),
+    /// Eq. (70).
+    Passivity(Passivity),
+    /// Computed torque, no DOB.
+    ComputedTorque(ComputedTorque),
+    /// PD.
+    Pd(Pd),
+}
+
+impl Controller {
+    /// Number of joints the controller is built for.
+    pub fn n_joints(&self) -> usize {
+        match self {
+            Controller::Dob(c) => c.mbar.len(),
+            Controller::Passivity(c) => c.kv.len(),
+            Controller::ComputedTorque(c) => c.gains.zeta.len(),
+            Controller::Pd(c) => c.kp.len(),
+        }
+    }
+
+    /// Resets the controller state for a run starting at `(q0, qd0)`.
+    pub fn reset(&mut self, _q0: &[f64], qd0: &[f64]) {
+        match self {
+            Controller::Dob(c) => c.reset(qd0),
+            Controller::Passivity(c) => c.reset(qd0),
+            Controller::ComputedTorque(_) | Controller::Pd(_) => {}
+        }
+    }
+
+    /// The torque for one sample (and the controller's state update).
+    pub fn step(&mut self, q: &[f64], qd: &[f64], desired: &Desired) -> Result<Vec<f64>> {
+        match self {
+            Controller::Dob(c) => c.step(q, qd, desired),
+            Controller::Passivity(c) => c.step(q, qd, desired),
+            Controller::ComputedTorque(c) => c.step(q, qd, desired),
+            Controller::Pd(c) => c.step(q, qd, desired),
+        }
+    }
+
+    /// The DOB's last estimate (zeros for controllers without one).
+    pub fn d_hat(&self) -> Vec<f64> {
+        match self {
+            Controller::Dob(c) => c.d_hat.clone(),
+            other => vec![0.0; other.n_joints()],
+        }
+    }
+}
+
+/// Integration of the robot between samples.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Integrator {
+    /// Classical RK4 with the torque held (MuJoCo's `integrator="RK4"`).
+    Rk4,
+    /// Semi-implicit (symplectic) Euler: `qd += dt qdd(q, qd)`, then `q += dt qd` (MuJoCo's
+    /// default `Euler` without damping).
+    SemiImplicitEuler,
+}
+
+/// Disturbances acting on the robot: `tau_robot = u - d` with
+/// `d = constant + coulomb sign(qd) + viscous qd` (friction opposes the motion; a constant
+/// `d` is a load torque). Model error is a controller model different from the robot.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Disturbance {
+    /// Constant torques.
+    pub constant: Vec<f64>,
+    /// Coulomb friction levels (>= 0).
+    pub coulomb: Vec<f64>,
+    /// Viscous coefficients (>= 0).
+    pub viscous: Vec<f64>,
+}
+
+impl Disturbance {
+    fn validate(&self, n: usize) -> Result<()> {
+        for (name, v) in [
+            ("constant", &self.constant),
+            ("coulomb", &self.coulomb),
+            ("viscous", &self.viscous),
+        ] {
+            if !v.is_empty() && v.len() != n {
+                return Err(Error::Dimension(format!(
+                    "disturbance {name} has {} entries, the robot has {n} joints",
+                    v.len()
+                )));
+            }
+            check_finite(name, v)?;
+        }
+        for (name, v) in [("coulomb", &self.coulomb), ("viscous", &self.viscous)] {
+            if let Some(i) = v.iter().position(|x| *x < 0.0) {
+                return Err(Error::InvalidValue(format!(
+                    "disturbance {name}[{i}] must be >= 0, got {}",
+                    v[i]
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// `d(qd)`.
+    fn torque(&self, qd: &[f64]) -> Vec<f64> {
+        let at = |v: &[f64], i: usize| v.get(i).copied().unwrap_or(0.0);
+        (0..qd.len())
+            .map(|i| {
+                at(&self.constant, i)
+                    + at(&self.coulomb, i) * qd[i].signum() * f64::from(qd[i] != 0.0)
+                    + at(&self.viscous, i) * qd[i]
+            })
+            .collect()
+    }
+}
+
+/// Options of one closed-loop run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunSpec {
+    /// Duration, s (`round(t_final / dt)` samples).
+    pub t_final: f64,
+    /// Start state; the trajectory's start by default.
+    pub start: Option<(Vec<f64>, Vec<f64>)>,
+    /// Disturbances on the robot.
+    pub disturbance: Disturbance,
+    /// Integrator.
+    pub integrator: Integrator,
+    /// Symmetric torque limits per joint (the applied torque is clipped).
+    pub torque_limit: Option<Vec<f64>>,
+}
+
+/// A closed-loop tracking run, per sample `k dt`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrackingRun {
+    /// Sample times `k dt`.
+    pub t: Vec<f64>,
+    /// Joint positions.
+    pub q: Vec<Vec<f64>>,
+    /// Joint velocities.
+    pub qd: Vec<Vec<f64>>,
+    /// Torques applied over each step (after the limit).
+    pub tau: Vec<Vec<f64>>,
+    /// Tracking errors `q - q_d(t)`.
+    pub e: Vec<Vec<f64>>,
+    /// The DOB's estimates (zeros without a DOB).
+    pub d_hat: Vec<Vec<f64>>,
+}
+
+/// Runs a copy of `controller` on `robot` along `traj` with sampling time `dt`.
+pub fn run(
+    robot: &Robot,
+    controller: &Controller,
+    traj: &Trajectory,
+    dt: f64,
+    spec: &RunSpec,
+) -> Result<TrackingRun> {
+    let n = robot.n_joints();
+    check_dt(dt)?;
+    if controller.n_joints() != n || traj.n_joints() != n {
+        return Err(Error::Dimension(format!(
+            "the robot has {n} joints, the controller {}, the trajectory {}",
+            controller.n_joints(),
+            traj.n_joints()
+        )));
+    }
+    if let Controller::Dob(c) = controller {
+        if (c.dt - dt).abs() > 1e-12 * dt {
+            return Err(Error::InvalidValue(format!(
+                "the controller samples at dt = {}, the simulation at dt = {dt}",
+                c.dt
+            )));
+        }
+    }
+    if !(spec.t_final.is_finite() && spec.t_final > 0.0) {
+        return Err(Error::InvalidValue(format!(
+            "t_final must be finite and > 0, got {}",
+            spec.t_final
+        )));
+    }
+    let steps = (spec.t_final / dt).round();
+    if steps > 1e8 {
+        return Err(Error::InvalidValue(format!(
+            "t_final / dt = {steps:e} steps is too many"
+        )));
+    }
+    let steps = steps as usize;
+    spec.disturbance.validate(n)?;
+    if let Some(l) = &spec.torque_limit {
+        if l.len() != n {
+            return Err(Error::Dimension(format!(
+                "torque_limit has {} entries, the robot has {n} joints",
+                l.len()
+            )));
+        }
+        positive("torque_limit", l)?;
+    }
+    let (mut q, mut qd) = match &spec.start {
+        Some((q0, qd0)) => {
+            robot.check("q0", q0)?;
+            robot.check("qd0", qd0)?;
+            (q0.clone(), qd0.clone())
+        }
+        None => {
+            let (q0, qd0, _) = traj.eval(0.0);
+            (q0, qd0)
+        }
+    };
+    let mut ctl = controller.clone();
+    ctl.reset(&q, &qd);
+    let mut out = TrackingRun {
+        t: Vec::with_capacity(steps),
+        q: Vec::with_capacity(steps),
+        qd: Vec::with_capacity(steps),
+        tau: Vec::with_capacity(steps),
+        e: Vec::with_capacity(steps),
+        d_hat: Vec::with_capacity(steps),
+    };
+    let accel = |q: &[f64], qd: &[f64], u: &[f64]| -> Result<Vec<f64>> {
+        let d = spec.disturbance.torque(qd);
+        let t: Vec<f64> = u.iter().zip(&d).map(|(a, b)| a - b).collect();
+        robot.forward_dynamics(q, qd, &t)
+    };
+    let add = |x: &[f64], k: &[f64], h: f64| -> Vec<f64> {
+        x.iter().zip(k).map(|(a, b)| a + h * b).collect()
+    };
+    for k in 0..steps {
+        let tk = k as f64 * dt;
+        let desired = traj.eval(tk);
+        let mut u = ctl.step(&q, &qd, &desired)?;
+        if let Some(l) = &spec.torque_limit {
+            for (ui, li) in u.iter_mut().zip(l) {
+                *ui = ui.clamp(-li, *li);
+            }
+        }
+        out.t.push(tk);
+        out.e
+            .push(q.iter().zip(&desired.0).map(|(a, b)| a - b).collect());
+        out.q.push(q.clone());
+        out.qd.push(qd.clone());
+        out.d_hat.push(ctl.d_hat());
+        match spec.integrator {
+            Integrator::Rk4 => {
+                let a1 = accel(&q, &qd, &u)?;
+                let (q2, qd2) = (add(&q, &qd, dt / 2.0), add(&qd, &a1, dt / 2.0));
+                let a2 = accel(&q2, &qd2, &u)?;
+                let (q3, qd3) = (add(&q, &qd2, dt / 2.0), add(&qd, &a2, dt / 2.0));
+                let a3 = accel(&q3, &qd3, &u)?;
+                let (q4, qd4) = (add(&q, &qd3, dt), add(&qd, &a3, dt));
+                let a4 = accel(&q4, &qd4, &u)?;
+                for i in 0..n {
+                    q[i] += dt / 6.0 * (qd[i] + 2.0 * qd2[i] + 2.0 * qd3[i] + qd4[i]);
+                    qd[i] += dt / 6.0 * (a1[i] + 2.0 * a2[i] + 2.0 * a3[i] + a4[i]);
+                }
+            }
+            Integrator::SemiImplicitEuler => {
+                let a = accel(&q, &qd, &u)?;
+                for i in 0..n {
+                    qd[i] += dt * a[i];
+                    q[i] += dt * qd[i];
+                }
+            }
+        }
+        out.tau.push(u);
+        if q.iter()
+            .chain(&qd)
+            .any(|v| !v.is_finite() || v.abs() > 1e12)
+        {
             return Err(Error::Numerical(format!(
-                "the simulation diverged at step {k} (t = {:e} s): the state is not finite",
+                "the simulation diverged at step {} (t = {:e} s): |q| or |qd| left 1e12 or is not finite",
+                k + 1,
                 (k + 1) as f64 * dt
             )));
         }
@@ -256,142 +603,107 @@ where
     Ok(out)
 }
 
-/// Joint friction opposing the motion: `coulomb sign(qd) + viscous qd`.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Friction {
-    /// Coulomb torques, N m.
-    pub coulomb: V2,
-    /// Viscous coefficients, N m s.
-    pub viscous: V2,
-}
-
-impl Friction {
-    /// The friction torque at velocity `qd`.
-    pub fn torque(&self, qd: V2) -> V2 {
-        [0, 1].map(|i| self.coulomb[i] * qd[i].signum() + self.viscous[i] * qd[i])
+/// Many runs in parallel (rayon); each run is sequential, so the results do not depend on
+/// the number of threads.
+pub fn run_batch(
+    jobs: &[(&Robot, &Controller, &Trajectory, f64, &RunSpec)],
+    threads: Option<usize>,
+) -> Result<Vec<Result<TrackingRun>>> {
+    use rayon::prelude::*;
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(t) = threads {
+        if t == 0 || t > 4096 {
+            return Err(Error::InvalidValue(format!(
+                "threads must be in 1..=4096, got {t}"
+            )));
+        }
+        builder = builder.num_threads(t);
     }
-}
-
-/// A closed-loop tracking run: per sample `q`, `qd`, the torque and `e = q - q_d`.
-#[derive(Clone, Debug, PartialEq)]
-pub struct TrackingRun {
-    /// Sample times `k dt`.
-    pub t: Vec<f64>,
-    /// Joint positions.
-    pub q: Vec<V2>,
-    /// Joint velocities.
-    pub qd: Vec<V2>,
-    /// Torques held over each step.
-    pub tau: Vec<V2>,
-    /// Tracking errors `q - q_d(t)`.
-    pub e: Vec<V2>,
-}
-
-/// Runs a copy of `dob` on `robot` along `traj` for `t_final`, starting at `(q0, qd0)` (the
-/// trajectory's start by default), with `friction` acting on the robot.
-pub fn run_tracking(
-    robot: &TwoLinkArm,
-    dob: &DobTracking,
-    traj: &Sinusoid,
-    start: Option<(V2, V2)>,
-    t_final: f64,
-    friction: Friction,
-) -> Result<TrackingRun> {
-    let dt = dob.dt;
-    if !(t_final.is_finite() && t_final > 0.0) {
-        return Err(Error::InvalidValue(format!(
-            "t_final must be finite and > 0, got {t_final}"
-        )));
-    }
-    let steps = (t_final / dt).round();
-    if steps > 1e8 {
-        return Err(Error::InvalidValue(format!(
-            "t_final / dt = {steps:e} steps is too many"
-        )));
-    }
-    let steps = steps as usize;
-    let (q0, qd0) = start.unwrap_or_else(|| {
-        let (q, qd, _) = traj.eval(0.0);
-        (q, qd)
-    });
-    let mut ctl = dob.clone();
-    ctl.reset(qd0);
-    let run = simulate(
-        robot,
-        |k, q, qd| ctl.step(q, qd, traj.eval(k as f64 * dt)),
-        q0,
-        qd0,
-        dt,
-        steps,
-        &|_q, qd| friction.torque(qd),
-    )?;
-    let t: Vec<f64> = (0..steps).map(|k| k as f64 * dt).collect();
-    let e = run
-        .iter()
-        .zip(&t)
-        .map(|(r, &tk)| {
-            let qd_ = traj.eval(tk).0;
-            [r.0[0] - qd_[0], r.0[1] - qd_[1]]
-        })
-        .collect();
-    Ok(TrackingRun {
-        q: run.iter().map(|r| r.0).collect(),
-        qd: run.iter().map(|r| r.1).collect(),
-        tau: run.iter().map(|r| r.2).collect(),
-        t,
-        e,
-    })
+    let pool = builder
+        .build()
+        .map_err(|e| Error::Numerical(format!("could not start the thread pool: {e}")))?;
+    Ok(pool.install(|| {
+        jobs.par_iter()
+            .map(|(r, c, tr, dt, s)| run(r, c, tr, *dt, s))
+            .collect()
+    }))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::robot::TwoLinkArm;
+
+    fn arm(m: [f64; 2], lc: [f64; 2], i: [f64; 2]) -> Robot {
+        Robot::TwoLink(TwoLinkArm::new(m, [0.6, 0.45], lc, i, 9.81).unwrap())
+    }
+
+    fn traj() -> Trajectory {
+        Trajectory::sinusoid(
+            vec![0.2, -0.4],
+            vec![0.5, 0.3],
+            vec![2.0, 3.0],
+            vec![0.0, 0.5],
+        )
+        .unwrap()
+    }
 
     #[test]
     fn dob_and_passivity_give_the_same_torques() {
-        let arm = TwoLinkArm::new([1.3, 0.8], [0.6, 0.45], [0.3, 0.2], [0.04, 0.02], 9.81).unwrap();
-        let model =
-            TwoLinkArm::new([1.1, 0.9], [0.6, 0.45], [0.28, 0.22], [0.05, 0.02], 9.81).unwrap();
-        let traj = Sinusoid {
-            c: [0.2, -0.4],
-            a: [0.5, 0.3],
-            w: [2.0, 3.0],
-            phi: [0.0, 0.5],
-        };
-        let gains = Tracking {
-            zeta: [0.9, 0.9],
-            lam: [20.0, 25.0],
-        };
+        let robot = arm([1.3, 0.8], [0.3, 0.2], [0.04, 0.02]);
+        let model = arm([1.1, 0.9], [0.28, 0.22], [0.05, 0.02]);
+        let gains = Tracking::new(vec![0.9, 0.9], vec![20.0, 25.0]).unwrap();
         let dt = 1e-3;
+        let tr = traj();
         for model in [None, Some(model)] {
-            let mut dob = DobTracking::new([0.5, 0.1], [0.01, 0.02], gains, model, dt).unwrap();
-            let (q0, qd0, _) = traj.eval(0.0);
-            dob.reset(qd0);
+            let mut dob =
+                DobTracking::new(vec![0.5, 0.1], vec![0.01, 0.02], gains.clone(), model, dt)
+                    .unwrap();
+            let (q0, qd0, _) = tr.eval(0.0);
+            dob.reset(&qd0);
             let mut pas = equivalent_passivity(&dob);
+            let (mut q, mut qd) = (q0, qd0);
             let mut worst: f64 = 0.0;
-            let coulomb = |_q: V2, qd: V2| [0.3 * qd[0].signum(), 0.2 * qd[1].signum()];
-            let run = simulate(
-                &arm,
-                |k, q, qd| {
-                    let des = traj.eval(k as f64 * dt);
-                    let a = dob.step(q, qd, des);
-                    let b = pas.step(q, qd, des);
-                    for i in 0..2 {
-                        worst = worst.max((a[i] - b[i]).abs() / a[i].abs().max(1.0));
-                    }
-                    a
-                },
-                q0,
-                qd0,
-                dt,
-                3000,
-                &coulomb,
-            )
-            .unwrap();
+            for k in 0..3000 {
+                let des = tr.eval(k as f64 * dt);
+                let a = dob.step(&q, &qd, &des).unwrap();
+                let b = pas.step(&q, &qd, &des).unwrap();
+                for i in 0..2 {
+                    worst = worst.max((a[i] - b[i]).abs() / a[i].abs().max(1.0));
+                }
+                let acc = robot.forward_dynamics(&q, &qd, &a).unwrap();
+                for i in 0..2 {
+                    qd[i] += dt * acc[i];
+                    q[i] += dt * qd[i];
+                }
+            }
             assert!(worst <= 1e-9, "{worst}");
-            let (q, _, _) = run[run.len() - 1];
-            let (qd_, _, _) = traj.eval(2999.0 * dt);
+            let qd_ = tr.eval(3000.0 * dt).0;
             assert!((q[0] - qd_[0]).abs() < 0.05, "tracking: {q:?} vs {qd_:?}");
         }
+    }
+
+    #[test]
+    fn dt_bound_and_dimensions() {
+        let gains = Tracking::new(vec![0.9, 0.9], vec![20.0, 25.0]).unwrap();
+        let e = DobTracking::new(vec![0.5, 0.1], vec![0.01, 0.002], gains.clone(), None, 5e-3);
+        assert!(matches!(e, Err(Error::InvalidValue(m)) if m.contains("tau[1]")));
+        let c = Controller::Dob(
+            DobTracking::new(vec![0.5, 0.1], vec![0.01, 0.02], gains, None, 1e-3).unwrap(),
+        );
+        let tr =
+            Trajectory::sinusoid(vec![0.0; 3], vec![0.1; 3], vec![1.0; 3], vec![0.0; 3]).unwrap();
+        let spec = RunSpec {
+            t_final: 1.0,
+            start: None,
+            disturbance: Disturbance::default(),
+            integrator: Integrator::Rk4,
+            torque_limit: None,
+        };
+        let robot = arm([1.3, 0.8], [0.3, 0.2], [0.04, 0.02]);
+        assert!(matches!(
+            run(&robot, &c, &tr, 1e-3, &spec),
+            Err(Error::Dimension(_))
+        ));
     }
 }

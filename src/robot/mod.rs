@@ -2,8 +2,12 @@
 //! `M(q) qdd + C(q, qd) qd + G(q) + d = u`.
 
 pub mod control;
+pub mod model;
 pub mod serial;
+pub mod trajectory;
 pub mod two_link;
 
+pub use model::Robot;
 pub use serial::{Link, SerialChain};
+pub use trajectory::Trajectory;
 pub use two_link::TwoLinkArm;

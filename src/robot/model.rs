@@ -1,0 +1,80 @@
+//! One type for the robots of section 4, so that controllers and the simulation work with
+//! either: the closed-form [`TwoLinkArm`] or a [`SerialChain`] of any length.
+
+use nalgebra::DMatrix;
+
+use crate::error::{check_finite, Error, Result};
+use crate::robot::{SerialChain, TwoLinkArm};
+
+/// A rigid robot with the dynamics of eq. (63).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Robot {
+    /// The planar two-link arm in closed form.
+    TwoLink(TwoLinkArm),
+    /// A serial chain of revolute joints.
+    Chain(SerialChain),
+}
+
+fn two(v: &[f64]) -> [f64; 2] {
+    [v[0], v[1]]
+}
+
+impl Robot {
+    /// Number of joints.
+    pub fn n_joints(&self) -> usize {
+        match self {
+            Robot::TwoLink(_) => 2,
+            Robot::Chain(c) => c.n_joints(),
+        }
+    }
+
+    /// Checks that `v` has one finite entry per joint; the error names `what`.
+    pub fn check(&self, what: &str, v: &[f64]) -> Result<()> {
+        if v.len() != self.n_joints() {
+            return Err(Error::Dimension(format!(
+                "{what} has {} entries, the robot has {} joints",
+                v.len(),
+                self.n_joints()
+            )));
+        }
+        check_finite(what, v)
+    }
+
+    /// `M(q)`; `q` must have `n_joints` entries (checked by the callers).
+    pub fn mass_matrix(&self, q: &[f64]) -> Result<DMatrix<f64>> {
+        match self {
+            Robot::TwoLink(a) => {
+                let m = a.mass_matrix(two(q));
+                Ok(DMatrix::from_fn(2, 2, |i, j| m[i][j]))
+            }
+            Robot::Chain(c) => c.mass_matrix(q),
+        }
+    }
+
+    /// `C(q, qd)` in the Christoffel form.
+    pub fn coriolis_matrix(&self, q: &[f64], qd: &[f64]) -> Result<DMatrix<f64>> {
+        match self {
+            Robot::TwoLink(a) => {
+                let m = a.coriolis_matrix(two(q), two(qd));
+                Ok(DMatrix::from_fn(2, 2, |i, j| m[i][j]))
+            }
+            Robot::Chain(c) => c.coriolis_matrix(q, qd),
+        }
+    }
+
+    /// `G(q)`.
+    pub fn gravity(&self, q: &[f64]) -> Result<Vec<f64>> {
+        match self {
+            Robot::TwoLink(a) => Ok(a.gravity(two(q)).to_vec()),
+            Robot::Chain(c) => c.gravity(q),
+        }
+    }
+
+    /// `qdd = M^-1 (tau - C qd - G)`.
+    pub fn forward_dynamics(&self, q: &[f64], qd: &[f64], tau: &[f64]) -> Result<Vec<f64>> {
+        match self {
+            Robot::TwoLink(a) => Ok(a.forward_dynamics(two(q), two(qd), two(tau)).to_vec()),
+            Robot::Chain(c) => c.forward_dynamics(q, qd, tau),
+        }
+    }
+}
