@@ -37,7 +37,7 @@ fn expm_balanced(m: &DMatrix<f64>) -> Result<DMatrix<f64>> {
     const LIMIT: f64 = 1e6;
     let too_large = |x: f64| {
         Error::Numerical(format!(
-            "zoh: |A| Ts = {x:.3e} (balanced) is too large for the matrix exponential; use a smaller Ts"
+            "zoh: |A| h = {x:.3e} (balanced) is too large for the matrix exponential; use a smaller step h (the sampling time, or the step of t)"
         ))
     };
     if m.amax() > 1e100 {

@@ -196,7 +196,7 @@ def test_friction_reduction_matches_the_sensitivity_prediction():
     measured = out["dob"][0] / out["pd"][0]
     k = np.arange(1, 4000, 2)
     wk = k * w_r
-    amp = 4 * fc / (np.pi * k)  # Fourier series of fc sign(sin)
+    amp = 4 * fc / (np.pi * k) / np.sqrt(2)  # RMS of the harmonics of fc sign(sin)
     pred = [np.sqrt(np.sum(np.abs(h.frequency_response(wk) * amp) ** 2)) for _, h in out.values()]
     predicted = pred[1] / pred[0]
     assert measured < 0.1  # the DOB cuts the friction error more than tenfold here
@@ -241,8 +241,11 @@ def test_transfer_functions_are_the_def_loop():
     q = q_filter()
     loop = dobkit.Loop(P, dob=q, controller=C)
     tfs = loop.transfer_functions()
-    ref = dobkit.dob_loop(P, q, C)
-    assert tfs["H_dy"].allclose(ref["H_dy"].minreal(), rtol=1e-9, atol=0)
+    # against the block equations solved in sympy, evaluated on the imaginary axis
+    num, den = sympy_h_dy(P, C, q, q.QPn_inv(P))
+    w = 1j * np.logspace(-1, 4, 25)
+    want = np.polyval(num, w) / np.polyval(den, w)
+    assert np.max(np.abs(tfs["H_dy"](w) - want) / np.abs(want)) < 1e-10
     # a generic Q with its nominal: the same loop
     generic = dobkit.Loop(P, dob=dobkit.tf(q), nominal=P, controller=C).transfer_functions()
     assert generic["S"].allclose(tfs["S"], rtol=1e-8, atol=1e-12)
@@ -250,9 +253,7 @@ def test_transfer_functions_are_the_def_loop():
     Ps, Cs = to_sympy(P), to_sympy(C)
     want = sp.cancel(1 / (1 + Ps * Cs))
     got = to_sympy(plain["S"])
-    assert sp.simplify(got - want).equals(0) or abs(
-        complex((got - want).subs(s_sym, 3j))
-    ) < 1e-12
+    assert sp.simplify(got - want).equals(0) or abs(complex((got - want).subs(s_sym, 3j))) < 1e-12
 
 
 def test_closed_loop_state_space_is_the_interconnect():
@@ -276,19 +277,44 @@ def test_initial_state_free_response():
     np.testing.assert_allclose(res.y, 0.3 - 2.0 * t, rtol=0, atol=1e-14)
 
 
+def test_initial_position_with_a_dob_does_not_kick():
+    """The DOB starts at rest for the initial position (a zero state would see a step in y_m
+    through Q P_n^-1 = m s^2 Q and kick the plant)."""
+    loop = dobkit.Loop(P, dob=q_filter(), controller=C)
+    t = np.linspace(0.0, 0.5, 501)
+    for ts in (None, 1e-3):
+        res = loop.simulate(t, r=0.3, x0=[0.3], Ts=ts)
+        assert np.max(np.abs(res.y - 0.3)) < 1e-12 and np.max(np.abs(res.d_hat)) < 1e-9
+
+
+def test_absolute_time_grids_are_uniform():
+    loop = dobkit.Loop(P, controller=C)
+    t = 1e9 + np.linspace(0.0, 1.0, 1001)
+    res = loop.simulate(t, r=1.0)
+    assert np.isfinite(res.y).all()
+
+
 def test_batch_is_deterministic_and_matches_single_runs():
     loops = [dobkit.Loop(P, dob=q_filter(cutoff=w), controller=C) for w in (100.0, 200.0, 400.0)]
     t = np.linspace(0.0, 0.5, 501)
     d = [sg.step(0.1 * (i + 1)) + sg.noise(0.01, bandwidth=100.0, seed=i) for i in range(3)]
     fr = sg.Friction(coulomb=0.1, smoothing=1e-3)
-    ds = [(fr, di) for di in d]
-    b1 = dobkit.simulate_batch(loops, t, r=1.0, d=ds, threads=1, method="rk4")
-    b2 = dobkit.simulate_batch(loops, t, r=1.0, d=ds, threads=2, method="rk4")
+    ds = [[fr, di] for di in d]
+    b1 = dobkit.simulate_batch(loops, t, r=1.0, per_run={"d": ds}, threads=1, method="rk4")
+    b2 = dobkit.simulate_batch(loops, t, r=1.0, per_run={"d": ds}, threads=2, method="rk4")
     assert b1.y.shape == (3, 501)
     assert np.array_equal(b1.y, b2.y) and np.array_equal(b1.d_hat, b2.d_hat)
     for i, lp in enumerate(loops):
         single = lp.simulate(t, 1.0, ds[i], method="rk4")
         assert np.array_equal(single.y, b1.y[i])
+    # a list in d is one disturbance made of components, for every run, as in Loop.simulate
+    xi = np.zeros((2, 501))
+    shared = dobkit.simulate_batch(
+        loops[0], t, r=1.0, d=[fr, d[0]], per_run={"xi": xi}, method="rk4"
+    )
+    assert shared.y.shape == (2, 501) and np.array_equal(shared.y[0], b1.y[0])
+    with pytest.raises(dobkit.DimensionError, match="inconsistent"):
+        dobkit.simulate_batch(loops, t, per_run={"d": [1.0, 2.0]})
 
 
 def _run_pickled(blob):
@@ -346,20 +372,41 @@ def test_pid_against_its_definition():
         (lambda lp: lp.simulate([0.0, 1.0, 1.0]), dobkit.InvalidValueError, "strictly increasing"),
         (lambda lp: lp.simulate([0.0, 1.0, 3.0]), dobkit.InvalidValueError, "uniformly"),
         (lambda lp: lp.simulate(np.arange(5.0), r=np.ones(4)), dobkit.DimensionError, "r has 4"),
-        (lambda lp: lp.simulate(np.arange(5.0), d=[0, 1, np.nan, 0, 0]), dobkit.InvalidValueError,
-         "index 2"),
-        (lambda lp: lp.simulate(np.linspace(0, 1, 101), Ts=0.015), dobkit.InvalidValueError,
-         "multiple"),
-        (lambda lp: lp.simulate(np.linspace(0, 1, 11), method="rk4"), dobkit.NumericalError,
-         "stability bound 2.5"),
-        (lambda lp: lp.simulate(np.linspace(0, 1, 11), method="euler"), dobkit.InvalidValueError,
-         "method"),
-        (lambda lp: lp.simulate(np.linspace(0, 1, 11), d=sg.Friction(1.0), method="exact"),
-         dobkit.InvalidValueError, "exact"),
-        (lambda lp: lp.simulate(np.linspace(0, 1, 11), saturation=-1.0),
-         dobkit.InvalidValueError, "saturation"),
-        (lambda lp: lp.simulate(np.linspace(0, 1, 11), x0=[1, 2, 3, 4, 5, 6, 7]),
-         dobkit.DimensionError, "x0"),
+        (
+            lambda lp: lp.simulate(np.arange(5.0), d=[0, 1, np.nan, 0, 0]),
+            dobkit.InvalidValueError,
+            "index 2",
+        ),
+        (
+            lambda lp: lp.simulate(np.linspace(0, 1, 101), Ts=0.015),
+            dobkit.InvalidValueError,
+            "multiple",
+        ),
+        (
+            lambda lp: lp.simulate(np.linspace(0, 1, 11), method="rk4"),
+            dobkit.NumericalError,
+            "stability bound 2.5",
+        ),
+        (
+            lambda lp: lp.simulate(np.linspace(0, 1, 11), method="euler"),
+            dobkit.InvalidValueError,
+            "method",
+        ),
+        (
+            lambda lp: lp.simulate(np.linspace(0, 1, 11), d=sg.Friction(1.0), method="exact"),
+            dobkit.InvalidValueError,
+            "exact",
+        ),
+        (
+            lambda lp: lp.simulate(np.linspace(0, 1, 11), saturation=-1.0),
+            dobkit.InvalidValueError,
+            "saturation",
+        ),
+        (
+            lambda lp: lp.simulate(np.linspace(0, 1, 11), x0=[1, 2, 3, 4, 5, 6, 7]),
+            dobkit.DimensionError,
+            "x0",
+        ),
     ],
 )
 def test_bad_input(call, exc, text):
@@ -411,7 +458,7 @@ finite_or_not = st.one_of(
     level=finite_or_not,
     ts=st.one_of(st.none(), finite_or_not),
     sat=st.one_of(st.none(), finite_or_not),
-    coulomb=finite_or_not,
+    coulomb=st.one_of(st.none(), finite_or_not),
     smoothing=st.one_of(st.none(), finite_or_not),
     method=st.sampled_from([None, "exact", "rk4"]),
     substeps=st.integers(min_value=-2, max_value=3),
@@ -422,7 +469,11 @@ def test_simulate_with_garbage(h, n, level, ts, sat, coulomb, smoothing, method,
     try:
         with np.errstate(all="ignore"):
             t = np.arange(n) * h
-        d = [sg.Friction(coulomb=coulomb, smoothing=smoothing), level]
+        d = (
+            [level]
+            if coulomb is None
+            else [sg.Friction(coulomb=coulomb, smoothing=smoothing), level]
+        )
         res = loop.simulate(t, r=level, d=d, Ts=ts, saturation=sat, method=method,
                             substeps=substeps)  # fmt: skip
     except (dobkit.DobkitError, TypeError):

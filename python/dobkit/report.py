@@ -455,7 +455,7 @@ def _time_domain_runs() -> dict[str, object]:
     keep = t >= 1.0
     rms = {k: float(np.sqrt(np.mean(v[keep] ** 2))) for k, v in errs.items()}
     k = np.arange(1, 4000, 2)
-    amp = 4 * fc / (np.pi * k)
+    amp = 4 * fc / (np.pi * k) / np.sqrt(2)  # RMS of each harmonic of fc sign(sin)
     pred = {
         name: float(np.sqrt(np.sum(np.abs(
             lp.transfer_functions()["H_dy"].frequency_response(2 * np.pi * k) * amp) ** 2)))
@@ -502,6 +502,7 @@ def time_domain_section(out_dir: Path) -> Section:
     cog = res["cogging_amp"]
     cog_ratio, omq = cog["dob"] / cog["pd"], res["one_minus_q"]
     samp, noise = res["sampled"], res["noise_u_std"]
+    zoh_vs_tustin = samp[(1e-4, "zoh")] / samp[(1e-4, "tustin")]
     samp_rows = [
         f"  | {ts:g} s | {samp[(ts, 'zoh')]:.2e} | {samp[(ts, 'tustin')]:.2e} |"
         for ts in (1e-3, 1e-4, 1e-5)
@@ -556,9 +557,9 @@ cutoff 400 rad/s), simulated by `dobkit.Loop` in Rust (exact discretisation for 
 {chr(10).join(samp_rows)}
 
   Both are first order in Ts (the held command lags half a sample whatever the discretisation),
-  but zoh is 30x worse here: it treats the sampled y as held, and the DOB filter
-  Q P_n^-1 = m s^2 Q at 400 rad/s differentiates it twice. A 1 kHz drive is too slow for this
-  cutoff either way.
+  but zoh is {zoh_vs_tustin:.0f}x worse at Ts = 1e-4 s: it treats the sampled y as held, and the
+  DOB filter Q P_n^-1 = m s^2 Q at 400 rad/s differentiates it twice. A 1 kHz drive is too slow
+  for this cutoff either way.
 - **Measurement noise** (1 um RMS, band-limited to 2e4 rad/s): standard deviation of the command
   u {noise["pd"]:.3g} N with PD, {noise["dob"]:.3g} N with the DOB (the price of eq. 17's T).
 

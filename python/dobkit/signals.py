@@ -172,8 +172,12 @@ class Friction:
     """Friction opposing the plant velocity ``v``: ``F = coulomb sgn(v) + viscous v``.
 
     ``smoothing=None`` uses the exact sign (0 at rest); ``smoothing=v_s`` uses
-    ``tanh(v / v_s)``. The plant then sees ``u_p = sat(u) + d - F(v) + cogging(y)``; the
-    velocity is the plant state ``y'`` (relative degree >= 2, as for ``1/(m s^2)``).
+    ``tanh(v / v_s)``. There is no stiction state: with the exact sign a mass pushed by less
+    than ``coulomb`` chatters about zero velocity and creeps by O(h) per step instead of
+    sticking (first-order accurate there; RK4's fourth order holds between reversals), so use
+    a fine step or the smoothed law when the rest phases matter. The plant sees
+    ``u_p = sat(u) + d - F(v) + cogging(y)``; the velocity is the plant state ``y'`` (relative
+    degree >= 2, as for ``1/(m s^2)``).
     """
 
     coulomb: float = 0.0

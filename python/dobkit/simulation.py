@@ -297,7 +297,7 @@ def simulate_batch(
     r: Any = None,
     d: Any = None,
     xi: Any = None,
-    runs: int | None = None,
+    per_run: dict[str, Any] | None = None,
     signals: Sequence[str] = SIGNALS,
     threads: int | None = None,
     **options: Any,
@@ -310,12 +310,13 @@ def simulate_batch(
         One loop per run, or one loop for every run.
     t : array
         The common time grid.
-    r, d, xi : signal, list or 2-D array, optional
-        A list (or a 2-D array, one row per run) gives one value per run; anything else,
-        including a tuple of disturbance components such as ``(Friction(...), step())``, is
-        the same for every run.
-    runs : int, optional
-        Number of runs when ``loops`` and the signals are all single.
+    r, d, xi : signal, optional
+        The same for every run, in any form :meth:`Loop.simulate` takes (a list in ``d`` is a
+        list of disturbance components, as there).
+    per_run : dict, optional
+        Inputs that differ between runs: ``{"d": [d_0, d_1, ...]}`` (a sequence, or a 2-D
+        array with one row per run) for any of ``"r"``, ``"d"``, ``"xi"``; they replace the
+        shared value of the same name.
     signals : sequence of str
         Which of :data:`SIGNALS` to keep (memory: ``8 n_runs len(t)`` bytes each).
     threads : int, optional
@@ -330,40 +331,29 @@ def simulate_batch(
         ``t`` and each kept signal as an ``(n_runs, len(t))`` array.
     """
     t = np.asarray(t, dtype=float)
-
-    def per_run(x: Any) -> list[Any] | None:
-        if isinstance(x, np.ndarray) and x.ndim == 2:
-            return list(x)
-        if isinstance(x, list):
-            return x
-        return None
-
-    lists = {"loops": list(loops) if not isinstance(loops, Loop) else None}
-    for name, x in (("r", r), ("d", d), ("xi", xi)):
-        lists[name] = per_run(x)
-    sizes = {k: len(v) for k, v in lists.items() if v is not None}
-    if runs is not None:
-        sizes["runs"] = runs
+    per_run = dict(per_run or {})
+    unknown = set(per_run) - {"r", "d", "xi"}
+    if unknown:
+        raise InvalidValueError(f"per_run: unknown inputs {sorted(unknown)}; use r, d, xi")
+    varying = {k: list(v) for k, v in per_run.items()}
+    sizes = {f"per_run[{k!r}]": len(v) for k, v in varying.items()}
+    if not isinstance(loops, Loop):
+        loops = list(loops)
+        sizes["loops"] = len(loops)
     if len(set(sizes.values())) > 1:
         raise DimensionError(f"simulate_batch: inconsistent numbers of runs {sizes}")
     n = next(iter(sizes.values()), 1)
     if n < 1:
         raise DimensionError("simulate_batch: no runs")
-
-    def pick(name: str, single: Any, i: int) -> Any:
-        v = lists[name]
-        return single if v is None else v[i]
-
+    shared = {"r": r, "d": d, "xi": xi}
     systems, specs = [], []
-    shared = None  # one spec serves every run when no input varies per run
+    spec = None  # one spec serves every run when no input varies per run
     for i in range(n):
-        lp = loops if isinstance(loops, Loop) else lists["loops"][i]  # type: ignore[index]
+        lp = loops if isinstance(loops, Loop) else loops[i]
         systems.append(lp._system)
-        if shared is None or any(lists[k] is not None for k in ("r", "d", "xi")):
-            spec = lp._spec(t, pick("r", r, i), pick("d", d, i), pick("xi", xi, i),
-                            record=signals, **options)  # fmt: skip
-            shared = spec
-        specs.append(shared)
+        if spec is None or varying:
+            inputs = {k: (varying[k][i] if k in varying else v) for k, v in shared.items()}
+            spec = lp._spec(t, **inputs, record=signals, **options)
+        specs.append(spec)
     out = _core.simulate_batch(systems, specs, threads)
     return BatchResult(t, out)
-

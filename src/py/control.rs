@@ -613,8 +613,9 @@ pub(crate) fn simulate_robots<'py>(
     viscous: Option<&Bound<'py, PyAny>>,
     integrator: &str,
     torque_limit: Option<&Bound<'py, PyAny>>,
-    threads: Option<usize>,
+    threads: Option<i64>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let threads = threads.map(super::sim::thread_count).transpose()?;
     if robots.len() != controllers.len() || robots.is_empty() {
         return Err(DimensionError::new_err(format!(
             "simulate_robots: {} robots for {} controllers (need the same, at least one)",

@@ -319,12 +319,24 @@ fn parse_signal(spec: &Bound<'_, PyAny>) -> PyResult<Signal> {
             omega1: f(3)?,
             t1: f(4)?,
         },
-        "noise" => Signal::Noise {
-            rms: f(1)?,
-            bandwidth: f(2)?,
-            seed: spec.get_item(3)?.extract()?,
-            components: spec.get_item(4)?.extract()?,
-        },
+        "noise" => {
+            let seed: i128 = spec.get_item(3)?.extract()?;
+            let components: i64 = spec.get_item(4)?.extract()?;
+            let seed = u64::try_from(seed).map_err(|_| {
+                InvalidValueError::new_err(format!("noise seed must be in 0..2**64, got {seed}"))
+            })?;
+            let components = usize::try_from(components).map_err(|_| {
+                InvalidValueError::new_err(format!(
+                    "noise components must be in 1..=100000, got {components}"
+                ))
+            })?;
+            Signal::Noise {
+                rms: f(1)?,
+                bandwidth: f(2)?,
+                seed,
+                components,
+            }
+        }
         "sum" => {
             let terms: Vec<(f64, Bound<'_, PyAny>)> = spec.get_item(1)?.extract()?;
             Signal::Sum(
@@ -352,8 +364,9 @@ pub(crate) fn simulate_batch<'py>(
     py: Python<'py>,
     systems: Vec<PyRef<'py, PyLoopSystem>>,
     specs: Vec<PyRef<'py, PySimSpec>>,
-    threads: Option<usize>,
+    threads: Option<i64>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let threads = threads.map(thread_count).transpose()?;
     if systems.len() != specs.len() || systems.is_empty() {
         return Err(DimensionError::new_err(format!(
             "simulate_batch: {} systems for {} input sets (need the same, at least one)",
@@ -397,6 +410,14 @@ pub(crate) fn simulate_batch<'py>(
         d.set_item(*name, arr)?;
     }
     Ok(d)
+}
+
+/// A thread count from Python, as a dobkit error when it is not a positive number.
+pub(crate) fn thread_count(n: i64) -> PyResult<usize> {
+    usize::try_from(n)
+        .ok()
+        .filter(|t| (1..=4096).contains(t))
+        .ok_or_else(|| InvalidValueError::new_err(format!("threads must be in 1..=4096, got {n}")))
 }
 
 /// The PID controller ``kp + ki/s + kd s/(tf s + 1)`` as one proper transfer function.

@@ -75,7 +75,8 @@ pub struct SimSpec {
     pub hold: Hold,
     /// Sampled-data controller and DOB: `(Ts, discretisation)`.
     pub sampling: Option<(f64, Method)>,
-    /// Initial plant output and derivatives `(y, y', ...)`; the rest of the loop at rest.
+    /// Initial plant output and derivatives `(y, y', ...)`; the controller starts at zero
+    /// state, the DOB at rest for the initial position.
     pub y0: Vec<f64>,
     /// Which of [`OUTPUTS`] to keep (the others come back empty): batch runs keep memory low.
     pub record: [bool; 7],
@@ -199,7 +200,8 @@ pub struct LoopSystem {
     observer: Option<Block>,
     /// `C_p A_p`: the plant velocity `y'` when `C_p B_p = 0` and `D_p = 0`.
     v_row: Option<Vec<f64>>,
-    /// `1 + Q(inf) + P(inf) (C(inf) + (Q P_n^-1)(inf))`: the algebraic loop's determinant.
+    /// `1 - Q(inf) + P(inf) (C(inf) + (Q P_n^-1)(inf))`: the algebraic loop's determinant (the
+    /// observer's `u` feedthrough is `-Q(inf)`).
     det: f64,
 }
 
@@ -253,7 +255,7 @@ impl LoopSystem {
         let scale = 1.0 + dou.abs() + (dp * (kc + doy)).abs();
         if det.abs() <= 1e-12 * scale {
             return Err(Error::Improper(format!(
-                "algebraic loop: 1 + Q(inf) + P(inf) (C(inf) + Q P_n^-1(inf)) = {det:e}; the loop is not well posed (make P, C or Q strictly proper)"
+                "algebraic loop: 1 - Q(inf) + P(inf) (C(inf) + Q P_n^-1(inf)) = {det:e}; the loop is not well posed (make P, C or Q strictly proper)"
             )));
         }
         let cb = dot(&p.c, &(0..p.n).map(|i| p.b[i]).collect::<Vec<_>>());
@@ -487,6 +489,14 @@ impl LoopSystem {
                 "friction, cogging and saturation need a strictly proper plant (a biproper plant closes a nonlinear algebraic loop)".into(),
             ));
         }
+        if let (Some(_), Some(o)) = (nl.saturation, &self.observer) {
+            if 1.0 + o.d[0] <= 0.0 {
+                return Err(Error::Improper(format!(
+                    "saturation with Q(inf) = {} >= 1: u - Q(inf) sat(u) = rhs has no unique solution; use a strictly proper Q",
+                    -o.d[0]
+                )));
+            }
+        }
         if nl.needs_velocity() && self.v_row.is_none() {
             return Err(Error::InvalidValue(
                 "friction needs the plant velocity as a state: the plant's relative degree must be >= 2".into(),
@@ -504,9 +514,11 @@ impl LoopSystem {
                 )));
             }
         }
-        if integrator == Integrator::Exact && !nl.is_linear() {
+        let forces = nl.friction.is_some() || !nl.cogging.is_empty();
+        let sampled_exact_ok = spec.sampling.is_some() && !forces;
+        if integrator == Integrator::Exact && !nl.is_linear() && !sampled_exact_ok {
             return Err(Error::InvalidValue(
-                "method='exact' needs an LTI loop; friction, cogging or saturation need method='rk4'"
+                "method='exact' needs an LTI loop (or, with Ts, an LTI plant); friction, cogging or continuous-time saturation need method='rk4'"
                     .into(),
             ));
         }
@@ -528,6 +540,11 @@ impl LoopSystem {
         let len = spec.grid.len;
         let mut x = vec![0.0; n];
         x[..xp0.len()].copy_from_slice(&xp0);
+        if let Some(o) = &self.observer {
+            let xo = rest_state(&o.ss, dot(&self.plant.c, &xp0), false);
+            let start = self.plant.n + self.controller.as_ref().map_or(0, |c| c.n);
+            x[start..].copy_from_slice(&xo);
+        }
         let w = |k: usize| [at(&spec.r, k), at(&spec.d, k), at(&spec.xi, k)];
         let mut out: [Vec<f64>; 7] =
             std::array::from_fn(|j| Vec::with_capacity(if spec.record[j] { len } else { 0 }));
@@ -621,7 +638,7 @@ impl LoopSystem {
         if let Some(o) = &obs {
             if 1.0 + o.d[0] <= 0.0 {
                 return Err(Error::Numerical(format!(
-                    "the discretised DOB has 1 + Q(z -> inf) = {} <= 0: the sampled loop is not well posed",
+                    "the discretised DOB has 1 - Q_d(z -> inf) = {} <= 0: the sampled loop is not well posed",
                     1.0 + o.d[0]
                 )));
             }
@@ -652,7 +669,10 @@ impl LoopSystem {
         let len = spec.grid.len;
         let mut xp = xp0;
         let mut xc = vec![0.0; nc];
-        let mut xo = vec![0.0; no];
+        let mut xo = match &obs {
+            Some(o) => rest_state(&o.ss, dot(&p.c, &xp), true),
+            None => Vec::new(),
+        };
         let mut tmp = vec![0.0; nc.max(no).max(p.n)];
         let (mut u, mut u_o, mut u_a, mut d_hat) = (0.0, 0.0, 0.0, 0.0);
         let mut out: [Vec<f64>; 7] =
@@ -796,7 +816,7 @@ impl Grid {
         let n = t.len();
         let h = (t[n - 1] - t[0]) / (n - 1) as f64;
         // One vectorisable pass for the common case (four independent maxima): uniform within
-        // 1e-6 h implies strictly increasing.
+        // 1e-6 h (plus the rounding of the times themselves) implies strictly increasing.
         let mut dev = [0.0f64; 4];
         let (a, b) = (&t[1..], &t[..n - 1]);
         for (ca, cb) in a.chunks(4).zip(b.chunks(4)) {
@@ -810,7 +830,8 @@ impl Grid {
             h,
             len: n,
         };
-        if h > 0.0 && dev.iter().all(|d| *d <= 1e-6 * h) {
+        let tol = 1e-6 * h + 8.0 * f64::EPSILON * t[0].abs().max(t[n - 1].abs());
+        if h > 0.0 && tol < 0.5 * h && dev.iter().all(|d| *d <= tol) {
             return Ok(grid);
         }
         if let Some(k) = (0..n - 1).find(|&k| t[k + 1] <= t[k]) {
@@ -822,7 +843,7 @@ impl Grid {
             )));
         }
         let k = (0..n - 1)
-            .find(|&k| ((t[k + 1] - t[k]) - h).abs() > 1e-6 * h)
+            .find(|&k| ((t[k + 1] - t[k]) - h).abs() > tol)
             .unwrap_or(0);
         Err(Error::InvalidValue(format!(
             "t must be uniformly spaced (step {h:e}), but t[{}] - t[{k}] = {:e}",
@@ -852,6 +873,27 @@ impl Grid {
     pub fn times(&self) -> Vec<f64> {
         (0..self.len).map(|k| self.time(k)).collect()
     }
+}
+
+/// The DOB's state at rest for a measurement held at `y` and no command (`u_o = 0`): what it
+/// has converged to when the plant started at `y`, so that an initial position is not a step
+/// into `Q P_n^-1`. `x = -A^-1 B_y y` (continuous) or `(I - Phi)^-1 Gamma_y y` (discrete); zero
+/// when the observer has an integrator (no rest state) or `y = 0`.
+fn rest_state(ss: &StateSpace, y: f64, discrete: bool) -> Vec<f64> {
+    let n = ss.n_states();
+    if y == 0.0 || n == 0 {
+        return vec![0.0; n];
+    }
+    let m = if discrete {
+        DMatrix::identity(n, n) - ss.a()
+    } else {
+        -ss.a()
+    };
+    let rhs = ss.b().column(1) * y;
+    m.lu()
+        .solve(&rhs)
+        .filter(|x| x.iter().all(|v| v.is_finite()))
+        .map_or_else(|| vec![0.0; n], |x| x.iter().copied().collect())
 }
 
 /// `v[k]`, with an empty signal meaning zero.
@@ -1092,6 +1134,26 @@ mod tests {
         // an improper controller
         let e = LoopSystem::new(&p, LoopDob::None, Some(&tf(&[1.0, 1.0], &[1.0])));
         assert!(matches!(e, Err(Error::Improper(_))));
+    }
+
+    #[test]
+    fn initial_position_with_a_dob_at_the_setpoint_stays_put() {
+        let p = tf(&[1.0], &[0.0, 0.0, 0.5]);
+        let q = q_for(&p, 200.0, 1);
+        let c = tf(&[400.0, 40.0], &[1.0, 1e-3]);
+        let sys = LoopSystem::new(&p, LoopDob::Def(Dob::Def(&q)), Some(&c)).unwrap();
+        for sampling in [None, Some((1e-3, Method::Zoh))] {
+            let mut spec = SimSpec::new(grid(0.5, 500));
+            spec.r = vec![0.3; 501];
+            spec.y0 = vec![0.3];
+            spec.sampling = sampling;
+            let out = sys.simulate(&spec).unwrap();
+            let dev = out.signals[0]
+                .iter()
+                .fold(0.0f64, |a, y| a.max((y - 0.3).abs()));
+            let dhat = out.signals[4].iter().fold(0.0f64, |a, d| a.max(d.abs()));
+            assert!(dev < 1e-12 && dhat < 1e-9, "{sampling:?}: {dev} {dhat}");
+        }
     }
 
     #[test]
