@@ -551,6 +551,8 @@ fn run_dict<'py>(
 /// -------
 /// dict
 ///     ``t`` (N,), ``q``, ``qd``, ``tau``, ``e = q - q_d``, ``d_hat`` as ``(n_joints, N)``.
+///     ``d_hat`` has Fig. 2's sign (the DOB's plant sees ``u + d_in``): a load ``d`` of eq.
+///     (63) is estimated as ``-d``.
 #[pyfunction]
 #[pyo3(signature = (robot, controller, trajectory = None, *, t_final, dt, q0 = None, qd0 = None,
                     constant = None, coulomb = None, viscous = None, integrator = "rk4",
