@@ -1,0 +1,182 @@
+"""Robot simulation and dynamics, dobkit against MuJoCo and Pinocchio.
+
+(a) The two-link DOB tracking loop (sections 4.1-4.3, no feedforward model: the Remark of
+    section 4.4), RK4 at 1 kHz for 10 s: `dobkit.robots.simulate` (Rust) against a MuJoCo RK4
+    `mj_step` loop running the same control law written in numpy, and against `mj_step` alone
+    with a constant control (the simulator's own floor). The two runs are checked to agree.
+(b) Nanoseconds per step of (a) beside a flop-count floor.
+(c) RNEA and the mass matrix of a 7-DOF chain, one call at a time from Python: dobkit
+    `SerialChain.inverse_dynamics` / `.mass_matrix` against Pinocchio's `rnea` / `crba` (the
+    model built from the same table; results checked to agree).
+(d) 1000 closed-loop runs of the two-link arm (1 s each) by `dobkit.robots.simulate_batch` on
+    1 and on 2 threads.
+
+    python -m pip install ".[bench]"
+    python bench/bench_robots.py
+"""
+
+from __future__ import annotations
+
+import time
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+
+from dobkit.mujoco import load
+from dobkit.robots import (
+    DobTrackingController,
+    SerialChain,
+    Trajectory,
+    TwoLinkArm,
+    simulate,
+    simulate_batch,
+)
+
+ARM = TwoLinkArm(m=(1.3, 0.8), l=(0.6, 0.45), lc=(0.3, 0.2), inertia=(0.04, 0.02))
+C, A, W, PHI = (0.2, -0.4), (0.5, 0.3), (2.0, 3.0), (0.0, 0.5)
+TRAJ = Trajectory.sinusoid(C, A, W, PHI)
+MBAR, TAU, ZETA, LAM = np.array([0.5, 0.1]), np.array([0.01, 0.02]), 0.9, np.array([20.0, 25.0])
+
+
+def best(f, repeat=3):
+    times, out = [], None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = f()
+        times.append(time.perf_counter() - t0)
+    return min(times), out
+
+
+def controller(dt):
+    return DobTrackingController(mbar=MBAR, tau=TAU, zeta=ZETA, lam=LAM, trajectory=TRAJ, dt=dt)
+
+
+def mujoco_loop(model, data, dt, steps):
+    """The DOB law of sections 4.1-4.3 in numpy (exact-ZOH filter), in a MuJoCo RK4 loop."""
+    c, a, w, phi = (np.array(v) for v in (C, A, W, PHI))
+    kv = MBAR / TAU
+    decay = np.expm1(-dt / TAU)
+    q0 = c + a * np.sin(phi)
+    qd0 = a * w * np.cos(phi)
+    data.qpos[:], data.qvel[:] = q0, qd0
+    x_f = kv * qd0
+    q_out = np.empty((2, steps))
+    for k in range(steps):
+        t = k * dt
+        th = w * t + phi
+        q, qd = data.qpos, data.qvel
+        q_out[:, k] = q
+        u_a = -a * w * w * np.sin(th) - 2 * ZETA * LAM * (qd - a * w * np.cos(th)) \
+            - LAM * LAM * (q - c - a * np.sin(th))  # fmt: skip
+        d_hat = kv * qd - x_f
+        data.ctrl[:] = MBAR * u_a - d_hat
+        x_f = x_f - decay * MBAR * u_a
+        mujoco.mj_step(model, data)
+    return q_out
+
+
+def closed_loop(dt=1e-3, t_final=10.0):
+    steps = round(t_final / dt)
+    t_ours, run = best(lambda: simulate(ARM, controller(dt), t_final=t_final, dt=dt))
+    model, data = load(ARM, timestep=dt)
+    t_mj, q_mj = best(lambda: mujoco_loop(model, data, dt, steps), repeat=2)
+    dev = float(np.max(np.abs(run["q"] - q_mj)))
+
+    def bare():
+        data.qpos[:], data.qvel[:], data.ctrl[:] = 0.0, 0.0, 0.1
+        for _ in range(steps):
+            mujoco.mj_step(model, data)
+
+    t_step, _ = best(bare)
+    ns = t_ours / steps * 1e9
+    # flop floor: per RK4 stage the closed-form M (2x2: ~12 flops with cos), C qd + G (~20),
+    # a 2x2 solve (~10) and the state update (~8): ~50 flops x 4 stages, plus the control law
+    # (~30): ~230 flops, ~80 ns at 3 flops/ns (scalar code, dependent chains), plus sin/cos
+    # (4 per step, ~15 ns each): a floor of ~140 ns per step.
+    print(f"(a) two-link DOB tracking loop, RK4, {steps} steps at dt = {dt:g}")
+    print(f"  dobkit robots.simulate (Rust)    {t_ours * 1e3:8.2f} ms   1.0   ({ns:.0f} ns/step)")
+    print(f"  MuJoCo mj_step loop + numpy law  {t_mj * 1e3:8.1f} ms   {t_mj / t_ours:.0f}x slower"
+          f"   (max |q_dobkit - q_mujoco| {dev:.1e} rad)")  # fmt: skip
+    print(f"  MuJoCo mj_step alone             {t_step * 1e3:8.1f} ms   "
+          f"{t_step / t_ours:.1f}x slower")
+    print("(b) floor estimate ~140 ns/step (see the comment in the script)")
+
+
+def chain7(seed=0):
+    rng = np.random.default_rng(seed)
+    axes = np.array([[0, 0, 1], [0, 1, 0]] * 3 + [[0, 0, 1]], float)
+    pos = np.column_stack([rng.uniform(-0.05, 0.05, 7), rng.uniform(-0.05, 0.05, 7),
+                           rng.uniform(0.1, 0.3, 7)])  # fmt: skip
+    rot = []
+    for _ in range(7):
+        k = rng.normal(size=3)
+        k /= np.linalg.norm(k)
+        kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+        ang = rng.uniform(-0.5, 0.5)
+        rot.append(np.eye(3) + np.sin(ang) * kx + (1 - np.cos(ang)) * kx @ kx)
+    inertia = np.array([np.diag(rng.uniform(0.03, 0.05, 3)) for _ in range(7)])
+    return SerialChain(pos, np.array(rot), axes, rng.uniform(0.5, 3.0, 7),
+                       rng.uniform(-0.05, 0.1, (7, 3)), inertia,
+                       joint_pos=rng.uniform(-0.02, 0.02, (7, 3)))  # fmt: skip
+
+
+def pinocchio_model(chain):
+    """The same chain in Pinocchio: joint frames at the joint points, axes unaligned."""
+    model = pin.Model()
+    model.gravity.linear = np.array(chain.gravity_vector)
+    parent, prev_jp = 0, np.zeros(3)
+    for i in range(chain.n_joints):
+        jp = chain.joint_pos[i]
+        placement = pin.SE3(chain.rot[i], chain.pos[i] - prev_jp + chain.rot[i] @ jp)
+        jid = model.addJoint(parent, pin.JointModelRevoluteUnaligned(chain.axis[i]), placement,
+                             f"j{i}")  # fmt: skip
+        inertia = pin.Inertia(chain.mass[i], chain.com[i] - jp, chain.inertia[i])
+        model.appendBodyToJoint(jid, inertia, pin.SE3.Identity())
+        parent, prev_jp = jid, jp
+    return model
+
+
+def dynamics(n=20000):
+    chain = chain7()
+    model = pinocchio_model(chain)
+    data = model.createData()
+    rng = np.random.default_rng(1)
+    q, v, a = (rng.uniform(-1, 1, 7) for _ in range(3))
+    dev_m = np.max(np.abs(pin.crba(model, data, q) - chain.mass_matrix(q)))
+    dev_t = np.max(np.abs(pin.rnea(model, data, q, v, a) - chain.inverse_dynamics(q, v, a)))
+
+    def loop(f):
+        def run():
+            for _ in range(n):
+                f()
+
+        return best(run)[0] / n * 1e6
+
+    t_rnea = loop(lambda: chain.inverse_dynamics(q, v, a))
+    t_pin_rnea = loop(lambda: pin.rnea(model, data, q, v, a))
+    t_m = loop(lambda: chain.mass_matrix(q))
+    t_pin_m = loop(lambda: pin.crba(model, data, q))
+    print("(c) 7-DOF chain, one call from Python (agreement: M "
+          f"{dev_m:.1e}, RNEA {dev_t:.1e})")  # fmt: skip
+    print(f"  inverse dynamics: dobkit {t_rnea:.2f} us, Pinocchio rnea {t_pin_rnea:.2f} us "
+          f"-> ratio {t_rnea / t_pin_rnea:.2f}")  # fmt: skip
+    print(f"  mass matrix:      dobkit {t_m:.2f} us, Pinocchio crba {t_pin_m:.2f} us "
+          f"-> ratio {t_m / t_pin_m:.2f}")  # fmt: skip
+
+
+def batch(n=1000, dt=1e-3):
+    ctls = [DobTrackingController(mbar=MBAR, tau=TAU * s, zeta=ZETA, lam=LAM, trajectory=TRAJ,
+                                  dt=dt) for s in np.linspace(0.5, 2.0, n)]  # fmt: skip
+    t1, b1 = best(lambda: simulate_batch(ARM, ctls, t_final=1.0, dt=dt, threads=1))
+    t2, b2 = best(lambda: simulate_batch(ARM, ctls, t_final=1.0, dt=dt, threads=2))
+    same = np.array_equal(b1["q"], b2["q"])
+    print(f"(d) batch of {n} two-link runs, 1000 steps each")
+    print(f"  1 thread  {t1 * 1e3:8.1f} ms")
+    print(f"  2 threads {t2 * 1e3:8.1f} ms   speed-up {t1 / t2:.2f}x   identical results: {same}")
+
+
+if __name__ == "__main__":
+    closed_loop()
+    dynamics()
+    batch()
