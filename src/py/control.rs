@@ -358,16 +358,7 @@ impl PyComputedTorque {
         model: &Bound<'_, PyAny>,
     ) -> PyResult<PyClassInitializer<Self>> {
         let n = trajectory.inner.n_joints();
-        let c = ComputedTorque {
-            gains: gains(zeta, lam, n)?,
-            model: robot(model)?,
-        };
-        if c.model.n_joints() != n {
-            return Err(DimensionError::new_err(format!(
-                "the model has {} joints, the trajectory {n}",
-                c.model.n_joints()
-            )));
-        }
+        let c = ComputedTorque::new(gains(zeta, lam, n)?, robot(model)?)?;
         Ok(PyClassInitializer::from(PyController::with(
             Controller::ComputedTorque(c),
             trajectory,
@@ -492,11 +483,6 @@ fn run_spec(
     })
 }
 
-/// `(n_joints, N)` rows of a per-sample list, as one flat row-major vector.
-fn rows(v: &[Vec<f64>], n: usize) -> Vec<f64> {
-    (0..n).flat_map(|i| v.iter().map(move |x| x[i])).collect()
-}
-
 /// The runs' arrays: `(n_joints, N)` for one unstacked run, else `(n_runs, n_joints, N)`.
 fn run_dict<'py>(
     py: Python<'py>,
@@ -507,7 +493,7 @@ fn run_dict<'py>(
     let d = PyDict::new(py);
     let len = runs[0].t.len();
     d.set_item("t", PyArray1::from_vec(py, runs[0].t.clone()))?;
-    type Field = fn(&TrackingRun) -> &Vec<Vec<f64>>;
+    type Field = fn(&TrackingRun) -> &Vec<f64>;
     let pick: [(&str, Field); 5] = [
         ("q", |r| &r.q),
         ("qd", |r| &r.qd),
@@ -516,7 +502,10 @@ fn run_dict<'py>(
         ("d_hat", |r| &r.d_hat),
     ];
     for (name, f) in pick {
-        let flat: Vec<f64> = runs.iter().flat_map(|r| rows(f(r), n)).collect();
+        let mut flat = Vec::with_capacity(runs.len() * n * len);
+        for r in runs {
+            flat.extend_from_slice(f(r));
+        }
         let arr: Bound<'py, PyArray3<f64>> =
             PyArray1::from_vec(py, flat).reshape([runs.len(), n, len])?;
         if stacked {

@@ -20,6 +20,9 @@
 //! Baselines: computed torque `u = M_hat (qdd_d - 2 Z Lambda e_dot - Lambda^2 e) + C_hat qd +
 //! G_hat` (the same tracking law, no DOB), and PD `u = -K_p e - K_d e_dot (+ G_hat)`.
 
+// Index loops over joint vectors and row-major matrices read as the equations they implement.
+#![allow(clippy::needless_range_loop)]
+
 use crate::error::{check_finite, Error, Result};
 use crate::robot::model::Robot;
 use crate::robot::trajectory::{Desired, Trajectory};
@@ -47,6 +50,13 @@ fn same_len(n: usize, items: &[(&str, &[f64])]) -> Result<()> {
     Ok(())
 }
 
+/// `(q_d, qd_d, qdd_d)` borrowed.
+pub type DesiredRef<'a> = (&'a [f64], &'a [f64], &'a [f64]);
+
+fn as_ref(d: &Desired) -> DesiredRef<'_> {
+    (&d.0, &d.1, &d.2)
+}
+
 /// Gains of the tracking law of eq. (71): damping `Z` and bandwidth `Lambda` per joint.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Tracking {
@@ -65,41 +75,67 @@ impl Tracking {
         Ok(Self { zeta, lam })
     }
 
-    /// `qdd_d - 2 Z Lambda (qd - qd_d) - Lambda^2 (q - q_d)` (eq. 71).
-    fn law(&self, q: &[f64], qd: &[f64], (q_d, qd_d, qdd_d): &Desired) -> Vec<f64> {
-        (0..q.len())
-            .map(|i| {
-                qdd_d[i]
-                    - 2.0 * self.zeta[i] * self.lam[i] * (qd[i] - qd_d[i])
-                    - self.lam[i] * self.lam[i] * (q[i] - q_d[i])
-            })
-            .collect()
+    /// `qdd_d - 2 Z Lambda (qd - qd_d) - Lambda^2 (q - q_d)` (eq. 71) into `out`.
+    fn law_into(&self, q: &[f64], qd: &[f64], (q_d, qd_d, qdd_d): DesiredRef<'_>, out: &mut [f64]) {
+        for i in 0..q.len() {
+            out[i] = qdd_d[i]
+                - 2.0 * self.zeta[i] * self.lam[i] * (qd[i] - qd_d[i])
+                - self.lam[i] * self.lam[i] * (q[i] - q_d[i]);
+        }
     }
 }
 
-/// `(M_hat - Mbar) qdd_r + C_hat qd_r + G_hat` (eq. 66), zero without a model.
-fn feedforward(
+/// Scratch for the model's `M`, `C` (row-major) and `G`, allocated once.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mcg {
+    m: Vec<f64>,
+    c: Vec<f64>,
+    g: Vec<f64>,
+}
+
+/// Scratch of one controller step: `u_a` and the model terms.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Work {
+    u_a: Vec<f64>,
+    mcg: Mcg,
+}
+
+impl Work {
+    fn new(n: usize) -> Self {
+        Self {
+            u_a: vec![0.0; n],
+            mcg: Mcg {
+                m: vec![0.0; n * n],
+                c: vec![0.0; n * n],
+                g: vec![0.0; n],
+            },
+        }
+    }
+}
+
+/// `u += (M_hat - Mbar) qdd_r + C_hat qd_r + G_hat` (eq. 66); nothing without a model.
+#[allow(clippy::too_many_arguments)]
+fn add_feedforward(
     model: Option<&Robot>,
     mbar: &[f64],
     q: &[f64],
     qd: &[f64],
     qd_r: &[f64],
     qdd_r: &[f64],
-) -> Result<Vec<f64>> {
+    w: &mut Mcg,
+    u: &mut [f64],
+) -> Result<()> {
+    let Some(m) = model else { return Ok(()) };
     let n = q.len();
-    let Some(m) = model else {
-        return Ok(vec![0.0; n]);
-    };
-    let mm = m.mass_matrix(q)?;
-    let c = m.coriolis_matrix(q, qd)?;
-    let mut u = m.gravity(q)?;
+    m.mcg_into(q, qd, &mut w.m, &mut w.c, &mut w.g)?;
     for i in 0..n {
+        let mut acc = w.g[i] - mbar[i] * qdd_r[i];
         for j in 0..n {
-            let mij = mm[(i, j)] - if i == j { mbar[i] } else { 0.0 };
-            u[i] += mij * qdd_r[j] + c[(i, j)] * qd_r[j];
+            acc += w.m[n * i + j] * qdd_r[j] + w.c[n * i + j] * qd_r[j];
         }
+        u[i] += acc;
     }
-    Ok(u)
+    Ok(())
 }
 
 fn check_dt(dt: f64) -> Result<()> {
@@ -130,12 +166,16 @@ pub struct DobTracking {
     pub qd_r: Vec<f64>,
     /// The last disturbance estimate `d_hat`.
     pub d_hat: Vec<f64>,
+    /// `e^(-dt/tau) - 1` per joint.
+    decay: Vec<f64>,
+    work: Work,
 }
 
 impl DobTracking {
     /// A controller with zero filter state (call [`DobTracking::reset`] before a run). The
     /// filter is stepped exactly (ZOH) for any `dt`; `dt` above `tau` is refused: the DOB then
-    /// updates more slowly than it is meant to estimate (`dt <= tau` is the stated bound).
+    /// updates more slowly than it is meant to estimate (`dt <= tau` is the stated bound; it
+    /// also keeps the sampled velocity feedback `Mbar dt / tau` below its limit `2 M`).
     pub fn new(
         mbar: Vec<f64>,
         tau: Vec<f64>,
@@ -162,6 +202,7 @@ impl DobTracking {
                 )));
             }
         }
+        let decay = tau.iter().map(|t| (-dt / t).exp_m1()).collect();
         Ok(Self {
             mbar,
             tau,
@@ -171,6 +212,8 @@ impl DobTracking {
             x_f: vec![0.0; n],
             qd_r: vec![0.0; n],
             d_hat: vec![0.0; n],
+            decay,
+            work: Work::new(n),
         })
     }
 
@@ -184,20 +227,38 @@ impl DobTracking {
         self.d_hat = vec![0.0; qd0.len()];
     }
 
-    /// The torque for the sample, then the state update over one `dt`.
-    pub fn step(&mut self, q: &[f64], qd: &[f64], desired: &Desired) -> Result<Vec<f64>> {
-        let u_a = self.gains.law(q, qd, desired);
-        let mut u = feedforward(self.model.as_ref(), &self.mbar, q, qd, &self.qd_r, &u_a)?;
+    /// The torque for the sample into `u`, then the state update over one `dt`.
+    pub fn step_into(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        desired: DesiredRef<'_>,
+        u: &mut [f64],
+    ) -> Result<()> {
+        let w = &mut self.work;
+        self.gains.law_into(q, qd, desired, &mut w.u_a);
+        u.fill(0.0);
+        let (mbar, qd_r) = (&self.mbar, &self.qd_r);
+        add_feedforward(
+            self.model.as_ref(),
+            mbar,
+            q,
+            qd,
+            qd_r,
+            &w.u_a,
+            &mut w.mcg,
+            u,
+        )?;
         for i in 0..q.len() {
             let kv = self.mbar[i] / self.tau[i];
             let d_hat = kv * qd[i] - self.x_f[i];
             self.d_hat[i] = d_hat;
-            u[i] += self.mbar[i] * u_a[i] - d_hat;
-            let decay = (-self.dt / self.tau[i]).exp_m1(); // e^(-dt/tau) - 1, accurate
-            self.x_f[i] -= decay * self.mbar[i] * u_a[i];
-            self.qd_r[i] -= decay * self.tau[i] * u_a[i];
+            u[i] += self.mbar[i] * w.u_a[i] - d_hat;
+            // decay = e^(-dt/tau) - 1 (expm1: accurate for small dt/tau)
+            self.x_f[i] -= self.decay[i] * self.mbar[i] * w.u_a[i];
+            self.qd_r[i] -= self.decay[i] * self.tau[i] * w.u_a[i];
         }
-        Ok(u)
+        Ok(())
     }
 }
 
@@ -216,6 +277,7 @@ pub struct Passivity {
     pub step_gain: Vec<f64>,
     /// Reference velocity `qd_r`.
     pub qd_r: Vec<f64>,
+    work: Work,
 }
 
 impl Passivity {
@@ -239,6 +301,7 @@ impl Passivity {
             mbar,
             step_gain: vec![dt; n],
             qd_r: vec![0.0; n],
+            work: Work::new(n),
         })
     }
 
@@ -247,15 +310,34 @@ impl Passivity {
         self.qd_r = qd0.to_vec();
     }
 
-    /// The torque for one sample, then the integrator update.
-    pub fn step(&mut self, q: &[f64], qd: &[f64], desired: &Desired) -> Result<Vec<f64>> {
-        let qdd_r = self.gains.law(q, qd, desired);
-        let mut u = feedforward(self.model.as_ref(), &self.mbar, q, qd, &self.qd_r, &qdd_r)?;
+    /// The torque for one sample into `u`, then the integrator update.
+    pub fn step_into(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        desired: DesiredRef<'_>,
+        u: &mut [f64],
+    ) -> Result<()> {
+        let w = &mut self.work;
+        self.gains.law_into(q, qd, desired, &mut w.u_a);
+        u.fill(0.0);
+        let (mbar, qd_r) = (&self.mbar, &self.qd_r);
+        add_feedforward(
+            self.model.as_ref(),
+            mbar,
+            q,
+            qd,
+            qd_r,
+            &w.u_a,
+            &mut w.mcg,
+            u,
+        )?;
+        let qdd_r = &w.u_a;
         for i in 0..q.len() {
             u[i] += self.mbar[i] * qdd_r[i] - self.kv[i] * (qd[i] - self.qd_r[i]);
             self.qd_r[i] += self.step_gain[i] * qdd_r[i];
         }
-        Ok(u)
+        Ok(())
     }
 }
 
@@ -268,12 +350,11 @@ pub fn equivalent_passivity(dob: &DobTracking) -> Passivity {
         gains: dob.gains.clone(),
         model: dob.model.clone(),
         mbar: dob.mbar.clone(),
-        step_gain: (0..n)
-            .map(|i| -dob.tau[i] * (-dob.dt / dob.tau[i]).exp_m1())
-            .collect(),
+        step_gain: (0..n).map(|i| -dob.tau[i] * dob.decay[i]).collect(),
         qd_r: (0..n)
             .map(|i| dob.x_f[i] * dob.tau[i] / dob.mbar[i])
             .collect(),
+        work: Work::new(n),
     }
 }
 
@@ -285,21 +366,47 @@ pub struct ComputedTorque {
     pub gains: Tracking,
     /// The (estimated) model.
     pub model: Robot,
+    work: Work,
 }
 
 impl ComputedTorque {
-    /// The torque for one sample.
-    pub fn step(&self, q: &[f64], qd: &[f64], desired: &Desired) -> Result<Vec<f64>> {
-        let u_a = self.gains.law(q, qd, desired);
-        let m = self.model.mass_matrix(q)?;
-        let c = self.model.coriolis_matrix(q, qd)?;
-        let mut u = self.model.gravity(q)?;
-        for i in 0..q.len() {
-            for j in 0..q.len() {
-                u[i] += m[(i, j)] * u_a[j] + c[(i, j)] * qd[j];
-            }
+    /// A computed-torque controller for `model`.
+    pub fn new(gains: Tracking, model: Robot) -> Result<Self> {
+        let n = gains.zeta.len();
+        if model.n_joints() != n {
+            return Err(Error::Dimension(format!(
+                "the model has {} joints, the gains {n}",
+                model.n_joints()
+            )));
         }
-        Ok(u)
+        Ok(Self {
+            gains,
+            model,
+            work: Work::new(n),
+        })
+    }
+
+    /// The torque for one sample into `u`.
+    pub fn step_into(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        desired: DesiredRef<'_>,
+        u: &mut [f64],
+    ) -> Result<()> {
+        let n = q.len();
+        let w = &mut self.work;
+        self.gains.law_into(q, qd, desired, &mut w.u_a);
+        let t = &mut w.mcg;
+        self.model.mcg_into(q, qd, &mut t.m, &mut t.c, &mut t.g)?;
+        for i in 0..n {
+            let mut acc = t.g[i];
+            for j in 0..n {
+                acc += t.m[n * i + j] * w.u_a[j] + t.c[n * i + j] * qd[j];
+            }
+            u[i] = acc;
+        }
+        Ok(())
     }
 }
 
@@ -315,16 +422,22 @@ pub struct Pd {
 }
 
 impl Pd {
-    /// The torque for one sample.
-    pub fn step(&self, q: &[f64], qd: &[f64], (q_d, qd_d, _): &Desired) -> Result<Vec<f64>> {
-        let mut u = match &self.model {
-            Some(m) => m.gravity(q)?,
-            None => vec![0.0; q.len()],
-        };
+    /// The torque for one sample into `u`.
+    pub fn step_into(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        (q_d, qd_d, _): DesiredRef<'_>,
+        u: &mut [f64],
+    ) -> Result<()> {
+        match &self.model {
+            Some(m) => u.copy_from_slice(&m.gravity(q)?),
+            None => u.fill(0.0),
+        }
         for i in 0..q.len() {
             u[i] += self.kp[i] * (q_d[i] - q[i]) + self.kd[i] * (qd_d[i] - qd[i]);
         }
-        Ok(u)
+        Ok(())
     }
 }
 
@@ -361,22 +474,42 @@ impl Controller {
         }
     }
 
+    /// The torque for one sample into `u` (and the controller's state update).
+    pub fn step_into(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        desired: DesiredRef<'_>,
+        u: &mut [f64],
+    ) -> Result<()> {
+        match self {
+            Controller::Dob(c) => c.step_into(q, qd, desired, u),
+            Controller::Passivity(c) => c.step_into(q, qd, desired, u),
+            Controller::ComputedTorque(c) => c.step_into(q, qd, desired, u),
+            Controller::Pd(c) => c.step_into(q, qd, desired, u),
+        }
+    }
+
     /// The torque for one sample (and the controller's state update).
     pub fn step(&mut self, q: &[f64], qd: &[f64], desired: &Desired) -> Result<Vec<f64>> {
+        let mut u = vec![0.0; q.len()];
+        self.step_into(q, qd, as_ref(desired), &mut u)?;
+        Ok(u)
+    }
+
+    /// The DOB's last estimate into `out` (zeros for controllers without one).
+    pub fn d_hat_into(&self, out: &mut [f64]) {
         match self {
-            Controller::Dob(c) => c.step(q, qd, desired),
-            Controller::Passivity(c) => c.step(q, qd, desired),
-            Controller::ComputedTorque(c) => c.step(q, qd, desired),
-            Controller::Pd(c) => c.step(q, qd, desired),
+            Controller::Dob(c) => out.copy_from_slice(&c.d_hat),
+            _ => out.fill(0.0),
         }
     }
 
     /// The DOB's last estimate (zeros for controllers without one).
     pub fn d_hat(&self) -> Vec<f64> {
-        match self {
-            Controller::Dob(c) => c.d_hat.clone(),
-            other => vec![0.0; other.n_joints()],
-        }
+        let mut out = vec![0.0; self.n_joints()];
+        self.d_hat_into(&mut out);
+        out
     }
 }
 
@@ -429,16 +562,23 @@ impl Disturbance {
         Ok(())
     }
 
-    /// `d(qd)`.
-    fn torque(&self, qd: &[f64]) -> Vec<f64> {
+    /// `tau_robot = u - d(qd)` into `out`.
+    #[inline]
+    fn apply(&self, u: &[f64], qd: &[f64], out: &mut [f64]) {
         let at = |v: &[f64], i: usize| v.get(i).copied().unwrap_or(0.0);
-        (0..qd.len())
-            .map(|i| {
-                at(&self.constant, i)
-                    + at(&self.coulomb, i) * qd[i].signum() * f64::from(qd[i] != 0.0)
-                    + at(&self.viscous, i) * qd[i]
-            })
-            .collect()
+        for i in 0..qd.len() {
+            let sgn = if qd[i] > 0.0 {
+                1.0
+            } else if qd[i] < 0.0 {
+                -1.0
+            } else {
+                0.0
+            };
+            out[i] = u[i]
+                - at(&self.constant, i)
+                - at(&self.coulomb, i) * sgn
+                - at(&self.viscous, i) * qd[i];
+        }
     }
 }
 
@@ -457,24 +597,28 @@ pub struct RunSpec {
     pub torque_limit: Option<Vec<f64>>,
 }
 
-/// A closed-loop tracking run, per sample `k dt`.
+/// A closed-loop tracking run, per sample `k dt`: each signal flat, joint-major
+/// (`x[i * N + k]` is joint `i` at sample `k`: numpy's `(n_joints, N)` layout).
 #[derive(Clone, Debug, PartialEq)]
 pub struct TrackingRun {
+    /// Number of joints.
+    pub n: usize,
     /// Sample times `k dt`.
     pub t: Vec<f64>,
     /// Joint positions.
-    pub q: Vec<Vec<f64>>,
+    pub q: Vec<f64>,
     /// Joint velocities.
-    pub qd: Vec<Vec<f64>>,
+    pub qd: Vec<f64>,
     /// Torques applied over each step (after the limit).
-    pub tau: Vec<Vec<f64>>,
+    pub tau: Vec<f64>,
     /// Tracking errors `q - q_d(t)`.
-    pub e: Vec<Vec<f64>>,
+    pub e: Vec<f64>,
     /// The DOB's estimates (zeros without a DOB).
-    pub d_hat: Vec<Vec<f64>>,
+    pub d_hat: Vec<f64>,
 }
 
-/// Runs a copy of `controller` on `robot` along `traj` with sampling time `dt`.
+/// Runs a copy of `controller` on `robot` along `traj` with sampling time `dt`. The inner
+/// loop allocates nothing for the two-link arm.
 pub fn run(
     robot: &Robot,
     controller: &Controller,
@@ -535,60 +679,77 @@ pub fn run(
     };
     let mut ctl = controller.clone();
     ctl.reset(&q, &qd);
+    let flat = || vec![0.0; steps * n];
     let mut out = TrackingRun {
+        n,
         t: Vec::with_capacity(steps),
-        q: Vec::with_capacity(steps),
-        qd: Vec::with_capacity(steps),
-        tau: Vec::with_capacity(steps),
-        e: Vec::with_capacity(steps),
-        d_hat: Vec::with_capacity(steps),
+        q: flat(),
+        qd: flat(),
+        tau: flat(),
+        e: flat(),
+        d_hat: flat(),
     };
-    let accel = |q: &[f64], qd: &[f64], u: &[f64]| -> Result<Vec<f64>> {
-        let d = spec.disturbance.torque(qd);
-        let t: Vec<f64> = u.iter().zip(&d).map(|(a, b)| a - b).collect();
-        robot.forward_dynamics(q, qd, &t)
-    };
-    let add = |x: &[f64], k: &[f64], h: f64| -> Vec<f64> {
-        x.iter().zip(k).map(|(a, b)| a + h * b).collect()
+    let z = || vec![0.0; n];
+    let (mut qd_d, mut qdd_d, mut q_d) = (z(), z(), z());
+    let (mut u, mut tr, mut dh) = (z(), z(), z());
+    // RK4 stages: positions' slopes are the stage velocities
+    let (mut a1, mut a2, mut a3, mut a4) = (z(), z(), z(), z());
+    let (mut qs, mut vs2, mut vs3, mut vs4) = (z(), z(), z(), z());
+    let mut accel = |q: &[f64], qd: &[f64], u: &[f64], out: &mut [f64]| -> Result<()> {
+        spec.disturbance.apply(u, qd, &mut tr);
+        robot.forward_dynamics_into(q, qd, &tr, out)
     };
     for k in 0..steps {
         let tk = k as f64 * dt;
-        let desired = traj.eval(tk);
-        let mut u = ctl.step(&q, &qd, &desired)?;
+        traj.eval_into(tk, &mut q_d, &mut qd_d, &mut qdd_d);
+        ctl.step_into(&q, &qd, (&q_d, &qd_d, &qdd_d), &mut u)?;
         if let Some(l) = &spec.torque_limit {
             for (ui, li) in u.iter_mut().zip(l) {
                 *ui = ui.clamp(-li, *li);
             }
         }
+        ctl.d_hat_into(&mut dh);
         out.t.push(tk);
-        out.e
-            .push(q.iter().zip(&desired.0).map(|(a, b)| a - b).collect());
-        out.q.push(q.clone());
-        out.qd.push(qd.clone());
-        out.d_hat.push(ctl.d_hat());
+        for i in 0..n {
+            let j = i * steps + k;
+            out.q[j] = q[i];
+            out.qd[j] = qd[i];
+            out.e[j] = q[i] - q_d[i];
+            out.d_hat[j] = dh[i];
+            out.tau[j] = u[i];
+        }
         match spec.integrator {
             Integrator::Rk4 => {
-                let a1 = accel(&q, &qd, &u)?;
-                let (q2, qd2) = (add(&q, &qd, dt / 2.0), add(&qd, &a1, dt / 2.0));
-                let a2 = accel(&q2, &qd2, &u)?;
-                let (q3, qd3) = (add(&q, &qd2, dt / 2.0), add(&qd, &a2, dt / 2.0));
-                let a3 = accel(&q3, &qd3, &u)?;
-                let (q4, qd4) = (add(&q, &qd3, dt), add(&qd, &a3, dt));
-                let a4 = accel(&q4, &qd4, &u)?;
+                let h2 = 0.5 * dt;
+                accel(&q, &qd, &u, &mut a1)?;
                 for i in 0..n {
-                    q[i] += dt / 6.0 * (qd[i] + 2.0 * qd2[i] + 2.0 * qd3[i] + qd4[i]);
+                    qs[i] = q[i] + h2 * qd[i];
+                    vs2[i] = qd[i] + h2 * a1[i];
+                }
+                accel(&qs, &vs2, &u, &mut a2)?;
+                for i in 0..n {
+                    qs[i] = q[i] + h2 * vs2[i];
+                    vs3[i] = qd[i] + h2 * a2[i];
+                }
+                accel(&qs, &vs3, &u, &mut a3)?;
+                for i in 0..n {
+                    qs[i] = q[i] + dt * vs3[i];
+                    vs4[i] = qd[i] + dt * a3[i];
+                }
+                accel(&qs, &vs4, &u, &mut a4)?;
+                for i in 0..n {
+                    q[i] += dt / 6.0 * (qd[i] + 2.0 * vs2[i] + 2.0 * vs3[i] + vs4[i]);
                     qd[i] += dt / 6.0 * (a1[i] + 2.0 * a2[i] + 2.0 * a3[i] + a4[i]);
                 }
             }
             Integrator::SemiImplicitEuler => {
-                let a = accel(&q, &qd, &u)?;
+                accel(&q, &qd, &u, &mut a1)?;
                 for i in 0..n {
-                    qd[i] += dt * a[i];
+                    qd[i] += dt * a1[i];
                     q[i] += dt * qd[i];
                 }
             }
         }
-        out.tau.push(u);
         if q.iter()
             .chain(&qd)
             .any(|v| !v.is_finite() || v.abs() > 1e12)
@@ -656,12 +817,13 @@ mod tests {
         let dt = 1e-3;
         let tr = traj();
         for model in [None, Some(model)] {
-            let mut dob =
+            let mut d =
                 DobTracking::new(vec![0.5, 0.1], vec![0.01, 0.02], gains.clone(), model, dt)
                     .unwrap();
             let (q0, qd0, _) = tr.eval(0.0);
-            dob.reset(&qd0);
-            let mut pas = equivalent_passivity(&dob);
+            d.reset(&qd0);
+            let mut pas = Controller::Passivity(equivalent_passivity(&d));
+            let mut dob = Controller::Dob(d);
             let (mut q, mut qd) = (q0, qd0);
             let mut worst: f64 = 0.0;
             for k in 0..3000 {

@@ -70,6 +70,66 @@ impl Robot {
         }
     }
 
+    /// `M(q)` (row-major, `n x n`), `C(q, qd)` (row-major) and `G(q)` into caller-owned slices:
+    /// no allocation for the two-link arm (the simulation's inner loop).
+    pub fn mcg_into(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        m: &mut [f64],
+        c: &mut [f64],
+        g: &mut [f64],
+    ) -> Result<()> {
+        match self {
+            Robot::TwoLink(a) => {
+                let (mm, cc, gg) = (
+                    a.mass_matrix(two(q)),
+                    a.coriolis_matrix(two(q), two(qd)),
+                    a.gravity(two(q)),
+                );
+                for i in 0..2 {
+                    g[i] = gg[i];
+                    for j in 0..2 {
+                        m[2 * i + j] = mm[i][j];
+                        c[2 * i + j] = cc[i][j];
+                    }
+                }
+            }
+            Robot::Chain(ch) => {
+                let n = ch.n_joints();
+                let (mm, cc) = (ch.mass_matrix(q)?, ch.coriolis_matrix(q, qd)?);
+                g.copy_from_slice(&ch.gravity(q)?);
+                for i in 0..n {
+                    for j in 0..n {
+                        m[n * i + j] = mm[(i, j)];
+                        c[n * i + j] = cc[(i, j)];
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// [`Robot::forward_dynamics`] into `out` (no allocation for the two-link arm).
+    pub fn forward_dynamics_into(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        tau: &[f64],
+        out: &mut [f64],
+    ) -> Result<()> {
+        match self {
+            Robot::TwoLink(a) => {
+                out.copy_from_slice(&a.forward_dynamics(two(q), two(qd), two(tau)));
+                Ok(())
+            }
+            Robot::Chain(c) => {
+                out.copy_from_slice(&c.forward_dynamics(q, qd, tau)?);
+                Ok(())
+            }
+        }
+    }
+
     /// `qdd = M^-1 (tau - C qd - G)`.
     pub fn forward_dynamics(&self, q: &[f64], qd: &[f64], tau: &[f64]) -> Result<Vec<f64>> {
         match self {

@@ -126,22 +126,28 @@ impl Trajectory {
 
     /// `(q_d, qd_d, qdd_d)` at `t`.
     pub fn eval(&self, t: f64) -> Desired {
+        let n = self.n_joints();
+        let mut out = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        self.eval_into(t, &mut out.0, &mut out.1, &mut out.2);
+        out
+    }
+
+    /// [`Trajectory::eval`] into caller-owned slices of `n_joints` (no allocation: the
+    /// simulation's inner loop).
+    pub fn eval_into(&self, t: f64, q: &mut [f64], qd: &mut [f64], qdd: &mut [f64]) {
         match self {
             Trajectory::Sinusoid { c, a, w, phi } => {
-                let n = c.len();
-                let mut out = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-                for i in 0..n {
-                    let (s, co) = (w[i] * t + phi[i]).sin_cos();
-                    out.0[i] = c[i] + a[i] * s;
-                    out.1[i] = a[i] * w[i] * co;
-                    out.2[i] = -a[i] * w[i] * w[i] * s;
+                for i in 0..c.len() {
+                    let (s, co) = libm::sincos(w[i] * t + phi[i]);
+                    q[i] = c[i] + a[i] * s;
+                    qd[i] = a[i] * w[i] * co;
+                    qdd[i] = -a[i] * w[i] * w[i] * s;
                 }
-                out
             }
             Trajectory::Quintic { q0, q1, t0, t1 } => {
                 let tt = t1 - t0;
                 let s = ((t - t0) / tt).clamp(0.0, 1.0);
-                let inside = (0.0..1.0).contains(&s) && s > 0.0;
+                let inside = s > 0.0 && s < 1.0;
                 let p = s * s * s * (10.0 + s * (-15.0 + 6.0 * s));
                 let dp = if inside {
                     30.0 * s * s * (1.0 - s) * (1.0 - s) / tt
@@ -153,24 +159,28 @@ impl Trajectory {
                 } else {
                     0.0
                 };
-                let dq: Vec<f64> = q1.iter().zip(q0).map(|(b, a)| b - a).collect();
-                (
-                    q0.iter().zip(&dq).map(|(a, d)| a + d * p).collect(),
-                    dq.iter().map(|d| d * dp).collect(),
-                    dq.iter().map(|d| d * ddp).collect(),
-                )
+                for i in 0..q0.len() {
+                    let d = q1[i] - q0[i];
+                    q[i] = q0[i] + d * p;
+                    qd[i] = d * dp;
+                    qdd[i] = d * ddp;
+                }
             }
-            Trajectory::Sampled { t0, h, q, qd, qdd } => {
-                let x = ((t - t0) / h).clamp(0.0, (q.len() - 1) as f64);
-                let k = (x.floor() as usize).min(q.len() - 2);
+            Trajectory::Sampled {
+                t0,
+                h,
+                q: qs,
+                qd: qds,
+                qdd: qdds,
+            } => {
+                let x = ((t - t0) / h).clamp(0.0, (qs.len() - 1) as f64);
+                let k = (x.floor() as usize).min(qs.len() - 2);
                 let f = x - k as f64;
-                let lerp = |v: &[Vec<f64>]| -> Vec<f64> {
-                    v[k].iter()
-                        .zip(&v[k + 1])
-                        .map(|(a, b)| a + (b - a) * f)
-                        .collect()
-                };
-                (lerp(q), lerp(qd), lerp(qdd))
+                for i in 0..qs[0].len() {
+                    q[i] = qs[k][i] + (qs[k + 1][i] - qs[k][i]) * f;
+                    qd[i] = qds[k][i] + (qds[k + 1][i] - qds[k][i]) * f;
+                    qdd[i] = qdds[k][i] + (qdds[k + 1][i] - qdds[k][i]) * f;
+                }
             }
         }
     }

@@ -103,15 +103,29 @@ impl TwoLinkArm {
     }
 
     /// `qdd = M^-1 (tau - C qd - G)` (2x2 solve; M is positive definite for valid parameters).
+    /// The simulation's inner function: two `sincos` instead of four separate trig calls,
+    /// `cos(q1 + q2)` by the addition formula.
     pub fn forward_dynamics(&self, q: V2, qd: V2, tau: V2) -> V2 {
-        let m = self.mass_matrix(q);
-        let c = self.coriolis_matrix(q, qd);
-        let g = self.gravity(q);
-        let r = [0, 1].map(|i| tau[i] - c[i][0] * qd[0] - c[i][1] * qd[1] - g[i]);
-        let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+        let (a, b, h) = self.consts();
+        let [m1, m2] = self.m;
+        let [l1, _] = self.l;
+        let [lc1, lc2] = self.lc;
+        // libm's sincos computes both in one argument reduction (std's sin_cos calls sin and cos)
+        let (s1, c1) = libm::sincos(q[0]);
+        let (s2, c2) = libm::sincos(q[1]);
+        let c12 = c1 * c2 - s1 * s2;
+        let (m11, m12, m22) = (a + 2.0 * h * c2, b + h * c2, b);
+        let hs = h * s2;
+        // C qd with the Christoffel C of the module docs
+        let cqd0 = -hs * qd[1] * qd[0] - hs * (qd[0] + qd[1]) * qd[1];
+        let cqd1 = hs * qd[0] * qd[0];
+        let g1 = self.g * m2 * lc2 * c12;
+        let g0 = self.g * (m1 * lc1 + m2 * l1) * c1 + g1;
+        let r = [tau[0] - cqd0 - g0, tau[1] - cqd1 - g1];
+        let det = m11 * m22 - m12 * m12;
         [
-            (m[1][1] * r[0] - m[0][1] * r[1]) / det,
-            (m[0][0] * r[1] - m[1][0] * r[0]) / det,
+            (m22 * r[0] - m12 * r[1]) / det,
+            (m11 * r[1] - m12 * r[0]) / det,
         ]
     }
 }
