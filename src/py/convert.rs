@@ -38,7 +38,14 @@ pub(crate) fn real_vec(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<f64>>
             "{what}: expected real numbers, got a bool"
         )));
     }
-    let v = if obj.is_instance_of::<PyFloat>() || obj.is_instance_of::<PyInt>() {
+    // Fast path: a contiguous 1-D float64 array is read in place (no numpy calls).
+    let fast = obj
+        .extract::<numpy::PyReadonlyArray1<'_, f64>>()
+        .ok()
+        .and_then(|a| a.as_slice().ok().map(|s| s.to_vec()));
+    let v = if let Some(v) = fast {
+        v
+    } else if obj.is_instance_of::<PyFloat>() || obj.is_instance_of::<PyInt>() {
         vec![obj
             .extract::<f64>()
             .map_err(|e| InvalidValueError::new_err(format!("{what}: {e}")))?]

@@ -73,6 +73,24 @@ fn crf(v: &Vector6<f64>) -> Matrix6<f64> {
     -crm(v).transpose()
 }
 
+/// `(v x) m` without forming the 6x6 matrix: `[w x m_w; w x m_v + v_o x m_w]`.
+fn cross_motion(v: &Vector6<f64>, m: &Vector6<f64>) -> Vector6<f64> {
+    let (w, vo) = (v.fixed_rows::<3>(0), v.fixed_rows::<3>(3));
+    let (mw, mv) = (m.fixed_rows::<3>(0), m.fixed_rows::<3>(3));
+    let a = w.cross(&mw);
+    let b = w.cross(&mv) + vo.cross(&mw);
+    Vector6::new(a.x, a.y, a.z, b.x, b.y, b.z)
+}
+
+/// `(v x*) f`: `[w x f_n + v_o x f_f; w x f_f]`.
+fn cross_force(v: &Vector6<f64>, f: &Vector6<f64>) -> Vector6<f64> {
+    let (w, vo) = (v.fixed_rows::<3>(0), v.fixed_rows::<3>(3));
+    let (fnn, ff) = (f.fixed_rows::<3>(0), f.fixed_rows::<3>(3));
+    let a = w.cross(&fnn) + vo.cross(&ff);
+    let b = w.cross(&ff);
+    Vector6::new(a.x, a.y, a.z, b.x, b.y, b.z)
+}
+
 /// Rotation by `angle` about the unit vector `k` (Rodrigues).
 fn rodrigues(k: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
     let kx = skew(k);
@@ -237,8 +255,8 @@ impl SerialChain {
         let mut f = Vec::with_capacity(n);
         for i in 0..n {
             v += k.s[i] * qd[i];
-            a += crm(&v) * k.s[i] * qd[i] + k.s[i] * qdd[i];
-            f.push(k.inertia[i] * a + crf(&v) * (k.inertia[i] * v));
+            a += cross_motion(&v, &k.s[i]) * qd[i] + k.s[i] * qdd[i];
+            f.push(k.inertia[i] * a + cross_force(&v, &(k.inertia[i] * v)));
         }
         let mut tau = vec![0.0; n];
         let mut acc = Vector6::zeros();
