@@ -345,8 +345,11 @@ Worst coefficient error {max(worst_eq, worst_def):.1e} (limit 1e-12):
 def robot_section(out_dir: Path) -> Section:
     """Section 4: the DOB tracking controller of a two-link arm and its passivity equivalent."""
     from dobkit.robots import (
+        ComputedTorqueController,
         DobTrackingController,
+        SerialChain,
         Sinusoid,
+        Trajectory,
         TwoLinkArm,
         equivalent_passivity,
         simulate,
@@ -371,6 +374,39 @@ def robot_section(out_dir: Path) -> Section:
         rms = float(np.sqrt(np.mean(run["e"][:, 1000:] ** 2)))
         results[label] = run
         rows.append(f"| {label} | {rms:.3e} | {float(np.abs(run['tau']).max()):.3g} |")
+    ct = ComputedTorqueController(zeta=0.9, lam=(20.0, 25.0), trajectory=traj, model=model)
+    ct_run = simulate(true, ct, t_final=4.0, dt=dt, **friction)
+    ct_rms = float(np.sqrt(np.mean(ct_run["e"][:, 1000:] ** 2)))
+    results["computed torque, same model, no DOB"] = ct_run
+    rows.append(
+        f"| computed torque, same model, no DOB | {ct_rms:.3e} | "
+        f"{float(np.abs(ct_run['tau']).max()):.3g} |"
+    )
+    dob_rms = float(
+        np.sqrt(np.mean(results["DOB, tau = 10/20 ms, model feedforward"]["e"][:, 1000:] ** 2))
+    )
+
+    # a 7-DOF chain: 20 % mass and inertia error, Coulomb + viscous friction on every joint
+    def chain(scale: float) -> SerialChain:
+        axes = np.array([[0, 0, 1], [0, 1, 0]] * 3 + [[0, 0, 1]], float)
+        mass = np.linspace(3.0, 0.6, 7) * scale
+        return SerialChain(
+            np.tile([0.0, 0.0, 0.2], (7, 1)), np.tile(np.eye(3), (7, 1, 1)), axes, mass,
+            np.tile([0.02, 0.0, 0.1], (7, 1)),
+            np.array([np.diag([0.04, 0.035, 0.02]) * mi for mi in mass]),
+        )  # fmt: skip
+
+    true7, model7 = chain(1.0), chain(0.8)
+    traj7 = Trajectory.sinusoid(c=np.linspace(-0.3, 0.3, 7), a=0.3, w=np.linspace(1.0, 2.5, 7))
+    fr7 = dict(coulomb=0.3, viscous=0.1)
+    runs7 = {
+        "DOB (tau = 5 ms)": simulate(true7, DobTrackingController(
+            mbar=0.05, tau=0.005, zeta=0.9, lam=15.0, trajectory=traj7, model=model7, dt=dt),
+            t_final=4.0, dt=dt, **fr7),
+        "computed torque": simulate(true7, ComputedTorqueController(
+            zeta=0.9, lam=15.0, trajectory=traj7, model=model7), t_final=4.0, dt=dt, **fr7),
+    }  # fmt: skip
+    rms7 = {k: float(np.sqrt(np.mean(r["e"][:, 1000:] ** 2))) for k, r in runs7.items()}
     # Section 4.4: equivalence of the torques along a closed-loop run
     ctl = DobTrackingController(
         mbar=(0.5, 0.1),
@@ -390,7 +426,8 @@ def robot_section(out_dir: Path) -> Section:
         q, qd = run["q"][:, k], run["qd"][:, k]
         a, b = ctl.step(k * dt, q, qd), pas.step(k * dt, q, qd)
         worst = max(worst, float(np.max(np.abs(a - b) / np.maximum(np.abs(a), 1.0))))
-    ok = worst <= 1e-9
+    cut2, cut7 = ct_rms / dob_rms, rms7["computed torque"] / rms7["DOB (tau = 5 ms)"]
+    ok = worst <= 1e-9 and cut2 >= 10 and cut7 >= 10
     figures = []
     try:
         import matplotlib
@@ -422,13 +459,21 @@ N m s). Simulated in Rust: RK4 at 1 kHz with the torque held per step, 4 s.
 | --- | --- | --- |
 {chr(10).join(rows)}
 
+With the same model and tracking law, the DOB cuts computed torque's error {cut2:.0f}x. On a
+7-DOF serial chain (`SerialChain`, recursive Newton-Euler / composite rigid bodies, 20 % mass
+and inertia error, 0.3 N m Coulomb + 0.1 N m s viscous friction per joint, Lambda = 15 rad/s):
+RMS error {rms7["DOB (tau = 5 ms)"]:.3e} rad with the DOB (Mbar = 0.05, tau = 5 ms) against
+{rms7["computed torque"]:.3e} rad with computed torque: {cut7:.0f}x (issue target: 10x).
+
 Section 4.4: the passivity controller of eq. (70) built by `equivalent_passivity`
 (K_v = Mbar/tau, eq. 69, with the integrator step that matches the DOB's exact ZOH filter)
-gives the same torques along the run: worst relative difference {worst:.1e} (limit 1e-9):
+gives the same torques along the run: worst relative difference {worst:.1e} (limit 1e-9).
+Checks (equivalence to 1e-9, DOB 10x below computed torque on both robots):
 **{"pass" if ok else "FAIL"}**.
 """
     summary = [
-        f"two-link arm, DOB vs passivity torques: worst {worst:.1e} ({'pass' if ok else 'FAIL'})"
+        f"robots: DOB = passivity to {worst:.1e}; DOB vs computed torque {cut2:.0f}x (2-link), "
+        f"{cut7:.0f}x (7-DOF) ({'pass' if ok else 'FAIL'})"
     ]
     return Section("DOB robot tracking control (section 4)", body, figures, summary, ok)
 
