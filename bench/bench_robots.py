@@ -39,7 +39,7 @@ TRAJ = Trajectory.sinusoid(C, A, W, PHI)
 MBAR, TAU, ZETA, LAM = np.array([0.5, 0.1]), np.array([0.01, 0.02]), 0.9, np.array([20.0, 25.0])
 
 
-def best(f, repeat=3):
+def best(f, repeat=5):
     times, out = [], None
     for _ in range(repeat):
         t0 = time.perf_counter()

@@ -695,7 +695,13 @@ pub fn run(
     // RK4 stages: positions' slopes are the stage velocities
     let (mut a1, mut a2, mut a3, mut a4) = (z(), z(), z(), z());
     let (mut qs, mut vs2, mut vs3, mut vs4) = (z(), z(), z(), z());
+    let disturbed = !(spec.disturbance.constant.is_empty()
+        && spec.disturbance.coulomb.is_empty()
+        && spec.disturbance.viscous.is_empty());
     let mut accel = |q: &[f64], qd: &[f64], u: &[f64], out: &mut [f64]| -> Result<()> {
+        if !disturbed {
+            return robot.forward_dynamics_into(q, qd, u, out);
+        }
         spec.disturbance.apply(u, qd, &mut tr);
         robot.forward_dynamics_into(q, qd, &tr, out)
     };

@@ -122,10 +122,10 @@ impl TwoLinkArm {
         let g1 = self.g * m2 * lc2 * c12;
         let g0 = self.g * (m1 * lc1 + m2 * l1) * c1 + g1;
         let r = [tau[0] - cqd0 - g0, tau[1] - cqd1 - g1];
-        let det = m11 * m22 - m12 * m12;
+        let inv_det = 1.0 / (m11 * m22 - m12 * m12);
         [
-            (m22 * r[0] - m12 * r[1]) / det,
-            (m11 * r[1] - m12 * r[0]) / det,
+            (m22 * r[0] - m12 * r[1]) * inv_det,
+            (m11 * r[1] - m12 * r[0]) * inv_det,
         ]
     }
 }
