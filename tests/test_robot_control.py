@@ -75,7 +75,7 @@ def test_chain_dob_equals_passivity_in_closed_loop():
     dob = dob7()
     dob.reset(q0, qd0)
     pas = equivalent_passivity(dob)
-    assert pas.Kv == pytest.approx((0.05 / 0.01,) * 7)
+    assert pas.Kv == pytest.approx((0.05 * -np.expm1(-0.1) / dt,) * 7, rel=1e-14)
     worst = 0.0
     for k in range(1500):
         mujoco.mj_forward(model, data)
@@ -122,6 +122,45 @@ def test_dob_estimate_is_the_disturbance():
     run = simulate(true, dob, t_final=3.0, dt=1e-3, constant=(0.4, -0.2))
     np.testing.assert_allclose(run["d_hat"][:, -1], [-0.4, 0.2], rtol=0, atol=1e-6)
     assert np.max(np.abs(run["e"][:, -1])) < 1e-8
+
+
+def test_sampled_dob_is_exact_on_the_nominal_plant():
+    """One joint whose inertia is exactly Mbar (centre of mass on the axis, gravity along it):
+    with the sampled design (velocity gain c = Mbar (1 - e^(-dt/tau)) / dt) the estimate stays
+    zero along a move; the continuous gain Mbar/tau would read (dt / 2 tau) Mbar u_a."""
+    izz = 0.2
+    one = SerialChain([[0, 0, 0]], [np.eye(3)], [[0, 0, 1]], [2.0], [[0, 0, 0.1]],
+                      [np.diag([0.3, 0.3, izz])])  # fmt: skip
+    traj = Trajectory.quintic([0.0], [1.0], 0.0, 0.5)
+    dob = DobTrackingController(mbar=izz, tau=0.01, zeta=0.9, lam=30.0, trajectory=traj, dt=1e-3)
+    run = simulate(one, dob, t_final=1.0, dt=1e-3)
+    assert np.max(np.abs(run["tau"])) > 1.0
+    assert np.max(np.abs(run["d_hat"])) < 1e-10 * np.max(np.abs(run["tau"]))
+    # a constant load d: d_hat is Q(z) = (1 - a)/(z - a) applied to the step -d, exactly
+    loaded = simulate(one, dob, t_final=0.1, dt=1e-3, constant=0.5)
+    a = np.exp(-1e-3 / 0.01)
+    k = np.arange(100)
+    np.testing.assert_allclose(loaded["d_hat"][0], -0.5 * (1 - a**k), rtol=0, atol=1e-12)
+
+
+def test_torque_limit_does_not_wind_the_dob_up():
+    """The DOB is fed the applied (clipped) torque: under a tight limit it does not wind up.
+    What it still estimates is real: the feedforward assumes qdd = u_a, which the clipped torque
+    does not deliver. Fed the computed torque instead, d_hat ran to ~1e4 and overshot 2 rad."""
+    arm = TwoLinkArm(m=(1.3, 0.8), l=(0.6, 0.45), lc=(0.3, 0.2), inertia=(0.04, 0.02), g=0.0)
+    traj = Trajectory.quintic([0.0, 0.0], [1.0, -1.0], 0.0, 0.3)
+    dob = DobTrackingController(mbar=(0.5, 0.1), tau=0.01, trajectory=traj, model=arm, dt=1e-3,
+                                **GAINS)  # fmt: skip
+    ct = ComputedTorqueController(trajectory=traj, model=arm, **GAINS)
+    free = simulate(arm, dob, t_final=2.0, dt=1e-3)
+    limited = simulate(arm, dob, t_final=2.0, dt=1e-3, torque_limit=3.0)
+    ct_limited = simulate(arm, ct, t_final=2.0, dt=1e-3, torque_limit=3.0)
+    assert np.max(np.abs(free["tau"])) > 6.0  # the limit is active
+    assert np.max(np.abs(limited["tau"])) <= 3.0
+    assert np.max(np.abs(limited["d_hat"])) < 100.0
+    # no worse than computed torque under the same limit, and it recovers
+    assert np.max(np.abs(limited["e"])) < np.max(np.abs(ct_limited["e"]))
+    assert np.max(np.abs(limited["e"][:, -200:])) < 1e-4
 
 
 def test_quintic_trajectory_closed_form_and_sampled_trajectory():
@@ -196,3 +235,13 @@ def test_bad_input():
         simulate(TRUE7, wild, t_final=1.0, dt=1e-2)
     with pytest.raises(dobkit.InvalidValueError, match="t0 < t1"):
         Trajectory.quintic([0.0], [1.0], 1.0, 1.0)
+    two = TwoLinkArm(m=(1, 1), l=(1, 1), lc=(0.5, 0.5), inertia=(0.1, 0.1))
+    with pytest.raises(dobkit.DimensionError, match="model has 2 joints"):
+        PdController(kp=1.0, kd=1.0, trajectory=TRAJ7, model=two)
+    pas = dobkit.robots.PassivityController(Kv=1.0, zeta=0.9, lam=10.0, trajectory=TRAJ7,
+                                            mbar=0.05, dt=1e-3)  # fmt: skip
+    with pytest.raises(dobkit.InvalidValueError, match="samples at dt"):
+        simulate(TRUE7, pas, t_final=0.1, dt=5e-3)
+    with pytest.raises(dobkit.DimensionError, match="model has 2 joints"):
+        dobkit.robots.PassivityController(Kv=1.0, zeta=0.9, lam=10.0, trajectory=TRAJ7,
+                                          mbar=0.05, dt=1e-3, model=two)  # fmt: skip

@@ -106,7 +106,10 @@ def test_dob_and_passivity_controllers_are_equivalent_in_closed_loop():
     dob = controller(MODEL, dt)
     dob.reset(q0, qd0)
     pas = dobkit.robots.equivalent_passivity(dob)
-    assert pas.Kv == pytest.approx((0.5 / 0.01, 0.1 / 0.02))  # eq. (69): Mbar / tau
+    # eq. (69) sampled: K_v = Mbar (1 - e^(-dt/tau)) / dt, -> Mbar / tau as dt -> 0
+    want = tuple(m * -np.expm1(-dt / t) / dt for m, t in ((0.5, 0.01), (0.1, 0.02)))
+    assert pas.Kv == pytest.approx(want, rel=1e-14)
+    assert want == pytest.approx((0.5 / 0.01, 0.1 / 0.02), rel=0.06)
     worst = 0.0
     for k in range(3000):
         q, qd = data.qpos.copy(), data.qvel.copy()

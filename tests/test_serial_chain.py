@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import dobkit
-from dobkit.mujoco import from_mujoco, load
+from dobkit.mujoco import from_mujoco, load, to_mjcf
 from dobkit.robots import SerialChain, TwoLinkArm
 
 
@@ -208,3 +208,84 @@ def test_bad_tables():
         good.mass_matrix(np.zeros(6))
     with pytest.raises(dobkit.InvalidValueError, match="finite"):
         good.gravity(np.full(7, np.nan))
+
+
+def _compare(model, chain, q, qd):
+    data = mujoco.MjData(model)
+    m_ref, bias_ref = mujoco_terms(model, data, q, qd)
+    assert np.max(np.abs(chain.mass_matrix(q) - m_ref)) < 1e-12 * np.max(np.abs(m_ref))
+    assert np.max(np.abs(chain.bias(q, qd) - bias_ref)) < 1e-12 * max(1.0, np.max(np.abs(bias_ref)))
+
+
+def test_from_mujoco_merges_welded_payloads_and_folds_massless_frames():
+    xml = """<mujoco><option gravity="1.5 -3 -9"/><worldbody>
+      <body name="w1" pos="0 0 0.1"><inertial pos="0 0 0" mass="5" diaginertia="1 1 1"/>
+       <body name="w2" pos="0.1 0 0" euler="0.1 0.2 0.3">
+        <inertial pos="0 0 0" mass="3" diaginertia="1 1 1"/>
+        <body name="a" pos="0 0 0.2"><joint name="ja" axis="0 1 0" pos="0 0.01 0"/>
+          <inertial pos="0.05 0 0.1" mass="1.5" diaginertia="0.03 0.02 0.015"/>
+          <body name="frame" pos="0.05 0 0.3" quat="0.8 0.6 0 0">
+            <body name="b" pos="0.1 0 0"><joint name="jb" axis="1 0 0" pos="0 0 0.02"/>
+              <inertial pos="0 0.02 0.1" quat="0.5 0.5 0.5 0.5" mass="0.7"
+                        diaginertia="0.01 0.008 0.006"/>
+              <body name="tool" pos="0 0.05 0.2" euler="0.3 0 0">
+                <inertial pos="0.01 0 0.03" quat="0.9 0 0.3 0.1" mass="0.4"
+                          diaginertia="0.004 0.003 0.002"/>
+              </body>
+            </body>
+          </body>
+        </body>
+       </body>
+      </body></worldbody></mujoco>"""
+    model = mujoco.MjModel.from_xml_string(xml)
+    chain = from_mujoco(model)
+    assert chain.n_joints == 2 and chain.mass[1] == pytest.approx(1.1)
+    _compare(model, chain, np.array([0.4, -0.9]), np.array([1.0, 2.0]))
+    flagged = mujoco.MjModel.from_xml_string(
+        xml.replace("<option gravity", '<option><flag gravity="disable"/></option><option gravity')
+    )
+    assert from_mujoco(flagged).gravity_vector == (0.0, 0.0, 0.0)
+
+
+@pytest.mark.parametrize(
+    ("attr", "match"), [('armature="0.1"', "armature"), ('ref="0.4"', "has ref = ")]
+)
+def test_from_mujoco_refuses_what_changes_m_or_q(attr, match):
+    xml = f"""<mujoco><worldbody><body name="b"><joint name="jj" {attr}/>
+      <inertial pos="0 0 0.1" mass="1" diaginertia="1 1 1"/></body></worldbody></mujoco>"""
+    with pytest.raises(dobkit.InvalidValueError, match=match):
+        from_mujoco(mujoco.MjModel.from_xml_string(xml))
+
+
+def test_from_mujoco_warns_about_passive_forces():
+    xml = """<mujoco><worldbody><body name="b"><joint name="jj" damping="0.3"/>
+      <inertial pos="0 0 0.1" mass="1" diaginertia="1 1 1"/></body></worldbody></mujoco>"""
+    with pytest.warns(UserWarning, match="damping 0.3"):
+        from_mujoco(mujoco.MjModel.from_xml_string(xml))
+
+
+def test_run_controller_checks_actuators_and_works_without_them():
+    from dobkit.mujoco import run_controller
+    from dobkit.robots import DobTrackingController, Trajectory, simulate
+
+    chain = seven_dof(8)
+    traj = Trajectory.sinusoid(c=0.0, a=0.2, w=np.linspace(1.0, 2.0, 7))
+    dob = lambda: DobTrackingController(mbar=0.05, tau=0.01, zeta=0.9, lam=10.0,  # noqa: E731
+                                        trajectory=traj, dt=1e-3)  # fmt: skip
+    xml = to_mjcf(chain, timestep=1e-3)
+    bare = xml[: xml.index("<actuator>")] + "</mujoco>\n"
+    model = mujoco.MjModel.from_xml_string(bare)
+    data = mujoco.MjData(model)
+    q0, qd0, _ = traj(0.0)
+    data.qpos[:], data.qvel[:] = q0, qd0
+    mj = run_controller(model, data, dob(), t_final=0.5)  # torques into qfrc_applied
+    rust = simulate(chain, dob(), t_final=0.5, dt=1e-3)
+    assert np.max(np.abs(mj["q"] - rust["q"])) < 1e-9
+    servo = xml.replace('<motor joint="j0" gear="1" ctrllimited="false"/>',
+                        '<position joint="j0" kp="100"/>')  # fmt: skip
+    model = mujoco.MjModel.from_xml_string(servo)
+    with pytest.raises(dobkit.InvalidValueError, match="gear-1 motor"):
+        run_controller(model, mujoco.MjData(model), dob(), t_final=0.1)
+    model = mujoco.MjModel.from_xml_string(xml.replace('timestep="0.001"', 'timestep="0.002"'))
+    with pytest.raises(dobkit.InvalidValueError, match="controller samples"):
+        run_controller(model, mujoco.MjData(model), dob(), t_final=0.1)

@@ -106,22 +106,33 @@ def load(robot: TwoLinkArm | SerialChain, **kwargs: Any) -> tuple[Any, Any]:
     return model, mujoco.MjData(model)
 
 
+def _parallel_axis(d: np.ndarray) -> np.ndarray:
+    return float(d @ d) * np.eye(3) - np.outer(d, d)
+
+
 def from_mujoco(model: Any) -> SerialChain:
     """The :class:`SerialChain` of a MuJoCo model whose joints are hinges in one serial chain.
 
     Reads ``body_pos``/``body_quat`` (link frames), ``jnt_axis``/``jnt_pos`` (joint axes),
     ``body_mass``, ``body_ipos`` and ``body_inertia`` rotated by ``body_iquat`` (inertia
-    tensors) and ``opt.gravity``. Bodies without a joint are allowed when they are welded to
-    the world (their mass does not enter the joint dynamics) or massless (their frame is folded
-    into the next link's). Joint damping, armature and friction loss are not rigid-body
-    dynamics and are not part of the chain: compare with MuJoCo with them off.
+    tensors) and ``opt.gravity`` (zero when the gravity flag is disabled). Bodies without a joint
+    are allowed: before the first joint they are welded to the world (their mass does not enter
+    the joint dynamics); after it, a massless one folds its frame into the next link's and one
+    with mass (a tool, a payload) is merged into the link it is welded to (masses added,
+    inertias by the parallel-axis theorem).
+
+    Joint damping, stiffness and friction loss are passive forces, not rigid-body dynamics: they
+    are left out with a warning. Armature (rotor inertia) and a nonzero joint reference
+    (``ref``) change ``M`` and the meaning of ``q``; they are refused.
 
     Raises
     ------
     InvalidValueError
         For a joint that is not a hinge (naming it and its type), a body with several joints,
-        a tree that branches, or a welded body with mass inside the chain.
+        a tree that branches, armature, a nonzero ``ref``, or a model without hinges.
     """
+    import warnings
+
     import mujoco
 
     def mat(quat: Any) -> np.ndarray:
@@ -129,13 +140,16 @@ def from_mujoco(model: Any) -> SerialChain:
         mujoco.mju_quat2Mat(out, np.asarray(quat, dtype=float))
         return out.reshape(3, 3)
 
+    def name_of(kind: Any, i: int, default: str) -> str:
+        return mujoco.mj_id2name(model, kind, i) or default
+
     names = {int(v): k for k, v in vars(mujoco.mjtJoint).items() if k.startswith("mjJNT_")}
     rows: dict[str, list[Any]] = {k: [] for k in ("pos", "rot", "axis", "joint_pos", "mass",
                                                    "com", "inertia")}  # fmt: skip
     off_r, off_p = np.eye(3), np.zeros(3)
-    last = 0
+    last, jointed = 0, False
     for b in range(1, model.nbody):
-        name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b) or f"body {b}"
+        name = name_of(mujoco.mjtObj.mjOBJ_BODY, b, f"body {b}")
         if int(model.body_parentid[b]) != last:
             raise InvalidValueError(
                 f"from_mujoco: body {name!r} does not continue the chain (its parent is body "
@@ -145,35 +159,63 @@ def from_mujoco(model: Any) -> SerialChain:
         r_b, p_b = mat(model.body_quat[b]), np.asarray(model.body_pos[b], dtype=float)
         r, p = off_r @ r_b, off_p + off_r @ p_b
         nj = int(model.body_jntnum[b])
+        mass_b = float(model.body_mass[b])
         if nj == 0:
-            if last != 0 and model.body_mass[b] > 0:
-                raise InvalidValueError(
-                    f"from_mujoco: body {name!r} is welded to the chain and has mass "
-                    f"{model.body_mass[b]}; merge it into its parent link"
-                )
+            if jointed and mass_b > 0:
+                # welded to the last link: merge it there (frames in that link's coordinates)
+                ri = r @ mat(model.body_iquat[b])
+                c_b = p + r @ np.asarray(model.body_ipos[b], dtype=float)
+                i_b = ri @ np.diag(model.body_inertia[b]) @ ri.T
+                m_l, c_l, i_l = rows["mass"][-1], rows["com"][-1], rows["inertia"][-1]
+                m = m_l + mass_b
+                c = (m_l * c_l + mass_b * c_b) / m
+                rows["inertia"][-1] = (i_l + m_l * _parallel_axis(c_l - c)
+                                       + i_b + mass_b * _parallel_axis(c_b - c))  # fmt: skip
+                rows["mass"][-1], rows["com"][-1] = m, c
             off_r, off_p = r, p
             last = b
             continue
         if nj > 1:
             raise InvalidValueError(f"from_mujoco: body {name!r} has {nj} joints; one hinge each")
         j = int(model.body_jntadr[b])
+        jname = name_of(mujoco.mjtObj.mjOBJ_JOINT, j, f"joint {j}")
         jtype = int(model.jnt_type[j])
         if jtype != int(mujoco.mjtJoint.mjJNT_HINGE):
-            jname = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j) or f"joint {j}"
             raise InvalidValueError(
                 f"from_mujoco: joint {jname!r} is a {names.get(jtype, jtype)}; only hinge "
                 "joints make a SerialChain"
+            )
+        dof = int(model.jnt_dofadr[j])
+        if model.dof_armature[dof] != 0:
+            raise InvalidValueError(
+                f"from_mujoco: joint {jname!r} has armature {model.dof_armature[dof]}, which a "
+                "SerialChain does not model (it adds to M); set it to 0 or put the rotor "
+                "inertia into the link"
+            )
+        if model.qpos0[int(model.jnt_qposadr[j])] != 0:
+            raise InvalidValueError(
+                f"from_mujoco: joint {jname!r} has ref = {model.qpos0[int(model.jnt_qposadr[j])]}"
+                "; MuJoCo then measures q from it, a SerialChain from the MJCF pose: use ref=0"
+            )
+        passive = {"damping": model.dof_damping[dof], "stiffness": model.jnt_stiffness[j],
+                   "frictionloss": model.dof_frictionloss[dof]}  # fmt: skip
+        if any(v != 0 for v in passive.values()):
+            warnings.warn(
+                f"from_mujoco: joint {jname!r} has "
+                + ", ".join(f"{k} {v}" for k, v in passive.items() if v != 0)
+                + "; passive forces are not part of the rigid-body dynamics and are left out",
+                stacklevel=2,
             )
         ri = mat(model.body_iquat[b])
         rows["pos"].append(p)
         rows["rot"].append(r)
         rows["axis"].append(np.asarray(model.jnt_axis[j], dtype=float))
         rows["joint_pos"].append(np.asarray(model.jnt_pos[j], dtype=float))
-        rows["mass"].append(float(model.body_mass[b]))
+        rows["mass"].append(mass_b)
         rows["com"].append(np.asarray(model.body_ipos[b], dtype=float))
         rows["inertia"].append(ri @ np.diag(model.body_inertia[b]) @ ri.T)
         off_r, off_p = np.eye(3), np.zeros(3)
-        last = b
+        last, jointed = b, True
     if not rows["mass"]:
         raise InvalidValueError("from_mujoco: the model has no hinge joints")
     if model.nv != len(rows["mass"]):
@@ -181,11 +223,39 @@ def from_mujoco(model: Any) -> SerialChain:
             f"from_mujoco: the model has {model.nv} degrees of freedom, "
             f"the chain {len(rows['mass'])}"
         )
+    gravity_off = model.opt.disableflags & int(mujoco.mjtDisableBit.mjDSBL_GRAVITY)
+    gravity = (0.0, 0.0, 0.0) if gravity_off else tuple(model.opt.gravity)
     return SerialChain(
         np.array(rows["pos"]), np.array(rows["rot"]), np.array(rows["axis"]),
         np.array(rows["mass"]), np.array(rows["com"]), np.array(rows["inertia"]),
-        joint_pos=np.array(rows["joint_pos"]), gravity=tuple(model.opt.gravity),
+        joint_pos=np.array(rows["joint_pos"]), gravity=gravity,
     )  # fmt: skip
+
+
+def _torque_channel(model: Any) -> str:
+    """``"ctrl"`` when every joint has one gear-1 motor (in joint order), ``"qfrc"`` without
+    actuators; anything else is refused (a servo would add its own forces)."""
+    import mujoco
+
+    if model.nu == 0:
+        return "qfrc"
+    ok = model.nu == model.nv and all(
+        int(model.actuator_trntype[i]) == int(mujoco.mjtTrn.mjTRN_JOINT)
+        and int(model.jnt_dofadr[int(model.actuator_trnid[i, 0])]) == i
+        and model.actuator_gear[i, 0] == 1.0
+        and model.actuator_gainprm[i, 0] == 1.0
+        and not np.any(model.actuator_biasprm[i])
+        and not model.actuator_ctrllimited[i]
+        and int(model.actuator_dyntype[i]) == int(mujoco.mjtDyn.mjDYN_NONE)
+        for i in range(model.nu)
+    )
+    if not ok:
+        raise InvalidValueError(
+            "run_controller: the model's actuators are not one unlimited gear-1 motor per joint "
+            "in joint order (position servos, gears or control ranges would change the torque); "
+            "remove them, and the torque goes to qfrc_applied"
+        )
+    return "ctrl"
 
 
 def run_controller(
@@ -198,12 +268,16 @@ def run_controller(
     disturbance: Any = None,
 ) -> dict[str, np.ndarray]:
     """Runs a dobkit controller on a MuJoCo model: per step ``mj_forward``, the torque from
-    ``controller.step(k dt, qpos, qvel)`` into ``ctrl`` (gear-1 motors), then ``mj_step``.
+    ``controller.step(k dt, qpos, qvel)``, then ``mj_step``.
 
-    Time is ``k dt`` (MuJoCo's ``data.time`` accumulates rounding); ``dt`` defaults to the
-    model's timestep and must equal it. ``disturbance(t, q, qd)``, if given, returns joint
-    torques subtracted from the robot's (``qfrc_applied = -d``), as in
-    :func:`dobkit.robots.simulate`. The controller is reset at the current state first.
+    The torque goes to ``ctrl`` when the model has one unlimited gear-1 motor per joint (as
+    :func:`to_mjcf` writes), to ``qfrc_applied`` when it has no actuators; other actuators are
+    refused. Time is ``k dt`` (MuJoCo's ``data.time`` accumulates rounding); ``dt`` defaults to
+    the model's timestep and must equal it and the controller's sampling time.
+    ``disturbance(t, q, qd)``, if given, returns joint torques subtracted from the robot's
+    (``qfrc_applied -= d``), evaluated once per step at its start and held: unlike
+    :func:`dobkit.robots.simulate`, which evaluates friction at every RK4 stage. The controller
+    is reset at the current state first.
 
     Returns
     -------
@@ -215,6 +289,10 @@ def run_controller(
     dt = float(model.opt.timestep) if dt is None else float(dt)
     if abs(dt - model.opt.timestep) > 1e-12 * dt:
         raise InvalidValueError(f"dt = {dt} differs from the model's timestep {model.opt.timestep}")
+    cdt = getattr(controller, "dt", None)
+    if cdt is not None and abs(cdt - dt) > 1e-12 * dt:
+        raise InvalidValueError(f"the controller samples at dt = {cdt}, the model steps {dt}")
+    channel = _torque_channel(model)
     steps = int(round(t_final / dt))
     n = model.nv
     q, qd, tau = (np.zeros((n, steps)) for _ in range(3))
@@ -223,8 +301,11 @@ def run_controller(
         mujoco.mj_forward(model, data)
         q[:, k], qd[:, k] = data.qpos, data.qvel
         tau[:, k] = controller.step(k * dt, q[:, k], qd[:, k])
-        data.ctrl[:] = tau[:, k]
+        applied = np.zeros(n) if channel == "ctrl" else tau[:, k].copy()
+        if channel == "ctrl":
+            data.ctrl[:] = tau[:, k]
         if disturbance is not None:
-            data.qfrc_applied[:] = -np.asarray(disturbance(k * dt, q[:, k], qd[:, k]))
+            applied -= np.asarray(disturbance(k * dt, q[:, k], qd[:, k]))
+        data.qfrc_applied[:] = applied
         mujoco.mj_step(model, data)
     return {"t": dt * np.arange(steps), "q": q, "qd": qd, "tau": tau}

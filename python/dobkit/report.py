@@ -466,7 +466,8 @@ RMS error {rms7["DOB (tau = 5 ms)"]:.3e} rad with the DOB (Mbar = 0.05, tau = 5 
 {rms7["computed torque"]:.3e} rad with computed torque: {cut7:.0f}x (issue target: 10x).
 
 Section 4.4: the passivity controller of eq. (70) built by `equivalent_passivity`
-(K_v = Mbar/tau, eq. 69, with the integrator step that matches the DOB's exact ZOH filter)
+(sampled: K_v = Mbar (1 - e^(-dt/tau))/dt, which is eq. 69's Mbar/tau as dt -> 0, and a
+forward-Euler qd_r; the DOB is designed on the ZOH-sampled nominal plant)
 gives the same torques along the run: worst relative difference {worst:.1e} (limit 1e-9).
 Checks (equivalence to 1e-9, DOB 10x below computed torque on both robots):
 **{"pass" if ok else "FAIL"}**.

@@ -224,18 +224,26 @@ impl PyController {
         Ok(PyArray1::from_vec(py, u))
     }
 
+    /// The sampling time of a controller with state (DOB, passivity), else None.
+    #[getter]
+    fn dt(&self) -> Option<f64> {
+        self.inner.dt()
+    }
+
     /// The DOB's last disturbance estimate (zeros without a DOB).
     #[getter]
     fn d_hat<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         PyArray1::from_vec(py, self.inner.d_hat())
     }
 
-    /// ``K_v``: of eq. (70), or ``Mbar / tau`` for the DOB (eq. 69); None otherwise.
+    /// ``K_v`` of eq. (70); for the DOB its sampled velocity gain
+    /// ``c = Mbar (1 - e^(-dt/tau)) / dt`` (``Mbar/tau`` of eq. 69 as ``dt -> 0``), the
+    /// ``K_v`` of :func:`equivalent_passivity`; None for controllers without one.
     #[getter]
     #[allow(non_snake_case)]
     fn Kv<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyTuple>>> {
         let kv: Vec<f64> = match &self.inner {
-            Controller::Dob(d) => d.mbar.iter().zip(&d.tau).map(|(m, t)| m / t).collect(),
+            Controller::Dob(d) => d.kv.clone(),
             Controller::Passivity(p) => p.kv.clone(),
             _ => return Ok(None),
         };
@@ -383,20 +391,11 @@ impl PyPd {
         model: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<PyClassInitializer<Self>> {
         let n = trajectory.inner.n_joints();
-        let (kp, kd) = (per_joint(kp, n, "kp")?, per_joint(kd, n, "kd")?);
-        for (name, v) in [("kp", &kp), ("kd", &kd)] {
-            if let Some(i) = v.iter().position(|x| !(x.is_finite() && *x >= 0.0)) {
-                return Err(InvalidValueError::new_err(format!(
-                    "{name}[{i}] must be finite and >= 0, got {}",
-                    v[i]
-                )));
-            }
-        }
-        let c = Pd {
-            kp,
-            kd,
-            model: self::model(model)?,
-        };
+        let c = Pd::new(
+            per_joint(kp, n, "kp")?,
+            per_joint(kd, n, "kd")?,
+            self::model(model)?,
+        )?;
         Ok(
             PyClassInitializer::from(PyController::with(Controller::Pd(c), trajectory)?)
                 .add_subclass(Self),
@@ -404,8 +403,9 @@ impl PyPd {
     }
 }
 
-/// The passivity controller equal to ``dob`` (section 4.4): ``K_v = Mbar/tau`` (eq. 69), the
-/// integrator step matching the DOB's exact ZOH filter, and the initial ``qd_r`` that makes
+/// The passivity controller equal to ``dob`` (section 4.4), sampled: ``K_v`` the DOB's velocity
+/// gain ``Mbar (1 - e^(-dt/tau)) / dt`` (eq. 69's ``Mbar/tau`` as ``dt -> 0``), a forward-Euler
+/// ``qd_r`` integrator, and the initial ``qd_r`` that makes
 /// the two produce the same torques from the current state on.
 #[pyfunction]
 pub(crate) fn equivalent_passivity(

@@ -4,18 +4,27 @@
 //! DOB tracking controller (sections 4.1-4.3): per joint the DOB of Fig. 7 with
 //! `P_n = 1/(Mbar s)` and `Q = 1/(tau s + 1)` (eq. 67) on the measured velocity, the
 //! feedforward `u_hat_d = (M_hat - Mbar) qdd_r + C_hat qd_r + G_hat` (eq. 66, or none) and the
-//! tracking law `u_a = qdd_r = qdd_d - 2 Z Lambda e_dot - Lambda^2 e` (eq. 71). The DOB is
-//! realised with one state per joint: `d_hat = (Mbar/tau) v - x_f`,
-//! `tau x_f' = -x_f + (Mbar/tau) v + u_dob`, `u_dob = Mbar u_a - d_hat`, so that
-//! `d_hat = (Mbar s v - u_dob)/(tau s + 1)` (Fig. 3).
+//! tracking law `u_a = qdd_r = qdd_d - 2 Z Lambda e_dot - Lambda^2 e` (eq. 71). In continuous
+//! time the DOB is `d_hat = K v - x_f`, `tau x_f' = -x_f + K v + u_dob` with `K = Mbar/tau`,
+//! `u_dob = Mbar u_a - d_hat`, so that `d_hat = (Mbar s v - u_dob)/(tau s + 1)` (Fig. 3).
+//!
+//! Sampled, the DOB is designed on the zero-order-hold sampled nominal plant
+//! `P_n(z) = dt / (Mbar (z - 1))` (exact for the held torque) with
+//! `Q(z) = (1 - a)/(z - a)`, `a = e^(-dt/tau)` (the ZOH image of eq. 67):
+//! `d_hat = Q(z) (P_n(z)^-1 v - u_dob)` is `d_hat[k] = c v[k] - x_f[k]`,
+//! `x_f[k+1] = x_f[k] + (1 - a) Mbar u_a[k]` with the velocity gain
+//! `c = Mbar (1 - a) / dt` (`-> Mbar/tau` as `dt -> 0`). With `K = Mbar/tau` instead, the
+//! estimate on the nominal plant is biased by about `(dt / 2 tau) Mbar u_a`; with `c` it is zero.
 //!
 //! Passivity-based controller (eq. 70): `u = M_hat qdd_r + C_hat qd_r + G_hat - K_v (qd - qd_r)`
-//! with `qd_r' = qdd_r`. Substituting `u_dob` into the DOB state gives `x_f' = (Mbar/tau) u_a`,
-//! so `x_f = K_v qd_r` with `K_v = Mbar/tau` (eq. 69) and the two torques are identical
-//! (section 4.4). Sampled with zero-order hold, the DOB state steps exactly:
-//! `x_f[k+1] = x_f[k] + (1 - e^(-dt/tau)) Mbar u_a[k]`; the passivity controller keeps the
-//! torques equal when its integrator takes the matching step
-//! `qd_r[k+1] = qd_r[k] + tau (1 - e^(-dt/tau)) u_a[k]` (not `dt u_a[k]`).
+//! with `qd_r' = qdd_r`. Substituting `u_dob` into the DOB state gives `x_f = K_v qd_r` with
+//! `K_v = Mbar/tau` (eq. 69) and identical torques (section 4.4). Sampled, `x_f = c qd_r`
+//! holds exactly when the passivity controller uses `K_v = c` and the forward-Euler step
+//! `qd_r[k+1] = qd_r[k] + dt u_a[k]`: [`equivalent_passivity`] builds that controller.
+//!
+//! With a torque limit the DOB is told the applied torque ([`Controller::applied`]): its state
+//! then sees the plant's real input and does not wind up (the passivity equivalence holds only
+//! while the limit is inactive).
 //!
 //! Baselines: computed torque `u = M_hat (qdd_d - 2 Z Lambda e_dot - Lambda^2 e) + C_hat qd +
 //! G_hat` (the same tracking law, no DOB), and PD `u = -K_p e - K_d e_dot (+ G_hat)`.
@@ -166,8 +175,10 @@ pub struct DobTracking {
     pub qd_r: Vec<f64>,
     /// The last disturbance estimate `d_hat`.
     pub d_hat: Vec<f64>,
-    /// `e^(-dt/tau) - 1` per joint.
-    decay: Vec<f64>,
+    /// `1 - e^(-dt/tau)` per joint.
+    gain: Vec<f64>,
+    /// The sampled velocity gain `c = Mbar (1 - e^(-dt/tau)) / dt` (module docs).
+    pub kv: Vec<f64>,
     work: Work,
 }
 
@@ -202,7 +213,9 @@ impl DobTracking {
                 )));
             }
         }
-        let decay = tau.iter().map(|t| (-dt / t).exp_m1()).collect();
+        // 1 - e^(-dt/tau) by expm1: accurate for small dt/tau
+        let gain: Vec<f64> = tau.iter().map(|t| -(-dt / t).exp_m1()).collect();
+        let kv = mbar.iter().zip(&gain).map(|(m, g)| m * g / dt).collect();
         Ok(Self {
             mbar,
             tau,
@@ -212,18 +225,17 @@ impl DobTracking {
             x_f: vec![0.0; n],
             qd_r: vec![0.0; n],
             d_hat: vec![0.0; n],
-            decay,
+            gain,
+            kv,
             work: Work::new(n),
         })
     }
 
-    /// Starts at rest relative to the measured velocity: `qd_r = qd0`, `x_f = (Mbar/tau) qd0`
+    /// Starts at rest relative to the measured velocity: `qd_r = qd0`, `x_f = c qd0`
     /// (no initial disturbance estimate: `d_hat(0) = 0`).
     pub fn reset(&mut self, qd0: &[f64]) {
         self.qd_r = qd0.to_vec();
-        self.x_f = (0..qd0.len())
-            .map(|i| self.mbar[i] / self.tau[i] * qd0[i])
-            .collect();
+        self.x_f = (0..qd0.len()).map(|i| self.kv[i] * qd0[i]).collect();
         self.d_hat = vec![0.0; qd0.len()];
     }
 
@@ -250,15 +262,21 @@ impl DobTracking {
             u,
         )?;
         for i in 0..q.len() {
-            let kv = self.mbar[i] / self.tau[i];
-            let d_hat = kv * qd[i] - self.x_f[i];
+            let d_hat = self.kv[i] * qd[i] - self.x_f[i];
             self.d_hat[i] = d_hat;
             u[i] += self.mbar[i] * w.u_a[i] - d_hat;
-            // decay = e^(-dt/tau) - 1 (expm1: accurate for small dt/tau)
-            self.x_f[i] -= self.decay[i] * self.mbar[i] * w.u_a[i];
-            self.qd_r[i] -= self.decay[i] * self.tau[i] * w.u_a[i];
+            self.x_f[i] += self.gain[i] * self.mbar[i] * w.u_a[i];
+            self.qd_r[i] += self.dt * w.u_a[i];
         }
         Ok(())
+    }
+
+    /// The applied torque differed from the computed one by `excess` (a torque limit): the
+    /// filter state takes the plant's real input, `x_f += (1 - a) excess` (anti-windup).
+    pub fn applied(&mut self, excess: &[f64]) {
+        for i in 0..excess.len() {
+            self.x_f[i] += self.gain[i] * excess[i];
+        }
     }
 }
 
@@ -273,8 +291,8 @@ pub struct Passivity {
     pub model: Option<Robot>,
     /// `M_hat` used without a model (diagonal).
     pub mbar: Vec<f64>,
-    /// Integrator steps per joint: `qd_r[k+1] = qd_r[k] + step u_a[k]`.
-    pub step_gain: Vec<f64>,
+    /// Sampling time: `qd_r[k+1] = qd_r[k] + dt u_a[k]`.
+    pub dt: f64,
     /// Reference velocity `qd_r`.
     pub qd_r: Vec<f64>,
     work: Work,
@@ -294,12 +312,20 @@ impl Passivity {
         positive("Kv", &kv)?;
         positive("mbar", &mbar)?;
         check_dt(dt)?;
+        if let Some(m) = &model {
+            if m.n_joints() != n {
+                return Err(Error::Dimension(format!(
+                    "the model has {} joints, the gains {n}",
+                    m.n_joints()
+                )));
+            }
+        }
         Ok(Self {
             kv,
             gains,
             model,
             mbar,
-            step_gain: vec![dt; n],
+            dt,
             qd_r: vec![0.0; n],
             work: Work::new(n),
         })
@@ -335,25 +361,24 @@ impl Passivity {
         let qdd_r = &w.u_a;
         for i in 0..q.len() {
             u[i] += self.mbar[i] * qdd_r[i] - self.kv[i] * (qd[i] - self.qd_r[i]);
-            self.qd_r[i] += self.step_gain[i] * qdd_r[i];
+            self.qd_r[i] += self.dt * qdd_r[i];
         }
         Ok(())
     }
 }
 
-/// The passivity controller equal to `dob` (section 4.4): `K_v = Mbar/tau` (eq. 69), the
-/// integrator step that matches the DOB's exact ZOH filter, and `qd_r` from `x_f / K_v`.
+/// The passivity controller equal to `dob` (section 4.4, sampled): `K_v = c`, the DOB's
+/// sampled velocity gain (`Mbar/tau` of eq. 69 as `dt -> 0`), forward-Euler `qd_r`, and
+/// `qd_r = x_f / c` so that the two give the same torques from the current state on.
 pub fn equivalent_passivity(dob: &DobTracking) -> Passivity {
     let n = dob.mbar.len();
     Passivity {
-        kv: (0..n).map(|i| dob.mbar[i] / dob.tau[i]).collect(),
+        kv: dob.kv.clone(),
         gains: dob.gains.clone(),
         model: dob.model.clone(),
         mbar: dob.mbar.clone(),
-        step_gain: (0..n).map(|i| -dob.tau[i] * dob.decay[i]).collect(),
-        qd_r: (0..n)
-            .map(|i| dob.x_f[i] * dob.tau[i] / dob.mbar[i])
-            .collect(),
+        dt: dob.dt,
+        qd_r: (0..n).map(|i| dob.x_f[i] / dob.kv[i]).collect(),
         work: Work::new(n),
     }
 }
@@ -422,6 +447,30 @@ pub struct Pd {
 }
 
 impl Pd {
+    /// Validated gains (finite, >= 0; a model with as many joints).
+    pub fn new(kp: Vec<f64>, kd: Vec<f64>, model: Option<Robot>) -> Result<Self> {
+        let n = kp.len();
+        same_len(n, &[("kd", &kd)])?;
+        for (name, v) in [("kp", &kp), ("kd", &kd)] {
+            check_finite(name, v)?;
+            if let Some(i) = v.iter().position(|x| *x < 0.0) {
+                return Err(Error::InvalidValue(format!(
+                    "{name}[{i}] must be >= 0, got {}",
+                    v[i]
+                )));
+            }
+        }
+        if let Some(m) = &model {
+            if m.n_joints() != n {
+                return Err(Error::Dimension(format!(
+                    "the model has {} joints, the gains {n}",
+                    m.n_joints()
+                )));
+            }
+        }
+        Ok(Self { kp, kd, model })
+    }
+
     /// The torque for one sample into `u`.
     pub fn step_into(
         &self,
@@ -495,6 +544,25 @@ impl Controller {
         let mut u = vec![0.0; q.len()];
         self.step_into(q, qd, as_ref(desired), &mut u)?;
         Ok(u)
+    }
+
+    /// Tells the controller the torque actually applied (after a limit): the DOB's anti-windup.
+    pub fn applied(&mut self, computed: &[f64], applied: &[f64], scratch: &mut [f64]) {
+        if let Controller::Dob(c) = self {
+            for i in 0..computed.len() {
+                scratch[i] = applied[i] - computed[i];
+            }
+            c.applied(scratch);
+        }
+    }
+
+    /// The sampling time a controller with internal state was built for.
+    pub fn dt(&self) -> Option<f64> {
+        match self {
+            Controller::Dob(c) => Some(c.dt),
+            Controller::Passivity(c) => Some(c.dt),
+            Controller::ComputedTorque(_) | Controller::Pd(_) => None,
+        }
     }
 
     /// The DOB's last estimate into `out` (zeros for controllers without one).
@@ -635,11 +703,10 @@ pub fn run(
             traj.n_joints()
         )));
     }
-    if let Controller::Dob(c) = controller {
-        if (c.dt - dt).abs() > 1e-12 * dt {
+    if let Some(cdt) = controller.dt() {
+        if (cdt - dt).abs() > 1e-12 * dt {
             return Err(Error::InvalidValue(format!(
-                "the controller samples at dt = {}, the simulation at dt = {dt}",
-                c.dt
+                "the controller samples at dt = {cdt}, the simulation at dt = {dt}"
             )));
         }
     }
@@ -656,6 +723,14 @@ pub fn run(
         )));
     }
     let steps = steps as usize;
+    // five (n_joints, N) outputs: refuse what cannot be allocated instead of aborting
+    let bytes = (steps as f64) * (5 * n + 1) as f64 * 8.0;
+    if bytes > 16e9 {
+        return Err(Error::InvalidValue(format!(
+            "t_final / dt = {steps} steps of {n} joints need {:.1} GB of output; shorten the run or use a larger dt",
+            bytes / 1e9
+        )));
+    }
     spec.disturbance.validate(n)?;
     if let Some(l) = &spec.torque_limit {
         if l.len() != n {
@@ -679,19 +754,28 @@ pub fn run(
     };
     let mut ctl = controller.clone();
     ctl.reset(&q, &qd);
-    let flat = || vec![0.0; steps * n];
+    let flat = |len: usize| -> Result<Vec<f64>> {
+        let mut v = Vec::new();
+        v.try_reserve_exact(len).map_err(|_| {
+            Error::InvalidValue(format!(
+                "not enough memory for the outputs of {steps} steps of {n} joints; shorten the run"
+            ))
+        })?;
+        v.resize(len, 0.0);
+        Ok(v)
+    };
     let mut out = TrackingRun {
         n,
-        t: Vec::with_capacity(steps),
-        q: flat(),
-        qd: flat(),
-        tau: flat(),
-        e: flat(),
-        d_hat: flat(),
+        t: flat(steps)?,
+        q: flat(steps * n)?,
+        qd: flat(steps * n)?,
+        tau: flat(steps * n)?,
+        e: flat(steps * n)?,
+        d_hat: flat(steps * n)?,
     };
     let z = || vec![0.0; n];
     let (mut qd_d, mut qdd_d, mut q_d) = (z(), z(), z());
-    let (mut u, mut tr, mut dh) = (z(), z(), z());
+    let (mut u, mut u_lim, mut tr, mut dh) = (z(), z(), z(), z());
     // RK4 stages: positions' slopes are the stage velocities
     let (mut a1, mut a2, mut a3, mut a4) = (z(), z(), z(), z());
     let (mut qs, mut vs2, mut vs3, mut vs4) = (z(), z(), z(), z());
@@ -710,12 +794,15 @@ pub fn run(
         traj.eval_into(tk, &mut q_d, &mut qd_d, &mut qdd_d);
         ctl.step_into(&q, &qd, (&q_d, &qd_d, &qdd_d), &mut u)?;
         if let Some(l) = &spec.torque_limit {
-            for (ui, li) in u.iter_mut().zip(l) {
+            u_lim.copy_from_slice(&u);
+            for (ui, li) in u_lim.iter_mut().zip(l) {
                 *ui = ui.clamp(-li, *li);
             }
+            ctl.applied(&u, &u_lim, &mut dh);
+            u.copy_from_slice(&u_lim);
         }
         ctl.d_hat_into(&mut dh);
-        out.t.push(tk);
+        out.t[k] = tk;
         for i in 0..n {
             let j = i * steps + k;
             out.q[j] = q[i];

@@ -137,6 +137,11 @@ impl SerialChain {
                     l.rot.determinant()
                 )));
             }
+            // scale first: the norm of a huge (finite) axis would overflow to inf
+            let amax = l.axis.amax();
+            if amax > 0.0 {
+                l.axis /= amax;
+            }
             let norm = l.axis.norm();
             if norm == 0.0 {
                 return Err(Error::InvalidValue(format!(
