@@ -53,10 +53,11 @@ def controller(dt):
 
 
 def mujoco_loop(model, data, dt, steps):
-    """The DOB law of sections 4.1-4.3 in numpy (exact-ZOH filter), in a MuJoCo RK4 loop."""
+    """The DOB law of sections 4.1-4.3 in numpy (designed on the ZOH-sampled nominal plant), in a
+    MuJoCo RK4 loop."""
     c, a, w, phi = (np.array(v) for v in (C, A, W, PHI))
-    kv = MBAR / TAU
     decay = np.expm1(-dt / TAU)
+    kv = -MBAR * decay / dt  # the sampled DOB's velocity gain (-> Mbar / tau as dt -> 0)
     q0 = c + a * np.sin(phi)
     qd0 = a * w * np.cos(phi)
     data.qpos[:], data.qvel[:] = q0, qd0
