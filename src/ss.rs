@@ -651,44 +651,24 @@ pub fn tf_to_ss(g: &TransferFunction, form: Form) -> Result<StateSpace> {
             g.den().degree()
         )));
     }
-    let n = g.den().degree();
-    let lead = g.den().leading();
-    let den = g.den().scale(1.0 / lead)?;
-    let num = g.num().scale(1.0 / lead)?;
-    // G = d + r(s)/den(s), deg r < n
-    let (q, r) = num.div_rem(&den)?;
-    let d0 = q.coeffs()[0];
-    let rc = |k: usize| r.coeffs().get(k).copied().unwrap_or(0.0);
-    let mut a = DMatrix::zeros(n, n);
-    let mut b = DMatrix::zeros(n, 1);
-    let mut c = DMatrix::zeros(1, n);
+    let obs = row_observer_ss(std::slice::from_ref(g.num()), g.den())?;
     match form {
-        Form::Observer => {
-            for i in 1..n {
-                a[(i, i - 1)] = 1.0;
-            }
-            for i in 0..n {
-                a[(i, n - 1)] = -den.coeffs()[i];
-                b[(i, 0)] = rc(i);
-            }
-            if n > 0 {
-                c[(0, n - 1)] = 1.0;
-            }
-        }
-        Form::Controller => {
-            for i in 0..n.saturating_sub(1) {
-                a[(i, i + 1)] = 1.0;
-            }
-            for j in 0..n {
-                a[(n - 1, j)] = -den.coeffs()[j];
-                c[(0, j)] = rc(j);
-            }
-            if n > 0 {
-                b[(n - 1, 0)] = 1.0;
-            }
-        }
+        Form::Observer => StateSpace::new(
+            obs.a().clone(),
+            obs.b().clone(),
+            obs.c().clone(),
+            obs.d().clone(),
+            g.dt(),
+        ),
+        // the dual of the observer form: A^T, C^T, B^T
+        Form::Controller => StateSpace::new(
+            obs.a().transpose(),
+            obs.c().transpose(),
+            obs.b().transpose(),
+            obs.d().clone(),
+            g.dt(),
+        ),
     }
-    StateSpace::new(a, b, c, DMatrix::from_element(1, 1, d0), g.dt())
 }
 
 /// Observer gain `L` (n x 1) such that `det(sI - A + L C)` equals `target` (degree `n`, made

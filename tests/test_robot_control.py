@@ -202,14 +202,16 @@ def test_semi_implicit_euler_matches_mujoco_euler():
 def test_torque_limit_and_batches():
     traj = TRAJ7
     ctls = [dob7(tau=t) for t in (0.005, 0.01, 0.02)]
-    b1 = simulate_batch(TRUE7, ctls, t_final=0.5, dt=1e-3, coulomb=0.3, torque_limit=30.0,
-                        threads=1)  # fmt: skip
-    b2 = simulate_batch(TRUE7, ctls, t_final=0.5, dt=1e-3, coulomb=0.3, torque_limit=30.0,
-                        threads=2)  # fmt: skip
+    free = simulate_batch(TRUE7, ctls, t_final=0.5, dt=1e-3, coulomb=0.3)
+    limit = 0.5 * float(np.max(np.abs(free["tau"])))  # the limit is active in every run
+    opts = dict(t_final=0.5, dt=1e-3, coulomb=0.3, torque_limit=limit)
+    b1 = simulate_batch(TRUE7, ctls, threads=1, **opts)
+    b2 = simulate_batch(TRUE7, ctls, threads=2, **opts)
     assert b1["q"].shape == (3, 7, 500)
     assert np.array_equal(b1["q"], b2["q"]) and np.array_equal(b1["tau"], b2["tau"])
-    assert np.max(np.abs(b1["tau"])) <= 30.0
-    single = simulate(TRUE7, ctls[1], t_final=0.5, dt=1e-3, coulomb=0.3, torque_limit=30.0)
+    assert np.max(np.abs(b1["tau"])) <= limit
+    assert all(np.max(np.abs(b1["tau"][i])) == limit for i in range(3))
+    single = simulate(TRUE7, ctls[1], **opts)
     assert np.array_equal(single["q"], b1["q"][1])
     assert traj.n_joints == 7
 

@@ -33,6 +33,7 @@ __all__ = [
     "UnstableError",
     "__version__",
     "_design_q",
+    "_merge_bodies",
     "_serial_chain",
     "_uido_from_args",
     "c2d",
@@ -481,3 +482,6 @@ class SerialChain:
     def __reduce__(self) -> tuple[Any, ...]: ...
 
 def _serial_chain(args: tuple[Any, ...], kwargs: dict[str, Any]) -> SerialChain: ...
+def _merge_bodies(
+    a: tuple[float, Any, Any], b: tuple[float, Any, Any]
+) -> tuple[float, npt.NDArray[np.float64], npt.NDArray[np.float64]]: ...

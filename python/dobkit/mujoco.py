@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 
+from dobkit import _core
 from dobkit._core import SerialChain, TwoLinkArm
 from dobkit.exceptions import InvalidValueError
 
@@ -106,10 +107,6 @@ def load(robot: TwoLinkArm | SerialChain, **kwargs: Any) -> tuple[Any, Any]:
     return model, mujoco.MjData(model)
 
 
-def _parallel_axis(d: np.ndarray) -> np.ndarray:
-    return float(d @ d) * np.eye(3) - np.outer(d, d)
-
-
 def from_mujoco(model: Any) -> SerialChain:
     """The :class:`SerialChain` of a MuJoCo model whose joints are hinges in one serial chain.
 
@@ -166,11 +163,8 @@ def from_mujoco(model: Any) -> SerialChain:
                 ri = r @ mat(model.body_iquat[b])
                 c_b = p + r @ np.asarray(model.body_ipos[b], dtype=float)
                 i_b = ri @ np.diag(model.body_inertia[b]) @ ri.T
-                m_l, c_l, i_l = rows["mass"][-1], rows["com"][-1], rows["inertia"][-1]
-                m = m_l + mass_b
-                c = (m_l * c_l + mass_b * c_b) / m
-                rows["inertia"][-1] = (i_l + m_l * _parallel_axis(c_l - c)
-                                       + i_b + mass_b * _parallel_axis(c_b - c))  # fmt: skip
+                link = (rows["mass"][-1], rows["com"][-1], rows["inertia"][-1])
+                m, c, rows["inertia"][-1] = _core._merge_bodies(link, (mass_b, c_b, i_b))
                 rows["mass"][-1], rows["com"][-1] = m, c
             off_r, off_p = r, p
             last = b

@@ -190,12 +190,6 @@ class Friction:
     def _args(self) -> tuple[float, float, float | None]:
         return (float(self.coulomb), float(self.viscous), self.smoothing)
 
-    def __call__(self, v: npt.ArrayLike) -> npt.NDArray[np.float64]:
-        """The friction force at velocities ``v`` (for plots; the simulation uses Rust's)."""
-        v = np.asarray(v, dtype=float)
-        sgn = np.sign(v) if self.smoothing is None else np.tanh(v / self.smoothing)
-        return self.coulomb * sgn + self.viscous * v
-
 
 @dataclass(frozen=True)
 class Cogging:

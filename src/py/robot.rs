@@ -1,12 +1,13 @@
 //! `dobkit.robots.TwoLinkArm` and `dobkit.robots.SerialChain`.
 
-use nalgebra::{DMatrix, Matrix3, Vector3};
+use nalgebra::{Matrix3, Vector3};
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
 use super::convert::{real_array, real_vec};
 use super::errors::DimensionError;
+use super::ss::to_numpy;
 use crate::robot::{Link, SerialChain, TwoLinkArm};
 
 fn joints(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<[f64; 2]> {
@@ -225,11 +226,6 @@ fn mat3(v: &[f64], i: usize) -> Matrix3<f64> {
     Matrix3::from_row_slice(&v[9 * i..9 * i + 9])
 }
 
-fn dmat<'py>(py: Python<'py>, m: &DMatrix<f64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let rows: Vec<Vec<f64>> = m.row_iter().map(|r| r.iter().copied().collect()).collect();
-    PyArray2::from_vec2(py, &rows).map_err(|e| DimensionError::new_err(e.to_string()))
-}
-
 impl PySerialChain {
     fn joints(&self, obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<f64>> {
         let v = real_vec(obj, what)?;
@@ -366,7 +362,7 @@ impl PySerialChain {
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        dmat(py, &self.inner.mass_matrix(&self.joints(q, "q")?)?)
+        to_numpy(py, &self.inner.mass_matrix(&self.joints(q, "q")?)?)
     }
 
     /// ``C(q, qd)`` in the Christoffel form (eq. 63): ``Mdot = C + C^T``.
@@ -376,7 +372,7 @@ impl PySerialChain {
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        dmat(
+        to_numpy(
             py,
             &self
                 .inner
@@ -391,7 +387,7 @@ impl PySerialChain {
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        dmat(
+        to_numpy(
             py,
             &self
                 .inner
@@ -528,9 +524,33 @@ fn serial_chain_from_args<'py>(
         .call(args, Some(kwargs))
 }
 
+/// Two rigid bodies welded together (``(mass, com, inertia about com)`` each, one frame):
+/// masses added, inertias moved to the common centre by the parallel-axis theorem.
+#[pyfunction]
+#[pyo3(name = "_merge_bodies")]
+fn merge_bodies<'py>(
+    py: Python<'py>,
+    a: (f64, Bound<'py, PyAny>, Bound<'py, PyAny>),
+    b: (f64, Bound<'py, PyAny>, Bound<'py, PyAny>),
+) -> PyResult<(f64, Bound<'py, PyAny>, Bound<'py, PyArray2<f64>>)> {
+    let body = |(m, c, i): &(f64, Bound<'py, PyAny>, Bound<'py, PyAny>)| -> PyResult<_> {
+        let c = real_array(c, "com", &[3])?;
+        let i = real_array(i, "inertia", &[3, 3])?;
+        Ok((*m, vec3(&c, 0), mat3(&i, 0)))
+    };
+    let (m, c, i) = crate::robot::merge_bodies(body(&a)?, body(&b)?)?;
+    let com = PyArray1::from_slice(py, c.as_slice()).into_any();
+    Ok((
+        m,
+        com,
+        to_numpy(py, &nalgebra::DMatrix::from_fn(3, 3, |r, k| i[(r, k)]))?,
+    ))
+}
+
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyTwoLinkArm>()?;
     m.add_class::<PySerialChain>()?;
     m.add_function(wrap_pyfunction!(serial_chain_from_args, m)?)?;
+    m.add_function(wrap_pyfunction!(merge_bodies, m)?)?;
     Ok(())
 }

@@ -170,22 +170,7 @@ impl PySimSpec {
         spec.r = signal_or_zeros(r, "r", n)?;
         spec.d = signal_or_zeros(d, "d", n)?;
         spec.xi = signal_or_zeros(xi, "xi", n)?;
-        spec.nonlinear = Nonlinear {
-            friction: friction.map(|(coulomb, viscous, smoothing)| Friction {
-                coulomb,
-                viscous,
-                smoothing,
-            }),
-            cogging: cogging
-                .into_iter()
-                .map(|(amplitude, period, phase)| Cogging {
-                    amplitude,
-                    period,
-                    phase,
-                })
-                .collect(),
-            saturation,
-        };
+        spec.nonlinear = nonlinear(friction, cogging, saturation);
         spec.nonlinear.validate()?;
         spec.integrator = match method {
             None => None,
@@ -274,23 +259,33 @@ pub(crate) fn check_nonlinear(
     cogging: Option<(f64, f64, f64)>,
     saturation: Option<f64>,
 ) -> PyResult<()> {
-    let nl = Nonlinear {
+    let nl = nonlinear(friction, cogging.into_iter().collect(), saturation);
+    Ok(nl.validate()?)
+}
+
+/// The plant-side elements from their tuple forms `(coulomb, viscous, smoothing)` and
+/// `(amplitude, period, phase)`.
+fn nonlinear(
+    friction: Option<(f64, f64, Option<f64>)>,
+    cogging: Vec<(f64, f64, f64)>,
+    saturation: Option<f64>,
+) -> Nonlinear {
+    Nonlinear {
         friction: friction.map(|(coulomb, viscous, smoothing)| Friction {
             coulomb,
             viscous,
             smoothing,
         }),
         cogging: cogging
+            .into_iter()
             .map(|(amplitude, period, phase)| Cogging {
                 amplitude,
                 period,
                 phase,
             })
-            .into_iter()
             .collect(),
         saturation,
-    };
-    Ok(nl.validate()?)
+    }
 }
 
 fn parse_signal(spec: &Bound<'_, PyAny>) -> PyResult<Signal> {

@@ -147,6 +147,36 @@ fn add_feedforward(
     Ok(())
 }
 
+/// What the DOB and the passivity controller share: `u_a = qdd_r` of eq. (71) into `w.u_a`,
+/// and `u` = the feedforward of eq. (66) (zero without a model).
+#[allow(clippy::too_many_arguments)]
+fn tracking_feedforward(
+    gains: &Tracking,
+    model: Option<&Robot>,
+    mbar: &[f64],
+    qd_r: &[f64],
+    q: &[f64],
+    qd: &[f64],
+    desired: DesiredRef<'_>,
+    w: &mut Work,
+    u: &mut [f64],
+) -> Result<()> {
+    gains.law_into(q, qd, desired, &mut w.u_a);
+    u.fill(0.0);
+    add_feedforward(model, mbar, q, qd, qd_r, &w.u_a, &mut w.mcg, u)
+}
+
+/// A controller's model must have its joint count.
+fn check_model(model: Option<&Robot>, n: usize) -> Result<()> {
+    match model {
+        Some(m) if m.n_joints() != n => Err(Error::Dimension(format!(
+            "the model has {} joints, the gains {n}",
+            m.n_joints()
+        ))),
+        _ => Ok(()),
+    }
+}
+
 fn check_dt(dt: f64) -> Result<()> {
     if !(dt.is_finite() && dt > 0.0) {
         return Err(Error::InvalidValue(format!(
@@ -205,14 +235,7 @@ impl DobTracking {
                 tau[i]
             )));
         }
-        if let Some(m) = &model {
-            if m.n_joints() != n {
-                return Err(Error::Dimension(format!(
-                    "the model has {} joints, the gains {n}",
-                    m.n_joints()
-                )));
-            }
-        }
+        check_model(model.as_ref(), n)?;
         // 1 - e^(-dt/tau) by expm1: accurate for small dt/tau
         let gain: Vec<f64> = tau.iter().map(|t| -(-dt / t).exp_m1()).collect();
         let kv = mbar.iter().zip(&gain).map(|(m, g)| m * g / dt).collect();
@@ -248,17 +271,16 @@ impl DobTracking {
         u: &mut [f64],
     ) -> Result<()> {
         let w = &mut self.work;
-        self.gains.law_into(q, qd, desired, &mut w.u_a);
-        u.fill(0.0);
-        let (mbar, qd_r) = (&self.mbar, &self.qd_r);
-        add_feedforward(
-            self.model.as_ref(),
-            mbar,
+        let model = self.model.as_ref();
+        tracking_feedforward(
+            &self.gains,
+            model,
+            &self.mbar,
+            &self.qd_r,
             q,
             qd,
-            qd_r,
-            &w.u_a,
-            &mut w.mcg,
+            desired,
+            w,
             u,
         )?;
         for i in 0..q.len() {
@@ -312,14 +334,7 @@ impl Passivity {
         positive("Kv", &kv)?;
         positive("mbar", &mbar)?;
         check_dt(dt)?;
-        if let Some(m) = &model {
-            if m.n_joints() != n {
-                return Err(Error::Dimension(format!(
-                    "the model has {} joints, the gains {n}",
-                    m.n_joints()
-                )));
-            }
-        }
+        check_model(model.as_ref(), n)?;
         Ok(Self {
             kv,
             gains,
@@ -345,17 +360,16 @@ impl Passivity {
         u: &mut [f64],
     ) -> Result<()> {
         let w = &mut self.work;
-        self.gains.law_into(q, qd, desired, &mut w.u_a);
-        u.fill(0.0);
-        let (mbar, qd_r) = (&self.mbar, &self.qd_r);
-        add_feedforward(
-            self.model.as_ref(),
-            mbar,
+        let model = self.model.as_ref();
+        tracking_feedforward(
+            &self.gains,
+            model,
+            &self.mbar,
+            &self.qd_r,
             q,
             qd,
-            qd_r,
-            &w.u_a,
-            &mut w.mcg,
+            desired,
+            w,
             u,
         )?;
         let qdd_r = &w.u_a;
@@ -398,12 +412,7 @@ impl ComputedTorque {
     /// A computed-torque controller for `model`.
     pub fn new(gains: Tracking, model: Robot) -> Result<Self> {
         let n = gains.zeta.len();
-        if model.n_joints() != n {
-            return Err(Error::Dimension(format!(
-                "the model has {} joints, the gains {n}",
-                model.n_joints()
-            )));
-        }
+        check_model(Some(&model), n)?;
         Ok(Self {
             gains,
             model,
@@ -460,14 +469,7 @@ impl Pd {
                 )));
             }
         }
-        if let Some(m) = &model {
-            if m.n_joints() != n {
-                return Err(Error::Dimension(format!(
-                    "the model has {} joints, the gains {n}",
-                    m.n_joints()
-                )));
-            }
-        }
+        check_model(model.as_ref(), n)?;
         Ok(Self { kp, kd, model })
     }
 

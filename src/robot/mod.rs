@@ -8,6 +8,6 @@ pub mod trajectory;
 pub mod two_link;
 
 pub use model::Robot;
-pub use serial::{Link, SerialChain};
+pub use serial::{merge_bodies, Link, SerialChain};
 pub use trajectory::Trajectory;
 pub use two_link::TwoLinkArm;

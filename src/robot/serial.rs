@@ -98,6 +98,26 @@ fn rodrigues(k: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
     Matrix3::identity() + kx * s + kx * kx * (1.0 - c)
 }
 
+/// Two rigid bodies welded together, each as `(mass, centre of mass, inertia about it)` in one
+/// frame: the masses add, the centre is their weighted mean, the inertias move to it by the
+/// parallel-axis theorem `I + m (|d|^2 1 - d d^T)`.
+pub fn merge_bodies(
+    a: (f64, Vector3<f64>, Matrix3<f64>),
+    b: (f64, Vector3<f64>, Matrix3<f64>),
+) -> Result<(f64, Vector3<f64>, Matrix3<f64>)> {
+    let m = a.0 + b.0;
+    if !(a.0 >= 0.0 && b.0 >= 0.0 && m > 0.0 && m.is_finite()) {
+        return Err(Error::InvalidValue(format!(
+            "merge_bodies: masses must be >= 0 with a positive finite sum, got {} and {}",
+            a.0, b.0
+        )));
+    }
+    let c = (a.1 * a.0 + b.1 * b.0) / m;
+    let shift =
+        |mass: f64, d: Vector3<f64>| (Matrix3::identity() * d.dot(&d) - d * d.transpose()) * mass;
+    Ok((m, c, a.2 + shift(a.0, a.1 - c) + b.2 + shift(b.0, b.1 - c)))
+}
+
 /// The world-frame quantities at one configuration.
 struct Kinematics {
     s: Vec<Vector6<f64>>,
@@ -534,6 +554,21 @@ mod tests {
         for i in 0..7 {
             assert!((back[i] - qdd[i]).abs() < 1e-10, "{back:?}");
         }
+    }
+
+    #[test]
+    fn merged_point_masses_have_the_closed_form_inertia() {
+        // two point masses 1 and 3 at x = 0 and x = 2: centre at 1.5, I_yy = I_zz = 1*1.5^2 + 3*0.5^2
+        let z = Matrix3::zeros();
+        let (m, c, i) = merge_bodies(
+            (1.0, Vector3::zeros(), z),
+            (3.0, Vector3::new(2.0, 0.0, 0.0), z),
+        )
+        .unwrap();
+        assert_eq!((m, c), (4.0, Vector3::new(1.5, 0.0, 0.0)));
+        assert!((i[(1, 1)] - 3.0).abs() < 1e-15 && (i[(2, 2)] - 3.0).abs() < 1e-15);
+        assert_eq!(i[(0, 0)], 0.0);
+        assert!(merge_bodies((0.0, Vector3::zeros(), z), (0.0, Vector3::zeros(), z)).is_err());
     }
 
     #[test]
