@@ -79,9 +79,9 @@ def mujoco_loop(model, data, dt, steps):
 
 def closed_loop(dt=1e-3, t_final=10.0):
     steps = round(t_final / dt)
-    t_ours, run = best(lambda: simulate(ARM, controller(dt), t_final=t_final, dt=dt))
+    t_ours, run = best(lambda: simulate(ARM, controller(dt), t_final=t_final, dt=dt), repeat=50)
     model, data = load(ARM, timestep=dt)
-    t_mj, q_mj = best(lambda: mujoco_loop(model, data, dt, steps), repeat=2)
+    t_mj, q_mj = best(lambda: mujoco_loop(model, data, dt, steps), repeat=3)
     dev = float(np.max(np.abs(run["q"] - q_mj)))
 
     def bare():

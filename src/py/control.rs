@@ -483,36 +483,38 @@ fn run_spec(
     })
 }
 
-/// The runs' arrays: `(n_joints, N)` for one unstacked run, else `(n_runs, n_joints, N)`.
+/// The runs' arrays: `(n_joints, N)` for one unstacked run (its vectors moved into numpy, not
+/// copied), else `(n_runs, n_joints, N)`.
 fn run_dict<'py>(
     py: Python<'py>,
-    runs: &[TrackingRun],
+    mut runs: Vec<TrackingRun>,
     n: usize,
     stacked: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     let len = runs[0].t.len();
-    d.set_item("t", PyArray1::from_vec(py, runs[0].t.clone()))?;
-    type Field = fn(&TrackingRun) -> &Vec<f64>;
+    d.set_item("t", PyArray1::from_vec(py, std::mem::take(&mut runs[0].t)))?;
+    type Field = fn(&mut TrackingRun) -> &mut Vec<f64>;
     let pick: [(&str, Field); 5] = [
-        ("q", |r| &r.q),
-        ("qd", |r| &r.qd),
-        ("tau", |r| &r.tau),
-        ("e", |r| &r.e),
-        ("d_hat", |r| &r.d_hat),
+        ("q", |r| &mut r.q),
+        ("qd", |r| &mut r.qd),
+        ("tau", |r| &mut r.tau),
+        ("e", |r| &mut r.e),
+        ("d_hat", |r| &mut r.d_hat),
     ];
     for (name, f) in pick {
+        if !stacked {
+            let arr = PyArray1::from_vec(py, std::mem::take(f(&mut runs[0])));
+            d.set_item(name, arr.reshape([n, len])?)?;
+            continue;
+        }
         let mut flat = Vec::with_capacity(runs.len() * n * len);
-        for r in runs {
+        for r in runs.iter_mut() {
             flat.extend_from_slice(f(r));
         }
         let arr: Bound<'py, PyArray3<f64>> =
             PyArray1::from_vec(py, flat).reshape([runs.len(), n, len])?;
-        if stacked {
-            d.set_item(name, arr)?;
-        } else {
-            d.set_item(name, arr.reshape([n, len])?)?;
-        }
+        d.set_item(name, arr)?;
     }
     Ok(d)
 }
@@ -579,7 +581,7 @@ pub(crate) fn simulate<'py>(
     )?;
     let ctl = controller.inner.clone();
     let run = py.detach(|| control::run(&r, &ctl, &traj, dt, &spec))?;
-    run_dict(py, &[run], n, false)
+    run_dict(py, vec![run], n, false)
 }
 
 /// Many closed-loop runs in parallel in Rust (rayon, GIL released): one per
@@ -655,7 +657,7 @@ pub(crate) fn simulate_robots<'py>(
         .enumerate()
         .map(|(i, r)| r.map_err(|e| e.context(&format!("run {i}"))))
         .collect::<Result<Vec<_>, _>>()?;
-    run_dict(py, &runs, n, true)
+    run_dict(py, runs, n, true)
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

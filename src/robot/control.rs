@@ -33,8 +33,11 @@
 #![allow(clippy::needless_range_loop)]
 
 use crate::error::{check_finite, Error, Result};
+use crate::robot::integrate::{JointVec, Stages};
 use crate::robot::model::Robot;
 use crate::robot::trajectory::{Desired, Trajectory};
+
+pub use crate::robot::integrate::Integrator;
 
 fn positive(name: &str, v: &[f64]) -> Result<()> {
     check_finite(name, v)?;
@@ -85,6 +88,7 @@ impl Tracking {
     }
 
     /// `qdd_d - 2 Z Lambda (qd - qd_d) - Lambda^2 (q - q_d)` (eq. 71) into `out`.
+    #[inline]
     fn law_into(&self, q: &[f64], qd: &[f64], (q_d, qd_d, qdd_d): DesiredRef<'_>, out: &mut [f64]) {
         for i in 0..q.len() {
             out[i] = qdd_d[i]
@@ -124,6 +128,7 @@ impl Work {
 
 /// `u += (M_hat - Mbar) qdd_r + C_hat qd_r + G_hat` (eq. 66); nothing without a model.
 #[allow(clippy::too_many_arguments)]
+#[inline]
 fn add_feedforward(
     model: Option<&Robot>,
     mbar: &[f64],
@@ -150,6 +155,7 @@ fn add_feedforward(
 /// What the DOB and the passivity controller share: `u_a = qdd_r` of eq. (71) into `w.u_a`,
 /// and `u` = the feedforward of eq. (66) (zero without a model).
 #[allow(clippy::too_many_arguments)]
+#[inline]
 fn tracking_feedforward(
     gains: &Tracking,
     model: Option<&Robot>,
@@ -263,6 +269,7 @@ impl DobTracking {
     }
 
     /// The torque for the sample into `u`, then the state update over one `dt`.
+    #[inline]
     pub fn step_into(
         &mut self,
         q: &[f64],
@@ -352,6 +359,7 @@ impl Passivity {
     }
 
     /// The torque for one sample into `u`, then the integrator update.
+    #[inline]
     pub fn step_into(
         &mut self,
         q: &[f64],
@@ -421,6 +429,7 @@ impl ComputedTorque {
     }
 
     /// The torque for one sample into `u`.
+    #[inline]
     pub fn step_into(
         &mut self,
         q: &[f64],
@@ -474,6 +483,7 @@ impl Pd {
     }
 
     /// The torque for one sample into `u`.
+    #[inline]
     pub fn step_into(
         &self,
         q: &[f64],
@@ -526,6 +536,7 @@ impl Controller {
     }
 
     /// The torque for one sample into `u` (and the controller's state update).
+    #[inline]
     pub fn step_into(
         &mut self,
         q: &[f64],
@@ -568,6 +579,7 @@ impl Controller {
     }
 
     /// The DOB's last estimate into `out` (zeros for controllers without one).
+    #[inline]
     pub fn d_hat_into(&self, out: &mut [f64]) {
         match self {
             Controller::Dob(c) => out.copy_from_slice(&c.d_hat),
@@ -581,16 +593,6 @@ impl Controller {
         self.d_hat_into(&mut out);
         out
     }
-}
-
-/// Integration of the robot between samples.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Integrator {
-    /// Classical RK4 with the torque held (MuJoCo's `integrator="RK4"`).
-    Rk4,
-    /// Semi-implicit (symplectic) Euler: `qd += dt qdd(q, qd)`, then `q += dt qd` (MuJoCo's
-    /// default `Euler` without damping).
-    SemiImplicitEuler,
 }
 
 /// Disturbances acting on the robot: `tau_robot = u - d` with
@@ -687,6 +689,31 @@ pub struct TrackingRun {
     pub d_hat: Vec<f64>,
 }
 
+impl TrackingRun {
+    /// Zeroed outputs of `steps` samples, refused (not aborted) when they cannot be allocated.
+    fn zeros(n: usize, steps: usize) -> Result<Self> {
+        let flat = |len: usize| -> Result<Vec<f64>> {
+            let mut v = Vec::new();
+            v.try_reserve_exact(len).map_err(|_| {
+                Error::InvalidValue(format!(
+                    "not enough memory for the outputs of {steps} steps of {n} joints; shorten the run"
+                ))
+            })?;
+            v.resize(len, 0.0);
+            Ok(v)
+        };
+        Ok(Self {
+            n,
+            t: flat(steps)?,
+            q: flat(steps * n)?,
+            qd: flat(steps * n)?,
+            tau: flat(steps * n)?,
+            e: flat(steps * n)?,
+            d_hat: flat(steps * n)?,
+        })
+    }
+}
+
 /// Runs a copy of `controller` on `robot` along `traj` with sampling time `dt`. The inner
 /// loop allocates nothing for the two-link arm.
 pub fn run(
@@ -743,7 +770,7 @@ pub fn run(
         }
         positive("torque_limit", l)?;
     }
-    let (mut q, mut qd) = match &spec.start {
+    let (q0, qd0) = match &spec.start {
         Some((q0, qd0)) => {
             robot.check("q0", q0)?;
             robot.check("qd0", qd0)?;
@@ -754,56 +781,85 @@ pub fn run(
             (q0, qd0)
         }
     };
+    let mut out = TrackingRun::zeros(n, steps)?;
     let mut ctl = controller.clone();
-    ctl.reset(&q, &qd);
-    let flat = |len: usize| -> Result<Vec<f64>> {
-        let mut v = Vec::new();
-        v.try_reserve_exact(len).map_err(|_| {
-            Error::InvalidValue(format!(
-                "not enough memory for the outputs of {steps} steps of {n} joints; shorten the run"
-            ))
-        })?;
-        v.resize(len, 0.0);
-        Ok(v)
-    };
-    let mut out = TrackingRun {
-        n,
-        t: flat(steps)?,
-        q: flat(steps * n)?,
-        qd: flat(steps * n)?,
-        tau: flat(steps * n)?,
-        e: flat(steps * n)?,
-        d_hat: flat(steps * n)?,
-    };
-    let z = || vec![0.0; n];
-    let (mut qd_d, mut qdd_d, mut q_d) = (z(), z(), z());
+    ctl.reset(&q0, &qd0);
+    match robot {
+        // fixed-size joint vectors: the step unrolls over the two joints (the inner loop)
+        Robot::TwoLink(arm) => simulate_into::<[f64; 2], _>(
+            &q0,
+            &qd0,
+            &mut ctl,
+            traj,
+            dt,
+            spec,
+            &mut out,
+            |q, qd, tau, a| {
+                a.copy_from_slice(&arm.forward_dynamics(
+                    [q[0], q[1]],
+                    [qd[0], qd[1]],
+                    [tau[0], tau[1]],
+                ));
+                Ok(())
+            },
+        )?,
+        Robot::Chain(_) => simulate_into::<Vec<f64>, _>(
+            &q0,
+            &qd0,
+            &mut ctl,
+            traj,
+            dt,
+            spec,
+            &mut out,
+            |q, qd, tau, a| robot.forward_dynamics_into(q, qd, tau, a),
+        )?,
+    }
+    Ok(out)
+}
+
+/// The loop of [`run`] on validated input, `fd(q, qd, tau, qdd)` the robot's forward dynamics.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn simulate_into<V, F>(
+    q0: &[f64],
+    qd0: &[f64],
+    ctl: &mut Controller,
+    traj: &Trajectory,
+    dt: f64,
+    spec: &RunSpec,
+    out: &mut TrackingRun,
+    fd: F,
+) -> Result<()>
+where
+    V: JointVec,
+    F: Fn(&[f64], &[f64], &[f64], &mut [f64]) -> Result<()>,
+{
+    let (n, steps) = (out.n, out.t.len());
+    let (mut q, mut qd) = (V::from_slice(q0), V::from_slice(qd0));
+    let z = || V::from_slice(&vec![0.0; n]);
+    let (mut q_d, mut qd_d, mut qdd_d) = (z(), z(), z());
     let (mut u, mut u_lim, mut tr, mut dh) = (z(), z(), z(), z());
-    // RK4 stages: positions' slopes are the stage velocities
-    let (mut a1, mut a2, mut a3, mut a4) = (z(), z(), z(), z());
-    let (mut qs, mut vs2, mut vs3, mut vs4) = (z(), z(), z(), z());
+    let mut stages = Stages::new(&q);
     let disturbed = !(spec.disturbance.constant.is_empty()
         && spec.disturbance.coulomb.is_empty()
         && spec.disturbance.viscous.is_empty());
-    let mut accel = |q: &[f64], qd: &[f64], u: &[f64], out: &mut [f64]| -> Result<()> {
-        if !disturbed {
-            return robot.forward_dynamics_into(q, qd, u, out);
-        }
-        spec.disturbance.apply(u, qd, &mut tr);
-        robot.forward_dynamics_into(q, qd, &tr, out)
-    };
     for k in 0..steps {
         let tk = k as f64 * dt;
-        traj.eval_into(tk, &mut q_d, &mut qd_d, &mut qdd_d);
-        ctl.step_into(&q, &qd, (&q_d, &qd_d, &qdd_d), &mut u)?;
+        traj.eval_into(tk, q_d.as_mut(), qd_d.as_mut(), qdd_d.as_mut());
+        ctl.step_into(
+            q.as_ref(),
+            qd.as_ref(),
+            (q_d.as_ref(), qd_d.as_ref(), qdd_d.as_ref()),
+            u.as_mut(),
+        )?;
         if let Some(l) = &spec.torque_limit {
-            u_lim.copy_from_slice(&u);
-            for (ui, li) in u_lim.iter_mut().zip(l) {
-                *ui = ui.clamp(-li, *li);
+            for i in 0..n {
+                u_lim[i] = u[i].clamp(-l[i], l[i]);
             }
-            ctl.applied(&u, &u_lim, &mut dh);
-            u.copy_from_slice(&u_lim);
+            ctl.applied(u.as_ref(), u_lim.as_ref(), dh.as_mut());
+            u.as_mut().copy_from_slice(u_lim.as_ref());
         }
-        ctl.d_hat_into(&mut dh);
+        ctl.d_hat_into(dh.as_mut());
         out.t[k] = tk;
         for i in 0..n {
             let j = i * steps + k;
@@ -813,40 +869,17 @@ pub fn run(
             out.d_hat[j] = dh[i];
             out.tau[j] = u[i];
         }
-        match spec.integrator {
-            Integrator::Rk4 => {
-                let h2 = 0.5 * dt;
-                accel(&q, &qd, &u, &mut a1)?;
-                for i in 0..n {
-                    qs[i] = q[i] + h2 * qd[i];
-                    vs2[i] = qd[i] + h2 * a1[i];
-                }
-                accel(&qs, &vs2, &u, &mut a2)?;
-                for i in 0..n {
-                    qs[i] = q[i] + h2 * vs2[i];
-                    vs3[i] = qd[i] + h2 * a2[i];
-                }
-                accel(&qs, &vs3, &u, &mut a3)?;
-                for i in 0..n {
-                    qs[i] = q[i] + dt * vs3[i];
-                    vs4[i] = qd[i] + dt * a3[i];
-                }
-                accel(&qs, &vs4, &u, &mut a4)?;
-                for i in 0..n {
-                    q[i] += dt / 6.0 * (qd[i] + 2.0 * vs2[i] + 2.0 * vs3[i] + vs4[i]);
-                    qd[i] += dt / 6.0 * (a1[i] + 2.0 * a2[i] + 2.0 * a3[i] + a4[i]);
-                }
+        // the command is held over the step; friction follows the stage velocity
+        stages.step(spec.integrator, &mut q, &mut qd, dt, |q, v, a| {
+            if !disturbed {
+                return fd(q, v, u.as_ref(), a);
             }
-            Integrator::SemiImplicitEuler => {
-                accel(&q, &qd, &u, &mut a1)?;
-                for i in 0..n {
-                    qd[i] += dt * a1[i];
-                    q[i] += dt * qd[i];
-                }
-            }
-        }
-        if q.iter()
-            .chain(&qd)
+            spec.disturbance.apply(u.as_ref(), v, tr.as_mut());
+            fd(q, v, tr.as_ref(), a)
+        })?;
+        if q.as_ref()
+            .iter()
+            .chain(qd.as_ref())
             .any(|v| !v.is_finite() || v.abs() > 1e12)
         {
             return Err(Error::Numerical(format!(
@@ -856,7 +889,7 @@ pub fn run(
             )));
         }
     }
-    Ok(out)
+    Ok(())
 }
 
 /// Many runs in parallel (rayon); each run is sequential, so the results do not depend on
@@ -937,6 +970,53 @@ mod tests {
             assert!(worst <= 1e-9, "{worst}");
             let qd_ = tr.eval(3000.0 * dt).0;
             assert!((q[0] - qd_[0]).abs() < 0.05, "tracking: {q:?} vs {qd_:?}");
+        }
+    }
+
+    /// The two storage paths of [`run`]: the closed-form arm on fixed-size vectors and the same
+    /// arm as a serial chain (RNEA, composite rigid bodies, `Vec`s) give the same closed loop,
+    /// with friction, a load, an active torque limit and both integrators.
+    #[test]
+    fn fixed_size_and_chain_paths_agree() {
+        let arm = TwoLinkArm::new([1.3, 0.8], [0.6, 0.45], [0.3, 0.2], [0.04, 0.02], 9.81).unwrap();
+        let chain = Robot::Chain(crate::test_util::planar(&arm));
+        let arm = Robot::TwoLink(arm);
+        let gains = Tracking::new(vec![0.9, 0.9], vec![20.0, 25.0]).unwrap();
+        let dt = 1e-3;
+        let c = Controller::Dob(
+            DobTracking::new(vec![0.5, 0.1], vec![0.01, 0.02], gains, None, dt).unwrap(),
+        );
+        for integrator in [Integrator::Rk4, Integrator::SemiImplicitEuler] {
+            let spec = RunSpec {
+                t_final: 2.0,
+                start: None,
+                disturbance: Disturbance {
+                    constant: vec![0.3, -0.2],
+                    coulomb: vec![0.5, 0.2],
+                    viscous: vec![0.1, 0.05],
+                },
+                integrator,
+                torque_limit: Some(vec![4.0, 1.5]),
+            };
+            let a = run(&arm, &c, &traj(), dt, &spec).unwrap();
+            let b = run(&chain, &c, &traj(), dt, &spec).unwrap();
+            let clipped = a
+                .tau
+                .iter()
+                .filter(|t| t.abs() == 4.0 || t.abs() == 1.5)
+                .count();
+            assert!(clipped > 10, "the limit must act: {clipped}");
+            let dev =
+                a.q.iter()
+                    .zip(&b.q)
+                    .map(|(x, y)| (x - y).abs())
+                    .fold(0.0, f64::max);
+            assert!(dev < 1e-12, "{integrator:?}: {dev}");
+            assert!(a
+                .d_hat
+                .iter()
+                .zip(&b.d_hat)
+                .all(|(x, y)| (x - y).abs() < 1e-8));
         }
     }
 

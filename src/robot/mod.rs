@@ -2,6 +2,7 @@
 //! `M(q) qdd + C(q, qd) qd + G(q) + d = u`.
 
 pub mod control;
+pub mod integrate;
 pub mod model;
 pub mod serial;
 pub mod trajectory;

@@ -22,6 +22,7 @@
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Vector3, Vector6};
 
 use crate::error::{check_finite, Error, Result};
+use crate::robot::integrate::{Integrator, Stages};
 
 /// One link of the table.
 #[derive(Clone, Debug, PartialEq)]
@@ -411,25 +412,14 @@ impl SerialChain {
         for (k, t) in tau.iter().enumerate() {
             self.check(&format!("tau[{k}]"), t)?;
         }
-        let n = self.n_joints();
         let (mut q, mut qd) = (q0.to_vec(), qd0.to_vec());
         let (mut qs, mut qds) = (vec![q.clone()], vec![qd.clone()]);
-        let f = |q: &[f64], qd: &[f64], t: &[f64]| self.forward_dynamics(q, qd, t);
-        let add = |x: &[f64], k: &[f64], h: f64| -> Vec<f64> {
-            x.iter().zip(k).map(|(a, b)| a + h * b).collect()
-        };
+        let mut stages = Stages::new(&q);
         for (k, t) in tau.iter().enumerate() {
-            let a1 = f(&q, &qd, t)?;
-            let (q2, qd2) = (add(&q, &qd, dt / 2.0), add(&qd, &a1, dt / 2.0));
-            let a2 = f(&q2, &qd2, t)?;
-            let (q3, qd3) = (add(&q, &qd2, dt / 2.0), add(&qd, &a2, dt / 2.0));
-            let a3 = f(&q3, &qd3, t)?;
-            let (q4, qd4) = (add(&q, &qd3, dt), add(&qd, &a3, dt));
-            let a4 = f(&q4, &qd4, t)?;
-            for i in 0..n {
-                q[i] += dt / 6.0 * (qd[i] + 2.0 * qd2[i] + 2.0 * qd3[i] + qd4[i]);
-                qd[i] += dt / 6.0 * (a1[i] + 2.0 * a2[i] + 2.0 * a3[i] + a4[i]);
-            }
+            stages.step(Integrator::Rk4, &mut q, &mut qd, dt, |q, qd, a| {
+                a.copy_from_slice(&self.forward_dynamics(q, qd, t)?);
+                Ok(())
+            })?;
             if q.iter().chain(&qd).any(|v| !v.is_finite()) {
                 return Err(Error::Numerical(format!(
                     "the rollout diverged at step {} (t = {}): the state is no longer finite",
@@ -448,27 +438,7 @@ impl SerialChain {
 mod tests {
     use super::*;
     use crate::robot::TwoLinkArm;
-
-    /// The planar two-link arm as a serial chain: joints about z, links along x, gravity -y.
-    fn planar(arm: &TwoLinkArm) -> SerialChain {
-        let link = |pos: f64, m: f64, lc: f64, i: f64| Link {
-            pos: Vector3::new(pos, 0.0, 0.0),
-            rot: Matrix3::identity(),
-            axis: Vector3::z(),
-            joint_pos: Vector3::zeros(),
-            mass: m,
-            com: Vector3::new(lc, 0.0, 0.0),
-            inertia: Matrix3::from_diagonal(&Vector3::new(i, i, i)),
-        };
-        SerialChain::new(
-            vec![
-                link(0.0, arm.m[0], arm.lc[0], arm.inertia[0]),
-                link(arm.l[0], arm.m[1], arm.lc[1], arm.inertia[1]),
-            ],
-            Vector3::new(0.0, -arm.g, 0.0),
-        )
-        .unwrap()
-    }
+    use crate::test_util::planar;
 
     #[test]
     fn reproduces_the_two_link_closed_form() {
