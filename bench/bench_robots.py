@@ -169,8 +169,15 @@ def dynamics(n=20000):
 def batch(n=1000, dt=1e-3):
     ctls = [DobTrackingController(mbar=MBAR, tau=TAU * s, zeta=ZETA, lam=LAM, trajectory=TRAJ,
                                   dt=dt) for s in np.linspace(0.5, 2.0, n)]  # fmt: skip
-    t1, b1 = best(lambda: simulate_batch(ARM, ctls, t_final=1.0, dt=dt, threads=1))
-    t2, b2 = best(lambda: simulate_batch(ARM, ctls, t_final=1.0, dt=dt, threads=2))
+    # alternating 1- and 2-thread runs, best of each: a slow spell of this shared VM's second
+    # vCPU then hits both alike
+    times, out = {1: [], 2: []}, {}
+    for _ in range(7):
+        for th in (1, 2):
+            t0 = time.perf_counter()
+            out[th] = simulate_batch(ARM, ctls, t_final=1.0, dt=dt, threads=th)
+            times[th].append(time.perf_counter() - t0)
+    (t1, b1), (t2, b2) = ((min(times[th]), out[th]) for th in (1, 2))
     same = np.array_equal(b1["q"], b2["q"])
     print(f"(d) batch of {n} two-link runs, 1000 steps each")
     print(f"  1 thread  {t1 * 1e3:8.1f} ms")

@@ -235,6 +235,11 @@ def test_bad_input():
     wild = PdController(kp=1e9, kd=0.0, trajectory=TRAJ7)
     with pytest.raises(dobkit.NumericalError, match="diverged at step"):
         simulate(TRUE7, wild, t_final=1.0, dt=1e-2)
+    calm = PdController(kp=1.0, kd=1.0, trajectory=TRAJ7)
+    with pytest.raises(dobkit.NumericalError, match="run 1: the simulation diverged at step"):
+        simulate_batch(TRUE7, [calm, wild], t_final=1.0, dt=1e-2)
+    with pytest.raises(dobkit.InvalidValueError, match="shorter than one sample"):
+        simulate(TRUE7, dob7(), t_final=4e-4, dt=1e-3)
     with pytest.raises(dobkit.InvalidValueError, match="t0 < t1"):
         Trajectory.quintic([0.0], [1.0], 1.0, 1.0)
     two = TwoLinkArm(m=(1, 1), l=(1, 1), lc=(0.5, 0.5), inertia=(0.1, 0.1))

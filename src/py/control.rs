@@ -1,6 +1,6 @@
 //! Bindings of the section 4 trajectories, controllers and the closed-loop simulation.
 
-use numpy::{PyArray1, PyArray3, PyArrayMethods};
+use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
@@ -483,38 +483,25 @@ fn run_spec(
     })
 }
 
-/// The runs' arrays: `(n_joints, N)` for one unstacked run (its vectors moved into numpy, not
-/// copied), else `(n_runs, n_joints, N)`.
-fn run_dict<'py>(
-    py: Python<'py>,
-    mut runs: Vec<TrackingRun>,
-    n: usize,
-    stacked: bool,
-) -> PyResult<Bound<'py, PyDict>> {
+/// The runs' arrays, moved into numpy (not copied): `(n_joints, N)` for one unstacked run,
+/// else `(n_runs, n_joints, N)`.
+fn run_dict(py: Python<'_>, run: TrackingRun, stacked: bool) -> PyResult<Bound<'_, PyDict>> {
     let d = PyDict::new(py);
-    let len = runs[0].t.len();
-    d.set_item("t", PyArray1::from_vec(py, std::mem::take(&mut runs[0].t)))?;
-    type Field = fn(&mut TrackingRun) -> &mut Vec<f64>;
-    let pick: [(&str, Field); 5] = [
-        ("q", |r| &mut r.q),
-        ("qd", |r| &mut r.qd),
-        ("tau", |r| &mut r.tau),
-        ("e", |r| &mut r.e),
-        ("d_hat", |r| &mut r.d_hat),
-    ];
-    for (name, f) in pick {
-        if !stacked {
-            let arr = PyArray1::from_vec(py, std::mem::take(f(&mut runs[0])));
-            d.set_item(name, arr.reshape([n, len])?)?;
-            continue;
+    let (runs, n, len) = (run.runs, run.n, run.t.len());
+    d.set_item("t", PyArray1::from_vec(py, run.t))?;
+    for (name, v) in [
+        ("q", run.q),
+        ("qd", run.qd),
+        ("tau", run.tau),
+        ("e", run.e),
+        ("d_hat", run.d_hat),
+    ] {
+        let flat = PyArray1::from_vec(py, v);
+        if stacked {
+            d.set_item(name, flat.reshape([runs, n, len])?)?;
+        } else {
+            d.set_item(name, flat.reshape([n, len])?)?;
         }
-        let mut flat = Vec::with_capacity(runs.len() * n * len);
-        for r in runs.iter_mut() {
-            flat.extend_from_slice(f(r));
-        }
-        let arr: Bound<'py, PyArray3<f64>> =
-            PyArray1::from_vec(py, flat).reshape([runs.len(), n, len])?;
-        d.set_item(name, arr)?;
     }
     Ok(d)
 }
@@ -581,7 +568,7 @@ pub(crate) fn simulate<'py>(
     )?;
     let ctl = controller.inner.clone();
     let run = py.detach(|| control::run(&r, &ctl, &traj, dt, &spec))?;
-    run_dict(py, vec![run], n, false)
+    run_dict(py, run, false)
 }
 
 /// Many closed-loop runs in parallel in Rust (rayon, GIL released): one per
@@ -652,12 +639,7 @@ pub(crate) fn simulate_robots<'py>(
         .map(|((r, (c, t)), s)| (r, c, t, dt, s))
         .collect();
     let runs = py.detach(|| control::run_batch(&jobs, threads))?;
-    let runs = runs
-        .into_iter()
-        .enumerate()
-        .map(|(i, r)| r.map_err(|e| e.context(&format!("run {i}"))))
-        .collect::<Result<Vec<_>, _>>()?;
-    run_dict(py, runs, n, true)
+    run_dict(py, runs, true)
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

@@ -88,7 +88,7 @@ impl Tracking {
     }
 
     /// `qdd_d - 2 Z Lambda (qd - qd_d) - Lambda^2 (q - q_d)` (eq. 71) into `out`.
-    #[inline]
+    #[inline(always)]
     fn law_into(&self, q: &[f64], qd: &[f64], (q_d, qd_d, qdd_d): DesiredRef<'_>, out: &mut [f64]) {
         for i in 0..q.len() {
             out[i] = qdd_d[i]
@@ -155,7 +155,7 @@ fn add_feedforward(
 /// What the DOB and the passivity controller share: `u_a = qdd_r` of eq. (71) into `w.u_a`,
 /// and `u` = the feedforward of eq. (66) (zero without a model).
 #[allow(clippy::too_many_arguments)]
-#[inline]
+#[inline(always)]
 fn tracking_feedforward(
     gains: &Tracking,
     model: Option<&Robot>,
@@ -669,13 +669,16 @@ pub struct RunSpec {
     pub torque_limit: Option<Vec<f64>>,
 }
 
-/// A closed-loop tracking run, per sample `k dt`: each signal flat, joint-major
-/// (`x[i * N + k]` is joint `i` at sample `k`: numpy's `(n_joints, N)` layout).
+/// Closed-loop tracking runs sampled at `t = k dt`: each signal flat, run-major, then
+/// joint-major (`x[(r * n + i) * N + k]` is run `r`, joint `i`, sample `k`: numpy's
+/// `(n_runs, n_joints, N)` layout; a single run has `runs = 1`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct TrackingRun {
+    /// Number of runs.
+    pub runs: usize,
     /// Number of joints.
     pub n: usize,
-    /// Sample times `k dt`.
+    /// Sample times `k dt` (shared by the runs).
     pub t: Vec<f64>,
     /// Joint positions.
     pub q: Vec<f64>,
@@ -689,40 +692,91 @@ pub struct TrackingRun {
     pub d_hat: Vec<f64>,
 }
 
-impl TrackingRun {
-    /// Zeroed outputs of `steps` samples, refused (not aborted) when they cannot be allocated.
-    fn zeros(n: usize, steps: usize) -> Result<Self> {
-        let flat = |len: usize| -> Result<Vec<f64>> {
-            let mut v = Vec::new();
-            v.try_reserve_exact(len).map_err(|_| {
-                Error::InvalidValue(format!(
-                    "not enough memory for the outputs of {steps} steps of {n} joints; shorten the run"
-                ))
-            })?;
-            v.resize(len, 0.0);
-            Ok(v)
-        };
-        Ok(Self {
-            n,
-            t: flat(steps)?,
-            q: flat(steps * n)?,
-            qd: flat(steps * n)?,
-            tau: flat(steps * n)?,
-            e: flat(steps * n)?,
-            d_hat: flat(steps * n)?,
-        })
+/// A zeroed vector, `None` when it cannot be allocated (an error instead of an abort).
+/// `alloc_zeroed` takes fresh zero pages from the system for large outputs: they are not
+/// cleared by this thread first, so a batch's workers touch their own parts in parallel.
+fn zeroed(len: usize) -> Option<Vec<f64>> {
+    let layout = std::alloc::Layout::array::<f64>(len).ok()?;
+    if layout.size() == 0 {
+        return Some(Vec::new());
+    }
+    // SAFETY: the layout has a non-zero size; all-zero bits are 0.0_f64; the memory comes from
+    // the global allocator with exactly the layout of a `Vec<f64>` of capacity `len`.
+    unsafe {
+        let p = std::alloc::alloc_zeroed(layout).cast::<f64>();
+        (!p.is_null()).then(|| Vec::from_raw_parts(p, len, len))
     }
 }
 
-/// Runs a copy of `controller` on `robot` along `traj` with sampling time `dt`. The inner
-/// loop allocates nothing for the two-link arm.
-pub fn run(
+impl TrackingRun {
+    /// Zeroed outputs of `runs` runs of `steps` samples at `dt`.
+    fn zeros(runs: usize, n: usize, steps: usize, dt: f64) -> Result<Self> {
+        let len = runs * n * steps;
+        let flat = || {
+            zeroed(len).ok_or_else(|| {
+                Error::InvalidValue(format!(
+                    "not enough memory for the outputs of {runs} run(s) of {steps} steps of {n} joints; shorten the run"
+                ))
+            })
+        };
+        Ok(Self {
+            runs,
+            n,
+            t: (0..steps).map(|k| k as f64 * dt).collect(),
+            q: flat()?,
+            qd: flat()?,
+            tau: flat()?,
+            e: flat()?,
+            d_hat: flat()?,
+        })
+    }
+
+    /// One `(n_joints, N)` block per run, for the runs to write in parallel.
+    fn blocks(&mut self) -> Vec<Block<'_>> {
+        let size = (self.n * self.t.len()).max(1);
+        fn chunks(v: &mut [f64], size: usize) -> Vec<&mut [f64]> {
+            v.chunks_mut(size).collect()
+        }
+        let (q, qd, tau, e, d_hat) = (
+            chunks(&mut self.q, size),
+            chunks(&mut self.qd, size),
+            chunks(&mut self.tau, size),
+            chunks(&mut self.e, size),
+            chunks(&mut self.d_hat, size),
+        );
+        q.into_iter()
+            .zip(qd)
+            .zip(tau)
+            .zip(e)
+            .zip(d_hat)
+            .map(|((((q, qd), tau), e), d_hat)| Block {
+                q,
+                qd,
+                tau,
+                e,
+                d_hat,
+            })
+            .collect()
+    }
+}
+
+/// One run's part of a [`TrackingRun`].
+struct Block<'a> {
+    q: &'a mut [f64],
+    qd: &'a mut [f64],
+    tau: &'a mut [f64],
+    e: &'a mut [f64],
+    d_hat: &'a mut [f64],
+}
+
+/// Checks a run's input; returns its number of samples and its start state.
+fn prepare(
     robot: &Robot,
     controller: &Controller,
     traj: &Trajectory,
     dt: f64,
     spec: &RunSpec,
-) -> Result<TrackingRun> {
+) -> Result<(usize, Vec<f64>, Vec<f64>)> {
     let n = robot.n_joints();
     check_dt(dt)?;
     if controller.n_joints() != n || traj.n_joints() != n {
@@ -751,13 +805,10 @@ pub fn run(
             "t_final / dt = {steps:e} steps is too many"
         )));
     }
-    let steps = steps as usize;
-    // five (n_joints, N) outputs: refuse what cannot be allocated instead of aborting
-    let bytes = (steps as f64) * (5 * n + 1) as f64 * 8.0;
-    if bytes > 16e9 {
+    if steps < 1.0 {
         return Err(Error::InvalidValue(format!(
-            "t_final / dt = {steps} steps of {n} joints need {:.1} GB of output; shorten the run or use a larger dt",
-            bytes / 1e9
+            "t_final = {} is shorter than one sample (dt = {dt})",
+            spec.t_final
         )));
     }
     spec.disturbance.validate(n)?;
@@ -781,19 +832,118 @@ pub fn run(
             (q0, qd0)
         }
     };
-    let mut out = TrackingRun::zeros(n, steps)?;
+    Ok((steps as usize, q0, qd0))
+}
+
+/// Five `(n_joints, N)` outputs per run: refuse what cannot be allocated instead of aborting.
+fn check_output_size(runs: usize, n: usize, steps: usize) -> Result<()> {
+    let bytes = runs as f64 * steps as f64 * (5 * n) as f64 * 8.0;
+    if bytes > 16e9 {
+        return Err(Error::InvalidValue(format!(
+            "{runs} run(s) of {steps} steps of {n} joints need {:.1} GB of output; shorten the runs or use a larger dt",
+            bytes / 1e9
+        )));
+    }
+    Ok(())
+}
+
+/// Runs a copy of `controller` on `robot` along `traj` with sampling time `dt`. The inner
+/// loop allocates nothing.
+pub fn run(
+    robot: &Robot,
+    controller: &Controller,
+    traj: &Trajectory,
+    dt: f64,
+    spec: &RunSpec,
+) -> Result<TrackingRun> {
+    let (steps, q0, qd0) = prepare(robot, controller, traj, dt, spec)?;
+    let n = robot.n_joints();
+    check_output_size(1, n, steps)?;
+    let mut out = TrackingRun::zeros(1, n, steps, dt)?;
+    let block = out.blocks().pop().expect("one block");
+    run_into(robot, controller, traj, dt, spec, (&q0, &qd0), block)?;
+    Ok(out)
+}
+
+/// Many runs in parallel (rayon), all with the same joint count and number of samples, their
+/// outputs stacked (`runs = jobs.len()`). Each run is sequential and writes its own block, so
+/// the results do not depend on the number of threads. The first failing run's error names it.
+pub fn run_batch(
+    jobs: &[(&Robot, &Controller, &Trajectory, f64, &RunSpec)],
+    threads: Option<usize>,
+) -> Result<TrackingRun> {
+    use rayon::prelude::*;
+    let Some(&(robot0, _, _, dt0, _)) = jobs.first() else {
+        return Err(Error::Dimension("a batch needs at least one run".into()));
+    };
+    let mut starts = Vec::with_capacity(jobs.len());
+    for (i, &(r, c, tr, dt, s)) in jobs.iter().enumerate() {
+        let ctx = |e: Error| e.context(&format!("run {i}"));
+        let (steps, q0, qd0) = prepare(r, c, tr, dt, s).map_err(ctx)?;
+        if let Some(&(steps0, _, _)) = starts.first() {
+            if r.n_joints() != robot0.n_joints() || steps != steps0 || dt != dt0 {
+                return Err(ctx(Error::Dimension(format!(
+                    "the runs of a batch share the joint count, dt and the number of samples: {} joints, dt = {dt}, {steps} samples against run 0's {}, {dt0}, {steps0}",
+                    r.n_joints(),
+                    robot0.n_joints(),
+                ))));
+            }
+        }
+        starts.push((steps, q0, qd0));
+    }
+    let (n, steps) = (robot0.n_joints(), starts[0].0);
+    check_output_size(jobs.len(), n, steps)?;
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(t) = threads {
+        if t == 0 || t > 4096 {
+            return Err(Error::InvalidValue(format!(
+                "threads must be in 1..=4096, got {t}"
+            )));
+        }
+        builder = builder.num_threads(t);
+    }
+    let pool = builder
+        .build()
+        .map_err(|e| Error::Numerical(format!("could not start the thread pool: {e}")))?;
+    let mut out = TrackingRun::zeros(jobs.len(), n, steps, dt0)?;
+    let results: Vec<Result<()>> = pool.install(|| {
+        out.blocks()
+            .into_par_iter()
+            .zip(jobs.par_iter().zip(&starts))
+            .map(|(block, (&(r, c, tr, dt, s), (_, q0, qd0)))| {
+                run_into(r, c, tr, dt, s, (q0, qd0), block)
+            })
+            .collect()
+    });
+    for (i, r) in results.into_iter().enumerate() {
+        r.map_err(|e| e.context(&format!("run {i}")))?;
+    }
+    Ok(out)
+}
+
+/// One checked run into its block.
+fn run_into(
+    robot: &Robot,
+    controller: &Controller,
+    traj: &Trajectory,
+    dt: f64,
+    spec: &RunSpec,
+    (q0, qd0): (&[f64], &[f64]),
+    out: Block<'_>,
+) -> Result<()> {
     let mut ctl = controller.clone();
-    ctl.reset(&q0, &qd0);
+    ctl.reset(q0, qd0);
     match robot {
         // fixed-size joint vectors: the step unrolls over the two joints (the inner loop)
         Robot::TwoLink(arm) => simulate_into::<[f64; 2], _>(
-            &q0,
-            &qd0,
+            q0,
+            qd0,
             &mut ctl,
             traj,
             dt,
             spec,
-            &mut out,
+            out,
+            #[inline(always)]
             |q, qd, tau, a| {
                 a.copy_from_slice(&arm.forward_dynamics(
                     [q[0], q[1]],
@@ -802,19 +952,13 @@ pub fn run(
                 ));
                 Ok(())
             },
-        )?,
-        Robot::Chain(_) => simulate_into::<Vec<f64>, _>(
-            &q0,
-            &qd0,
-            &mut ctl,
-            traj,
-            dt,
-            spec,
-            &mut out,
-            |q, qd, tau, a| robot.forward_dynamics_into(q, qd, tau, a),
-        )?,
+        ),
+        Robot::Chain(_) => {
+            simulate_into::<Vec<f64>, _>(q0, qd0, &mut ctl, traj, dt, spec, out, |q, qd, tau, a| {
+                robot.forward_dynamics_into(q, qd, tau, a)
+            })
+        }
     }
-    Ok(out)
 }
 
 /// The loop of [`run`] on validated input, `fd(q, qd, tau, qdd)` the robot's forward dynamics.
@@ -827,15 +971,17 @@ fn simulate_into<V, F>(
     traj: &Trajectory,
     dt: f64,
     spec: &RunSpec,
-    out: &mut TrackingRun,
+    out: Block<'_>,
     fd: F,
 ) -> Result<()>
 where
     V: JointVec,
     F: Fn(&[f64], &[f64], &[f64], &mut [f64]) -> Result<()>,
 {
-    let (n, steps) = (out.n, out.t.len());
+    let steps = out.q.len() / q0.len().max(1);
     let (mut q, mut qd) = (V::from_slice(q0), V::from_slice(qd0));
+    // a compile-time constant for fixed-size vectors
+    let n = q.as_ref().len();
     let z = || V::from_slice(&vec![0.0; n]);
     let (mut q_d, mut qd_d, mut qdd_d) = (z(), z(), z());
     let (mut u, mut u_lim, mut tr, mut dh) = (z(), z(), z(), z());
@@ -860,7 +1006,6 @@ where
             u.as_mut().copy_from_slice(u_lim.as_ref());
         }
         ctl.d_hat_into(dh.as_mut());
-        out.t[k] = tk;
         for i in 0..n {
             let j = i * steps + k;
             out.q[j] = q[i];
@@ -870,17 +1015,17 @@ where
             out.tau[j] = u[i];
         }
         // the command is held over the step; friction follows the stage velocity
-        stages.step(spec.integrator, &mut q, &mut qd, dt, |q, v, a| {
+        // (inlined at the four stages: the two-link arm's dynamics are a few dozen flops)
+        #[rustfmt::skip]
+        stages.step(spec.integrator, &mut q, &mut qd, dt, #[inline(always)] |q, v, a| {
             if !disturbed {
                 return fd(q, v, u.as_ref(), a);
             }
             spec.disturbance.apply(u.as_ref(), v, tr.as_mut());
             fd(q, v, tr.as_ref(), a)
         })?;
-        if q.as_ref()
-            .iter()
-            .chain(qd.as_ref())
-            .any(|v| !v.is_finite() || v.abs() > 1e12)
+        if (0..n)
+            .any(|i| !(q[i].is_finite() && qd[i].is_finite()) || q[i].abs().max(qd[i].abs()) > 1e12)
         {
             return Err(Error::Numerical(format!(
                 "the simulation diverged at step {} (t = {:e} s): |q| or |qd| left 1e12 or is not finite",
@@ -890,32 +1035,6 @@ where
         }
     }
     Ok(())
-}
-
-/// Many runs in parallel (rayon); each run is sequential, so the results do not depend on
-/// the number of threads.
-pub fn run_batch(
-    jobs: &[(&Robot, &Controller, &Trajectory, f64, &RunSpec)],
-    threads: Option<usize>,
-) -> Result<Vec<Result<TrackingRun>>> {
-    use rayon::prelude::*;
-    let mut builder = rayon::ThreadPoolBuilder::new();
-    if let Some(t) = threads {
-        if t == 0 || t > 4096 {
-            return Err(Error::InvalidValue(format!(
-                "threads must be in 1..=4096, got {t}"
-            )));
-        }
-        builder = builder.num_threads(t);
-    }
-    let pool = builder
-        .build()
-        .map_err(|e| Error::Numerical(format!("could not start the thread pool: {e}")))?;
-    Ok(pool.install(|| {
-        jobs.par_iter()
-            .map(|(r, c, tr, dt, s)| run(r, c, tr, *dt, s))
-            .collect()
-    }))
 }
 
 #[cfg(test)]
@@ -1018,6 +1137,56 @@ mod tests {
                 .zip(&b.d_hat)
                 .all(|(x, y)| (x - y).abs() < 1e-8));
         }
+    }
+
+    /// A batch writes each run's block: bit-identical to the single runs on any number of
+    /// threads; runs that cannot be stacked are refused naming the run.
+    #[test]
+    fn batch_blocks_are_the_single_runs() {
+        let robot = arm([1.3, 0.8], [0.3, 0.2], [0.04, 0.02]);
+        let gains = Tracking::new(vec![0.9, 0.9], vec![20.0, 25.0]).unwrap();
+        let dt = 1e-3;
+        let ctls: Vec<Controller> = [0.005, 0.01, 0.02]
+            .iter()
+            .map(|t| {
+                Controller::Dob(
+                    DobTracking::new(vec![0.5, 0.1], vec![*t, 2.0 * t], gains.clone(), None, dt)
+                        .unwrap(),
+                )
+            })
+            .collect();
+        let spec = RunSpec {
+            t_final: 0.3,
+            start: None,
+            disturbance: Disturbance {
+                coulomb: vec![0.4, 0.1],
+                ..Disturbance::default()
+            },
+            integrator: Integrator::Rk4,
+            torque_limit: None,
+        };
+        let tr = traj();
+        let jobs: Vec<_> = ctls.iter().map(|c| (&robot, c, &tr, dt, &spec)).collect();
+        for threads in [1, 2] {
+            let b = run_batch(&jobs, Some(threads)).unwrap();
+            assert_eq!((b.runs, b.n, b.t.len()), (3, 2, 300));
+            for (r, c) in ctls.iter().enumerate() {
+                let one = run(&robot, c, &tr, dt, &spec).unwrap();
+                let block = |v: &[f64]| v[r * 600..(r + 1) * 600].to_vec();
+                assert_eq!(block(&b.q), one.q);
+                assert_eq!(block(&b.d_hat), one.d_hat);
+                assert_eq!(b.t, one.t);
+            }
+        }
+        let short = RunSpec {
+            t_final: 0.2,
+            ..spec.clone()
+        };
+        let mixed = [jobs[0], (&robot, &ctls[1], &tr, dt, &short)];
+        assert!(
+            matches!(run_batch(&mixed, None), Err(Error::Dimension(m)) if m.starts_with("run 1:"))
+        );
+        assert!(matches!(run_batch(&[], None), Err(Error::Dimension(_))));
     }
 
     #[test]

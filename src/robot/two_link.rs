@@ -105,6 +105,7 @@ impl TwoLinkArm {
     /// `qdd = M^-1 (tau - C qd - G)` (2x2 solve; M is positive definite for valid parameters).
     /// The simulation's inner function: two `sincos` instead of four separate trig calls,
     /// `cos(q1 + q2)` by the addition formula.
+    #[inline(always)]
     pub fn forward_dynamics(&self, q: V2, qd: V2, tau: V2) -> V2 {
         let (a, b, h) = self.consts();
         let [m1, m2] = self.m;
