@@ -40,8 +40,10 @@ MBAR, TAU, ZETA, LAM = np.array([0.5, 0.1]), np.array([0.01, 0.02]), 0.9, np.arr
 
 
 def best(f, repeat=5):
+    """Best time of `repeat` calls; the previous result is freed before each call (untimed)."""
     times, out = [], None
     for _ in range(repeat):
+        out = None
         t0 = time.perf_counter()
         out = f()
         times.append(time.perf_counter() - t0)
@@ -91,17 +93,18 @@ def closed_loop(dt=1e-3, t_final=10.0):
 
     t_step, _ = best(bare)
     ns = t_ours / steps * 1e9
-    # flop floor: per RK4 stage the closed-form M (2x2: ~12 flops with cos), C qd + G (~20),
-    # a 2x2 solve (~10) and the state update (~8): ~50 flops x 4 stages, plus the control law
-    # (~30): ~230 flops, ~80 ns at 3 flops/ns (scalar code, dependent chains), plus sin/cos
-    # (4 per step, ~15 ns each): a floor of ~140 ns per step.
+    # floor: per RK4 stage the closed-form forward dynamics (M, C qd + G, a 2x2 solve with one
+    # division: ~35 flops) after two sincos (~30 flops each in libm's kernel polynomials); two
+    # more sincos for the trajectory, ~50 flops of RK4 combinations, ~40 for the law and the
+    # DOB: ~530 flops per step, ~90 ns at 2 flops per cycle and ~3 GHz. A hand-fused version of
+    # this loop (every constant inlined, no outputs) measured 86-92 ns on this VM.
     print(f"(a) two-link DOB tracking loop, RK4, {steps} steps at dt = {dt:g}")
     print(f"  dobkit robots.simulate (Rust)    {t_ours * 1e3:8.2f} ms   1.0   ({ns:.0f} ns/step)")
     print(f"  MuJoCo mj_step loop + numpy law  {t_mj * 1e3:8.1f} ms   {t_mj / t_ours:.0f}x slower"
           f"   (max |q_dobkit - q_mujoco| {dev:.1e} rad)")  # fmt: skip
     print(f"  MuJoCo mj_step alone             {t_step * 1e3:8.1f} ms   "
           f"{t_step / t_ours:.1f}x slower")
-    print("(b) floor estimate ~140 ns/step (see the comment in the script)")
+    print(f"(b) {ns:.0f} ns/step against a floor of ~90 ns (see the comment in the script)")
 
 
 def chain7(seed=0):
@@ -172,8 +175,9 @@ def batch(n=1000, dt=1e-3):
     # alternating 1- and 2-thread runs, best of each: a slow spell of this shared VM's second
     # vCPU then hits both alike
     times, out = {1: [], 2: []}, {}
-    for _ in range(7):
+    for _ in range(11):
         for th in (1, 2):
+            out[th] = None  # freed before the clock starts
             t0 = time.perf_counter()
             out[th] = simulate_batch(ARM, ctls, t_final=1.0, dt=dt, threads=th)
             times[th].append(time.perf_counter() - t0)

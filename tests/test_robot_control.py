@@ -213,6 +213,11 @@ def test_torque_limit_and_batches():
     assert all(np.max(np.abs(b1["tau"][i])) == limit for i in range(3))
     single = simulate(TRUE7, ctls[1], **opts)
     assert np.array_equal(single["q"], b1["q"][1])
+    # only some signals: the same numbers, the others not returned
+    e_only = simulate_batch(TRUE7, ctls, signals=("e",), **opts)
+    assert set(e_only) == {"t", "e"} and np.array_equal(e_only["e"], b1["e"])
+    two = simulate(TRUE7, ctls[1], signals=["tau", "d_hat"], **opts)
+    assert set(two) == {"t", "tau", "d_hat"} and np.array_equal(two["tau"], b1["tau"][1])
     assert traj.n_joints == 7
 
 
@@ -238,6 +243,8 @@ def test_bad_input():
     calm = PdController(kp=1.0, kd=1.0, trajectory=TRAJ7)
     with pytest.raises(dobkit.NumericalError, match="run 1: the simulation diverged at step"):
         simulate_batch(TRUE7, [calm, wild], t_final=1.0, dt=1e-2)
+    with pytest.raises(dobkit.InvalidValueError, match='unknown signal "qdd"'):
+        simulate(TRUE7, dob7(), t_final=0.1, dt=1e-3, signals=["q", "qdd"])
     with pytest.raises(dobkit.InvalidValueError, match="shorter than one sample"):
         simulate(TRUE7, dob7(), t_final=4e-4, dt=1e-3)
     with pytest.raises(dobkit.InvalidValueError, match="t0 < t1"):

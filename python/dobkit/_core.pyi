@@ -1,5 +1,6 @@
 """Types of dobkit's Rust extension module."""
 
+from collections.abc import Sequence
 from typing import Any, final
 
 import numpy as np
@@ -375,6 +376,7 @@ def simulate(
     viscous: Any = None,
     integrator: str = "rk4",
     torque_limit: Any = None,
+    signals: Sequence[str] | None = None,
 ) -> dict[str, npt.NDArray[np.float64]]: ...
 def simulate_robots(
     robots: list[Any],
@@ -389,6 +391,7 @@ def simulate_robots(
     viscous: Any = None,
     integrator: str = "rk4",
     torque_limit: Any = None,
+    signals: Sequence[str] | None = None,
     threads: int | None = None,
 ) -> dict[str, npt.NDArray[np.float64]]: ...
 

@@ -4,7 +4,7 @@ use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
-use super::convert::{real_array, real_vec};
+use super::convert::{real_array, real_vec, signal_mask};
 use super::errors::{DimensionError, InvalidValueError};
 use super::robot::{PySerialChain, PyTwoLinkArm};
 use crate::robot::control::{
@@ -439,6 +439,7 @@ fn run_spec(
     viscous: Option<&Bound<'_, PyAny>>,
     integrator: &str,
     torque_limit: Option<&Bound<'_, PyAny>>,
+    record: [bool; 5],
 ) -> PyResult<RunSpec> {
     let opt = |o: Option<&Bound<'_, PyAny>>, what: &str| -> PyResult<Vec<f64>> {
         o.filter(|v| !v.is_none())
@@ -480,27 +481,31 @@ fn run_spec(
             .filter(|v| !v.is_none())
             .map(|v| per_joint(v, n, "torque_limit"))
             .transpose()?,
+        record,
     })
 }
 
 /// The runs' arrays, moved into numpy (not copied): `(n_joints, N)` for one unstacked run,
 /// else `(n_runs, n_joints, N)`.
-fn run_dict(py: Python<'_>, run: TrackingRun, stacked: bool) -> PyResult<Bound<'_, PyDict>> {
+fn run_dict(
+    py: Python<'_>,
+    run: TrackingRun,
+    record: [bool; 5],
+    stacked: bool,
+) -> PyResult<Bound<'_, PyDict>> {
     let d = PyDict::new(py);
     let (runs, n, len) = (run.runs, run.n, run.t.len());
     d.set_item("t", PyArray1::from_vec(py, run.t))?;
-    for (name, v) in [
-        ("q", run.q),
-        ("qd", run.qd),
-        ("tau", run.tau),
-        ("e", run.e),
-        ("d_hat", run.d_hat),
-    ] {
+    let fields = [run.q, run.qd, run.tau, run.e, run.d_hat];
+    for ((name, v), keep) in control::SIGNALS.iter().zip(fields).zip(record) {
+        if !keep {
+            continue;
+        }
         let flat = PyArray1::from_vec(py, v);
         if stacked {
-            d.set_item(name, flat.reshape([runs, n, len])?)?;
+            d.set_item(*name, flat.reshape([runs, n, len])?)?;
         } else {
-            d.set_item(name, flat.reshape([n, len])?)?;
+            d.set_item(*name, flat.reshape([n, len])?)?;
         }
     }
     Ok(d)
@@ -524,17 +529,21 @@ fn run_dict(py: Python<'_>, run: TrackingRun, stacked: bool) -> PyResult<Bound<'
 /// integrator : {"rk4", "semi_implicit_euler"}
 /// torque_limit : float or array, optional
 ///     Symmetric limits; the applied (clipped) torque is what ``tau`` records.
+/// signals : sequence of str, optional
+///     The signals to return, of ``("q", "qd", "tau", "e", "d_hat")`` (all by default); a
+///     large batch that needs only the tracking errors asks for ``("e",)``.
 ///
 /// Returns
 /// -------
 /// dict
-///     ``t`` (N,), ``q``, ``qd``, ``tau``, ``e = q - q_d``, ``d_hat`` as ``(n_joints, N)``.
+///     ``t`` (N,), ``q``, ``qd``, ``tau``, ``e = q - q_d``, ``d_hat`` as ``(n_joints, N)``
+///     (those of ``signals``).
 ///     ``d_hat`` has Fig. 2's sign (the DOB's plant sees ``u + d_in``): a load ``d`` of eq.
 ///     (63) is estimated as ``-d``.
 #[pyfunction]
 #[pyo3(signature = (robot, controller, trajectory = None, *, t_final, dt, q0 = None, qd0 = None,
                     constant = None, coulomb = None, viscous = None, integrator = "rk4",
-                    torque_limit = None))]
+                    torque_limit = None, signals = None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn simulate<'py>(
     py: Python<'py>,
@@ -550,7 +559,9 @@ pub(crate) fn simulate<'py>(
     viscous: Option<&Bound<'py, PyAny>>,
     integrator: &str,
     torque_limit: Option<&Bound<'py, PyAny>>,
+    signals: Option<Vec<String>>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let record = signal_mask(signals, &control::SIGNALS, "signals")?;
     let r = self::robot(robot)?;
     let traj = trajectory.map_or_else(|| controller.traj.clone(), |t| t.inner.clone());
     let n = r.n_joints();
@@ -565,10 +576,11 @@ pub(crate) fn simulate<'py>(
         viscous,
         integrator,
         torque_limit,
+        record,
     )?;
     let ctl = controller.inner.clone();
     let run = py.detach(|| control::run(&r, &ctl, &traj, dt, &spec))?;
-    run_dict(py, run, false)
+    run_dict(py, run, record, false)
 }
 
 /// Many closed-loop runs in parallel in Rust (rayon, GIL released): one per
@@ -578,7 +590,7 @@ pub(crate) fn simulate<'py>(
 #[pyfunction]
 #[pyo3(name = "simulate_robots", signature = (robots, controllers, *, t_final, dt, q0 = None, qd0 = None, constant = None,
                     coulomb = None, viscous = None, integrator = "rk4", torque_limit = None,
-                    threads = None))]
+                    signals = None, threads = None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn simulate_robots<'py>(
     py: Python<'py>,
@@ -593,8 +605,10 @@ pub(crate) fn simulate_robots<'py>(
     viscous: Option<&Bound<'py, PyAny>>,
     integrator: &str,
     torque_limit: Option<&Bound<'py, PyAny>>,
+    signals: Option<Vec<String>>,
     threads: Option<i64>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let record = signal_mask(signals, &control::SIGNALS, "signals")?;
     let threads = threads.map(super::sim::thread_count).transpose()?;
     if robots.len() != controllers.len() || robots.is_empty() {
         return Err(DimensionError::new_err(format!(
@@ -625,6 +639,7 @@ pub(crate) fn simulate_robots<'py>(
                 viscous,
                 integrator,
                 torque_limit,
+                record,
             )
         })
         .collect::<PyResult<Vec<_>>>()?;
@@ -639,7 +654,7 @@ pub(crate) fn simulate_robots<'py>(
         .map(|((r, (c, t)), s)| (r, c, t, dt, s))
         .collect();
     let runs = py.detach(|| control::run_batch(&jobs, threads))?;
-    run_dict(py, runs, true)
+    run_dict(py, runs, record, true)
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

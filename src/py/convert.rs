@@ -240,3 +240,25 @@ pub(crate) fn real_array(
     check_finite(what, &v)?;
     Ok(v)
 }
+
+/// Which of `all` the names select (all of them for `None`); an unknown name is an error
+/// naming it and the choices.
+pub(crate) fn signal_mask<const K: usize>(
+    names: Option<Vec<String>>,
+    all: &[&str; K],
+    what: &str,
+) -> PyResult<[bool; K]> {
+    let Some(names) = names else {
+        return Ok([true; K]);
+    };
+    let mut keep = [false; K];
+    for name in &names {
+        let i = all.iter().position(|o| o == name).ok_or_else(|| {
+            InvalidValueError::new_err(format!(
+                "{what}: unknown signal {name:?}; choose from {all:?}"
+            ))
+        })?;
+        keep[i] = true;
+    }
+    Ok(keep)
+}

@@ -6,7 +6,7 @@ use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use super::convert::real_vec;
+use super::convert::{real_vec, signal_mask};
 use super::errors::{DimensionError, InvalidValueError};
 use super::norm::system_tf;
 use super::qfilter::PyQFilter;
@@ -207,18 +207,7 @@ impl PySimSpec {
         if let Some(x0) = x0.filter(|o| !o.is_none()) {
             spec.y0 = real_vec(x0, "x0")?;
         }
-        if let Some(names) = record {
-            let mut keep = [false; 7];
-            for name in &names {
-                let i = OUTPUTS.iter().position(|o| o == name).ok_or_else(|| {
-                    InvalidValueError::new_err(format!(
-                        "record: unknown signal {name:?}; choose from {OUTPUTS:?}"
-                    ))
-                })?;
-                keep[i] = true;
-            }
-            spec.record = keep;
-        }
+        spec.record = signal_mask(record, &OUTPUTS, "record")?;
         Ok(Self { inner: spec })
     }
 

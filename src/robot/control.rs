@@ -667,11 +667,18 @@ pub struct RunSpec {
     pub integrator: Integrator,
     /// Symmetric torque limits per joint (the applied torque is clipped).
     pub torque_limit: Option<Vec<f64>>,
+    /// Which of [`SIGNALS`] to record (the others come back empty): a large batch that needs
+    /// only the tracking errors keeps a fifth of the memory.
+    pub record: [bool; 5],
 }
+
+/// The recorded signals of a run, in the order of [`RunSpec::record`].
+pub const SIGNALS: [&str; 5] = ["q", "qd", "tau", "e", "d_hat"];
 
 /// Closed-loop tracking runs sampled at `t = k dt`: each signal flat, run-major, then
 /// joint-major (`x[(r * n + i) * N + k]` is run `r`, joint `i`, sample `k`: numpy's
-/// `(n_runs, n_joints, N)` layout; a single run has `runs = 1`).
+/// `(n_runs, n_joints, N)` layout; a single run has `runs = 1`). Signals not recorded
+/// ([`RunSpec::record`]) are empty.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TrackingRun {
     /// Number of runs.
@@ -702,81 +709,106 @@ fn zeroed(len: usize) -> Option<Vec<f64>> {
     }
     // SAFETY: the layout has a non-zero size; all-zero bits are 0.0_f64; the memory comes from
     // the global allocator with exactly the layout of a `Vec<f64>` of capacity `len`.
-    unsafe {
+    let v = unsafe {
         let p = std::alloc::alloc_zeroed(layout).cast::<f64>();
-        (!p.is_null()).then(|| Vec::from_raw_parts(p, len, len))
+        if p.is_null() {
+            return None;
+        }
+        Vec::from_raw_parts(p, len, len)
+    };
+    advise_huge_pages(&v);
+    Some(v)
+}
+
+/// Asks Linux for transparent huge pages under a large output, as numpy does for arrays of
+/// 4 MB and more: a batch's tens of megabytes are then first touched in 2 MB pages (on the
+/// 2-vCPU benchmark VM, 80 MB in ~10 ms instead of ~43 ms of 4 kB page faults). Advisory only.
+fn advise_huge_pages(v: &[f64]) {
+    #[cfg(target_os = "linux")]
+    {
+        const HUGE: usize = 2 << 20;
+        let (p, bytes) = (v.as_ptr() as usize, std::mem::size_of_val(v));
+        let (start, end) = ((p + HUGE - 1) & !(HUGE - 1), (p + bytes) & !(HUGE - 1));
+        if bytes >= 4 << 20 && end > start {
+            // SAFETY: madvise only advises on pages of this live allocation (the 2 MB-aligned
+            // range lies inside it); its result is ignored as it changes no contents.
+            unsafe {
+                libc::madvise(start as *mut libc::c_void, end - start, libc::MADV_HUGEPAGE);
+            }
+        }
     }
+    #[cfg(not(target_os = "linux"))]
+    let _ = v;
 }
 
 impl TrackingRun {
-    /// Zeroed outputs of `runs` runs of `steps` samples at `dt`.
-    fn zeros(runs: usize, n: usize, steps: usize, dt: f64) -> Result<Self> {
+    /// Zeroed outputs of `runs` runs of `steps` samples at `dt` (empty for the signals not
+    /// recorded).
+    fn zeros(runs: usize, n: usize, steps: usize, dt: f64, record: &[bool; 5]) -> Result<Self> {
         let len = runs * n * steps;
-        let flat = || {
-            zeroed(len).ok_or_else(|| {
+        let flat = |recorded: bool| {
+            zeroed(if recorded { len } else { 0 }).ok_or_else(|| {
                 Error::InvalidValue(format!(
                     "not enough memory for the outputs of {runs} run(s) of {steps} steps of {n} joints; shorten the run"
                 ))
             })
         };
+        let [q, qd, tau, e, d_hat] = *record;
         Ok(Self {
             runs,
             n,
             t: (0..steps).map(|k| k as f64 * dt).collect(),
-            q: flat()?,
-            qd: flat()?,
-            tau: flat()?,
-            e: flat()?,
-            d_hat: flat()?,
+            q: flat(q)?,
+            qd: flat(qd)?,
+            tau: flat(tau)?,
+            e: flat(e)?,
+            d_hat: flat(d_hat)?,
         })
     }
 
-    /// One `(n_joints, N)` block per run, for the runs to write in parallel.
+    /// One `(n_joints, N)` block per run and recorded signal (empty slices for the others),
+    /// for the runs to write in parallel.
     fn blocks(&mut self) -> Vec<Block<'_>> {
-        let size = (self.n * self.t.len()).max(1);
-        fn chunks(v: &mut [f64], size: usize) -> Vec<&mut [f64]> {
-            v.chunks_mut(size).collect()
+        let size = self.n * self.t.len();
+        let mut blocks: Vec<Block<'_>> = (0..self.runs)
+            .map(|_| [(); 5].map(|_| &mut [][..]))
+            .collect();
+        let fields = [
+            &mut self.q,
+            &mut self.qd,
+            &mut self.tau,
+            &mut self.e,
+            &mut self.d_hat,
+        ];
+        for (s, v) in fields.into_iter().enumerate() {
+            if size > 0 {
+                for (r, chunk) in v.chunks_mut(size).enumerate() {
+                    blocks[r][s] = chunk;
+                }
+            }
         }
-        let (q, qd, tau, e, d_hat) = (
-            chunks(&mut self.q, size),
-            chunks(&mut self.qd, size),
-            chunks(&mut self.tau, size),
-            chunks(&mut self.e, size),
-            chunks(&mut self.d_hat, size),
-        );
-        q.into_iter()
-            .zip(qd)
-            .zip(tau)
-            .zip(e)
-            .zip(d_hat)
-            .map(|((((q, qd), tau), e), d_hat)| Block {
-                q,
-                qd,
-                tau,
-                e,
-                d_hat,
-            })
-            .collect()
+        blocks
     }
 }
 
-/// One run's part of a [`TrackingRun`].
-struct Block<'a> {
-    q: &'a mut [f64],
-    qd: &'a mut [f64],
-    tau: &'a mut [f64],
-    e: &'a mut [f64],
-    d_hat: &'a mut [f64],
+/// One run's part of a [`TrackingRun`]: its signals in the order of [`SIGNALS`].
+type Block<'a> = [&'a mut [f64]; 5];
+
+/// A checked run: its number of samples and its start state.
+struct Start {
+    steps: usize,
+    q0: Vec<f64>,
+    qd0: Vec<f64>,
 }
 
-/// Checks a run's input; returns its number of samples and its start state.
+/// Checks a run's input.
 fn prepare(
     robot: &Robot,
     controller: &Controller,
     traj: &Trajectory,
     dt: f64,
     spec: &RunSpec,
-) -> Result<(usize, Vec<f64>, Vec<f64>)> {
+) -> Result<Start> {
     let n = robot.n_joints();
     check_dt(dt)?;
     if controller.n_joints() != n || traj.n_joints() != n {
@@ -832,12 +864,18 @@ fn prepare(
             (q0, qd0)
         }
     };
-    Ok((steps as usize, q0, qd0))
+    Ok(Start {
+        steps: steps as usize,
+        q0,
+        qd0,
+    })
 }
 
-/// Five `(n_joints, N)` outputs per run: refuse what cannot be allocated instead of aborting.
-fn check_output_size(runs: usize, n: usize, steps: usize) -> Result<()> {
-    let bytes = runs as f64 * steps as f64 * (5 * n) as f64 * 8.0;
+/// An `(n_joints, N)` output per run and recorded signal: refuse what cannot be allocated
+/// instead of aborting.
+fn check_output_size(runs: usize, n: usize, steps: usize, record: &[bool; 5]) -> Result<()> {
+    let signals = record.iter().filter(|r| **r).count();
+    let bytes = runs as f64 * steps as f64 * (signals * n) as f64 * 8.0;
     if bytes > 16e9 {
         return Err(Error::InvalidValue(format!(
             "{runs} run(s) of {steps} steps of {n} joints need {:.1} GB of output; shorten the runs or use a larger dt",
@@ -856,12 +894,12 @@ pub fn run(
     dt: f64,
     spec: &RunSpec,
 ) -> Result<TrackingRun> {
-    let (steps, q0, qd0) = prepare(robot, controller, traj, dt, spec)?;
+    let start = prepare(robot, controller, traj, dt, spec)?;
     let n = robot.n_joints();
-    check_output_size(1, n, steps)?;
-    let mut out = TrackingRun::zeros(1, n, steps, dt)?;
+    check_output_size(1, n, start.steps, &spec.record)?;
+    let mut out = TrackingRun::zeros(1, n, start.steps, dt, &spec.record)?;
     let block = out.blocks().pop().expect("one block");
-    run_into(robot, controller, traj, dt, spec, (&q0, &qd0), block)?;
+    run_into(robot, controller, traj, dt, spec, &start, block)?;
     Ok(out)
 }
 
@@ -873,14 +911,15 @@ pub fn run_batch(
     threads: Option<usize>,
 ) -> Result<TrackingRun> {
     use rayon::prelude::*;
-    let Some(&(robot0, _, _, dt0, _)) = jobs.first() else {
+    let Some(&(robot0, _, _, dt0, spec0)) = jobs.first() else {
         return Err(Error::Dimension("a batch needs at least one run".into()));
     };
     let mut starts = Vec::with_capacity(jobs.len());
     for (i, &(r, c, tr, dt, s)) in jobs.iter().enumerate() {
         let ctx = |e: Error| e.context(&format!("run {i}"));
-        let (steps, q0, qd0) = prepare(r, c, tr, dt, s).map_err(ctx)?;
-        if let Some(&(steps0, _, _)) = starts.first() {
+        let start = prepare(r, c, tr, dt, s).map_err(ctx)?;
+        let steps = start.steps;
+        if let Some(steps0) = starts.first().map(|s: &Start| s.steps) {
             if r.n_joints() != robot0.n_joints() || steps != steps0 || dt != dt0 {
                 return Err(ctx(Error::Dimension(format!(
                     "the runs of a batch share the joint count, dt and the number of samples: {} joints, dt = {dt}, {steps} samples against run 0's {}, {dt0}, {steps0}",
@@ -889,10 +928,15 @@ pub fn run_batch(
                 ))));
             }
         }
-        starts.push((steps, q0, qd0));
+        if s.record != spec0.record {
+            return Err(ctx(Error::InvalidValue(
+                "the runs of a batch record the same signals".into(),
+            )));
+        }
+        starts.push(start);
     }
-    let (n, steps) = (robot0.n_joints(), starts[0].0);
-    check_output_size(jobs.len(), n, steps)?;
+    let (n, steps) = (robot0.n_joints(), starts[0].steps);
+    check_output_size(jobs.len(), n, steps, &spec0.record)?;
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(t) = threads {
         if t == 0 || t > 4096 {
@@ -905,14 +949,12 @@ pub fn run_batch(
     let pool = builder
         .build()
         .map_err(|e| Error::Numerical(format!("could not start the thread pool: {e}")))?;
-    let mut out = TrackingRun::zeros(jobs.len(), n, steps, dt0)?;
+    let mut out = TrackingRun::zeros(jobs.len(), n, steps, dt0, &spec0.record)?;
     let results: Vec<Result<()>> = pool.install(|| {
         out.blocks()
             .into_par_iter()
             .zip(jobs.par_iter().zip(&starts))
-            .map(|(block, (&(r, c, tr, dt, s), (_, q0, qd0)))| {
-                run_into(r, c, tr, dt, s, (q0, qd0), block)
-            })
+            .map(|(block, (&(r, c, tr, dt, s), start))| run_into(r, c, tr, dt, s, start, block))
             .collect()
     });
     for (i, r) in results.into_iter().enumerate() {
@@ -928,9 +970,11 @@ fn run_into(
     traj: &Trajectory,
     dt: f64,
     spec: &RunSpec,
-    (q0, qd0): (&[f64], &[f64]),
+    start: &Start,
     out: Block<'_>,
 ) -> Result<()> {
+    let Start { steps, q0, qd0 } = start;
+    let (steps, q0, qd0) = (*steps, &q0[..], &qd0[..]);
     let mut ctl = controller.clone();
     ctl.reset(q0, qd0);
     match robot {
@@ -943,6 +987,7 @@ fn run_into(
             dt,
             spec,
             out,
+            steps,
             #[inline(always)]
             |q, qd, tau, a| {
                 a.copy_from_slice(&arm.forward_dynamics(
@@ -953,11 +998,17 @@ fn run_into(
                 Ok(())
             },
         ),
-        Robot::Chain(_) => {
-            simulate_into::<Vec<f64>, _>(q0, qd0, &mut ctl, traj, dt, spec, out, |q, qd, tau, a| {
-                robot.forward_dynamics_into(q, qd, tau, a)
-            })
-        }
+        Robot::Chain(_) => simulate_into::<Vec<f64>, _>(
+            q0,
+            qd0,
+            &mut ctl,
+            traj,
+            dt,
+            spec,
+            out,
+            steps,
+            |q, qd, tau, a| robot.forward_dynamics_into(q, qd, tau, a),
+        ),
     }
 }
 
@@ -971,14 +1022,15 @@ fn simulate_into<V, F>(
     traj: &Trajectory,
     dt: f64,
     spec: &RunSpec,
-    out: Block<'_>,
+    mut out: Block<'_>,
+    steps: usize,
     fd: F,
 ) -> Result<()>
 where
     V: JointVec,
     F: Fn(&[f64], &[f64], &[f64], &mut [f64]) -> Result<()>,
 {
-    let steps = out.q.len() / q0.len().max(1);
+    let rec = out.each_ref().map(|b| !b.is_empty());
     let (mut q, mut qd) = (V::from_slice(q0), V::from_slice(qd0));
     // a compile-time constant for fixed-size vectors
     let n = q.as_ref().len();
@@ -1008,11 +1060,22 @@ where
         ctl.d_hat_into(dh.as_mut());
         for i in 0..n {
             let j = i * steps + k;
-            out.q[j] = q[i];
-            out.qd[j] = qd[i];
-            out.e[j] = q[i] - q_d[i];
-            out.d_hat[j] = dh[i];
-            out.tau[j] = u[i];
+            let [oq, oqd, otau, oe, odh] = &mut out;
+            if rec[0] {
+                oq[j] = q[i];
+            }
+            if rec[1] {
+                oqd[j] = qd[i];
+            }
+            if rec[2] {
+                otau[j] = u[i];
+            }
+            if rec[3] {
+                oe[j] = q[i] - q_d[i];
+            }
+            if rec[4] {
+                odh[j] = dh[i];
+            }
         }
         // the command is held over the step; friction follows the stage velocity
         // (inlined at the four stages: the two-link arm's dynamics are a few dozen flops)
@@ -1116,6 +1179,7 @@ mod tests {
                 },
                 integrator,
                 torque_limit: Some(vec![4.0, 1.5]),
+                record: [true; 5],
             };
             let a = run(&arm, &c, &traj(), dt, &spec).unwrap();
             let b = run(&chain, &c, &traj(), dt, &spec).unwrap();
@@ -1164,6 +1228,7 @@ mod tests {
             },
             integrator: Integrator::Rk4,
             torque_limit: None,
+            record: [true; 5],
         };
         let tr = traj();
         let jobs: Vec<_> = ctls.iter().map(|c| (&robot, c, &tr, dt, &spec)).collect();
@@ -1178,6 +1243,22 @@ mod tests {
                 assert_eq!(b.t, one.t);
             }
         }
+        // only the tracking errors: the same numbers, the other signals empty
+        let e_only = RunSpec {
+            record: [false, false, false, true, false],
+            ..spec.clone()
+        };
+        let jobs_e: Vec<_> = ctls.iter().map(|c| (&robot, c, &tr, dt, &e_only)).collect();
+        let (all, e) = (
+            run_batch(&jobs, None).unwrap(),
+            run_batch(&jobs_e, None).unwrap(),
+        );
+        assert_eq!(e.e, all.e);
+        assert!(e.q.is_empty() && e.qd.is_empty() && e.tau.is_empty() && e.d_hat.is_empty());
+        let mixed_record = [jobs[0], jobs_e[1]];
+        assert!(
+            matches!(run_batch(&mixed_record, None), Err(Error::InvalidValue(m)) if m.starts_with("run 1:"))
+        );
         let short = RunSpec {
             t_final: 0.2,
             ..spec.clone()
@@ -1205,6 +1286,7 @@ mod tests {
             disturbance: Disturbance::default(),
             integrator: Integrator::Rk4,
             torque_limit: None,
+            record: [true; 5],
         };
         let robot = arm([1.3, 0.8], [0.3, 0.2], [0.04, 0.02]);
         assert!(matches!(
