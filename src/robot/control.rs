@@ -709,36 +709,10 @@ fn zeroed(len: usize) -> Option<Vec<f64>> {
     }
     // SAFETY: the layout has a non-zero size; all-zero bits are 0.0_f64; the memory comes from
     // the global allocator with exactly the layout of a `Vec<f64>` of capacity `len`.
-    let v = unsafe {
+    unsafe {
         let p = std::alloc::alloc_zeroed(layout).cast::<f64>();
-        if p.is_null() {
-            return None;
-        }
-        Vec::from_raw_parts(p, len, len)
-    };
-    advise_huge_pages(&v);
-    Some(v)
-}
-
-/// Asks Linux for transparent huge pages under a large output, as numpy does for arrays of
-/// 4 MB and more: a batch's tens of megabytes are then first touched in 2 MB pages (on the
-/// 2-vCPU benchmark VM, 80 MB in ~10 ms instead of ~43 ms of 4 kB page faults). Advisory only.
-fn advise_huge_pages(v: &[f64]) {
-    #[cfg(target_os = "linux")]
-    {
-        const HUGE: usize = 2 << 20;
-        let (p, bytes) = (v.as_ptr() as usize, std::mem::size_of_val(v));
-        let (start, end) = ((p + HUGE - 1) & !(HUGE - 1), (p + bytes) & !(HUGE - 1));
-        if bytes >= 4 << 20 && end > start {
-            // SAFETY: madvise only advises on pages of this live allocation (the 2 MB-aligned
-            // range lies inside it); its result is ignored as it changes no contents.
-            unsafe {
-                libc::madvise(start as *mut libc::c_void, end - start, libc::MADV_HUGEPAGE);
-            }
-        }
+        (!p.is_null()).then(|| Vec::from_raw_parts(p, len, len))
     }
-    #[cfg(not(target_os = "linux"))]
-    let _ = v;
 }
 
 impl TrackingRun {
