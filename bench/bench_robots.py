@@ -81,9 +81,15 @@ def mujoco_loop(model, data, dt, steps):
 
 def closed_loop(dt=1e-3, t_final=10.0):
     steps = round(t_final / dt)
-    t_ours, run = best(lambda: simulate(ARM, controller(dt), t_final=t_final, dt=dt), repeat=50)
     model, data = load(ARM, timestep=dt)
-    t_mj, q_mj = best(lambda: mujoco_loop(model, data, dt, steps), repeat=3)
+    # interleaved (best of 4 x 20 dobkit runs, best of 4 MuJoCo loops): a slow spell of this
+    # shared VM then hits both alike
+    t_ours, t_mj = np.inf, np.inf
+    for _ in range(4):
+        t, run = best(lambda: simulate(ARM, controller(dt), t_final=t_final, dt=dt), repeat=20)
+        t_ours = min(t_ours, t)
+        t, q_mj = best(lambda: mujoco_loop(model, data, dt, steps), repeat=1)
+        t_mj = min(t_mj, t)
     dev = float(np.max(np.abs(run["q"] - q_mj)))
 
     def bare():
@@ -150,17 +156,21 @@ def dynamics(n=20000):
     dev_m = np.max(np.abs(pin.crba(model, data, q) - chain.mass_matrix(q)))
     dev_t = np.max(np.abs(pin.rnea(model, data, q, v, a) - chain.inverse_dynamics(q, v, a)))
 
-    def loop(f):
-        def run():
-            for _ in range(n):
+    calls = {
+        "rnea": lambda: chain.inverse_dynamics(q, v, a),
+        "pin_rnea": lambda: pin.rnea(model, data, q, v, a),
+        "m": lambda: chain.mass_matrix(q),
+        "pin_m": lambda: pin.crba(model, data, q),
+    }
+    # each in turn, 8 rounds of n/4 calls, best round (a slow spell hits all four alike)
+    per_call = {k: np.inf for k in calls}
+    for _ in range(8):
+        for k, f in calls.items():
+            t0 = time.perf_counter()
+            for _ in range(n // 4):
                 f()
-
-        return best(run)[0] / n * 1e6
-
-    t_rnea = loop(lambda: chain.inverse_dynamics(q, v, a))
-    t_pin_rnea = loop(lambda: pin.rnea(model, data, q, v, a))
-    t_m = loop(lambda: chain.mass_matrix(q))
-    t_pin_m = loop(lambda: pin.crba(model, data, q))
+            per_call[k] = min(per_call[k], (time.perf_counter() - t0) / (n // 4) * 1e6)
+    t_rnea, t_pin_rnea, t_m, t_pin_m = per_call.values()
     print("(c) 7-DOF chain, one call from Python (agreement: M "
           f"{dev_m:.1e}, RNEA {dev_t:.1e})")  # fmt: skip
     print(f"  inverse dynamics: dobkit {t_rnea:.2f} us, Pinocchio rnea {t_pin_rnea:.2f} us "
@@ -172,20 +182,22 @@ def dynamics(n=20000):
 def batch(n=1000, dt=1e-3):
     ctls = [DobTrackingController(mbar=MBAR, tau=TAU * s, zeta=ZETA, lam=LAM, trajectory=TRAJ,
                                   dt=dt) for s in np.linspace(0.5, 2.0, n)]  # fmt: skip
-    # alternating 1- and 2-thread runs, best of each: a slow spell of this shared VM's second
-    # vCPU then hits both alike
-    times, out = {1: [], 2: []}, {}
-    for _ in range(11):
-        for th in (1, 2):
-            out[th] = None  # freed before the clock starts
-            t0 = time.perf_counter()
-            out[th] = simulate_batch(ARM, ctls, t_final=1.0, dt=dt, threads=th)
-            times[th].append(time.perf_counter() - t0)
-    (t1, b1), (t2, b2) = ((min(times[th]), out[th]) for th in (1, 2))
-    same = np.array_equal(b1["q"], b2["q"])
     print(f"(d) batch of {n} two-link runs, 1000 steps each")
-    print(f"  1 thread  {t1 * 1e3:8.1f} ms")
-    print(f"  2 threads {t2 * 1e3:8.1f} ms   speed-up {t1 / t2:.2f}x   identical results: {same}")
+    for label, signals in (("all five signals", None), ("tracking errors only", ("e",))):
+        # alternating 1- and 2-thread runs, best of each: a slow spell of this shared VM's
+        # second vCPU then hits both alike
+        times, out = {1: [], 2: []}, {}
+        for _ in range(11):
+            for th in (1, 2):
+                out[th] = None  # freed before the clock starts
+                t0 = time.perf_counter()
+                out[th] = simulate_batch(ARM, ctls, t_final=1.0, dt=dt, threads=th,
+                                         signals=signals)  # fmt: skip
+                times[th].append(time.perf_counter() - t0)
+        (t1, b1), (t2, b2) = ((min(times[th]), out[th]) for th in (1, 2))
+        same = np.array_equal(b1["e"], b2["e"])
+        print(f"  {label}: 1 thread {t1 * 1e3:6.1f} ms, 2 threads {t2 * 1e3:6.1f} ms, "
+              f"speed-up {t1 / t2:.2f}x, identical results: {same}")  # fmt: skip
 
 
 if __name__ == "__main__":
