@@ -32,6 +32,8 @@
 // Index loops over joint vectors and row-major matrices read as the equations they implement.
 #![allow(clippy::needless_range_loop)]
 
+use std::mem::MaybeUninit;
+
 use crate::error::{check_finite, Error, Result};
 use crate::robot::integrate::{JointVec, Stages};
 use crate::robot::model::Robot;
@@ -699,74 +701,84 @@ pub struct TrackingRun {
     pub d_hat: Vec<f64>,
 }
 
-/// A zeroed vector, `None` when it cannot be allocated (an error instead of an abort).
-/// `alloc_zeroed` takes fresh zero pages from the system for large outputs: they are not
-/// cleared by this thread first, so a batch's workers touch their own parts in parallel.
-fn zeroed(len: usize) -> Option<Vec<f64>> {
-    let layout = std::alloc::Layout::array::<f64>(len).ok()?;
-    if layout.size() == 0 {
-        return Some(Vec::new());
-    }
-    // SAFETY: the layout has a non-zero size; all-zero bits are 0.0_f64; the memory comes from
-    // the global allocator with exactly the layout of a `Vec<f64>` of capacity `len`.
-    unsafe {
-        let p = std::alloc::alloc_zeroed(layout).cast::<f64>();
-        (!p.is_null()).then(|| Vec::from_raw_parts(p, len, len))
-    }
-}
-
 impl TrackingRun {
-    /// Zeroed outputs of `runs` runs of `steps` samples at `dt` (empty for the signals not
-    /// recorded).
-    fn zeros(runs: usize, n: usize, steps: usize, dt: f64, record: &[bool; 5]) -> Result<Self> {
+    /// Room for the outputs of `runs` runs of `steps` samples at `dt` (none for the signals
+    /// not recorded), allocated fallibly (an error instead of an abort) and not initialised:
+    /// the runs write every entry once, so nothing clears megabytes first (serially, before
+    /// a batch's workers start).
+    fn alloc(runs: usize, n: usize, steps: usize, dt: f64, record: &[bool; 5]) -> Result<Self> {
         let len = runs * n * steps;
-        let flat = |recorded: bool| {
-            zeroed(if recorded { len } else { 0 }).ok_or_else(|| {
-                Error::InvalidValue(format!(
-                    "not enough memory for the outputs of {runs} run(s) of {steps} steps of {n} joints; shorten the run"
-                ))
-            })
+        let room = |recorded: bool| -> Result<Vec<f64>> {
+            let mut v = Vec::new();
+            if recorded {
+                v.try_reserve_exact(len).map_err(|_| {
+                    Error::InvalidValue(format!(
+                        "not enough memory for the outputs of {runs} run(s) of {steps} steps of {n} joints; shorten the runs or record fewer signals"
+                    ))
+                })?;
+            }
+            Ok(v)
         };
         let [q, qd, tau, e, d_hat] = *record;
         Ok(Self {
             runs,
             n,
             t: (0..steps).map(|k| k as f64 * dt).collect(),
-            q: flat(q)?,
-            qd: flat(qd)?,
-            tau: flat(tau)?,
-            e: flat(e)?,
-            d_hat: flat(d_hat)?,
+            q: room(q)?,
+            qd: room(qd)?,
+            tau: room(tau)?,
+            e: room(e)?,
+            d_hat: room(d_hat)?,
         })
     }
 
-    /// One `(n_joints, N)` block per run and recorded signal (empty slices for the others),
-    /// for the runs to write in parallel.
-    fn blocks(&mut self) -> Vec<Block<'_>> {
-        let size = self.n * self.t.len();
-        let mut blocks: Vec<Block<'_>> = (0..self.runs)
-            .map(|_| [(); 5].map(|_| &mut [][..]))
-            .collect();
-        let fields = [
+    fn fields(&mut self) -> [&mut Vec<f64>; 5] {
+        [
             &mut self.q,
             &mut self.qd,
             &mut self.tau,
             &mut self.e,
             &mut self.d_hat,
-        ];
-        for (s, v) in fields.into_iter().enumerate() {
-            if size > 0 {
-                for (r, chunk) in v.chunks_mut(size).enumerate() {
+        ]
+    }
+
+    /// One `(n_joints, N)` block per run and recorded signal (empty for the others), for the
+    /// runs to write in parallel.
+    fn blocks(&mut self, record: &[bool; 5]) -> Vec<Block<'_>> {
+        let size = self.n * self.t.len();
+        let len = self.runs * size;
+        let mut blocks: Vec<Block<'_>> = (0..self.runs)
+            .map(|_| [(); 5].map(|_| &mut [][..]))
+            .collect();
+        for (s, (v, keep)) in self.fields().into_iter().zip(record).enumerate() {
+            if *keep && size > 0 {
+                for (r, chunk) in v.spare_capacity_mut()[..len].chunks_mut(size).enumerate() {
                     blocks[r][s] = chunk;
                 }
             }
         }
         blocks
     }
+
+    /// The recorded signals hold their values.
+    ///
+    /// # Safety
+    /// Every entry of every block of [`TrackingRun::blocks`] has been written: each run's
+    /// [`simulate_into`] returned `Ok` (it writes all `n_joints x N` entries of each recorded
+    /// signal before it returns `Ok`).
+    unsafe fn set_written(&mut self, record: &[bool; 5]) {
+        let len = self.runs * self.n * self.t.len();
+        for (v, keep) in self.fields().into_iter().zip(record) {
+            if *keep {
+                // SAFETY: capacity >= len (alloc), the entries are initialised (the caller)
+                unsafe { v.set_len(len) };
+            }
+        }
+    }
 }
 
 /// One run's part of a [`TrackingRun`]: its signals in the order of [`SIGNALS`].
-type Block<'a> = [&'a mut [f64]; 5];
+type Block<'a> = [&'a mut [MaybeUninit<f64>]; 5];
 
 /// A checked run: its number of samples and its start state.
 struct Start {
@@ -871,9 +883,11 @@ pub fn run(
     let start = prepare(robot, controller, traj, dt, spec)?;
     let n = robot.n_joints();
     check_output_size(1, n, start.steps, &spec.record)?;
-    let mut out = TrackingRun::zeros(1, n, start.steps, dt, &spec.record)?;
-    let block = out.blocks().pop().expect("one block");
+    let mut out = TrackingRun::alloc(1, n, start.steps, dt, &spec.record)?;
+    let block = out.blocks(&spec.record).pop().expect("one block");
     run_into(robot, controller, traj, dt, spec, &start, block)?;
+    // SAFETY: the run returned Ok, so it wrote its whole block
+    unsafe { out.set_written(&spec.record) };
     Ok(out)
 }
 
@@ -923,9 +937,9 @@ pub fn run_batch(
     let pool = builder
         .build()
         .map_err(|e| Error::Numerical(format!("could not start the thread pool: {e}")))?;
-    let mut out = TrackingRun::zeros(jobs.len(), n, steps, dt0, &spec0.record)?;
+    let mut out = TrackingRun::alloc(jobs.len(), n, steps, dt0, &spec0.record)?;
     let results: Vec<Result<()>> = pool.install(|| {
-        out.blocks()
+        out.blocks(&spec0.record)
             .into_par_iter()
             .zip(jobs.par_iter().zip(&starts))
             .map(|(block, (&(r, c, tr, dt, s), start))| run_into(r, c, tr, dt, s, start, block))
@@ -934,6 +948,8 @@ pub fn run_batch(
     for (i, r) in results.into_iter().enumerate() {
         r.map_err(|e| e.context(&format!("run {i}")))?;
     }
+    // SAFETY: every run returned Ok, so each wrote its whole block
+    unsafe { out.set_written(&spec0.record) };
     Ok(out)
 }
 
@@ -1036,19 +1052,19 @@ where
             let j = i * steps + k;
             let [oq, oqd, otau, oe, odh] = &mut out;
             if rec[0] {
-                oq[j] = q[i];
+                oq[j].write(q[i]);
             }
             if rec[1] {
-                oqd[j] = qd[i];
+                oqd[j].write(qd[i]);
             }
             if rec[2] {
-                otau[j] = u[i];
+                otau[j].write(u[i]);
             }
             if rec[3] {
-                oe[j] = q[i] - q_d[i];
+                oe[j].write(q[i] - q_d[i]);
             }
             if rec[4] {
-                odh[j] = dh[i];
+                odh[j].write(dh[i]);
             }
         }
         // the command is held over the step; friction follows the stage velocity
