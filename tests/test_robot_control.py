@@ -221,6 +221,25 @@ def test_torque_limit_and_batches():
     assert traj.n_joints == 7
 
 
+def test_fast_mode_gain_against_numpy():
+    """lambda_max(M(q)^-1 K dt) of the sampled velocity feedback, against numpy's eigenvalues of
+    the unsymmetric M^-1 K dt; the equivalent passivity controller has the same; PD has none."""
+    dob = dob7(tau=0.004)
+    rng = np.random.default_rng(3)
+    for q in (TRAJ7(0.0)[0], rng.uniform(-1, 1, 7)):
+        kdt = np.diag(np.array(dob.Kv) * dob.dt)
+        expected = max(np.linalg.eigvals(np.linalg.solve(TRUE7.mass_matrix(q), kdt)).real)
+        assert dob.fast_mode_gain(TRUE7, q) == pytest.approx(expected, rel=1e-12)
+    q0 = TRAJ7(0.0)[0]
+    assert dob.fast_mode_gain(TRUE7) == dob.fast_mode_gain(TRUE7, q0)
+    dob.reset(q0, TRAJ7(0.0)[1])
+    pas = dobkit.robots.equivalent_passivity(dob)
+    assert pas.fast_mode_gain(TRUE7) == pytest.approx(dob.fast_mode_gain(TRUE7), rel=1e-14)
+    assert PdController(kp=1.0, kd=1.0, trajectory=TRAJ7).fast_mode_gain(TRUE7) is None
+    with pytest.raises(dobkit.DimensionError, match="q has 3 entries"):
+        dob.fast_mode_gain(TRUE7, np.zeros(3))
+
+
 def test_bad_input():
     with pytest.raises(dobkit.InvalidValueError, match=r"exceeds the DOB filter's tau\[3\]"):
         DobTrackingController(mbar=0.05, tau=[0.01, 0.01, 0.01, 1e-4, 0.01, 0.01, 0.01],

@@ -427,7 +427,17 @@ def robot_section(out_dir: Path) -> Section:
         a, b = ctl.step(k * dt, q, qd), pas.step(k * dt, q, qd)
         worst = max(worst, float(np.max(np.abs(a - b) / np.maximum(np.abs(a), 1.0))))
     cut2, cut7 = ct_rms / dob_rms, rms7["computed torque"] / rms7["DOB (tau = 5 ms)"]
-    ok = worst <= 1e-9 and cut2 >= 10 and cut7 >= 10
+    # the sampled loop's fast mode mu = lambda_max(M(q)^-1 K dt) along the motion (stable < 2)
+    qs = [traj(t)[0] for t in np.linspace(0.0, 4.0, 201)]
+
+    def mu_max(tau: tuple[float, float]) -> float:
+        c = DobTrackingController(mbar=(0.5, 0.1), tau=tau, zeta=0.9, lam=(20.0, 25.0),
+                                  trajectory=traj, model=model, dt=dt)  # fmt: skip
+        return max(float(c.fast_mode_gain(true, q)) for q in qs)
+
+    mu_used = mu_max((0.01, 0.02))
+    tau_min = next(t for t in np.geomspace(dt, 10 * dt, 81) if mu_max((t, t)) < 2.0)
+    ok = worst <= 1e-9 and cut2 >= 10 and cut7 >= 10 and mu_used < 2.0
     figures = []
     try:
         import matplotlib
@@ -469,12 +479,19 @@ Section 4.4: the passivity controller of eq. (70) built by `equivalent_passivity
 (sampled: K_v = Mbar (1 - e^(-dt/tau))/dt, which is eq. 69's Mbar/tau as dt -> 0, and a
 forward-Euler qd_r; the DOB is designed on the ZOH-sampled nominal plant)
 gives the same torques along the run: worst relative difference {worst:.1e} (limit 1e-9).
-Checks (equivalence to 1e-9, DOB 10x below computed torque on both robots):
+Sampling limit (derived here, not in the paper): over one sample the held torque's `-c qd`
+multiplies the velocity error by `I - M(q)^-1 K dt` (K = diag(c)), so the sampled loop needs
+`mu = lambda_max(M^-1 K dt) < 2` (`fast_mode_gain`). For the controller above mu <= {mu_used:.2f}
+along the motion. With equal tau on both joints mu < 2 needs tau >= {tau_min * 1e3:.1f} ms
+(mbar = 0.1 exceeds M_22 = 0.052, and the joints are coupled) although `dt <= tau` allows 1 ms;
+mu freezes q, and in simulation the loop is clean only from about mu <= 1.75.
+Checks (equivalence to 1e-9, DOB 10x below computed torque on both robots, mu < 2):
 **{"pass" if ok else "FAIL"}**.
 """
     summary = [
         f"robots: DOB = passivity to {worst:.1e}; DOB vs computed torque {cut2:.0f}x (2-link), "
-        f"{cut7:.0f}x (7-DOF) ({'pass' if ok else 'FAIL'})"
+        f"{cut7:.0f}x (7-DOF); sampled fast mode mu <= {mu_used:.2f} < 2 "
+        f"({'pass' if ok else 'FAIL'})"
     ]
     return Section("DOB robot tracking control (section 4)", body, figures, summary, ok)
 

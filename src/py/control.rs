@@ -224,6 +224,39 @@ impl PyController {
         Ok(PyArray1::from_vec(py, u))
     }
 
+    /// The fast mode of the sampled velocity feedback on ``robot`` at ``q``.
+    ///
+    /// ``mu = lambda_max(M(q)^-1 K dt)`` with ``K`` the velocity gains (:attr:`Kv`): over one
+    /// sample the velocity error is multiplied by ``I - M^-1 K dt``, so the sampled loop is
+    /// stable only for ``mu < 2`` (keep a margin: this freezes ``q``). ``dt <= tau`` does not
+    /// ensure it: strong coupling or ``Mbar`` above ``M``'s diagonal raise ``mu``.
+    ///
+    /// Parameters
+    /// ----------
+    /// robot : TwoLinkArm or SerialChain
+    ///     The (true) robot.
+    /// q : array, optional
+    ///     Joint positions; the trajectory's start by default.
+    ///
+    /// Returns
+    /// -------
+    /// float or None
+    ///     ``mu``; None for controllers without a velocity feedback of their own (computed
+    ///     torque, PD).
+    #[pyo3(signature = (robot, q = None))]
+    fn fast_mode_gain(
+        &self,
+        robot: &Bound<'_, PyAny>,
+        q: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Option<f64>> {
+        let r = self::robot(robot)?;
+        let q = match q {
+            Some(q) => self.joints(q, "q")?,
+            None => self.traj.eval(0.0).0,
+        };
+        Ok(self.inner.fast_mode_gain(&r, &q)?)
+    }
+
     /// The sampling time of a controller with state (DOB, passivity), else None.
     #[getter]
     fn dt(&self) -> Option<f64> {
@@ -279,8 +312,9 @@ fn model(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Robot>> {
 ///     section 4.4 (all nonlinear terms left to the DOB).
 /// dt : float
 ///     Sampling time: the DOB filter is stepped by exact zero-order hold; ``dt <= tau`` is
-///     required (the filter must be sampled at least once per time constant; it also keeps
-///     the sampled velocity feedback ``Mbar dt / tau`` below its stability limit ``2 M``).
+///     required (the filter must be sampled at least once per time constant). It is not
+///     enough for a stable sampled loop on a coupled robot: check
+///     :meth:`~TrackingController.fast_mode_gain` ``< 2`` along the motion.
 #[pyclass(extends = PyController, module = "dobkit._core", name = "DobTrackingController")]
 pub struct PyDob;
 

@@ -223,8 +223,8 @@ pub struct DobTracking {
 impl DobTracking {
     /// A controller with zero filter state (call [`DobTracking::reset`] before a run). The
     /// filter is stepped exactly (ZOH) for any `dt`; `dt` above `tau` is refused: the DOB then
-    /// updates more slowly than it is meant to estimate (`dt <= tau` is the stated bound; it
-    /// also keeps the sampled velocity feedback `Mbar dt / tau` below its limit `2 M`).
+    /// updates more slowly than it is meant to estimate. `dt <= tau` is necessary, not
+    /// sufficient, for a stable sampled loop on a real robot: see [`fast_mode_gain`].
     pub fn new(
         mbar: Vec<f64>,
         tau: Vec<f64>,
@@ -404,6 +404,56 @@ pub fn equivalent_passivity(dob: &DobTracking) -> Passivity {
         dt: dob.dt,
         qd_r: (0..n).map(|i| dob.x_f[i] / dob.kv[i]).collect(),
         work: Work::new(n),
+    }
+}
+
+/// The sampled velocity feedback's fast mode on `robot` at `q`: `mu = lambda_max(M(q)^-1 D)`
+/// with `D = dt K` for the per-joint velocity gains `K` (the DOB's `c = Mbar (1 - e^(-dt/tau))
+/// / dt`, or eq. 70's `K_v`). The loop is stable only for `mu < 2`.
+///
+/// Derivation: over one sample the held torque contains `-K qd[k]` (the DOB's `-d_hat =
+/// -c qd + x_f`, eq. 70's `-K_v (qd - qd_r)`), so with the other terms frozen
+/// `qd[k+1] = (I - dt M^-1 K) qd[k] + ...`. `M^-1 D` is similar to the symmetric
+/// `D^1/2 M^-1 D^1/2`: its eigenvalues `mu_i` are real and positive, and `1 - mu_i` lie in the
+/// unit circle iff `mu_max < 2`. With `M = Mbar` (decoupled, exact) `mu = 1 - e^(-dt/tau) < 1`
+/// for any `dt`; coupling and `Mbar` above `M`'s diagonal raise it (the two-link arm of the
+/// tests with `Mbar = (0.5, 0.1)`, `tau = 2 ms`, `dt = 1 ms` reaches 2.4 and chatters). This
+/// is frozen-`q` analysis: keep a margin (the same arm is clean at `mu <= 1.75`).
+pub fn fast_mode_gain(robot: &Robot, q: &[f64], k: &[f64], dt: f64) -> Result<f64> {
+    robot.check("q", q)?;
+    if k.len() != q.len() {
+        return Err(Error::Dimension(format!(
+            "{} velocity gains for a robot of {} joints",
+            k.len(),
+            q.len()
+        )));
+    }
+    let chol = robot.mass_matrix(q)?.cholesky().ok_or_else(|| {
+        Error::Numerical("the mass matrix is not positive definite at this q".into())
+    })?;
+    let m_inv = chol.inverse();
+    let d: Vec<f64> = k.iter().map(|ki| (ki * dt).sqrt()).collect();
+    let sym = nalgebra::DMatrix::from_fn(q.len(), q.len(), |i, j| d[i] * m_inv[(i, j)] * d[j]);
+    Ok(sym.symmetric_eigenvalues().max())
+}
+
+impl Controller {
+    /// [`fast_mode_gain`] of the controller's sampled velocity feedback on `robot` at `q`:
+    /// `None` for controllers without one (computed torque, PD).
+    pub fn fast_mode_gain(&self, robot: &Robot, q: &[f64]) -> Result<Option<f64>> {
+        let (k, dt) = match self {
+            Controller::Dob(c) => (&c.kv, c.dt),
+            Controller::Passivity(c) => (&c.kv, c.dt),
+            Controller::ComputedTorque(_) | Controller::Pd(_) => return Ok(None),
+        };
+        if robot.n_joints() != k.len() {
+            return Err(Error::Dimension(format!(
+                "the robot has {} joints, the controller {}",
+                robot.n_joints(),
+                k.len()
+            )));
+        }
+        fast_mode_gain(robot, q, k, dt).map(Some)
     }
 }
 
@@ -1258,6 +1308,55 @@ mod tests {
             matches!(run_batch(&mixed, None), Err(Error::Dimension(m)) if m.starts_with("run 1:"))
         );
         assert!(matches!(run_batch(&[], None), Err(Error::Dimension(_))));
+    }
+
+    /// The fast mode against the closed-form eigenvalue of the 2x2 `M^-1 D` (trace and
+    /// determinant), and its meaning: above 2 the sampled loop chatters, below it is clean.
+    #[test]
+    fn fast_mode_gain_closed_form_and_stability() {
+        let robot = arm([1.3, 0.8], [0.3, 0.2], [0.04, 0.02]);
+        let gains = Tracking::new(vec![0.9, 0.9], vec![20.0, 25.0]).unwrap();
+        let dt = 1e-3;
+        let q = [0.3, -0.5];
+        let m = robot.mass_matrix(&q).unwrap();
+        let (m11, m12, m22) = (m[(0, 0)], m[(0, 1)], m[(1, 1)]);
+        let det_m = m11 * m22 - m12 * m12;
+        let mut rms = Vec::new();
+        for tau in [2e-3, 4e-3] {
+            let c = Controller::Dob(
+                DobTracking::new(vec![0.5, 0.1], vec![tau; 2], gains.clone(), None, dt).unwrap(),
+            );
+            let Controller::Dob(dob) = &c else {
+                unreachable!()
+            };
+            let (d1, d2) = (dob.kv[0] * dt, dob.kv[1] * dt);
+            let (tr, det) = ((m22 * d1 + m11 * d2) / det_m, d1 * d2 / det_m);
+            let expected = 0.5 * (tr + (tr * tr - 4.0 * det).sqrt());
+            let mu = c.fast_mode_gain(&robot, &q).unwrap().unwrap();
+            assert!(
+                (mu - expected).abs() < 1e-12 * expected,
+                "{mu} vs {expected}"
+            );
+            let spec = RunSpec {
+                t_final: 2.0,
+                start: None,
+                disturbance: Disturbance::default(),
+                integrator: Integrator::Rk4,
+                torque_limit: None,
+                record: [false, false, true, false, false],
+            };
+            let tau_max = run(&robot, &c, &traj(), dt, &spec)
+                .unwrap()
+                .tau
+                .iter()
+                .fold(0.0_f64, |a, t| a.max(t.abs()));
+            rms.push((mu, tau_max));
+        }
+        // 2 ms: mu > 2, the torque chatters to 1e5 N m; 4 ms: mu < 2, about 11 N m
+        assert!(rms[0].0 > 2.0 && rms[0].1 > 1e3, "{rms:?}");
+        assert!(rms[1].0 < 2.0 && rms[1].1 < 20.0, "{rms:?}");
+        let pd = Controller::Pd(Pd::new(vec![1.0; 2], vec![1.0; 2], None).unwrap());
+        assert_eq!(pd.fast_mode_gain(&robot, &q).unwrap(), None);
     }
 
     #[test]
