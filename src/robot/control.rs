@@ -975,18 +975,7 @@ pub fn run_batch(
     }
     let (n, steps) = (robot0.n_joints(), starts[0].steps);
     check_output_size(jobs.len(), n, steps, &spec0.record)?;
-    let mut builder = rayon::ThreadPoolBuilder::new();
-    if let Some(t) = threads {
-        if t == 0 || t > 4096 {
-            return Err(Error::InvalidValue(format!(
-                "threads must be in 1..=4096, got {t}"
-            )));
-        }
-        builder = builder.num_threads(t);
-    }
-    let pool = builder
-        .build()
-        .map_err(|e| Error::Numerical(format!("could not start the thread pool: {e}")))?;
+    let pool = crate::sim::thread_pool(threads)?;
     let mut out = TrackingRun::alloc(jobs.len(), n, steps, dt0, &spec0.record)?;
     let results: Vec<Result<()>> = pool.install(|| {
         out.blocks(&spec0.record)

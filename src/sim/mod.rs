@@ -20,6 +20,12 @@ pub fn simulate_batch(
     jobs: &[(&LoopSystem, &SimSpec)],
     threads: Option<usize>,
 ) -> Result<Vec<Result<SimOutput>>> {
+    let pool = thread_pool(threads)?;
+    Ok(pool.install(|| jobs.par_iter().map(|(l, s)| l.simulate(s)).collect()))
+}
+
+/// The pool of a batch (of loops or of robot runs): `threads` threads, all cores when `None`.
+pub(crate) fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(n) = threads {
         if n == 0 || n > 4096 {
@@ -29,10 +35,9 @@ pub fn simulate_batch(
         }
         builder = builder.num_threads(n);
     }
-    let pool = builder
+    builder
         .build()
-        .map_err(|e| Error::Numerical(format!("could not start the thread pool: {e}")))?;
-    Ok(pool.install(|| jobs.par_iter().map(|(l, s)| l.simulate(s)).collect()))
+        .map_err(|e| Error::Numerical(format!("could not start the thread pool: {e}")))
 }
 
 /// The PID controller `kp + ki/s + kd s/(tf s + 1)` as one proper transfer function
