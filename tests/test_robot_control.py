@@ -218,6 +218,7 @@ def test_torque_limit_and_batches():
     assert set(e_only) == {"t", "e"} and np.array_equal(e_only["e"], b1["e"])
     two = simulate(TRUE7, ctls[1], signals=["tau", "d_hat"], **opts)
     assert set(two) == {"t", "tau", "d_hat"} and np.array_equal(two["tau"], b1["tau"][1])
+    assert set(simulate(TRUE7, ctls[1], signals="e", **opts)) == {"t", "e"}  # one name
     assert traj.n_joints == 7
 
 
@@ -264,6 +265,10 @@ def test_bad_input():
         simulate_batch(TRUE7, [calm, wild], t_final=1.0, dt=1e-2)
     with pytest.raises(dobkit.InvalidValueError, match='unknown signal "qdd"'):
         simulate(TRUE7, dob7(), t_final=0.1, dt=1e-3, signals=["q", "qdd"])
+    with pytest.raises(dobkit.InvalidValueError, match="choose at least one"):
+        simulate(TRUE7, dob7(), t_final=0.1, dt=1e-3, signals=[])
+    with pytest.raises(TypeError, match="signal name or a sequence"):
+        simulate(TRUE7, dob7(), t_final=0.1, dt=1e-3, signals=3)
     with pytest.raises(dobkit.InvalidValueError, match="shorter than one sample"):
         simulate(TRUE7, dob7(), t_final=4e-4, dt=1e-3)
     with pytest.raises(dobkit.InvalidValueError, match="t0 < t1"):

@@ -377,7 +377,7 @@ def simulate(
     viscous: Any = None,
     integrator: str = "rk4",
     torque_limit: Any = None,
-    signals: Sequence[str] | None = None,
+    signals: str | Sequence[str] | None = None,
 ) -> dict[str, npt.NDArray[np.float64]]: ...
 def simulate_robots(
     robots: list[Any],
@@ -392,7 +392,7 @@ def simulate_robots(
     viscous: Any = None,
     integrator: str = "rk4",
     torque_limit: Any = None,
-    signals: Sequence[str] | None = None,
+    signals: str | Sequence[str] | None = None,
     threads: int | None = None,
 ) -> dict[str, npt.NDArray[np.float64]]: ...
 
@@ -423,7 +423,7 @@ class SimSpec:
         discretization: str = "zoh",
         prewarp: float | None = None,
         x0: Any = None,
-        record: list[str] | None = None,
+        record: str | Sequence[str] | None = None,
     ) -> SimSpec: ...
     def __len__(self) -> int: ...
 

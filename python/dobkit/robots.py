@@ -47,7 +47,9 @@ def simulate_batch(robots: Any, controllers: Any, **options: Any) -> dict[str, A
 
     ``robots`` and ``controllers`` are sequences of equal length, or one of them a single
     object used for every run; ``options`` as :func:`simulate` plus ``threads``. Returns
-    ``t`` and ``q``, ``qd``, ``tau``, ``e``, ``d_hat`` as ``(n_runs, n_joints, N)`` arrays.
+    ``t`` and ``q``, ``qd``, ``tau``, ``e``, ``d_hat`` as ``(n_runs, n_joints, N)`` arrays, or
+    those of ``signals=`` (``signals=("e",)`` for a Monte Carlo of tracking errors keeps a
+    fifth of the memory).
     """
     single_r = isinstance(robots, (TwoLinkArm, SerialChain))
     single_c = isinstance(controllers, TrackingController)

@@ -593,7 +593,7 @@ pub(crate) fn simulate<'py>(
     viscous: Option<&Bound<'py, PyAny>>,
     integrator: &str,
     torque_limit: Option<&Bound<'py, PyAny>>,
-    signals: Option<Vec<String>>,
+    signals: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let record = signal_mask(signals, &control::SIGNALS, "signals")?;
     let r = self::robot(robot)?;
@@ -639,7 +639,7 @@ pub(crate) fn simulate_robots<'py>(
     viscous: Option<&Bound<'py, PyAny>>,
     integrator: &str,
     torque_limit: Option<&Bound<'py, PyAny>>,
-    signals: Option<Vec<String>>,
+    signals: Option<&Bound<'py, PyAny>>,
     threads: Option<i64>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let record = signal_mask(signals, &control::SIGNALS, "signals")?;

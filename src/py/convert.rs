@@ -241,16 +241,33 @@ pub(crate) fn real_array(
     Ok(v)
 }
 
-/// Which of `all` the names select (all of them for `None`); an unknown name is an error
-/// naming it and the choices.
+/// Which of `all` the names select: all of them for `None`, one for a single string; an
+/// unknown name or an empty selection is an error naming the choices.
 pub(crate) fn signal_mask<const K: usize>(
-    names: Option<Vec<String>>,
+    names: Option<&Bound<'_, PyAny>>,
     all: &[&str; K],
     what: &str,
 ) -> PyResult<[bool; K]> {
-    let Some(names) = names else {
+    let Some(names) = names.filter(|n| !n.is_none()) else {
         return Ok([true; K]);
     };
+    let names: Vec<String> = match names.cast::<pyo3::types::PyString>() {
+        Ok(one) => vec![one.to_str()?.to_owned()],
+        Err(_) => names.extract().map_err(|_| {
+            PyTypeError::new_err(format!(
+                "{what} must be a signal name or a sequence of them, got {}",
+                names
+                    .get_type()
+                    .name()
+                    .map_or_else(|_| "?".into(), |n| n.to_string())
+            ))
+        })?,
+    };
+    if names.is_empty() {
+        return Err(InvalidValueError::new_err(format!(
+            "{what}: choose at least one of {all:?}"
+        )));
+    }
     let mut keep = [false; K];
     for name in &names {
         let i = all.iter().position(|o| o == name).ok_or_else(|| {

@@ -154,7 +154,7 @@ impl PySimSpec {
         discretization: &str,
         prewarp: Option<f64>,
         x0: Option<&Bound<'_, PyAny>>,
-        record: Option<Vec<String>>,
+        record: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let grid = times(t)?;
         let substeps = usize::try_from(substeps)

@@ -922,7 +922,7 @@ fn check_output_size(runs: usize, n: usize, steps: usize, record: &[bool; 5]) ->
 }
 
 /// Runs a copy of `controller` on `robot` along `traj` with sampling time `dt`. The inner
-/// loop allocates nothing.
+/// loop allocates nothing for the two-link arm (a serial chain's dynamics allocate).
 pub fn run(
     robot: &Robot,
     controller: &Controller,
@@ -1060,6 +1060,13 @@ where
     F: Fn(&[f64], &[f64], &[f64], &mut [f64]) -> Result<()>,
 {
     let rec = out.each_ref().map(|b| !b.is_empty());
+    // every recorded block is written in full below (what `set_written` relies on)
+    for b in &out {
+        assert!(
+            b.is_empty() || b.len() == q0.len() * steps,
+            "block of the wrong size"
+        );
+    }
     let (mut q, mut qd) = (V::from_slice(q0), V::from_slice(qd0));
     // a compile-time constant for fixed-size vectors
     let n = q.as_ref().len();
@@ -1218,17 +1225,21 @@ mod tests {
                 .filter(|t| t.abs() == 4.0 || t.abs() == 1.5)
                 .count();
             assert!(clipped > 10, "the limit must act: {clipped}");
-            let dev =
-                a.q.iter()
-                    .zip(&b.q)
+            let dev = |x: &[f64], y: &[f64]| {
+                x.iter()
+                    .zip(y)
                     .map(|(x, y)| (x - y).abs())
-                    .fold(0.0, f64::max);
-            assert!(dev < 1e-12, "{integrator:?}: {dev}");
-            assert!(a
-                .d_hat
-                .iter()
-                .zip(&b.d_hat)
-                .all(|(x, y)| (x - y).abs() < 1e-8));
+                    .fold(0.0, f64::max)
+            };
+            for (name, x, y, tol) in [
+                ("q", &a.q, &b.q, 1e-12),
+                ("e", &a.e, &b.e, 1e-12),
+                ("qd", &a.qd, &b.qd, 1e-10),
+                ("tau", &a.tau, &b.tau, 1e-8),
+                ("d_hat", &a.d_hat, &b.d_hat, 1e-8),
+            ] {
+                assert!(dev(x, y) < tol, "{integrator:?}: {name} {}", dev(x, y));
+            }
         }
     }
 
@@ -1346,6 +1357,66 @@ mod tests {
         assert!(rms[1].0 < 2.0 && rms[1].1 < 20.0, "{rms:?}");
         let pd = Controller::Pd(Pd::new(vec![1.0; 2], vec![1.0; 2], None).unwrap());
         assert_eq!(pd.fast_mode_gain(&robot, &q).unwrap(), None);
+    }
+
+    /// One closed-loop RK4 step with friction against an explicit reference step: the
+    /// command held, Coulomb + viscous friction and the load evaluated at each stage's
+    /// velocity (the two-link arm's closed form called directly).
+    #[test]
+    fn friction_follows_the_stage_velocity() {
+        let arm = TwoLinkArm::new([1.3, 0.8], [0.6, 0.45], [0.3, 0.2], [0.04, 0.02], 9.81).unwrap();
+        let gains = Tracking::new(vec![0.9, 0.9], vec![20.0, 25.0]).unwrap();
+        let dt = 1e-3;
+        let c = Controller::Dob(
+            DobTracking::new(vec![0.5, 0.1], vec![0.01, 0.02], gains, None, dt).unwrap(),
+        );
+        // joint 2 starts at rest: its Coulomb sign is decided by the stage velocities
+        let (q0, qd0) = (vec![0.3, -0.2], vec![0.8, 0.0]);
+        let (load, coulomb, viscous) = ([0.3, -0.2], [0.5, 0.4], [0.1, 0.05]);
+        let spec = RunSpec {
+            t_final: 2.0 * dt,
+            start: Some((q0.clone(), qd0.clone())),
+            disturbance: Disturbance {
+                constant: load.to_vec(),
+                coulomb: coulomb.to_vec(),
+                viscous: viscous.to_vec(),
+            },
+            integrator: Integrator::Rk4,
+            torque_limit: None,
+            record: [true; 5],
+        };
+        let out = run(&Robot::TwoLink(arm), &c, &traj(), dt, &spec).unwrap();
+        let u = [out.tau[0], out.tau[2]]; // the command of step 0 (joint-major, N = 2)
+        let f = |q: [f64; 2], v: [f64; 2]| {
+            let t = [0, 1].map(|i| {
+                let sign = if v[i] > 0.0 {
+                    1.0
+                } else if v[i] < 0.0 {
+                    -1.0
+                } else {
+                    0.0
+                };
+                u[i] - load[i] - coulomb[i] * sign - viscous[i] * v[i]
+            });
+            arm.forward_dynamics(q, v, t)
+        };
+        let add = |x: [f64; 2], y: [f64; 2], h: f64| [x[0] + h * y[0], x[1] + h * y[1]];
+        let (q, v) = ([q0[0], q0[1]], [qd0[0], qd0[1]]);
+        let k1 = f(q, v);
+        let (q2, v2) = (add(q, v, dt / 2.0), add(v, k1, dt / 2.0));
+        let k2 = f(q2, v2);
+        let (q3, v3) = (add(q, v2, dt / 2.0), add(v, k2, dt / 2.0));
+        let k3 = f(q3, v3);
+        let (q4, v4) = (add(q, v3, dt), add(v, k3, dt));
+        let k4 = f(q4, v4);
+        for i in 0..2 {
+            let q1 = q[i] + dt / 6.0 * (v[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i]);
+            let v1 = v[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+            assert!((out.q[2 * i + 1] - q1).abs() < 1e-15, "q[{i}]");
+            assert!((out.qd[2 * i + 1] - v1).abs() < 1e-13, "qd[{i}]");
+        }
+        // with friction at the start velocity instead, joint 2 would differ visibly
+        assert!(k2[1] != f(q2, v)[1]);
     }
 
     #[test]

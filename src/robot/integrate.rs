@@ -144,6 +144,58 @@ mod tests {
         assert_eq!((qv[0], qdv[0]), (q[0], qd[0]));
     }
 
+    /// A coupled, damped two-joint system `qdd = -K q - C qd` is linear: one RK4 step of
+    /// `x = (q, qd)` is `T(hA) x` with `T` the degree-4 Taylor polynomial of `exp` and
+    /// `A = [[0, I], [-K, -C]]` (computed here with nalgebra, not by the stepper's formulas).
+    /// Every stage's position and velocity and the cross-joint terms enter it.
+    #[test]
+    fn rk4_step_of_a_coupled_damped_system() {
+        use nalgebra::{Matrix4, Vector4};
+        let (k, c) = ([[4.0, -1.5], [-1.5, 3.0]], [[0.7, 0.2], [0.3, 0.5]]);
+        let f = |q: &[f64], v: &[f64], a: &mut [f64]| {
+            for i in 0..2 {
+                a[i] = -(k[i][0] * q[0] + k[i][1] * q[1]) - (c[i][0] * v[0] + c[i][1] * v[1]);
+            }
+            Ok(())
+        };
+        let h = 0.05;
+        let mut a = Matrix4::zeros();
+        a[(0, 2)] = 1.0;
+        a[(1, 3)] = 1.0;
+        for i in 0..2 {
+            for j in 0..2 {
+                a[(2 + i, j)] = -k[i][j];
+                a[(2 + i, 2 + j)] = -c[i][j];
+            }
+        }
+        let ha = a * h;
+        let t = Matrix4::identity()
+            + ha
+            + ha * ha / 2.0
+            + ha * ha * ha / 6.0
+            + ha * ha * ha * ha / 24.0;
+        let x0 = Vector4::new(0.3, -0.8, 1.1, 0.4);
+        let x1 = t * x0;
+        let (mut q, mut qd) = ([x0[0], x0[1]], [x0[2], x0[3]]);
+        Stages::new(&q)
+            .step(Integrator::Rk4, &mut q, &mut qd, h, f)
+            .unwrap();
+        for i in 0..2 {
+            assert!(
+                (q[i] - x1[i]).abs() < 1e-15,
+                "q[{i}]: {} vs {}",
+                q[i],
+                x1[i]
+            );
+            assert!(
+                (qd[i] - x1[2 + i]).abs() < 1e-15,
+                "qd[{i}]: {} vs {}",
+                qd[i],
+                x1[2 + i]
+            );
+        }
+    }
+
     #[test]
     fn semi_implicit_euler_updates_velocity_first() {
         let f = |q: &[f64], _: &[f64], a: &mut [f64]| {
