@@ -82,22 +82,30 @@ def mujoco_loop(model, data, dt, steps):
 def closed_loop(dt=1e-3, t_final=10.0):
     steps = round(t_final / dt)
     model, data = load(ARM, timestep=dt)
-    # interleaved (best of 4 x 20 dobkit runs, best of 4 MuJoCo loops): a slow spell of this
-    # shared VM then hits both alike
-    t_ours, t_mj = np.inf, np.inf
-    for _ in range(4):
-        t, run = best(lambda: simulate(ARM, controller(dt), t_final=t_final, dt=dt), repeat=20)
-        t_ours = min(t_ours, t)
-        t, q_mj = best(lambda: mujoco_loop(model, data, dt, steps), repeat=1)
-        t_mj = min(t_mj, t)
-    dev = float(np.max(np.abs(run["q"] - q_mj)))
 
     def bare():
         data.qpos[:], data.qvel[:], data.ctrl[:] = 0.0, 0.0, 0.1
         for _ in range(steps):
             mujoco.mj_step(model, data)
 
-    t_step, _ = best(bare)
+    # interleaved rounds (10 dobkit runs, one MuJoCo loop, one bare mj_step loop each): a slow
+    # spell of this shared VM then hits all alike. The best of 60 short runs favours the short
+    # one, so the medians are printed beside the best times.
+    times = {"ours": [], "mj": [], "bare": []}
+    for _ in range(6):
+        for _ in range(10):
+            t0 = time.perf_counter()
+            run = simulate(ARM, controller(dt), t_final=t_final, dt=dt)
+            times["ours"].append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        q_mj = mujoco_loop(model, data, dt, steps)
+        times["mj"].append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        bare()
+        times["bare"].append(time.perf_counter() - t0)
+    dev = float(np.max(np.abs(run["q"] - q_mj)))
+    t_ours, t_mj, t_step = (min(times[k]) for k in ("ours", "mj", "bare"))
+    m_ours, m_mj, m_step = (float(np.median(times[k])) for k in ("ours", "mj", "bare"))
     ns = t_ours / steps * 1e9
     # floor: per RK4 stage the closed-form forward dynamics (M, C qd + G, a 2x2 solve with one
     # division: ~35 flops) after two sincos (~30 flops each in libm's kernel polynomials); two
@@ -110,6 +118,8 @@ def closed_loop(dt=1e-3, t_final=10.0):
           f"   (max |q_dobkit - q_mujoco| {dev:.1e} rad)")  # fmt: skip
     print(f"  MuJoCo mj_step alone             {t_step * 1e3:8.1f} ms   "
           f"{t_step / t_ours:.1f}x slower")
+    print(f"  medians: dobkit {m_ours * 1e3:.2f} ms, MuJoCo loop {m_mj * 1e3:.1f} ms "
+          f"({m_mj / m_ours:.0f}x), mj_step alone {m_step * 1e3:.1f} ms ({m_step / m_ours:.1f}x)")
     print(f"(b) {ns:.0f} ns/step against a floor of ~90 ns (see the comment in the script)")
 
 
@@ -195,7 +205,7 @@ def batch(n=1000, dt=1e-3):
                                          signals=signals)  # fmt: skip
                 times[th].append(time.perf_counter() - t0)
         (t1, b1), (t2, b2) = ((min(times[th]), out[th]) for th in (1, 2))
-        same = np.array_equal(b1["e"], b2["e"])
+        same = all(np.array_equal(b1[k], b2[k]) for k in b1)
         print(f"  {label}: 1 thread {t1 * 1e3:6.1f} ms, 2 threads {t2 * 1e3:6.1f} ms, "
               f"speed-up {t1 / t2:.2f}x, identical results: {same}")  # fmt: skip
 
