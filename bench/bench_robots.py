@@ -193,16 +193,21 @@ def batch(n=1000, dt=1e-3):
     ctls = [DobTrackingController(mbar=MBAR, tau=TAU * s, zeta=ZETA, lam=LAM, trajectory=TRAJ,
                                   dt=dt) for s in np.linspace(0.5, 2.0, n)]  # fmt: skip
     print(f"(d) batch of {n} two-link runs, 1000 steps each")
-    for label, signals in (("all five signals", None), ("tracking errors only", ("e",))):
+    cases = (("all five signals", None, False), ("tracking errors only", ("e",), False),
+             ("all five, into reused arrays (out=)", None, True))  # fmt: skip
+    for label, signals, reuse in cases:
         # alternating 1- and 2-thread runs, best of each: a slow spell of this shared VM's
         # second vCPU then hits both alike
         times, out = {1: [], 2: []}, {}
+        for th in (1, 2):  # untimed first call: the arrays that out= then reuses
+            out[th] = simulate_batch(ARM, ctls, t_final=1.0, dt=dt, threads=th, signals=signals)
         for _ in range(11):
             for th in (1, 2):
-                out[th] = None  # freed before the clock starts
+                arrays = {k: v for k, v in out[th].items() if k != "t"} if reuse else None
+                out[th] = None  # freed before the clock starts (unless reused)
                 t0 = time.perf_counter()
                 out[th] = simulate_batch(ARM, ctls, t_final=1.0, dt=dt, threads=th,
-                                         signals=signals)  # fmt: skip
+                                         signals=signals, out=arrays)  # fmt: skip
                 times[th].append(time.perf_counter() - t0)
         (t1, b1), (t2, b2) = ((min(times[th]), out[th]) for th in (1, 2))
         same = all(np.array_equal(b1[k], b2[k]) for k in b1)

@@ -219,6 +219,20 @@ def test_torque_limit_and_batches():
     two = simulate(TRUE7, ctls[1], signals=["tau", "d_hat"], **opts)
     assert set(two) == {"t", "tau", "d_hat"} and np.array_equal(two["tau"], b1["tau"][1])
     assert set(simulate(TRUE7, ctls[1], signals="e", **opts)) == {"t", "e"}  # one name
+    # into caller-owned arrays (an earlier result, overwritten): the same numbers, in place
+    reuse = {k: np.full_like(b1[k], np.nan) for k in ("q", "e")}
+    got = simulate_batch(TRUE7, ctls, signals=("q", "e"), out=reuse, **opts)
+    assert got["q"] is reuse["q"] and np.array_equal(reuse["q"], b1["q"])
+    assert np.array_equal(reuse["e"], b1["e"]) and np.array_equal(got["t"], b1["t"])
+    with pytest.raises(dobkit.InvalidValueError, match="no array for the recorded signal"):
+        simulate_batch(TRUE7, ctls, signals=("q", "tau"), out=reuse, **opts)
+    with pytest.raises(dobkit.DimensionError, match="expected"):
+        simulate_batch(TRUE7, ctls, signals="q", out={"q": np.zeros((7, 3, 500))}, **opts)
+    with pytest.raises(dobkit.DimensionError, match="the output for q has"):
+        simulate_batch(TRUE7, ctls, signals="q", out={"q": np.zeros((3, 7, 499))}, **opts)
+    with pytest.raises(dobkit.InvalidValueError, match="C-contiguous"):
+        simulate_batch(TRUE7, ctls, signals="q",
+                       out={"q": np.zeros((3, 7, 1000))[:, :, ::2]}, **opts)  # fmt: skip
     assert traj.n_joints == 7
 
 

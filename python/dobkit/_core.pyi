@@ -394,6 +394,7 @@ def simulate_robots(
     torque_limit: Any = None,
     signals: str | Sequence[str] | None = None,
     threads: int | None = None,
+    out: dict[str, npt.NDArray[np.float64]] | None = None,
 ) -> dict[str, npt.NDArray[np.float64]]: ...
 
 @final

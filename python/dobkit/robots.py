@@ -49,7 +49,8 @@ def simulate_batch(robots: Any, controllers: Any, **options: Any) -> dict[str, A
     object used for every run; ``options`` as :func:`simulate` plus ``threads``. Returns
     ``t`` and ``q``, ``qd``, ``tau``, ``e``, ``d_hat`` as ``(n_runs, n_joints, N)`` arrays, or
     those of ``signals=`` (``signals=("e",)`` for a Monte Carlo of tracking errors keeps a
-    fifth of the memory).
+    fifth of the memory). ``out=`` (a dict of such arrays, e.g. an earlier result) is written
+    in place: repeated batches then reuse their memory.
     """
     single_r = isinstance(robots, (TwoLinkArm, SerialChain))
     single_c = isinstance(controllers, TrackingController)

@@ -1,6 +1,6 @@
 //! Bindings of the section 4 trajectories, controllers and the closed-loop simulation.
 
-use numpy::{PyArray1, PyArrayMethods};
+use numpy::{PyArray1, PyArray3, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
@@ -620,11 +620,13 @@ pub(crate) fn simulate<'py>(
 /// Many closed-loop runs in parallel in Rust (rayon, GIL released): one per
 /// ``(robot, controller)`` pair, the same options for all. Returns the arrays of
 /// :func:`simulate` stacked as ``(n_runs, n_joints, N)``; the numbers do not depend on
-/// ``threads``.
+/// ``threads``. ``out``, a dict of C-contiguous float64 ``(n_runs, n_joints, N)`` arrays
+/// (one per recorded signal, e.g. the result of an earlier batch), is written in place and
+/// returned: reused memory needs no fresh pages.
 #[pyfunction]
 #[pyo3(name = "simulate_robots", signature = (robots, controllers, *, t_final, dt, q0 = None, qd0 = None, constant = None,
                     coulomb = None, viscous = None, integrator = "rk4", torque_limit = None,
-                    signals = None, threads = None))]
+                    signals = None, threads = None, out = None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn simulate_robots<'py>(
     py: Python<'py>,
@@ -641,6 +643,7 @@ pub(crate) fn simulate_robots<'py>(
     torque_limit: Option<&Bound<'py, PyAny>>,
     signals: Option<&Bound<'py, PyAny>>,
     threads: Option<i64>,
+    out: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let record = signal_mask(signals, &control::SIGNALS, "signals")?;
     let threads = threads.map(super::sim::thread_count).transpose()?;
@@ -687,8 +690,64 @@ pub(crate) fn simulate_robots<'py>(
         .zip(&specs)
         .map(|((r, (c, t)), s)| (r, c, t, dt, s))
         .collect();
-    let runs = py.detach(|| control::run_batch(&jobs, threads))?;
-    run_dict(py, runs, record, true)
+    let Some(out) = out else {
+        let runs = py.detach(|| control::run_batch(&jobs, threads))?;
+        return run_dict(py, runs, record, true);
+    };
+    // caller-owned (n_runs, n_joints, N) float64 arrays, one per recorded signal
+    let mut arrays = Vec::new();
+    for (name, keep) in control::SIGNALS.iter().zip(record) {
+        if !keep {
+            continue;
+        }
+        let a = out.get_item(*name)?.ok_or_else(|| {
+            InvalidValueError::new_err(format!("out has no array for the recorded signal {name:?}"))
+        })?;
+        let a = a.cast_into::<PyArray3<f64>>().map_err(|_| {
+            InvalidValueError::new_err(format!(
+                "out[{name:?}] must be a float64 array of shape (n_runs, n_joints, N)"
+            ))
+        })?;
+        // (n_runs, n_joints) here, N by the total length in the core
+        if a.shape()[..2] != [jobs.len(), n] {
+            return Err(DimensionError::new_err(format!(
+                "out[{name:?}] has shape {:?}, expected ({}, {n}, N)",
+                a.shape(),
+                jobs.len()
+            )));
+        }
+        arrays.push((*name, a));
+    }
+    let mut views = Vec::with_capacity(arrays.len());
+    for (name, a) in &arrays {
+        let view = a.try_readwrite().map_err(|_| {
+            InvalidValueError::new_err(format!("out[{name:?}] is not writeable (or is aliased)"))
+        })?;
+        if !view.is_c_contiguous() {
+            return Err(InvalidValueError::new_err(format!(
+                "out[{name:?}] must be C-contiguous"
+            )));
+        }
+        views.push(view);
+    }
+    let mut slices = views
+        .iter_mut()
+        .map(|v| v.as_slice_mut().expect("contiguous"));
+    let fields: [&mut [f64]; 5] = record.map(|keep| {
+        if keep {
+            slices.next().expect("one array per recorded signal")
+        } else {
+            &mut [][..]
+        }
+    });
+    let t = py.detach(|| control::run_batch_into(&jobs, threads, fields))?;
+    drop(views);
+    let d = PyDict::new(py);
+    d.set_item("t", PyArray1::from_vec(py, t))?;
+    for (name, a) in arrays {
+        d.set_item(name, a)?;
+    }
+    Ok(d)
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

@@ -795,19 +795,18 @@ impl TrackingRun {
     /// One `(n_joints, N)` block per run and recorded signal (empty for the others), for the
     /// runs to write in parallel.
     fn blocks(&mut self, record: &[bool; 5]) -> Vec<Block<'_>> {
-        let size = self.n * self.t.len();
-        let len = self.runs * size;
-        let mut blocks: Vec<Block<'_>> = (0..self.runs)
-            .map(|_| [(); 5].map(|_| &mut [][..]))
-            .collect();
-        for (s, (v, keep)) in self.fields().into_iter().zip(record).enumerate() {
-            if *keep && size > 0 {
-                for (r, chunk) in v.spare_capacity_mut()[..len].chunks_mut(size).enumerate() {
-                    blocks[r][s] = chunk;
-                }
-            }
-        }
-        blocks
+        let (runs, size) = (self.runs, self.n * self.t.len());
+        // arrays map in order: `keep` walks the record alongside
+        let mut keep = record.iter();
+        let fields = self.fields().map(|v| {
+            let len = if *keep.next().expect("five signals") {
+                runs * size
+            } else {
+                0
+            };
+            &mut v.spare_capacity_mut()[..len]
+        });
+        split_blocks(fields, runs, size)
     }
 
     /// The recorded signals hold their values.
@@ -825,6 +824,19 @@ impl TrackingRun {
             }
         }
     }
+}
+
+/// Each recorded signal (`fields[s]`, empty when not recorded) cut into one block per run.
+fn split_blocks(fields: [&mut [MaybeUninit<f64>]; 5], runs: usize, size: usize) -> Vec<Block<'_>> {
+    let mut blocks: Vec<Block<'_>> = (0..runs).map(|_| [(); 5].map(|_| &mut [][..])).collect();
+    for (s, v) in fields.into_iter().enumerate() {
+        if !v.is_empty() && size > 0 {
+            for (r, chunk) in v.chunks_mut(size).enumerate() {
+                blocks[r][s] = chunk;
+            }
+        }
+    }
+    blocks
 }
 
 /// One run's part of a [`TrackingRun`]: its signals in the order of [`SIGNALS`].
@@ -948,7 +960,65 @@ pub fn run_batch(
     jobs: &[(&Robot, &Controller, &Trajectory, f64, &RunSpec)],
     threads: Option<usize>,
 ) -> Result<TrackingRun> {
-    use rayon::prelude::*;
+    let batch = prepare_batch(jobs)?;
+    let (runs, n, steps, dt, record) = (jobs.len(), batch.n, batch.steps, batch.dt, batch.record);
+    check_output_size(runs, n, steps, &record)?;
+    let mut out = TrackingRun::alloc(runs, n, steps, dt, &record)?;
+    run_blocks(jobs, &batch.starts, out.blocks(&record), threads)?;
+    // SAFETY: every run returned Ok, so each wrote its whole block
+    unsafe { out.set_written(&record) };
+    Ok(out)
+}
+
+/// [`run_batch`] into caller-owned arrays (in the order of [`SIGNALS`]; each `(n_runs,
+/// n_joints, N)` flat for a recorded signal, empty for the others), e.g. arrays reused from
+/// one batch to the next: their memory is already mapped, so no page is faulted in.
+/// Returns the sample times. On an error the arrays hold the runs' partial results.
+pub fn run_batch_into(
+    jobs: &[(&Robot, &Controller, &Trajectory, f64, &RunSpec)],
+    threads: Option<usize>,
+    out: [&mut [f64]; 5],
+) -> Result<Vec<f64>> {
+    let batch = prepare_batch(jobs)?;
+    let len = jobs.len() * batch.n * batch.steps;
+    for (s, v) in out.iter().enumerate() {
+        let want = if batch.record[s] { len } else { 0 };
+        if v.len() != want {
+            return Err(Error::Dimension(format!(
+                "the output for {} has {} entries, the batch writes {want} ({} runs x {} joints x {} samples{})",
+                SIGNALS[s],
+                v.len(),
+                jobs.len(),
+                batch.n,
+                batch.steps,
+                if batch.record[s] { "" } else { ": not recorded" }
+            )));
+        }
+    }
+    // SAFETY: `MaybeUninit<f64>` has the layout of `f64`, and the runs only ever write
+    // initialised values through these views (`MaybeUninit::write`), so the caller's arrays
+    // stay initialised.
+    let fields = out.map(|v| unsafe { &mut *(v as *mut [f64] as *mut [MaybeUninit<f64>]) });
+    run_blocks(
+        jobs,
+        &batch.starts,
+        split_blocks(fields, jobs.len(), batch.n * batch.steps),
+        threads,
+    )?;
+    Ok((0..batch.steps).map(|k| k as f64 * batch.dt).collect())
+}
+
+/// A checked batch: the runs' starts and what they share.
+struct Batch {
+    starts: Vec<Start>,
+    n: usize,
+    steps: usize,
+    dt: f64,
+    record: [bool; 5],
+}
+
+/// Checks every run of a batch and that they can be stacked.
+fn prepare_batch(jobs: &[(&Robot, &Controller, &Trajectory, f64, &RunSpec)]) -> Result<Batch> {
     let Some(&(robot0, _, _, dt0, spec0)) = jobs.first() else {
         return Err(Error::Dimension("a batch needs at least one run".into()));
     };
@@ -973,23 +1043,36 @@ pub fn run_batch(
         }
         starts.push(start);
     }
-    let (n, steps) = (robot0.n_joints(), starts[0].steps);
-    check_output_size(jobs.len(), n, steps, &spec0.record)?;
+    let steps = starts[0].steps;
+    Ok(Batch {
+        starts,
+        n: robot0.n_joints(),
+        steps,
+        dt: dt0,
+        record: spec0.record,
+    })
+}
+
+/// The runs of a checked batch into their blocks, in parallel.
+fn run_blocks(
+    jobs: &[(&Robot, &Controller, &Trajectory, f64, &RunSpec)],
+    starts: &[Start],
+    blocks: Vec<Block<'_>>,
+    threads: Option<usize>,
+) -> Result<()> {
+    use rayon::prelude::*;
     let pool = crate::sim::thread_pool(threads)?;
-    let mut out = TrackingRun::alloc(jobs.len(), n, steps, dt0, &spec0.record)?;
     let results: Vec<Result<()>> = pool.install(|| {
-        out.blocks(&spec0.record)
+        blocks
             .into_par_iter()
-            .zip(jobs.par_iter().zip(&starts))
+            .zip(jobs.par_iter().zip(starts))
             .map(|(block, (&(r, c, tr, dt, s), start))| run_into(r, c, tr, dt, s, start, block))
             .collect()
     });
     for (i, r) in results.into_iter().enumerate() {
         r.map_err(|e| e.context(&format!("run {i}")))?;
     }
-    // SAFETY: every run returned Ok, so each wrote its whole block
-    unsafe { out.set_written(&spec0.record) };
-    Ok(out)
+    Ok(())
 }
 
 /// One checked run into its block.
@@ -1295,6 +1378,20 @@ mod tests {
         );
         assert_eq!(e.e, all.e);
         assert!(e.q.is_empty() && e.qd.is_empty() && e.tau.is_empty() && e.d_hat.is_empty());
+        // into caller-owned arrays (reused, so filled with garbage first): the same numbers
+        let mut bufs: Vec<Vec<f64>> = (0..5).map(|_| vec![f64::NAN; 3 * 600]).collect();
+        let [q, qd, tau, e_, d_hat] = &mut bufs[..] else {
+            unreachable!()
+        };
+        let t = run_batch_into(&jobs, Some(2), [q, qd, tau, e_, d_hat]).unwrap();
+        assert_eq!(t, all.t);
+        assert_eq!((&bufs[0], &bufs[3], &bufs[4]), (&all.q, &all.e, &all.d_hat));
+        let mut short_buf = vec![0.0; 10];
+        let [q, qd, tau, _, d_hat] = &mut bufs[..] else {
+            unreachable!()
+        };
+        let wrong = run_batch_into(&jobs, None, [q, qd, tau, &mut short_buf, d_hat]);
+        assert!(matches!(wrong, Err(Error::Dimension(m)) if m.contains("for e has 10 entries")));
         let mixed_record = [jobs[0], jobs_e[1]];
         assert!(
             matches!(run_batch(&mixed_record, None), Err(Error::InvalidValue(m)) if m.starts_with("run 1:"))
