@@ -39,17 +39,6 @@ TRAJ = Trajectory.sinusoid(C, A, W, PHI)
 MBAR, TAU, ZETA, LAM = np.array([0.5, 0.1]), np.array([0.01, 0.02]), 0.9, np.array([20.0, 25.0])
 
 
-def best(f, repeat=5):
-    """Best time of `repeat` calls; the previous result is freed before each call (untimed)."""
-    times, out = [], None
-    for _ in range(repeat):
-        out = None
-        t0 = time.perf_counter()
-        out = f()
-        times.append(time.perf_counter() - t0)
-    return min(times), out
-
-
 def controller(dt):
     return DobTrackingController(mbar=MBAR, tau=TAU, zeta=ZETA, lam=LAM, trajectory=TRAJ, dt=dt)
 

@@ -730,16 +730,22 @@ pub(crate) fn simulate_robots<'py>(
         }
         views.push(view);
     }
-    let mut slices = views
-        .iter_mut()
-        .map(|v| v.as_slice_mut().expect("contiguous"));
-    let fields: [&mut [f64]; 5] = record.map(|keep| {
+    let mut slices = Vec::with_capacity(views.len());
+    for ((name, _), v) in arrays.iter().zip(views.iter_mut()) {
+        slices.push(v.as_slice_mut().map_err(|_| {
+            InvalidValueError::new_err(format!("out[{name:?}] must be C-contiguous"))
+        })?);
+    }
+    // the arrays in the order of the recorded signals; empty for the others
+    let mut slices = slices.into_iter();
+    let mut fields: [&mut [f64]; 5] = [(); 5].map(|_| &mut [][..]);
+    for (f, keep) in fields.iter_mut().zip(record) {
         if keep {
-            slices.next().expect("one array per recorded signal")
-        } else {
-            &mut [][..]
+            if let Some(s) = slices.next() {
+                *f = s;
+            }
         }
-    });
+    }
     let t = py.detach(|| control::run_batch_into(&jobs, threads, fields))?;
     drop(views);
     let d = PyDict::new(py);
