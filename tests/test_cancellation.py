@@ -27,14 +27,14 @@ def test_repeated_factor_cancels(k):
 
 
 @pytest.mark.parametrize("k", [3, 5, 8])
-def test_python_control_minreal_does_not_cancel(k):
-    # Documents the failure dobkit exists to avoid: the order does not drop to 1.
+def test_minreal_cancels_repeated_factor_built_by_python_control(k):
+    # (s + 1)^k / (s + 1)^(k+1) built with python-control's arithmetic; python-control's own
+    # minreal leaves it uncancelled (bench/bench_third_party.py measures that).
     s = ct.tf("s")
     G = (s + 1) ** k / (s + 1) ** (k + 1)
-    red = ct.minreal(G, verbose=False)
-    assert len(red.den[0][0]) - 1 > 1
     ours = dobkit.tf(G).minreal()
     assert ours.den.size - 1 == 1
+    assert ours.coefficient_error(dobkit.tf([1.0], [1.0, 1.0])) <= 1e-12
 
 
 @pytest.mark.parametrize("tau", TAUS)

@@ -30,11 +30,38 @@ def q_filter(cutoff=200.0, n_i=1, rel_degree=None):
     return dobkit.design_q(P, cutoff=cutoff, integrators=n_i, rel_degree=rel_degree)
 
 
+def scaled_companion(g, name, i, o):
+    """A well-conditioned realisation of g built here, not by python-control's tf -> ss (whose
+    route depends on whether slycot is installed): the controllable canonical form of g in the
+    time-scaled variable s' = s / w0, with w0 the geometric mean of the pole magnitudes, scaled
+    back (A = w0 A', B = w0 B'), so that its entries are of order w0 instead of w0^n."""
+    num, den = np.asarray(g.num, float), np.asarray(g.den, float)
+    n = len(den) - 1
+    if n == 0:
+        return ct.ss([], [], [], [[num[-1] / den[-1]]], inputs=i, outputs=o, name=name)
+    w0 = abs(den[-1] / den[0]) ** (1.0 / n) if den[-1] != 0 else 1.0
+    # coefficients of g(w0 s'), monic denominator
+    k = np.arange(n, -1, -1)
+    dn = den * w0**k
+    nn = np.concatenate([np.zeros(n + 1 - len(num)), num]) * w0**k
+    nn, dn = nn / dn[0], dn / dn[0]
+    d = nn[0]
+    nr = nn[1:] - d * dn[1:]  # strictly proper part, descending s'^(n-1) .. 1
+    A = np.zeros((n, n))
+    A[0, :] = -dn[1:]
+    A[1:, :-1] = np.eye(n - 1)
+    B = np.zeros((n, 1))
+    B[0, 0] = 1.0
+    return ct.ss(w0 * A, w0 * B, nr[None, :], [[d]], inputs=i, outputs=o, name=name)
+
+
 def control_loop(plant, controller, q, qpn):
     """Fig. 2 built by python-control from the four blocks: inputs (r, d, xi), outputs (y, u)."""
 
+    names = iter(("P", "C", "Q", "QPn"))
+
     def block(g, i, o):
-        return ct.tf(list(g.num), list(g.den), inputs=i, outputs=o)
+        return scaled_companion(g, next(names), i, o)
 
     parts = [
         block(plant, "up", "y"),

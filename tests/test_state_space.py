@@ -92,7 +92,8 @@ def test_general_ss_to_tf_against_sympy(seed):
 
 @pytest.mark.parametrize("tau", [1e-5, 1e-4, 1e-3, 1.0, 1e2])
 def test_small_tau_sensitivity_keeps_its_states(tau):
-    # NUMERICS.md: python-control's tf -> ss drops the (tau s)^4 numerator at tau = 1e-4.
+    # python-control's tf -> ss (with slycot) drops the (tau s)^4 numerator at tau = 1e-4;
+    # bench/bench_realisation.py measures that, here only dobkit's side is asserted.
     num = np.array([tau**4, 0, 0, 0, 0])
     den = binomial_den(tau, 4)[::-1]
     S = dobkit.tf(num, den).to_ss()
@@ -104,8 +105,6 @@ def test_small_tau_sensitivity_keeps_its_states(tau):
     # so the state-space response carries an absolute rounding of ~1e-16 (the realisation's).
     np.testing.assert_allclose(S.frequency_response(w), dobkit.tf(num, den).frequency_response(w),
                                rtol=1e-12, atol=1e-15)
-    if tau == 1e-4:
-        assert ct.tf2ss(ct.tf(num, den)).nstates < 4  # the known python-control failure
 
 
 @pytest.mark.parametrize("bandwidth", [1.0, 1e2, 1e4, 1e5])
@@ -123,10 +122,6 @@ def test_place_observer_repeated_poles_observer_form(bandwidth, order):
     want = sp.Poly((s + sp.Rational(bandwidth)) ** order, s).all_coeffs()
     for k, (g, w) in enumerate(zip(got, want, strict=True)):
         assert abs(float(g - w)) <= 1e-12 * float(abs(w)), (k, float(g), float(w))
-    # python-control refuses this pole placement
-    if order > 1:
-        with pytest.raises(ValueError):
-            ct.place(S.A.T, S.C.T, [-bandwidth] * order)
 
 
 def test_place_observer_general_pair_and_errors():

@@ -91,11 +91,8 @@ def test_mimo_control_objects_are_rejected():
         dobkit.tf([1.0], [1.0, 1.0]) * mimo
 
 
-def test_dcgain_where_python_control_returns_nan():
-    num, den = [1.0, 0.0], [1.0, 3.0, 0.0]  # s / (s (s + 3)) -> 1/3
-    with np.errstate(all="ignore"):
-        theirs = ct.tf(num, den).dcgain()
-    assert not np.isfinite(theirs)  # the known python-control failure (NUMERICS.md)
+def test_dcgain_is_the_limit_at_a_common_factor_of_s():
+    num, den = [1.0, 0.0], [1.0, 3.0, 0.0]  # s / (s (s + 3)) -> 1/3 (python-control: nan)
     assert dobkit.tf(num, den).dcgain() == pytest.approx(1.0 / 3.0, rel=1e-15)
 
 

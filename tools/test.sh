@@ -1,19 +1,42 @@
 #!/usr/bin/env bash
-# The test command of the README (and of CI): installs dobkit with its `test` extra from a
-# freshly built wheel, then runs every check. Needs only Python (with pip) and cargo.
+# The test command of the README (and of CI). It builds a fresh virtual environment from the
+# machine's python3, installs the freshly built wheel with its `test` extra into it and runs every
+# check inside it, so that no package this machine happens to have can change the result.
+# Needs only python3 (with pip and venv) and cargo. DOBKIT_TEST_VENV=dir keeps the venv there
+# (it is still emptied first); by default it lives in a temporary folder removed at the end.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 step() { printf '\n=== %s\n' "$*"; }
 
+if [[ -n ${DOBKIT_TEST_VENV:-} ]]; then
+    venv=$DOBKIT_TEST_VENV
+    rm -rf "$venv"
+else
+    venv=$(mktemp -d -t dobkit-test-venv.XXXXXX)
+    trap 'rm -rf "$venv"' EXIT
+fi
+
+step "a fresh virtual environment from $(command -v python3) ($(python3 --version))"
+python3 -m venv "$venv"
+py="$venv/bin/python"
+"$py" -m pip install --quiet --upgrade pip
+# Everything below runs inside the venv: its python, ruff, jupyter kernel, stubtest.
+export PATH="$venv/bin:$PATH"
+export VIRTUAL_ENV="$venv"
+unset PYTHONPATH PYTHONHOME
+# The notebooks' "python3" kernel is the venv's, whatever kernelspecs the user has.
+export JUPYTER_PREFER_ENV_PATH=1
+export PYTHONNOUSERSITE=1
+
 step "build the wheel (maturin via pip, release profile)"
 rm -rf dist
-python -m pip wheel . --no-deps --wheel-dir dist
+"$py" -m pip wheel . --no-deps --wheel-dir dist
 wheel=$(ls dist/dobkit-*.whl)
 
-step "install it with the test extra"
-python -m pip install "${wheel}[test]"
-python -m pip install --force-reinstall --no-deps "$wheel"
+step "install it with the test extra (and nothing else)"
+"$py" -m pip install "${wheel}[test]"
+"$py" -m pip list --format=freeze | sed 's/^/    /'
 
 step "Rust: format, lint (with and without the python feature), core tests"
 cargo fmt --all -- --check
@@ -22,18 +45,14 @@ cargo clippy --all-targets --no-default-features -- -D warnings
 cargo test --no-default-features
 
 step "Python: ruff, stubs against the extension module"
-python -m ruff check python tests bench tools
-python -m mypy.stubtest dobkit._core
+"$py" -m ruff check python tests bench tools
+"$py" -m mypy.stubtest dobkit._core
 
-step "the wheel in a fresh virtual environment, away from the source tree"
-venv=$(mktemp -d)
-python -m venv "$venv"
-"$venv/bin/python" -m pip install --quiet "$wheel"
-(cd "$venv" && "$venv/bin/python" -c "import dobkit, sys; \
+step "the installed wheel is the one under test, not the source tree"
+(cd "$venv" && "$py" -c "import dobkit; \
 G = dobkit.tf([1], [1e-3, 1]); assert G.dcgain() == 1.0; \
-assert 'site-packages' in dobkit.__file__, dobkit.__file__; \
-print('fresh venv import ok:', dobkit.__version__, dobkit.__file__)")
-rm -rf "$venv"
+assert dobkit.__file__.startswith('$venv'), dobkit.__file__; \
+print('venv import ok:', dobkit.__version__, dobkit.__file__)")
 
 step "pytest: unit, property, interop and notebook tests"
-python -m pytest
+"$py" -m pytest
