@@ -47,26 +47,91 @@ fn mag2_poly(p: &Poly) -> Result<Poly> {
     e.try_mul(&e)?.try_add(&o.try_mul(&o)?.shift_up(1))
 }
 
-/// `p((1 + s)/(1 - s)) (1 - s)^n` for `n = deg`: the bilinear image of a z-polynomial, as a
-/// polynomial in `s` (exact algebra, no roots).
+/// `p((1 + s)/(1 - s)) (1 - s)^n`: the bilinear image of a z-polynomial, as a polynomial in `s`.
+///
+/// Each image coefficient is `sum_k c_k T(n, k, j)` with the integers `T(n, k, j)` = coefficient
+/// of `s^j` in `(1 + s)^k (1 - s)^(n - k)`, and is computed as an exact sum rounded once
+/// ([`exact_dot`]). The image of a z-polynomial with roots clustered near `z = 1` (a fast-sampled
+/// filter) has tiny low-order coefficients that a floating-point expansion would bury in
+/// rounding; a `(z + 1)^k` factor gives image coefficients that are exactly zero, not rounding.
 fn bilinear(p: &Poly, n: usize) -> Result<Poly> {
-    let plus = Poly::new(vec![1.0, 1.0])?;
-    let minus = Poly::new(vec![1.0, -1.0])?;
-    let mut out = Poly::zero();
-    for (k, &c) in p.coeffs().iter().enumerate() {
-        if c == 0.0 {
+    let mut image = vec![0.0; n + 1];
+    for (j, out) in image.iter_mut().enumerate() {
+        let pairs = p
+            .coeffs()
+            .iter()
+            .enumerate()
+            .map(|(k, &c)| (c, binomial_mix(n, k, j)));
+        *out = exact_dot(pairs)?;
+    }
+    Poly::new(image)
+}
+
+/// `T(n, k, j)`: the coefficient of `s^j` in `(1 + s)^k (1 - s)^(n - k)`, an integer (exact in
+/// `f64` while it stays below 2^53, i.e. for every order a filter has).
+fn binomial_mix(n: usize, k: usize, j: usize) -> f64 {
+    let choose = |a: usize, b: usize| -> f64 {
+        if b > a {
+            return 0.0;
+        }
+        let b = b.min(a - b);
+        (0..b)
+            .fold(1.0, |acc, i| acc * (a - i) as f64 / (i + 1) as f64)
+            .round()
+    };
+    let mut sum = 0.0;
+    for i in 0..=j.min(k) {
+        let m = j - i;
+        if m > n - k {
             continue;
         }
-        let mut term = Poly::constant(c);
-        for _ in 0..k {
-            term = term.try_mul(&plus)?;
-        }
-        for _ in k..n {
-            term = term.try_mul(&minus)?;
-        }
-        out = out.try_add(&term)?;
+        let sign = if m % 2 == 1 { -1.0 } else { 1.0 };
+        sum += sign * choose(k, i) * choose(n - k, m);
     }
-    Ok(out)
+    sum
+}
+
+/// `sum a_i b_i` rounded once: each product split exactly by a fused multiply-add, the parts
+/// accumulated in a non-overlapping floating-point expansion (Shewchuk's grow-expansion), so
+/// no cancellation is lost. Errors if a product overflows.
+pub(crate) fn exact_dot(pairs: impl IntoIterator<Item = (f64, f64)>) -> Result<f64> {
+    let mut parts: Vec<f64> = Vec::new();
+    for (a, b) in pairs {
+        let p = a * b;
+        if !p.is_finite() {
+            return Err(Error::Numerical(format!(
+                "exact sum: the product {a:e} * {b:e} overflows"
+            )));
+        }
+        let e = a.mul_add(b, -p);
+        grow_expansion(&mut parts, p);
+        grow_expansion(&mut parts, e);
+    }
+    // Components are non-overlapping and increasing in magnitude: summing from the small end
+    // rounds the exact sum faithfully.
+    Ok(parts.iter().fold(0.0, |acc, v| acc + v))
+}
+
+fn grow_expansion(parts: &mut Vec<f64>, mut x: f64) {
+    if x == 0.0 {
+        return;
+    }
+    let mut kept = 0;
+    for i in 0..parts.len() {
+        let y = parts[i];
+        let s = x + y;
+        let bv = s - x;
+        let err = (x - (s - bv)) + (y - bv);
+        if err != 0.0 {
+            parts[kept] = err;
+            kept += 1;
+        }
+        x = s;
+    }
+    parts.truncate(kept);
+    if x != 0.0 {
+        parts.push(x);
+    }
 }
 
 /// The continuous-time equivalent used for the peak: itself, or its bilinear image.
@@ -81,9 +146,17 @@ fn continuous_image(g: &TransferFunction) -> Result<(Poly, Poly)> {
 }
 
 /// `sup_{w >= 0} |G(jw)|` (continuous) or `sup_theta |G(e^{j theta})|` (discrete), exactly to
-/// rounding. Errors with `Unstable` when a pole lies on the imaginary axis / unit circle (the
-/// supremum is infinite) and with `Improper` for improper continuous systems (it is infinite at
-/// `w -> inf`).
+/// rounding, whatever the coefficients' scale.
+///
+/// The supremum is the largest of `|G|` at DC, in the limit `w -> inf` (`z = -1`) and at the real
+/// positive roots of the stationary polynomial of `|G(jw)|^2` (roots at every scale: see
+/// [`Poly::roots`]); each candidate is refined locally and every value returned is an evaluated
+/// `|G|`. A verification grid over the span of the poles' and zeros' scales then checks that no
+/// evaluated point exceeds the answer (and refines from it if one did).
+///
+/// Errors: `Unstable` when a pole lies on the imaginary axis / unit circle (the supremum is
+/// infinite), `Numerical` when a pole is so close to it that double precision cannot tell the
+/// peak (relative distance below ~1e-14), `Improper` for improper continuous systems.
 pub fn peak_gain(g: &TransferFunction) -> Result<Peak> {
     if g.is_zero() {
         return Ok(Peak {
@@ -101,6 +174,10 @@ pub fn peak_gain(g: &TransferFunction) -> Result<Peak> {
     let (num, den) = continuous_image(g)?;
     if den.valuation() > 0 {
         return Err(axis_pole(g, 0.0));
+    }
+    if num.degree() > den.degree() {
+        // Only a discrete image gets here: its denominator lost degree, a pole at z = -1.
+        return Err(axis_pole(g, to_physical(g, f64::INFINITY)));
     }
     // Frequency normalisation: s = w0 s', so the work is on coefficients of order one.
     let w0 = freq_scale(&den);
@@ -129,10 +206,7 @@ pub fn peak_gain(g: &TransferFunction) -> Result<Peak> {
     if !stationary.is_zero() && stationary.degree() > 0 {
         for x in candidate_points(&stationary)? {
             let wn = x.sqrt();
-            // A root of B on the positive axis is a pole on the imaginary axis.
-            if b.eval(x).abs() <= 64.0 * f64::EPSILON * abs_eval(&b, x) {
-                return Err(axis_pole(g, to_physical(g, wn * w0)));
-            }
+            check_axis_distance(g, &d, wn, w0)?;
             let (gain, w) = refine(&n, &d, wn, &mag);
             if gain > best.gain {
                 best = Peak { gain, omega: w };
@@ -145,13 +219,11 @@ pub fn peak_gain(g: &TransferFunction) -> Result<Peak> {
             omega: f64::INFINITY,
         };
     }
+    verify_on_grid(&n, &d, &mag, &mut best);
     let omega = if best.omega.is_finite() {
         to_physical(g, best.omega * w0)
     } else {
-        match g.dt() {
-            None => f64::INFINITY,
-            Some(dt) => std::f64::consts::PI / dt,
-        }
+        to_physical(g, f64::INFINITY)
     };
     if !best.gain.is_finite() {
         return Err(axis_pole(g, omega));
@@ -160,6 +232,102 @@ pub fn peak_gain(g: &TransferFunction) -> Result<Peak> {
         gain: best.gain,
         omega,
     })
+}
+
+/// At a stationary point `wn` of the scaled image: a pole exactly on the axis (`D(j wn) = 0`)
+/// is `Unstable`; one whose distance is at rounding level relative to the terms of `D(j wn)`
+/// makes `|G|` there a matter of rounding, which is a `Numerical` error, never a false claim
+/// either way. Lightly damped modes (zeta down to ~1e-13) pass.
+fn check_axis_distance(g: &TransferFunction, d: &Poly, wn: f64, w0: f64) -> Result<()> {
+    let value = d.eval_complex(Complex64::new(0.0, wn)).norm();
+    let terms = abs_eval(d, wn);
+    if value == 0.0 {
+        return Err(axis_pole(g, to_physical(g, wn * w0)));
+    }
+    if value <= 64.0 * f64::EPSILON * terms {
+        let place = if g.is_discrete() {
+            "the unit circle"
+        } else {
+            "the imaginary axis"
+        };
+        return Err(Error::Numerical(format!(
+            "peak gain: a pole lies within rounding of {place} near omega = {:e} rad/s \
+             (|D| / sum |d_k w^k| = {:.1e}); the peak is not determined in double precision",
+            to_physical(g, wn * w0),
+            value / terms
+        )));
+    }
+    Ok(())
+}
+
+/// Evaluates `|G|` on a log grid spanning the scales of all poles and zeros (two decades
+/// beyond each side, 16 points per decade) and, should a point exceed the candidate answer,
+/// refines the peak from there by golden-section search on `ln w`. With a complete
+/// candidate set this changes nothing; it makes the answer at least every evaluated value.
+fn verify_on_grid(n: &Poly, d: &Poly, mag: &dyn Fn(f64) -> f64, best: &mut Peak) {
+    let spans: Vec<(f64, f64)> = [n, d].iter().filter_map(|p| root_scale_span(p)).collect();
+    let (lo, hi) = spans
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &(a, b)| {
+            (l.min(a), h.max(b))
+        });
+    let (lo, hi) = if lo.is_finite() && hi.is_finite() {
+        (lo.max(1e-300) / 100.0, hi.min(1e300) * 100.0)
+    } else {
+        (1e-2, 1e2)
+    };
+    let (llo, lhi) = (lo.ln(), hi.ln());
+    let points = (((lhi - llo) / std::f64::consts::LN_10 * 16.0).ceil() as usize).clamp(32, 1600);
+    let step = (lhi - llo) / (points - 1) as f64;
+    let tol = best.gain * (1.0 + 16.0 * f64::EPSILON);
+    let grid = |k: usize| llo + step * k as f64;
+    let above: Vec<usize> = (0..points).filter(|&k| mag(grid(k).exp()) > tol).collect();
+    for k in above {
+        let (mut a, mut b) = (llo + step * (k as f64 - 1.0), llo + step * (k as f64 + 1.0));
+        let phi = 0.5 * (5f64.sqrt() - 1.0);
+        for _ in 0..80 {
+            let (c1, c2) = (b - phi * (b - a), a + phi * (b - a));
+            if mag(c1.exp()) >= mag(c2.exp()) {
+                b = c2;
+            } else {
+                a = c1;
+            }
+        }
+        for w in [(0.5 * (a + b)).exp(), (llo + step * k as f64).exp()] {
+            let v = mag(w);
+            if v > best.gain {
+                *best = Peak { gain: v, omega: w };
+            }
+        }
+    }
+}
+
+/// The smallest and largest root magnitudes of `p` estimated from its Newton polygon (the
+/// tropical roots), ignoring roots at zero; `None` for a constant.
+fn root_scale_span(p: &Poly) -> Option<(f64, f64)> {
+    let p = p.shift_down(p.valuation()).ok()?;
+    let c = p.coeffs();
+    let (deg, lead, c0) = (p.degree(), p.leading().abs(), c[0].abs());
+    if deg == 0 {
+        return None;
+    }
+    // Slopes of the first and last hull edges bound the root magnitudes (Fujiwara-type bounds
+    // in the tropical sense): the largest is max_k (|c_k| / |c_n|)^(1/(n-k)), the smallest
+    // min_k (|c_0| / |c_k|)^(1/k).
+    let mut big: f64 = 0.0;
+    let mut small = f64::INFINITY;
+    for (k, &v) in c.iter().enumerate() {
+        if v == 0.0 {
+            continue;
+        }
+        if k < deg {
+            big = big.max(((v.abs().ln() - lead.ln()) / (deg - k) as f64).exp());
+        }
+        if k > 0 {
+            small = small.min(((c0.ln() - v.abs().ln()) / k as f64).exp());
+        }
+    }
+    Some((small, big))
 }
 
 /// `A' B - A B' = sum_{i,j} (i - j) a_i b_j x^(i+j-1)`, with the `i = j` terms left out: they
@@ -196,6 +364,7 @@ fn abs_eval(p: &Poly, x: f64) -> f64 {
 fn to_physical(g: &TransferFunction, w: f64) -> f64 {
     match g.dt() {
         None => w,
+        Some(dt) if w.is_infinite() => std::f64::consts::PI / dt,
         Some(dt) => 2.0 * w.atan() / dt,
     }
 }
@@ -352,6 +521,67 @@ mod tests {
         // Unstable but no axis pole: the peak exists
         let p = peak_gain(&tf(&[1.0], &[-1.0, 1.0])).unwrap();
         assert_eq!(p.gain, 1.0);
+    }
+
+    #[test]
+    fn rounding_level_leading_coefficients_do_not_hide_the_peak() {
+        // (1e-16 s^3 + 2 s + 1)/(s^3 + 2 s^2 + 2 s + 1): the 1e-16 term matters only above
+        // 1e16 rad/s; the peak of (2 s + 1)/(s^3 + 2 s^2 + 2 s + 1) is at w^2 = 0.5^(...)
+        // and must be the same to rounding.
+        let with = peak_gain(&tf(&[1.0, 2.0, 0.0, 1e-16], &[1.0, 2.0, 2.0, 1.0])).unwrap();
+        let without = peak_gain(&tf(&[1.0, 2.0], &[1.0, 2.0, 2.0, 1.0])).unwrap();
+        assert!((with.gain - without.gain).abs() <= 1e-14 * without.gain);
+        assert!(with.gain > 1.68, "{}", with.gain);
+        for lead in [1e-18, 1e-14, 1e-10, 1e-8] {
+            let p = peak_gain(&tf(&[1.0, 2.0, lead], &[1.0, 2.0, 1.5])).unwrap();
+            let q = peak_gain(&tf(&[1.0, 2.0], &[1.0, 2.0, 1.5])).unwrap();
+            assert!(
+                (p.gain - q.gain).abs() <= 4.0 * lead * q.gain + 1e-15,
+                "{lead}"
+            );
+        }
+    }
+
+    #[test]
+    fn exact_dot_keeps_what_cancels() {
+        // (1 + 1e-17) - 1 computed as products: 1e-17 survives
+        let v = exact_dot([(1.0, 1.0), (1e-17, 1.0), (-1.0, 1.0)]).unwrap();
+        assert_eq!(v, 1e-17);
+        // a^2 - 2 a + 1 = (1 - a)^2 with a = 1 - 2^-30: exactly 2^-60
+        let a = 1.0 - 2f64.powi(-30);
+        let v = exact_dot([(a, a), (-2.0 * a, 1.0), (1.0, 1.0)]).unwrap();
+        assert_eq!(v, 2f64.powi(-60));
+    }
+
+    #[test]
+    fn bilinear_image_of_z_plus_one_powers_is_exact() {
+        // (z + 1)^3 -> 8 exactly, with exact zeros above: p((1+s)/(1-s)) (1-s)^3 = 8
+        let p = Poly::new(vec![1.0, 3.0, 3.0, 1.0]).unwrap();
+        let img = bilinear(&p, 3).unwrap();
+        assert_eq!(img.coeffs(), &[8.0]);
+    }
+
+    #[test]
+    fn lightly_damped_modes_are_not_called_unstable() {
+        for &zeta in &[1e-7, 1e-9, 1e-11] {
+            let g = tf(&[1.0], &[1.0, 2.0 * zeta, 1.0]);
+            let p = peak_gain(&g).unwrap();
+            let want = 1.0 / (2.0 * zeta * (1.0 - zeta * zeta).sqrt());
+            // |D| at the peak is 2 zeta, known to eps: relative error ~ eps / zeta
+            assert!(
+                (p.gain - want).abs() <= 8.0 * f64::EPSILON / zeta * want,
+                "{zeta}"
+            );
+        }
+        // exactly on the axis: unstable; 1e-17 from it: a precision error, not a false claim
+        assert!(matches!(
+            peak_gain(&tf(&[1.0], &[1.0, 0.0, 1.0])),
+            Err(Error::Unstable(_))
+        ));
+        assert!(matches!(
+            peak_gain(&tf(&[1.0], &[1.0, 2e-17, 1.0])),
+            Err(Error::Numerical(_) | Error::Unstable(_))
+        ));
     }
 
     #[test]

@@ -330,70 +330,18 @@ impl Poly {
         let k0 = self.valuation();
         let mut roots = vec![Complex64::new(0.0, 0.0); k0];
         let p = self.shift_down(k0)?;
-        let n = p.degree();
-        match n {
-            0 => {}
-            1 => roots.push(Complex64::new(-p.c[0] / p.c[1], 0.0)),
-            2 => roots.extend(quadratic_roots(p.c[2], p.c[1], p.c[0])),
-            _ => {
-                let w = freq_scale(&p);
-                let q = p.scale_var(w)?;
-                if q.degree() != n || q.c[0] == 0.0 {
-                    return Err(Error::Numerical(format!(
-                        "roots: the coefficients span more than the floating-point range \
-                         (lowest {:e}, highest {:e})",
-                        p.c[0],
-                        p.leading()
-                    )));
-                }
-                let lead = q.leading();
-                // Companion matrix of the monic x^n + sum a_k x^k, eigenvalues = roots in x.
-                let mut comp = DMatrix::<f64>::zeros(n, n);
-                for i in 1..n {
-                    comp[(i, i - 1)] = 1.0;
-                }
-                for k in 0..n {
-                    comp[(k, n - 1)] = -q.c[k] / lead;
-                }
-                if comp.iter().any(|v| !v.is_finite()) {
-                    return Err(Error::Numerical(
-                        "roots: the normalised companion matrix is not finite".into(),
-                    ));
-                }
-                // Balanced (exact power-of-two similarity, as LAPACK's eigenvalue drivers do)
-                // and bounded: a failed Schur decomposition is an error, never a hang. The
-                // balancing's squared norms overflow (and it then loops forever) for entries
-                // near 1e154: scale by an exact power of two around it.
-                let amax = comp.amax();
-                let sigma = if amax > 1e100 {
-                    ldexp(1.0, amax.log2().ceil() as i64)
-                } else {
-                    1.0
-                };
-                comp /= sigma;
-                nalgebra::linalg::balancing::balance_parlett_reinsch(&mut comp);
-                comp *= sigma;
-                // Roots evenly spread on a circle about 0 (x^n + c: the stationary polynomial of
-                // a Butterworth filter) make the companion matrix a scaled permutation, on which
-                // shifted QR can stall; a diagonal shift sigma breaks the symmetry and the
-                // eigenvalues are moved back (Newton polish below removes the rounding).
-                let eig = [0.0, 0.375, -0.625, 1.25].iter().find_map(|&sigma| {
-                    let shifted = &comp + DMatrix::<f64>::identity(n, n) * sigma;
-                    // 30 sweeps per eigenvalue, as LAPACK allows, before trying the next shift.
-                    nalgebra::linalg::Schur::try_new(shifted, f64::EPSILON, 30 * n).map(|sch| {
-                        sch.complex_eigenvalues()
-                            .iter()
-                            .map(|z| z - sigma)
-                            .collect::<Vec<_>>()
-                    })
-                });
-                let eig = eig.ok_or_else(|| {
-                    Error::Numerical(format!(
-                        "roots: the eigenvalue iteration did not converge for degree {n}"
-                    ))
-                })?;
-                for x in eig {
-                    roots.push(polish(&p, x * w));
+        let groups = scale_groups(&p);
+        if groups.len() == 1 {
+            roots.extend(one_scale_roots(&p)?);
+        } else {
+            // Roots at scales decades apart: each group from its own sub-polynomial (the
+            // coefficients on its edge of the Newton polygon, which dominate at that scale),
+            // polished on the whole polynomial. One companion matrix cannot resolve both
+            // (a 1e-16 s^3 term makes the small roots' companion entries 1e16).
+            for &(a, b) in &groups {
+                let sub = Poly::from_vec_unchecked(p.c[a..=b].to_vec());
+                for z in one_scale_roots(&sub)? {
+                    roots.push(polish(&p, z));
                 }
             }
         }
@@ -401,6 +349,126 @@ impl Poly {
         Ok(roots)
     }
 }
+
+/// Roots of `p` (`p(0) != 0`) from one companion matrix in the frequency scale of `p`:
+/// accurate when the roots lie within a few decades of each other (one Newton-polygon group).
+fn one_scale_roots(p: &Poly) -> Result<Vec<Complex64>> {
+    let mut roots = Vec::with_capacity(p.degree());
+    let n = p.degree();
+    match n {
+        0 => {}
+        1 => roots.push(Complex64::new(-p.c[0] / p.c[1], 0.0)),
+        2 => roots.extend(quadratic_roots(p.c[2], p.c[1], p.c[0])),
+        _ => {
+            let w = freq_scale(p);
+            let q = p.scale_var(w)?;
+            if q.degree() != n || q.c[0] == 0.0 {
+                return Err(Error::Numerical(format!(
+                    "roots: the coefficients span more than the floating-point range \
+                     (lowest {:e}, highest {:e})",
+                    p.c[0],
+                    p.leading()
+                )));
+            }
+            let lead = q.leading();
+            // Companion matrix of the monic x^n + sum a_k x^k, eigenvalues = roots in x.
+            let mut comp = DMatrix::<f64>::zeros(n, n);
+            for i in 1..n {
+                comp[(i, i - 1)] = 1.0;
+            }
+            for k in 0..n {
+                comp[(k, n - 1)] = -q.c[k] / lead;
+            }
+            if comp.iter().any(|v| !v.is_finite()) {
+                return Err(Error::Numerical(
+                    "roots: the normalised companion matrix is not finite".into(),
+                ));
+            }
+            // Balanced (exact power-of-two similarity, as LAPACK's eigenvalue drivers do)
+            // and bounded: a failed Schur decomposition is an error, never a hang. The
+            // balancing's squared norms overflow (and it then loops forever) for entries
+            // near 1e154: scale by an exact power of two around it.
+            let amax = comp.amax();
+            let sigma = if amax > 1e100 {
+                ldexp(1.0, amax.log2().ceil() as i64)
+            } else {
+                1.0
+            };
+            comp /= sigma;
+            nalgebra::linalg::balancing::balance_parlett_reinsch(&mut comp);
+            comp *= sigma;
+            // Roots evenly spread on a circle about 0 (x^n + c: the stationary polynomial of
+            // a Butterworth filter) make the companion matrix a scaled permutation, on which
+            // shifted QR can stall; a diagonal shift sigma breaks the symmetry and the
+            // eigenvalues are moved back (Newton polish below removes the rounding).
+            let eig = [0.0, 0.375, -0.625, 1.25].iter().find_map(|&sigma| {
+                let shifted = &comp + DMatrix::<f64>::identity(n, n) * sigma;
+                // 30 sweeps per eigenvalue, as LAPACK allows, before trying the next shift.
+                nalgebra::linalg::Schur::try_new(shifted, f64::EPSILON, 30 * n).map(|sch| {
+                    sch.complex_eigenvalues()
+                        .iter()
+                        .map(|z| z - sigma)
+                        .collect::<Vec<_>>()
+                })
+            });
+            let eig = eig.ok_or_else(|| {
+                Error::Numerical(format!(
+                    "roots: the eigenvalue iteration did not converge for degree {n}"
+                ))
+            })?;
+            for x in eig {
+                roots.push(polish(p, x * w));
+            }
+        }
+    }
+    Ok(roots)
+}
+
+/// Groups of roots by scale, from the upper convex hull (Newton polygon) of `(k, ln|c_k|)`:
+/// the edge from vertex `i` to `j` carries `j - i` roots of magnitude about
+/// `(|c_i| / |c_j|)^(1/(j - i))`. Consecutive edges whose magnitudes lie within
+/// [`SCALE_GAP`] of each other form one group. Returns each group's degree range `(a, b)`;
+/// one group `(0, n)` when the roots share a scale. `p(0) != 0`.
+fn scale_groups(p: &Poly) -> Vec<(usize, usize)> {
+    let pts: Vec<(usize, f64)> =
+        p.c.iter()
+            .enumerate()
+            .filter(|(_, v)| **v != 0.0)
+            .map(|(k, v)| (k, v.abs().ln()))
+            .collect();
+    let mut hull: Vec<(usize, f64)> = Vec::with_capacity(pts.len());
+    for &pt in &pts {
+        while hull.len() >= 2 {
+            let (o, a) = (hull[hull.len() - 2], hull[hull.len() - 1]);
+            // Drop `a` unless it lies strictly above the chord from `o` to `pt`.
+            let cross = (a.0 - o.0) as f64 * (pt.1 - o.1) - (a.1 - o.1) * (pt.0 - o.0) as f64;
+            if cross >= 0.0 {
+                hull.pop();
+            } else {
+                break;
+            }
+        }
+        hull.push(pt);
+    }
+    let mut groups: Vec<(usize, usize)> = Vec::new();
+    let mut last_mag = f64::NEG_INFINITY;
+    for e in hull.windows(2) {
+        let ((i, li), (j, lj)) = (e[0], e[1]);
+        let mag = (li - lj) / (j - i) as f64; // ln of the roots' magnitude on this edge
+        match groups.last_mut() {
+            Some(g) if mag - last_mag <= SCALE_GAP.ln() => g.1 = j,
+            _ => groups.push((i, j)),
+        }
+        last_mag = mag;
+    }
+    if groups.is_empty() {
+        groups.push((0, p.degree()));
+    }
+    groups
+}
+
+/// Root groups closer than this ratio in magnitude share one companion matrix.
+const SCALE_GAP: f64 = 1e4;
 
 /// `x = m 2^e` with `0.5 <= |m| < 1` (finite, nonzero `x`).
 pub(crate) fn frexp(x: f64) -> (f64, i64) {
@@ -829,6 +897,21 @@ mod tests {
         for z in r {
             assert!((z.norm() - mag).abs() <= 1e-12 * mag);
         }
+    }
+
+    #[test]
+    fn roots_at_scales_far_apart() {
+        // roots -1, -2, -3 and -1e12, -1e13: one companion matrix in the geometric-mean scale
+        // cannot resolve both groups; the Newton-polygon split does.
+        let want = [-1.0, -2.0, -3.0, -1e12, -1e13];
+        let zs: Vec<Complex64> = want.iter().map(|&r| Complex64::new(r, 0.0)).collect();
+        let q = Poly::from_roots(&zs).unwrap();
+        let mut got: Vec<f64> = q.roots().unwrap().iter().map(|z| z.re).collect();
+        got.sort_by(|a, b| b.total_cmp(a));
+        for (g, w) in got.iter().zip(want) {
+            assert!((g - w).abs() <= 1e-12 * w.abs(), "{g} vs {w}");
+        }
+        assert_eq!(scale_groups(&q).len(), 2);
     }
 
     #[test]

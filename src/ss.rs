@@ -14,7 +14,7 @@ use num_complex::Complex64;
 
 use crate::error::{check_finite, Error, Result};
 use crate::poly::Poly;
-use crate::tf::TransferFunction;
+use crate::tf::{cdiv, TransferFunction};
 
 /// A state-space system; `dt == None` is continuous time.
 #[derive(Clone, Debug, PartialEq)]
@@ -405,13 +405,67 @@ impl StateSpace {
                     return Ok(d);
                 }
                 let m = DMatrix::<Complex64>::identity(n, n) * s - &ac;
-                let x = m.lu().solve(&bc).ok_or_else(|| {
-                    Error::Numerical(format!("sI - A is singular at omega = {w}: a pole"))
-                })?;
-                Ok((&cc * x)[(0, 0)] + d)
+                let x =
+                    solve_complex(m, bc.column(0).iter().copied().collect()).ok_or_else(|| {
+                        Error::Numerical(format!("sI - A is singular at omega = {w}: a pole"))
+                    })?;
+                let y = cc
+                    .row(0)
+                    .iter()
+                    .zip(&x)
+                    .map(|(c, v)| c * v)
+                    .sum::<Complex64>()
+                    + d;
+                if !(y.re.is_finite() && y.im.is_finite()) {
+                    return Err(Error::Numerical(format!(
+                        "frequency response at omega = {w:e}: C (sI - A)^-1 B overflows \
+                         (a pole at or near this frequency)"
+                    )));
+                }
+                Ok(y)
             })
             .collect()
     }
+}
+
+/// Solves `M x = b` by Gaussian elimination with partial pivoting, dividing with Smith's
+/// algorithm: nalgebra's complex LU divides through `|pivot|^2`, which underflows for pivots
+/// below 1e-154 (`sI - A` of a double integrator at `w = 1e-100`) and returns NaN. `None`
+/// when a pivot is exactly zero.
+fn solve_complex(mut m: DMatrix<Complex64>, mut b: Vec<Complex64>) -> Option<Vec<Complex64>> {
+    let n = b.len();
+    let mag = |z: Complex64| z.re.abs().max(z.im.abs());
+    for k in 0..n {
+        let p = (k..n).max_by(|&i, &j| mag(m[(i, k)]).total_cmp(&mag(m[(j, k)])))?;
+        if mag(m[(p, k)]) == 0.0 {
+            return None;
+        }
+        if p != k {
+            m.swap_rows(p, k);
+            b.swap(p, k);
+        }
+        let piv = m[(k, k)];
+        for i in k + 1..n {
+            let f = cdiv(m[(i, k)], piv);
+            if f == Complex64::new(0.0, 0.0) {
+                continue;
+            }
+            for j in k + 1..n {
+                let v = m[(k, j)];
+                m[(i, j)] -= f * v;
+            }
+            let bk = b[k];
+            b[i] -= f * bk;
+        }
+    }
+    for k in (0..n).rev() {
+        let mut acc = b[k];
+        for j in k + 1..n {
+            acc -= m[(k, j)] * b[j];
+        }
+        b[k] = cdiv(acc, m[(k, k)]);
+    }
+    Some(b)
 }
 
 /// How far `det(sI - M)` is from `target` (monic, degree n): the largest mismatch of the two

@@ -8,7 +8,7 @@
 use num_complex::Complex64;
 
 use crate::error::{Error, Result};
-use crate::poly::{gcd_cofactors, Poly};
+use crate::poly::{frexp, gcd_cofactors, ldexp, Poly};
 
 /// Default relative tolerance of [`TransferFunction::minreal`]'s gcd.
 pub const MINREAL_TOL: f64 = 1e-8;
@@ -57,57 +57,106 @@ impl EvenOdd {
     }
 }
 
-/// Precomputed evaluator of `N(jw)/D(jw)` on the imaginary axis: plain even/odd Horner for
-/// `|w| <= 1`, reversed polynomials in `1/(jw)` for `|w| > 1` (no overflow at large `w`).
+/// Precomputed evaluator of `N(jw)/D(jw)` on the imaginary axis, free of spurious overflow,
+/// underflow and NaN: powers of `s` are split off (`N = s^a N1`, `D = s^b D1`), `N1/D1` is
+/// evaluated by even/odd Horner for `|w| <= 1` and through the reversed polynomials in `1/(jw)`
+/// for `|w| > 1`, divided without squaring (Smith), and the power `(jw)^k` is applied last with
+/// exact phase and an exponent that cannot overflow before the product does. At a pole the
+/// value is the correctly signed infinity (`1/(2 s^2)` at `w = 0` is `-inf + 0j`).
 struct ImagAxis {
     n: EvenOdd,
     d: EvenOdd,
     nr: EvenOdd,
     dr: EvenOdd,
-    excess: i32, // deg N - deg D
+    low: i32,  // a - b: the power of s near w = 0
+    high: i32, // deg N - deg D: the power of s near w = inf
 }
 
 impl ImagAxis {
     fn new(num: &Poly, den: &Poly) -> Self {
+        let (a, b) = (num.valuation(), den.valuation());
+        let n1 = num.shift_down(a).unwrap_or_else(|_| num.clone());
+        let d1 = den.shift_down(b).unwrap_or_else(|_| den.clone());
         Self {
-            n: EvenOdd::new(num),
-            d: EvenOdd::new(den),
-            nr: EvenOdd::new(&num.reversed()),
-            dr: EvenOdd::new(&den.reversed()),
-            excess: num.degree() as i32 - den.degree() as i32,
+            n: EvenOdd::new(&n1),
+            d: EvenOdd::new(&d1),
+            nr: EvenOdd::new(&n1.reversed()),
+            dr: EvenOdd::new(&d1.reversed()),
+            low: a as i32 - b as i32,
+            high: num.degree() as i32 - den.degree() as i32,
         }
     }
 
     #[inline]
     fn eval(&self, w: f64) -> Complex64 {
         if w.abs() <= 1.0 {
-            return self.n.eval(w) / self.d.eval(w);
+            return times_jw_pow(cdiv(self.n.eval(w), self.d.eval(w)), w, self.low);
         }
-        // N(s)/D(s) = s^(n-m) Nrev(1/s)/Drev(1/s), and 1/(jw) = j(-1/w).
+        // N1(s)/D1(s) = s^(n1 - d1) N1rev(1/s)/D1rev(1/s), and 1/(jw) = j(-1/w).
         let v = -1.0 / w;
-        let ratio = self.nr.eval(v) / self.dr.eval(v);
-        ratio * jw_pow(w, self.excess)
+        let ratio = cdiv(self.nr.eval(v), self.dr.eval(v));
+        times_jw_pow(ratio, w, self.high)
     }
 }
 
-/// `(j w)^k` for integer `k`, computed as `j^k w^k` so it is exact in phase.
-fn jw_pow(w: f64, k: i32) -> Complex64 {
+/// `a / b` without forming `|b|^2` (Smith's algorithm), so a denominator near the underflow or
+/// overflow threshold does not lose the quotient; `x / 0` is a signed infinity, `0 / 0` NaN.
+#[inline]
+pub(crate) fn cdiv(a: Complex64, b: Complex64) -> Complex64 {
+    if b.im == 0.0 {
+        return Complex64::new(a.re / b.re, a.im / b.re);
+    }
+    if b.re == 0.0 {
+        return Complex64::new(a.im / b.im, -a.re / b.im);
+    }
+    if b.re.abs() >= b.im.abs() {
+        let r = b.im / b.re;
+        let t = b.re + b.im * r;
+        Complex64::new((a.re + a.im * r) / t, (a.im - a.re * r) / t)
+    } else {
+        let r = b.re / b.im;
+        let t = b.re * r + b.im;
+        Complex64::new((a.re * r + a.im) / t, (a.im * r - a.re) / t)
+    }
+}
+
+/// `z (j w)^k`, with the phase `j^k` applied exactly and `|w|^k` carried as mantissa and
+/// exponent when it would leave the normal range on its own (`z` tiny, `w^k` huge).
+#[inline]
+fn times_jw_pow(z: Complex64, w: f64, k: i32) -> Complex64 {
+    if k == 0 {
+        return z;
+    }
     let mag = w.powi(k);
+    let scale = |v: f64| -> f64 {
+        if v == 0.0 {
+            0.0 // exact zero parts stay zero (no 0 * inf = NaN)
+        } else if w == 0.0 || (mag.is_normal() && mag.abs() < 1e290 && mag.abs() > 1e-290) {
+            v * mag // at w = 0 the true value is 0 or a signed infinity
+        } else {
+            let (m, e) = frexp(w);
+            ldexp(v * m.powi(k), e * i64::from(k))
+        }
+    };
+    let (re, im) = (scale(z.re), scale(z.im));
     match k.rem_euclid(4) {
-        0 => Complex64::new(mag, 0.0),
-        1 => Complex64::new(0.0, mag),
-        2 => Complex64::new(-mag, 0.0),
-        _ => Complex64::new(0.0, -mag),
+        0 => Complex64::new(re, im),
+        1 => Complex64::new(-im, re),
+        2 => Complex64::new(-re, -im),
+        _ => Complex64::new(im, -re),
     }
 }
 
 /// `N(s)/D(s)` at a general complex point, overflow-free for large `|s|`.
 fn eval_ratio(num: &Poly, den: &Poly, s: Complex64) -> Complex64 {
     if s.norm() <= 1.0 {
-        return num.eval_complex(s) / den.eval_complex(s);
+        return cdiv(num.eval_complex(s), den.eval_complex(s));
     }
     let inv = s.inv();
-    let ratio = num.reversed().eval_complex(inv) / den.reversed().eval_complex(inv);
+    let ratio = cdiv(
+        num.reversed().eval_complex(inv),
+        den.reversed().eval_complex(inv),
+    );
     ratio * s.powi(num.degree() as i32 - den.degree() as i32)
 }
 
@@ -377,7 +426,7 @@ impl TransferFunction {
                 .iter()
                 .map(|&w| {
                     let z = Complex64::from_polar(1.0, w * dt);
-                    self.num.eval_complex(z) / self.den.eval_complex(z)
+                    cdiv(self.num.eval_complex(z), self.den.eval_complex(z))
                 })
                 .collect(),
         })
@@ -595,6 +644,28 @@ mod tests {
         assert!((v - want).norm() <= 1e-14 * want.norm(), "{v}");
         let v2 = g.eval(Complex64::new(0.0, w));
         assert!((v2 - want).norm() <= 1e-14 * want.norm(), "{v2}");
+    }
+
+    #[test]
+    fn frequency_response_at_the_edges_of_the_range() {
+        let g = tf(&[1.0], &[0.0, 0.0, 2.0]); // 1/(2 s^2)
+        let v = g.frequency_response(&[1e-81, 1e-100, 0.0]).unwrap();
+        for (got, want) in v.iter().zip([-0.5e162, -0.5e200]) {
+            assert!(
+                (got.re - want).abs() <= 2.0 * f64::EPSILON * want.abs(),
+                "{got}"
+            );
+            assert_eq!(got.im, 0.0);
+        }
+        assert_eq!(v[2], Complex64::new(f64::NEG_INFINITY, 0.0));
+        let g = tf(&[1.0], &[1.0, 1e-300]); // 1/(1e-300 s + 1) at 1e300: 1/(1 + j)
+        let v = g.frequency_response(&[1e300]).unwrap()[0];
+        assert!((v - Complex64::new(0.5, -0.5)).norm() <= 1e-15, "{v}");
+        let g = tf(&[0.0, 1.0], &[1.0, 1.0]); // s/(s + 1) at 0: exactly 0
+        assert_eq!(
+            g.frequency_response(&[0.0]).unwrap()[0],
+            Complex64::new(0.0, 0.0)
+        );
     }
 
     #[test]
