@@ -28,6 +28,17 @@ fn check_ts(ts: f64) -> Result<()> {
     }
 }
 
+fn check_prewarp(w: f64, ts: f64) -> Result<()> {
+    if w.is_finite() && w > 0.0 && w * ts < std::f64::consts::PI {
+        Ok(())
+    } else {
+        Err(Error::InvalidValue(format!(
+            "prewarp frequency must be finite, > 0 and below the Nyquist frequency pi/Ts = {:e} rad/s, got {w}",
+            std::f64::consts::PI / ts
+        )))
+    }
+}
+
 /// `exp(M)` computed on the power-of-two balancing `D^-1 M D` and transformed back exactly
 /// (`exp(M) = D exp(D^-1 M D) D^-1`): the observer canonical form of a high-order Q has entries
 /// spanning 1/tau^n, which the Pade approximation handles far better balanced. A balanced
@@ -108,6 +119,19 @@ pub fn c2d(sys: &StateSpace, ts: f64, method: Method) -> Result<StateSpace> {
         ));
     }
     let n = sys.n_states();
+    if n == 0 {
+        // A static gain (eq. (26)'s m/tau) is the same gain in discrete time, for every method.
+        if let Method::Tustin { prewarp: Some(w) } = method {
+            check_prewarp(w, ts)?;
+        }
+        return StateSpace::new(
+            sys.a().clone(),
+            sys.b().clone(),
+            sys.c().clone(),
+            sys.d().clone(),
+            Some(ts),
+        );
+    }
     match method {
         Method::Zoh => {
             let (phi, gamma, _) = hold_matrices(sys.a(), sys.b(), ts, false)?;
@@ -117,12 +141,7 @@ pub fn c2d(sys: &StateSpace, ts: f64, method: Method) -> Result<StateSpace> {
             let h = match prewarp {
                 None => ts,
                 Some(w) => {
-                    if !(w.is_finite() && w > 0.0 && w * ts < std::f64::consts::PI) {
-                        return Err(Error::InvalidValue(format!(
-                            "prewarp frequency must be finite, > 0 and below the Nyquist frequency pi/Ts = {:e} rad/s, got {w}",
-                            std::f64::consts::PI / ts
-                        )));
-                    }
+                    check_prewarp(w, ts)?;
                     2.0 * (w * ts / 2.0).tan() / w
                 }
             };
@@ -193,6 +212,40 @@ mod tests {
             "{} {exact}",
             g1[(0, 0)]
         );
+    }
+
+    #[test]
+    fn static_gain_discretises_to_itself() {
+        let k = TransferFunction::new(Poly::constant(2e4), Poly::constant(1.0), None).unwrap();
+        for method in [
+            Method::Zoh,
+            Method::Tustin { prewarp: None },
+            Method::Tustin {
+                prewarp: Some(100.0),
+            },
+        ] {
+            let kd = c2d_tf(&k, 1e-3, method).unwrap();
+            assert_eq!(kd.dt(), Some(1e-3));
+            assert_eq!(kd.dcgain(), 2e4);
+            assert_eq!(kd.den().degree(), 0);
+        }
+    }
+
+    #[test]
+    fn subnormal_state_matrix_converts_without_hanging() {
+        // exp(-745) is subnormal: c2d of 1/(s + 1)^2 at Ts = 745 s has A ~ 1e-322
+        let g = TransferFunction::new(
+            Poly::constant(1.0),
+            Poly::new(vec![1.0, 2.0, 1.0]).unwrap(),
+            None,
+        )
+        .unwrap();
+        for ts in [745.0, 5e-324, 700.0] {
+            match c2d_tf(&g, ts, Method::Zoh) {
+                Ok(gd) => assert!(gd.num().coeffs().iter().all(|v| v.is_finite())),
+                Err(e) => assert!(matches!(e, Error::Numerical(_) | Error::InvalidValue(_))),
+            }
+        }
     }
 
     #[test]

@@ -57,6 +57,22 @@ impl Error {
 pub type Result<T> = std::result::Result<T, Error>;
 
 /// Checks that every entry of `values` is finite; the error names `what`, the index and the value.
+/// The largest filter, observer or generator order dobkit builds. Orders beyond it are not
+/// filters anyone runs (a binomial of order 64 has coefficients up to 1.8e18 in its own scale)
+/// and an unbounded order would exhaust memory before any error could be raised.
+pub const MAX_ORDER: usize = 64;
+
+/// `value` as an order, or an `InvalidValue` naming `what` when it is negative or above
+/// [`MAX_ORDER`].
+pub fn check_order(what: &str, value: i64) -> Result<usize> {
+    match usize::try_from(value) {
+        Ok(v) if v <= MAX_ORDER => Ok(v),
+        _ => Err(Error::InvalidValue(format!(
+            "{what} = {value} is outside 0..={MAX_ORDER}, the orders dobkit supports"
+        ))),
+    }
+}
+
 pub(crate) fn check_finite(what: &str, values: &[f64]) -> Result<()> {
     // Fast path for long signals: `x * 0` is NaN exactly for inf / NaN, and eight independent
     // lanes vectorise.

@@ -485,7 +485,10 @@ pub(crate) fn frexp(x: f64) -> (f64, i64) {
 }
 
 /// `x 2^e`, exact unless the result leaves the normal range.
-pub(crate) fn ldexp(mut x: f64, mut e: i64) -> f64 {
+pub(crate) fn ldexp(mut x: f64, e: i64) -> f64 {
+    // Beyond +-2200 every finite nonzero x over- or underflows anyway; clamping keeps the loop
+    // below bounded for any exponent (one computed from log2(inf) was ~1e19 iterations).
+    let mut e = e.clamp(-2200, 2200);
     while e > 1000 {
         x *= 2f64.powi(1000);
         e -= 1000;

@@ -125,6 +125,26 @@ pub(crate) fn conjugate_closed(roots: &[Complex64], tol: f64) -> Result<Vec<Comp
     Ok(out)
 }
 
+/// The refusal for a plant whose numerator's leading coefficient is at rounding level: its
+/// relative degree, and so the structure of everything designed for it, is ambiguous.
+pub(crate) fn rounding_leading_error(
+    what: &str,
+    k: usize,
+    c: f64,
+    rel: f64,
+    plant: &TransferFunction,
+) -> Error {
+    let rho = plant.den().degree() - plant.num().degree();
+    Error::InvalidValue(format!(
+        "the {what}'s numerator coefficient {c:e} of s^{k} is at rounding level ({rel:.1e} of \
+         the numerator's size in the plant's frequency scale), so its relative degree is \
+         ambiguous: {rho} with it, at least {} without. A state-space round trip \
+         (control.ss2tf) leaves such coefficients where exact zeros belong; strip them with \
+         dobkit.tf(plant, tol=1e-12), or pass exact coefficients",
+        rho + 1
+    ))
+}
+
 /// Designs Q for the nominal plant `plant` (eqs. 18, 21, 22).
 pub fn design_q(plant: &TransferFunction, spec: &QSpec) -> Result<QFilter> {
     if plant.is_discrete() {
@@ -144,8 +164,13 @@ pub fn design_q(plant: &TransferFunction, spec: &QSpec) -> Result<QFilter> {
             plant.den().degree()
         )));
     }
+    if let Some((k, c, rel)) = plant.rounding_level_leading() {
+        return Err(rounding_leading_error("nominal plant", k, c, rel, plant));
+    }
     let rho_p = plant.den().degree() - plant.num().degree();
     let rho_q = spec.rel_degree.unwrap_or(rho_p);
+    crate::error::check_order("rel_degree", rho_q as i64)?;
+    crate::error::check_order("integrators", spec.integrators as i64)?;
     if rho_q < rho_p {
         return Err(Error::InvalidValue(format!(
             "rho_q = {rho_q} < rho_p = {rho_p}: Q P_n^-1 would be improper (section 2.1, requirement 1)"
@@ -194,6 +219,10 @@ pub fn design_q(plant: &TransferFunction, spec: &QSpec) -> Result<QFilter> {
     }
     let n_u = n_u_poly.degree();
     let n_q = n_i + rho_q + n_u - 1; // eq. (22)
+    crate::error::check_order(
+        "the Q filter's order n_q = n_i + rho_q + n_u - 1",
+        n_q as i64,
+    )?;
 
     // Poles of Q.
     let explicit_den = match &spec.prototype {

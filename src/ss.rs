@@ -541,8 +541,12 @@ pub(crate) fn eigenvalues(a: &DMatrix<f64>) -> Result<Vec<Complex64>> {
 }
 
 /// Time scale `w0` of `A`: the geometric mean of its nonzero eigenvalue magnitudes (1 if none).
+/// Where the eigenvalue iteration fails (shifted QR on a nilpotent or defective `A`, such as
+/// the UIDO's integrator chains), the same quantity is read off the characteristic polynomial.
 fn time_scale(a: &DMatrix<f64>) -> Result<f64> {
-    let ev = eigenvalues(a)?;
+    let Ok(ev) = eigenvalues(a) else {
+        return char_poly_time_scale(a);
+    };
     let logs: Vec<f64> = ev
         .iter()
         .map(|z| z.norm())
@@ -555,6 +559,24 @@ fn time_scale(a: &DMatrix<f64>) -> Result<f64> {
         return Ok(if nrm > 0.0 { nrm } else { 1.0 });
     }
     let w = (logs.iter().sum::<f64>() / logs.len() as f64).exp();
+    Ok(if w.is_finite() && w > 0.0 { w } else { 1.0 })
+}
+
+/// [`time_scale`] without an eigenvalue iteration: the geometric mean of the nonzero root
+/// magnitudes of the characteristic polynomial of the exactly balanced and scaled matrix (a
+/// nilpotent `A` is scaled by its largest entry, 1 if zero).
+fn char_poly_time_scale(a: &DMatrix<f64>) -> Result<f64> {
+    let (m, sigma) = balanced(a);
+    let p = hessenberg_char_poly(&m)?;
+    if p.valuation() == p.degree() {
+        let nrm = a.amax();
+        return Ok(if nrm > 0.0 && nrm.is_finite() {
+            nrm
+        } else {
+            1.0
+        });
+    }
+    let w = crate::poly::freq_scale(&p) * sigma;
     Ok(if w.is_finite() && w > 0.0 { w } else { 1.0 })
 }
 
@@ -788,7 +810,8 @@ fn general_observer_gain(
     target: &Poly,
 ) -> Result<DVector<f64>> {
     let n = a.nrows();
-    let w0 = time_scale(a)?;
+    // No eigenvalues here: the placement is linear algebra on polynomial coefficients.
+    let w0 = char_poly_time_scale(a)?;
     let a_s = a / w0;
     let o = obsv(&a_s, c);
     if o.iter().any(|v| !v.is_finite()) {
@@ -797,8 +820,17 @@ fn general_observer_gain(
                 .into(),
         ));
     }
-    // Bounded iteration: a failed SVD is an error, never a hang.
-    let sv = nalgebra::linalg::SVD::try_new(o.clone(), false, false, f64::EPSILON, 200 * n.max(5))
+    // Rows C A'^k scaled to unit norm (a left diagonal scaling: same rank), so the rank test
+    // does not mistake the spread of |A'^k| for rank loss. Bounded iteration: a failed SVD is
+    // an error, never a hang.
+    let mut o_rows = o.clone();
+    for mut row in o_rows.row_iter_mut() {
+        let nrm = row.norm();
+        if nrm > 0.0 {
+            row /= nrm;
+        }
+    }
+    let sv = nalgebra::linalg::SVD::try_new(o_rows, false, false, f64::EPSILON, 200 * n.max(5))
         .ok_or_else(|| {
             Error::Numerical(
                 "observer placement: the SVD of the observability matrix did not converge".into(),

@@ -57,6 +57,25 @@ impl EvenOdd {
     }
 }
 
+/// `|n_m| w0^m / max_k |n_k| w0^k` for the numerator `n` of degree `m >= 1` in the frequency
+/// scale `w0` of `den` (in logs: no overflow); `None` for a constant numerator.
+fn leading_relative_size(num: &Poly, den: &Poly) -> Option<f64> {
+    let m = num.degree();
+    if m == 0 {
+        return None;
+    }
+    let lw = crate::poly::freq_scale(den).ln();
+    let logs: Vec<f64> = num
+        .coeffs()
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| **c != 0.0)
+        .map(|(k, c)| c.abs().ln() + k as f64 * lw)
+        .collect();
+    let top = logs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    Some((logs[logs.len() - 1] - top).exp())
+}
+
 /// Precomputed evaluator of `N(jw)/D(jw)` on the imaginary axis, free of spurious overflow,
 /// underflow and NaN: powers of `s` are split off (`N = s^a N1`, `D = s^b D1`), `N1/D1` is
 /// evaluated by even/odd Horner for `|w| <= 1` and through the reversed polynomials in `1/(jw)`
@@ -347,6 +366,39 @@ impl TransferFunction {
     /// `deg N <= deg D`.
     pub fn is_proper(&self) -> bool {
         self.is_zero() || self.num.degree() <= self.den.degree()
+    }
+
+    /// The numerator's leading coefficient when it is at rounding level: `(power, value,
+    /// relative size)` with the relative size measured in the frequency scale of the
+    /// denominator (`|n_m| w0^m / max_k |n_k| w0^k`, `w0` the geometric mean of the nonzero pole
+    /// magnitudes) and at most `64 eps`. That is what a state-space round trip
+    /// (`control.ss2tf`) leaves where an exact zero belongs: `1/(2 s^2)` arrives as
+    /// `(5.6e-17 s + 0.5)/s^2`, whose relative degree reads 1 instead of 2.
+    pub fn rounding_level_leading(&self) -> Option<(usize, f64, f64)> {
+        let rel = leading_relative_size(&self.num, &self.den)?;
+        (rel <= 64.0 * f64::EPSILON).then(|| (self.num.degree(), self.num.leading(), rel))
+    }
+
+    /// The same function with leading numerator coefficients removed while their relative size
+    /// (as in [`Self::rounding_level_leading`]) is at most `tol`; `tol` in `[0, 1e-6]`.
+    pub fn strip_leading(&self, tol: f64) -> Result<Self> {
+        if !(tol.is_finite() && (0.0..=1e-6).contains(&tol)) {
+            return Err(Error::InvalidValue(format!(
+                "tol must be in [0, 1e-6] (a relative size at which a leading coefficient is rounding), got {tol}"
+            )));
+        }
+        let mut num = self.num.clone();
+        while num.degree() > 0 {
+            match leading_relative_size(&num, &self.den) {
+                Some(rel) if rel <= tol => {
+                    let mut c = num.coeffs().to_vec();
+                    c.pop();
+                    num = Poly::new(c)?;
+                }
+                _ => break,
+            }
+        }
+        Self::new(num, self.den.clone(), self.dt)
     }
 
     /// `deg N < deg D`.

@@ -61,7 +61,21 @@ pub fn uido(plant: &TransferFunction, generator: &Poly, target: &Poly) -> Result
             plant.den().degree()
         )));
     }
+    if let Some((k, c, rel)) = plant.rounding_level_leading() {
+        return Err(crate::qfilter::rounding_leading_error(
+            "nominal plant",
+            k,
+            c,
+            rel,
+            plant,
+        ));
+    }
     let k = generator.degree();
+    crate::error::check_order("the disturbance generator's order", k as i64)?;
+    crate::error::check_order(
+        "the UIDO's order (plant states + generator order)",
+        (plant.den().degree() + k) as i64,
+    )?;
     if k == 0 || generator.leading() != 1.0 {
         return Err(Error::InvalidValue(format!(
             "the disturbance generator must be a monic polynomial of degree >= 1 (eqs. 31-32, 39), got degree {k} with leading coefficient {}",
@@ -247,17 +261,22 @@ impl Uido {
 
 /// The target polynomial for `n` poles all at `-w` (binomial) or Butterworth of radius `w`.
 pub fn prototype_poly(n: usize, w: f64, butterworth: bool) -> Result<Poly> {
+    Poly::from_roots(&prototype_poles(n, w, butterworth)?)
+}
+
+/// The poles of [`prototype_poly`], exactly as designed (kept so that the equivalent DEF is
+/// built from them, not from roots recomputed off the polynomial).
+pub fn prototype_poles(n: usize, w: f64, butterworth: bool) -> Result<Vec<Complex64>> {
     if !(w.is_finite() && w > 0.0) {
         return Err(Error::InvalidValue(format!(
             "bandwidth must be finite and > 0 rad/s, got {w}"
         )));
     }
-    let poles: Vec<Complex64> = if butterworth {
+    Ok(if butterworth {
         crate::qfilter::butterworth_poles(n, w)
     } else {
         vec![Complex64::new(-w, 0.0); n]
-    };
-    Poly::from_roots(&poles)
+    })
 }
 
 #[cfg(test)]

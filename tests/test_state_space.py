@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import control as ct
 import numpy as np
 import pytest
@@ -284,3 +286,34 @@ def test_zeros_two_independent_ways(seed):
     np.testing.assert_allclose(np.sort(a.real), np.sort(zeros), rtol=1e-3, atol=1e-9 * scale)
     np.testing.assert_allclose(np.sort(b.real), np.sort(a.real), rtol=1e-4, atol=1e-9 * scale)
     np.testing.assert_allclose(a.imag, 0.0, atol=1e-3 * scale)
+
+
+@pytest.mark.parametrize("w", [1e-2, 1.0, 1e2, 1e3, 1e4, 1e5])
+@pytest.mark.parametrize("n", range(1, 11))
+def test_place_observer_integrator_chain_closed_form(n, w):
+    # x_k' = x_{k+1}, y = x_1 (A nilpotent, not in observer form): det(sI - A + L C) =
+    # s^n + l_1 s^(n-1) + ... + l_n, so all poles at -w need l_k = C(n, k) w^k exactly.
+    A = np.eye(n, k=1)
+    C = np.zeros((1, n))
+    C[0, 0] = 1.0
+    L = dobkit.place_observer(A, C, poles=[-w] * n).ravel()
+    want = np.array([math.comb(n, k) * w**k for k in range(1, n + 1)])
+    np.testing.assert_allclose(L, want, rtol=1e-11)
+
+
+@pytest.mark.parametrize("w", [1e-2, 1.0, 1e2, 1e3, 1e4, 1e5])
+def test_place_observer_uido_double_integrator_cubic_generator(w):
+    # The UIDO of 1/(m s^2) with a 1/s^3 generator (5 states, all poles at -w): the gains have
+    # the closed form [10 w^2, 5 w, m w^5, 5 m w^4, 10 m w^3] (the issue's case; the Schur
+    # iteration used to fail on this nilpotent A for every w from 1e2 to 1e4).
+    m = 2.0
+    U = dobkit.Uido(dobkit.tf([1.0], [m, 0.0, 0.0]), disturbance=3, bandwidth=w)
+    L = dobkit.place_observer(U.A, U.C, poles=[-w] * 5).ravel()
+    want = [10 * w**2, 5 * w, m * w**5, 5 * m * w**4, 10 * m * w**3]
+    np.testing.assert_allclose(L, want, rtol=1e-11)
+    # and det(sI - A + L C) = (s + w)^5 exactly in sympy, coefficient-wise
+    M = sp.Matrix((U.A - np.outer(L, U.C)).tolist()).applyfunc(lambda v: sp.Rational(float(v)))
+    got = sp.Poly((s * sp.eye(5) - M).det(), s).all_coeffs()
+    ref = sp.Poly((s + sp.Rational(w)) ** 5, s).all_coeffs()
+    for k, (g, r) in enumerate(zip(got, ref, strict=True)):
+        assert abs(float(g - r)) <= 1e-11 * float(abs(r)), (k, float(g), float(r))

@@ -107,7 +107,7 @@ def as_tf(sys: Any, dt: float | None = None) -> TransferFunction:
     )
 
 
-def tf(*args: Any, dt: float | None = None) -> TransferFunction:
+def tf(*args: Any, dt: float | None = None, tol: float | None = None) -> TransferFunction:
     """Creates a transfer function, like ``control.tf``.
 
     Forms
@@ -124,11 +124,23 @@ def tf(*args: Any, dt: float | None = None) -> TransferFunction:
     ----------
     dt : float or None, optional
         Sampling time for discrete systems; ``None`` (or 0) for continuous time.
+    tol : float or None, optional
+        Strip leading numerator coefficients whose relative size (in the frequency scale of
+        the denominator) is at most ``tol``, e.g. ``1e-12`` for what ``control.ss2tf`` leaves
+        where an exact zero belongs (see :meth:`TransferFunction.strip_leading`). By default
+        nothing is stripped: dobkit never drops a coefficient silently, and
+        :func:`design_q` refuses a plant whose relative degree such a coefficient makes
+        ambiguous, naming it.
 
     Returns
     -------
     TransferFunction
     """
+    g = _tf(*args, dt=dt)
+    return g if tol is None else g.strip_leading(tol)
+
+
+def _tf(*args: Any, dt: float | None = None) -> TransferFunction:
     if len(args) == 2:
         return TransferFunction(args[0], args[1], dt=dt)
     if len(args) == 1:

@@ -12,6 +12,35 @@ use pyo3::types::{PyBool, PyFloat, PyInt};
 use super::errors::{DimensionError, InvalidValueError};
 use crate::error::check_finite;
 
+/// An integer argument (a Python or numpy int, not a bool) as `i64`: `TypeError` for anything
+/// else, `InvalidValueError` naming `what` for integers beyond the `i64` range (pyo3 would
+/// raise OverflowError, which is neither).
+pub(crate) fn int_arg(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<i64> {
+    if obj.is_instance_of::<PyBool>() {
+        return Err(PyTypeError::new_err(format!(
+            "{what}: expected an int, got a bool"
+        )));
+    }
+    let index = obj.call_method0("__index__").map_err(|_| {
+        PyTypeError::new_err(format!(
+            "{what}: expected an int, got {}",
+            obj.get_type()
+                .name()
+                .map_or_else(|_| "?".into(), |n| n.to_string())
+        ))
+    })?;
+    index.extract::<i64>().map_err(|_| {
+        InvalidValueError::new_err(format!(
+            "{what} = {index} is far outside the supported range"
+        ))
+    })
+}
+
+/// An order (integrators, relative degree, generator order): an int in `0..=MAX_ORDER`.
+pub(crate) fn order_arg(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<usize> {
+    Ok(crate::error::check_order(what, int_arg(obj, what)?)?)
+}
+
 /// `numpy.asarray(obj)` with a failure reported as `TypeError` naming `what`.
 fn as_ndarray<'py>(obj: &Bound<'py, PyAny>, what: &str) -> PyResult<Bound<'py, PyUntypedArray>> {
     let py = obj.py();

@@ -5,7 +5,7 @@ use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::{PyString, PyTuple};
 
-use super::convert::complex_points;
+use super::convert::{complex_points, order_arg};
 use super::errors::InvalidValueError;
 use super::tf::PyTransferFunction;
 use crate::qfilter::{self, Prototype, QFilter, QSpec, UnstableZeros};
@@ -186,43 +186,37 @@ fn parse_unstable(obj: &Bound<'_, PyAny>) -> PyResult<UnstableZeros> {
 pub(crate) fn design_q_positional<'py>(
     plant: &Bound<'py, PyAny>,
     cutoff: Option<f64>,
-    integrators: i64,
-    rel_degree: Option<i64>,
+    integrators: &Bound<'py, PyAny>,
+    rel_degree: Option<&Bound<'py, PyAny>>,
     prototype: &Bound<'py, PyAny>,
     unstable_zeros: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyQFilter>> {
     let py = plant.py();
     let p = super::norm::system_tf(plant)?;
-    if integrators < 0 {
-        return Err(InvalidValueError::new_err(format!(
-            "integrators must be >= 1, got {integrators}"
-        )));
-    }
-    if let Some(r) = rel_degree {
-        if r < 0 {
-            return Err(InvalidValueError::new_err(format!(
-                "rel_degree must be >= rho_p >= 0, got {r}"
-            )));
-        }
-    }
+    let integrators = order_arg(integrators, "integrators")?;
+    let rel_degree = rel_degree.map(|r| order_arg(r, "rel_degree")).transpose()?;
     let (proto, name) = parse_prototype(prototype)?;
     let spec = QSpec {
         cutoff,
-        integrators: integrators as usize,
-        rel_degree: rel_degree.map(|r| r as usize),
+        integrators,
+        rel_degree,
         prototype: proto,
         unstable_zeros: parse_unstable(unstable_zeros)?,
     };
     let q = qfilter::design_q(&p, &spec)?;
+    // The pickle re-runs the design from these: store what was designed (the plant as an
+    // immutable dobkit system, copies of array arguments), not the caller's mutable objects.
+    let deepcopy = py.import("copy")?.getattr("deepcopy")?;
+    let plant_value = Bound::new(py, PyTransferFunction::wrap(p.clone()))?.into_any();
     let args = PyTuple::new(
         py,
         [
-            plant.clone(),
+            plant_value,
             cutoff.into_pyobject(py)?.into_any(),
             integrators.into_pyobject(py)?.into_any(),
             rel_degree.into_pyobject(py)?.into_any(),
-            prototype.clone(),
-            unstable_zeros.clone(),
+            deepcopy.call1((prototype,))?,
+            deepcopy.call1((unstable_zeros,))?,
         ],
     )?
     .unbind();
@@ -282,22 +276,26 @@ pub(crate) fn design_q_positional<'py>(
 /// ImproperError
 ///     An improper plant.
 #[pyfunction]
-#[pyo3(signature = (plant, *, cutoff = None, integrators = 1, rel_degree = None, prototype = None, unstable_zeros = None))]
+#[pyo3(
+    signature = (plant, *, cutoff = None, integrators = None, rel_degree = None, prototype = None, unstable_zeros = None),
+    text_signature = "(plant, *, cutoff=None, integrators=1, rel_degree=None, prototype=None, unstable_zeros=None)"
+)]
 pub(crate) fn design_q<'py>(
     plant: &Bound<'py, PyAny>,
     cutoff: Option<f64>,
-    integrators: i64,
-    rel_degree: Option<i64>,
+    integrators: Option<&Bound<'py, PyAny>>,
+    rel_degree: Option<&Bound<'py, PyAny>>,
     prototype: Option<&Bound<'py, PyAny>>,
     unstable_zeros: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyQFilter>> {
     let py = plant.py();
     let binomial = PyString::new(py, "binomial").into_any();
     let auto = PyString::new(py, "auto").into_any();
+    let one = 1i64.into_pyobject(py)?.into_any();
     design_q_positional(
         plant,
         cutoff,
-        integrators,
+        integrators.unwrap_or(&one),
         rel_degree,
         prototype.unwrap_or(&binomial),
         unstable_zeros.unwrap_or(&auto),

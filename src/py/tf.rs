@@ -264,6 +264,22 @@ impl PyTransferFunction {
         Ok(Self::wrap(self.inner.minreal(tol)?))
     }
 
+    /// The same system with rounding-level leading numerator coefficients removed.
+    ///
+    /// A leading coefficient is removed while its size relative to the numerator, measured in
+    /// the frequency scale of the denominator (``|n_m| w0^m / max_k |n_k| w0^k``), is at most
+    /// ``tol``. Use it on systems from a state-space round trip (``control.ss2tf``), which
+    /// leave e.g. ``(5.6e-17 s + 0.5)/s**2`` for ``0.5/s**2``; :func:`dobkit.tf` calls it
+    /// with ``tol=``. Nothing else is ever dropped.
+    ///
+    /// Parameters
+    /// ----------
+    /// tol : float
+    ///     In ``[0, 1e-6]``; ``1e-12`` is ample for double-precision round trips.
+    fn strip_leading(&self, tol: f64) -> PyResult<Self> {
+        Ok(Self::wrap(self.inner.strip_leading(tol)?))
+    }
+
     /// Closed loop ``G / (1 - sign G H)`` with ``H = other`` in the feedback path.
     ///
     /// ``sign = -1`` (default) is negative feedback, as ``control.feedback``.

@@ -6,7 +6,7 @@ use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyInt, PyString, PyTuple};
 
-use super::convert::{complex_points, real_vec};
+use super::convert::{complex_points, int_arg, real_vec};
 use super::errors::{DimensionError, InvalidValueError, UnstableError};
 use super::norm::system_tf;
 use super::ss::{to_numpy, PyStateSpace};
@@ -51,17 +51,22 @@ use crate::uido::{self, Uido};
 pub struct PyUido {
     pub(crate) inner: Uido,
     args: Py<PyTuple>,
+    /// The observer poles as designed (roots of the target, exact): the equivalent DEF's.
+    poles: Vec<Complex64>,
 }
 
 fn generator(obj: &Bound<'_, PyAny>) -> PyResult<Poly> {
     if obj.is_instance_of::<PyInt>() {
-        let k: i64 = obj.extract()?;
+        let k = int_arg(obj, "disturbance")?;
         if k < 1 {
             return Err(InvalidValueError::new_err(format!(
                 "disturbance: the generator order k must be >= 1, got {k}"
             )));
         }
-        return Ok(Poly::monomial(k as usize));
+        return Ok(Poly::monomial(crate::error::check_order(
+            "disturbance (the generator order k)",
+            k,
+        )?));
     }
     let c = real_vec(obj, "disturbance")?;
     if c.len() < 2 || c[0] != 1.0 {
@@ -95,7 +100,7 @@ impl PyUido {
         let dist = disturbance.unwrap_or(&one);
         let g = generator(dist)?;
         let n = p.den().degree() + g.degree();
-        let target = match (bandwidth, poles) {
+        let (target, design_poles) = match (bandwidth, poles) {
             (Some(w), None) => {
                 let bw = match prototype {
                     "binomial" => false,
@@ -106,7 +111,8 @@ impl PyUido {
                         )))
                     }
                 };
-                uido::prototype_poly(n, w, bw)?
+                let roots = uido::prototype_poles(n, w, bw)?;
+                (Poly::from_roots(&roots)?, roots)
             }
             (None, Some(pl)) => {
                 let pts = complex_points(pl, "poles")?;
@@ -122,7 +128,7 @@ impl PyUido {
                         "observer poles must be in the open left half plane, got {bad}"
                     )));
                 }
-                Poly::from_roots(&roots)?
+                (Poly::from_roots(&roots)?, roots)
             }
             _ => {
                 return Err(pyo3::exceptions::PyTypeError::new_err(
@@ -131,18 +137,27 @@ impl PyUido {
             }
         };
         let inner = uido::uido(&p, &g, &target)?;
+        // What was designed, not the caller's (mutable) objects: the pickle rebuilds from these.
+        let deepcopy = py.import("copy")?.getattr("deepcopy")?;
         let args = PyTuple::new(
             py,
             [
-                plant.clone(),
-                dist.clone(),
+                Bound::new(py, PyTransferFunction::wrap(p.clone()))?.into_any(),
+                deepcopy.call1((dist,))?,
                 bandwidth.into_pyobject(py)?.into_any(),
-                poles.map_or_else(|| py.None().into_bound(py), |p| p.clone()),
+                match poles {
+                    Some(pl) => deepcopy.call1((pl,))?,
+                    None => py.None().into_bound(py),
+                },
                 PyString::new(py, prototype).into_any(),
             ],
         )?
         .unbind();
-        Ok(Self { inner, args })
+        Ok(Self {
+            inner,
+            args,
+            poles: design_poles,
+        })
     }
 
     /// ``A_uido`` (eq. 41).
@@ -227,18 +242,14 @@ impl PyUido {
         } else {
             Vec::new()
         };
-        let proto = crate::tf::TransferFunction::new(
-            Poly::constant(1.0),
-            self.inner.char_poly().clone(),
-            None,
-        )?;
+        let proto = PyArray1::from_vec(py, self.poles.clone()).into_any();
         let rho_p = (d.degree() - n.degree()) as i64;
         let q = super::qfilter::design_q_positional(
             &Bound::new(py, PyTransferFunction::wrap(plant))?.into_any(),
             None,
-            k as i64,
-            Some(rho_p + 1),
-            &Bound::new(py, PyTransferFunction::wrap(proto))?.into_any(),
+            &(k as i64).into_pyobject(py)?.into_any(),
+            Some(&(rho_p + 1).into_pyobject(py)?.into_any()),
+            &proto,
             &PyArray1::from_vec(py, zeros).into_any(),
         )?;
         Ok(q.into_any())
