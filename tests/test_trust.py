@@ -114,3 +114,168 @@ def test_equivalent_uido_of_a_binomial_uido_round_trips():
         U = dobkit.Uido(P, disturbance=k, bandwidth=300.0)
         back = dobkit.equivalent_uido(U.to_def(), P)
         np.testing.assert_allclose(back.L, U.L, rtol=1e-9)
+
+
+# -- Python-side defects --------------------------------------------------------------------
+
+def two_link():
+    return dobkit.robots.TwoLinkArm(m=(1.0, 0.8), l=(0.5, 0.4), lc=(0.25, 0.2),
+                                    inertia=(0.02, 0.01))
+
+
+def controllers(traj):
+    R = dobkit.robots
+    arm = two_link()
+    return [
+        R.DobTrackingController(mbar=(0.3, 0.1), tau=0.01, zeta=0.9, lam=20.0, trajectory=traj,
+                                model=arm, dt=1e-3),
+        R.PassivityController(Kv=(5.0, 2.0), zeta=0.9, lam=20.0, trajectory=traj,
+                              mbar=(0.3, 0.1), dt=1e-3),
+        R.ComputedTorqueController(zeta=0.9, lam=20.0, trajectory=traj, model=arm),
+        R.PdController(kp=(50.0, 20.0), kd=(5.0, 2.0), trajectory=traj, model=arm),
+    ]
+
+
+def test_batch_result_copies_pickles_and_empty_len():
+    import copy
+
+    P = dobkit.tf([1.0], [0.5, 0.0, 0.0])
+    loops = [dobkit.Loop(P, dob=dobkit.design_q(P, cutoff=c), controller=dobkit.pid(400.0, 0.0,
+                                                                                    40.0, tf=1e-3))
+             for c in (100.0, 200.0)]
+    t = np.linspace(0.0, 0.1, 101)
+    b = dobkit.simulate_batch(loops, t, d=1.0)
+    for other in (copy.copy(b), copy.deepcopy(b), pickle.loads(pickle.dumps(b))):
+        assert type(other) is type(b) and len(other) == 2
+        np.testing.assert_array_equal(other.y, b.y)
+    empty = dobkit.simulation.BatchResult(t=t)
+    assert len(empty) == 0
+    with pytest.raises(AttributeError):
+        empty.y  # noqa: B018
+
+
+@pytest.mark.parametrize("kind", range(4))
+def test_trajectories_and_controllers_pickle_with_their_state(kind):
+    traj = dobkit.robots.Trajectory.sinusoid(c=(0.1, -0.2), a=0.3, w=(1.0, 2.0))
+    back = pickle.loads(pickle.dumps(traj))
+    for t in (0.0, 0.37, 2.0):
+        for x, y in zip(traj(t), back(t), strict=True):
+            np.testing.assert_array_equal(x, y)
+    ctl = controllers(traj)[kind]
+    ctl.reset([0.1, -0.2], [0.0, 0.0])
+    q, qd = np.array([0.12, -0.18]), np.array([0.1, -0.05])
+    for k in range(5):  # build up filter state
+        ctl.step(k * 1e-3, q, qd)
+    clone = pickle.loads(pickle.dumps(ctl))
+    assert type(clone) is type(ctl)
+    # the clone continues from the same state: the next torques are bit-identical
+    for k in range(5, 9):
+        np.testing.assert_array_equal(ctl.step(k * 1e-3, q, qd), clone.step(k * 1e-3, q, qd))
+    np.testing.assert_array_equal(ctl.d_hat, clone.d_hat)
+
+
+def test_controller_pickle_garbage_is_a_dobkit_error():
+    with pytest.raises(dobkit.DobkitError):
+        dobkit._core._controller_from_bytes(b"\x00\x01garbage")
+    with pytest.raises(dobkit.DobkitError):
+        dobkit._core._trajectory_from_bytes(b"")
+
+
+def test_reset_while_a_run_is_going_is_fine():
+    import threading
+
+    traj = dobkit.robots.Trajectory.sinusoid(c=(0.1, -0.2), a=0.3, w=(1.0, 2.0))
+    ctl = controllers(traj)[0]
+    errors = []
+
+    def run():
+        try:
+            dobkit.robots.simulate(two_link(), ctl, t_final=100.0, dt=1e-3)
+        except BaseException as exc:  # noqa: BLE001 - collected and asserted below
+            errors.append(exc)
+
+    th = threading.Thread(target=run)
+    th.start()
+    resets = 0
+    while th.is_alive() or resets == 0:
+        ctl.reset([0.0, 0.0], [0.0, 0.0])  # raised RuntimeError("Already borrowed") before
+        resets += 1
+    th.join()
+    assert not errors
+
+
+def test_division_by_zero_is_also_a_zero_division_error():
+    assert issubclass(dobkit.DivisionByZeroError, ZeroDivisionError)
+    assert issubclass(dobkit.DivisionByZeroError, dobkit.DobkitError)
+    with pytest.raises(ZeroDivisionError):
+        dobkit.tf([1.0], [1.0, 1.0]) / dobkit.tf([0.0], [1.0])
+    assert pickle.loads(pickle.dumps(dobkit.DivisionByZeroError("x"))).args == ("x",)
+
+
+def test_signal_and_arrays_do_not_mix_silently():
+    sig = sg.step(1.0)
+    with pytest.raises(TypeError):
+        sig + np.zeros(3)
+    with pytest.raises(TypeError):
+        np.zeros(3) + sig
+    assert sum([sig, sg.ramp(1.0)])(np.array([1.0]))[0] == 2.0
+
+
+def test_plot_draws_what_was_recorded():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    P = dobkit.tf([1.0], [1.0, 0.0])
+    loop = dobkit.Loop(P, dob=dobkit.design_q(P, cutoff=50.0), controller=dobkit.tf([20.0], [1.0]))
+    res = loop.simulate(np.linspace(0, 0.1, 101), r=1.0, signals=("e",))
+    fig = res.plot()
+    assert [a.get_ylabel() for a in fig.axes] == ["e"]
+    with pytest.raises(dobkit.InvalidValueError, match="not recorded"):
+        res.plot(signals=("y",))
+
+
+def test_report_leaves_the_callers_backend_and_figures_alone(tmp_path):
+    proc = run_isolated(f"""
+        import matplotlib
+        matplotlib.use("svg")
+        import matplotlib.pyplot as plt
+        mine = plt.figure()
+        from dobkit import report
+        report.feedback_form_section(__import__("pathlib").Path({str(tmp_path)!r}))
+        report.time_domain_section(__import__("pathlib").Path({str(tmp_path)!r}))
+        assert matplotlib.get_backend().lower() == "svg", matplotlib.get_backend()
+        assert plt.fignum_exists(mine.number)
+        assert plt.get_fignums() == [mine.number], plt.get_fignums()
+        print("ok")
+    """, timeout=300.0)
+    assert proc.returncode == 0 and "ok" in proc.stdout, proc.stderr[-2000:]
+
+
+def test_discrete_bode_grid_ends_at_nyquist():
+    from dobkit.plotting import default_omega
+
+    Ts = 1e-3
+    q = dobkit.design_q(dobkit.tf([1.0], [1.0, 0.0]), cutoff=200.0)
+    qz = dobkit.c2d(dobkit.tf(q), Ts, "tustin")
+    for systems in ([qz], [qz, q]):
+        w = default_omega(systems)
+        assert w[-1] == pytest.approx(np.pi / Ts, rel=1e-12)
+        assert w[0] < 200.0 / 100
+
+
+def test_nonfinite_robot_inputs_and_results_are_refused():
+    R = dobkit.robots
+    with pytest.raises(dobkit.InvalidValueError, match="overflow"):
+        R.Trajectory.sinusoid(c=0.0, a=1.0, w=1e200)
+    traj = R.Trajectory.sinusoid(c=(0.1, -0.2), a=0.3, w=(1.0, 2.0))
+    ctl = controllers(traj)[0]
+    with pytest.raises(dobkit.InvalidValueError):
+        ctl.step(np.inf, [0.0, 0.0], [0.0, 0.0])
+    with pytest.raises(dobkit.InvalidValueError):
+        ctl.step(0.0, [np.nan, 0.0], [0.0, 0.0])
+    chain = R.SerialChain(pos=np.zeros((2, 3)), rot=np.array([np.eye(3)] * 2),
+                          axis=np.array([[0.0, 0.0, 1.0]] * 2), mass=[1.0, 1.0],
+                          com=np.array([[0.2, 0.0, 0.0]] * 2),
+                          inertia=np.array([np.eye(3) * 0.01] * 2))
+    with pytest.raises(dobkit.NumericalError, match="overflow"):
+        chain.bias([0.0, 0.0], [1e300, 0.0])

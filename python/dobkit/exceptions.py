@@ -10,6 +10,7 @@ Every error dobkit raises on bad input is a :class:`DobkitError`, itself a ``Val
     ├── ObservabilityError    unobservable pair where an observer is requested
     ├── NumericalError        overflow, or a verification that failed
     ├── DivisionByZeroError   division by the zero polynomial / transfer function
+    │                         (also a ZeroDivisionError)
     └── TimebaseError         mixing continuous and discrete systems, or different dt
 
 Inputs of the wrong *type* (strings, arbitrary objects) raise ``TypeError``.

@@ -13,15 +13,29 @@ __all__ = ["bode_plot", "default_omega"]
 
 
 def default_omega(systems: Sequence[Any], points: int = 600) -> np.ndarray:
-    """A log-spaced grid two decades beyond the smallest and largest nonzero pole and zero."""
+    """A log-spaced grid (rad/s) two decades beyond the smallest and largest nonzero pole and
+    zero, ending at the Nyquist frequency ``pi/dt`` when a discrete system is among them.
+
+    The poles and zeros of a discrete system count at their continuous equivalents
+    ``|ln z| / dt`` (``|z|`` is not a frequency); the grid of discrete systems ends at the
+    smallest ``pi/dt``, where their responses end.
+    """
     mags: list[float] = []
+    nyquist = np.inf
     for sys in systems:
         g = as_tf(sys)
-        for r in (*g.poles(), *g.zeros()):
-            if abs(r) > 0:
-                mags.append(abs(r))
+        roots = np.asarray([*g.poles(), *g.zeros()], dtype=complex)
+        if g.dt is not None:
+            nyquist = min(nyquist, np.pi / g.dt)
+            roots = roots[roots != 0]
+            roots = np.log(roots) / g.dt
+        mags.extend(float(abs(r)) for r in roots if abs(r) > 0 and np.isfinite(abs(r)))
     lo, hi = (min(mags), max(mags)) if mags else (1.0, 1.0)
-    return np.logspace(np.log10(lo) - 2, np.log10(hi) + 2, points)
+    lo, hi = lo / 100.0, hi * 100.0
+    if np.isfinite(nyquist):
+        hi = nyquist
+        lo = min(lo, hi / 1e4)
+    return np.logspace(np.log10(lo), np.log10(hi), points)
 
 
 def bode_plot(

@@ -46,6 +46,25 @@ class Section:
     ok: bool = True
 
 
+def _figure(**kw):
+    """A figure the report owns (not registered with pyplot, so a caller's backend and open
+    figures are left alone) and its one axis."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(**kw)
+    return fig, fig.subplots()
+
+
+def _save(fig, path: Path, figures: list[str]) -> None:
+    """Writes ``fig`` and closes it (only it) if pyplot knows it."""
+    fig.savefig(path, dpi=120)
+    figures.append(path.name)
+    import matplotlib.pyplot as plt
+
+    if plt.fignum_exists(fig.number if hasattr(fig, "number") else -1):
+        plt.close(fig)
+
+
 def _eq24(tau: float, m: float) -> tuple[TransferFunction, TransferFunction]:
     s = dobkit.tf("s")
     return 1 / (tau * s + 1), 1 / (m * s)
@@ -85,9 +104,6 @@ def feedback_form_section(out_dir: Path) -> Section:
 
     figures = []
     try:
-        import matplotlib
-
-        matplotlib.use("Agg")
         from dobkit.plotting import bode_plot
 
         tau = 1e-3
@@ -102,8 +118,7 @@ def feedback_form_section(out_dir: Path) -> Section:
             },
             title=f"DOB filters of section 2.5, tau = {tau:g} s",
         )
-        fig.savefig(out_dir / "bode_eq24_eq29.png", dpi=120)
-        figures.append("bode_eq24_eq29.png")
+        _save(fig, out_dir / "bode_eq24_eq29.png", figures)
         fig = bode_plot(
             {
                 "(1-Q)^-1 Q Pn^-1, eq. (26)": _feedback_block(Q1, Pn1),
@@ -111,11 +126,7 @@ def feedback_form_section(out_dir: Path) -> Section:
             },
             title=f"Feedback-form controllers (Fig. 4), m = {m:g} kg, tau = {tau:g} s",
         )
-        fig.savefig(out_dir / "bode_eq26_eq30.png", dpi=120)
-        figures.append("bode_eq26_eq30.png")
-        import matplotlib.pyplot as plt
-
-        plt.close("all")
+        _save(fig, out_dir / "bode_eq26_eq30.png", figures)
     except ImportError:
         pass
 
@@ -269,16 +280,9 @@ def def_design_section(out_dir: Path) -> Section:
             f"{title}: n_q = {Q.order}, {len(checks) - n_fail}/{len(checks)} checks pass"
         )
     try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
         title, plant, kw, controller = cases[2]
         fig = dobkit.design_def(plant, controller=controller, **kw).plot()
-        fig.savefig(out_dir / "def_nonminimum_phase.png", dpi=120)
-        figures.append("def_nonminimum_phase.png")
-        plt.close("all")
+        _save(fig, out_dir / "def_nonminimum_phase.png", figures)
     except ImportError:
         pass
     body = (
@@ -440,12 +444,7 @@ def robot_section(out_dir: Path) -> Section:
     ok = worst <= 1e-9 and cut2 >= 10 and cut7 >= 10 and mu_used < 2.0
     figures = []
     try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        fig, ax = plt.subplots(figsize=(7, 3.2))
+        fig, ax = _figure(figsize=(7, 3.2))
         for label, r in results.items():
             ax.semilogy(r["t"], np.abs(r["e"][0]) + 1e-12, label=label, lw=0.8)
         ax.set_xlabel("t [s]")
@@ -453,9 +452,7 @@ def robot_section(out_dir: Path) -> Section:
         ax.legend(fontsize=7)
         ax.grid(True, alpha=0.3)
         fig.tight_layout()
-        fig.savefig(out_dir / "robot_tracking.png", dpi=120)
-        figures.append("robot_tracking.png")
-        plt.close("all")
+        _save(fig, out_dir / "robot_tracking.png", figures)
     except ImportError:
         pass
     body = f"""\
@@ -578,12 +575,7 @@ def time_domain_section(out_dir: Path) -> Section:
     )
     figures = []
     try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        fig, ax = plt.subplots(figsize=(7, 3.2))
+        fig, ax = _figure(figsize=(7, 3.2))
         t = res["t"]
         for name, e in res["friction_errors"].items():
             ax.plot(t, 1e6 * e, lw=0.8, label={"pd": "PD", "dob": "PD + DOB"}[name])
@@ -592,9 +584,7 @@ def time_domain_section(out_dir: Path) -> Section:
         ax.legend(fontsize=8)
         ax.grid(True, alpha=0.3)
         fig.tight_layout()
-        fig.savefig(out_dir / "time_domain_friction.png", dpi=120)
-        figures.append("time_domain_friction.png")
-        plt.close("all")
+        _save(fig, out_dir / "time_domain_friction.png", figures)
     except ImportError:
         pass
     body = f"""\

@@ -15,6 +15,7 @@ argument of :meth:`dobkit.Loop.simulate` (alone or in a list with time signals),
 
 from __future__ import annotations
 
+import numbers
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -51,11 +52,15 @@ class Signal:
     def __call__(self, t: npt.ArrayLike) -> npt.NDArray[np.float64]:
         return _core.sample_signal(self._spec(), np.asarray(t, dtype=float))
 
+    # numpy defers to Signal's operators, which refuse arrays (TypeError): a Signal is a
+    # function of t, an array is samples on some grid, and their sum is not defined.
+    __array_ufunc__ = None
+
     def __add__(self, other: object) -> Signal:
         if isinstance(other, Signal):
             return _Sum(((1.0, self), (1.0, other)))
-        if other == 0:  # sum() starts from 0
-            return self
+        if isinstance(other, numbers.Number) and not isinstance(other, bool) and other == 0:
+            return self  # sum() starts from 0
         return NotImplemented
 
     __radd__ = __add__

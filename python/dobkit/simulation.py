@@ -57,10 +57,30 @@ class SimResult:
         (signal, time) layout), rows named by :attr:`output_labels`."""
         return np.vstack([getattr(self, name) for name in self.output_labels])
 
-    def plot(self, signals: Sequence[str] = ("y", "u", "d_hat"), ax: Any = None) -> Any:
-        """One axis per signal against time; returns the figure."""
+    def plot(self, signals: Sequence[str] | None = None, ax: Any = None) -> Any:
+        """One axis per signal against time; returns the figure.
+
+        Parameters
+        ----------
+        signals : sequence of str, optional
+            Names among :data:`SIGNALS`. By default ``y``, ``u`` and ``d_hat`` as far as they
+            were recorded, else every recorded signal. Asking for one that was not recorded
+            (``signals=`` of :meth:`Loop.simulate`) is an :class:`InvalidValueError`.
+        ax : matplotlib axes or array of axes, optional
+            Axes to draw into, one per signal; by default a new figure.
+        """
         import matplotlib.pyplot as plt
 
+        recorded = self.output_labels
+        if signals is None:
+            signals = [n for n in ("y", "u", "d_hat") if n in recorded] or list(recorded)
+        else:
+            signals = [signals] if isinstance(signals, str) else list(signals)
+            missing = [n for n in signals if n not in recorded]
+            if missing:
+                raise InvalidValueError(
+                    f"plot: {missing} not recorded; this run recorded {list(recorded)}"
+                )
         if ax is None:
             fig, axes = plt.subplots(len(signals), 1, sharex=True, squeeze=False)
             axes = axes[:, 0]
@@ -83,13 +103,19 @@ class BatchResult:
     signals: dict[str, npt.NDArray[np.float64]] = field(default_factory=dict)
 
     def __getattr__(self, name: str) -> npt.NDArray[np.float64]:
+        # Only recorded signal names; dunder and private lookups (copy, pickle, before
+        # ``signals`` exists on a half-built instance) must fail normally, not recurse.
+        if name.startswith("_") or name == "signals":
+            raise AttributeError(name)
         try:
-            return self.signals[name]
+            return self.__dict__["signals"][name]
         except KeyError:
             raise AttributeError(name) from None
 
     def __len__(self) -> int:
-        return next(iter(self.signals.values())).shape[0]
+        """The number of runs (0 for a batch that recorded no signal)."""
+        first = next(iter(self.signals.values()), None)
+        return 0 if first is None else int(first.shape[0])
 
 
 class Loop:

@@ -5,7 +5,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
 use super::convert::{real_array, real_vec, signal_mask};
-use super::errors::{DimensionError, InvalidValueError};
+use super::errors::{DimensionError, InvalidValueError, NumericalError};
 use super::robot::{PySerialChain, PyTwoLinkArm};
 use crate::robot::control::{
     self, ComputedTorque, Controller, Disturbance, DobTracking, Integrator, Passivity, Pd, RunSpec,
@@ -140,6 +140,15 @@ impl PyTrajectory {
         self.inner.n_joints()
     }
 
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
+        let py = slf.py();
+        let bytes = encode(&slf.get().inner)?;
+        let ctor = py
+            .import("dobkit._core")?
+            .getattr("_trajectory_from_bytes")?;
+        PyTuple::new(py, [ctor, (bytes,).into_pyobject(py)?.into_any()])
+    }
+
     /// ``(q_d, qd_d, qdd_d)`` at time ``t``.
     fn __call__<'py>(&self, py: Python<'py>, t: f64) -> Desired<'py> {
         let (q, qd, qdd) = self.inner.eval(t);
@@ -204,24 +213,49 @@ impl PyController {
         }
     }
 
+    /// Pickles the controller with its state (filter states, ``qd_r``, ``d_hat``): an
+    /// unpickled copy continues a run where this one is.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
+        let py = slf.py();
+        let me = slf.try_borrow().map_err(|_| in_use())?;
+        let bytes = encode(&(&me.inner, &me.traj))?;
+        let ctor = py
+            .import("dobkit._core")?
+            .getattr("_controller_from_bytes")?;
+        PyTuple::new(py, [ctor, (bytes,).into_pyobject(py)?.into_any()])
+    }
+
     /// Starts a run at ``(q0, qd0)`` (DOB: ``qd_r = qd0``, no disturbance estimate).
-    fn reset(&mut self, q0: &Bound<'_, PyAny>, qd0: &Bound<'_, PyAny>) -> PyResult<()> {
-        let (q0, qd0) = (self.joints(q0, "q0")?, self.joints(qd0, "qd0")?);
-        self.inner.reset(&q0, &qd0);
+    fn reset(slf: &Bound<'_, Self>, q0: &Bound<'_, PyAny>, qd0: &Bound<'_, PyAny>) -> PyResult<()> {
+        let mut me = slf.try_borrow_mut().map_err(|_| in_use())?;
+        let (q0, qd0) = (me.joints(q0, "q0")?, me.joints(qd0, "qd0")?);
+        me.inner.reset(&q0, &qd0);
         Ok(())
     }
 
     /// The torque for the sample at ``t`` (then the controller's state advances by ``dt``).
     fn step<'py>(
-        &mut self,
-        py: Python<'py>,
+        slf: &Bound<'py, Self>,
         t: f64,
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let (q, qd) = (self.joints(q, "q")?, self.joints(qd, "qd")?);
-        let u = self.inner.step(&q, &qd, &self.traj.eval(t))?;
-        Ok(PyArray1::from_vec(py, u))
+        let mut me = slf.try_borrow_mut().map_err(|_| in_use())?;
+        if !t.is_finite() {
+            return Err(InvalidValueError::new_err(format!(
+                "step: t = {t} is not finite"
+            )));
+        }
+        let (q, qd) = (me.joints(q, "q")?, me.joints(qd, "qd")?);
+        let desired = me.traj.eval(t);
+        let u = me.inner.step(&q, &qd, &desired)?;
+        if let Some(i) = u.iter().position(|v| !v.is_finite()) {
+            return Err(NumericalError::new_err(format!(
+                "step: the torque of joint {i} is {} (the state or the gains overflow)",
+                u[i]
+            )));
+        }
+        Ok(PyArray1::from_vec(slf.py(), u))
     }
 
     /// The fast mode of the sampled velocity feedback on ``robot`` at ``q``.
@@ -282,6 +316,58 @@ impl PyController {
         };
         Ok(Some(PyTuple::new(py, kv)?))
     }
+}
+
+fn in_use() -> PyErr {
+    InvalidValueError::new_err(
+        "the controller is in use (being stepped or pickled by another thread); use a copy \
+         (copy.deepcopy) per thread",
+    )
+}
+
+fn encode<T: serde::Serialize>(value: &T) -> PyResult<Vec<u8>> {
+    postcard::to_stdvec(value)
+        .map_err(|e| InvalidValueError::new_err(format!("pickling failed: {e}")))
+}
+
+fn decode<'a, T: serde::Deserialize<'a>>(bytes: &'a [u8], what: &str) -> PyResult<T> {
+    postcard::from_bytes(bytes).map_err(|e| {
+        InvalidValueError::new_err(format!("{what}: not a dobkit pickle of one ({e})"))
+    })
+}
+
+/// Rebuilds a pickled :class:`Trajectory`.
+#[pyfunction]
+fn _trajectory_from_bytes(bytes: &[u8]) -> PyResult<PyTrajectory> {
+    let inner: Trajectory = decode(bytes, "trajectory")?;
+    Ok(PyTrajectory {
+        inner: inner.revalidated()?,
+    })
+}
+
+/// Rebuilds a pickled tracking controller of the right class, state included.
+#[pyfunction]
+fn _controller_from_bytes<'py>(py: Python<'py>, bytes: &[u8]) -> PyResult<Bound<'py, PyAny>> {
+    let (inner, traj): (Controller, Trajectory) = decode(bytes, "controller")?;
+    let (inner, traj) = (inner.revalidated()?, traj.revalidated()?);
+    if traj.n_joints() != inner.n_joints() {
+        return Err(DimensionError::new_err(
+            "controller: the trajectory's joints differ from the controller's",
+        ));
+    }
+    let kind = match &inner {
+        Controller::Dob(_) => 0,
+        Controller::Passivity(_) => 1,
+        Controller::ComputedTorque(_) => 2,
+        Controller::Pd(_) => 3,
+    };
+    let base = PyClassInitializer::from(PyController { inner, traj });
+    Ok(match kind {
+        0 => Bound::new(py, base.add_subclass(PyDob))?.into_any(),
+        1 => Bound::new(py, base.add_subclass(PyPassivity))?.into_any(),
+        2 => Bound::new(py, base.add_subclass(PyComputedTorque))?.into_any(),
+        _ => Bound::new(py, base.add_subclass(PyPd))?.into_any(),
+    })
 }
 
 fn gains(zeta: &Bound<'_, PyAny>, lam: &Bound<'_, PyAny>, n: usize) -> PyResult<Tracking> {
@@ -613,6 +699,9 @@ pub(crate) fn simulate<'py>(
         record,
     )?;
     let ctl = controller.inner.clone();
+    // The run works on a copy: release the borrow, so that another thread may reset or step
+    // the controller meanwhile (it used to raise "Already borrowed").
+    drop(controller);
     let run = py.detach(|| control::run(&r, &ctl, &traj, dt, &spec))?;
     run_dict(py, run, record, false)
 }
@@ -642,7 +731,7 @@ pub(crate) fn simulate_robots<'py>(
     integrator: &str,
     torque_limit: Option<&Bound<'py, PyAny>>,
     signals: Option<&Bound<'py, PyAny>>,
-    threads: Option<i64>,
+    threads: Option<&Bound<'py, PyAny>>,
     out: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let record = signal_mask(signals, &control::SIGNALS, "signals")?;
@@ -684,6 +773,7 @@ pub(crate) fn simulate_robots<'py>(
         .iter()
         .map(|c| (c.inner.clone(), c.traj.clone()))
         .collect();
+    drop(controllers); // the runs work on copies: no borrow held while the GIL is released
     let jobs: Vec<_> = rs
         .iter()
         .zip(&ctls)
@@ -759,6 +849,8 @@ pub(crate) fn simulate_robots<'py>(
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyTrajectory>()?;
     m.add_class::<PyController>()?;
+    m.add_function(wrap_pyfunction!(_trajectory_from_bytes, m)?)?;
+    m.add_function(wrap_pyfunction!(_controller_from_bytes, m)?)?;
     m.add_class::<PyDob>()?;
     m.add_class::<PyPassivity>()?;
     m.add_class::<PyComputedTorque>()?;

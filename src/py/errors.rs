@@ -1,8 +1,10 @@
 //! The Python exception hierarchy and the one mapping from the core's [`Error`].
 
 use pyo3::create_exception;
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyValueError, PyZeroDivisionError};
 use pyo3::prelude::*;
+use pyo3::sync::PyOnceLock;
+use pyo3::types::{PyDict, PyTuple, PyType};
 
 use crate::error::Error;
 
@@ -50,16 +52,39 @@ create_exception!(
 );
 create_exception!(
     dobkit,
-    DivisionByZeroError,
-    DobkitError,
-    "Division by the zero polynomial or the zero transfer function."
-);
-create_exception!(
-    dobkit,
     TimebaseError,
     DobkitError,
     "Mixing continuous and discrete systems, or two different sampling times."
 );
+
+static DIVISION_BY_ZERO: PyOnceLock<Py<PyType>> = PyOnceLock::new();
+
+/// `DivisionByZeroError(DobkitError, ZeroDivisionError)`: users write `except
+/// ZeroDivisionError`, and `create_exception!` allows one base only, so the class is made
+/// once with both bases.
+pub(crate) fn division_by_zero_type(py: Python<'_>) -> PyResult<&Bound<'_, PyType>> {
+    DIVISION_BY_ZERO
+        .get_or_try_init(py, || {
+            let ns = PyDict::new(py);
+            ns.set_item("__module__", "dobkit")?;
+            ns.set_item(
+                "__doc__",
+                "Division by the zero polynomial or the zero transfer function (also a ZeroDivisionError).",
+            )?;
+            let bases = PyTuple::new(
+                py,
+                [
+                    py.get_type::<DobkitError>().into_any(),
+                    py.get_type::<PyZeroDivisionError>().into_any(),
+                ],
+            )?;
+            let cls = py
+                .get_type::<PyType>()
+                .call1(("DivisionByZeroError", bases, ns))?;
+            Ok(cls.cast_into::<PyType>()?.unbind())
+        })
+        .map(|t| t.bind(py))
+}
 
 impl From<Error> for PyErr {
     fn from(e: Error) -> PyErr {
@@ -71,7 +96,10 @@ impl From<Error> for PyErr {
             Error::Unstable(_) => UnstableError::new_err(msg),
             Error::Observability(_) => ObservabilityError::new_err(msg),
             Error::Numerical(_) => NumericalError::new_err(msg),
-            Error::ZeroDivision(_) => DivisionByZeroError::new_err(msg),
+            Error::ZeroDivision(_) => Python::attach(|py| match division_by_zero_type(py) {
+                Ok(t) => PyErr::from_type(t.clone(), msg),
+                Err(e) => e,
+            }),
             Error::Timebase(_) => TimebaseError::new_err(msg),
         }
     }
@@ -86,7 +114,7 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("UnstableError", py.get_type::<UnstableError>())?;
     m.add("ObservabilityError", py.get_type::<ObservabilityError>())?;
     m.add("NumericalError", py.get_type::<NumericalError>())?;
-    m.add("DivisionByZeroError", py.get_type::<DivisionByZeroError>())?;
+    m.add("DivisionByZeroError", division_by_zero_type(py)?)?;
     m.add("TimebaseError", py.get_type::<TimebaseError>())?;
     Ok(())
 }

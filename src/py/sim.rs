@@ -348,7 +348,7 @@ pub(crate) fn simulate_batch<'py>(
     py: Python<'py>,
     systems: Vec<PyRef<'py, PyLoopSystem>>,
     specs: Vec<PyRef<'py, PySimSpec>>,
-    threads: Option<i64>,
+    threads: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let threads = threads.map(thread_count).transpose()?;
     if systems.len() != specs.len() || systems.is_empty() {
@@ -397,7 +397,8 @@ pub(crate) fn simulate_batch<'py>(
 }
 
 /// A thread count from Python, as a dobkit error when it is not a positive number.
-pub(crate) fn thread_count(n: i64) -> PyResult<usize> {
+pub(crate) fn thread_count(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
+    let n = super::convert::int_arg(obj, "threads")?;
     usize::try_from(n)
         .ok()
         .filter(|t| (1..=4096).contains(t))

@@ -206,8 +206,9 @@ impl PyStateSpace {
         Ok(Self::wrap(self.inner.similarity(&real_matrix(T, "T")?)?))
     }
 
-    /// Frequency response ``C (j omega I - A)^-1 B + D`` of a SISO system (LU solve per
-    /// frequency; discrete: at ``exp(j omega dt)``).
+    /// Frequency response ``C (j omega I - A)^-1 B + D`` of a SISO system as one complex array
+    /// (not python-control's ``(mag, phase, omega)``), by Gaussian elimination per frequency
+    /// with Smith division (no underflow at ``omega = 1e-100``); discrete: at ``exp(j omega dt)``.
     fn frequency_response<'py>(
         &self,
         py: Python<'py>,

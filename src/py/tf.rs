@@ -220,7 +220,11 @@ impl PyTransferFunction {
         Ok(arr.reshape(shape)?.into_any())
     }
 
-    /// Frequency response ``G(j omega)`` (discrete: ``G(exp(j omega dt))``).
+    /// Frequency response ``G(j omega)`` (discrete: ``G(exp(j omega dt))``) as ONE complex array.
+    ///
+    /// Unlike ``control.frequency_response`` this returns no ``(mag, phase, omega)`` triple:
+    /// ``mag, phase, w = G.frequency_response(w)`` silently unpacks three complex values when
+    /// ``len(w) == 3``. Use ``numpy.abs`` and ``numpy.angle`` of the result.
     ///
     /// Parameters
     /// ----------
@@ -230,13 +234,16 @@ impl PyTransferFunction {
     /// Returns
     /// -------
     /// numpy.ndarray
-    ///     Complex response, one value per frequency.
+    ///     Complex response, one value per frequency; at a pole the correctly signed infinity
+    ///     (``1/(2 s**2)`` at ``omega = 0`` is ``-inf + 0j``).
     ///
     /// Notes
     /// -----
     /// On the imaginary axis a real polynomial splits into even and odd parts in ``-omega**2``,
     /// so the response costs real arithmetic; above ``|omega| = 1`` the reversed polynomials are
-    /// used so nothing overflows. The GIL is released for large inputs.
+    /// used, powers of ``s`` are applied with exact phase and a separate exponent, and complex
+    /// division does not square the denominator, so nothing overflows or underflows unless the
+    /// value itself does. The GIL is released for large inputs.
     fn frequency_response<'py>(
         &self,
         py: Python<'py>,

@@ -72,7 +72,7 @@ fn as_ref(d: &Desired) -> DesiredRef<'_> {
 }
 
 /// Gains of the tracking law of eq. (71): damping `Z` and bandwidth `Lambda` per joint.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Tracking {
     /// `Z` of eq. (71).
     pub zeta: Vec<f64>,
@@ -101,7 +101,7 @@ impl Tracking {
 }
 
 /// Scratch for the model's `M`, `C` (row-major) and `G`, allocated once.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Mcg {
     m: Vec<f64>,
     c: Vec<f64>,
@@ -109,7 +109,7 @@ pub struct Mcg {
 }
 
 /// Scratch of one controller step: `u_a` and the model terms.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Work {
     u_a: Vec<f64>,
     mcg: Mcg,
@@ -195,7 +195,7 @@ fn check_dt(dt: f64) -> Result<()> {
 }
 
 /// The DOB-based tracking controller of sections 4.1-4.3.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct DobTracking {
     /// `Mbar` (diagonal), eq. (64).
     pub mbar: Vec<f64>,
@@ -312,7 +312,7 @@ impl DobTracking {
 }
 
 /// The passivity-based controller of eq. (70).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Passivity {
     /// `K_v` (diagonal).
     pub kv: Vec<f64>,
@@ -459,7 +459,7 @@ impl Controller {
 
 /// Computed torque without a DOB: `u = M_hat u_a + C_hat qd + G_hat` with the tracking law of
 /// eq. (71) as `u_a`.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ComputedTorque {
     /// Tracking gains.
     pub gains: Tracking,
@@ -506,7 +506,7 @@ impl ComputedTorque {
 }
 
 /// Independent-joint PD: `u = K_p (q_d - q) + K_d (qd_d - qd)`, plus `G_hat(q)` with a model.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Pd {
     /// Proportional gains.
     pub kp: Vec<f64>,
@@ -555,7 +555,7 @@ impl Pd {
 }
 
 /// Any of the controllers, with the interface `reset(q0, qd0)`, `step(q, qd, desired)`.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Controller {
     /// Sections 4.1-4.3.
     Dob(DobTracking),
@@ -568,6 +568,84 @@ pub enum Controller {
 }
 
 impl Controller {
+    /// The same controller with every invariant of its constructor checked again (state
+    /// included: lengths, finiteness, the model's joints): for values that did not come from a
+    /// constructor (decoded from a pickle). A failed check names the field.
+    pub fn revalidated(self) -> Result<Self> {
+        let n = self.n_joints();
+        let len = |name: &str, v: &[f64], want: usize| -> Result<()> {
+            if v.len() != want {
+                return Err(Error::Dimension(format!(
+                    "controller state: {name} has {} entries, expected {want}",
+                    v.len()
+                )));
+            }
+            check_finite(name, v)
+        };
+        let work = |w: &Work| -> Result<()> {
+            len("work.u_a", &w.u_a, n)?;
+            len("work.m", &w.mcg.m, n * n)?;
+            len("work.c", &w.mcg.c, n * n)?;
+            len("work.g", &w.mcg.g, n)
+        };
+        let gains = |g: &Tracking| Tracking::new(g.zeta.clone(), g.lam.clone()).map(|_| ());
+        let model = |m: Option<Robot>| -> Result<Option<Robot>> {
+            let m = m.map(Robot::revalidated).transpose()?;
+            check_model(m.as_ref(), n)?;
+            Ok(m)
+        };
+        let step = |dt: f64| -> Result<()> {
+            if dt.is_finite() && dt > 0.0 {
+                Ok(())
+            } else {
+                Err(Error::InvalidValue(format!("controller state: dt = {dt}")))
+            }
+        };
+        Ok(match self {
+            Controller::Dob(mut c) => {
+                for (name, v) in [
+                    ("tau", &c.tau),
+                    ("x_f", &c.x_f),
+                    ("qd_r", &c.qd_r),
+                    ("d_hat", &c.d_hat),
+                    ("gain", &c.gain),
+                    ("kv", &c.kv),
+                ] {
+                    len(name, v, n)?;
+                }
+                positive("mbar", &c.mbar)?;
+                positive("tau", &c.tau)?;
+                gains(&c.gains)?;
+                work(&c.work)?;
+                step(c.dt)?;
+                c.model = model(c.model.take())?;
+                Controller::Dob(c)
+            }
+            Controller::Passivity(mut c) => {
+                len("mbar", &c.mbar, n)?;
+                len("qd_r", &c.qd_r, n)?;
+                gains(&c.gains)?;
+                work(&c.work)?;
+                step(c.dt)?;
+                c.model = model(c.model.take())?;
+                Controller::Passivity(c)
+            }
+            Controller::ComputedTorque(mut c) => {
+                gains(&c.gains)?;
+                work(&c.work)?;
+                c.model = model(Some(c.model))?
+                    .ok_or_else(|| Error::InvalidValue("controller state: no model".into()))?;
+                Controller::ComputedTorque(c)
+            }
+            Controller::Pd(mut c) => {
+                len("kd", &c.kd, n)?;
+                check_finite("kp", &c.kp)?;
+                c.model = model(c.model.take())?;
+                Controller::Pd(c)
+            }
+        })
+    }
+
     /// Number of joints the controller is built for.
     pub fn n_joints(&self) -> usize {
         match self {

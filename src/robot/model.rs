@@ -7,7 +7,7 @@ use crate::error::{check_finite, Error, Result};
 use crate::robot::{SerialChain, TwoLinkArm};
 
 /// A rigid robot with the dynamics of eq. (63).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Robot {
     /// The planar two-link arm in closed form.
     TwoLink(TwoLinkArm),
@@ -20,6 +20,16 @@ fn two(v: &[f64]) -> [f64; 2] {
 }
 
 impl Robot {
+    /// The same robot through its validating constructor (for decoded values).
+    pub fn revalidated(self) -> Result<Self> {
+        Ok(match self {
+            Robot::TwoLink(a) => Robot::TwoLink(TwoLinkArm::new(a.m, a.l, a.lc, a.inertia, a.g)?),
+            Robot::Chain(c) => {
+                Robot::Chain(SerialChain::new(c.links().to_vec(), c.gravity_vector())?)
+            }
+        })
+    }
+
     /// Number of joints.
     pub fn n_joints(&self) -> usize {
         match self {

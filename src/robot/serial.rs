@@ -25,7 +25,7 @@ use crate::error::{check_finite, Error, Result};
 use crate::robot::integrate::{Integrator, Stages};
 
 /// One link of the table.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Link {
     /// Origin of the link frame in the parent frame, m.
     pub pos: Vector3<f64>,
@@ -48,7 +48,7 @@ pub struct Link {
 pub type Trajectory = Vec<Vec<f64>>;
 
 /// A serial chain of revolute joints.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SerialChain {
     links: Vec<Link>,
     gravity: Vector3<f64>,
@@ -267,7 +267,10 @@ impl SerialChain {
         self.check("q", q)?;
         self.check("qd", qd)?;
         self.check("qdd", qdd)?;
-        Ok(self.rnea(&self.kinematics(q), qd, qdd, true))
+        finite_out(
+            "inverse dynamics",
+            self.rnea(&self.kinematics(q), qd, qdd, true),
+        )
     }
 
     fn rnea(&self, k: &Kinematics, qd: &[f64], qdd: &[f64], gravity: bool) -> Vec<f64> {
@@ -372,7 +375,7 @@ impl SerialChain {
         self.check("q", q)?;
         self.check("qd", qd)?;
         let z = vec![0.0; self.n_joints()];
-        Ok(self.rnea(&self.kinematics(q), qd, &z, true))
+        finite_out("bias", self.rnea(&self.kinematics(q), qd, &z, true))
     }
 
     /// Forward dynamics `qdd = M^-1 (tau - C qd - G)` (Cholesky of `M`).
@@ -387,7 +390,22 @@ impl SerialChain {
         let chol = Self::crba(&k).cholesky().ok_or_else(|| {
             Error::Numerical("the mass matrix is not positive definite at this q".into())
         })?;
-        Ok(chol.solve(&rhs).iter().copied().collect())
+        finite_out(
+            "forward dynamics",
+            chol.solve(&rhs).iter().copied().collect(),
+        )
+    }
+}
+
+/// `v`, or a `Numerical` error when an entry overflowed (e.g. `qd = 1e300`): never a silent
+/// inf or NaN.
+fn finite_out(what: &str, v: Vec<f64>) -> Result<Vec<f64>> {
+    match v.iter().position(|x| !x.is_finite()) {
+        None => Ok(v),
+        Some(i) => Err(Error::Numerical(format!(
+            "{what}: entry {i} is {} (the inputs overflow the dynamics)",
+            v[i]
+        ))),
     }
 }
 

@@ -7,7 +7,7 @@ use crate::error::{check_finite, Error, Result};
 pub type Desired = (Vec<f64>, Vec<f64>, Vec<f64>);
 
 /// A desired trajectory.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Trajectory {
     /// `q_d = c + a sin(w t + phi)` per joint.
     Sinusoid {
@@ -37,6 +37,18 @@ pub enum Trajectory {
 }
 
 impl Trajectory {
+    /// The same trajectory through its validating constructor: for values that did not come
+    /// from one (decoded from a pickle).
+    pub fn revalidated(self) -> Result<Self> {
+        match self {
+            Trajectory::Sinusoid { c, a, w, phi } => Self::sinusoid(c, a, w, phi),
+            Trajectory::Quintic { q0, q1, t0, t1 } => Self::quintic(q0, q1, t0, t1),
+            Trajectory::Sampled { t0, h, q, qd, qdd } => {
+                Self::sampled(t0, h, q, Some(qd), Some(qdd))
+            }
+        }
+    }
+
     /// Sinusoids, validated: equal lengths, finite.
     pub fn sinusoid(c: Vec<f64>, a: Vec<f64>, w: Vec<f64>, phi: Vec<f64>) -> Result<Self> {
         let n = c.len();
@@ -48,6 +60,13 @@ impl Trajectory {
                 )));
             }
             check_finite(name, v)?;
+        }
+        // q_d, qd_d = a w, qdd_d = a w^2 must be finite too (w = 1e200 gave qdd = inf).
+        if let Some(i) = (0..n).find(|&i| !(a[i] * w[i] * w[i]).is_finite()) {
+            return Err(Error::InvalidValue(format!(
+                "sinusoid: a w^2 = {:e} * {:e}^2 of joint {i} overflows (qdd_d would be inf)",
+                a[i], w[i]
+            )));
         }
         Ok(Trajectory::Sinusoid { c, a, w, phi })
     }

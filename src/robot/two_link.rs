@@ -10,7 +10,7 @@
 use crate::error::{check_finite, Error, Result};
 
 /// Parameters of the planar two-link arm.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TwoLinkArm {
     /// Link masses, kg.
     pub m: [f64; 2],
