@@ -2,7 +2,7 @@
 //! may differ from the nominal `P_n`, internal stability from the loop's characteristic
 //! polynomial, and the feedback form of section 2.5 (eqs. 24-30).
 //!
-//! Signals (DESIGN.md): `u = u_a - d_hat` drives the plant, which sees `u + d`; the measurement
+//! Signals (docs/design.md): `u = u_a - d_hat` drives the plant, which sees `u + d`; the measurement
 //! is `y_m = y + xi`; the DOB computes `d_hat = Q P_n^-1 y_m - Q u`; with a controller,
 //! `u_a = C (r - y_m)`. The DOB is realised as the two filters `Q P_n^-1 = R D_n / (F N_s)` and
 //! `Q = N_u R / F` (numerator of Q `= N_u R`, the `N_u` cancelled by construction).

@@ -1,6 +1,6 @@
 //! Discretisation: exact zero-order hold by the matrix exponential, and Tustin (bilinear) with
 //! optional frequency prewarping. Always in state space: a high-order Q as a z-polynomial loses
-//! its unit DC gain to coefficient rounding (NUMERICS.md), its state-space form does not.
+//! its unit DC gain to coefficient rounding (docs/numerics.md), its state-space form does not.
 
 use nalgebra::DMatrix;
 

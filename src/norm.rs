@@ -1,7 +1,7 @@
 //! Exact peak gain `sup_w |G(jw)|` of SISO transfer functions.
 //!
 //! A grid misses lightly damped peaks and python-control's `linfnorm` is wrong for small `tau`
-//! (NUMERICS.md). Here the supremum is taken over a finite candidate set that provably contains
+//! (docs/numerics.md). Here the supremum is taken over a finite candidate set that provably contains
 //! it: with `x = w^2`, `|G(jw)|^2 = A(x)/B(x)` for real polynomials `A = |N(jw)|^2`,
 //! `B = |D(jw)|^2`, and an interior maximum is a real positive root of `A' B - A B'`. The
 //! candidates are those roots (taken generously: any root near the positive real axis), `x = 0`

@@ -1,7 +1,7 @@
 //! Real polynomials in ascending storage: `c[k]` is the coefficient of `s^k`.
 //!
 //! Disturbance-observer filters are low order but badly scaled (tau^n spans 1e-60 .. 1e20), so
-//! this module follows three rules (see NUMERICS.md):
+//! this module follows three rules (see docs/numerics.md):
 //! - only *exact* zeros are stripped, never "small" coefficients;
 //! - where a factor is known (a power of `s`, a plant numerator), it is divided out exactly
 //!   instead of being rediscovered through roots;
@@ -320,7 +320,7 @@ impl Poly {
     /// exactly-zero coefficients).
     ///
     /// Use only where roots are not known: the roots of a polynomial with repeated roots are
-    /// intrinsically accurate to about `eps^(1/multiplicity)` only (NUMERICS.md).
+    /// intrinsically accurate to about `eps^(1/multiplicity)` only (docs/numerics.md).
     pub fn roots(&self) -> Result<Vec<Complex64>> {
         if self.is_zero() {
             return Err(Error::InvalidValue(

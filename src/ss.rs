@@ -1,7 +1,7 @@
 //! State space `x' = A x + B u`, `y = C x + D u` (or `x[k+1] = ...` with a sampling time),
 //! canonical forms, exact `ss <-> tf` for SISO systems, observability and observer placement.
 //!
-//! NUMERICS.md: python-control/slycot lose states and invent zeros in `ss -> tf` for badly
+//! docs/numerics.md: python-control/slycot lose states and invent zeros in `ss -> tf` for badly
 //! scaled systems. Here a realisation with `n` states always gives a transfer function of
 //! order `n`: the characteristic polynomial comes from an upper Hessenberg form by the exact
 //! recurrence for Hessenberg determinants, the numerator from the matrix determinant lemma

@@ -1,4 +1,4 @@
-"""Exact cancellation where python-control's root matching fails (NUMERICS.md)."""
+"""Exact cancellation where python-control's root matching fails (docs/numerics.md)."""
 
 import control as ct
 import numpy as np

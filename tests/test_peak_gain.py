@@ -88,7 +88,7 @@ def test_lightly_damped_mode_closed_form(zeta, wn):
     want = 1.0 / (2 * zeta * np.sqrt(1 - zeta**2))
     assert abs(peak - want) <= 1e-12 * want
     assert abs(omega - wn * np.sqrt(1 - 2 * zeta**2)) <= 1e-7 * wn
-    # a log grid of 1e6 points misses most of it (NUMERICS.md)
+    # a log grid of 1e6 points misses most of it (docs/numerics.md)
     grid = np.logspace(np.log10(wn) - 3, np.log10(wn) + 3, 10**6)
     resonance = dobkit.tf([wn**2], [1.0, 2 * zeta * wn, wn**2])
     grid_peak = np.abs(resonance.frequency_response(grid)).max()

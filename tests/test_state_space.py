@@ -245,7 +245,7 @@ def test_c2d_and_to_ss_bad_input():
 
 @pytest.mark.parametrize("w", [1e2, 1e3, 1e4])
 def test_uido_dhat_over_y_keeps_order_and_has_no_rhp_zero(w):
-    # NUMERICS.md regression: the UIDO of 1/(m s^2) with a constant-disturbance generator
+    # docs/numerics.md regression: the UIDO of 1/(m s^2) with a constant-disturbance generator
     # (eqs. 36-43, k = 1), all observer poles at -w. H_yd = K (sI - A + L C)^-1 L (eq. 44) is
     # l_3 s^2 / (s + w)^3 by eq. (56) (det(sI - A) = s^2, Xi = l_3). slycot's ss2tf loses the
     # double zero at 0 and reports a right-half-plane zero at w = 1e4.

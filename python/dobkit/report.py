@@ -29,7 +29,7 @@ __all__ = [
     "robot_section",
 ]
 
-#: Time constants swept by the report, the whole scale range of NUMERICS.md.
+#: Time constants swept by the report, the whole scale range of docs/numerics.md.
 TAUS = (1e-5, 1e-3, 1e-1, 1.0, 1e2)
 #: Moving mass of the paper's examples, kg.
 MASS = 2.0

@@ -52,7 +52,7 @@ pub(crate) fn parse_form(form: &str) -> PyResult<Form> {
 /// -----
 /// SISO first: ``to_tf``, ``zeros``, ``frequency_response`` and ``dcgain`` need one input and
 /// one output. ``to_tf`` keeps all ``n`` states (python-control/slycot drop states of badly
-/// scaled systems, NUMERICS.md): the characteristic polynomial comes from a balanced Hessenberg
+/// scaled systems, docs/numerics.md): the characteristic polynomial comes from a balanced Hessenberg
 /// form, the numerator from the determinant lemma, both time-scaled; the observer canonical
 /// form of eqs. (34)-(38) and the controller form are read back exactly.
 ///

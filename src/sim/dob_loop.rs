@@ -1,7 +1,7 @@
 //! The DOB loop of Fig. 2 in the time domain: realisation, the loop equations in one place
 //! ([`LoopSystem::eval`]), and the three ways of stepping it.
 //!
-//! Signals (DESIGN.md): `y_m = y + xi`, `e = r - y_m`, `u_a = C e` (`u_a = r` without a
+//! Signals (docs/design.md): `y_m = y + xi`, `e = r - y_m`, `u_a = C e` (`u_a = r` without a
 //! controller: Fig. 1), `d_hat = Q P_n^-1 y_m - Q u_o`, `u = u_a - d_hat`, and the plant input
 //! `u_p = u_o + d + f(y, v)` with `u_o = sat(u)` the applied command and `f` the plant-side
 //! forces (cogging minus friction). The DOB is fed the applied command `u_o`, as a drive that
@@ -35,7 +35,7 @@ pub const OUTPUTS: [&str; 7] = ["y", "y_m", "e", "u_a", "d_hat", "u", "u_p"];
 
 /// Largest accepted `h max|lambda|` for RK4. Its stability region reaches 2.785 on the negative
 /// real axis and 2.828 on the imaginary axis; the margin is for the transient growth of the
-/// repeated poles DOB filters have by design (NUMERICS.md).
+/// repeated poles DOB filters have by design (docs/numerics.md).
 pub const RK4_BOUND: f64 = 2.5;
 
 /// How inputs behave between grid points.
