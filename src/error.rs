@@ -34,6 +34,12 @@ pub enum Error {
     /// Mixing continuous and discrete systems, or two different sampling times.
     #[error("{0}")]
     Timebase(String),
+    /// Outputs that do not fit in memory (raised as `MemoryError`), naming the size.
+    #[error("{0}")]
+    OutOfMemory(String),
+    /// A run stopped by its [`crate::sim::Stop`] flag (Ctrl-C in Python).
+    #[error("{0}")]
+    Interrupted(String),
 }
 
 impl Error {
@@ -49,6 +55,8 @@ impl Error {
             Error::Numerical(m) => Error::Numerical(p(m)),
             Error::ZeroDivision(m) => Error::ZeroDivision(p(m)),
             Error::Timebase(m) => Error::Timebase(p(m)),
+            Error::OutOfMemory(m) => Error::OutOfMemory(p(m)),
+            Error::Interrupted(m) => Error::Interrupted(p(m)),
         }
     }
 }

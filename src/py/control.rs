@@ -6,6 +6,7 @@ use pyo3::types::{PyDict, PyTuple};
 
 use super::convert::{real_array, real_vec, signal_mask};
 use super::errors::{DimensionError, InvalidValueError, NumericalError};
+use super::interrupt::interruptible;
 use super::robot::{PySerialChain, PyTwoLinkArm};
 use crate::robot::control::{
     self, ComputedTorque, Controller, Disturbance, DobTracking, Integrator, Passivity, Pd, RunSpec,
@@ -318,6 +319,32 @@ impl PyController {
     }
 }
 
+type Job<'a> = (&'a Robot, &'a Controller, &'a Trajectory, f64, &'a RunSpec);
+
+fn batch_jobs<'a>(
+    robots: &'a [Robot],
+    ctls: &'a [(Controller, Trajectory)],
+    specs: &'a [RunSpec],
+    dt: f64,
+) -> Vec<Job<'a>> {
+    robots
+        .iter()
+        .zip(ctls)
+        .zip(specs)
+        .map(|((r, (c, t)), s)| (r, c, t, dt, s))
+        .collect()
+}
+
+/// Samples of a run of `t_final` at `dt` (a size estimate for [`interruptible`]).
+fn run_steps(t_final: f64, dt: f64) -> usize {
+    let k = (t_final / dt).round();
+    if k.is_finite() && k > 0.0 {
+        k.min(usize::MAX as f64) as usize
+    } else {
+        0
+    }
+}
+
 fn in_use() -> PyErr {
     InvalidValueError::new_err(
         "the controller is in use (being stepped or pickled by another thread); use a copy \
@@ -602,6 +629,7 @@ fn run_spec(
             .map(|v| per_joint(v, n, "torque_limit"))
             .transpose()?,
         record,
+        stop: crate::sim::Stop::default(),
     })
 }
 
@@ -702,7 +730,14 @@ pub(crate) fn simulate<'py>(
     // The run works on a copy: release the borrow, so that another thread may reset or step
     // the controller meanwhile (it used to raise "Already borrowed").
     drop(controller);
-    let run = py.detach(|| control::run(&r, &ctl, &traj, dt, &spec))?;
+    let steps = run_steps(t_final, dt);
+    let run = interruptible(py, steps, |stop| {
+        let spec = RunSpec {
+            stop: stop.clone(),
+            ..spec
+        };
+        control::run(&r, &ctl, &traj, dt, &spec)
+    })??;
     run_dict(py, run, record, false)
 }
 
@@ -774,14 +809,21 @@ pub(crate) fn simulate_robots<'py>(
         .map(|c| (c.inner.clone(), c.traj.clone()))
         .collect();
     drop(controllers); // the runs work on copies: no borrow held while the GIL is released
-    let jobs: Vec<_> = rs
-        .iter()
-        .zip(&ctls)
-        .zip(&specs)
-        .map(|((r, (c, t)), s)| (r, c, t, dt, s))
-        .collect();
+    let steps = run_steps(t_final, dt).saturating_mul(rs.len());
+    let with_stop = |stop: &crate::sim::Stop| -> Vec<RunSpec> {
+        specs
+            .iter()
+            .map(|s| RunSpec {
+                stop: stop.clone(),
+                ..s.clone()
+            })
+            .collect()
+    };
     let Some(out) = out else {
-        let runs = py.detach(|| control::run_batch(&jobs, threads))?;
+        let runs = interruptible(py, steps, |stop| {
+            let specs = with_stop(stop);
+            control::run_batch(&batch_jobs(&rs, &ctls, &specs, dt), threads)
+        })??;
         return run_dict(py, runs, record, true);
     };
     // caller-owned (n_runs, n_joints, N) float64 arrays, one per recorded signal
@@ -799,11 +841,11 @@ pub(crate) fn simulate_robots<'py>(
             ))
         })?;
         // (n_runs, n_joints) here, N by the total length in the core
-        if a.shape()[..2] != [jobs.len(), n] {
+        if a.shape()[..2] != [rs.len(), n] {
             return Err(DimensionError::new_err(format!(
                 "out[{name:?}] has shape {:?}, expected ({}, {n}, N)",
                 a.shape(),
-                jobs.len()
+                rs.len()
             )));
         }
         arrays.push((*name, a));
@@ -836,7 +878,10 @@ pub(crate) fn simulate_robots<'py>(
             }
         }
     }
-    let t = py.detach(|| control::run_batch_into(&jobs, threads, fields))?;
+    let t = interruptible(py, steps, |stop| {
+        let specs = with_stop(stop);
+        control::run_batch_into(&batch_jobs(&rs, &ctls, &specs, dt), threads, fields)
+    })??;
     drop(views);
     let d = PyDict::new(py);
     d.set_item("t", PyArray1::from_vec(py, t))?;

@@ -101,6 +101,8 @@ impl From<Error> for PyErr {
                 Err(e) => e,
             }),
             Error::Timebase(_) => TimebaseError::new_err(msg),
+            Error::OutOfMemory(_) => pyo3::exceptions::PyMemoryError::new_err(msg),
+            Error::Interrupted(_) => pyo3::exceptions::PyKeyboardInterrupt::new_err(msg),
         }
     }
 }

@@ -8,6 +8,7 @@ mod convert;
 mod def;
 pub(crate) mod errors;
 mod format;
+mod interrupt;
 mod norm;
 mod qfilter;
 mod robot;

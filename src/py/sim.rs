@@ -8,6 +8,7 @@ use pyo3::types::PyDict;
 
 use super::convert::{real_vec, signal_mask};
 use super::errors::{DimensionError, InvalidValueError};
+use super::interrupt::interruptible;
 use super::norm::system_tf;
 use super::qfilter::PyQFilter;
 use super::ss::PyStateSpace;
@@ -85,7 +86,10 @@ impl PyLoopSystem {
 
     /// Runs one simulation; returns a dict of the recorded signals (arrays on ``spec``'s ``t``).
     fn simulate<'py>(&self, py: Python<'py>, spec: &PySimSpec) -> PyResult<Bound<'py, PyDict>> {
-        let out = py.detach(|| self.inner.simulate(&spec.inner))?;
+        let steps = spec.inner.grid.len;
+        let out = interruptible(py, steps, |stop| {
+            self.inner.simulate_until(&spec.inner, stop)
+        })??;
         let d = PyDict::new(py);
         for (name, (v, keep)) in OUTPUTS
             .iter()
@@ -374,7 +378,9 @@ pub(crate) fn simulate_batch<'py>(
         .zip(&specs)
         .map(|(l, s)| (&l.inner, &s.inner))
         .collect();
-    let runs = py.detach(|| sim::simulate_batch(&jobs, threads))?;
+    let runs = interruptible(py, n.saturating_mul(jobs.len()), |stop| {
+        sim::simulate_batch_until(&jobs, threads, stop)
+    })??;
     let outs = runs
         .into_iter()
         .enumerate()
@@ -385,7 +391,14 @@ pub(crate) fn simulate_batch<'py>(
         if !record[j] {
             continue;
         }
-        let mut flat = Vec::with_capacity(outs.len() * n);
+        let mut flat = Vec::new();
+        flat.try_reserve_exact(outs.len() * n).map_err(|_| {
+            pyo3::exceptions::PyMemoryError::new_err(format!(
+                "simulate_batch: not enough memory for {name} of {} runs x {n} samples ({:.1} MB)",
+                outs.len(),
+                (outs.len() * n * 8) as f64 / 1e6
+            ))
+        })?;
         for o in &outs {
             flat.extend_from_slice(&o.signals[j]);
         }

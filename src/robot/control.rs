@@ -800,6 +800,8 @@ pub struct RunSpec {
     /// Which of [`SIGNALS`] to record (the others come back empty): a large batch that needs
     /// only the tracking errors keeps a fifth of the memory.
     pub record: [bool; 5],
+    /// Cancellation (Ctrl-C), looked at every few thousand steps.
+    pub stop: crate::sim::Stop,
 }
 
 /// The recorded signals of a run, in the order of [`RunSpec::record`].
@@ -840,8 +842,9 @@ impl TrackingRun {
             let mut v = Vec::new();
             if recorded {
                 v.try_reserve_exact(len).map_err(|_| {
-                    Error::InvalidValue(format!(
-                        "not enough memory for the outputs of {runs} run(s) of {steps} steps of {n} joints; shorten the runs or record fewer signals"
+                    Error::OutOfMemory(format!(
+                        "not enough memory for the outputs of {runs} run(s) of {steps} steps of {n} joints ({:.1} MB per signal); shorten the runs or record fewer signals",
+                        (len * 8) as f64 / 1e6
                     ))
                 })?;
             }
@@ -1239,6 +1242,7 @@ where
         && spec.disturbance.coulomb.is_empty()
         && spec.disturbance.viscous.is_empty());
     for k in 0..steps {
+        spec.stop.check(k)?;
         let tk = k as f64 * dt;
         traj.eval_into(tk, q_d.as_mut(), qd_d.as_mut(), qdd_d.as_mut());
         ctl.step_into(
@@ -1377,6 +1381,7 @@ mod tests {
                 integrator,
                 torque_limit: Some(vec![4.0, 1.5]),
                 record: [true; 5],
+                stop: crate::sim::Stop::default(),
             };
             let a = run(&arm, &c, &traj(), dt, &spec).unwrap();
             let b = run(&chain, &c, &traj(), dt, &spec).unwrap();
@@ -1430,6 +1435,7 @@ mod tests {
             integrator: Integrator::Rk4,
             torque_limit: None,
             record: [true; 5],
+            stop: crate::sim::Stop::default(),
         };
         let tr = traj();
         let jobs: Vec<_> = ctls.iter().map(|c| (&robot, c, &tr, dt, &spec)).collect();
@@ -1519,6 +1525,7 @@ mod tests {
                 integrator: Integrator::Rk4,
                 torque_limit: None,
                 record: [false, false, true, false, false],
+                stop: crate::sim::Stop::default(),
             };
             let tau_max = run(&robot, &c, &traj(), dt, &spec)
                 .unwrap()
@@ -1559,6 +1566,7 @@ mod tests {
             integrator: Integrator::Rk4,
             torque_limit: None,
             record: [true; 5],
+            stop: crate::sim::Stop::default(),
         };
         let out = run(&Robot::TwoLink(arm), &c, &traj(), dt, &spec).unwrap();
         let u = [out.tau[0], out.tau[2]]; // the command of step 0 (joint-major, N = 2)
@@ -1611,6 +1619,7 @@ mod tests {
             integrator: Integrator::Rk4,
             torque_limit: None,
             record: [true; 5],
+            stop: crate::sim::Stop::default(),
         };
         let robot = arm([1.3, 0.8], [0.3, 0.2], [0.04, 0.02]);
         assert!(matches!(

@@ -470,6 +470,11 @@ impl LoopSystem {
 
     /// Simulates the loop on `spec.grid`.
     pub fn simulate(&self, spec: &SimSpec) -> Result<SimOutput> {
+        self.simulate_until(spec, &super::Stop::default())
+    }
+
+    /// [`LoopSystem::simulate`], ended early with `Interrupted` when `stop` is set.
+    pub fn simulate_until(&self, spec: &SimSpec, stop: &super::Stop) -> Result<SimOutput> {
         spec.grid.validate()?;
         let h = spec.grid.h;
         for (name, v) in [("r", &spec.r), ("d", &spec.d), ("xi", &spec.xi)] {
@@ -524,8 +529,8 @@ impl LoopSystem {
         }
         let xp0 = self.plant_state(&spec.y0)?;
         match spec.sampling {
-            None => self.run_continuous(spec, h, integrator, xp0),
-            Some((ts, method)) => self.run_sampled(spec, h, ts, method, integrator, xp0),
+            None => self.run_continuous(spec, h, integrator, xp0, stop),
+            Some((ts, method)) => self.run_sampled(spec, h, ts, method, integrator, xp0, stop),
         }
     }
 
@@ -535,6 +540,7 @@ impl LoopSystem {
         h: f64,
         integrator: Integrator,
         xp0: Vec<f64>,
+        stop: &super::Stop,
     ) -> Result<SimOutput> {
         let n = self.n_states();
         let len = spec.grid.len;
@@ -546,8 +552,7 @@ impl LoopSystem {
             x[start..].copy_from_slice(&xo);
         }
         let w = |k: usize| [at(&spec.r, k), at(&spec.d, k), at(&spec.xi, k)];
-        let mut out: [Vec<f64>; 7] =
-            std::array::from_fn(|j| Vec::with_capacity(if spec.record[j] { len } else { 0 }));
+        let mut out = super::output_buffers(&spec.record, len)?;
         let cl = self.closed_loop()?;
         match integrator {
             Integrator::Exact => {
@@ -561,13 +566,14 @@ impl LoopSystem {
                     d: cl.d(),
                 };
                 let w = [&spec.r[..], &spec.d[..], &spec.xi[..]];
-                out = super::exact::run(&sys, &x, w, &spec.grid, &spec.record)?;
+                out = super::exact::run(&sys, &x, w, &spec.grid, &spec.record, stop)?;
             }
             Integrator::Rk4 { substeps } => {
                 self.check_rk4(cl.a(), &spec.nonlinear, h, substeps)?;
                 let hs = h / substeps as f64;
                 let mut st = Rk4::new(n);
                 for k in 0..len {
+                    stop.check(k)?;
                     let wk = w(k);
                     let z = self.eval(&x, wk, &spec.nonlinear, &mut st.k1);
                     record(&mut out, z, &spec.record);
@@ -604,6 +610,7 @@ impl LoopSystem {
         method: Method,
         integrator: Integrator,
         xp0: Vec<f64>,
+        stop: &super::Stop,
     ) -> Result<SimOutput> {
         if !(ts.is_finite() && ts > 0.0) {
             return Err(Error::InvalidValue(format!(
@@ -675,14 +682,14 @@ impl LoopSystem {
         };
         let mut tmp = vec![0.0; nc.max(no).max(p.n)];
         let (mut u, mut u_o, mut u_a, mut d_hat) = (0.0, 0.0, 0.0, 0.0);
-        let mut out: [Vec<f64>; 7] =
-            std::array::from_fn(|j| Vec::with_capacity(if spec.record[j] { len } else { 0 }));
+        let mut out = super::output_buffers(&spec.record, len)?;
         let mut st = Rk4::new(p.n);
         let force = |xs: &[f64]| -> f64 {
             let v = self.v_row.as_ref().map_or(0.0, |row| dot(row, xs));
             nl.plant_force(dot(&p.c, xs), v)
         };
         for k in 0..len {
+            stop.check(k)?;
             let (r, d, xi) = (at(&spec.r, k), at(&spec.d, k), at(&spec.xi, k));
             let y = dot(&p.c, &xp);
             let y_m = y + xi;
@@ -964,6 +971,40 @@ mod tests {
             let want = k / (a + k) * (1.0 - (-(a + k) * t).exp());
             assert!((y - want).abs() < 1e-14, "t = {t}: {y} vs {want}");
         }
+    }
+
+    #[test]
+    fn a_set_stop_flag_ends_every_stepper() {
+        use std::sync::atomic::AtomicBool;
+        use std::sync::Arc;
+        let sys = LoopSystem::new(
+            &tf(&[1.0], &[2.0, 1.0]),
+            LoopDob::None,
+            Some(&tf(&[30.0], &[1.0])),
+        )
+        .unwrap();
+        let stop = super::super::Stop::new(Arc::new(AtomicBool::new(true)));
+        let mut spec = SimSpec::new(grid(1.0, 10_000));
+        spec.r = vec![1.0; spec.grid.len];
+        for integrator in [None, Some(Integrator::Rk4 { substeps: 1 })] {
+            spec.integrator = integrator;
+            assert!(matches!(
+                sys.simulate_until(&spec, &stop),
+                Err(Error::Interrupted(_))
+            ));
+            // an unset flag changes nothing
+            let free = super::super::Stop::new(Arc::new(AtomicBool::new(false)));
+            assert_eq!(
+                sys.simulate_until(&spec, &free).unwrap().signals,
+                sys.simulate(&spec).unwrap().signals
+            );
+        }
+        spec.integrator = None;
+        spec.sampling = Some((1e-3, Method::Zoh));
+        assert!(matches!(
+            sys.simulate_until(&spec, &stop),
+            Err(Error::Interrupted(_))
+        ));
     }
 
     #[test]

@@ -9,6 +9,7 @@
 use nalgebra::DMatrix;
 
 use super::dob_loop::Grid;
+use super::Stop;
 use crate::error::{Error, Result};
 
 /// The discretised loop and what to record: rows 0 (`y`), 3 (`u_a`) and 5 (`u`) of `C`, `D` give
@@ -29,14 +30,15 @@ pub(crate) fn run(
     w: [&[f64]; 3],
     t: &Grid,
     keep: &[bool; 7],
+    stop: &Stop,
 ) -> Result<[Vec<f64>; 7]> {
     macro_rules! dispatch {
         ($($n:literal)*) => {
             match sys.phi.nrows() {
-                $($n => kernel::<$n>(sys, x0, w, t, keep),)*
-                n if n <= 24 => kernel::<24>(sys, x0, w, t, keep),
-                n if n <= 32 => kernel::<32>(sys, x0, w, t, keep),
-                n if n <= 64 => kernel::<64>(sys, x0, w, t, keep),
+                $($n => kernel::<$n>(sys, x0, w, t, keep, stop),)*
+                n if n <= 24 => kernel::<24>(sys, x0, w, t, keep, stop),
+                n if n <= 32 => kernel::<32>(sys, x0, w, t, keep, stop),
+                n if n <= 64 => kernel::<64>(sys, x0, w, t, keep, stop),
                 n => Err(Error::InvalidValue(format!(
                     "the exact stepper handles loops of up to 64 states, this one has {n}; use method='rk4'"
                 ))),
@@ -52,6 +54,7 @@ fn kernel<const N: usize>(
     w: [&[f64]; 3],
     t: &Grid,
     keep: &[bool; 7],
+    stop: &Stop,
 ) -> Result<[Vec<f64>; 7]> {
     let n = sys.phi.nrows();
     let len = t.len;
@@ -99,9 +102,9 @@ fn kernel<const N: usize>(
     ];
     let mut x = [0.0; N];
     x[..n].copy_from_slice(x0);
-    let mut out: [Vec<f64>; 7] =
-        std::array::from_fn(|j| Vec::with_capacity(if keep[j] { len } else { 0 }));
+    let mut out = super::output_buffers(keep, len)?;
     for k in 0..len {
+        stop.check(k)?;
         let wk = [w[0][k], w[1][k], w[2][k]];
         let [y, u_a, u] = [0, 1, 2].map(|r| {
             if !need[r] {

@@ -10,9 +10,70 @@ pub use dob_loop::{
 };
 pub use signal::{Cogging, Friction, Nonlinear, Signal};
 
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
+
+/// Cooperative cancellation of long runs: a flag that another thread may set (the binding
+/// layer does on Ctrl-C), checked every [`Stop::EVERY`] steps of a run and so between the runs
+/// of a batch. It is not part of a spec's value (all `Stop`s compare equal).
+#[derive(Clone, Debug, Default)]
+pub struct Stop(Option<Arc<AtomicBool>>);
+
+impl PartialEq for Stop {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl Stop {
+    /// Steps between two looks at the flag (a relaxed load: free next to a step).
+    pub const EVERY: usize = 4096;
+
+    /// A stop watching `flag`.
+    pub fn new(flag: Arc<AtomicBool>) -> Self {
+        Self(Some(flag))
+    }
+
+    /// `Interrupted` when the flag is set and `k` is a multiple of [`Stop::EVERY`].
+    #[inline(always)]
+    pub fn check(&self, k: usize) -> Result<()> {
+        if k % Self::EVERY == 0 {
+            if let Some(f) = &self.0 {
+                if f.load(Ordering::Relaxed) {
+                    return Err(Error::Interrupted(format!("interrupted at step {k}")));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// One output buffer per signal with room for `len` samples (none for the signals not kept),
+/// reserved fallibly: outputs too large for memory are an `OutOfMemory` error naming the size,
+/// not an abort of the process.
+pub(crate) fn output_buffers<const K: usize>(
+    keep: &[bool; K],
+    len: usize,
+) -> Result<[Vec<f64>; K]> {
+    let mut out: [Vec<f64>; K] = std::array::from_fn(|_| Vec::new());
+    for (v, &k) in out.iter_mut().zip(keep) {
+        if k {
+            v.try_reserve_exact(len).map_err(|_| {
+                let kept = keep.iter().filter(|k| **k).count();
+                Error::OutOfMemory(format!(
+                    "not enough memory for {kept} output signal(s) of {len} samples ({:.1} MB); \
+                     record fewer signals (signals=) or shorten t",
+                    (kept * len * 8) as f64 / 1e6
+                ))
+            })?;
+        }
+    }
+    Ok(out)
+}
 
 /// Runs `jobs` in parallel on `threads` threads (all cores when `None`). Each run is sequential
 /// and independent, so the results are the same numbers on any number of threads.
@@ -20,8 +81,21 @@ pub fn simulate_batch(
     jobs: &[(&LoopSystem, &SimSpec)],
     threads: Option<usize>,
 ) -> Result<Vec<Result<SimOutput>>> {
+    simulate_batch_until(jobs, threads, &Stop::default())
+}
+
+/// [`simulate_batch`], each run ended early with `Interrupted` when `stop` is set.
+pub fn simulate_batch_until(
+    jobs: &[(&LoopSystem, &SimSpec)],
+    threads: Option<usize>,
+    stop: &Stop,
+) -> Result<Vec<Result<SimOutput>>> {
     let pool = thread_pool(threads)?;
-    Ok(pool.install(|| jobs.par_iter().map(|(l, s)| l.simulate(s)).collect()))
+    Ok(pool.install(|| {
+        jobs.par_iter()
+            .map(|(l, s)| l.simulate_until(s, stop))
+            .collect()
+    }))
 }
 
 /// The pool of a batch (of loops or of robot runs): `threads` threads, all cores when `None`.

@@ -146,7 +146,15 @@ impl Signal {
     /// The signal on the grid `t`.
     pub fn sample(&self, t: &[f64]) -> Result<Vec<f64>> {
         self.validate()?;
-        let mut out = vec![0.0; t.len()];
+        let mut out = Vec::new();
+        out.try_reserve_exact(t.len()).map_err(|_| {
+            Error::OutOfMemory(format!(
+                "not enough memory to sample a signal on {} time points ({:.1} MB)",
+                t.len(),
+                (t.len() * 8) as f64 / 1e6
+            ))
+        })?;
+        out.resize(t.len(), 0.0);
         self.add_to(1.0, t, &mut out)?;
         if let Some(i) = out.iter().position(|v| !v.is_finite()) {
             return Err(Error::Numerical(format!(
