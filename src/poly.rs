@@ -345,6 +345,17 @@ impl Poly {
                 }
             }
         }
+        if let Some(z) = roots
+            .iter()
+            .find(|z| !(z.re.is_finite() && z.im.is_finite()))
+        {
+            return Err(Error::Numerical(format!(
+                "roots: a root is outside the floating-point range ({z}); the coefficients span \
+                 {:e} to {:e}",
+                self.c[k0],
+                self.leading()
+            )));
+        }
         roots.sort_by(|a, b| a.re.total_cmp(&b.re).then(a.im.total_cmp(&b.im)));
         Ok(roots)
     }

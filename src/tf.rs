@@ -532,6 +532,13 @@ impl TransferFunction {
     /// `||a - b||_inf <= atol + rtol * max(||a||_inf, ||b||_inf)` for numerator and denominator
     /// separately. Degrees must agree; no cancellation is attempted.
     pub fn allclose(&self, other: &Self, rtol: f64, atol: f64) -> Result<bool> {
+        for (name, v) in [("rtol", rtol), ("atol", atol)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(Error::InvalidValue(format!(
+                    "allclose: {name} must be finite and >= 0, got {v}"
+                )));
+            }
+        }
         if self.is_zero() && other.is_zero() {
             self.common_dt(other)?;
             return Ok(true);

@@ -347,3 +347,73 @@ def test_outputs_beyond_memory_are_a_memory_error_not_an_abort():
     """, timeout=120.0)
     assert proc.returncode == 0, (proc.returncode, proc.stderr[-2000:])
     assert proc.stdout.startswith("MemoryError"), proc.stdout
+
+
+# -- wrong types are TypeError, wrong values dobkit errors, never ValueError/AttributeError ---
+
+
+def _wrong_calls():
+    import math
+
+    import dobkit.mujoco as dm
+
+    P = dobkit.tf([1.0], [0.5, 0.0, 0.0])
+    loop = dobkit.Loop(P, dob=dobkit.design_q(P, cutoff=200.0),
+                       controller=dobkit.pid(400.0, 0.0, 40.0, tf=1e-3))
+    t = np.linspace(0.0, 0.01, 11)
+    traj = dobkit.robots.Trajectory.sinusoid(c=(0.1, -0.2), a=0.3, w=(1.0, 2.0))
+    ctl = controllers(traj)[0]
+    D = dobkit.design_def(P, cutoff=100.0, controller=dobkit.pid(400.0, 0.0, 40.0, tf=1e-3))
+    family = {"plants": lambda k: dobkit.tf([1.0], [k, 0.0, 0.0]), "parameters": {"k": (0.4, 0.6)}}
+    return {
+        "saturation=''": (lambda: loop.simulate(t, saturation=""), TypeError),
+        "d=['a']": (lambda: loop.simulate(t, d=["a"]), TypeError),
+        "signals.step('s')": (lambda: sg.step("s"), TypeError),
+        "stable_cutoffs(cutoffs='x')": (lambda: dobkit.stable_cutoffs(P, [P], "x"), TypeError),
+        "equivalent_uido([1.0], P)": (lambda: dobkit.equivalent_uido([1.0], P), TypeError),
+        "from_mujoco(42)": (lambda: dm.from_mujoco(42), TypeError),
+        "run_controller(controller=None)": (
+            lambda: dm.run_controller(*dm.load(two_link()), None, t_final=1.0), TypeError),
+        "simulate_batch([None], t)": (lambda: dobkit.simulate_batch([None], t), TypeError),
+        "run_controller(t_final=nan)": (
+            lambda: dm.run_controller(*dm.load(two_link()), ctl, t_final=math.nan),
+            dobkit.InvalidValueError),
+        "run_controller(t_final=inf)": (
+            lambda: dm.run_controller(*dm.load(two_link()), ctl, t_final=math.inf),
+            dobkit.InvalidValueError),
+        "run_controller(t_final=-1)": (
+            lambda: dm.run_controller(*dm.load(two_link()), ctl, t_final=-1.0),
+            dobkit.InvalidValueError),
+        "robust_stability(grid=0)": (lambda: D.robust_stability(**family, grid=0),
+                                     dobkit.InvalidValueError),
+        "mujoco.load(timestep=-1)": (lambda: dm.load(two_link(), timestep=-1),
+                                     dobkit.InvalidValueError),
+        "threads=2**64": (lambda: dobkit.simulate_batch([loop], t, threads=2**64),
+                          dobkit.InvalidValueError),
+        "rel_degree=2**63": (lambda: dobkit.design_q(P, cutoff=1.0, rel_degree=2**63),
+                             dobkit.InvalidValueError),
+        "allclose(rtol=nan)": (lambda: P.allclose(P, rtol=math.nan), dobkit.InvalidValueError),
+        "poles of 1/(1e-320 s + 1)": (lambda: dobkit.tf([1.0], [1e-320, 1.0]).poles(),
+                                      dobkit.NumericalError),
+    }
+
+
+WRONG = _wrong_calls()
+
+
+@pytest.mark.parametrize("name", WRONG)
+def test_wrong_input_gets_the_right_error(name):
+    call, exc = WRONG[name]
+    with pytest.raises(exc) as info:
+        call()
+    assert type(info.value) is not ValueError  # a dobkit error or TypeError, never bare
+
+
+class Plant(dobkit.TransferFunction):
+    """A user's subclass (module level, so that pickle can find it)."""
+
+
+def test_transfer_function_subclass_unpickles_as_itself():
+    g = Plant([1.0], [1.0, 1.0])
+    back = pickle.loads(pickle.dumps(g))
+    assert type(back) is Plant and back.allclose(g, rtol=0.0)

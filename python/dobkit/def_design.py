@@ -13,7 +13,9 @@ from typing import Any
 import numpy as np
 
 from dobkit import _core
+from dobkit._args import integer, real, real_array
 from dobkit._core import QFilter, TransferFunction, design_q, peak_gain
+from dobkit.exceptions import InvalidValueError
 from dobkit.interop import as_tf
 
 __all__ = ["Check", "DefDesign", "design_def", "stable_cutoffs"]
@@ -229,8 +231,15 @@ class DefDesign:
             if callable(plants):
                 if not parameters:
                     raise TypeError("a plant family given as a function needs parameters=")
+                if integer(grid, "grid") < 2:
+                    raise InvalidValueError(
+                        f"grid must be >= 2 (points per parameter, ends included), got {grid}"
+                    )
                 names = list(parameters)
-                axes = [np.linspace(lo, hi, grid) for lo, hi in parameters.values()]
+                axes = [
+                    np.linspace(real(lo, f"{k} low"), real(hi, f"{k} high"), grid)
+                    for k, (lo, hi) in parameters.items()
+                ]
                 family = [
                     (
                         dict(zip(names, point, strict=True)),
@@ -314,7 +323,9 @@ def stable_cutoffs(
     checked by the roots of the loop's characteristic polynomial for every plant. Returns
     ``(low, high)`` of the longest run of consecutive stable grid points, or ``None``.
     """
-    grid = np.sort(np.asarray(cutoffs, dtype=float))
+    grid = np.sort(real_array(cutoffs, "cutoffs").ravel())
+    if grid.size == 0:
+        raise InvalidValueError("stable_cutoffs: cutoffs is empty")
     plants = list(plants)
     ok = []
     for w in grid:

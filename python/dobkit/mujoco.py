@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 
 from dobkit import _core
+from dobkit._args import real, require
 from dobkit._core import SerialChain, TwoLinkArm
 from dobkit.exceptions import InvalidValueError
 
@@ -62,6 +63,10 @@ def to_mjcf(robot: TwoLinkArm | SerialChain, *, timestep: float = 1e-3) -> str:
     ``qfrc_bias`` are the robot's ``M(q)`` and ``C(q, qd) qd + G(q)`` (eq. 63). Planar arms move
     in the x-y plane with gravity along -y.
     """
+    timestep = real(timestep, "timestep")
+    if timestep <= 0:
+        raise InvalidValueError(f"timestep must be > 0 s, got {timestep}")
+    require(robot, (TwoLinkArm, SerialChain), "robot")
     if isinstance(robot, SerialChain):
         return _chain_mjcf(robot, timestep)
     if not isinstance(robot, TwoLinkArm):
@@ -107,6 +112,12 @@ def load(robot: TwoLinkArm | SerialChain, **kwargs: Any) -> tuple[Any, Any]:
     return model, mujoco.MjData(model)
 
 
+def _require_model(model: Any, name: str = "model") -> Any:
+    import mujoco
+
+    return require(model, mujoco.MjModel, name)
+
+
 def from_mujoco(model: Any) -> SerialChain:
     """The :class:`SerialChain` of a MuJoCo model whose joints are hinges in one serial chain.
 
@@ -131,6 +142,8 @@ def from_mujoco(model: Any) -> SerialChain:
     import warnings
 
     import mujoco
+
+    _require_model(model)
 
     def mat(quat: Any) -> np.ndarray:
         out = np.zeros(9)
@@ -280,7 +293,20 @@ def run_controller(
     """
     import mujoco
 
-    dt = float(model.opt.timestep) if dt is None else float(dt)
+    _require_model(model)
+    require(data, mujoco.MjData, "data")
+    if not (callable(getattr(controller, "step", None)) and callable(getattr(controller, "reset",
+                                                                            None))):
+        raise TypeError(
+            f"controller: expected a dobkit tracking controller (with step and reset), got "
+            f"{type(controller).__name__}"
+        )
+    t_final = real(t_final, "t_final")
+    if t_final <= 0:
+        raise InvalidValueError(f"t_final must be > 0 s, got {t_final}")
+    dt = float(model.opt.timestep) if dt is None else real(dt, "dt")
+    if dt <= 0:
+        raise InvalidValueError(f"dt must be > 0 s, got {dt}")
     if abs(dt - model.opt.timestep) > 1e-12 * dt:
         raise InvalidValueError(f"dt = {dt} differs from the model's timestep {model.opt.timestep}")
     cdt = getattr(controller, "dt", None)

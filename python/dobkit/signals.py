@@ -24,6 +24,7 @@ import numpy as np
 import numpy.typing as npt
 
 from dobkit import _core
+from dobkit._args import integer, real, real_array
 from dobkit.exceptions import DimensionError, InvalidValueError
 
 __all__ = [
@@ -141,17 +142,17 @@ class _Sum(Signal):
 
 def step(amplitude: float = 1.0, t0: float = 0.0) -> Signal:
     """``amplitude`` for ``t >= t0``, 0 before."""
-    return _Step(float(amplitude), float(t0))
+    return _Step(real(amplitude, "amplitude"), real(t0, "t0"))
 
 
 def ramp(slope: float = 1.0, t0: float = 0.0) -> Signal:
     """``slope (t - t0)`` for ``t >= t0``, 0 before."""
-    return _Ramp(float(slope), float(t0))
+    return _Ramp(real(slope, "slope"), real(t0, "t0"))
 
 
 def sine(amplitude: float = 1.0, omega: float = 1.0, phase: float = 0.0) -> Signal:
     """``amplitude sin(omega t + phase)``, ``omega`` in rad/s."""
-    return _Sine(float(amplitude), float(omega), float(phase))
+    return _Sine(real(amplitude, "amplitude"), real(omega, "omega"), real(phase, "phase"))
 
 
 def chirp(amplitude: float = 1.0, *, omega0: float, omega1: float, t1: float) -> Signal:
@@ -159,7 +160,9 @@ def chirp(amplitude: float = 1.0, *, omega0: float, omega1: float, t1: float) ->
 
     ``amplitude sin(omega0 t + (omega1 - omega0) t^2 / (2 t1))``, rad/s.
     """
-    return _Chirp(float(amplitude), float(omega0), float(omega1), float(t1))
+    return _Chirp(
+        real(amplitude, "amplitude"), real(omega0, "omega0"), real(omega1, "omega1"), real(t1, "t1")
+    )
 
 
 def noise(rms: float, *, bandwidth: float, seed: int = 0, components: int = 64) -> Signal:
@@ -169,7 +172,10 @@ def noise(rms: float, *, bandwidth: float, seed: int = 0, components: int = 64) 
     uniform phases, drawn from ``seed`` (SplitMix64), each of amplitude ``rms sqrt(2/k)``: mean
     square ``rms**2``, no power above ``bandwidth``, and a continuous function of ``t``.
     """
-    return _Noise(float(rms), float(bandwidth), int(seed), int(components))
+    return _Noise(
+        real(rms, "rms"), real(bandwidth, "bandwidth"), integer(seed, "seed"),
+        integer(components, "components"),
+    )
 
 
 @dataclass(frozen=True)
@@ -235,16 +241,16 @@ def sample(signal: SignalLike, t: npt.NDArray[np.float64], what: str = "signal")
     if isinstance(signal, Signal):
         return signal(t)
     if callable(signal):
-        v = np.asarray(signal(t), dtype=float)
+        v = real_array(signal(t), f"{what} (the callable's values)")
         if v.ndim == 0:
             return np.full(t.shape, float(v))
         if v.shape != t.shape:
             raise DimensionError(f"{what}: the callable gave shape {v.shape} for t of {t.shape}")
         return v
-    v = np.asarray(signal)
-    if v.ndim == 0 and v.dtype.kind in "fiu":
+    v = real_array(signal, what)
+    if v.ndim == 0:
         return np.full(t.shape, float(v))
-    return signal
+    return v
 
 
 def split_disturbance(

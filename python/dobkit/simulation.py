@@ -16,6 +16,7 @@ import numpy as np
 import numpy.typing as npt
 
 from dobkit import _core
+from dobkit._args import real, real_array, require
 from dobkit._core import QFilter, TransferFunction, Uido
 from dobkit.exceptions import DimensionError, InvalidValueError
 from dobkit.interop import as_tf
@@ -230,13 +231,13 @@ class Loop:
         x0: npt.ArrayLike | None = None,
         record: Sequence[str] | None = None,
     ) -> _core.SimSpec:
-        t = np.asarray(t, dtype=float)
+        t = real_array(t, "t")
         if t.ndim != 1:
             raise DimensionError(f"t must be 1-D, got shape {t.shape}")
         d_signal, friction, cogging = split_disturbance(d, t)
         limit = saturation.limit if isinstance(saturation, Saturation) else saturation
         if limit is not None:
-            Saturation(float(limit))  # validates, naming the value
+            Saturation(real(limit, "saturation"))  # validates, naming the value
         return _core.SimSpec(
             t,
             sample(r, t, "r"),
@@ -244,7 +245,7 @@ class Loop:
             sample(xi, t, "xi"),
             friction=None if friction is None else friction._args(),
             cogging=[c._args() for c in cogging],
-            saturation=None if limit is None else float(limit),
+            saturation=None if limit is None else real(limit, "saturation"),
             method=method,
             substeps=substeps,
             hold=hold,
@@ -375,7 +376,7 @@ def simulate_batch(
     systems, specs = [], []
     spec = None  # one spec serves every run when no input varies per run
     for i in range(n):
-        lp = loops if isinstance(loops, Loop) else loops[i]
+        lp = require(loops if isinstance(loops, Loop) else loops[i], Loop, f"loops[{i}]")
         systems.append(lp._system)
         if spec is None or varying:
             inputs = {k: (varying[k][i] if k in varying else v) for k, v in shared.items()}

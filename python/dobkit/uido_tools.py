@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from dobkit._args import require
 from dobkit._core import InvalidValueError, QFilter, Uido
 from dobkit.interop import as_tf
 
@@ -23,6 +24,7 @@ def equivalent_uido(q: QFilter, plant: Any) -> Uido:
     InvalidValueError
         Naming the condition that fails.
     """
+    require(q, QFilter, "q (a QFilter from design_q)")
     P = as_tf(plant)
     n_p = P.den.size - 1
     n_n = P.num.size - 1

@@ -472,7 +472,8 @@ impl PyTransferFunction {
         PyTuple::new(
             py,
             [
-                py.get_type::<Self>().into_any(),
+                // the object's own class, so that a Python subclass unpickles as itself
+                slf.get_type().into_any(),
                 args.into_pyobject(py)?.into_any(),
             ],
         )
