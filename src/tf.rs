@@ -123,6 +123,15 @@ impl ImagAxis {
 #[inline]
 pub(crate) fn cdiv(a: Complex64, b: Complex64) -> Complex64 {
     if b.im == 0.0 {
+        if b.re == 0.0 {
+            // At a pole: infinite in the parts of `a` that are nonzero, zero elsewhere (a
+            // real function at a real pole is a real infinity, not inf + NaN j).
+            let part = |x: f64| if x == 0.0 { 0.0 } else { x / b.re };
+            if a.re == 0.0 && a.im == 0.0 {
+                return Complex64::new(f64::NAN, f64::NAN); // 0/0
+            }
+            return Complex64::new(part(a.re), part(a.im));
+        }
         return Complex64::new(a.re / b.re, a.im / b.re);
     }
     if b.re == 0.0 {
@@ -168,6 +177,17 @@ fn times_jw_pow(z: Complex64, w: f64, k: i32) -> Complex64 {
 
 /// `N(s)/D(s)` at a general complex point, overflow-free for large `|s|`.
 fn eval_ratio(num: &Poly, den: &Poly, s: Complex64) -> Complex64 {
+    if s == Complex64::new(0.0, 0.0) && !num.is_zero() {
+        // The limit, with common powers of s cancelled (s/(s (s + 3)) at 0 is 1/3, not NaN).
+        let (a, b) = (num.valuation(), den.valuation());
+        let r = num.coeffs()[a] / den.coeffs()[b];
+        let v = match a.cmp(&b) {
+            std::cmp::Ordering::Greater => 0.0,
+            std::cmp::Ordering::Equal => r,
+            std::cmp::Ordering::Less => r.signum() * f64::INFINITY,
+        };
+        return Complex64::new(v, 0.0);
+    }
     if s.norm() <= 1.0 {
         return cdiv(num.eval_complex(s), den.eval_complex(s));
     }

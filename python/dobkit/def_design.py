@@ -249,6 +249,8 @@ class DefDesign:
                 ]
             else:
                 family = [({"index": i}, p) for i, p in enumerate(plants)]
+            if not family:
+                raise InvalidValueError("robust_stability: the plant family is empty")
             margins = [(self.loop_margin(p), label) for label, p in family]
             worst, where = min(margins, key=lambda m: m[0])
             out.append(

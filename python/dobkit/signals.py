@@ -199,7 +199,8 @@ class Friction:
         _core.check_nonlinear(friction=self._args())
 
     def _args(self) -> tuple[float, float, float | None]:
-        return (float(self.coulomb), float(self.viscous), self.smoothing)
+        smoothing = None if self.smoothing is None else real(self.smoothing, "smoothing")
+        return (real(self.coulomb, "coulomb"), real(self.viscous, "viscous"), smoothing)
 
 
 @dataclass(frozen=True)
@@ -214,7 +215,8 @@ class Cogging:
         _core.check_nonlinear(cogging=self._args())
 
     def _args(self) -> tuple[float, float, float]:
-        return (float(self.amplitude), float(self.period), float(self.phase))
+        return (real(self.amplitude, "amplitude"), real(self.period, "period"),
+                real(self.phase, "phase"))
 
 
 @dataclass(frozen=True)
@@ -228,7 +230,7 @@ class Saturation:
     limit: float
 
     def __post_init__(self) -> None:
-        _core.check_nonlinear(saturation=float(self.limit))
+        _core.check_nonlinear(saturation=real(self.limit, "saturation limit"))
 
 
 SignalLike = Signal | npt.ArrayLike | Callable[[npt.NDArray[np.float64]], Any] | None

@@ -357,15 +357,22 @@ def simulate_batch(
     BatchResult
         ``t`` and each kept signal as an ``(n_runs, len(t))`` array.
     """
-    t = np.asarray(t, dtype=float)
+    t = real_array(t, "t")
     per_run = dict(per_run or {})
     unknown = set(per_run) - {"r", "d", "xi"}
     if unknown:
         raise InvalidValueError(f"per_run: unknown inputs {sorted(unknown)}; use r, d, xi")
-    varying = {k: list(v) for k, v in per_run.items()}
+    try:
+        varying = {k: list(v) for k, v in per_run.items()}
+    except TypeError:
+        raise TypeError("per_run: each value must be a sequence with one entry per run") from None
     sizes = {f"per_run[{k!r}]": len(v) for k, v in varying.items()}
     if not isinstance(loops, Loop):
-        loops = list(loops)
+        try:
+            loops = list(loops)
+        except TypeError:
+            raise TypeError(f"loops: expected a Loop or a sequence of Loops, got "
+                            f"{type(loops).__name__}") from None
         sizes["loops"] = len(loops)
     if len(set(sizes.values())) > 1:
         raise DimensionError(f"simulate_batch: inconsistent numbers of runs {sizes}")

@@ -1,0 +1,242 @@
+"""The garbage campaign: every public function and method, driven with hypothesis-generated
+garbage, each case in a forked child process (with a memory limit and a timeout), so that a
+crash (panic, abort, segfault), a hang or an out-of-memory abort is a reported failure, not a
+dead test run.
+
+What may escape a call: its result, a dobkit error, or TypeError. Anything else (ValueError,
+AttributeError, OverflowError, PanicException, RecursionError, KeyError, ...) is a defect, and
+so is a NaN inside a returned float or array from finite inputs. Each case either mutates one
+or two arguments of a valid call (so the garbage reaches deep into the function) or replaces
+every argument.
+
+Bounded in CI: ``DOBKIT_GARBAGE_EXAMPLES`` examples per target (default 25); a long campaign
+is ``DOBKIT_GARBAGE_EXAMPLES=2000 DOBKIT_GARBAGE_SEED=1 pytest tests/test_garbage.py``.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import pickle
+import resource
+import signal
+import sys
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, seed, settings
+from hypothesis import strategies as st
+
+import dobkit
+import dobkit.mujoco as dm
+from dobkit import robots as R
+from dobkit import signals as sg
+
+EXAMPLES = int(os.environ.get("DOBKIT_GARBAGE_EXAMPLES", "40"))
+# A fixed example sequence in CI; DOBKIT_GARBAGE_SEED=n draws a different one.
+SEED = os.environ.get("DOBKIT_GARBAGE_SEED")
+TIMEOUT_S = 20
+MEMORY = 4 << 30
+
+# -- valid objects, the material garbage is made of -------------------------------------------
+
+P = dobkit.tf([1.0], [0.5, 0.0, 0.0])
+Q = dobkit.design_q(P, cutoff=200.0)
+C = dobkit.pid(400.0, 0.0, 40.0, tf=1e-3)
+U = dobkit.Uido(P, bandwidth=100.0)
+D = dobkit.design_def(P, cutoff=100.0, controller=C)
+SS = P.to_ss()
+LOOP = dobkit.Loop(P, dob=Q, controller=C)
+T = np.linspace(0.0, 0.01, 11)
+ARM = R.TwoLinkArm(m=(1.0, 0.8), l=(0.5, 0.4), lc=(0.25, 0.2), inertia=(0.02, 0.01))
+CHAIN = R.SerialChain(pos=np.zeros((2, 3)), rot=np.array([np.eye(3)] * 2),
+                      axis=np.array([[0.0, 0.0, 1.0]] * 2), mass=[1.0, 1.0],
+                      com=np.array([[0.2, 0.0, 0.0]] * 2), inertia=np.array([np.eye(3) * 0.01] * 2))
+TRAJ = R.Trajectory.sinusoid(c=(0.1, -0.2), a=0.3, w=(1.0, 2.0))
+
+
+def dob_controller():
+    return R.DobTrackingController(mbar=(0.3, 0.1), tau=0.01, zeta=0.9, lam=20.0,
+                                   trajectory=TRAJ, dt=1e-3)
+
+
+SCALARS = [0, 1, -1, 2, 3, 10**12, 2**63, -(2**63), 2**64, 0.0, -0.0, 1.0, -1.0, 0.5, 1e-3,
+           1e3, 1e-300, 5e-324, 1e300, 1.7e308, math.nan, math.inf, -math.inf, True, False,
+           1 + 1j, np.float32(2.0), np.int64(3)]
+OTHERS = [None, "", "s", "zoh", "tustin", "binomial", "rk4", b"x", [], [1.0], [1.0, 2.0],
+          [[1.0]], [1.0, "a"], [None], (1.0, 2.0), {}, {"a": 1}, object(), np.array([]),
+          np.array(1.0), np.array([[1.0, 2.0], [3.0, 4.0]]), np.array([1 + 2j]),
+          np.array(["a"]), np.array([math.nan]), np.zeros((2, 2, 2)), np.arange(3.0),
+          P, Q, SS, U, LOOP, ARM, CHAIN, TRAJ, sg.step(1.0), lambda *a, **k: 1.0]
+
+
+def garbage():
+    floats = st.floats(allow_nan=True, allow_infinity=True, width=64)
+    arrays = st.lists(floats, min_size=0, max_size=6).map(np.array)
+    return st.one_of(st.sampled_from(SCALARS), st.sampled_from(OTHERS), floats,
+                     st.integers(-(2**70), 2**70), arrays,
+                     st.lists(st.sampled_from(SCALARS), max_size=4))
+
+
+# -- targets: (callable, valid positional args, valid keyword args) ---------------------------
+
+
+def targets():
+    out = {
+        "tf": (dobkit.tf, ([1.0], [1.0, 1.0]), {}),
+        "ss": (dobkit.ss, ([[0.0]], [[1.0]], [[1.0]], [[0.0]]), {}),
+        "c2d": (dobkit.c2d, (P + 1 / (dobkit.tf("s") + 1), 1e-3, "zoh"), {}),
+        "peak_gain": (dobkit.peak_gain, (Q,), {}),
+        "hinf_norm": (dobkit.hinf_norm, (1 - Q,), {}),
+        "place_observer": (dobkit.place_observer, (U.A, U.C), {"poles": [-100.0] * 3}),
+        "design_q": (dobkit.design_q, (P,), {"cutoff": 100.0, "integrators": 1,
+                                             "rel_degree": 2, "prototype": "binomial"}),
+        "design_def": (dobkit.design_def, (P,), {"cutoff": 100.0, "controller": C}),
+        "dob_loop": (dobkit.dob_loop, (P, Q, C), {}),
+        "feedback_form": (dobkit.feedback_form, (Q,), {}),
+        "stable_cutoffs": (dobkit.stable_cutoffs, (P, [P], [10.0, 100.0]), {"controller": C}),
+        "Uido": (dobkit.Uido, (P,), {"disturbance": 1, "bandwidth": 100.0}),
+        "equivalent_uido": (dobkit.equivalent_uido, (U.to_def(), P), {}),
+        "Loop": (dobkit.Loop, (P,), {"dob": Q, "controller": C}),
+        "Loop.simulate": (LOOP.simulate, (T,), {"r": 1.0, "d": 0.5, "Ts": None,
+                                                "method": None, "saturation": None}),
+        "simulate_batch": (dobkit.simulate_batch, ([LOOP, LOOP], T), {"r": 1.0}),
+        "pid": (dobkit.pid, (1.0, 2.0, 3.0), {"tf": 1e-3}),
+        "as_tf": (dobkit.as_tf, (P,), {}),
+        "as_system": (dobkit.as_system, (SS,), {}),
+        "signals.step": (sg.step, (1.0, 0.0), {}),
+        "signals.sine": (sg.sine, (1.0, 2.0, 0.0), {}),
+        "signals.chirp": (sg.chirp, (1.0,), {"omega0": 1.0, "omega1": 10.0, "t1": 1.0}),
+        "signals.noise": (sg.noise, (1.0,), {"bandwidth": 10.0, "seed": 1}),
+        "signals.Friction": (sg.Friction, (), {"coulomb": 1.0}),
+        "signals.Cogging": (sg.Cogging, (0.1,), {"period": 1e-3}),
+        "TwoLinkArm": (R.TwoLinkArm, ((1.0, 0.8), (0.5, 0.4), (0.25, 0.2), (0.02, 0.01)), {}),
+        "Trajectory.sinusoid": (R.Trajectory.sinusoid, ((0.1, -0.2), 0.3, (1.0, 2.0)), {}),
+        "Trajectory.quintic": (R.Trajectory.quintic, ((0.0, 0.0), (1.0, 1.0), 0.0, 1.0), {}),
+        "Trajectory.sampled": (R.Trajectory.sampled, (np.zeros((2, 5)), 1e-3), {}),
+        "DobTrackingController": (R.DobTrackingController, ((0.3, 0.1), 0.01, 0.9, 20.0, TRAJ),
+                                  {"dt": 1e-3}),
+        "PdController": (R.PdController, ((5.0, 5.0), (1.0, 1.0), TRAJ), {}),
+        "robots.simulate": (R.simulate, (ARM, dob_controller()), {"t_final": 0.02, "dt": 1e-3}),
+        "robots.simulate_batch": (R.simulate_batch, ([ARM], [dob_controller()]),
+                                  {"t_final": 0.02, "dt": 1e-3}),
+        "controller.step": (dob_controller().step, (0.0, [0.1, 0.1], [0.0, 0.0]), {}),
+        "controller.reset": (dob_controller().reset, ([0.1, 0.1], [0.0, 0.0]), {}),
+        "chain.bias": (CHAIN.bias, ([0.1, 0.2], [0.0, 1.0]), {}),
+        "chain.inverse_dynamics": (CHAIN.inverse_dynamics, ([0.1, 0.2], [0.0, 1.0], [1.0, 0.0]),
+                                   {}),
+        "chain.mass_matrix": (CHAIN.mass_matrix, ([0.1, 0.2],), {}),
+        "arm.forward_dynamics": (ARM.forward_dynamics, ([0.1, 0.2], [0.0, 1.0], [1.0, 0.0]), {}),
+        "mujoco.to_mjcf": (dm.to_mjcf, (ARM,), {"timestep": 1e-3}),
+        "mujoco.from_mujoco": (dm.from_mujoco, (dm.load(ARM)[0],), {}),
+        "tf.frequency_response": (Q.frequency_response, ([1.0, 10.0],), {}),
+        "tf.minreal": (Q.minreal, (), {"tol": 1e-8}),
+        "tf.feedback": (P.feedback, (C,), {}),
+        "tf.allclose": (P.allclose, (P,), {"rtol": 1e-9}),
+        "tf.__call__": (P, (1j,), {}),
+        "tf.__pow__": (P.__pow__, (2,), {}),
+        "tf.__truediv__": (P.__truediv__, (Q,), {}),
+        "tf.strip_leading": (P.strip_leading, (1e-12,), {}),
+        "ss.frequency_response": (SS.frequency_response, ([1.0],), {}),
+        "ss.similarity": (SS.similarity, (np.eye(2),), {}),
+        "qfilter.QPn_inv": (Q.QPn_inv, (P,), {}),
+        "DefDesign.robust_stability": (D.robust_stability, (), {"plants": [P]}),
+        "DefDesign.closed_loop": (D.closed_loop, (), {"P": P}),
+        "_design_q (pickles)": (dobkit._core._design_q,
+                                (P, 100.0, 1, None, "binomial", "auto"), {}),
+        "_controller_from_bytes": (dobkit._core._controller_from_bytes,
+                                   (pickle.loads(pickle.dumps(dob_controller())).__reduce__()[1][0],),
+                                   {}),
+    }
+    return out
+
+
+TARGETS = targets()
+
+OK = (dobkit.DobkitError, TypeError)
+
+
+def verdict(fn, args, kwargs) -> str:
+    """'ok' or the name of what escaped, run in this process (the forked child)."""
+    try:
+        out = fn(*args, **kwargs)
+    except OK:
+        return "ok"
+    except BaseException as exc:  # noqa: BLE001 - reported to the parent
+        return f"{type(exc).__module__}.{type(exc).__name__}: {str(exc)[:200]}"
+    finite_in = all(_finite(a) for a in (*args, *kwargs.values()))
+    if finite_in and not _finite(out):
+        return f"NaN in the result {str(out)[:200]}"
+    return "ok"
+
+
+def _finite(v) -> bool:
+    if isinstance(v, float):
+        return not math.isnan(v)
+    if isinstance(v, np.ndarray) and v.dtype.kind in "fc":
+        return not np.isnan(v).any()
+    if isinstance(v, (tuple, list)):
+        return all(_finite(x) for x in v)
+    return True
+
+
+def in_child(fn, args, kwargs) -> str:
+    """Runs ``verdict`` in a forked child: a crash, hang or abort becomes a verdict too."""
+    r, w = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the child: never returns into pytest
+        try:
+            os.close(r)
+            resource.setrlimit(resource.RLIMIT_AS, (MEMORY, MEMORY))
+            signal.alarm(TIMEOUT_S)
+            os.write(w, verdict(fn, args, kwargs).encode()[:4000])
+        finally:
+            os._exit(0)
+    os.close(w)
+    with os.fdopen(r, "rb") as f:
+        message = f.read().decode(errors="replace")
+    _, status = os.waitpid(pid, 0)
+    if os.WIFSIGNALED(status):
+        sig = os.WTERMSIG(status)
+        what = "hang (timeout)" if sig == signal.SIGALRM else f"killed by signal {sig}"
+        return f"{what}; stderr is the child's"
+    return message or "the child wrote nothing (crashed)"
+
+
+@st.composite
+def calls(draw, name):
+    fn, args, kwargs = TARGETS[name]
+    args, kwargs = list(args), dict(kwargs)
+    slots = [("a", i) for i in range(len(args))] + [("k", k) for k in kwargs]
+    mode = draw(st.sampled_from(["one", "two", "all"])) if slots else "all"
+    if mode == "all":
+        args = draw(st.lists(garbage(), max_size=max(len(args), 1) + 1))
+        kwargs = {k: draw(garbage()) for k in kwargs if draw(st.booleans())}
+    else:
+        for _ in range(1 if mode == "one" else 2):
+            kind, key = draw(st.sampled_from(slots))
+            if kind == "a":
+                args[key] = draw(garbage())
+            else:
+                kwargs[key] = draw(garbage())
+    return fn, tuple(args), kwargs
+
+
+@pytest.mark.parametrize("name", list(TARGETS))
+def test_garbage_never_escapes_as_anything_but_a_dobkit_error_or_type_error(name):
+    failures: list[str] = []
+
+    @settings(max_examples=EXAMPLES, deadline=None, derandomize=SEED is None, database=None,
+              suppress_health_check=list(HealthCheck))
+    @given(calls(name))
+    def run(case):
+        fn, args, kwargs = case
+        v = in_child(fn, args, kwargs)
+        if v != "ok":
+            failures.append(f"{name}(*{args!r:.300}, **{kwargs!r:.300}) -> {v}")
+
+    if SEED is not None:
+        run = seed(int(SEED))(run)
+    sys.stdout.flush()
+    run()
+    assert not failures, "\n".join(failures[:5])
