@@ -22,8 +22,8 @@ import numpy as np
 import dobkit
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
-from qfilters import binomial_den, butterworth_den, eq18, one_minus  # noqa: E402
-from test_peak_gain import mp_peak  # noqa: E402
+from mp_reference import mp_gain, mp_peak, mp_sup  # noqa: E402
+from qfilters import binomial_den, butterworth_den, designed_images, eq18, one_minus  # noqa: E402
 
 
 def best_time(fn, number: int = 20, repeat: int = 3) -> float:
@@ -67,6 +67,45 @@ def main() -> None:
         print(f"| `control.linfnorm` (slycot ab13dd) | {np.median(t_c) * 1e6:.1f} us "
               f"| {t_c.max() * 1e6:.1f} us | {wrong_c} / {n} | {fail_c} |")
     print(f"\nmedian speed ratio: {np.median(t_c) / np.median(t_d):.1f}x" if t_c.size else "")
+    discrete()
+
+
+def discrete() -> None:
+    """The 540 ZOH / Tustin images of tests/test_peak_exact.py: dobkit against linfnorm, both
+    judged against mpmath (a value below the reference's, or one that is not |G| at the
+    frequency it names, is wrong; a pole exactly on the circle must be refused)."""
+    t_d, t_c, wrong_d, wrong_c, fail_c, skipped = [], [], 0, 0, 0, 0
+    images = designed_images()
+    for _, g in images:
+        want, _ = mp_sup(g.num, g.den, g.dt)
+        if not np.isfinite(want):
+            skipped += 1
+            continue
+        got, omega = dobkit.peak_gain(g)
+        at = mp_gain(g.num, g.den, omega, g.dt)
+        wrong_d += not (got >= want * (1 - 1e-9) and abs(got - at) <= 1e-9 * at)
+        t_d.append(best_time(lambda g=g: dobkit.peak_gain(g)))
+        C = ct.tf(list(g.num), list(g.den), g.dt)
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                theirs, w_c = (float(v) for v in ct.linfnorm(C))
+            wrong_c += not (theirs >= want * (1 - 1e-6))
+            t_c.append(best_time(lambda C=C: ct.linfnorm(C), number=5))
+        except Exception:  # noqa: BLE001 - a failure is counted, whatever it is
+            fail_c += 1
+    n = len(images) - skipped
+    t_d, t_c = np.array(t_d), np.array(t_c)
+    print(f"\ndiscrete: {n} ZOH/Tustin images of designed Q and 1 - Q (orders 1-8, Ts*cutoff "
+          f"1e-4..2; {skipped} with a pole exactly on the unit circle left out)\n")
+    print("| method | median time per call | max time per call | wrong | raised |")
+    print("| --- | --- | --- | --- | --- |")
+    print(f"| `dobkit.peak_gain` | {np.median(t_d) * 1e6:.1f} us | {t_d.max() * 1e6:.1f} us "
+          f"| {wrong_d} / {n} | 0 |")
+    if t_c.size:
+        print(f"| `control.linfnorm` | {np.median(t_c) * 1e6:.1f} us | {t_c.max() * 1e6:.1f} us "
+              f"| {wrong_c} / {n} | {fail_c} |")
+        print(f"\nmedian speed ratio: {np.median(t_c) / np.median(t_d):.1f}x")
 
 
 if __name__ == "__main__":

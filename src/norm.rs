@@ -1,23 +1,26 @@
 //! Exact peak gain `sup_w |G(jw)|` of SISO transfer functions.
 //!
 //! A grid misses lightly damped peaks and python-control's `linfnorm` is wrong for small `tau`
-//! (docs/numerics.md). Here the supremum is taken over a finite candidate set that provably contains
-//! it: with `x = w^2`, `|G(jw)|^2 = A(x)/B(x)` for real polynomials `A = |N(jw)|^2`,
+//! (docs/numerics.md). Here the supremum is taken over a finite candidate set that provably
+//! contains it: with `x = w^2`, `|G(jw)|^2 = A(x)/B(x)` for real polynomials `A = |N(jw)|^2`,
 //! `B = |D(jw)|^2`, and an interior maximum is a real positive root of `A' B - A B'`. The
-//! candidates are those roots (taken generously: any root near the positive real axis), `x = 0`
-//! and `x -> inf`; `|G|` is then *evaluated* at each with the overflow-free frequency response,
-//! so a spurious candidate can only lower nothing, and the answer is a value of `|G|`.
+//! candidates are those roots (taken generously: any root near the positive real axis, found
+//! at every scale by [`Poly::roots`]' Newton-polygon split), `x = 0` and `x -> inf`; `|G|` is
+//! then *evaluated* at each with the overflow-free frequency response, so a spurious candidate
+//! can only lower nothing, and the answer is a value of `|G|`. A verification grid over the
+//! span of the pole and zero scales refines from any evaluated point above the answer.
 //! Everything runs in frequency-normalised coordinates (`s = w0 s'`).
 //!
-//! Discrete systems are mapped to continuous time by the exact bilinear substitution
+//! Discrete systems are mapped to continuous time by the bilinear substitution
 //! `z = (1 + s')/(1 - s')`, which maps the unit circle onto the imaginary axis
-//! (`theta = 2 atan(w')`), and handled the same way.
+//! (`theta = 2 atan(w')`); the image's coefficients are exact sums rounded once, so `(z + 1)^k`
+//! factors give exact zeros and poles clustered at `z = 1` keep their small image coefficients.
 
 use num_complex::Complex64;
 
 use crate::error::{Error, Result};
 use crate::poly::{freq_scale, Poly};
-use crate::tf::TransferFunction;
+use crate::tf::{ImagAxis, TransferFunction};
 
 /// Result of a peak-gain computation: the supremum and where it is attained, in rad/s
 /// (`f64::INFINITY` when approached as `w -> inf`, `0` at DC).
@@ -186,12 +189,9 @@ pub fn peak_gain(g: &TransferFunction) -> Result<Peak> {
     let a = mag2_poly(&n)?;
     let b = mag2_poly(&d)?;
     let stationary = stationary_poly(&a, &b)?;
-    let scaled = TransferFunction::new(n.clone(), d.clone(), None)?;
-    let mag = |wn: f64| -> f64 {
-        scaled
-            .frequency_response(&[wn])
-            .map_or(f64::NAN, |v| v[0].norm())
-    };
+    // One evaluator for every candidate, refinement step and grid point.
+    let axis = ImagAxis::new(&n, &d);
+    let mag = |wn: f64| -> f64 { axis.eval(wn).norm() };
 
     // Candidates: DC, infinity, real positive stationary points.
     let mut best = Peak {

@@ -82,7 +82,7 @@ fn leading_relative_size(num: &Poly, den: &Poly) -> Option<f64> {
 /// for `|w| > 1`, divided without squaring (Smith), and the power `(jw)^k` is applied last with
 /// exact phase and an exponent that cannot overflow before the product does. At a pole the
 /// value is the correctly signed infinity (`1/(2 s^2)` at `w = 0` is `-inf + 0j`).
-struct ImagAxis {
+pub(crate) struct ImagAxis {
     n: EvenOdd,
     d: EvenOdd,
     nr: EvenOdd,
@@ -92,7 +92,7 @@ struct ImagAxis {
 }
 
 impl ImagAxis {
-    fn new(num: &Poly, den: &Poly) -> Self {
+    pub(crate) fn new(num: &Poly, den: &Poly) -> Self {
         let (a, b) = (num.valuation(), den.valuation());
         let n1 = num.shift_down(a).unwrap_or_else(|_| num.clone());
         let d1 = den.shift_down(b).unwrap_or_else(|_| den.clone());
@@ -107,7 +107,7 @@ impl ImagAxis {
     }
 
     #[inline]
-    fn eval(&self, w: f64) -> Complex64 {
+    pub(crate) fn eval(&self, w: f64) -> Complex64 {
         if w.abs() <= 1.0 {
             return times_jw_pow(cdiv(self.n.eval(w), self.d.eval(w)), w, self.low);
         }

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from math import comb
 
 import numpy as np
@@ -32,3 +33,44 @@ def one_minus(num: np.ndarray, den: np.ndarray) -> tuple[np.ndarray, np.ndarray]
     """1 - num/den with the exact zeros of eq. (19) (coefficients subtracted as given)."""
     pad = np.concatenate([np.zeros(den.size - num.size), num])
     return den - pad, den
+
+
+def designed_images():
+    """540 random Q / 1 - Q of eq. (18), orders 1-8, discretised by ZOH and Tustin at
+    Ts * cutoff from 1e-4 to 2, as ``(label, discrete TransferFunction)``.
+
+    Built with dobkit's ``design_q`` and ``c2d``: these are inputs of the peak-gain tests and
+    benchmark, not references (the references are in mp_reference.py)."""
+    import dobkit
+
+    rng = np.random.default_rng(20261215)
+    plants = [dobkit.tf([1.0], [2.0, 0.0]), dobkit.tf([1.0], [2.0, 0.0, 0.0])]
+    out = []
+    while len(out) < 540:
+        plant = plants[rng.integers(2)]
+        rho_p = plant.relative_degree
+        n_i = int(rng.integers(1, 4))
+        rho = int(rng.integers(rho_p, 6))
+        proto = ("binomial", "butterworth")[rng.integers(2)]
+        cutoff = 10.0 ** rng.uniform(-1, 4)
+        try:
+            q = dobkit.design_q(plant, cutoff=cutoff, integrators=n_i, rel_degree=rho,
+                                prototype=proto)
+        except dobkit.DobkitError:
+            continue
+        order = q.den.size - 1
+        if not 1 <= order <= 8:
+            continue
+        ts = 10.0 ** rng.uniform(-4, math.log10(2.0)) / cutoff
+        method = ("zoh", "tustin")[rng.integers(2)]
+        kind = ("Q", "1-Q (c2d first)", "1-Q (c2d of 1-Q)")[rng.integers(3)]
+        qz = dobkit.c2d(dobkit.tf(q), ts, method)
+        if kind == "Q":
+            g = qz
+        elif kind == "1-Q (c2d first)":
+            g = 1 - qz
+        else:
+            g = dobkit.c2d(1 - dobkit.tf(q), ts, method)
+        label = f"{kind} {method} n={order} ni={n_i} rho={rho} {proto} Ts*wc={ts * cutoff:.2e}"
+        out.append((label, g))
+    return out

@@ -11,108 +11,12 @@ from __future__ import annotations
 
 import math
 
-import mpmath as mp
 import numpy as np
 import pytest
+from mp_reference import mp_gain, mp_sup
+from qfilters import designed_images
 
 import dobkit
-
-DPS = 30
-
-
-def mp_gain(num, den, omega, dt=None):
-    """|G| at one frequency, in mpmath from the exact binary coefficients."""
-    with mp.workdps(DPS):
-        n = [mp.mpf(float(c)) for c in num]
-        d = [mp.mpf(float(c)) for c in den]
-        s = mp.mpc(0, omega) if dt is None else mp.expj(mp.mpf(omega) * dt)
-        return float(abs(mp.polyval(n, s) / mp.polyval(d, s)))
-
-
-def mp_sup(num, den, dt=None, points=200):
-    """(sup |G|, where) of the exact rational function with these binary coefficients: inf when
-    the denominator vanishes exactly at DC or at z = -1."""
-    with mp.workdps(DPS):
-        n = [mp.mpf(float(c)) for c in num]
-        d = [mp.mpf(float(c)) for c in den]
-        edges = [0] if dt is None else [1, -1]
-        if any(mp.polyval(d, z) == 0 for z in edges):
-            return math.inf, 0.0
-        if dt is None:
-            lo = -8.0
-            hi = 8.0
-            at = lambda x: mp.mpc(0, mp.mpf(10) ** x)  # noqa: E731
-            ends = [(abs(n[-1] / d[-1]) if d[-1] != 0 else mp.inf, 0.0)]
-            if len(n) == len(d):
-                ends.append((abs(n[0] / d[0]), math.inf))
-        else:
-            lo, hi = -9.0, math.log10(math.pi)
-            at = lambda x: mp.expjpi(mp.mpf(10) ** x / mp.pi)  # noqa: E731
-            ends = [(abs(mp.polyval(n, 1) / mp.polyval(d, 1)), 0.0),
-                    (abs(mp.polyval(n, -1) / mp.polyval(d, -1)), math.pi / dt)]
-
-        def g(x):
-            s = at(x)
-            return abs(mp.polyval(n, s) / mp.polyval(d, s))
-
-        xs = [lo + (hi - lo) * k / (points - 1) for k in range(points)]
-        vals = [g(x) for x in xs]
-        best = max(ends, key=lambda e: e[0])
-        phi = (math.sqrt(5) - 1) / 2
-        for k in range(points):
-            left = vals[k - 1] if k > 0 else mp.mpf(-1)
-            right = vals[k + 1] if k < points - 1 else mp.mpf(-1)
-            if vals[k] >= left and vals[k] >= right:
-                a, b = xs[max(k - 1, 0)], xs[min(k + 1, points - 1)]
-                for _ in range(50):
-                    c1, c2 = b - phi * (b - a), a + phi * (b - a)
-                    if g(c1) >= g(c2):
-                        b = c2
-                    else:
-                        a = c1
-                x = (a + b) / 2
-                v = max(g(x), vals[k])
-                if v > best[0]:
-                    w = 10.0**x if dt is None else 10.0**x / dt
-                    best = (v, w)
-        return float(best[0]), best[1]
-
-
-def designed_images():
-    """Random Q / 1 - Q of eq. (18), orders 1-8, discretised by ZOH and Tustin at
-    Ts * cutoff from 1e-4 to 2."""
-    rng = np.random.default_rng(20261215)
-    plants = [dobkit.tf([1.0], [2.0, 0.0]), dobkit.tf([1.0], [2.0, 0.0, 0.0])]
-    out = []
-    while len(out) < 540:
-        plant = plants[rng.integers(2)]
-        rho_p = plant.relative_degree
-        n_i = int(rng.integers(1, 4))
-        rho = int(rng.integers(rho_p, 6))
-        proto = ("binomial", "butterworth")[rng.integers(2)]
-        cutoff = 10.0 ** rng.uniform(-1, 4)
-        try:
-            q = dobkit.design_q(plant, cutoff=cutoff, integrators=n_i, rel_degree=rho,
-                                prototype=proto)
-        except dobkit.DobkitError:
-            continue
-        order = q.den.size - 1
-        if not 1 <= order <= 8:
-            continue
-        ts = 10.0 ** rng.uniform(-4, math.log10(2.0)) / cutoff
-        method = ("zoh", "tustin")[rng.integers(2)]
-        kind = ("Q", "1-Q (c2d first)", "1-Q (c2d of 1-Q)")[rng.integers(3)]
-        qz = dobkit.c2d(dobkit.tf(q), ts, method)
-        if kind == "Q":
-            g = qz
-        elif kind == "1-Q (c2d first)":
-            g = 1 - qz
-        else:
-            g = dobkit.c2d(1 - dobkit.tf(q), ts, method)
-        label = f"{kind} {method} n={order} ni={n_i} rho={rho} {proto} Ts*wc={ts * cutoff:.2e}"
-        out.append((label, g))
-    return out
-
 
 IMAGES = designed_images()
 

@@ -5,50 +5,12 @@ from __future__ import annotations
 import mpmath as mp
 import numpy as np
 import pytest
+from mp_reference import mp_peak
 from qfilters import binomial_den, butterworth_den, eq18, one_minus
 
 import dobkit
 
-mp.mp.dps = 50
 TAUS = [1e-5, 1e-3, 1e-1, 1.0, 1e2]
-
-
-def mp_peak(num, den) -> tuple[mp.mpf, mp.mpf]:
-    """sup |G(jw)| in 50-digit arithmetic from the exact binary coefficients.
-
-    Independent of dobkit's method: a 600-point log grid over +-4 decades around the poles in
-    mpmath, every local maximum refined by golden-section search on log w to ~1e-40, plus the
-    values at DC and at infinity. Valid for the smooth responses of Q and 1 - Q (no resonance
-    narrower than the grid spacing; lightly damped modes are tested against closed forms).
-    """
-    n = [mp.mpf(float(c)) for c in num]
-    d = [mp.mpf(float(c)) for c in den]
-    w0 = (abs(d[-1] / d[0])) ** (mp.mpf(1) / (len(d) - 1))
-
-    def g(logw):
-        s = mp.mpc(0, mp.e**logw)
-        return abs(mp.polyval(n, s) / mp.polyval(d, s))
-
-    best = (abs(n[-1] / d[-1]), mp.mpf(0))
-    if len(n) == len(d) and abs(n[0] / d[0]) > best[0]:
-        best = (abs(n[0] / d[0]), mp.inf)
-    lo, hi = mp.log(w0) - 4 * mp.log(10), mp.log(w0) + 4 * mp.log(10)
-    xs = [lo + (hi - lo) * k / 599 for k in range(600)]
-    vals = [g(x) for x in xs]
-    phi = (mp.sqrt(5) - 1) / 2
-    for k in range(1, 599):
-        if vals[k] >= vals[k - 1] and vals[k] >= vals[k + 1]:
-            a, b = xs[k - 1], xs[k + 1]
-            for _ in range(200):
-                c1, c2 = b - phi * (b - a), a + phi * (b - a)
-                if g(c1) >= g(c2):
-                    b = c2
-                else:
-                    a = c1
-            x = (a + b) / 2
-            if g(x) > best[0]:
-                best = (g(x), mp.e**x)
-    return best
 
 
 def cases():

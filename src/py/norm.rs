@@ -36,16 +36,24 @@ pub(crate) fn system_tf(sys: &Bound<'_, PyAny>) -> PyResult<crate::tf::TransferF
 /// ------
 /// UnstableError
 ///     A pole on the imaginary axis (unit circle): the peak is infinite.
+/// NumericalError
+///     A pole so close to the axis (relative distance ~1e-14) that double precision cannot
+///     tell the peak; never a claim of instability for a stable system.
 /// ImproperError
 ///     An improper system: the peak is infinite at ``omega -> inf``.
 ///
 /// Notes
 /// -----
 /// With ``x = omega**2``, ``|G|**2 = A(x)/B(x)`` for real polynomials, and an interior maximum is
-/// a real positive root of ``A' B - A B'``. dobkit takes every such root (generously), DC and
-/// infinity as candidates and *evaluates* ``|G|`` at each in frequency-normalised coordinates,
-/// so no grid can miss a narrow peak (python-control's ``linfnorm`` and log grids do). This is
-/// the check of section 2.4, step 5: ``||Q||inf`` and ``||1 - Q||inf``.
+/// a real positive root of ``A' B - A B'``. Those roots are found at every scale (the Newton
+/// polygon splits roots decades apart, so a rounding-level ``1e-16 s**3`` numerator term
+/// cannot hide the peak); with DC and ``omega -> inf`` (``z = -1``) they are the candidates,
+/// each refined locally, and the answer is always an evaluated ``|G|``. A verification grid
+/// over the span of the pole and zero scales refines from any point above it. Discrete
+/// systems go through the bilinear image, whose coefficients are exact sums rounded once
+/// (Tustin ``(z + 1)**k`` factors give exact zeros). No grid can miss a narrow peak, as
+/// python-control's ``linfnorm`` and log grids do. This is the check of section 2.4, step 5:
+/// ``||Q||inf`` and ``||1 - Q||inf``.
 #[pyfunction]
 pub(crate) fn peak_gain(sys: &Bound<'_, PyAny>) -> PyResult<(f64, f64)> {
     let p = norm::peak_gain(&system_tf(sys)?)?;

@@ -1,0 +1,111 @@
+"""Reference peak gains in mpmath, independent of dobkit's method: |G| evaluated from the exact
+binary coefficients on a log grid, every local maximum refined by golden-section search, plus
+the values at DC and at infinity (z = -1). Shared by the tests and bench/bench_peak_gain.py
+(so it must not import pytest)."""
+
+from __future__ import annotations
+
+import math
+
+import mpmath as mp
+
+mp.mp.dps = 50
+
+
+def mp_peak(num, den) -> tuple[mp.mpf, mp.mpf]:
+    """sup |G(jw)| in 50-digit arithmetic from the exact binary coefficients.
+
+    Independent of dobkit's method: a 600-point log grid over +-4 decades around the poles in
+    mpmath, every local maximum refined by golden-section search on log w to ~1e-40, plus the
+    values at DC and at infinity. Valid for the smooth responses of Q and 1 - Q (no resonance
+    narrower than the grid spacing; lightly damped modes are tested against closed forms).
+    """
+    n = [mp.mpf(float(c)) for c in num]
+    d = [mp.mpf(float(c)) for c in den]
+    w0 = (abs(d[-1] / d[0])) ** (mp.mpf(1) / (len(d) - 1))
+
+    def g(logw):
+        s = mp.mpc(0, mp.e**logw)
+        return abs(mp.polyval(n, s) / mp.polyval(d, s))
+
+    best = (abs(n[-1] / d[-1]), mp.mpf(0))
+    if len(n) == len(d) and abs(n[0] / d[0]) > best[0]:
+        best = (abs(n[0] / d[0]), mp.inf)
+    lo, hi = mp.log(w0) - 4 * mp.log(10), mp.log(w0) + 4 * mp.log(10)
+    xs = [lo + (hi - lo) * k / 599 for k in range(600)]
+    vals = [g(x) for x in xs]
+    phi = (mp.sqrt(5) - 1) / 2
+    for k in range(1, 599):
+        if vals[k] >= vals[k - 1] and vals[k] >= vals[k + 1]:
+            a, b = xs[k - 1], xs[k + 1]
+            for _ in range(200):
+                c1, c2 = b - phi * (b - a), a + phi * (b - a)
+                if g(c1) >= g(c2):
+                    b = c2
+                else:
+                    a = c1
+            x = (a + b) / 2
+            if g(x) > best[0]:
+                best = (g(x), mp.e**x)
+    return best
+
+
+DPS = 30
+
+
+def mp_gain(num, den, omega, dt=None):
+    """|G| at one frequency, in mpmath from the exact binary coefficients."""
+    with mp.workdps(DPS):
+        n = [mp.mpf(float(c)) for c in num]
+        d = [mp.mpf(float(c)) for c in den]
+        s = mp.mpc(0, omega) if dt is None else mp.expj(mp.mpf(omega) * dt)
+        return float(abs(mp.polyval(n, s) / mp.polyval(d, s)))
+
+
+def mp_sup(num, den, dt=None, points=200):
+    """(sup |G|, where) of the exact rational function with these binary coefficients: inf when
+    the denominator vanishes exactly at DC or at z = -1."""
+    with mp.workdps(DPS):
+        n = [mp.mpf(float(c)) for c in num]
+        d = [mp.mpf(float(c)) for c in den]
+        edges = [0] if dt is None else [1, -1]
+        if any(mp.polyval(d, z) == 0 for z in edges):
+            return math.inf, 0.0
+        if dt is None:
+            lo = -8.0
+            hi = 8.0
+            at = lambda x: mp.mpc(0, mp.mpf(10) ** x)  # noqa: E731
+            ends = [(abs(n[-1] / d[-1]) if d[-1] != 0 else mp.inf, 0.0)]
+            if len(n) == len(d):
+                ends.append((abs(n[0] / d[0]), math.inf))
+        else:
+            lo, hi = -9.0, math.log10(math.pi)
+            at = lambda x: mp.expjpi(mp.mpf(10) ** x / mp.pi)  # noqa: E731
+            ends = [(abs(mp.polyval(n, 1) / mp.polyval(d, 1)), 0.0),
+                    (abs(mp.polyval(n, -1) / mp.polyval(d, -1)), math.pi / dt)]
+
+        def g(x):
+            s = at(x)
+            return abs(mp.polyval(n, s) / mp.polyval(d, s))
+
+        xs = [lo + (hi - lo) * k / (points - 1) for k in range(points)]
+        vals = [g(x) for x in xs]
+        best = max(ends, key=lambda e: e[0])
+        phi = (math.sqrt(5) - 1) / 2
+        for k in range(points):
+            left = vals[k - 1] if k > 0 else mp.mpf(-1)
+            right = vals[k + 1] if k < points - 1 else mp.mpf(-1)
+            if vals[k] >= left and vals[k] >= right:
+                a, b = xs[max(k - 1, 0)], xs[min(k + 1, points - 1)]
+                for _ in range(50):
+                    c1, c2 = b - phi * (b - a), a + phi * (b - a)
+                    if g(c1) >= g(c2):
+                        b = c2
+                    else:
+                        a = c1
+                x = (a + b) / 2
+                v = max(g(x), vals[k])
+                if v > best[0]:
+                    w = 10.0**x if dt is None else 10.0**x / dt
+                    best = (v, w)
+        return float(best[0]), best[1]
