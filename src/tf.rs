@@ -48,7 +48,7 @@ impl EvenOdd {
         }
     }
 
-    #[inline]
+    #[inline(always)]
     fn eval(&self, w: f64) -> Complex64 {
         let x = -w * w;
         let e = self.even.iter().rev().fold(0.0, |a, &v| a * x + v);
@@ -106,7 +106,7 @@ impl ImagAxis {
         }
     }
 
-    #[inline]
+    #[inline(always)]
     pub(crate) fn eval(&self, w: f64) -> Complex64 {
         if w.abs() <= 1.0 {
             return times_jw_pow(cdiv(self.n.eval(w), self.d.eval(w)), w, self.low);
@@ -120,17 +120,11 @@ impl ImagAxis {
 
 /// `a / b` without forming `|b|^2` (Smith's algorithm), so a denominator near the underflow or
 /// overflow threshold does not lose the quotient; `x / 0` is a signed infinity, `0 / 0` NaN.
-#[inline]
+#[inline(always)]
 pub(crate) fn cdiv(a: Complex64, b: Complex64) -> Complex64 {
     if b.im == 0.0 {
         if b.re == 0.0 {
-            // At a pole: infinite in the parts of `a` that are nonzero, zero elsewhere (a
-            // real function at a real pole is a real infinity, not inf + NaN j).
-            let part = |x: f64| if x == 0.0 { 0.0 } else { x / b.re };
-            if a.re == 0.0 && a.im == 0.0 {
-                return Complex64::new(f64::NAN, f64::NAN); // 0/0
-            }
-            return Complex64::new(part(a.re), part(a.im));
+            return div_by_zero(a, b.re);
         }
         return Complex64::new(a.re / b.re, a.im / b.re);
     }
@@ -148,9 +142,20 @@ pub(crate) fn cdiv(a: Complex64, b: Complex64) -> Complex64 {
     }
 }
 
+/// `a / 0` at a pole: infinite in the parts of `a` that are nonzero, zero elsewhere (a real
+/// function at a real pole is a real infinity, not `inf + NaN j`); `0 / 0` is NaN.
+#[cold]
+fn div_by_zero(a: Complex64, zero: f64) -> Complex64 {
+    if a.re == 0.0 && a.im == 0.0 {
+        return Complex64::new(f64::NAN, f64::NAN);
+    }
+    let part = |x: f64| if x == 0.0 { 0.0 } else { x / zero };
+    Complex64::new(part(a.re), part(a.im))
+}
+
 /// `z (j w)^k`, with the phase `j^k` applied exactly and `|w|^k` carried as mantissa and
 /// exponent when it would leave the normal range on its own (`z` tiny, `w^k` huge).
-#[inline]
+#[inline(always)]
 fn times_jw_pow(z: Complex64, w: f64, k: i32) -> Complex64 {
     if k == 0 {
         return z;
