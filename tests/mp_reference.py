@@ -12,6 +12,18 @@ import mpmath as mp
 mp.mp.dps = 50
 
 
+def golden_max(g, a, b, iterations):
+    """The maximiser of a unimodal ``g`` on ``[a, b]`` by golden-section search."""
+    phi = (mp.sqrt(5) - 1) / 2
+    for _ in range(iterations):
+        c1, c2 = b - phi * (b - a), a + phi * (b - a)
+        if g(c1) >= g(c2):
+            b = c2
+        else:
+            a = c1
+    return (a + b) / 2
+
+
 def mp_peak(num, den) -> tuple[mp.mpf, mp.mpf]:
     """sup |G(jw)| in 50-digit arithmetic from the exact binary coefficients.
 
@@ -34,17 +46,9 @@ def mp_peak(num, den) -> tuple[mp.mpf, mp.mpf]:
     lo, hi = mp.log(w0) - 4 * mp.log(10), mp.log(w0) + 4 * mp.log(10)
     xs = [lo + (hi - lo) * k / 599 for k in range(600)]
     vals = [g(x) for x in xs]
-    phi = (mp.sqrt(5) - 1) / 2
     for k in range(1, 599):
         if vals[k] >= vals[k - 1] and vals[k] >= vals[k + 1]:
-            a, b = xs[k - 1], xs[k + 1]
-            for _ in range(200):
-                c1, c2 = b - phi * (b - a), a + phi * (b - a)
-                if g(c1) >= g(c2):
-                    b = c2
-                else:
-                    a = c1
-            x = (a + b) / 2
+            x = golden_max(g, xs[k - 1], xs[k + 1], 200)
             if g(x) > best[0]:
                 best = (g(x), mp.e**x)
     return best
@@ -91,19 +95,11 @@ def mp_sup(num, den, dt=None, points=200):
         xs = [lo + (hi - lo) * k / (points - 1) for k in range(points)]
         vals = [g(x) for x in xs]
         best = max(ends, key=lambda e: e[0])
-        phi = (math.sqrt(5) - 1) / 2
         for k in range(points):
             left = vals[k - 1] if k > 0 else mp.mpf(-1)
             right = vals[k + 1] if k < points - 1 else mp.mpf(-1)
             if vals[k] >= left and vals[k] >= right:
-                a, b = xs[max(k - 1, 0)], xs[min(k + 1, points - 1)]
-                for _ in range(50):
-                    c1, c2 = b - phi * (b - a), a + phi * (b - a)
-                    if g(c1) >= g(c2):
-                        b = c2
-                    else:
-                        a = c1
-                x = (a + b) / 2
+                x = golden_max(g, xs[max(k - 1, 0)], xs[min(k + 1, points - 1)], 50)
                 v = max(g(x), vals[k])
                 if v > best[0]:
                     w = 10.0**x if dt is None else 10.0**x / dt
