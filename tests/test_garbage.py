@@ -22,6 +22,8 @@ import resource
 import signal
 import sys
 
+import control  # noqa: F401 - imported once here, not in every forked child
+import matplotlib
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, seed, settings
@@ -31,6 +33,9 @@ import dobkit
 import dobkit.mujoco as dm
 from dobkit import robots as R
 from dobkit import signals as sg
+
+matplotlib.use("Agg")
+import matplotlib.pyplot  # noqa: E402, F401 - as control: loaded before the children fork
 
 EXAMPLES = int(os.environ.get("DOBKIT_GARBAGE_EXAMPLES", "40"))
 # A fixed example sequence in CI; DOBKIT_GARBAGE_SEED=n draws a different one.
@@ -151,7 +156,57 @@ def targets():
     return out
 
 
+def everything_else(known):
+    """Every other public callable: the ``__all__`` of dobkit and its modules, and the public
+    methods of one object of each public class. They get garbage in every argument (no valid
+    template), which still finds the panics and wrong error types at their doors."""
+    import inspect
+
+    import dobkit.plotting
+
+    modules = {"dobkit": dobkit, "robots": R, "signals": sg, "mujoco": dm,
+               "plotting": dobkit.plotting}
+    seen = {id(fn) for fn, _, _ in known.values()}
+    out = {}
+    for mod_name, mod in modules.items():
+        for attr in mod.__all__:
+            obj = getattr(mod, attr)
+            if inspect.ismodule(obj) or (inspect.isclass(obj) and issubclass(obj, BaseException)):
+                continue
+            if callable(obj) and id(obj) not in seen:
+                out[f"{mod_name}.{attr}"] = (obj, (), {})
+                seen.add(id(obj))
+    res = LOOP.simulate(T, r=1.0)
+    instances = {
+        "TransferFunction": P, "QFilter": Q, "StateSpace": SS, "Uido": U, "DefDesign": D,
+        "Loop": LOOP, "SimResult": res, "TwoLinkArm": ARM, "SerialChain": CHAIN,
+        "Trajectory": TRAJ, "DobTrackingController": dob_controller(),
+        "PassivityController": R.equivalent_passivity(dob_controller()),
+        "ComputedTorqueController": R.ComputedTorqueController(0.9, 20.0, TRAJ, model=ARM),
+        "PdController": R.PdController((5.0, 5.0), (1.0, 1.0), TRAJ),
+        "Signal": sg.step(1.0), "Friction": sg.Friction(coulomb=1.0),
+    }
+    for cls_name, obj in instances.items():
+        for attr in dir(obj):
+            if attr.startswith("_") and attr not in ("__call__", "__add__", "__sub__",
+                                                     "__mul__", "__truediv__", "__pow__"):
+                continue
+            if attr in ("report",):  # writes files (tested in test_report.py)
+                continue
+            try:
+                member = getattr(obj, attr)
+            except Exception:  # noqa: BLE001 - a property that needs state; not a method
+                continue
+            if callable(member) and not inspect.isclass(member):
+                key = f"{cls_name}.{attr}"
+                if id(member) not in seen and key not in known:
+                    out[key] = (member, (), {})
+    return out
+
+
 TARGETS = targets()
+TEMPLATED = set(TARGETS)
+TARGETS.update(everything_else(TARGETS))
 
 OK = (dobkit.DobkitError, TypeError)
 
@@ -226,7 +281,9 @@ def calls(draw, name):
 def test_garbage_never_escapes_as_anything_but_a_dobkit_error_or_type_error(name):
     failures: list[str] = []
 
-    @settings(max_examples=EXAMPLES, deadline=None, derandomize=SEED is None, database=None,
+    examples = EXAMPLES if name in TEMPLATED else max(EXAMPLES // 2, 1)
+
+    @settings(max_examples=examples, deadline=None, derandomize=SEED is None, database=None,
               suppress_health_check=list(HealthCheck))
     @given(calls(name))
     def run(case):

@@ -190,6 +190,11 @@ def to_control(sys: TransferFunction | StateSpace) -> Any:
     """
     import control as ct
 
+    if not isinstance(sys, (TransferFunction, StateSpace)):
+        raise TypeError(
+            f"to_control: expected a dobkit TransferFunction or StateSpace, got "
+            f"{type(sys).__name__}"
+        )
     dt = 0 if sys.dt is None else sys.dt
     if isinstance(sys, StateSpace):
         return ct.ss(sys.A, sys.B, sys.C, sys.D, dt=dt)

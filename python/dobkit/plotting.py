@@ -7,6 +7,8 @@ from typing import Any
 
 import numpy as np
 
+from dobkit._args import real_array
+from dobkit.exceptions import InvalidValueError
 from dobkit.interop import as_tf
 
 __all__ = ["bode_plot", "default_omega"]
@@ -67,8 +69,19 @@ def bode_plot(
     """
     import matplotlib.pyplot as plt
 
+    if not isinstance(systems, Mapping):
+        raise TypeError(
+            f"bode_plot: systems must be a mapping of label -> system, got "
+            f"{type(systems).__name__}"
+        )
     tfs = {label: as_tf(sys) for label, sys in systems.items()}
-    w = np.asarray(default_omega(list(tfs.values())) if omega is None else omega, dtype=float)
+    if not tfs:
+        raise InvalidValueError("bode_plot: no systems to plot")
+    w = default_omega(list(tfs.values())) if omega is None else real_array(omega, "omega")
+    if w.ndim != 1 or w.size < 2 or not np.all(np.isfinite(w)) or np.any(w <= 0):
+        raise InvalidValueError(
+            "bode_plot: omega must be a 1-D grid of at least 2 finite frequencies > 0 rad/s"
+        )
     nrows = 2 if phase else 1
     fig, axes = plt.subplots(nrows, 1, sharex=True, figsize=(7, 5 if phase else 3.2), squeeze=False)
     for label, g in tfs.items():

@@ -238,6 +238,7 @@ SignalLike = Signal | npt.ArrayLike | Callable[[npt.NDArray[np.float64]], Any] |
 
 def sample(signal: SignalLike, t: npt.NDArray[np.float64], what: str = "signal") -> Any:
     """``signal`` on the grid ``t``: a Signal, a callable, a scalar or an array of len(t)."""
+    t = real_array(t, "t")
     if signal is None:
         return None
     if isinstance(signal, Signal):

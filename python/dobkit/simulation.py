@@ -76,7 +76,11 @@ class SimResult:
         if signals is None:
             signals = [n for n in ("y", "u", "d_hat") if n in recorded] or list(recorded)
         else:
+            if not isinstance(signals, (str, Sequence)):
+                raise TypeError(f"plot: signals must be names, got {type(signals).__name__}")
             signals = [signals] if isinstance(signals, str) else list(signals)
+            if not signals:
+                raise InvalidValueError("plot: signals is empty")
             missing = [n for n in signals if n not in recorded]
             if missing:
                 raise InvalidValueError(
