@@ -64,7 +64,6 @@ impl Error {
 /// Result alias used throughout the core.
 pub type Result<T> = std::result::Result<T, Error>;
 
-/// Checks that every entry of `values` is finite; the error names `what`, the index and the value.
 /// The largest filter, observer or generator order dobkit builds. Orders beyond it are not
 /// filters anyone runs (a binomial of order 64 has coefficients up to 1.8e18 in its own scale)
 /// and an unbounded order would exhaust memory before any error could be raised.
@@ -81,6 +80,7 @@ pub fn check_order(what: &str, value: i64) -> Result<usize> {
     }
 }
 
+/// Checks that every entry of `values` is finite; the error names `what`, the index and the value.
 pub(crate) fn check_finite(what: &str, values: &[f64]) -> Result<()> {
     // Fast path for long signals: `x * 0` is NaN exactly for inf / NaN, and eight independent
     // lanes vectorise.

@@ -94,9 +94,11 @@ fn binomial_mix(n: usize, k: usize, j: usize) -> f64 {
     sum
 }
 
-/// `sum a_i b_i` rounded once: each product split exactly by a fused multiply-add, the parts
-/// accumulated in a non-overlapping floating-point expansion (Shewchuk's grow-expansion), so
-/// no cancellation is lost. Errors if a product overflows.
+/// `sum a_i b_i` from its exact value: each product split exactly by a fused multiply-add, the
+/// parts accumulated in a non-overlapping floating-point expansion (Shewchuk's
+/// grow-expansion), so no cancellation is lost, and the expansion summed from its small end
+/// (faithfully rounded: within one ulp of the exact sum). Errors if a product or the sum
+/// overflows.
 pub(crate) fn exact_dot(pairs: impl IntoIterator<Item = (f64, f64)>) -> Result<f64> {
     let mut parts: Vec<f64> = Vec::new();
     for (a, b) in pairs {
@@ -112,7 +114,13 @@ pub(crate) fn exact_dot(pairs: impl IntoIterator<Item = (f64, f64)>) -> Result<f
     }
     // Components are non-overlapping and increasing in magnitude: summing from the small end
     // rounds the exact sum faithfully.
-    Ok(parts.iter().fold(0.0, |acc, v| acc + v))
+    let sum = parts.iter().fold(0.0, |acc, v| acc + v);
+    if !sum.is_finite() {
+        return Err(Error::Numerical(
+            "exact sum: the bilinear image's coefficients overflow".into(),
+        ));
+    }
+    Ok(sum)
 }
 
 fn grow_expansion(parts: &mut Vec<f64>, mut x: f64) {
@@ -241,6 +249,11 @@ pub fn peak_gain(g: &TransferFunction) -> Result<Peak> {
 fn check_axis_distance(g: &TransferFunction, d: &Poly, wn: f64, w0: f64) -> Result<()> {
     let value = d.eval_complex(Complex64::new(0.0, wn)).norm();
     let terms = abs_eval(d, wn);
+    if !(value.is_finite() && terms.is_finite()) {
+        // The evaluation overflowed far out on the axis: no pole is within rounding there
+        // that the evaluation could tell; the candidate is judged by its (scaled) |G|.
+        return Ok(());
+    }
     if value == 0.0 {
         return Err(axis_pole(g, to_physical(g, wn * w0)));
     }

@@ -341,7 +341,7 @@ impl Poly {
             for &(a, b) in &groups {
                 let sub = Poly::from_vec_unchecked(p.c[a..=b].to_vec());
                 for z in one_scale_roots(&sub)? {
-                    roots.push(polish(&p, z));
+                    roots.push(polish_long(&p, z));
                 }
             }
         }
@@ -462,15 +462,19 @@ fn scale_groups(p: &Poly) -> Vec<(usize, usize)> {
         hull.push(pt);
     }
     let mut groups: Vec<(usize, usize)> = Vec::new();
-    let mut last_mag = f64::NEG_INFINITY;
+    let mut group_mag = f64::NEG_INFINITY; // ln of the smallest root magnitude of the group
     for e in hull.windows(2) {
         let ((i, li), (j, lj)) = (e[0], e[1]);
         let mag = (li - lj) / (j - i) as f64; // ln of the roots' magnitude on this edge
+                                              // Measured from the group's first edge, so a chain of steps each below the gap does
+                                              // not make one group spanning many decades.
         match groups.last_mut() {
-            Some(g) if mag - last_mag <= SCALE_GAP.ln() => g.1 = j,
-            _ => groups.push((i, j)),
+            Some(g) if mag - group_mag <= SCALE_GAP.ln() => g.1 = j,
+            _ => {
+                groups.push((i, j));
+                group_mag = mag;
+            }
         }
-        last_mag = mag;
     }
     if groups.is_empty() {
         groups.push((0, p.degree()));
@@ -478,8 +482,11 @@ fn scale_groups(p: &Poly) -> Vec<(usize, usize)> {
     groups
 }
 
-/// Root groups closer than this ratio in magnitude share one companion matrix.
-const SCALE_GAP: f64 = 1e4;
+/// Root groups closer than this ratio in magnitude share one companion matrix. Splitting
+/// truncates each group's polynomial to its Newton-polygon edge, which perturbs its roots by
+/// about `1/SCALE_GAP` relatively before polishing; a large gap keeps that small for repeated
+/// roots (whose Newton polishing converges only linearly).
+const SCALE_GAP: f64 = 1e6;
 
 /// `x = m 2^e` with `0.5 <= |m| < 1` (finite, nonzero `x`).
 pub(crate) fn frexp(x: f64) -> (f64, i64) {
@@ -512,9 +519,19 @@ pub(crate) fn ldexp(mut x: f64, e: i64) -> f64 {
 }
 
 /// Newton-polishes an approximate root of `p`, keeping a step only while it lowers `|p|`.
-fn polish(p: &Poly, mut z: Complex64) -> Complex64 {
+fn polish(p: &Poly, z: Complex64) -> Complex64 {
+    polish_steps(p, z, 4)
+}
+
+/// [`polish`] with room for Newton's linear convergence on a multiple root (each step only
+/// halves the error of a double root): for roots that start from a truncated polynomial.
+fn polish_long(p: &Poly, z: Complex64) -> Complex64 {
+    polish_steps(p, z, 64)
+}
+
+fn polish_steps(p: &Poly, mut z: Complex64, steps: usize) -> Complex64 {
     let (mut val, _) = p.eval_with_deriv(z);
-    for _ in 0..4 {
+    for _ in 0..steps {
         let (v, dv) = p.eval_with_deriv(z);
         if dv.norm() == 0.0 || v.norm() == 0.0 {
             break;
@@ -926,6 +943,23 @@ mod tests {
             assert!((g - w).abs() <= 1e-12 * w.abs(), "{g} vs {w}");
         }
         assert_eq!(scale_groups(&q).len(), 2);
+    }
+
+    #[test]
+    fn repeated_roots_next_to_a_far_root_keep_their_accuracy() {
+        // the review's case: a double root at -1 beside -1e5 (and beside -1e8, split)
+        for far in [1e5, 1e8, 1e12] {
+            let zs = [-1.0, -1.0, -far].map(|r| Complex64::new(r, 0.0));
+            let q = Poly::from_roots(&zs).unwrap();
+            let r = q.roots().unwrap();
+            let mut near: Vec<Complex64> = r.iter().copied().filter(|z| z.norm() < 10.0).collect();
+            near.sort_by(|a, b| a.re.total_cmp(&b.re));
+            assert_eq!(near.len(), 2, "{far}: {r:?}");
+            for z in near {
+                // a double root is accurate to about sqrt(eps) intrinsically
+                assert!((z - Complex64::new(-1.0, 0.0)).norm() <= 1e-6, "{far}: {z}");
+            }
+        }
     }
 
     #[test]

@@ -358,9 +358,14 @@ fn encode<T: serde::Serialize>(value: &T) -> PyResult<Vec<u8>> {
 }
 
 fn decode<'a, T: serde::Deserialize<'a>>(bytes: &'a [u8], what: &str) -> PyResult<T> {
-    postcard::from_bytes(bytes).map_err(|e| {
-        InvalidValueError::new_err(format!("{what}: not a dobkit pickle of one ({e})"))
-    })
+    let bad = |why: String| {
+        InvalidValueError::new_err(format!("{what}: not a dobkit pickle of one ({why})"))
+    };
+    let (value, rest) = postcard::take_from_bytes(bytes).map_err(|e| bad(e.to_string()))?;
+    if !rest.is_empty() {
+        return Err(bad(format!("{} bytes left over", rest.len())));
+    }
+    Ok(value)
 }
 
 /// Rebuilds a pickled :class:`Trajectory`.

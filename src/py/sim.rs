@@ -86,7 +86,11 @@ impl PyLoopSystem {
 
     /// Runs one simulation; returns a dict of the recorded signals (arrays on ``spec``'s ``t``).
     fn simulate<'py>(&self, py: Python<'py>, spec: &PySimSpec) -> PyResult<Bound<'py, PyDict>> {
-        let steps = spec.inner.grid.len;
+        let substeps = match spec.inner.integrator {
+            Some(Integrator::Rk4 { substeps }) => substeps,
+            _ => 1,
+        };
+        let steps = spec.inner.grid.len.saturating_mul(substeps);
         let out = interruptible(py, steps, |stop| {
             self.inner.simulate_until(&spec.inner, stop)
         })??;

@@ -568,81 +568,45 @@ pub enum Controller {
 }
 
 impl Controller {
-    /// The same controller with every invariant of its constructor checked again (state
-    /// included: lengths, finiteness, the model's joints): for values that did not come from a
-    /// constructor (decoded from a pickle). A failed check names the field.
+    /// The same controller rebuilt through its validating constructor (every invariant
+    /// checked, derived quantities recomputed), with its state (filter states, `qd_r`,
+    /// `d_hat`) carried over after a length and finiteness check: for values that did not
+    /// come from a constructor (decoded from a pickle). A failed check names the field.
     pub fn revalidated(self) -> Result<Self> {
-        let n = self.n_joints();
-        let len = |name: &str, v: &[f64], want: usize| -> Result<()> {
-            if v.len() != want {
+        let state = |name: &str, v: Vec<f64>, n: usize| -> Result<Vec<f64>> {
+            if v.len() != n {
                 return Err(Error::Dimension(format!(
-                    "controller state: {name} has {} entries, expected {want}",
+                    "controller state: {name} has {} entries, expected {n}",
                     v.len()
                 )));
             }
-            check_finite(name, v)
+            check_finite(name, &v)?;
+            Ok(v)
         };
-        let work = |w: &Work| -> Result<()> {
-            len("work.u_a", &w.u_a, n)?;
-            len("work.m", &w.mcg.m, n * n)?;
-            len("work.c", &w.mcg.c, n * n)?;
-            len("work.g", &w.mcg.g, n)
-        };
-        let gains = |g: &Tracking| Tracking::new(g.zeta.clone(), g.lam.clone()).map(|_| ());
-        let model = |m: Option<Robot>| -> Result<Option<Robot>> {
-            let m = m.map(Robot::revalidated).transpose()?;
-            check_model(m.as_ref(), n)?;
-            Ok(m)
-        };
-        let step = |dt: f64| -> Result<()> {
-            if dt.is_finite() && dt > 0.0 {
-                Ok(())
-            } else {
-                Err(Error::InvalidValue(format!("controller state: dt = {dt}")))
-            }
-        };
+        let gains = |g: Tracking| Tracking::new(g.zeta, g.lam);
+        let model = |m: Option<Robot>| m.map(Robot::revalidated).transpose();
         Ok(match self {
-            Controller::Dob(mut c) => {
-                for (name, v) in [
-                    ("tau", &c.tau),
-                    ("x_f", &c.x_f),
-                    ("qd_r", &c.qd_r),
-                    ("d_hat", &c.d_hat),
-                    ("gain", &c.gain),
-                    ("kv", &c.kv),
-                ] {
-                    len(name, v, n)?;
-                }
-                positive("mbar", &c.mbar)?;
-                positive("tau", &c.tau)?;
-                gains(&c.gains)?;
-                work(&c.work)?;
-                step(c.dt)?;
-                c.model = model(c.model.take())?;
-                Controller::Dob(c)
+            Controller::Dob(c) => {
+                let n = c.mbar.len();
+                let mut fresh =
+                    DobTracking::new(c.mbar, c.tau, gains(c.gains)?, model(c.model)?, c.dt)?;
+                fresh.x_f = state("x_f", c.x_f, n)?;
+                fresh.qd_r = state("qd_r", c.qd_r, n)?;
+                fresh.d_hat = state("d_hat", c.d_hat, n)?;
+                Controller::Dob(fresh)
             }
-            Controller::Passivity(mut c) => {
-                len("mbar", &c.mbar, n)?;
-                len("qd_r", &c.qd_r, n)?;
-                gains(&c.gains)?;
-                work(&c.work)?;
-                step(c.dt)?;
-                c.model = model(c.model.take())?;
-                Controller::Passivity(c)
+            Controller::Passivity(c) => {
+                let n = c.kv.len();
+                let mut fresh =
+                    Passivity::new(c.kv, gains(c.gains)?, model(c.model)?, c.mbar, c.dt)?;
+                fresh.qd_r = state("qd_r", c.qd_r, n)?;
+                Controller::Passivity(fresh)
             }
-            Controller::ComputedTorque(mut c) => {
-                gains(&c.gains)?;
-                work(&c.work)?;
-                c.model = model(Some(c.model))?
-                    .ok_or_else(|| Error::InvalidValue("controller state: no model".into()))?;
-                Controller::ComputedTorque(c)
-            }
-            Controller::Pd(mut c) => {
-                len("kd", &c.kd, n)?;
-                check_finite("kp", &c.kp)?;
-                c.model = model(c.model.take())?;
-                Controller::Pd(c)
-            }
+            Controller::ComputedTorque(c) => Controller::ComputedTorque(ComputedTorque::new(
+                gains(c.gains)?,
+                c.model.revalidated()?,
+            )?),
+            Controller::Pd(c) => Controller::Pd(Pd::new(c.kp, c.kd, model(c.model)?)?),
         })
     }
 
@@ -844,7 +808,7 @@ impl TrackingRun {
                 v.try_reserve_exact(len).map_err(|_| {
                     Error::OutOfMemory(format!(
                         "not enough memory for the outputs of {runs} run(s) of {steps} steps of {n} joints ({:.1} MB per signal); shorten the runs or record fewer signals",
-                        (len * 8) as f64 / 1e6
+                        len as f64 * 8.0 / 1e6
                     ))
                 })?;
             }
@@ -1600,6 +1564,38 @@ mod tests {
         }
         // with friction at the start velocity instead, joint 2 would differ visibly
         assert!(k2[1] != f(q2, v)[1]);
+    }
+
+    #[test]
+    fn revalidated_refuses_what_a_constructor_would() {
+        let gains = Tracking::new(vec![0.9, 0.9], vec![20.0, 25.0]).unwrap();
+        let good =
+            DobTracking::new(vec![0.5, 0.1], vec![0.01, 0.02], gains.clone(), None, 1e-3).unwrap();
+        assert_eq!(
+            Controller::Dob(good.clone()).revalidated().unwrap(),
+            Controller::Dob(good.clone())
+        );
+        // gains for one joint on a two-joint controller (stepping it used to index out of
+        // bounds), dt above tau, a non-finite state, a negative Kv
+        let mut short = good.clone();
+        short.gains = Tracking::new(vec![0.9], vec![20.0]).unwrap();
+        assert!(Controller::Dob(short).revalidated().is_err());
+        let mut slow = good.clone();
+        slow.dt = 0.05;
+        assert!(Controller::Dob(slow).revalidated().is_err());
+        let mut nan = good.clone();
+        nan.x_f[1] = f64::NAN;
+        assert!(Controller::Dob(nan).revalidated().is_err());
+        let mut p = equivalent_passivity(&good);
+        p.kv[0] = -1.0;
+        assert!(Controller::Passivity(p).revalidated().is_err());
+        // derived quantities are recomputed, not trusted
+        let mut forged = good.clone();
+        forged.kv = vec![1e9, 1e9];
+        match Controller::Dob(forged).revalidated().unwrap() {
+            Controller::Dob(c) => assert_eq!(c.kv, good.kv),
+            other => panic!("{other:?}"),
+        }
     }
 
     #[test]

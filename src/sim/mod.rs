@@ -67,7 +67,7 @@ pub(crate) fn output_buffers<const K: usize>(
                 Error::OutOfMemory(format!(
                     "not enough memory for {kept} output signal(s) of {len} samples ({:.1} MB); \
                      record fewer signals (signals=) or shorten t",
-                    (kept * len * 8) as f64 / 1e6
+                    kept as f64 * len as f64 * 8.0 / 1e6
                 ))
             })?;
         }
