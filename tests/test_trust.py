@@ -299,12 +299,15 @@ sent = []
 def fire():
     sent.append(time.perf_counter())
     os.kill(os.getpid(), signal.SIGINT)
-threading.Timer(0.5, fire).start()
+timer = threading.Timer(0.5, fire)
+timer.start()
 try:
     {call}
     print("finished")
 except KeyboardInterrupt:
-    print("interrupted", time.perf_counter() - sent[0], threading.active_count())
+    latency = time.perf_counter() - sent[0]
+    timer.join()  # the timer thread may still be returning from os.kill
+    print("interrupted", latency, threading.active_count())
 """
 
 CALLS = {

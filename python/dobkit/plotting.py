@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from dobkit._args import real_array
+from dobkit._args import integer, real_array
 from dobkit.exceptions import InvalidValueError
 from dobkit.interop import as_tf
 
@@ -22,6 +22,10 @@ def default_omega(systems: Sequence[Any], points: int = 600) -> np.ndarray:
     ``|ln z| / dt`` (``|z|`` is not a frequency); the grid of discrete systems ends at the
     smallest ``pi/dt``, where their responses end.
     """
+    if integer(points, "points") < 2:
+        raise InvalidValueError(f"default_omega: points must be >= 2, got {points}")
+    if isinstance(systems, (str, bytes)) or not isinstance(systems, Sequence):
+        raise TypeError(f"default_omega: systems must be a sequence, got {type(systems).__name__}")
     mags: list[float] = []
     nyquist = np.inf
     for sys in systems:

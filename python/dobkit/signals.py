@@ -51,7 +51,7 @@ class Signal:
         _core.check_signal(self._spec())
 
     def __call__(self, t: npt.ArrayLike) -> npt.NDArray[np.float64]:
-        return _core.sample_signal(self._spec(), np.asarray(t, dtype=float))
+        return _core.sample_signal(self._spec(), real_array(t, "t"))
 
     # numpy defers to Signal's operators, which refuse arrays (TypeError): a Signal is a
     # function of t, an array is samples on some grid, and their sum is not defined.

@@ -90,7 +90,14 @@ class SimResult:
             fig, axes = plt.subplots(len(signals), 1, sharex=True, squeeze=False)
             axes = axes[:, 0]
         else:
-            axes = np.atleast_1d(ax)
+            from matplotlib.axes import Axes
+
+            axes = np.atleast_1d(np.asarray(ax, dtype=object))
+            if not all(isinstance(a, Axes) for a in axes.ravel()):
+                raise TypeError("plot: ax must be a matplotlib Axes or an array of them")
+            if axes.size < len(signals):
+                raise DimensionError(f"plot: {axes.size} axes for {len(signals)} signals")
+            axes = axes.ravel()
             fig = axes[0].figure
         for a, name in zip(axes, signals, strict=False):
             a.plot(self.t, getattr(self, name))

@@ -151,13 +151,18 @@ impl PyTrajectory {
     }
 
     /// ``(q_d, qd_d, qdd_d)`` at time ``t``.
-    fn __call__<'py>(&self, py: Python<'py>, t: f64) -> Desired<'py> {
+    fn __call__<'py>(&self, py: Python<'py>, t: f64) -> PyResult<Desired<'py>> {
+        if !t.is_finite() {
+            return Err(InvalidValueError::new_err(format!(
+                "trajectory: t = {t} is not finite"
+            )));
+        }
         let (q, qd, qdd) = self.inner.eval(t);
-        (
+        Ok((
             PyArray1::from_vec(py, q),
             PyArray1::from_vec(py, qd),
             PyArray1::from_vec(py, qdd),
-        )
+        ))
     }
 }
 
