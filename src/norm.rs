@@ -586,15 +586,18 @@ mod tests {
                 "{zeta}"
             );
         }
-        // exactly on the axis: unstable; 1e-17 from it: a precision error, not a false claim
+        // exactly on the axis: unstable; within rounding of it (zeta 1e-17 .. 1e-14, a stable
+        // system): a precision error, never the false claim "unstable"
         assert!(matches!(
             peak_gain(&tf(&[1.0], &[1.0, 0.0, 1.0])),
             Err(Error::Unstable(_))
         ));
-        assert!(matches!(
-            peak_gain(&tf(&[1.0], &[1.0, 2e-17, 1.0])),
-            Err(Error::Numerical(_) | Error::Unstable(_))
-        ));
+        for zeta in [1e-17, 1e-16, 5e-15] {
+            assert!(matches!(
+                peak_gain(&tf(&[1.0], &[1.0, 2.0 * zeta, 1.0])),
+                Err(Error::Numerical(_))
+            ));
+        }
     }
 
     #[test]
