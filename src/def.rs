@@ -22,6 +22,7 @@ use crate::error::{Error, Result};
 use crate::poly::{gcd_cofactors, Poly};
 use crate::qfilter::QFilter;
 use crate::tf::TransferFunction;
+use crate::uido::Uido;
 
 /// The loop's closed-loop transfer functions.
 #[derive(Clone, Debug, PartialEq)]
@@ -55,6 +56,9 @@ pub enum Dob<'a> {
         q: &'a TransferFunction,
         nominal: &'a TransferFunction,
     },
+    /// Johnson's UIDO (section 3): `Q P_n^-1 = H_yd = D Xi / Delta`, `Q = N Xi / Delta`
+    /// (eqs. 56, 59). The time-domain engine runs it as its observer state space.
+    Uido(&'a Uido),
 }
 
 impl Dob<'_> {
@@ -71,6 +75,11 @@ impl Dob<'_> {
                 // keeps the exact s^n_i of eq. (19); it equals N_u R to rounding.
                 let b = q.tf().num().try_mul(ns)?;
                 Ok((g, a, b))
+            }
+            Dob::Uido(u) => {
+                let (n, d, _) = u.polys();
+                let xi = u.xi();
+                Ok((u.char_poly().clone(), d.try_mul(xi)?, n.try_mul(xi)?))
             }
             Dob::Filter { q, nominal } => {
                 check_continuous("Q", q)?;

@@ -37,7 +37,7 @@ pub enum Error {
     /// Outputs that do not fit in memory (raised as `MemoryError`), naming the size.
     #[error("{0}")]
     OutOfMemory(String),
-    /// A run stopped by its [`crate::sim::Stop`] flag (Ctrl-C in Python).
+    /// A run stopped by its [`crate::exec::Stop`] flag (Ctrl-C in Python).
     #[error("{0}")]
     Interrupted(String),
 }

@@ -12,7 +12,10 @@
 pub mod def;
 pub mod discrete;
 pub mod error;
+pub mod exec;
 pub mod norm;
+pub mod ode;
+pub mod pid;
 pub mod poly;
 pub mod qfilter;
 pub mod robot;

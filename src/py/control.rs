@@ -9,9 +9,9 @@ use super::errors::{DimensionError, InvalidValueError, NumericalError};
 use super::interrupt::interruptible;
 use super::robot::{PySerialChain, PyTwoLinkArm};
 use crate::robot::control::{
-    self, ComputedTorque, Controller, Disturbance, DobTracking, Integrator, Passivity, Pd, RunSpec,
-    Tracking, TrackingRun,
+    self, ComputedTorque, Controller, DobTracking, Passivity, Pd, Tracking,
 };
+use crate::robot::run::{self, Disturbance, Integrator, RunSpec, TrackingRun};
 use crate::robot::{Robot, Trajectory};
 
 /// `(q_d, qd_d, qdd_d)` as numpy arrays.
@@ -617,7 +617,7 @@ fn run_spec(
         }
     };
     let integrator = match integrator {
-        "rk4" => Integrator::Rk4,
+        "rk4" => Integrator::RK4,
         "semi_implicit_euler" => Integrator::SemiImplicitEuler,
         other => {
             return Err(InvalidValueError::new_err(format!(
@@ -639,7 +639,7 @@ fn run_spec(
             .map(|v| per_joint(v, n, "torque_limit"))
             .transpose()?,
         record,
-        stop: crate::sim::Stop::default(),
+        stop: crate::exec::Stop::default(),
     })
 }
 
@@ -655,7 +655,7 @@ fn run_dict(
     let (runs, n, len) = (run.runs, run.n, run.t.len());
     d.set_item("t", PyArray1::from_vec(py, run.t))?;
     let fields = [run.q, run.qd, run.tau, run.e, run.d_hat];
-    for ((name, v), keep) in control::SIGNALS.iter().zip(fields).zip(record) {
+    for ((name, v), keep) in run::SIGNALS.iter().zip(fields).zip(record) {
         if !keep {
             continue;
         }
@@ -719,7 +719,7 @@ pub(crate) fn simulate<'py>(
     torque_limit: Option<&Bound<'py, PyAny>>,
     signals: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let record = signal_mask(signals, &control::SIGNALS, "signals")?;
+    let record = signal_mask(signals, &run::SIGNALS, "signals")?;
     let r = self::robot(robot)?;
     let traj = trajectory.map_or_else(|| controller.traj.clone(), |t| t.inner.clone());
     let n = r.n_joints();
@@ -746,7 +746,7 @@ pub(crate) fn simulate<'py>(
             stop: stop.clone(),
             ..spec
         };
-        control::run(&r, &ctl, &traj, dt, &spec)
+        run::run(&r, &ctl, &traj, dt, &spec)
     })??;
     run_dict(py, run, record, false)
 }
@@ -779,7 +779,7 @@ pub(crate) fn simulate_robots<'py>(
     threads: Option<&Bound<'py, PyAny>>,
     out: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let record = signal_mask(signals, &control::SIGNALS, "signals")?;
+    let record = signal_mask(signals, &run::SIGNALS, "signals")?;
     let threads = threads.map(super::sim::thread_count).transpose()?;
     if robots.len() != controllers.len() || robots.is_empty() {
         return Err(DimensionError::new_err(format!(
@@ -820,7 +820,7 @@ pub(crate) fn simulate_robots<'py>(
         .collect();
     drop(controllers); // the runs work on copies: no borrow held while the GIL is released
     let steps = run_steps(t_final, dt).saturating_mul(rs.len());
-    let with_stop = |stop: &crate::sim::Stop| -> Vec<RunSpec> {
+    let with_stop = |stop: &crate::exec::Stop| -> Vec<RunSpec> {
         specs
             .iter()
             .map(|s| RunSpec {
@@ -832,13 +832,13 @@ pub(crate) fn simulate_robots<'py>(
     let Some(out) = out else {
         let runs = interruptible(py, steps, |stop| {
             let specs = with_stop(stop);
-            control::run_batch(&batch_jobs(&rs, &ctls, &specs, dt), threads)
+            run::run_batch(&batch_jobs(&rs, &ctls, &specs, dt), threads)
         })??;
         return run_dict(py, runs, record, true);
     };
     // caller-owned (n_runs, n_joints, N) float64 arrays, one per recorded signal
     let mut arrays = Vec::new();
-    for (name, keep) in control::SIGNALS.iter().zip(record) {
+    for (name, keep) in run::SIGNALS.iter().zip(record) {
         if !keep {
             continue;
         }
@@ -890,7 +890,7 @@ pub(crate) fn simulate_robots<'py>(
     }
     let t = interruptible(py, steps, |stop| {
         let specs = with_stop(stop);
-        control::run_batch_into(&batch_jobs(&rs, &ctls, &specs, dt), threads, fields)
+        run::run_batch_into(&batch_jobs(&rs, &ctls, &specs, dt), threads, fields)
     })??;
     drop(views);
     let d = PyDict::new(py);

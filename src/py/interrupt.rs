@@ -14,7 +14,7 @@ use std::time::Duration;
 
 use pyo3::prelude::*;
 
-use crate::sim::Stop;
+use crate::exec::Stop;
 
 /// How often the waiting thread looks at Python's signals.
 const POLL: Duration = Duration::from_millis(20);

@@ -17,8 +17,7 @@ use super::uido::PyUido;
 use crate::def::Dob;
 use crate::discrete::Method;
 use crate::sim::{
-    self, Cogging, Friction, Hold, Integrator, LoopDob, LoopSystem, Nonlinear, Signal, SimSpec,
-    OUTPUTS,
+    self, Cogging, Friction, Hold, Integrator, LoopSystem, Nonlinear, Signal, SimSpec, OUTPUTS,
 };
 
 /// The realised loop of Fig. 2 (internal: use :class:`dobkit.Loop`).
@@ -52,16 +51,16 @@ impl PyLoopSystem {
             .map(system_tf)
             .transpose()?;
         let inner = match dob.filter(|d| !d.is_none()) {
-            None => LoopSystem::new(&p, LoopDob::None, c.as_ref())?,
+            None => LoopSystem::new(&p, Dob::None, c.as_ref())?,
             Some(d) => {
                 if let Ok(q) = d.cast::<PyQFilter>() {
-                    LoopSystem::new(&p, LoopDob::Def(Dob::Def(q.get().inner())), c.as_ref())?
+                    LoopSystem::new(&p, Dob::Def(q.get().inner()), c.as_ref())?
                 } else if let Ok(u) = d.cast::<PyUido>() {
-                    LoopSystem::new(&p, LoopDob::Uido(&u.get().inner), c.as_ref())?
+                    LoopSystem::new(&p, Dob::Uido(&u.get().inner), c.as_ref())?
                 } else if let Ok((q, n)) = d.extract::<(Bound<'_, PyAny>, Bound<'_, PyAny>)>() {
                     let (q, n) = (system_tf(&q)?, system_tf(&n)?);
                     let dob = Dob::Filter { q: &q, nominal: &n };
-                    LoopSystem::new(&p, LoopDob::Def(dob), c.as_ref())?
+                    LoopSystem::new(&p, dob, c.as_ref())?
                 } else {
                     return Err(PyTypeError::new_err(
                         "dob must be a QFilter, a Uido, a (Q, nominal) pair or None",
@@ -439,7 +438,7 @@ pub(crate) fn thread_count(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
 #[pyfunction]
 #[pyo3(signature = (kp, ki = 0.0, kd = 0.0, *, tf = None))]
 pub(crate) fn pid(kp: f64, ki: f64, kd: f64, tf: Option<f64>) -> PyResult<PyTransferFunction> {
-    Ok(PyTransferFunction::wrap(sim::pid(kp, ki, kd, tf)?))
+    Ok(PyTransferFunction::wrap(crate::pid::pid(kp, ki, kd, tf)?))
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

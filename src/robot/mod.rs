@@ -2,8 +2,8 @@
 //! `M(q) qdd + C(q, qd) qd + G(q) + d = u`.
 
 pub mod control;
-pub mod integrate;
 pub mod model;
+pub mod run;
 pub mod serial;
 pub mod trajectory;
 pub mod two_link;
@@ -12,3 +12,6 @@ pub use model::Robot;
 pub use serial::{merge_bodies, Link, SerialChain};
 pub use trajectory::Trajectory;
 pub use two_link::TwoLinkArm;
+
+#[cfg(test)]
+pub(crate) mod tests;

@@ -22,7 +22,7 @@
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Vector3, Vector6};
 
 use crate::error::{check_finite, Error, Result};
-use crate::robot::integrate::{Integrator, Stages};
+use crate::ode::{Integrator, Mechanical};
 
 /// One link of the table.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -432,9 +432,9 @@ impl SerialChain {
         }
         let (mut q, mut qd) = (q0.to_vec(), qd0.to_vec());
         let (mut qs, mut qds) = (vec![q.clone()], vec![qd.clone()]);
-        let mut stages = Stages::new(&q);
+        let mut stages = Mechanical::<Vec<f64>>::new(q.len());
         for (k, t) in tau.iter().enumerate() {
-            stages.step(Integrator::Rk4, &mut q, &mut qd, dt, |q, qd, a| {
+            stages.step(Integrator::RK4, &mut q, &mut qd, dt, |q, qd, a| {
                 a.copy_from_slice(&self.forward_dynamics(q, qd, t)?);
                 Ok(())
             })?;

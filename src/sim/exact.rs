@@ -8,7 +8,7 @@
 
 use nalgebra::DMatrix;
 
-use super::dob_loop::Grid;
+use super::grid::Grid;
 use super::Stop;
 use crate::error::{Error, Result};
 

@@ -1,0 +1,85 @@
+//! The continuous-time DOB loop stepped on its grid: the exact discretisation of the LTI loop
+//! (the kernel in `exact`), or RK4 with forces and saturation.
+
+// Index loops over small dense row-major matrices say what they compute more plainly than zips.
+#![allow(clippy::needless_range_loop)]
+
+use super::loop_system::{
+    at, check_state, dot, record, rest_state, Hold, LoopSystem, SimOutput, SimSpec,
+};
+use crate::discrete::hold_matrices;
+use crate::error::Result;
+use crate::exec::Stop;
+use crate::ode::{Integrator, Rk4};
+
+impl LoopSystem {
+    pub(super) fn run_continuous(
+        &self,
+        spec: &SimSpec,
+        h: f64,
+        integrator: Integrator,
+        xp0: Vec<f64>,
+        stop: &Stop,
+    ) -> Result<SimOutput> {
+        let n = self.n_states();
+        let len = spec.grid.len;
+        let mut x = vec![0.0; n];
+        x[..xp0.len()].copy_from_slice(&xp0);
+        if let Some(o) = &self.observer {
+            let xo = rest_state(&o.ss, dot(&self.plant.c, &xp0), false);
+            let start = self.plant.n + self.controller.as_ref().map_or(0, |c| c.n);
+            x[start..].copy_from_slice(&xo);
+        }
+        let w = |k: usize| [at(&spec.r, k), at(&spec.d, k), at(&spec.xi, k)];
+        let mut out = super::output_buffers(&spec.record, len)?;
+        let cl = self.closed_loop()?;
+        match integrator {
+            Integrator::Exact => {
+                let foh = spec.hold == Hold::Foh;
+                let (phi, g0, g1) = hold_matrices(cl.a(), cl.b(), h, foh)?;
+                let sys = super::exact::Discrete {
+                    phi: &phi,
+                    g0: &g0,
+                    g1: foh.then_some(&g1),
+                    c: cl.c(),
+                    d: cl.d(),
+                };
+                let w = [&spec.r[..], &spec.d[..], &spec.xi[..]];
+                out = super::exact::run(&sys, &x, w, &spec.grid, &spec.record, stop)?;
+            }
+            Integrator::Rk4 { substeps } => {
+                self.check_rk4(cl.a(), &spec.nonlinear, h, substeps)?;
+                let hs = h / substeps as f64;
+                let mut st = Rk4::<Vec<f64>>::new(n);
+                let mut xdot = vec![0.0; n];
+                for k in 0..len {
+                    stop.check(k)?;
+                    let wk = w(k);
+                    let z = self.eval(&x, wk, &spec.nonlinear, &mut xdot);
+                    record(&mut out, z, &spec.record);
+                    if k + 1 == len {
+                        break;
+                    }
+                    let w1 = w(k + 1);
+                    let at = |frac: f64| -> [f64; 3] {
+                        match spec.hold {
+                            Hold::Zoh => wk,
+                            Hold::Foh => [0, 1, 2].map(|j| wk[j] + (w1[j] - wk[j]) * frac),
+                        }
+                    };
+                    for s in 0..substeps {
+                        let f0 = s as f64 / substeps as f64;
+                        let df = 1.0 / substeps as f64;
+                        st.step(&mut x, hs, |xs, frac, out| {
+                            self.eval(xs, at(f0 + frac * df), &spec.nonlinear, out);
+                            Ok(())
+                        })?;
+                    }
+                    check_state(&x, k + 1, spec.grid.time(k + 1))?;
+                }
+            }
+            Integrator::SemiImplicitEuler => unreachable!("refused by simulate_until"),
+        }
+        Ok(SimOutput { signals: out })
+    }
+}
