@@ -9,12 +9,23 @@
 //! (`s = w0 s'`). The observer and controller canonical forms that [`tf_to_ss`] produces are
 //! read back exactly.
 
-use nalgebra::{DMatrix, DVector};
+mod balance;
+mod place;
+mod realise;
+mod to_tf;
+
+pub(crate) use balance::{balanced, balanced_with_scaling, char_poly_time_scale, time_scale};
+pub(crate) use place::char_poly_mismatch;
+pub use place::place_observer;
+pub use realise::{row_observer_ss, tf_to_ss};
+pub(crate) use to_tf::{hessenberg_char_poly, unscale};
+
+use nalgebra::DMatrix;
 use num_complex::Complex64;
 
 use crate::error::{check_finite, Error, Result};
 use crate::poly::Poly;
-use crate::tf::{cdiv, TransferFunction};
+use crate::tf::cdiv;
 
 /// A state-space system; `dt == None` is continuous time.
 #[derive(Clone, Debug, PartialEq)]
@@ -37,7 +48,7 @@ pub enum Form {
     Controller,
 }
 
-fn check_matrix(name: &str, m: &DMatrix<f64>) -> Result<()> {
+pub(crate) fn check_matrix(name: &str, m: &DMatrix<f64>) -> Result<()> {
     if let Some(i) = m.iter().position(|v| !v.is_finite()) {
         let (r, c) = (i % m.nrows(), i / m.nrows());
         return Err(Error::InvalidValue(format!(
@@ -158,74 +169,6 @@ impl StateSpace {
         let w0 = time_scale(&self.a)?;
         let p = hessenberg_char_poly(&(&self.a / w0))?;
         unscale(&p, w0, self.n_states())
-    }
-
-    /// The transfer function of a SISO system, of order `n` (no states are lost; call
-    /// `minreal` to cancel). Exact for the two canonical forms of [`tf_to_ss`].
-    pub fn to_tf(&self) -> Result<TransferFunction> {
-        self.require_siso("to_tf")?;
-        let n = self.n_states();
-        let d0 = self.d[(0, 0)];
-        if n == 0 {
-            return TransferFunction::new(Poly::constant(d0), Poly::constant(1.0), self.dt);
-        }
-        if let Some((num, den)) = self.read_canonical() {
-            let num = num.try_add(&den.scale(d0)?)?;
-            return TransferFunction::new(num, den, self.dt);
-        }
-        let w0 = time_scale(&self.a)?;
-        let a = &self.a / w0;
-        let b = &self.b / w0;
-        let den_s = hessenberg_char_poly(&a)?;
-        let bc = &b * &self.c;
-        // det(s'I - A' + t B'C) = det(s'I - A') (1 + t C (s'I - A')^-1 B') is affine in t
-        // (a rank-one update), so N = (det(.. + t B'C) - det(..)) / t for any t; t of the size
-        // |A'| / |B'C| avoids the cancellation a small B (a ZOH Gamma) would cause.
-        let t = match bc.amax() {
-            x if x > 0.0 => crate::poly::ldexp(1.0, (a.amax().max(1.0) / x).log2().round() as i64),
-            _ => 1.0,
-        };
-        let closed = hessenberg_char_poly(&(&a - &bc * t))?;
-        let strict = closed.try_sub(&den_s)?.scale(1.0 / t)?;
-        // The top r - 1 numerator coefficients are Markov parameters that vanish: make them
-        // exact zeros, so the relative degree (and the zero count) is right, not rounding.
-        let (ab, bb, cb) = self.balanced_matrices();
-        let r = Self::markov_relative_degree(&(&ab / w0), &bb, &cb).unwrap_or(n + 1);
-        let mut c = strict.coeffs().to_vec();
-        c.resize(n, 0.0);
-        for v in c.iter_mut().skip(n + 1 - r.min(n + 1)) {
-            *v = 0.0;
-        }
-        let num_s = Poly::new(c)?.try_add(&den_s.scale(d0)?)?;
-        TransferFunction::new(unscale(&num_s, w0, n)?, unscale(&den_s, w0, n)?, self.dt)
-    }
-
-    /// Reads `(num, den)` (strictly proper part) off an exact observer or controller canonical
-    /// form, or `None` when the matrices are not in one.
-    fn read_canonical(&self) -> Option<(Poly, Poly)> {
-        let n = self.n_states();
-        let a = &self.a;
-        let observer = (0..n)
-            .all(|i| (0..n - 1).all(|j| a[(i, j)] == if i == j + 1 { 1.0 } else { 0.0 }))
-            && (0..n - 1).all(|j| self.c[(0, j)] == 0.0);
-        if observer {
-            let mut den: Vec<f64> = (0..n).map(|i| -a[(i, n - 1)]).collect();
-            den.push(1.0);
-            let cn = self.c[(0, n - 1)];
-            let num: Vec<f64> = (0..n).map(|i| cn * self.b[(i, 0)]).collect();
-            return Some((Poly::new(num).ok()?, Poly::new(den).ok()?));
-        }
-        let controller = (0..n - 1)
-            .all(|i| (0..n).all(|j| a[(i, j)] == if j == i + 1 { 1.0 } else { 0.0 }))
-            && (0..n - 1).all(|i| self.b[(i, 0)] == 0.0);
-        if controller {
-            let mut den: Vec<f64> = (0..n).map(|j| -a[(n - 1, j)]).collect();
-            den.push(1.0);
-            let bn = self.b[(n - 1, 0)];
-            let num: Vec<f64> = (0..n).map(|j| bn * self.c[(0, j)]).collect();
-            return Some((Poly::new(num).ok()?, Poly::new(den).ok()?));
-        }
-        None
     }
 
     /// Zeros of a SISO system: roots of the numerator of [`StateSpace::to_tf`].
@@ -432,7 +375,10 @@ impl StateSpace {
 /// algorithm: nalgebra's complex LU divides through `|pivot|^2`, which underflows for pivots
 /// below 1e-154 (`sI - A` of a double integrator at `w = 1e-100`) and returns NaN. `None`
 /// when a pivot is exactly zero.
-fn solve_complex(mut m: DMatrix<Complex64>, mut b: Vec<Complex64>) -> Option<Vec<Complex64>> {
+pub(crate) fn solve_complex(
+    mut m: DMatrix<Complex64>,
+    mut b: Vec<Complex64>,
+) -> Option<Vec<Complex64>> {
     let n = b.len();
     let mag = |z: Complex64| z.re.abs().max(z.im.abs());
     for k in 0..n {
@@ -466,38 +412,6 @@ fn solve_complex(mut m: DMatrix<Complex64>, mut b: Vec<Complex64>) -> Option<Vec
         b[k] = cdiv(acc, m[(k, k)]);
     }
     Some(b)
-}
-
-/// How far `det(sI - M)` is from `target` (monic, degree n): the largest mismatch of the two
-/// at `2 n + 2` points on the circle `|s| = w` (`w` the target's frequency scale), relative to
-/// the largest `|target|` there. Determinants by complex LU of the exactly balanced matrix, so
-/// the check does not depend on a polynomial computed from `M` (the quantity being verified).
-pub(crate) fn char_poly_mismatch(m: &DMatrix<f64>, target: &Poly) -> Result<f64> {
-    let n = m.nrows();
-    let (mb, sigma, _) = balanced_with_scaling(m);
-    let mb = mb * sigma;
-    let w = crate::poly::freq_scale(target);
-    let mc = mb.map(|v| Complex64::new(v, 0.0));
-    let pts = 2 * n + 2;
-    let (mut worst, mut scale) = (0.0f64, 0.0f64);
-    for k in 0..pts {
-        let theta = std::f64::consts::PI * (k as f64 + 0.5) / pts as f64; // upper half circle
-        let s = Complex64::from_polar(w, theta);
-        let det = (DMatrix::<Complex64>::identity(n, n) * s - &mc)
-            .lu()
-            .determinant();
-        let t = target.eval_complex(s);
-        worst = worst.max((det - t).norm());
-        scale = scale.max(t.norm());
-    }
-    let e = worst / scale;
-    if e.is_finite() {
-        Ok(e)
-    } else {
-        Err(Error::Numerical(
-            "verification: a determinant overflowed".into(),
-        ))
-    }
 }
 
 /// Observability matrix of `(A, C)`.
@@ -540,340 +454,12 @@ pub(crate) fn eigenvalues(a: &DMatrix<f64>) -> Result<Vec<Complex64>> {
     Ok(ev)
 }
 
-/// Time scale `w0` of `A`: the geometric mean of its nonzero eigenvalue magnitudes (1 if none).
-/// Where the eigenvalue iteration fails (shifted QR on a nilpotent or defective `A`, such as
-/// the UIDO's integrator chains), the same quantity is read off the characteristic polynomial.
-fn time_scale(a: &DMatrix<f64>) -> Result<f64> {
-    let Ok(ev) = eigenvalues(a) else {
-        return char_poly_time_scale(a);
-    };
-    let logs: Vec<f64> = ev
-        .iter()
-        .map(|z| z.norm())
-        .filter(|&m| m > 0.0)
-        .map(f64::ln)
-        .collect();
-    if logs.is_empty() {
-        // Nilpotent A: scale by its norm instead, if any.
-        let nrm = a.amax();
-        return Ok(if nrm > 0.0 { nrm } else { 1.0 });
-    }
-    let w = (logs.iter().sum::<f64>() / logs.len() as f64).exp();
-    Ok(if w.is_finite() && w > 0.0 { w } else { 1.0 })
-}
-
-/// [`time_scale`] without an eigenvalue iteration: the geometric mean of the nonzero root
-/// magnitudes of the characteristic polynomial of the exactly balanced and scaled matrix (a
-/// nilpotent `A` is scaled by its largest entry, 1 if zero).
-fn char_poly_time_scale(a: &DMatrix<f64>) -> Result<f64> {
-    let (m, sigma) = balanced(a);
-    let p = hessenberg_char_poly(&m)?;
-    if p.valuation() == p.degree() {
-        let nrm = a.amax();
-        return Ok(if nrm > 0.0 && nrm.is_finite() {
-            nrm
-        } else {
-            1.0
-        });
-    }
-    let w = crate::poly::freq_scale(&p) * sigma;
-    Ok(if w.is_finite() && w > 0.0 { w } else { 1.0 })
-}
-
-/// `w0^n p(s / w0)`: undoes the time scaling `s = w0 s'` of a polynomial of an `n`-state
-/// realisation (numerator and denominator share the factor `w0^n`, so their ratio is exact).
-fn unscale(p: &Poly, w0: f64, n: usize) -> Result<Poly> {
-    // w0^(n-k) as mantissa power times an exact power of two: no intermediate overflow.
-    let (m, e) = crate::poly::frexp(w0);
-    let c: Vec<f64> = p
-        .coeffs()
-        .iter()
-        .enumerate()
-        .map(|(k, v)| {
-            let j = n as i32 - k as i32;
-            crate::poly::ldexp(v * m.powi(j), e * j as i64)
-        })
-        .collect();
-    Poly::new(c).map_err(|_| {
-        Error::Numerical("ss -> tf: a coefficient overflowed while undoing the time scaling".into())
-    })
-}
-
-/// `A / sigma` balanced by an exact diagonal similarity (powers of two, Parlett-Reinsch), with
-/// `sigma` a power of two, 1 unless the entries are so large (small) that the balancing's
-/// squared norms would overflow (underflow). Eigenvalues of `A` are `sigma` times those of the
-/// result.
-fn balanced(a: &DMatrix<f64>) -> (DMatrix<f64>, f64) {
-    let (m, sigma, _) = balanced_with_scaling(a);
-    (m, sigma)
-}
-
-/// As [`balanced`], also returning `d` with `result = D^-1 (A / sigma) D`, `D = diag(d)`.
-fn balanced_with_scaling(a: &DMatrix<f64>) -> (DMatrix<f64>, f64, DVector<f64>) {
-    // Scale only when the balancing's squared norms could overflow or underflow: an
-    // unnecessary scaling would push the low-order coefficients of the characteristic
-    // polynomial (sigma^-n times their size) out of range.
-    let amax = a.amax();
-    let sigma = if amax > 1e100 || (amax > 0.0 && amax < 1e-100) {
-        crate::poly::ldexp(1.0, amax.log2().ceil() as i64)
-    } else {
-        1.0
-    };
-    let mut m = a / sigma;
-    if m.iter().any(|v| !v.is_finite()) {
-        // Balancing loops forever on inf/NaN; callers check finiteness and report it.
-        return (m, sigma, DVector::from_element(a.nrows(), 1.0));
-    }
-    let d = nalgebra::linalg::balancing::balance_parlett_reinsch(&mut m);
-    (m, sigma, d)
-}
-
-impl StateSpace {
-    /// `(D^-1 A D, D^-1 B, C D)` for the power-of-two balancing `D` of `A`: the same system,
-    /// exactly (no rounding), in better-scaled coordinates for LU solves.
-    pub(crate) fn balanced_matrices(&self) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
-        let (m, sigma, d) = balanced_with_scaling(&self.a);
-        let a = m * sigma;
-        let b = DMatrix::from_fn(self.b.nrows(), self.b.ncols(), |i, j| self.b[(i, j)] / d[i]);
-        let c = DMatrix::from_fn(self.c.nrows(), self.c.ncols(), |i, j| self.c[(i, j)] * d[j]);
-        (a, b, c)
-    }
-}
-
-/// `det(sI - A)` by the exact recurrence for upper Hessenberg determinants, after exact
-/// balancing and scaling; a non-Hessenberg matrix is reduced by orthogonal similarity first.
-pub(crate) fn hessenberg_char_poly(a: &DMatrix<f64>) -> Result<Poly> {
-    let n = a.nrows();
-    if a.iter().any(|v| !v.is_finite()) {
-        return Err(Error::Numerical(
-            "characteristic polynomial: the (scaled) matrix is not finite; A spans too many decades"
-                .into(),
-        ));
-    }
-    let (m, sigma) = balanced(a);
-    let is_hess = (0..n).all(|i| (0..i.saturating_sub(1)).all(|j| m[(i, j)] == 0.0));
-    let h = if is_hess {
-        m
-    } else {
-        nalgebra::linalg::Hessenberg::new(m).h()
-    };
-    let mut p: Vec<Poly> = Vec::with_capacity(n + 1);
-    p.push(Poly::constant(1.0));
-    let s = Poly::monomial(1);
-    for k in 1..=n {
-        let mut pk = s
-            .try_sub(&Poly::constant(h[(k - 1, k - 1)]))?
-            .try_mul(&p[k - 1])?;
-        let mut prod = 1.0;
-        for i in (1..k).rev() {
-            prod *= h[(i, i - 1)];
-            if prod == 0.0 {
-                break;
-            }
-            let hik = h[(i - 1, k - 1)];
-            if hik != 0.0 {
-                pk = pk.try_sub(&p[i - 1].scale(prod * hik)?)?;
-            }
-        }
-        p.push(pk);
-    }
-    let p = p.pop().unwrap_or_else(|| Poly::constant(1.0));
-    unscale(&p, sigma, n)
-}
-
-/// The one-output, many-input row `[num_1, ..., num_m] / den` in observer canonical form
-/// (eqs. 34-38 with one `B` column per numerator), `n = deg den` states: minimal when the
-/// numerators and `den` have no common factor. Each numerator must have degree `<= deg den`.
-pub fn row_observer_ss(nums: &[Poly], den: &Poly) -> Result<StateSpace> {
-    let n = den.degree();
-    let lead = den.leading();
-    let den = den.scale(1.0 / lead)?;
-    let mut a = DMatrix::zeros(n, n);
-    for i in 1..n {
-        a[(i, i - 1)] = 1.0;
-    }
-    for i in 0..n {
-        a[(i, n - 1)] = -den.coeffs()[i];
-    }
-    let mut b = DMatrix::zeros(n, nums.len());
-    let mut d = DMatrix::zeros(1, nums.len());
-    for (j, num) in nums.iter().enumerate() {
-        if num.degree() > n && !num.is_zero() {
-            return Err(Error::Improper(format!(
-                "an improper transfer function has no state-space realisation (numerator degree {} > denominator degree {n})",
-                num.degree()
-            )));
-        }
-        // num / den = d + r / den, deg r < n
-        let (q, r) = num.scale(1.0 / lead)?.div_rem(&den)?;
-        d[(0, j)] = q.coeffs()[0];
-        for i in 0..n {
-            b[(i, j)] = r.coeffs().get(i).copied().unwrap_or(0.0);
-        }
-    }
-    let mut c = DMatrix::zeros(1, n);
-    if n > 0 {
-        c[(0, n - 1)] = 1.0;
-    }
-    StateSpace::new(a, b, c, d, None)
-}
-
-/// A proper SISO transfer function in the requested canonical form, with `n = deg den` states.
-pub fn tf_to_ss(g: &TransferFunction, form: Form) -> Result<StateSpace> {
-    if !g.is_proper() {
-        return Err(Error::Improper(format!(
-            "an improper transfer function has no state-space realisation (numerator degree {} > denominator degree {})",
-            g.num().degree(),
-            g.den().degree()
-        )));
-    }
-    let obs = row_observer_ss(std::slice::from_ref(g.num()), g.den())?;
-    match form {
-        Form::Observer => StateSpace::new(
-            obs.a().clone(),
-            obs.b().clone(),
-            obs.c().clone(),
-            obs.d().clone(),
-            g.dt(),
-        ),
-        // the dual of the observer form: A^T, C^T, B^T
-        Form::Controller => StateSpace::new(
-            obs.a().transpose(),
-            obs.c().transpose(),
-            obs.b().transpose(),
-            obs.d().clone(),
-            g.dt(),
-        ),
-    }
-}
-
-/// Observer gain `L` (n x 1) such that `det(sI - A + L C)` equals `target` (degree `n`, made
-/// monic), for one output.
-///
-/// In observer canonical form (eqs. 36, 38) `det(sI - A + L C) = det(sI - A) + sum_i l_i s^(i-1)`
-/// is linear in `L`, so `L` is the coefficient difference, exactly (this is eq. 51's structure).
-/// Any other observable pair is brought to that form by the similarity built from the
-/// observability matrices, in time-scaled coordinates (`s = w0 s'`). The result is verified by
-/// recomputing `det(sI - A + L C)`; a relative coefficient mismatch above `1e-8` is an error.
-pub fn place_observer(a: &DMatrix<f64>, c: &DMatrix<f64>, target: &Poly) -> Result<DVector<f64>> {
-    let n = a.nrows();
-    if a.ncols() != n {
-        return Err(Error::Dimension(format!(
-            "A must be square, got {}x{}",
-            a.nrows(),
-            a.ncols()
-        )));
-    }
-    if c.nrows() != 1 || c.ncols() != n {
-        return Err(Error::Dimension(format!(
-            "C must be 1x{n} (one output), got {}x{}",
-            c.nrows(),
-            c.ncols()
-        )));
-    }
-    check_matrix("A", a)?;
-    check_matrix("C", c)?;
-    if target.degree() != n {
-        return Err(Error::Dimension(format!(
-            "the target characteristic polynomial must have degree {n} (the number of states), got degree {}",
-            target.degree()
-        )));
-    }
-    let target = &target.scale(1.0 / target.leading())?;
-    if n == 0 {
-        return Ok(DVector::zeros(0));
-    }
-    let observer_form = (0..n)
-        .all(|i| (0..n - 1).all(|j| a[(i, j)] == if i == j + 1 { 1.0 } else { 0.0 }))
-        && (0..n - 1).all(|j| c[(0, j)] == 0.0)
-        && c[(0, n - 1)] != 0.0;
-    let l = if observer_form {
-        // det(sI - A + L C) = s^n + sum_k (a_k + c_n l_{k+1}) s^k
-        let cn = c[(0, n - 1)];
-        DVector::from_iterator(n, (0..n).map(|k| (target.coeffs()[k] + a[(k, n - 1)]) / cn))
-    } else {
-        general_observer_gain(a, c, target)?
-    };
-    // Verification by recomputation, not by eigenvalues.
-    let err = char_poly_mismatch(&(a - &l * c), target)?;
-    if err.is_nan() || err > 1e-8 {
-        return Err(Error::Numerical(format!(
-            "observer placement failed verification: det(sI - A + L C) differs from the target by {err:.2e} (relative, normalised); the pair is badly conditioned"
-        )));
-    }
-    Ok(l)
-}
-
-fn general_observer_gain(
-    a: &DMatrix<f64>,
-    c: &DMatrix<f64>,
-    target: &Poly,
-) -> Result<DVector<f64>> {
-    let n = a.nrows();
-    // No eigenvalues here: the placement is linear algebra on polynomial coefficients.
-    let w0 = char_poly_time_scale(a)?;
-    let a_s = a / w0;
-    let o = obsv(&a_s, c);
-    if o.iter().any(|v| !v.is_finite()) {
-        return Err(Error::Numerical(
-            "observer placement: the observability matrix overflowed (A spans too many decades)"
-                .into(),
-        ));
-    }
-    // Rows C A'^k scaled to unit norm (a left diagonal scaling: same rank), so the rank test
-    // does not mistake the spread of |A'^k| for rank loss. Bounded iteration: a failed SVD is
-    // an error, never a hang.
-    let mut o_rows = o.clone();
-    for mut row in o_rows.row_iter_mut() {
-        let nrm = row.norm();
-        if nrm > 0.0 {
-            row /= nrm;
-        }
-    }
-    let sv = nalgebra::linalg::SVD::try_new(o_rows, false, false, f64::EPSILON, 200 * n.max(5))
-        .ok_or_else(|| {
-            Error::Numerical(
-                "observer placement: the SVD of the observability matrix did not converge".into(),
-            )
-        })?
-        .singular_values;
-    let (smax, smin) = (sv.max(), sv.min());
-    if smin.is_nan() || smin <= 1e-12 * smax {
-        return Err(Error::Observability(format!(
-            "the pair (A, C) is not observable: the observability matrix has rank < {n} \
-             (smallest singular value {smin:.2e} of {smax:.2e}, time-scaled)"
-        )));
-    }
-    // Observer canonical form (A_o, C_o) with the same characteristic polynomial; O_o its
-    // observability matrix. T = O^-1 O_o maps observer-form coordinates to ours: x = T z.
-    let p = hessenberg_char_poly(&a_s)?;
-    let mut ao = DMatrix::zeros(n, n);
-    for i in 1..n {
-        ao[(i, i - 1)] = 1.0;
-    }
-    for i in 0..n {
-        ao[(i, n - 1)] = -p.coeffs()[i];
-    }
-    let mut co = DMatrix::zeros(1, n);
-    co[(0, n - 1)] = 1.0;
-    let oo = obsv(&ao, &co);
-    let t = o
-        .lu()
-        .solve(&oo)
-        .ok_or_else(|| Error::Observability("the observability matrix is singular".into()))?;
-    // Target in s' = s / w0.
-    let tgt = target.scale_var(w0)?;
-    let lead = tgt.leading();
-    let tgt = tgt.scale(1.0 / lead)?;
-    let lo = DVector::from_iterator(n, (0..n).map(|k| tgt.coeffs()[k] - p.coeffs()[k]));
-    // A' - T L_o C_o T^-1 = T (A_o - L_o C_o) T^-1 and C_o T^-1 = C, so L' = T L_o.
-    Ok((&t * lo) * w0)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::test_util::{binomial, tf};
+    use crate::tf::TransferFunction;
+    use nalgebra::DVector;
 
     #[test]
     fn canonical_forms_round_trip_exactly() {
