@@ -308,3 +308,24 @@ pub(crate) fn signal_mask<const K: usize>(
     }
     Ok(keep)
 }
+
+/// A core matrix as a new numpy array (rust-numpy's nalgebra conversion).
+pub(crate) fn to_numpy<'py>(
+    py: Python<'py>,
+    m: &nalgebra::DMatrix<f64>,
+) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+    use numpy::ToPyArray;
+    Ok(m.to_pyarray(py))
+}
+
+/// The canonical form of `to_ss(form=)`.
+pub(crate) fn parse_form(form: &str) -> PyResult<crate::ss::Form> {
+    use crate::ss::Form;
+    match form {
+        "observer" => Ok(Form::Observer),
+        "controller" => Ok(Form::Controller),
+        _ => Err(InvalidValueError::new_err(format!(
+            "form must be 'observer' or 'controller', got {form:?}"
+        ))),
+    }
+}

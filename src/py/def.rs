@@ -5,9 +5,9 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use super::errors::InvalidValueError;
-use super::norm::system_tf;
+use super::lti::system_tf;
+use super::lti::PyTransferFunction;
 use super::qfilter::PyQFilter;
-use super::tf::PyTransferFunction;
 use crate::def::{self, Dob};
 
 /// Closed-loop transfer functions of the DOB loop of Fig. 2 (Fig. 1 without a controller).

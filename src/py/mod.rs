@@ -9,6 +9,7 @@ mod def;
 pub(crate) mod errors;
 mod format;
 mod interrupt;
+mod lti;
 mod norm;
 mod qfilter;
 mod robot;
@@ -21,7 +22,7 @@ mod uido;
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     errors::register(m)?;
-    tf::register(m)?;
+    lti::register(m)?;
     norm::register(m)?;
     ss::register(m)?;
     qfilter::register(m)?;

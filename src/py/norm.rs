@@ -2,20 +2,8 @@
 
 use pyo3::prelude::*;
 
-use super::tf::PyTransferFunction;
+use super::lti::system_tf;
 use crate::norm;
-
-/// Coerces any system description through ``dobkit.as_tf`` (python-control objects, pairs).
-pub(crate) fn system_tf(sys: &Bound<'_, PyAny>) -> PyResult<crate::tf::TransferFunction> {
-    if let Ok(tf) = sys.cast::<PyTransferFunction>() {
-        return Ok(tf.get().inner.clone());
-    }
-    let coerced = sys
-        .py()
-        .import("dobkit.interop")?
-        .call_method1("as_tf", (sys,))?;
-    Ok(coerced.cast::<PyTransferFunction>()?.get().inner.clone())
-}
 
 /// Peak gain ``sup_omega |G(j omega)|`` of a SISO system, exactly to rounding.
 ///

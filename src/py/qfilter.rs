@@ -7,7 +7,7 @@ use pyo3::types::{PyString, PyTuple};
 
 use super::convert::{complex_points, order_arg};
 use super::errors::InvalidValueError;
-use super::tf::PyTransferFunction;
+use super::lti::PyTransferFunction;
 use crate::qfilter::{self, Prototype, QFilter, QSpec, UnstableZeros};
 
 /// A Q filter designed by :func:`design_q`: a :class:`TransferFunction` with the design
@@ -119,7 +119,7 @@ impl PyQFilter {
     ///     The nominal plant Q was designed for.
     #[allow(non_snake_case)]
     fn QPn_inv(&self, plant: &Bound<'_, PyAny>) -> PyResult<PyTransferFunction> {
-        let p = super::norm::system_tf(plant)?;
+        let p = super::lti::system_tf(plant)?;
         Ok(PyTransferFunction::wrap(self.inner.q_pn_inv(&p)?))
     }
 
@@ -192,7 +192,7 @@ pub(crate) fn design_q_positional<'py>(
     unstable_zeros: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyQFilter>> {
     let py = plant.py();
-    let p = super::norm::system_tf(plant)?;
+    let p = super::lti::system_tf(plant)?;
     let integrators = order_arg(integrators, "integrators")?;
     let rel_degree = rel_degree.map(|r| order_arg(r, "rel_degree")).transpose()?;
     let (proto, name) = parse_prototype(prototype)?;

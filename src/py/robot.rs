@@ -5,9 +5,9 @@ use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
+use super::convert::to_numpy;
 use super::convert::{real_array, real_vec};
 use super::errors::DimensionError;
-use super::ss::to_numpy;
 use crate::robot::{Link, SerialChain, TwoLinkArm};
 
 fn joints(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<[f64; 2]> {

@@ -1,78 +1,19 @@
-//! `dobkit.StateSpace`, `place_observer`, `c2d`: thin wrappers of the core.
+//! The methods of `dobkit.StateSpace` (the class is in `lti.rs`), `place_observer`, `c2d`:
+//! thin wrappers of the core.
 
 use nalgebra::DMatrix;
 use num_complex::Complex64;
-use numpy::{PyArray1, PyArray2, PyArrayMethods};
+use numpy::{PyArray1, PyArray2};
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
-use super::convert::{real_matrix, real_vec, sampling_time};
+use super::convert::{real_matrix, real_vec, sampling_time, to_numpy};
 use super::errors::InvalidValueError;
-use super::tf::PyTransferFunction;
+use super::lti::{system, to_control, PyStateSpace, PyTransferFunction, System};
 use crate::discrete::{self, Method};
 use crate::poly::Poly;
-use crate::ss::{self, Form, StateSpace};
-
-pub(crate) fn to_numpy<'py>(
-    py: Python<'py>,
-    m: &DMatrix<f64>,
-) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let rows: Vec<Vec<f64>> = (0..m.nrows())
-        .map(|i| m.row(i).iter().copied().collect())
-        .collect();
-    if m.nrows() == 0 || m.ncols() == 0 {
-        return PyArray1::<f64>::zeros(py, m.nrows() * m.ncols(), false)
-            .reshape([m.nrows(), m.ncols()]);
-    }
-    PyArray2::from_vec2(py, &rows).map_err(|e| InvalidValueError::new_err(e.to_string()))
-}
-
-pub(crate) fn parse_form(form: &str) -> PyResult<Form> {
-    match form {
-        "observer" => Ok(Form::Observer),
-        "controller" => Ok(Form::Controller),
-        _ => Err(InvalidValueError::new_err(format!(
-            "form must be 'observer' or 'controller', got {form:?}"
-        ))),
-    }
-}
-
-/// State-space system ``x' = A x + B u, y = C x + D u`` (discrete: ``x[k+1] = ...``).
-///
-/// Parameters
-/// ----------
-/// A, B, C, D : array_like
-///     ``n x n``, ``n x m``, ``p x n``, ``p x m``. Scalars are 1x1, 1-D sequences one row (as
-///     ``numpy.atleast_2d``).
-/// dt : float or None, optional
-///     Sampling time; ``None`` or ``0`` for continuous time.
-///
-/// Notes
-/// -----
-/// SISO first: ``to_tf``, ``zeros``, ``frequency_response`` and ``dcgain`` need one input and
-/// one output. ``to_tf`` keeps all ``n`` states (python-control/slycot drop states of badly
-/// scaled systems, docs/numerics.md): the characteristic polynomial comes from a balanced Hessenberg
-/// form, the numerator from the determinant lemma, both time-scaled; the observer canonical
-/// form of eqs. (34)-(38) and the controller form are read back exactly.
-///
-/// Raises
-/// ------
-/// DimensionError
-///     Non-square ``A`` or mismatched ``B``, ``C``, ``D``.
-/// InvalidValueError
-///     NaN/inf entries, ``dt < 0``.
-#[pyclass(frozen, module = "dobkit._core", name = "StateSpace")]
-#[derive(Clone)]
-pub struct PyStateSpace {
-    pub(crate) inner: StateSpace,
-}
-
-impl PyStateSpace {
-    pub(crate) fn wrap(inner: StateSpace) -> Self {
-        Self { inner }
-    }
-}
+use crate::ss::{self, StateSpace};
 
 #[pymethods]
 impl PyStateSpace {
@@ -221,10 +162,8 @@ impl PyStateSpace {
     }
 
     /// A ``control.StateSpace`` with the same matrices and timebase.
-    fn to_control<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
-        slf.py()
-            .import("dobkit.interop")?
-            .call_method1("to_control", (slf,))
+    fn to_control<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_control(py, &System::Ss(self.inner.clone()))
     }
 
     fn __repr__(&self) -> String {
@@ -383,24 +322,16 @@ pub(crate) fn c2d<'py>(
             .into_bound(py)
             .into_any());
     }
-    let coerced = py
-        .import("dobkit.interop")?
-        .call_method1("as_system", (sys,))?;
-    if let Ok(s) = coerced.cast::<PyStateSpace>() {
-        let out = discrete::c2d(&s.get().inner, Ts, m)?;
-        return Ok(Py::new(py, PyStateSpace::wrap(out))?
-            .into_bound(py)
-            .into_any());
-    }
-    let g = coerced.cast::<PyTransferFunction>()?.get().inner.clone();
-    let out = discrete::c2d_tf(&g, Ts, m)?;
-    Ok(Py::new(py, PyTransferFunction::wrap(out))?
-        .into_bound(py)
-        .into_any())
+    let out = match system(sys, None)? {
+        System::Ss(s) => Py::new(py, PyStateSpace::wrap(discrete::c2d(&s, Ts, m)?))?.into_any(),
+        System::Tf(g) => {
+            Py::new(py, PyTransferFunction::wrap(discrete::c2d_tf(&g, Ts, m)?))?.into_any()
+        }
+    };
+    Ok(out.into_bound(py))
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add_class::<PyStateSpace>()?;
     m.add_function(wrap_pyfunction!(place_observer, m)?)?;
     m.add_function(wrap_pyfunction!(c2d, m)?)?;
     Ok(())

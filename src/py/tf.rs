@@ -1,4 +1,5 @@
-//! `dobkit.TransferFunction`: a frozen wrapper of [`crate::tf::TransferFunction`].
+//! The methods of `dobkit.TransferFunction` (the class is in `lti.rs`), a frozen wrapper of
+//! [`crate::tf::TransferFunction`].
 
 use num_complex::Complex64;
 use numpy::{PyArray1, PyArrayMethods};
@@ -6,52 +7,16 @@ use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyComplex, PyFloat, PyInt, PyTuple};
 
-use super::convert::{complex_points, real_vec, sampling_time};
+use super::convert::{complex_points, parse_form, real_vec, sampling_time};
 use super::errors::InvalidValueError;
 use super::format;
-use crate::poly::Poly;
+use super::lti::{to_control, PyStateSpace, PyTransferFunction, System};
 use crate::tf::TransferFunction;
 
 /// Above this many points the frequency response is computed with the GIL released.
 const DETACH_POINTS: usize = 4096;
 
-/// SISO transfer function ``num(s)/den(s)`` (continuous) or ``num(z)/den(z)`` (discrete).
-///
-/// Parameters
-/// ----------
-/// num, den : array_like
-///     Coefficients in descending powers, as ``numpy.polyval`` and ``control.tf``.
-/// dt : float or None, optional
-///     Sampling time in seconds for a discrete-time system; ``None`` or ``0`` for continuous
-///     time.
-///
-/// Notes
-/// -----
-/// Coefficients are stored as given; only exact leading zeros are removed, never small ones
-/// (python-control strips coefficients below machine epsilon, which deletes the states of
-/// ``(tau s)^4 / (tau s + 1)^4`` at ``tau = 1e-4``). Arithmetic never cancels factors on its own;
-/// call :meth:`minreal` for that. The paper's filters, e.g. ``Q = 1/(tau s + 1)`` of Eq. (24),
-/// are built with ordinary algebra on these objects.
-///
-/// Raises
-/// ------
-/// InvalidValueError
-///     NaN/inf or complex coefficients, empty arrays, an all-zero denominator, ``dt < 0``.
-/// DimensionError
-///     2-D coefficient arrays.
-/// TypeError
-///     Inputs that are not numbers.
-#[pyclass(frozen, subclass, module = "dobkit._core", name = "TransferFunction")]
-#[derive(Clone)]
-pub struct PyTransferFunction {
-    pub(crate) inner: TransferFunction,
-}
-
 impl PyTransferFunction {
-    pub(crate) fn wrap(inner: TransferFunction) -> Self {
-        Self { inner }
-    }
-
     /// The right-hand operand of an arithmetic operator as a transfer function in `self`'s
     /// timebase, or `None` (-> `NotImplemented`) for types we do not know.
     fn operand(&self, other: &Bound<'_, PyAny>) -> PyResult<Option<TransferFunction>> {
@@ -65,17 +30,8 @@ impl PyTransferFunction {
             let k: f64 = other.extract()?;
             return Ok(Some(TransferFunction::gain(k, self.inner.dt())?));
         }
-        // numpy scalars, python-control systems: converted in Python (control is optional).
-        let coerced = other
-            .py()
-            .import("dobkit.interop")?
-            .call_method1("_coerce_operand", (other, self.inner.dt()))?;
-        if coerced.is_none() {
-            return Ok(None);
-        }
-        Ok(Some(
-            coerced.cast::<PyTransferFunction>()?.get().inner.clone(),
-        ))
+        // numpy reals, python-control transfer functions
+        super::lti::operand(other, self.inner.dt())
     }
 
     fn binary(
@@ -108,14 +64,11 @@ impl PyTransferFunction {
         den: &Bound<'_, PyAny>,
         dt: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        let n = Poly::from_descending(&real_vec(num, "numerator")?)?;
-        let d = Poly::from_descending(&real_vec(den, "denominator")?)?;
-        if d.is_zero() {
-            return Err(InvalidValueError::new_err(
-                "denominator: all coefficients are zero",
-            ));
-        }
-        Ok(Self::wrap(TransferFunction::new(n, d, sampling_time(dt)?)?))
+        Ok(Self::wrap(super::lti::tf_from_coeffs(
+            num,
+            den,
+            sampling_time(dt)?,
+        )?))
     }
 
     // numpy must defer to our reflected operators (np.float64(2) * G).
@@ -340,19 +293,14 @@ impl PyTransferFunction {
     /// ImproperError
     ///     For an improper transfer function.
     #[pyo3(signature = (form = "observer"))]
-    fn to_ss(&self, form: &str) -> PyResult<super::ss::PyStateSpace> {
-        let f = super::ss::parse_form(form)?;
-        Ok(super::ss::PyStateSpace::wrap(crate::ss::tf_to_ss(
-            &self.inner,
-            f,
-        )?))
+    fn to_ss(&self, form: &str) -> PyResult<PyStateSpace> {
+        let f = parse_form(form)?;
+        Ok(PyStateSpace::wrap(crate::ss::tf_to_ss(&self.inner, f)?))
     }
 
     /// A ``control.TransferFunction`` with the same coefficients and timebase.
-    fn to_control<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
-        slf.py()
-            .import("dobkit.interop")?
-            .call_method1("to_control", (slf,))
+    fn to_control<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_control(py, &System::Tf(self.inner.clone()))
     }
 
     fn __add__(&self, other: &Bound<'_, PyAny>) -> PyResult<Py<PyAny>> {
@@ -478,9 +426,4 @@ impl PyTransferFunction {
             ],
         )
     }
-}
-
-pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add_class::<PyTransferFunction>()?;
-    Ok(())
 }

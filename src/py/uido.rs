@@ -6,11 +6,12 @@ use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyInt, PyString, PyTuple};
 
+use super::convert::to_numpy;
 use super::convert::{complex_points, int_arg, real_vec};
 use super::errors::{DimensionError, InvalidValueError, UnstableError};
-use super::norm::system_tf;
-use super::ss::{to_numpy, PyStateSpace};
-use super::tf::PyTransferFunction;
+use super::lti::system_tf;
+use super::lti::PyStateSpace;
+use super::lti::PyTransferFunction;
 use crate::poly::Poly;
 use crate::uido::{self, Uido};
 
