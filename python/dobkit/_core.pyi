@@ -39,6 +39,8 @@ __all__ = [
     "_trajectory_from_bytes",
     "_controller_from_bytes",
     "_uido_from_args",
+    "as_system",
+    "as_tf",
     "c2d",
     "check_nonlinear",
     "check_signal",
