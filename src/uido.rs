@@ -19,6 +19,7 @@ use num_complex::Complex64;
 
 use crate::error::{Error, Result};
 use crate::poly::{gcd_cofactors, Poly};
+use crate::qfilter::{design_q, Prototype, QFilter, QSpec, UnstableZeros};
 use crate::ss::{tf_to_ss, Form, StateSpace};
 use crate::tf::TransferFunction;
 
@@ -43,6 +44,40 @@ pub struct Uido {
     pub k: DMatrix<f64>,
     /// `L` (eq. 47), `(n_p + k) x 1`.
     pub l: DVector<f64>,
+    /// The observer poles as designed (exact), when they were given or come from a prototype.
+    poles: Option<Vec<Complex64>>,
+}
+
+/// The observer poles of [`uido_with_poles`].
+#[derive(Clone, Debug, PartialEq)]
+pub enum UidoPoles {
+    /// All `n_p + k` poles at `-bandwidth`, or Butterworth of that radius.
+    Prototype {
+        /// rad/s, > 0.
+        bandwidth: f64,
+        /// Butterworth instead of binomial.
+        butterworth: bool,
+    },
+    /// Explicit stable poles, conjugate-closed, `n_p + k` of them.
+    Given(Vec<Complex64>),
+}
+
+/// What a UIDO is as a DEF (section 3.3).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Def {
+    /// For the generator `1/s^k`: the eq. (21) filter designed on `plant` by `spec`
+    /// (`N_u = N`, `n_i = k`, `rho_q = rho_p + 1`, the UIDO's poles, eqs. 60-61).
+    Q {
+        /// The nominal plant `N / D`.
+        plant: TransferFunction,
+        /// The design that gives `q`.
+        spec: QSpec,
+        /// The filter, equal to `Q_UIDO`.
+        q: Box<QFilter>,
+    },
+    /// For any other generator: `Q_UIDO` of eq. (62) (`1 - Q` contains the generator, the
+    /// numerator `N`), which no eq. (21) filter has.
+    Filter(TransferFunction),
 }
 
 /// Builds the UIDO for the strictly proper plant `plant`, the monic generator polynomial
@@ -155,7 +190,41 @@ pub fn uido(plant: &TransferFunction, generator: &Poly, target: &Poly) -> Result
         c,
         k: kk,
         l,
+        poles: None,
     })
+}
+
+/// [`uido`] with the target polynomial built from observer poles that are kept exactly (the
+/// equivalent DEF's poles, [`Uido::to_def`]).
+pub fn uido_with_poles(
+    plant: &TransferFunction,
+    generator: &Poly,
+    poles: &UidoPoles,
+) -> Result<Uido> {
+    let n = plant.den().degree() + generator.degree();
+    let roots = match poles {
+        UidoPoles::Prototype {
+            bandwidth,
+            butterworth,
+        } => prototype_poles(n, *bandwidth, *butterworth)?,
+        UidoPoles::Given(roots) => {
+            if roots.len() != n {
+                return Err(Error::Dimension(format!(
+                    "poles: the UIDO has n_p + k = {n} poles, got {}",
+                    roots.len()
+                )));
+            }
+            if let Some(bad) = roots.iter().find(|z| z.re.is_nan() || z.re >= 0.0) {
+                return Err(Error::Unstable(format!(
+                    "observer poles must be in the open left half plane, got {bad}"
+                )));
+            }
+            roots.clone()
+        }
+    };
+    let mut u = uido(plant, generator, &Poly::from_roots(&roots)?)?;
+    u.poles = Some(roots);
+    Ok(u)
 }
 
 /// Solves `L_p G + N Xi = target - D G` for `deg L_p < n_p`, `deg Xi < k` in time-scaled
@@ -236,6 +305,75 @@ impl Uido {
     pub fn polys(&self) -> (&Poly, &Poly, &Poly) {
         (&self.n, &self.d, &self.g)
     }
+    /// The observer poles: as designed when they were given (or from a prototype), else the
+    /// roots of the target polynomial.
+    pub fn poles(&self) -> Result<Vec<Complex64>> {
+        match &self.poles {
+            Some(p) => Ok(p.clone()),
+            None => self.target.roots(),
+        }
+    }
+
+    /// The equivalent DEF (section 3.3, eqs. 60-62): for the generator `1/s^k` the eq. (21)
+    /// filter with `N_u = N` (every plant zero), `n_i = k`, `rho_q = rho_p + 1` and the UIDO's
+    /// poles, the same filter as [`Uido::q`]; for any other generator `Q_UIDO` itself.
+    pub fn to_def(&self) -> Result<Def> {
+        let k = self.g.degree();
+        if self.g.coeffs()[..k].iter().any(|&c| c != 0.0) {
+            return Ok(Def::Filter(self.q()?));
+        }
+        let plant = self.nominal()?;
+        let zeros = if self.n.degree() > 0 {
+            crate::qfilter::conjugate_closed(&self.n.roots()?, 1e-9)?
+        } else {
+            Vec::new()
+        };
+        let spec = QSpec {
+            cutoff: None,
+            integrators: k,
+            rel_degree: Some(self.d.degree() - self.n.degree() + 1),
+            prototype: Prototype::Poles(self.poles()?),
+            unstable_zeros: UnstableZeros::Given(zeros),
+        };
+        let q = design_q(&plant, &spec)?;
+        Ok(Def::Q {
+            plant,
+            spec,
+            q: Box::new(q),
+        })
+    }
+
+    /// The UIDO that implements the DEF filter `q` on the nominal `plant`, if one exists
+    /// (sections 3.4.1-3.4.2): exactly when `q` has the UIDO's structure, `rho_q = rho_p + 1`
+    /// and `N_u = N` (so `n_q = n_p + n_i`). It has the generator `1/s^n_i` and `q`'s poles.
+    /// Any other `q`, or a `q` designed for another plant, is an `InvalidValue` naming why.
+    pub fn from_def(q: &QFilter, plant: &TransferFunction) -> Result<Uido> {
+        let (n_n, n_p) = (plant.num().degree(), plant.den().degree());
+        let rho_p = n_p.saturating_sub(n_n);
+        if q.rel_degree() != rho_p + 1 {
+            return Err(Error::InvalidValue(format!(
+                "no equivalent UIDO: rho_q = {}, but a UIDO always has rho_q = rho_p + 1 = {} (section 3.4.1)",
+                q.rel_degree(),
+                rho_p + 1
+            )));
+        }
+        if q.n_u() != n_n {
+            return Err(Error::InvalidValue(format!(
+                "no equivalent UIDO: N_u has degree {}, but a UIDO always has N_u = N of degree {n_n} (section 3.4.2)",
+                q.n_u()
+            )));
+        }
+        let generator = Poly::monomial(q.integrators());
+        let u = uido_with_poles(plant, &generator, &UidoPoles::Given(q.poles().to_vec()))?;
+        let err = u.q()?.coefficient_error(q.tf())?;
+        if err.is_nan() || err > 1e-9 {
+            return Err(Error::InvalidValue(format!(
+                "no equivalent UIDO: q was designed for another plant (Q_UIDO differs from q by {err:.2e})"
+            )));
+        }
+        Ok(u)
+    }
+
     /// The observer as a state space with inputs `(u, y)` and outputs `(d_hat, x_hat)`:
     /// `x' = (A - L C) x + B u + L y`.
     pub fn observer_ss(&self) -> Result<StateSpace> {
@@ -327,5 +465,97 @@ mod tests {
             Err(Error::Dimension(_))
         ));
         assert!(prototype_poly(3, -1.0, false).is_err());
+    }
+
+    /// Section 3.3 both ways on a plant with a zero (`N = s + 3`, `rho_p = 2`): `to_def` is
+    /// the eq. (21) filter with `N_u = N`, `rho_q = 3`, `n_q = 4`, equal to `Q_UIDO` of eq. (59)
+    /// (two independent constructions), `from_def` of it gives back the observer gain, and the
+    /// DEF loop built from either form has the same transfer functions.
+    #[test]
+    fn to_def_and_from_def_are_inverse() {
+        let p = tf(&[3.0, 1.0], &[0.0, 2.0, 3.0, 1.0]);
+        for butterworth in [false, true] {
+            let poles = UidoPoles::Prototype {
+                bandwidth: 40.0,
+                butterworth,
+            };
+            let u = uido_with_poles(&p, &Poly::monomial(1), &poles).unwrap();
+            let Def::Q { q, .. } = u.to_def().unwrap() else {
+                panic!("1/s is a DEF with an eq. (21) filter")
+            };
+            assert_eq!(
+                (q.n_u(), q.rel_degree(), q.order(), q.integrators()),
+                (1, 3, 4, 1)
+            );
+            assert!(q.tf().coefficient_error(&u.q().unwrap()).unwrap() < 1e-12);
+            let back = Uido::from_def(&q, &p).unwrap();
+            for i in 0..u.l.len() {
+                assert!((back.l[i] - u.l[i]).abs() <= 1e-9 * u.l[i].abs(), "l[{i}]");
+            }
+            let via_def = crate::def::loop_tfs(&p, crate::def::Dob::Def(&q), None).unwrap();
+            let via_uido = crate::def::loop_tfs(&p, crate::def::Dob::Uido(&u), None).unwrap();
+            let err = via_def
+                .h_dy
+                .minreal(None)
+                .unwrap()
+                .coefficient_error(&via_uido.h_dy.minreal(None).unwrap());
+            assert!(err.unwrap() < 1e-9);
+        }
+    }
+
+    /// A sinusoidal generator has no eq. (21) DEF (eq. 62); a Q of the wrong relative degree,
+    /// with `N_u != N`, or designed for another plant has no UIDO (sections 3.4.1-3.4.2).
+    #[test]
+    fn what_has_no_counterpart() {
+        let p = tf(&[3.0, 1.0], &[0.0, 2.0, 3.0, 1.0]);
+        let sin = Poly::new(vec![25.0, 0.0, 1.0]).unwrap();
+        let poles = UidoPoles::Prototype {
+            bandwidth: 40.0,
+            butterworth: false,
+        };
+        let u = uido_with_poles(&p, &sin, &poles).unwrap();
+        assert!(matches!(u.to_def().unwrap(), Def::Filter(_)));
+        let spec = |rel_degree, unstable_zeros| QSpec {
+            cutoff: Some(40.0),
+            integrators: 1,
+            rel_degree,
+            prototype: Prototype::Binomial,
+            unstable_zeros,
+        };
+        let plain = design_q(&p, &spec(Some(3), UnstableZeros::Auto)).unwrap();
+        let steep = design_q(&p, &spec(Some(4), UnstableZeros::Auto)).unwrap();
+        for (q, why) in [(&plain, "N_u"), (&steep, "rho_q")] {
+            match Uido::from_def(q, &p) {
+                Err(Error::InvalidValue(m)) => assert!(m.contains(why), "{m}"),
+                other => panic!("{other:?}"),
+            }
+        }
+        let with_n = spec(
+            Some(3),
+            UnstableZeros::Given(vec![Complex64::new(-3.0, 0.0)]),
+        );
+        let q = design_q(&p, &with_n).unwrap();
+        Uido::from_def(&q, &p).unwrap();
+        let other = tf(&[2.0, 1.0], &[0.0, 2.0, 3.0, 1.0]);
+        match Uido::from_def(&q, &other) {
+            Err(Error::InvalidValue(m)) => assert!(m.contains("another plant"), "{m}"),
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn given_poles_are_checked() {
+        let p = tf(&[1.0], &[0.0, 0.0, 1.0]);
+        let g = Poly::monomial(1);
+        let two = UidoPoles::Given(vec![Complex64::new(-1.0, 0.0); 2]);
+        assert!(matches!(
+            uido_with_poles(&p, &g, &two),
+            Err(Error::Dimension(_))
+        ));
+        let rhp = UidoPoles::Given(vec![Complex64::new(1.0, 0.0); 3]);
+        assert!(matches!(
+            uido_with_poles(&p, &g, &rhp),
+            Err(Error::Unstable(_))
+        ));
     }
 }

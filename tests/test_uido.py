@@ -152,6 +152,32 @@ def test_equivalent_uido_both_directions():
         dobkit.equivalent_uido(dobkit.design_q(Pz, cutoff=5.0, rel_degree=3), Pz)
 
 
+def test_from_def_pickles_and_to_def_is_a_qfilter_that_pickles():
+    import pickle
+
+    P = dobkit.tf([-1.0, 1.0], [1.0, 3.0, 2.0])
+    q = dobkit.design_q(P, cutoff=5.0, integrators=2, rel_degree=2)
+    U = dobkit.Uido.from_def(q, P)
+    assert dobkit.equivalent_uido is dobkit.Uido.from_def
+    U2 = pickle.loads(pickle.dumps(U))
+    assert np.array_equal(U2.L, U.L)
+    d = U.to_def()
+    assert isinstance(d, dobkit.QFilter)
+    d2 = pickle.loads(pickle.dumps(d))
+    assert d2.coefficient_error(d) == 0.0 and d2.integrators == 2
+    with pytest.raises(TypeError, match="QFilter"):
+        dobkit.Uido.from_def(P, P)
+
+
+def test_zeros_at_origin_counts_exact_factors():
+    # (s^2 (s + 1)) / (s (s + 2)): one net zero at 0 (written out, not cancelled)
+    G = dobkit.tf([1.0, 1.0, 0.0, 0.0], [1.0, 2.0, 0.0])
+    assert G.zeros_at_origin == 1
+    assert dobkit.tf([1.0], [1.0, 0.0, 0.0]).zeros_at_origin == -2
+    q = dobkit.design_q(dobkit.tf([1.0], [1.0, 0.0, 0.0]), cutoff=10.0, integrators=3)
+    assert q.one_minus().zeros_at_origin == 3
+
+
 def _simulate_estimation_error(U, generator_state, w_sim, t_end, steps):
     """Plant + generator (true, eqs. 31-43) and the observer of observer_ss(), stepped
     exactly by ZOH (the combined system is autonomous: u = 0, d from the generator)."""

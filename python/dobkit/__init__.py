@@ -36,7 +36,9 @@ from dobkit.exceptions import (
 )
 from dobkit.interop import as_system, as_tf, ss, tf, to_control
 from dobkit.simulation import BatchResult, Loop, SimResult, simulate_batch
-from dobkit.uido_tools import equivalent_uido
+
+#: The UIDO of a DEF filter (section 3.3): :meth:`Uido.from_def`.
+equivalent_uido = Uido.from_def
 
 __all__ = [
     "__version__",

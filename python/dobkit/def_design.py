@@ -94,7 +94,9 @@ class DefDesign:
         Q, P = self.Q, self.plant
         rho_p = P.relative_degree or 0
         out = [Check("rho_q >= rho_p", Q.rel_degree, rho_p, ">=", Q.rel_degree >= rho_p)]
-        out.append(Check("Q stable (max Re pole)", _max_real(Q), 0.0, "<", _max_real(Q) < 0))
+        # Q's poles as designed (exact), not roots recomputed off its denominator
+        q_re = float(np.max(Q.design_poles.real))
+        out.append(Check("Q stable (max Re pole)", q_re, 0.0, "<", q_re < 0))
         K = Q.QPn_inv(P)
         out.append(
             Check(
@@ -103,7 +105,7 @@ class DefDesign:
         )
         out.append(Check("Q P_n^-1 stable (max Re pole)", _max_real(K), 0.0, "<", K.is_stable()))
         S = Q.one_minus()
-        exact_zeros = int(np.argmax(S.num[::-1] != 0.0))
+        exact_zeros = S.zeros_at_origin
         out.append(
             Check(
                 "exact integrators of 1/(1 - Q)",

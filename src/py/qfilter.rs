@@ -8,7 +8,9 @@ use pyo3::types::{PyString, PyTuple};
 use super::convert::{complex_points, order_arg};
 use super::errors::InvalidValueError;
 use super::lti::PyTransferFunction;
+use crate::poly::Poly;
 use crate::qfilter::{self, Prototype, QFilter, QSpec, UnstableZeros};
+use crate::tf::TransferFunction;
 
 /// A Q filter designed by :func:`design_q`: a :class:`TransferFunction` with the design
 /// quantities of eqs. (18)-(22) as attributes.
@@ -204,31 +206,55 @@ pub(crate) fn design_q_positional<'py>(
         unstable_zeros: parse_unstable(unstable_zeros)?,
     };
     let q = qfilter::design_q(&p, &spec)?;
-    // The pickle re-runs the design from these: store what was designed (the plant as an
-    // immutable dobkit system, copies of array arguments), not the caller's mutable objects.
-    let deepcopy = py.import("copy")?.getattr("deepcopy")?;
-    let plant_value = Bound::new(py, PyTransferFunction::wrap(p.clone()))?.into_any();
+    wrap_design(py, p, &spec, q, name)
+}
+
+/// A designed filter as a `QFilter`, with the arguments its pickle re-runs the design from:
+/// what was designed (the plant as an immutable dobkit system, the parsed prototype and
+/// zeros), not the caller's mutable objects.
+pub(crate) fn wrap_design<'py>(
+    py: Python<'py>,
+    plant: TransferFunction,
+    spec: &QSpec,
+    q: QFilter,
+    prototype_name: String,
+) -> PyResult<Bound<'py, PyQFilter>> {
+    let points = |v: &[Complex64]| PyArray1::from_slice(py, v).into_any();
+    let prototype = match &spec.prototype {
+        Prototype::Binomial => PyString::new(py, "binomial").into_any(),
+        Prototype::Butterworth => PyString::new(py, "butterworth").into_any(),
+        Prototype::Poles(p) => points(p),
+        Prototype::Denominator(d) => Bound::new(
+            py,
+            PyTransferFunction::wrap(TransferFunction::new(Poly::constant(1.0), d.clone(), None)?),
+        )?
+        .into_any(),
+    };
+    let unstable_zeros = match &spec.unstable_zeros {
+        UnstableZeros::Auto => PyString::new(py, "auto").into_any(),
+        UnstableZeros::Given(z) => points(z),
+    };
     let args = PyTuple::new(
         py,
         [
-            plant_value,
-            cutoff.into_pyobject(py)?.into_any(),
-            integrators.into_pyobject(py)?.into_any(),
-            rel_degree.into_pyobject(py)?.into_any(),
-            deepcopy.call1((prototype,))?,
-            deepcopy.call1((unstable_zeros,))?,
+            Bound::new(py, PyTransferFunction::wrap(plant))?.into_any(),
+            spec.cutoff.into_pyobject(py)?.into_any(),
+            spec.integrators.into_pyobject(py)?.into_any(),
+            spec.rel_degree.into_pyobject(py)?.into_any(),
+            prototype,
+            unstable_zeros,
         ],
     )?
     .unbind();
+    let explicit = matches!(
+        spec.prototype,
+        Prototype::Poles(_) | Prototype::Denominator(_)
+    );
     let init = PyClassInitializer::from(PyTransferFunction::wrap(q.tf().clone())).add_subclass(
         PyQFilter {
-            cutoff: if name == "poles" || name == "denominator" {
-                None
-            } else {
-                cutoff
-            },
+            cutoff: if explicit { None } else { spec.cutoff },
             inner: q,
-            prototype: name,
+            prototype: prototype_name,
             args,
         },
     );

@@ -101,6 +101,18 @@ impl PyTransferFunction {
         self.inner.relative_degree()
     }
 
+    /// Exact zeros at the origin net of exact poles there: the power of the factor
+    /// ``s`` (``z`` for discrete systems) in the coefficients as stored, negative for
+    /// integrators; ``0`` for the zero transfer function. E.g. ``n_i`` for ``1 - Q`` of a
+    /// designed filter (eq. 19).
+    #[getter]
+    fn zeros_at_origin(&self) -> i64 {
+        if self.inner.is_zero() {
+            return 0;
+        }
+        self.inner.num().valuation() as i64 - self.inner.den().valuation() as i64
+    }
+
     /// Poles (roots of the denominator) as a complex array.
     ///
     /// Roots at ``s = 0`` are exact; others come from companion-matrix eigenvalues in

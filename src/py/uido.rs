@@ -1,19 +1,19 @@
 //! `dobkit.Uido`: Johnson's observer in the paper's form (section 3).
 
 use nalgebra::DMatrix;
-use num_complex::Complex64;
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyInt, PyString, PyTuple};
 
 use super::convert::to_numpy;
 use super::convert::{complex_points, int_arg, real_vec};
-use super::errors::{DimensionError, InvalidValueError, UnstableError};
+use super::errors::InvalidValueError;
 use super::lti::system_tf;
 use super::lti::PyStateSpace;
 use super::lti::PyTransferFunction;
+use super::qfilter::{wrap_design, PyQFilter};
 use crate::poly::Poly;
-use crate::uido::{self, Uido};
+use crate::uido::{self, Def, Uido, UidoPoles};
 
 /// Unknown Input Disturbance Observer (section 3, Johnson).
 ///
@@ -52,8 +52,6 @@ use crate::uido::{self, Uido};
 pub struct PyUido {
     pub(crate) inner: Uido,
     args: Py<PyTuple>,
-    /// The observer poles as designed (roots of the target, exact): the equivalent DEF's.
-    poles: Vec<Complex64>,
 }
 
 fn generator(obj: &Bound<'_, PyAny>) -> PyResult<Poly> {
@@ -100,10 +98,10 @@ impl PyUido {
         let one = 1i64.into_pyobject(py)?.into_any();
         let dist = disturbance.unwrap_or(&one);
         let g = generator(dist)?;
-        let n = p.den().degree() + g.degree();
-        let (target, design_poles) = match (bandwidth, poles) {
-            (Some(w), None) => {
-                let bw = match prototype {
+        let spec = match (bandwidth, poles) {
+            (Some(w), None) => UidoPoles::Prototype {
+                bandwidth: w,
+                butterworth: match prototype {
                     "binomial" => false,
                     "butterworth" => true,
                     other => {
@@ -111,25 +109,11 @@ impl PyUido {
                             "prototype must be 'binomial' or 'butterworth', got {other:?}"
                         )))
                     }
-                };
-                let roots = uido::prototype_poles(n, w, bw)?;
-                (Poly::from_roots(&roots)?, roots)
-            }
+                },
+            },
             (None, Some(pl)) => {
                 let pts = complex_points(pl, "poles")?;
-                let roots: Vec<Complex64> = pts.as_array().iter().copied().collect();
-                if roots.len() != n {
-                    return Err(DimensionError::new_err(format!(
-                        "poles: the UIDO has n_p + k = {n} poles, got {}",
-                        roots.len()
-                    )));
-                }
-                if let Some(bad) = roots.iter().find(|z| z.re.is_nan() || z.re >= 0.0) {
-                    return Err(UnstableError::new_err(format!(
-                        "observer poles must be in the open left half plane, got {bad}"
-                    )));
-                }
-                (Poly::from_roots(&roots)?, roots)
+                UidoPoles::Given(pts.as_array().iter().copied().collect())
             }
             _ => {
                 return Err(pyo3::exceptions::PyTypeError::new_err(
@@ -137,7 +121,7 @@ impl PyUido {
                 ))
             }
         };
-        let inner = uido::uido(&p, &g, &target)?;
+        let inner = uido::uido_with_poles(&p, &g, &spec)?;
         // What was designed, not the caller's (mutable) objects: the pickle rebuilds from these.
         let deepcopy = py.import("copy")?.getattr("deepcopy")?;
         let args = PyTuple::new(
@@ -154,11 +138,7 @@ impl PyUido {
             ],
         )?
         .unbind();
-        Ok(Self {
-            inner,
-            args,
-            poles: design_poles,
-        })
+        Ok(Self { inner, args })
     }
 
     /// ``A_uido`` (eq. 41).
@@ -232,28 +212,64 @@ impl PyUido {
     /// :class:`TransferFunction` of the eq. (62) structure (``1 - Q`` contains the generator
     /// polynomial, the numerator contains ``N``).
     fn to_def<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let (n, d, g) = self.inner.polys();
-        let k = g.degree();
-        if g.coeffs()[..k].iter().any(|&c| c != 0.0) {
-            return Ok(Bound::new(py, PyTransferFunction::wrap(self.inner.q()?))?.into_any());
-        }
-        let plant = crate::tf::TransferFunction::new(n.clone(), d.clone(), None)?;
-        let zeros = if n.degree() > 0 {
-            crate::qfilter::conjugate_closed(&n.roots()?, 1e-9)?
-        } else {
-            Vec::new()
-        };
-        let proto = PyArray1::from_vec(py, self.poles.clone()).into_any();
-        let rho_p = (d.degree() - n.degree()) as i64;
-        let q = super::qfilter::design_q_positional(
-            &Bound::new(py, PyTransferFunction::wrap(plant))?.into_any(),
-            None,
-            &(k as i64).into_pyobject(py)?.into_any(),
-            Some(&(rho_p + 1).into_pyobject(py)?.into_any()),
-            &proto,
-            &PyArray1::from_vec(py, zeros).into_any(),
-        )?;
-        Ok(q.into_any())
+        Ok(match self.inner.to_def()? {
+            Def::Q { plant, spec, q } => {
+                wrap_design(py, plant, &spec, *q, "poles".into())?.into_any()
+            }
+            Def::Filter(g) => Bound::new(py, PyTransferFunction::wrap(g))?.into_any(),
+        })
+    }
+
+    /// The UIDO that implements the DEF filter ``q`` on the nominal ``plant`` (section 3.3, the
+    /// other direction of :meth:`to_def`), if one exists.
+    ///
+    /// A DEF is a UIDO exactly when its Q has the UIDO's structure (eqs. 59-61): relative
+    /// degree ``rho_q = rho_p + 1`` (section 3.4.1), ``N_u = N`` (every plant zero in Q's
+    /// numerator, section 3.4.2) and hence order ``n_q = n_p + n_i``. The UIDO then has the
+    /// generator ``1/s^n_i`` and Q's poles as observer poles.
+    ///
+    /// Parameters
+    /// ----------
+    /// q : QFilter
+    ///     From :func:`design_q`.
+    /// plant : system
+    ///     The nominal plant ``q`` was designed for.
+    ///
+    /// Returns
+    /// -------
+    /// Uido
+    ///
+    /// Raises
+    /// ------
+    /// InvalidValueError
+    ///     Naming the condition that fails (relative degree, ``N_u``, another plant).
+    #[staticmethod]
+    fn from_def(py: Python<'_>, q: &Bound<'_, PyAny>, plant: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let q = q.cast::<PyQFilter>().map_err(|_| {
+            pyo3::exceptions::PyTypeError::new_err(format!(
+                "q: expected a QFilter from design_q, got {}",
+                q.get_type()
+                    .name()
+                    .map(|n| n.to_string())
+                    .unwrap_or_default()
+            ))
+        })?;
+        let p = system_tf(plant)?;
+        let inner = Uido::from_def(q.get().inner(), &p)?;
+        let poles = PyArray1::from_vec(py, inner.poles()?).into_any();
+        let k = q.get().inner().integrators();
+        let args = PyTuple::new(
+            py,
+            [
+                Bound::new(py, PyTransferFunction::wrap(p))?.into_any(),
+                k.into_pyobject(py)?.into_any(),
+                py.None().into_bound(py),
+                poles,
+                PyString::new(py, "binomial").into_any(),
+            ],
+        )?
+        .unbind();
+        Ok(Self { inner, args })
     }
 
     /// The observer as a :class:`StateSpace` with inputs ``(u, y)`` and outputs
