@@ -12,6 +12,7 @@ from dobkit._core import (
     DobTrackingController,
     PassivityController,
     PdController,
+    RobotModel,
     SerialChain,
     TrackingController,
     Trajectory,
@@ -22,6 +23,7 @@ from dobkit._core import (
 from dobkit._core import simulate_robots as _simulate_robots
 
 __all__ = [
+    "RobotModel",
     "TwoLinkArm",
     "SerialChain",
     "Trajectory",
@@ -52,7 +54,7 @@ def simulate_batch(robots: Any, controllers: Any, **options: Any) -> dict[str, A
     fifth of the memory). ``out=`` (a dict of such arrays, e.g. an earlier result) is written
     in place: repeated batches then reuse their memory.
     """
-    single_r = isinstance(robots, (TwoLinkArm, SerialChain))
+    single_r = isinstance(robots, RobotModel)
     single_c = isinstance(controllers, TrackingController)
     if single_r and single_c:
         robots, controllers = [robots], [controllers]

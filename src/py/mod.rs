@@ -3,7 +3,6 @@
 
 use pyo3::prelude::*;
 
-mod control;
 mod convert;
 mod def;
 pub(crate) mod errors;
@@ -29,7 +28,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     def::register(m)?;
     uido::register(m)?;
     robot::register(m)?;
-    control::register(m)?;
     sim::register(m)?;
     Ok(())
 }

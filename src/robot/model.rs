@@ -72,6 +72,14 @@ impl Robot {
         }
     }
 
+    /// `M(q) qdd + C(q, qd) qd + G(q)`: the torque that produces `qdd` (eq. 63, `d = 0`).
+    pub fn inverse_dynamics(&self, q: &[f64], qd: &[f64], qdd: &[f64]) -> Result<Vec<f64>> {
+        match self {
+            Robot::TwoLink(a) => Ok(a.inverse_dynamics(two(q), two(qd), two(qdd)).to_vec()),
+            Robot::Chain(c) => c.inverse_dynamics(q, qd, qdd),
+        }
+    }
+
     /// `G(q)`.
     pub fn gravity(&self, q: &[f64]) -> Result<Vec<f64>> {
         match self {

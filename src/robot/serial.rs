@@ -211,7 +211,8 @@ impl SerialChain {
         self.links.len()
     }
 
-    fn check(&self, what: &str, v: &[f64]) -> Result<()> {
+    /// Checks that `v` has one finite entry per joint; the error names `what`.
+    pub fn check(&self, what: &str, v: &[f64]) -> Result<()> {
         if v.len() != self.n_joints() {
             return Err(Error::Dimension(format!(
                 "{what} has {} entries, the chain has {} joints",

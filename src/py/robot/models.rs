@@ -1,32 +1,131 @@
-//! `dobkit.robots.TwoLinkArm` and `dobkit.robots.SerialChain`.
+//! The robot models of section 4: `RobotModel`, the base class with the dynamics of eq. (63)
+//! both share, and `TwoLinkArm` and `SerialChain`.
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{DMatrix, Matrix3, Vector3};
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
-use super::convert::to_numpy;
-use super::convert::{real_array, real_vec};
-use super::errors::DimensionError;
-use crate::robot::{Link, SerialChain, TwoLinkArm};
+use crate::py::convert::{real_array, real_vec, to_numpy};
+use crate::py::errors::DimensionError;
+use crate::robot::{Link, Robot, SerialChain, TwoLinkArm};
 
-fn joints(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<[f64; 2]> {
-    let v = real_vec(obj, what)?;
-    <[f64; 2]>::try_from(v.as_slice()).map_err(|_| {
-        DimensionError::new_err(format!(
-            "{what}: the two-link arm has 2 joints, got {} values",
-            v.len()
+/// A rigid robot with the dynamics of eq. (63), ``M(q) qdd + C(q, qd) qd + G(q) = tau``: the
+/// base class of :class:`TwoLinkArm` and :class:`SerialChain`, which share these methods.
+/// Joint vectors have one finite entry per joint.
+#[pyclass(frozen, subclass, module = "dobkit._core", name = "RobotModel")]
+pub struct PyRobot {
+    pub(crate) inner: Robot,
+}
+
+impl PyRobot {
+    fn joints(&self, obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<f64>> {
+        let v = real_vec(obj, what)?;
+        self.inner.check(what, &v)?;
+        Ok(v)
+    }
+}
+
+#[pymethods]
+impl PyRobot {
+    /// Number of joints.
+    #[getter]
+    fn n_joints(&self) -> usize {
+        self.inner.n_joints()
+    }
+
+    /// ``M(q)`` (eq. 63; a serial chain's by composite rigid bodies).
+    fn mass_matrix<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        to_numpy(py, &self.inner.mass_matrix(&self.joints(q, "q")?)?)
+    }
+
+    /// ``C(q, qd)`` in the Christoffel form (eq. 63): ``Mdot = C + C^T``, so ``Mdot - 2 C`` is
+    /// skew-symmetric (the property the passivity-based controller of section 4.4 relies on).
+    fn coriolis_matrix<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let (q, qd) = (self.joints(q, "q")?, self.joints(qd, "qd")?);
+        to_numpy(py, &self.inner.coriolis_matrix(&q, &qd)?)
+    }
+
+    /// ``G(q)`` (eq. 63).
+    fn gravity<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        Ok(PyArray1::from_vec(
+            py,
+            self.inner.gravity(&self.joints(q, "q")?)?,
         ))
-    })
+    }
+
+    /// ``M qdd + C qd + G``: the torque that produces ``qdd`` (eq. 63 with ``d = 0``; a serial
+    /// chain's by recursive Newton-Euler).
+    fn inverse_dynamics<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        qdd: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let (q, qd, qdd) = (
+            self.joints(q, "q")?,
+            self.joints(qd, "qd")?,
+            self.joints(qdd, "qdd")?,
+        );
+        Ok(PyArray1::from_vec(
+            py,
+            self.inner.inverse_dynamics(&q, &qd, &qdd)?,
+        ))
+    }
+
+    /// ``qdd = M^-1 (tau - C qd - G)``.
+    fn forward_dynamics<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        tau: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let (q, qd, tau) = (
+            self.joints(q, "q")?,
+            self.joints(qd, "qd")?,
+            self.joints(tau, "tau")?,
+        );
+        Ok(PyArray1::from_vec(
+            py,
+            self.inner.forward_dynamics(&q, &qd, &tau)?,
+        ))
+    }
+}
+
+/// A dobkit robot (TwoLinkArm or SerialChain) as the core's [`Robot`].
+pub(crate) fn robot(obj: &Bound<'_, PyAny>) -> PyResult<Robot> {
+    match obj.cast::<PyRobot>() {
+        Ok(r) => Ok(r.get().inner.clone()),
+        Err(_) => Err(pyo3::exceptions::PyTypeError::new_err(format!(
+            "expected a TwoLinkArm or a SerialChain, got {}",
+            obj.get_type().name()?
+        ))),
+    }
 }
 
 fn pair(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<[f64; 2]> {
-    joints(obj, what)
-}
-
-fn mat<'py>(py: Python<'py>, m: [[f64; 2]; 2]) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    PyArray2::from_vec2(py, &[m[0].to_vec(), m[1].to_vec()])
-        .map_err(|e| DimensionError::new_err(e.to_string()))
+    let v = real_vec(obj, what)?;
+    <[f64; 2]>::try_from(v.as_slice()).map_err(|_| {
+        DimensionError::new_err(format!(
+            "{what}: the two-link arm has 2 links, got {} values",
+            v.len()
+        ))
+    })
 }
 
 /// Planar two-link arm in closed form (section 4, eq. 63), gravity along ``-y``.
@@ -43,9 +142,9 @@ fn mat<'py>(py: Python<'py>, m: [[f64; 2]; 2]) -> PyResult<Bound<'py, PyArray2<f
 /// ``q[0]`` is link 1's absolute angle from the x axis, ``q[1]`` link 2's angle relative to
 /// link 1. The Coriolis matrix is in the Christoffel form, so ``Mdot - 2 C`` is
 /// skew-symmetric (the property the passivity-based controller of section 4.4 relies on).
-#[pyclass(frozen, module = "dobkit._core", name = "TwoLinkArm")]
+#[pyclass(frozen, extends = PyRobot, module = "dobkit._core", name = "TwoLinkArm")]
 pub struct PyTwoLinkArm {
-    pub(crate) inner: TwoLinkArm,
+    inner: TwoLinkArm,
 }
 
 #[pymethods]
@@ -58,22 +157,18 @@ impl PyTwoLinkArm {
         lc: &Bound<'_, PyAny>,
         inertia: &Bound<'_, PyAny>,
         g: f64,
-    ) -> PyResult<Self> {
-        Ok(Self {
-            inner: TwoLinkArm::new(
-                pair(m, "m")?,
-                pair(l, "l")?,
-                pair(lc, "lc")?,
-                pair(inertia, "inertia")?,
-                g,
-            )?,
+    ) -> PyResult<PyClassInitializer<Self>> {
+        let arm = TwoLinkArm::new(
+            pair(m, "m")?,
+            pair(l, "l")?,
+            pair(lc, "lc")?,
+            pair(inertia, "inertia")?,
+            g,
+        )?;
+        Ok(PyClassInitializer::from(PyRobot {
+            inner: Robot::TwoLink(arm),
         })
-    }
-
-    /// Number of joints (2).
-    #[getter]
-    fn n_joints(&self) -> usize {
-        2
+        .add_subclass(Self { inner: arm }))
     }
     #[getter]
     fn m(&self) -> (f64, f64) {
@@ -94,69 +189,6 @@ impl PyTwoLinkArm {
     #[getter]
     fn g(&self) -> f64 {
         self.inner.g
-    }
-
-    /// ``M(q)`` (eq. 63).
-    fn mass_matrix<'py>(
-        &self,
-        py: Python<'py>,
-        q: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        mat(py, self.inner.mass_matrix(joints(q, "q")?))
-    }
-
-    /// ``C(q, qd)`` in the Christoffel form (eq. 63).
-    fn coriolis_matrix<'py>(
-        &self,
-        py: Python<'py>,
-        q: &Bound<'py, PyAny>,
-        qd: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        mat(
-            py,
-            self.inner
-                .coriolis_matrix(joints(q, "q")?, joints(qd, "qd")?),
-        )
-    }
-
-    /// ``G(q)`` (eq. 63).
-    fn gravity<'py>(
-        &self,
-        py: Python<'py>,
-        q: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        Ok(PyArray1::from_slice(
-            py,
-            &self.inner.gravity(joints(q, "q")?),
-        ))
-    }
-
-    /// ``M qdd + C qd + G``: the torque that produces ``qdd`` (eq. 63 with ``d = 0``).
-    fn inverse_dynamics<'py>(
-        &self,
-        py: Python<'py>,
-        q: &Bound<'py, PyAny>,
-        qd: &Bound<'py, PyAny>,
-        qdd: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let t =
-            self.inner
-                .inverse_dynamics(joints(q, "q")?, joints(qd, "qd")?, joints(qdd, "qdd")?);
-        Ok(PyArray1::from_slice(py, &t))
-    }
-
-    /// ``qdd = M^-1 (tau - C qd - G)``.
-    fn forward_dynamics<'py>(
-        &self,
-        py: Python<'py>,
-        q: &Bound<'py, PyAny>,
-        qd: &Bound<'py, PyAny>,
-        tau: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let a =
-            self.inner
-                .forward_dynamics(joints(q, "q")?, joints(qd, "qd")?, joints(tau, "tau")?);
-        Ok(PyArray1::from_slice(py, &a))
     }
 
     fn __repr__(&self) -> String {
@@ -210,9 +242,9 @@ impl PyTwoLinkArm {
 /// Recursive Newton-Euler for ``inverse_dynamics``, composite rigid bodies for ``M``, and the
 /// Christoffel-form ``C`` from the exact derivatives of ``M`` (``Mdot = C + C^T``: the
 /// skew-symmetry of ``Mdot - 2 C`` the passivity argument of section 4.4 needs).
-#[pyclass(frozen, module = "dobkit._core", name = "SerialChain")]
+#[pyclass(frozen, extends = PyRobot, module = "dobkit._core", name = "SerialChain")]
 pub struct PySerialChain {
-    pub(crate) inner: SerialChain,
+    inner: SerialChain,
 }
 
 /// One ``(n_joints, N)`` array.
@@ -229,13 +261,7 @@ fn mat3(v: &[f64], i: usize) -> Matrix3<f64> {
 impl PySerialChain {
     fn joints(&self, obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<f64>> {
         let v = real_vec(obj, what)?;
-        if v.len() != self.inner.n_joints() {
-            return Err(DimensionError::new_err(format!(
-                "{what} has {} entries, the chain has {} joints",
-                v.len(),
-                self.inner.n_joints()
-            )));
-        }
+        self.inner.check(what, &v)?;
         Ok(v)
     }
 
@@ -264,7 +290,7 @@ impl PySerialChain {
         inertia: &Bound<'_, PyAny>,
         joint_pos: Option<&Bound<'_, PyAny>>,
         gravity: (f64, f64, f64),
-    ) -> PyResult<Self> {
+    ) -> PyResult<PyClassInitializer<Self>> {
         let mass = real_vec(mass, "mass")?;
         let n = mass.len();
         let pos = real_array(pos, "pos", &[n, 3])?;
@@ -288,15 +314,11 @@ impl PySerialChain {
             })
             .collect();
         let g = Vector3::new(gravity.0, gravity.1, gravity.2);
-        Ok(Self {
-            inner: SerialChain::new(links, g)?,
+        let chain = SerialChain::new(links, g)?;
+        Ok(PyClassInitializer::from(PyRobot {
+            inner: Robot::Chain(chain.clone()),
         })
-    }
-
-    /// Number of joints.
-    #[getter]
-    fn n_joints(&self) -> usize {
-        self.inner.n_joints()
+        .add_subclass(Self { inner: chain }))
     }
     #[getter]
     fn pos<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
@@ -356,30 +378,6 @@ impl PySerialChain {
         (g.x, g.y, g.z)
     }
 
-    /// ``M(q)`` by composite rigid bodies (eq. 63).
-    fn mass_matrix<'py>(
-        &self,
-        py: Python<'py>,
-        q: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        to_numpy(py, &self.inner.mass_matrix(&self.joints(q, "q")?)?)
-    }
-
-    /// ``C(q, qd)`` in the Christoffel form (eq. 63): ``Mdot = C + C^T``.
-    fn coriolis_matrix<'py>(
-        &self,
-        py: Python<'py>,
-        q: &Bound<'py, PyAny>,
-        qd: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        to_numpy(
-            py,
-            &self
-                .inner
-                .coriolis_matrix(&self.joints(q, "q")?, &self.joints(qd, "qd")?)?,
-        )
-    }
-
     /// ``Mdot(q, qd) = sum_k dM/dq_k qd_k``, from the exact derivatives of ``M``.
     fn mass_matrix_dot<'py>(
         &self,
@@ -395,18 +393,6 @@ impl PySerialChain {
         )
     }
 
-    /// ``G(q)`` (eq. 63).
-    fn gravity<'py>(
-        &self,
-        py: Python<'py>,
-        q: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        Ok(PyArray1::from_vec(
-            py,
-            self.inner.gravity(&self.joints(q, "q")?)?,
-        ))
-    }
-
     /// ``C(q, qd) qd + G(q)``: MuJoCo's ``qfrc_bias``.
     fn bias<'py>(
         &self,
@@ -419,38 +405,6 @@ impl PySerialChain {
             self.inner
                 .bias(&self.joints(q, "q")?, &self.joints(qd, "qd")?)?,
         ))
-    }
-
-    /// ``M qdd + C qd + G`` by recursive Newton-Euler.
-    fn inverse_dynamics<'py>(
-        &self,
-        py: Python<'py>,
-        q: &Bound<'py, PyAny>,
-        qd: &Bound<'py, PyAny>,
-        qdd: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let t = self.inner.inverse_dynamics(
-            &self.joints(q, "q")?,
-            &self.joints(qd, "qd")?,
-            &self.joints(qdd, "qdd")?,
-        )?;
-        Ok(PyArray1::from_vec(py, t))
-    }
-
-    /// ``qdd = M^-1 (tau - C qd - G)``.
-    fn forward_dynamics<'py>(
-        &self,
-        py: Python<'py>,
-        q: &Bound<'py, PyAny>,
-        qd: &Bound<'py, PyAny>,
-        tau: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let a = self.inner.forward_dynamics(
-            &self.joints(q, "q")?,
-            &self.joints(qd, "qd")?,
-            &self.joints(tau, "tau")?,
-        )?;
-        Ok(PyArray1::from_vec(py, a))
     }
 
     /// Open-loop RK4 rollout, the torque ``tau[:, k]`` held over step ``k`` (as MuJoCo's
@@ -475,10 +429,7 @@ impl PySerialChain {
             .map(|k| (0..n).map(|i| flat[i * steps + k]).collect())
             .collect();
         let (qs, qds) = py.detach(|| self.inner.rollout(&q0, &qd0, &tau, dt))?;
-        let rows = |v: &[Vec<f64>]| -> PyResult<Bound<'py, PyArray2<f64>>> {
-            let r: Vec<Vec<f64>> = (0..n).map(|i| v.iter().map(|x| x[i]).collect()).collect();
-            PyArray2::from_vec2(py, &r).map_err(|e| DimensionError::new_err(e.to_string()))
-        };
+        let rows = |v: &[Vec<f64>]| to_numpy(py, &DMatrix::from_fn(n, v.len(), |i, k| v[k][i]));
         Ok((rows(&qs)?, rows(&qds)?))
     }
 
@@ -543,11 +494,12 @@ fn merge_bodies<'py>(
     Ok((
         m,
         com,
-        to_numpy(py, &nalgebra::DMatrix::from_fn(3, 3, |r, k| i[(r, k)]))?,
+        to_numpy(py, &DMatrix::from_fn(3, 3, |r, k| i[(r, k)]))?,
     ))
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyRobot>()?;
     m.add_class::<PyTwoLinkArm>()?;
     m.add_class::<PySerialChain>()?;
     m.add_function(wrap_pyfunction!(serial_chain_from_args, m)?)?;

@@ -1,0 +1,393 @@
+//! The tracking controllers of section 4 (DOB, passivity, computed torque, PD) and the
+//! equivalence of section 4.4.
+
+use numpy::PyArray1;
+use pyo3::prelude::*;
+use pyo3::types::PyTuple;
+
+use super::models::robot;
+use super::trajectory::PyTrajectory;
+use super::{decode, encode, per_joint};
+use crate::py::convert::real_vec;
+use crate::py::errors::{DimensionError, InvalidValueError, NumericalError};
+use crate::robot::control::{
+    self, ComputedTorque, Controller, DobTracking, Passivity, Pd, Tracking,
+};
+use crate::robot::{Robot, Trajectory};
+
+/// The interface shared by the tracking controllers: ``reset(q0, qd0)``, then
+/// ``step(t, q, qd) -> tau`` once per sample, the desired trajectory evaluated at ``t``.
+#[pyclass(subclass, module = "dobkit._core", name = "TrackingController")]
+#[derive(Clone)]
+pub struct PyController {
+    pub(crate) inner: Controller,
+    pub(crate) traj: Trajectory,
+}
+
+impl PyController {
+    fn joints(&self, obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<f64>> {
+        let v = real_vec(obj, what)?;
+        if v.len() != self.inner.n_joints() {
+            return Err(DimensionError::new_err(format!(
+                "{what} has {} entries, the controller has {} joints",
+                v.len(),
+                self.inner.n_joints()
+            )));
+        }
+        Ok(v)
+    }
+
+    fn with(inner: Controller, traj: &PyTrajectory) -> PyResult<Self> {
+        if traj.inner.n_joints() != inner.n_joints() {
+            return Err(DimensionError::new_err(format!(
+                "the trajectory has {} joints, the controller {}",
+                traj.inner.n_joints(),
+                inner.n_joints()
+            )));
+        }
+        Ok(Self {
+            inner,
+            traj: traj.inner.clone(),
+        })
+    }
+}
+
+#[pymethods]
+impl PyController {
+    /// Number of joints.
+    #[getter]
+    fn n_joints(&self) -> usize {
+        self.inner.n_joints()
+    }
+
+    /// The desired trajectory.
+    #[getter]
+    fn trajectory(&self) -> PyTrajectory {
+        PyTrajectory {
+            inner: self.traj.clone(),
+        }
+    }
+
+    /// Pickles the controller with its state (filter states, ``qd_r``, ``d_hat``): an
+    /// unpickled copy continues a run where this one is.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
+        let py = slf.py();
+        let me = slf.try_borrow().map_err(|_| in_use())?;
+        let bytes = encode(&(&me.inner, &me.traj))?;
+        let ctor = py
+            .import("dobkit._core")?
+            .getattr("_controller_from_bytes")?;
+        PyTuple::new(py, [ctor, (bytes,).into_pyobject(py)?.into_any()])
+    }
+
+    /// Starts a run at ``(q0, qd0)`` (DOB: ``qd_r = qd0``, no disturbance estimate).
+    fn reset(slf: &Bound<'_, Self>, q0: &Bound<'_, PyAny>, qd0: &Bound<'_, PyAny>) -> PyResult<()> {
+        let mut me = slf.try_borrow_mut().map_err(|_| in_use())?;
+        let (q0, qd0) = (me.joints(q0, "q0")?, me.joints(qd0, "qd0")?);
+        me.inner.reset(&q0, &qd0);
+        Ok(())
+    }
+
+    /// The torque for the sample at ``t`` (then the controller's state advances by ``dt``).
+    fn step<'py>(
+        slf: &Bound<'py, Self>,
+        t: f64,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let mut me = slf.try_borrow_mut().map_err(|_| in_use())?;
+        if !t.is_finite() {
+            return Err(InvalidValueError::new_err(format!(
+                "step: t = {t} is not finite"
+            )));
+        }
+        let (q, qd) = (me.joints(q, "q")?, me.joints(qd, "qd")?);
+        let desired = me.traj.eval(t);
+        let u = me.inner.step(&q, &qd, &desired)?;
+        if let Some(i) = u.iter().position(|v| !v.is_finite()) {
+            return Err(NumericalError::new_err(format!(
+                "step: the torque of joint {i} is {} (the state or the gains overflow)",
+                u[i]
+            )));
+        }
+        Ok(PyArray1::from_vec(slf.py(), u))
+    }
+
+    /// The fast mode of the sampled velocity feedback on ``robot`` at ``q``.
+    ///
+    /// ``mu = lambda_max(M(q)^-1 K dt)`` with ``K`` the velocity gains (:attr:`Kv`): over one
+    /// sample the velocity error is multiplied by ``I - M^-1 K dt``, so the sampled loop is
+    /// stable only for ``mu < 2`` (keep a margin: this freezes ``q``). ``dt <= tau`` does not
+    /// ensure it: strong coupling or ``Mbar`` above ``M``'s diagonal raise ``mu``.
+    ///
+    /// Parameters
+    /// ----------
+    /// robot : TwoLinkArm or SerialChain
+    ///     The (true) robot.
+    /// q : array, optional
+    ///     Joint positions; the trajectory's start by default.
+    ///
+    /// Returns
+    /// -------
+    /// float or None
+    ///     ``mu``; None for controllers without a velocity feedback of their own (computed
+    ///     torque, PD).
+    #[pyo3(signature = (robot, q = None))]
+    fn fast_mode_gain(
+        &self,
+        robot: &Bound<'_, PyAny>,
+        q: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Option<f64>> {
+        let r = self::robot(robot)?;
+        let q = match q {
+            Some(q) => self.joints(q, "q")?,
+            None => self.traj.eval(0.0).0,
+        };
+        Ok(self.inner.fast_mode_gain(&r, &q)?)
+    }
+
+    /// The sampling time of a controller with state (DOB, passivity), else None.
+    #[getter]
+    fn dt(&self) -> Option<f64> {
+        self.inner.dt()
+    }
+
+    /// The DOB's last disturbance estimate (zeros without a DOB).
+    #[getter]
+    fn d_hat<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_vec(py, self.inner.d_hat())
+    }
+
+    /// ``K_v`` of eq. (70); for the DOB its sampled velocity gain
+    /// ``c = Mbar (1 - e^(-dt/tau)) / dt`` (``Mbar/tau`` of eq. 69 as ``dt -> 0``), the
+    /// ``K_v`` of :func:`equivalent_passivity`; None for controllers without one.
+    #[getter]
+    #[allow(non_snake_case)]
+    fn Kv<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyTuple>>> {
+        let kv: Vec<f64> = match &self.inner {
+            Controller::Dob(d) => d.kv.clone(),
+            Controller::Passivity(p) => p.kv.clone(),
+            _ => return Ok(None),
+        };
+        Ok(Some(PyTuple::new(py, kv)?))
+    }
+}
+
+pub(super) fn in_use() -> PyErr {
+    InvalidValueError::new_err(
+        "the controller is in use (being stepped or pickled by another thread); use a copy \
+         (copy.deepcopy) per thread",
+    )
+}
+
+/// Rebuilds a pickled tracking controller of the right class, state included.
+#[pyfunction]
+fn _controller_from_bytes<'py>(py: Python<'py>, bytes: &[u8]) -> PyResult<Bound<'py, PyAny>> {
+    let (inner, traj): (Controller, Trajectory) = decode(bytes, "controller")?;
+    let (inner, traj) = (inner.revalidated()?, traj.revalidated()?);
+    if traj.n_joints() != inner.n_joints() {
+        return Err(DimensionError::new_err(
+            "controller: the trajectory's joints differ from the controller's",
+        ));
+    }
+    let kind = match &inner {
+        Controller::Dob(_) => 0,
+        Controller::Passivity(_) => 1,
+        Controller::ComputedTorque(_) => 2,
+        Controller::Pd(_) => 3,
+    };
+    let base = PyClassInitializer::from(PyController { inner, traj });
+    Ok(match kind {
+        0 => Bound::new(py, base.add_subclass(PyDob))?.into_any(),
+        1 => Bound::new(py, base.add_subclass(PyPassivity))?.into_any(),
+        2 => Bound::new(py, base.add_subclass(PyComputedTorque))?.into_any(),
+        _ => Bound::new(py, base.add_subclass(PyPd))?.into_any(),
+    })
+}
+
+fn gains(zeta: &Bound<'_, PyAny>, lam: &Bound<'_, PyAny>, n: usize) -> PyResult<Tracking> {
+    Ok(Tracking::new(
+        per_joint(zeta, n, "zeta")?,
+        per_joint(lam, n, "lam")?,
+    )?)
+}
+
+fn model(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Robot>> {
+    obj.filter(|m| !m.is_none()).map(robot).transpose()
+}
+
+/// The DOB-based robot tracking controller of sections 4.1-4.3.
+///
+/// Parameters
+/// ----------
+/// mbar : float or array
+///     Diagonal ``Mbar`` (eq. 64), the constant part of the inertia, per joint.
+/// tau : float or array
+///     Time constants of the per-joint ``Q = 1/(tau s + 1)`` (eq. 67).
+/// zeta, lam : float or array
+///     Damping ``Z`` and bandwidth ``Lambda`` of the tracking law (eq. 71).
+/// trajectory : Trajectory
+///     The desired motion (its joint count sets the controller's).
+/// model : TwoLinkArm or SerialChain, optional
+///     Estimated model for the feedforward of eq. (66); ``None`` (default) is the Remark of
+///     section 4.4 (all nonlinear terms left to the DOB).
+/// dt : float
+///     Sampling time: the DOB filter is stepped by exact zero-order hold; ``dt <= tau`` is
+///     required (the filter must be sampled at least once per time constant). It is not
+///     enough for a stable sampled loop on a coupled robot: check
+///     :meth:`~TrackingController.fast_mode_gain` ``< 2`` along the motion.
+#[pyclass(extends = PyController, module = "dobkit._core", name = "DobTrackingController")]
+pub struct PyDob;
+
+#[pymethods]
+impl PyDob {
+    #[new]
+    #[pyo3(signature = (mbar, tau, zeta, lam, trajectory, *, model = None, dt))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        mbar: &Bound<'_, PyAny>,
+        tau: &Bound<'_, PyAny>,
+        zeta: &Bound<'_, PyAny>,
+        lam: &Bound<'_, PyAny>,
+        trajectory: &PyTrajectory,
+        model: Option<&Bound<'_, PyAny>>,
+        dt: f64,
+    ) -> PyResult<PyClassInitializer<Self>> {
+        let n = trajectory.inner.n_joints();
+        let c = DobTracking::new(
+            per_joint(mbar, n, "mbar")?,
+            per_joint(tau, n, "tau")?,
+            gains(zeta, lam, n)?,
+            self::model(model)?,
+            dt,
+        )?;
+        Ok(
+            PyClassInitializer::from(PyController::with(Controller::Dob(c), trajectory)?)
+                .add_subclass(Self),
+        )
+    }
+}
+
+/// The passivity-based controller of eq. (70):
+/// ``u = M_hat qdd_r + C_hat qd_r + G_hat - K_v (qd - qd_r)``, ``qd_r' = qdd_r``.
+///
+/// Build the one equal to a DOB controller with :func:`equivalent_passivity`; constructed
+/// directly, its integrator takes forward-Euler steps of ``dt``.
+#[pyclass(extends = PyController, module = "dobkit._core", name = "PassivityController")]
+pub struct PyPassivity;
+
+#[pymethods]
+impl PyPassivity {
+    #[new]
+    #[pyo3(signature = (Kv, zeta, lam, trajectory, *, mbar, model = None, dt))]
+    #[allow(non_snake_case, clippy::too_many_arguments)]
+    fn new(
+        Kv: &Bound<'_, PyAny>,
+        zeta: &Bound<'_, PyAny>,
+        lam: &Bound<'_, PyAny>,
+        trajectory: &PyTrajectory,
+        mbar: &Bound<'_, PyAny>,
+        model: Option<&Bound<'_, PyAny>>,
+        dt: f64,
+    ) -> PyResult<PyClassInitializer<Self>> {
+        let n = trajectory.inner.n_joints();
+        let c = Passivity::new(
+            per_joint(Kv, n, "Kv")?,
+            gains(zeta, lam, n)?,
+            self::model(model)?,
+            per_joint(mbar, n, "mbar")?,
+            dt,
+        )?;
+        Ok(
+            PyClassInitializer::from(PyController::with(Controller::Passivity(c), trajectory)?)
+                .add_subclass(Self),
+        )
+    }
+}
+
+/// Computed torque without a DOB: ``u = M_hat u_a + C_hat qd + G_hat`` with the tracking law
+/// of eq. (71) as ``u_a`` (the baseline the DOB is measured against).
+#[pyclass(extends = PyController, module = "dobkit._core", name = "ComputedTorqueController")]
+pub struct PyComputedTorque;
+
+#[pymethods]
+impl PyComputedTorque {
+    #[new]
+    #[pyo3(signature = (zeta, lam, trajectory, *, model))]
+    fn new(
+        zeta: &Bound<'_, PyAny>,
+        lam: &Bound<'_, PyAny>,
+        trajectory: &PyTrajectory,
+        model: &Bound<'_, PyAny>,
+    ) -> PyResult<PyClassInitializer<Self>> {
+        let n = trajectory.inner.n_joints();
+        let c = ComputedTorque::new(gains(zeta, lam, n)?, robot(model)?)?;
+        Ok(PyClassInitializer::from(PyController::with(
+            Controller::ComputedTorque(c),
+            trajectory,
+        )?)
+        .add_subclass(Self))
+    }
+}
+
+/// Independent-joint PD ``u = K_p (q_d - q) + K_d (qd_d - qd)``, plus ``G_hat(q)`` when a
+/// model is given.
+#[pyclass(extends = PyController, module = "dobkit._core", name = "PdController")]
+pub struct PyPd;
+
+#[pymethods]
+impl PyPd {
+    #[new]
+    #[pyo3(signature = (kp, kd, trajectory, *, model = None))]
+    fn new(
+        kp: &Bound<'_, PyAny>,
+        kd: &Bound<'_, PyAny>,
+        trajectory: &PyTrajectory,
+        model: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<PyClassInitializer<Self>> {
+        let n = trajectory.inner.n_joints();
+        let c = Pd::new(
+            per_joint(kp, n, "kp")?,
+            per_joint(kd, n, "kd")?,
+            self::model(model)?,
+        )?;
+        Ok(
+            PyClassInitializer::from(PyController::with(Controller::Pd(c), trajectory)?)
+                .add_subclass(Self),
+        )
+    }
+}
+
+/// The passivity controller equal to ``dob`` (section 4.4), sampled: ``K_v`` the DOB's velocity
+/// gain ``Mbar (1 - e^(-dt/tau)) / dt`` (eq. 69's ``Mbar/tau`` as ``dt -> 0``), a forward-Euler
+/// ``qd_r`` integrator, and the initial ``qd_r`` that makes
+/// the two produce the same torques from the current state on.
+#[pyfunction]
+pub(crate) fn equivalent_passivity(
+    py: Python<'_>,
+    dob: PyRef<'_, PyDob>,
+) -> PyResult<Py<PyPassivity>> {
+    let base = dob.as_super();
+    let Controller::Dob(d) = &base.inner else {
+        return Err(InvalidValueError::new_err(
+            "equivalent_passivity needs a DobTrackingController",
+        ));
+    };
+    let init = PyClassInitializer::from(PyController {
+        inner: Controller::Passivity(control::equivalent_passivity(d)),
+        traj: base.traj.clone(),
+    })
+    .add_subclass(PyPassivity);
+    Py::new(py, init)
+}
+
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyController>()?;
+    m.add_function(wrap_pyfunction!(_controller_from_bytes, m)?)?;
+    m.add_class::<PyDob>()?;
+    m.add_class::<PyPassivity>()?;
+    m.add_class::<PyComputedTorque>()?;
+    m.add_class::<PyPd>()?;
+    m.add_function(wrap_pyfunction!(equivalent_passivity, m)?)?;
+    Ok(())
+}
