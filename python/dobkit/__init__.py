@@ -23,17 +23,7 @@ from dobkit._core import (
     place_observer,
 )
 from dobkit.def_design import Check, DefDesign, design_def, stable_cutoffs
-from dobkit.exceptions import (
-    DimensionError,
-    DivisionByZeroError,
-    DobkitError,
-    ImproperError,
-    InvalidValueError,
-    NumericalError,
-    ObservabilityError,
-    TimebaseError,
-    UnstableError,
-)
+from dobkit.exceptions import *  # noqa: F403 - the hierarchy, listed once in exceptions.__all__
 from dobkit.interop import as_system, as_tf, ss, tf, to_control
 from dobkit.simulation import BatchResult, Loop, SimResult, simulate_batch
 
@@ -71,13 +61,5 @@ __all__ = [
     "hinf_norm",
     "exceptions",
     "robots",
-    "DobkitError",
-    "InvalidValueError",
-    "DimensionError",
-    "ImproperError",
-    "UnstableError",
-    "ObservabilityError",
-    "NumericalError",
-    "DivisionByZeroError",
-    "TimebaseError",
+    *exceptions.__all__,
 ]

@@ -233,15 +233,10 @@ class Loop:
         xi: Any = None,
         *,
         saturation: Any = None,
-        Ts: float | None = None,
-        method: str | None = None,
-        hold: str = "zoh",
-        discretization: str = "zoh",
-        prewarp: float | None = None,
-        substeps: int = 1,
-        x0: npt.ArrayLike | None = None,
         record: Sequence[str] | None = None,
+        **options: Any,
     ) -> _core.SimSpec:
+        """The core's spec of a run; ``options`` are :meth:`simulate`'s other keywords."""
         t = real_array(t, "t")
         if t.ndim != 1:
             raise DimensionError(f"t must be 1-D, got shape {t.shape}")
@@ -257,14 +252,8 @@ class Loop:
             friction=None if friction is None else friction._args(),
             cogging=[c._args() for c in cogging],
             saturation=None if limit is None else real(limit, "saturation"),
-            method=method,
-            substeps=substeps,
-            hold=hold,
-            Ts=Ts,
-            discretization=discretization,
-            prewarp=prewarp,
-            x0=x0,
             record=None if record is None else list(record),
+            **options,
         )
 
     def simulate(

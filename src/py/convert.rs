@@ -183,9 +183,9 @@ pub(crate) fn complex_points<'py>(
     Ok(ro)
 }
 
-/// A real matrix from a scalar (1x1), a 1-D sequence (one row, as numpy.atleast_2d) or a 2-D
-/// array; finite entries. `what` names the argument.
-pub(crate) fn real_matrix(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<nalgebra::DMatrix<f64>> {
+/// `obj` as a numpy array of a real (integer or float) dtype: `TypeError` for bools and
+/// other dtypes, `InvalidValueError` for complex ones.
+fn real_ndarray<'py>(obj: &Bound<'py, PyAny>, what: &str) -> PyResult<Bound<'py, PyUntypedArray>> {
     if obj.is_instance_of::<PyBool>() {
         return Err(PyTypeError::new_err(format!(
             "{what}: expected real numbers, got a bool"
@@ -193,20 +193,22 @@ pub(crate) fn real_matrix(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<nalgeb
     }
     let arr = as_ndarray(obj, what)?;
     match arr.dtype().kind() {
-        b'f' | b'i' | b'u' => {}
-        b'c' => {
-            return Err(InvalidValueError::new_err(format!(
-                "{what}: complex entries are not supported (got dtype {})",
-                arr.dtype()
-            )))
-        }
-        _ => {
-            return Err(PyTypeError::new_err(format!(
-                "{what}: expected real numbers, got dtype {}",
-                arr.dtype()
-            )))
-        }
+        b'f' | b'i' | b'u' => Ok(arr),
+        b'c' => Err(InvalidValueError::new_err(format!(
+            "{what}: complex entries are not supported (got dtype {})",
+            arr.dtype()
+        ))),
+        _ => Err(PyTypeError::new_err(format!(
+            "{what}: expected real numbers, got dtype {}",
+            arr.dtype()
+        ))),
     }
+}
+
+/// A real matrix from a scalar (1x1), a 1-D sequence (one row, as numpy.atleast_2d) or a 2-D
+/// array; finite entries. `what` names the argument.
+pub(crate) fn real_matrix(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<nalgebra::DMatrix<f64>> {
+    let arr = real_ndarray(obj, what)?;
     let shape = arr.shape().to_vec();
     let (r, c) = match shape.len() {
         0 => (1, 1),
@@ -240,21 +242,7 @@ pub(crate) fn real_array(
     what: &str,
     shape: &[usize],
 ) -> PyResult<Vec<f64>> {
-    if obj.is_instance_of::<PyBool>() {
-        return Err(PyTypeError::new_err(format!(
-            "{what}: expected real numbers, got a bool"
-        )));
-    }
-    let arr = as_ndarray(obj, what)?;
-    match arr.dtype().kind() {
-        b'f' | b'i' | b'u' => {}
-        _ => {
-            return Err(PyTypeError::new_err(format!(
-                "{what}: expected real numbers, got dtype {}",
-                arr.dtype()
-            )))
-        }
-    }
+    let arr = real_ndarray(obj, what)?;
     if arr.shape() != shape {
         return Err(DimensionError::new_err(format!(
             "{what}: expected shape {shape:?}, got {:?}",
@@ -328,4 +316,23 @@ pub(crate) fn parse_form(form: &str) -> PyResult<crate::ss::Form> {
             "form must be 'observer' or 'controller', got {form:?}"
         ))),
     }
+}
+
+/// Above this many points a frequency response is computed with the GIL released.
+const DETACH_POINTS: usize = 4096;
+
+/// `f(omega)` of a real array `omega` as a complex numpy array: the frequency responses of
+/// `TransferFunction` and `StateSpace`, the GIL released for large inputs.
+pub(crate) fn response<'py>(
+    py: Python<'py>,
+    omega: &Bound<'py, PyAny>,
+    f: impl Fn(&[f64]) -> crate::Result<Vec<Complex64>> + Send + Sync,
+) -> PyResult<Bound<'py, numpy::PyArray1<Complex64>>> {
+    let w = real_vec(omega, "omega")?;
+    let out = if w.len() >= DETACH_POINTS {
+        py.detach(|| f(&w))?
+    } else {
+        f(&w)?
+    };
+    Ok(numpy::PyArray1::from_vec(py, out))
 }

@@ -8,7 +8,7 @@ use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
-use super::convert::{real_matrix, real_vec, sampling_time, to_numpy};
+use super::convert::{real_matrix, real_vec, response, sampling_time, to_numpy};
 use super::errors::InvalidValueError;
 use super::lti::{system, to_control, PyStateSpace, PyTransferFunction, System};
 use crate::discrete::{self, Method};
@@ -155,10 +155,7 @@ impl PyStateSpace {
         py: Python<'py>,
         omega: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<Complex64>>> {
-        let w = real_vec(omega, "omega")?;
-        let inner = &self.inner;
-        let out = py.detach(|| inner.frequency_response(&w))?;
-        Ok(PyArray1::from_vec(py, out))
+        response(py, omega, |w| self.inner.frequency_response(w))
     }
 
     /// A ``control.StateSpace`` with the same matrices and timebase.

@@ -7,14 +7,11 @@ use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyComplex, PyFloat, PyInt, PyTuple};
 
-use super::convert::{complex_points, parse_form, real_vec, sampling_time};
+use super::convert::{complex_points, parse_form, response, sampling_time};
 use super::errors::InvalidValueError;
 use super::format;
 use super::lti::{to_control, PyStateSpace, PyTransferFunction, System};
 use crate::tf::TransferFunction;
-
-/// Above this many points the frequency response is computed with the GIL released.
-const DETACH_POINTS: usize = 4096;
 
 impl PyTransferFunction {
     /// The right-hand operand of an arithmetic operator as a transfer function in `self`'s
@@ -214,14 +211,7 @@ impl PyTransferFunction {
         py: Python<'py>,
         omega: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<Complex64>>> {
-        let w = real_vec(omega, "omega")?;
-        let inner = &self.inner;
-        let out = if w.len() >= DETACH_POINTS {
-            py.detach(|| inner.frequency_response(&w))?
-        } else {
-            inner.frequency_response(&w)?
-        };
-        Ok(PyArray1::from_vec(py, out))
+        response(py, omega, |w| self.inner.frequency_response(w))
     }
 
     /// Minimal realisation: cancels common factors of numerator and denominator.

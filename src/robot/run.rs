@@ -13,7 +13,7 @@ use std::mem::MaybeUninit;
 
 use crate::error::{check_finite, Error, Result};
 use crate::ode::{JointVec, Mechanical};
-use crate::robot::control::{check_dt, positive, Controller};
+use crate::robot::control::{check_dt, positive, Controller, Sample};
 use crate::robot::model::Robot;
 use crate::robot::trajectory::Trajectory;
 use crate::sim::Friction;
@@ -462,63 +462,61 @@ fn run_into(
     start: &Start,
     out: Block<'_>,
 ) -> Result<()> {
-    let Start { steps, q0, qd0 } = start;
-    let (steps, q0, qd0) = (*steps, &q0[..], &qd0[..]);
     let mut ctl = controller.clone();
-    ctl.reset(q0, qd0);
+    ctl.reset(&start.q0, &start.qd0);
+    let input = RunInput {
+        traj,
+        dt,
+        spec,
+        start,
+    };
     match robot {
         // fixed-size joint vectors: the step unrolls over the two joints (the inner loop)
         Robot::TwoLink(arm) => simulate_into::<[f64; 2], _>(
-            q0,
-            qd0,
+            input,
             &mut ctl,
-            traj,
-            dt,
-            spec,
             out,
-            steps,
             #[inline(always)]
             |q, qd, tau, a| {
-                a.copy_from_slice(&arm.forward_dynamics(
-                    [q[0], q[1]],
-                    [qd[0], qd[1]],
-                    [tau[0], tau[1]],
-                ));
+                let (q, qd, tau) = ([q[0], q[1]], [qd[0], qd[1]], [tau[0], tau[1]]);
+                a.copy_from_slice(&arm.forward_dynamics(q, qd, tau));
                 Ok(())
             },
         ),
-        Robot::Chain(_) => simulate_into::<Vec<f64>, _>(
-            q0,
-            qd0,
-            &mut ctl,
-            traj,
-            dt,
-            spec,
-            out,
-            steps,
-            |q, qd, tau, a| robot.forward_dynamics_into(q, qd, tau, a),
-        ),
+        Robot::Chain(_) => simulate_into::<Vec<f64>, _>(input, &mut ctl, out, |q, qd, tau, a| {
+            robot.forward_dynamics_into(q, qd, tau, a)
+        }),
     }
 }
 
+/// A checked run's inputs, for the stepping loop.
+#[derive(Clone, Copy)]
+struct RunInput<'a> {
+    traj: &'a Trajectory,
+    dt: f64,
+    spec: &'a RunSpec,
+    start: &'a Start,
+}
+
 /// The loop of [`run`] on validated input, `fd(q, qd, tau, qdd)` the robot's forward dynamics.
-#[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn simulate_into<V, F>(
-    q0: &[f64],
-    qd0: &[f64],
+    input: RunInput<'_>,
     ctl: &mut Controller,
-    traj: &Trajectory,
-    dt: f64,
-    spec: &RunSpec,
     mut out: Block<'_>,
-    steps: usize,
     fd: F,
 ) -> Result<()>
 where
     V: JointVec,
     F: Fn(&[f64], &[f64], &[f64], &mut [f64]) -> Result<()>,
 {
+    let RunInput {
+        traj,
+        dt,
+        spec,
+        start,
+    } = input;
+    let (steps, q0, qd0) = (start.steps, &start.q0[..], &start.qd0[..]);
     let rec = out.each_ref().map(|b| !b.is_empty());
     // every recorded block is written in full below (what `set_written` relies on)
     for b in &out {
@@ -541,10 +539,14 @@ where
         spec.stop.check(k)?;
         let tk = k as f64 * dt;
         traj.eval_into(tk, q_d.as_mut(), qd_d.as_mut(), qdd_d.as_mut());
+        let desired = (q_d.as_ref(), qd_d.as_ref(), qdd_d.as_ref());
+        let (qr, qdr) = (q.as_ref(), qd.as_ref());
         ctl.step_into(
-            q.as_ref(),
-            qd.as_ref(),
-            (q_d.as_ref(), qd_d.as_ref(), qdd_d.as_ref()),
+            Sample {
+                q: qr,
+                qd: qdr,
+                desired,
+            },
             u.as_mut(),
         )?;
         if let Some(l) = &spec.torque_limit {

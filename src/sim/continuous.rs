@@ -45,7 +45,14 @@ impl LoopSystem {
                     d: cl.d(),
                 };
                 let w = [&spec.r[..], &spec.d[..], &spec.xi[..]];
-                out = super::exact::run(&sys, &x, w, &spec.grid, &spec.record, stop)?;
+                let run = super::exact::Run {
+                    x0: &x,
+                    w,
+                    t: &spec.grid,
+                    keep: &spec.record,
+                    stop,
+                };
+                out = super::exact::run(&sys, run)?;
             }
             Integrator::Rk4 { substeps } => {
                 self.check_rk4(cl.a(), &spec.nonlinear, h, substeps)?;

@@ -22,23 +22,26 @@ pub(crate) struct Discrete<'a> {
     pub d: &'a DMatrix<f64>,
 }
 
-/// Steps `sys` from `x0` with inputs `(r, d, xi)` (empty = zero) on the grid `t`; returns the
-/// seven signals (those not in `keep` empty).
-pub(crate) fn run(
-    sys: &Discrete<'_>,
-    x0: &[f64],
-    w: [&[f64]; 3],
-    t: &Grid,
-    keep: &[bool; 7],
-    stop: &Stop,
-) -> Result<[Vec<f64>; 7]> {
+/// One run: from `x0` with inputs `w = (r, d, xi)` (empty = zero) on the grid `t`, recording
+/// the signals in `keep`.
+#[derive(Clone, Copy)]
+pub(crate) struct Run<'a> {
+    pub x0: &'a [f64],
+    pub w: [&'a [f64]; 3],
+    pub t: &'a Grid,
+    pub keep: &'a [bool; 7],
+    pub stop: &'a Stop,
+}
+
+/// Steps `sys` through `run`; returns the seven signals (those not kept empty).
+pub(crate) fn run(sys: &Discrete<'_>, run: Run<'_>) -> Result<[Vec<f64>; 7]> {
     macro_rules! dispatch {
         ($($n:literal)*) => {
             match sys.phi.nrows() {
-                $($n => kernel::<$n>(sys, x0, w, t, keep, stop),)*
-                n if n <= 24 => kernel::<24>(sys, x0, w, t, keep, stop),
-                n if n <= 32 => kernel::<32>(sys, x0, w, t, keep, stop),
-                n if n <= 64 => kernel::<64>(sys, x0, w, t, keep, stop),
+                $($n => kernel::<$n>(sys, run),)*
+                n if n <= 24 => kernel::<24>(sys, run),
+                n if n <= 32 => kernel::<32>(sys, run),
+                n if n <= 64 => kernel::<64>(sys, run),
                 n => Err(Error::InvalidValue(format!(
                     "the exact stepper handles loops of up to 64 states, this one has {n}; use method='rk4'"
                 ))),
@@ -48,14 +51,14 @@ pub(crate) fn run(
     dispatch!(0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16)
 }
 
-fn kernel<const N: usize>(
-    sys: &Discrete<'_>,
-    x0: &[f64],
-    w: [&[f64]; 3],
-    t: &Grid,
-    keep: &[bool; 7],
-    stop: &Stop,
-) -> Result<[Vec<f64>; 7]> {
+fn kernel<const N: usize>(sys: &Discrete<'_>, run: Run<'_>) -> Result<[Vec<f64>; 7]> {
+    let Run {
+        x0,
+        w,
+        t,
+        keep,
+        stop,
+    } = run;
     let n = sys.phi.nrows();
     let len = t.len;
     let zeros = vec![

@@ -48,6 +48,18 @@ pub enum Form {
     Controller,
 }
 
+/// The size of a square matrix; a `Dimension` error naming it otherwise.
+pub(crate) fn square(name: &str, m: &DMatrix<f64>) -> Result<usize> {
+    if m.ncols() != m.nrows() {
+        return Err(Error::Dimension(format!(
+            "{name} must be square, got {}x{}",
+            m.nrows(),
+            m.ncols()
+        )));
+    }
+    Ok(m.nrows())
+}
+
 pub(crate) fn check_matrix(name: &str, m: &DMatrix<f64>) -> Result<()> {
     if let Some(i) = m.iter().position(|v| !v.is_finite()) {
         let (r, c) = (i % m.nrows(), i / m.nrows());
@@ -69,14 +81,7 @@ impl StateSpace {
         d: DMatrix<f64>,
         dt: Option<f64>,
     ) -> Result<Self> {
-        let n = a.nrows();
-        if a.ncols() != n {
-            return Err(Error::Dimension(format!(
-                "A must be square, got {}x{}",
-                a.nrows(),
-                a.ncols()
-            )));
-        }
+        let n = square("A", &a)?;
         if b.nrows() != n {
             return Err(Error::Dimension(format!(
                 "B must have {n} rows (the number of states), got {}x{}",

@@ -7,7 +7,7 @@ use crate::error::{Error, Result};
 use crate::poly::Poly;
 
 use super::{
-    balanced_with_scaling, char_poly_time_scale, check_matrix, hessenberg_char_poly, obsv,
+    balanced_with_scaling, char_poly_time_scale, check_matrix, hessenberg_char_poly, obsv, square,
 };
 
 /// How far `det(sI - M)` is from `target` (monic, degree n): the largest mismatch of the two
@@ -51,14 +51,7 @@ pub(crate) fn char_poly_mismatch(m: &DMatrix<f64>, target: &Poly) -> Result<f64>
 /// observability matrices, in time-scaled coordinates (`s = w0 s'`). The result is verified by
 /// recomputing `det(sI - A + L C)`; a relative coefficient mismatch above `1e-8` is an error.
 pub fn place_observer(a: &DMatrix<f64>, c: &DMatrix<f64>, target: &Poly) -> Result<DVector<f64>> {
-    let n = a.nrows();
-    if a.ncols() != n {
-        return Err(Error::Dimension(format!(
-            "A must be square, got {}x{}",
-            a.nrows(),
-            a.ncols()
-        )));
-    }
+    let n = square("A", a)?;
     if c.nrows() != 1 || c.ncols() != n {
         return Err(Error::Dimension(format!(
             "C must be 1x{n} (one output), got {}x{}",

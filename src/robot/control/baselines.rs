@@ -4,7 +4,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::tracking::{Tracking, Work};
-use super::{check_model, same_len, DesiredRef};
+use super::{check_model, same_len, Sample};
 use crate::error::{check_finite, Error, Result};
 use crate::robot::model::Robot;
 
@@ -33,16 +33,10 @@ impl ComputedTorque {
 
     /// The torque for one sample into `u`.
     #[inline]
-    pub fn step_into(
-        &mut self,
-        q: &[f64],
-        qd: &[f64],
-        desired: DesiredRef<'_>,
-        u: &mut [f64],
-    ) -> Result<()> {
-        let n = q.len();
+    pub fn step_into(&mut self, s: Sample<'_>, u: &mut [f64]) -> Result<()> {
+        let (q, qd, n) = (s.q, s.qd, s.q.len());
         let w = &mut self.work;
-        self.gains.law_into(q, qd, desired, &mut w.u_a);
+        self.gains.law_into(s, &mut w.u_a);
         let t = &mut w.mcg;
         self.model.mcg_into(q, qd, &mut t.m, &mut t.c, &mut t.g)?;
         for i in 0..n {
@@ -87,13 +81,8 @@ impl Pd {
 
     /// The torque for one sample into `u`.
     #[inline]
-    pub fn step_into(
-        &self,
-        q: &[f64],
-        qd: &[f64],
-        (q_d, qd_d, _): DesiredRef<'_>,
-        u: &mut [f64],
-    ) -> Result<()> {
+    pub fn step_into(&self, s: Sample<'_>, u: &mut [f64]) -> Result<()> {
+        let (q, qd, (q_d, qd_d, _)) = (s.q, s.qd, s.desired);
         match &self.model {
             Some(m) => u.copy_from_slice(&m.gravity(q)?),
             None => u.fill(0.0),

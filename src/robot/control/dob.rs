@@ -5,7 +5,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::tracking::{tracking_feedforward, Tracking, Work};
-use super::{check_dt, check_model, positive, same_len, DesiredRef};
+use super::{check_dt, check_model, positive, same_len, Sample};
 use crate::error::{Error, Result};
 use crate::robot::model::Robot;
 
@@ -87,26 +87,11 @@ impl DobTracking {
 
     /// The torque for the sample into `u`, then the state update over one `dt`.
     #[inline]
-    pub fn step_into(
-        &mut self,
-        q: &[f64],
-        qd: &[f64],
-        desired: DesiredRef<'_>,
-        u: &mut [f64],
-    ) -> Result<()> {
+    pub fn step_into(&mut self, s: Sample<'_>, u: &mut [f64]) -> Result<()> {
         let w = &mut self.work;
         let model = self.model.as_ref();
-        tracking_feedforward(
-            &self.gains,
-            model,
-            &self.mbar,
-            &self.qd_r,
-            q,
-            qd,
-            desired,
-            w,
-            u,
-        )?;
+        tracking_feedforward(&self.gains, model, &self.mbar, &self.qd_r, s, w, u)?;
+        let (q, qd) = (s.q, s.qd);
         for i in 0..q.len() {
             let d_hat = self.kv[i] * qd[i] - self.x_f[i];
             self.d_hat[i] = d_hat;

@@ -69,11 +69,16 @@ pub(super) fn same_len(n: usize, items: &[(&str, &[f64])]) -> Result<()> {
     Ok(())
 }
 
-/// `(q_d, qd_d, qdd_d)` borrowed.
-pub type DesiredRef<'a> = (&'a [f64], &'a [f64], &'a [f64]);
-
-fn as_ref(d: &Desired) -> DesiredRef<'_> {
-    (&d.0, &d.1, &d.2)
+/// What a controller gets at one sample: the measured `q`, `qd` and the desired motion
+/// `(q_d, qd_d, qdd_d)` at that instant, borrowed.
+#[derive(Clone, Copy, Debug)]
+pub struct Sample<'a> {
+    /// Measured joint positions.
+    pub q: &'a [f64],
+    /// Measured joint velocities.
+    pub qd: &'a [f64],
+    /// Desired positions, velocities and accelerations.
+    pub desired: (&'a [f64], &'a [f64], &'a [f64]),
 }
 
 /// A controller's model must have its joint count.
@@ -223,25 +228,20 @@ impl Controller {
 
     /// The torque for one sample into `u` (and the controller's state update).
     #[inline]
-    pub fn step_into(
-        &mut self,
-        q: &[f64],
-        qd: &[f64],
-        desired: DesiredRef<'_>,
-        u: &mut [f64],
-    ) -> Result<()> {
+    pub fn step_into(&mut self, s: Sample<'_>, u: &mut [f64]) -> Result<()> {
         match self {
-            Controller::Dob(c) => c.step_into(q, qd, desired, u),
-            Controller::Passivity(c) => c.step_into(q, qd, desired, u),
-            Controller::ComputedTorque(c) => c.step_into(q, qd, desired, u),
-            Controller::Pd(c) => c.step_into(q, qd, desired, u),
+            Controller::Dob(c) => c.step_into(s, u),
+            Controller::Passivity(c) => c.step_into(s, u),
+            Controller::ComputedTorque(c) => c.step_into(s, u),
+            Controller::Pd(c) => c.step_into(s, u),
         }
     }
 
     /// The torque for one sample (and the controller's state update).
     pub fn step(&mut self, q: &[f64], qd: &[f64], desired: &Desired) -> Result<Vec<f64>> {
         let mut u = vec![0.0; q.len()];
-        self.step_into(q, qd, as_ref(desired), &mut u)?;
+        let desired = (&desired.0[..], &desired.1[..], &desired.2[..]);
+        self.step_into(Sample { q, qd, desired }, &mut u)?;
         Ok(u)
     }
 

@@ -6,7 +6,7 @@
 
 use super::dob::DobTracking;
 use super::tracking::{tracking_feedforward, Tracking, Work};
-use super::{check_dt, check_model, positive, same_len, DesiredRef};
+use super::{check_dt, check_model, positive, same_len, Sample};
 use crate::error::Result;
 use crate::robot::model::Robot;
 
@@ -61,26 +61,11 @@ impl Passivity {
 
     /// The torque for one sample into `u`, then the integrator update.
     #[inline]
-    pub fn step_into(
-        &mut self,
-        q: &[f64],
-        qd: &[f64],
-        desired: DesiredRef<'_>,
-        u: &mut [f64],
-    ) -> Result<()> {
+    pub fn step_into(&mut self, s: Sample<'_>, u: &mut [f64]) -> Result<()> {
         let w = &mut self.work;
         let model = self.model.as_ref();
-        tracking_feedforward(
-            &self.gains,
-            model,
-            &self.mbar,
-            &self.qd_r,
-            q,
-            qd,
-            desired,
-            w,
-            u,
-        )?;
+        tracking_feedforward(&self.gains, model, &self.mbar, &self.qd_r, s, w, u)?;
+        let (q, qd) = (s.q, s.qd);
         let qdd_r = &w.u_a;
         for i in 0..q.len() {
             u[i] += self.mbar[i] * qdd_r[i] - self.kv[i] * (qd[i] - self.qd_r[i]);

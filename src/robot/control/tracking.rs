@@ -4,7 +4,7 @@
 // Index loops over joint vectors and row-major matrices read as the equations they implement.
 #![allow(clippy::needless_range_loop)]
 
-use super::{positive, same_len, DesiredRef};
+use super::{positive, same_len, Sample};
 use crate::error::Result;
 use crate::robot::model::Robot;
 
@@ -28,13 +28,8 @@ impl Tracking {
 
     /// `qdd_d - 2 Z Lambda (qd - qd_d) - Lambda^2 (q - q_d)` (eq. 71) into `out`.
     #[inline(always)]
-    pub(super) fn law_into(
-        &self,
-        q: &[f64],
-        qd: &[f64],
-        (q_d, qd_d, qdd_d): DesiredRef<'_>,
-        out: &mut [f64],
-    ) {
+    pub(super) fn law_into(&self, s: Sample<'_>, out: &mut [f64]) {
+        let (q, qd, (q_d, qd_d, qdd_d)) = (s.q, s.qd, s.desired);
         for i in 0..q.len() {
             out[i] = qdd_d[i]
                 - 2.0 * self.zeta[i] * self.lam[i] * (qd[i] - qd_d[i])
@@ -77,16 +72,15 @@ impl Work {
 fn add_feedforward(
     model: Option<&Robot>,
     mbar: &[f64],
-    q: &[f64],
-    qd: &[f64],
+    s: Sample<'_>,
     qd_r: &[f64],
     qdd_r: &[f64],
     w: &mut Mcg,
     u: &mut [f64],
 ) -> Result<()> {
     let Some(m) = model else { return Ok(()) };
-    let n = q.len();
-    m.mcg_into(q, qd, &mut w.m, &mut w.c, &mut w.g)?;
+    let n = s.q.len();
+    m.mcg_into(s.q, s.qd, &mut w.m, &mut w.c, &mut w.g)?;
     for i in 0..n {
         let mut acc = w.g[i] - mbar[i] * qdd_r[i];
         for j in 0..n {
@@ -99,20 +93,17 @@ fn add_feedforward(
 
 /// What the DOB and the passivity controller share: `u_a = qdd_r` of eq. (71) into `w.u_a`,
 /// and `u` = the feedforward of eq. (66) (zero without a model).
-#[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub(super) fn tracking_feedforward(
     gains: &Tracking,
     model: Option<&Robot>,
     mbar: &[f64],
     qd_r: &[f64],
-    q: &[f64],
-    qd: &[f64],
-    desired: DesiredRef<'_>,
+    s: Sample<'_>,
     w: &mut Work,
     u: &mut [f64],
 ) -> Result<()> {
-    gains.law_into(q, qd, desired, &mut w.u_a);
+    gains.law_into(s, &mut w.u_a);
     u.fill(0.0);
-    add_feedforward(model, mbar, q, qd, qd_r, &w.u_a, &mut w.mcg, u)
+    add_feedforward(model, mbar, s, qd_r, &w.u_a, &mut w.mcg, u)
 }
