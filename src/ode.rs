@@ -138,12 +138,12 @@ impl<V: Vector> Rk4<V> {
     }
 }
 
-/// Scratch of steps of a mechanical state `(q, qd)` with `qdd = accel(q, qd)`: RK4 on the
-/// stacked state or semi-implicit Euler, allocated once per run.
+/// Scratch of steps of a mechanical state `x = (q, qd)` (stacked: `q = x[..n]`,
+/// `qd = x[n..]`) with `qdd = accel(q, qd)`: RK4 on the stacked state or semi-implicit Euler,
+/// allocated once per run.
 #[derive(Clone, Debug)]
 pub struct Mechanical<V: JointVec> {
     rk: Rk4<V::State>,
-    x: V::State,
     a: V,
 }
 
@@ -152,49 +152,42 @@ impl<V: JointVec> Mechanical<V> {
     pub fn new(n: usize) -> Self {
         Self {
             rk: Rk4::new(2 * n),
-            x: V::State::zeros(2 * n),
             a: V::zeros(n),
         }
     }
 
-    /// One grid step of `dt` from `(q, qd)` in place; `accel(q, qd, qdd)` writes the
+    /// One grid step of `dt` from `x = (q, qd)` in place; `accel(q, qd, qdd)` writes the
     /// acceleration (the held torque is the caller's).
     #[inline(always)]
     pub fn step<F>(
         &mut self,
         integrator: Integrator,
-        q: &mut V,
-        qd: &mut V,
+        x: &mut V::State,
         dt: f64,
         mut accel: F,
     ) -> Result<()>
     where
         F: FnMut(&[f64], &[f64], &mut [f64]) -> Result<()>,
     {
-        let n = q.as_ref().len();
+        let n = self.a.as_ref().len();
         match integrator {
             Integrator::Rk4 { substeps } => {
-                let x = self.x.as_mut();
-                x[..n].copy_from_slice(q.as_ref());
-                x[n..].copy_from_slice(qd.as_ref());
                 let h = dt / substeps as f64;
                 for _ in 0..substeps {
                     // (q, qd)' = (qd, qdd)
-                    self.rk.step(&mut self.x, h, |x, _, dx| {
+                    self.rk.step(x, h, |x, _, dx| {
                         dx[..n].copy_from_slice(&x[n..]);
                         accel(&x[..n], &x[n..], &mut dx[n..])
                     })?;
                 }
-                let x = self.x.as_ref();
-                q.as_mut().copy_from_slice(&x[..n]);
-                qd.as_mut().copy_from_slice(&x[n..]);
             }
             Integrator::SemiImplicitEuler => {
                 let a = &mut self.a;
-                accel(q.as_ref(), qd.as_ref(), a.as_mut())?;
+                let xs = x.as_ref();
+                accel(&xs[..n], &xs[n..], a.as_mut())?;
                 for i in 0..n {
-                    qd[i] += dt * a[i];
-                    q[i] += dt * qd[i];
+                    x[n + i] += dt * a[i];
+                    x[i] += dt * x[n + i];
                 }
             }
             Integrator::Exact => {
@@ -223,17 +216,17 @@ mod tests {
             a[1] = -q[1];
             Ok(())
         };
-        let (mut q, mut qd) = ([1.0, 0.0], [0.5, 0.0]);
-        Mechanical::new(2)
-            .step(Integrator::RK4, &mut q, &mut qd, h, f)
+        let mut x = [1.0, 0.0, 0.5, 0.0]; // (q, qd)
+        Mechanical::<[f64; 2]>::new(2)
+            .step(Integrator::RK4, &mut x, h, f)
             .unwrap();
-        assert!((q[0] - (c4 * 1.0 + s4 * 0.5)).abs() < 1e-15);
-        assert!((qd[0] - (-s4 * 1.0 + c4 * 0.5)).abs() < 1e-15);
-        let (mut qv, mut qdv) = (vec![1.0, 0.0], vec![0.5, 0.0]);
+        assert!((x[0] - (c4 * 1.0 + s4 * 0.5)).abs() < 1e-15);
+        assert!((x[2] - (-s4 * 1.0 + c4 * 0.5)).abs() < 1e-15);
+        let mut xv = vec![1.0, 0.0, 0.5, 0.0];
         Mechanical::<Vec<f64>>::new(2)
-            .step(Integrator::RK4, &mut qv, &mut qdv, h, f)
+            .step(Integrator::RK4, &mut xv, h, f)
             .unwrap();
-        assert_eq!((qv[0], qdv[0]), (q[0], qd[0]));
+        assert_eq!(xv[..], x[..]);
     }
 
     /// A coupled, damped two-joint system `qdd = -K q - C qd` is linear: one RK4 step of
@@ -267,22 +260,16 @@ mod tests {
         let x0 = Vector4::new(0.3, -0.8, 1.1, 0.4);
         let t2 = taylor(a * (h / 2.0));
         for (substeps, x1) in [(1, taylor(a * h) * x0), (2, t2 * t2 * x0)] {
-            let (mut q, mut qd) = ([x0[0], x0[1]], [x0[2], x0[3]]);
-            Mechanical::new(2)
-                .step(Integrator::Rk4 { substeps }, &mut q, &mut qd, h, f)
+            let mut x = [x0[0], x0[1], x0[2], x0[3]];
+            Mechanical::<[f64; 2]>::new(2)
+                .step(Integrator::Rk4 { substeps }, &mut x, h, f)
                 .unwrap();
-            for i in 0..2 {
+            for i in 0..4 {
                 assert!(
-                    (q[i] - x1[i]).abs() < 1e-15,
-                    "q[{i}]: {} vs {}",
-                    q[i],
+                    (x[i] - x1[i]).abs() < 1e-15,
+                    "x[{i}]: {} vs {}",
+                    x[i],
                     x1[i]
-                );
-                assert!(
-                    (qd[i] - x1[2 + i]).abs() < 1e-15,
-                    "qd[{i}]: {} vs {}",
-                    qd[i],
-                    x1[2 + i]
                 );
             }
         }
@@ -294,19 +281,19 @@ mod tests {
             a[0] = -q[0];
             Ok(())
         };
-        let (mut q, mut qd) = (vec![1.0], vec![0.0]);
+        let mut x = vec![1.0, 0.0];
         Mechanical::<Vec<f64>>::new(1)
-            .step(Integrator::SemiImplicitEuler, &mut q, &mut qd, 0.1, f)
+            .step(Integrator::SemiImplicitEuler, &mut x, 0.1, f)
             .unwrap();
-        assert_eq!(qd[0], -0.1);
-        assert!((q[0] - (1.0 - 0.01)).abs() < 1e-16);
+        assert_eq!(x[1], -0.1);
+        assert!((x[0] - (1.0 - 0.01)).abs() < 1e-16);
     }
 
     #[test]
     fn exact_is_refused_for_a_mechanical_state_and_substeps_are_checked() {
         let f = |_: &[f64], _: &[f64], _: &mut [f64]| Ok(());
-        let (mut q, mut qd) = (vec![1.0], vec![0.0]);
-        let r = Mechanical::<Vec<f64>>::new(1).step(Integrator::Exact, &mut q, &mut qd, 0.1, f);
+        let mut x = vec![1.0, 0.0];
+        let r = Mechanical::<Vec<f64>>::new(1).step(Integrator::Exact, &mut x, 0.1, f);
         assert!(matches!(r, Err(Error::InvalidValue(_))));
         for substeps in [0, 1_000_001] {
             assert!(Integrator::Rk4 { substeps }.validate().is_err());

@@ -12,7 +12,7 @@
 use std::mem::MaybeUninit;
 
 use crate::error::{check_finite, Error, Result};
-use crate::ode::{JointVec, Mechanical};
+use crate::ode::{JointVec, Mechanical, Vector};
 use crate::robot::control::{check_dt, positive, Controller, Sample};
 use crate::robot::model::Robot;
 use crate::robot::trajectory::Trajectory;
@@ -525,9 +525,13 @@ where
             "block of the wrong size"
         );
     }
-    let (mut q, mut qd) = (V::from_slice(q0), V::from_slice(qd0));
+    // the state (q, qd), stacked as the integrator steps it
+    let n = q0.len();
+    let mut x = V::State::zeros(2 * n);
+    x.as_mut()[..n].copy_from_slice(q0);
+    x.as_mut()[n..].copy_from_slice(qd0);
     // a compile-time constant for fixed-size vectors
-    let n = q.as_ref().len();
+    let n = x.as_ref().len() / 2;
     let z = || V::from_slice(&vec![0.0; n]);
     let (mut q_d, mut qd_d, mut qdd_d) = (z(), z(), z());
     let (mut u, mut u_lim, mut tr, mut dh) = (z(), z(), z(), z());
@@ -540,7 +544,7 @@ where
         let tk = k as f64 * dt;
         traj.eval_into(tk, q_d.as_mut(), qd_d.as_mut(), qdd_d.as_mut());
         let desired = (q_d.as_ref(), qd_d.as_ref(), qdd_d.as_ref());
-        let (qr, qdr) = (q.as_ref(), qd.as_ref());
+        let (qr, qdr) = x.as_ref().split_at(n);
         ctl.step_into(
             Sample {
                 q: qr,
@@ -561,16 +565,16 @@ where
             let j = i * steps + k;
             let [oq, oqd, otau, oe, odh] = &mut out;
             if rec[0] {
-                oq[j].write(q[i]);
+                oq[j].write(x[i]);
             }
             if rec[1] {
-                oqd[j].write(qd[i]);
+                oqd[j].write(x[n + i]);
             }
             if rec[2] {
                 otau[j].write(u[i]);
             }
             if rec[3] {
-                oe[j].write(q[i] - q_d[i]);
+                oe[j].write(x[i] - q_d[i]);
             }
             if rec[4] {
                 odh[j].write(dh[i]);
@@ -579,16 +583,14 @@ where
         // the command is held over the step; friction follows the stage velocity
         // (inlined at the four stages: the two-link arm's dynamics are a few dozen flops)
         #[rustfmt::skip]
-        stages.step(spec.integrator, &mut q, &mut qd, dt, #[inline(always)] |q, v, a| {
+        stages.step(spec.integrator, &mut x, dt, #[inline(always)] |q, v, a| {
             if !disturbed {
                 return fd(q, v, u.as_ref(), a);
             }
             spec.disturbance.apply(u.as_ref(), v, tr.as_mut());
             fd(q, v, tr.as_ref(), a)
         })?;
-        if (0..n)
-            .any(|i| !(q[i].is_finite() && qd[i].is_finite()) || q[i].abs().max(qd[i].abs()) > 1e12)
-        {
+        if (0..2 * n).any(|i| !x[i].is_finite() || x[i].abs() > 1e12) {
             return Err(Error::Numerical(format!(
                 "the simulation diverged at step {} (t = {:e} s): |q| or |qd| left 1e12 or is not finite",
                 k + 1,

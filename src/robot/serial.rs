@@ -431,23 +431,24 @@ impl SerialChain {
         for (k, t) in tau.iter().enumerate() {
             self.check(&format!("tau[{k}]"), t)?;
         }
-        let (mut q, mut qd) = (q0.to_vec(), qd0.to_vec());
-        let (mut qs, mut qds) = (vec![q.clone()], vec![qd.clone()]);
-        let mut stages = Mechanical::<Vec<f64>>::new(q.len());
+        let n = q0.len();
+        let mut x = [q0, qd0].concat();
+        let (mut qs, mut qds) = (vec![q0.to_vec()], vec![qd0.to_vec()]);
+        let mut stages = Mechanical::<Vec<f64>>::new(n);
         for (k, t) in tau.iter().enumerate() {
-            stages.step(Integrator::RK4, &mut q, &mut qd, dt, |q, qd, a| {
+            stages.step(Integrator::RK4, &mut x, dt, |q, qd, a| {
                 a.copy_from_slice(&self.forward_dynamics(q, qd, t)?);
                 Ok(())
             })?;
-            if q.iter().chain(&qd).any(|v| !v.is_finite()) {
+            if x.iter().any(|v| !v.is_finite()) {
                 return Err(Error::Numerical(format!(
                     "the rollout diverged at step {} (t = {}): the state is no longer finite",
                     k + 1,
                     (k + 1) as f64 * dt
                 )));
             }
-            qs.push(q.clone());
-            qds.push(qd.clone());
+            qs.push(x[..n].to_vec());
+            qds.push(x[n..].to_vec());
         }
         Ok((qs, qds))
     }

@@ -86,7 +86,7 @@ impl DobTracking {
     }
 
     /// The torque for the sample into `u`, then the state update over one `dt`.
-    #[inline]
+    #[inline(always)]
     pub fn step_into(&mut self, s: Sample<'_>, u: &mut [f64]) -> Result<()> {
         let w = &mut self.work;
         let model = self.model.as_ref();

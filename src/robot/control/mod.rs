@@ -227,7 +227,7 @@ impl Controller {
     }
 
     /// The torque for one sample into `u` (and the controller's state update).
-    #[inline]
+    #[inline(always)]
     pub fn step_into(&mut self, s: Sample<'_>, u: &mut [f64]) -> Result<()> {
         match self {
             Controller::Dob(c) => c.step_into(s, u),
