@@ -289,3 +289,18 @@ def test_run_controller_checks_actuators_and_works_without_them():
     model = mujoco.MjModel.from_xml_string(xml.replace('timestep="0.001"', 'timestep="0.002"'))
     with pytest.raises(dobkit.InvalidValueError, match="controller samples"):
         run_controller(model, mujoco.MjData(model), dob(), t_final=0.1)
+
+
+def test_two_link_arm_to_chain_has_its_dynamics():
+    """TwoLinkArm.to_chain (the MJCF export path): RNEA and composite rigid bodies of the chain
+    against the arm's closed form at random states."""
+    arm = dobkit.robots.TwoLinkArm([1.3, 0.8], [0.6, 0.45], [0.3, 0.2], [0.04, 0.02], g=9.81)
+    chain = arm.to_chain()
+    assert isinstance(chain, dobkit.robots.RobotModel) and chain.n_joints == 2
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        q, qd, qdd = rng.uniform(-2, 2, (3, 2))
+        assert np.allclose(chain.mass_matrix(q), arm.mass_matrix(q), rtol=0, atol=1e-14)
+        assert np.allclose(
+            chain.inverse_dynamics(q, qd, qdd), arm.inverse_dynamics(q, qd, qdd), rtol=0, atol=1e-13
+        )

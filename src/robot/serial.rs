@@ -458,12 +458,11 @@ impl SerialChain {
 mod tests {
     use super::*;
     use crate::robot::TwoLinkArm;
-    use crate::test_util::planar;
 
     #[test]
     fn reproduces_the_two_link_closed_form() {
         let arm = TwoLinkArm::new([1.3, 0.8], [0.6, 0.45], [0.3, 0.2], [0.04, 0.02], 9.81).unwrap();
-        let chain = planar(&arm);
+        let chain = arm.to_chain().unwrap();
         let (q, qd) = ([0.3, -0.7], [1.1, -0.4]);
         let m = chain.mass_matrix(&q).unwrap();
         let mm = arm.mass_matrix(q);

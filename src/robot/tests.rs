@@ -12,7 +12,7 @@ use crate::robot::control::*;
 #[test]
 fn fixed_size_and_chain_paths_agree() {
     let arm = TwoLinkArm::new([1.3, 0.8], [0.6, 0.45], [0.3, 0.2], [0.04, 0.02], 9.81).unwrap();
-    let chain = Robot::Chain(crate::test_util::planar(&arm));
+    let chain = Robot::Chain(arm.to_chain().unwrap());
     let arm = Robot::TwoLink(arm);
     let gains = Tracking::new(vec![0.9, 0.9], vec![20.0, 25.0]).unwrap();
     let dt = 1e-3;

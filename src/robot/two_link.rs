@@ -7,7 +7,10 @@
 //! `C = h sin q2 [[-qd2, -(qd1 + qd2)], [qd1, 0]]`, for which `Mdot - 2 C` is skew-symmetric;
 //! `G = g [(m1 lc1 + m2 l1) cos q1 + m2 lc2 cos(q1 + q2), m2 lc2 cos(q1 + q2)]`.
 
+use nalgebra::{Matrix3, Vector3};
+
 use crate::error::{check_finite, Error, Result};
+use crate::robot::{Link, SerialChain};
 
 /// Parameters of the planar two-link arm.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -28,6 +31,29 @@ type V2 = [f64; 2];
 type M2 = [[f64; 2]; 2];
 
 impl TwoLinkArm {
+    /// The same arm as a [`SerialChain`]: joints about z, links along x, gravity along -y,
+    /// each link's inertia `diag(I, I, I)` about its centre of mass (only the z moment acts in
+    /// the plane; equal moments satisfy the triangle inequality). Its RNEA dynamics equal the
+    /// closed form (tested), and it is how the arm is written to MJCF.
+    pub fn to_chain(&self) -> Result<SerialChain> {
+        let link = |pos: f64, m: f64, lc: f64, i: f64| Link {
+            pos: Vector3::new(pos, 0.0, 0.0),
+            rot: Matrix3::identity(),
+            axis: Vector3::z(),
+            joint_pos: Vector3::zeros(),
+            mass: m,
+            com: Vector3::new(lc, 0.0, 0.0),
+            inertia: Matrix3::from_diagonal(&Vector3::new(i, i, i)),
+        };
+        SerialChain::new(
+            vec![
+                link(0.0, self.m[0], self.lc[0], self.inertia[0]),
+                link(self.l[0], self.m[1], self.lc[1], self.inertia[1]),
+            ],
+            Vector3::new(0.0, -self.g, 0.0),
+        )
+    }
+
     /// Validated parameters: masses, lengths and inertias > 0, finite; `0 <= lc <= ...` any
     /// finite value (a centre of mass may lie beyond the link).
     pub fn new(m: V2, l: V2, lc: V2, inertia: V2, g: f64) -> Result<Self> {

@@ -191,6 +191,18 @@ impl PyTwoLinkArm {
         self.inner.g
     }
 
+    /// The same arm as a :class:`SerialChain` (joints about z, links along x, gravity along
+    /// -y; each link's inertia ``diag(I, I, I)``): equal dynamics, and how the arm is exported
+    /// to MJCF.
+    fn to_chain(&self, py: Python<'_>) -> PyResult<Py<PySerialChain>> {
+        let chain = self.inner.to_chain()?;
+        let init = PyClassInitializer::from(PyRobot {
+            inner: Robot::Chain(chain.clone()),
+        })
+        .add_subclass(PySerialChain { inner: chain });
+        Py::new(py, init)
+    }
+
     fn __repr__(&self) -> String {
         let a = &self.inner;
         format!(
