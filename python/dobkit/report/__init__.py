@@ -1,0 +1,71 @@
+"""The main job: ``python -m dobkit report`` runs the paper's examples end to end.
+
+Each capability contributes one section function ``(out_dir) -> Section`` in a module of this
+package; :data:`SECTIONS` lists them in paper order. The report folder holds ``report.md`` and
+the PNG figures.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import dobkit
+from dobkit.report._common import MASS, TAUS, Section
+from dobkit.report.def_design import def_design_section
+from dobkit.report.feedback_form import feedback_form_section
+from dobkit.report.peak_gain import peak_gain_section
+from dobkit.report.robots import robot_section
+from dobkit.report.state_space import state_space_section
+from dobkit.report.time_domain import time_domain_section
+from dobkit.report.uido import uido_section
+
+__all__ = [
+    "MASS",
+    "TAUS",
+    "Section",
+    "SECTIONS",
+    "run",
+    "feedback_form_section",
+    "peak_gain_section",
+    "state_space_section",
+    "def_design_section",
+    "uido_section",
+    "time_domain_section",
+    "robot_section",
+]
+
+#: Report sections in paper order; each capability adds its own.
+SECTIONS: list[Callable[[Path], Section]] = [
+    def_design_section,
+    feedback_form_section,
+    peak_gain_section,
+    state_space_section,
+    time_domain_section,
+    uido_section,
+    robot_section,
+]
+
+
+def run(out_dir: str | Path = "dobkit-report") -> list[Section]:
+    """Runs every section, writes ``out_dir/report.md`` and the figures, returns the sections."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    sections = [section(out) for section in SECTIONS]
+    elapsed = time.perf_counter() - t0
+    lines = [
+        "# dobkit report",
+        "",
+        "Schrijver & van Dijk, *Disturbance Observers for Rigid Mechanical Systems: Equivalence, "
+        "Stability, and Design*, ASME JDSMC 124 (2002), computed end to end with dobkit "
+        f"{dobkit.__version__} on built-in defaults in {elapsed:.2f} s.",
+        "",
+    ]
+    for sec in sections:
+        lines += [f"## {sec.title}", "", sec.body, ""]
+        lines += [f"![{name}]({name})" for name in sec.figures]
+        lines.append("")
+    (out / "report.md").write_text("\n".join(lines))
+    return sections
