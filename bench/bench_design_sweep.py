@@ -65,8 +65,8 @@ def main() -> None:
     ours = []
     for rho_p, n_i, proto, rho_q, w in cases:
         Q = dobkit.design_q(([1.0], [1.0] + [0.0] * rho_p), cutoff=w, integrators=n_i,
-                            rel_degree=rho_q, prototype=proto)
-        ours.append((dobkit.peak_gain(Q)[0], dobkit.peak_gain(Q.one_minus())[0]))
+                            relative_degree=rho_q, prototype=proto)
+        ours.append((dobkit.peak_gain(Q)[0], dobkit.peak_gain(Q.one_minus_q())[0]))
     t_ours = time.perf_counter() - t0
 
     t0 = time.perf_counter()
@@ -102,8 +102,8 @@ def main() -> None:
     for i in sample:
         rho_p, n_i, proto, rho_q, w = cases[i]
         Q = dobkit.design_q(([1.0], [1.0] + [0.0] * rho_p), cutoff=w, integrators=n_i,
-                            rel_degree=rho_q, prototype=proto)
-        for k, G in enumerate((Q, Q.one_minus())):
+                            relative_degree=rho_q, prototype=proto)
+        for k, G in enumerate((Q, Q.one_minus_q())):
             want = float(mp_peak(G.num, G.den)[0])
             wrong_d += abs(ours_a[i, k] - want) > 1e-9 * want
             wrong_c += not abs(theirs_a[i, k] - want) <= 1e-6 * want

@@ -33,7 +33,7 @@ from dobkit import signals as sg
 
 M = 0.5
 P = dobkit.tf([1.0], [M, 0.0, 0.0])
-C = dobkit.pid(400.0, 0.0, 40.0, tf=1e-3)
+C = dobkit.pid(400.0, 0.0, 40.0, tau_f=1e-3)
 FC, VS, LIMIT = 0.5, 1e-3, 20.0
 
 
@@ -78,7 +78,7 @@ def interconnect(q, nonlinear=False):
 
 
 def lti(n_steps=1_000_000):
-    q = dobkit.design_q(P, cutoff=200.0, integrators=1, rel_degree=3)
+    q = dobkit.design_q(P, cutoff=200.0, integrators=1, relative_degree=3)
     loop = dobkit.Loop(P, dob=q, controller=C)
     t = np.linspace(0.0, n_steps * 1e-5, n_steps + 1)
     r = np.sin(10.0 * t)
@@ -94,7 +94,7 @@ def lti(n_steps=1_000_000):
     t_lf, _ = best(lambda: scipy.signal.lfilter(bd.ravel(), ad, r))
     dev = np.max(np.abs(ours - ref)) / np.max(np.abs(ref))
     dev_lsim = np.max(np.abs(lsim - ref)) / np.max(np.abs(ref))
-    print(f"(a) LTI loop, {n_steps:.0e} steps, {loop.n_states} states")
+    print(f"(a) LTI loop, {n_steps:.0e} steps, {loop.nstates} states")
     print(f"  dobkit Loop.simulate (y)        {t_ours * 1e3:9.1f} ms   1.0")
     print(f"  dobkit Loop.simulate (7 signals) {t_all * 1e3:8.1f} ms   {t_all / t_ours:.2f}x")
     print(f"  control.forced_response         {t_ct * 1e3:9.1f} ms   {t_ct / t_ours:.0f}x slower"
@@ -107,7 +107,7 @@ def lti(n_steps=1_000_000):
 
 
 def nonlinear(t_final=10.0):
-    q = dobkit.design_q(P, cutoff=200.0, integrators=1, rel_degree=3)
+    q = dobkit.design_q(P, cutoff=200.0, integrators=1, relative_degree=3)
     loop = dobkit.Loop(P, dob=q, controller=C)
     t = np.linspace(0.0, t_final, round(1000 * t_final) + 1)
     r = sg.sine(0.05, omega=2 * np.pi)
@@ -128,7 +128,7 @@ def nonlinear(t_final=10.0):
 
 
 def batch(n=1000):
-    loops = [dobkit.Loop(P, dob=dobkit.design_q(P, cutoff=w, integrators=1, rel_degree=3),
+    loops = [dobkit.Loop(P, dob=dobkit.design_q(P, cutoff=w, integrators=1, relative_degree=3),
                          controller=C) for w in np.linspace(100.0, 400.0, n)]  # fmt: skip
     t = np.linspace(0.0, 1.0, 1001)
     opts = dict(r=sg.sine(0.05, omega=2 * np.pi), d=(sg.Friction(coulomb=FC, smoothing=VS),),

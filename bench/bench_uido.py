@@ -46,15 +46,15 @@ def main(n: int = 10_000) -> None:
     m, k = 2.0, 2
     P = dobkit.tf([1.0], [m, 0.0, 0.0])
     bandwidths = np.logspace(0, 5, n)
-    refs = [dobkit.design_q(P, cutoff=w, integrators=k, rel_degree=3) for w in bandwidths]
+    refs = [dobkit.design_q(P, cutoff=w, integrators=k, relative_degree=3) for w in bandwidths]
 
     t0 = time.perf_counter()
-    ours = [dobkit.Uido(P, disturbance=k, bandwidth=w).Q for w in bandwidths]
+    ours = [dobkit.Uido(P, integrators=k, cutoff=w).Q for w in bandwidths]
     t_ours = time.perf_counter() - t0
     wrong_ours = sum(q.den.size != 5 or q.coefficient_error(r) > 1e-6
                      for q, r in zip(ours, refs, strict=True))
 
-    U = dobkit.Uido(P, disturbance=k, bandwidth=1.0)  # the matrices do not depend on w
+    U = dobkit.Uido(P, integrators=k, cutoff=1.0)  # the matrices do not depend on w
     A, B, C, K = U.A, U.B, U.C, U.K
     t0 = time.perf_counter()
     theirs = []

@@ -5,9 +5,9 @@ use crate::error::{Error, Result};
 use crate::poly::Poly;
 use crate::tf::TransferFunction;
 
-/// The PID controller `kp + ki/s + kd s/(tf s + 1)` as one proper transfer function
-/// (`tf` is the derivative filter's time constant; required when `kd != 0`).
-pub fn pid(kp: f64, ki: f64, kd: f64, tf: Option<f64>) -> Result<TransferFunction> {
+/// The PID controller `kp + ki/s + kd s/(tau_f s + 1)` as one proper transfer function
+/// (`tau_f` is the derivative filter's time constant; required when `kd != 0`).
+pub fn pid(kp: f64, ki: f64, kd: f64, tau_f: Option<f64>) -> Result<TransferFunction> {
     for (what, v) in [("kp", kp), ("ki", ki), ("kd", kd)] {
         if !v.is_finite() {
             return Err(Error::InvalidValue(format!(
@@ -15,15 +15,15 @@ pub fn pid(kp: f64, ki: f64, kd: f64, tf: Option<f64>) -> Result<TransferFunctio
             )));
         }
     }
-    let tf = match (kd != 0.0, tf) {
+    let tf = match (kd != 0.0, tau_f) {
         (_, Some(t)) if !(t.is_finite() && t > 0.0) => {
             return Err(Error::InvalidValue(format!(
-                "pid: the derivative filter time constant tf must be finite and > 0, got {t}"
+                "pid: the derivative filter time constant tau_f must be finite and > 0, got {t}"
             )))
         }
         (true, None) => {
             return Err(Error::Improper(format!(
-            "pid: kd = {kd} without a derivative filter is improper; give tf > 0 (kd s/(tf s + 1))"
+            "pid: kd = {kd} without a derivative filter is improper; give tau_f > 0 (kd s/(tau_f s + 1))"
         )))
         }
         (_, t) => t.unwrap_or(0.0),

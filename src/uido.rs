@@ -407,7 +407,7 @@ pub fn prototype_poly(n: usize, w: f64, butterworth: bool) -> Result<Poly> {
 pub fn prototype_poles(n: usize, w: f64, butterworth: bool) -> Result<Vec<Complex64>> {
     if !(w.is_finite() && w > 0.0) {
         return Err(Error::InvalidValue(format!(
-            "bandwidth must be finite and > 0 rad/s, got {w}"
+            "cutoff (the observer bandwidth) must be finite and > 0 rad/s, got {w}"
         )));
     }
     Ok(if butterworth {

@@ -54,7 +54,7 @@ def designed_images():
         proto = ("binomial", "butterworth")[rng.integers(2)]
         cutoff = 10.0 ** rng.uniform(-1, 4)
         try:
-            q = dobkit.design_q(plant, cutoff=cutoff, integrators=n_i, rel_degree=rho,
+            q = dobkit.design_q(plant, cutoff=cutoff, integrators=n_i, relative_degree=rho,
                                 prototype=proto)
         except dobkit.DobkitError:
             continue

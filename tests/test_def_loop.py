@@ -156,7 +156,7 @@ def test_feedback_form_eq26_eq30(tau):
     K30, _ = dobkit.feedback_form(Q29)
     assert K30.coefficient_error(dobkit.tf([2 * m * tau, m], [tau**3, 2 * tau**2])) <= 1e-13
     with pytest.raises(dobkit.InvalidValueError, match="rho_q = rho_p"):
-        dobkit.feedback_form(dobkit.design_q(([1.0], [m, 0.0]), cutoff=1 / tau, rel_degree=2))
+        dobkit.feedback_form(dobkit.design_q(([1.0], [m, 0.0]), cutoff=1 / tau, relative_degree=2))
 
 
 def test_design_def_checks_and_plot():

@@ -47,8 +47,8 @@ MEMORY = 4 << 30
 
 P = dobkit.tf([1.0], [0.5, 0.0, 0.0])
 Q = dobkit.design_q(P, cutoff=200.0)
-C = dobkit.pid(400.0, 0.0, 40.0, tf=1e-3)
-U = dobkit.Uido(P, bandwidth=100.0)
+C = dobkit.pid(400.0, 0.0, 40.0, tau_f=1e-3)
+U = dobkit.Uido(P, cutoff=100.0)
 D = dobkit.design_def(P, cutoff=100.0, controller=C)
 SS = P.to_ss()
 LOOP = dobkit.Loop(P, dob=Q, controller=C)
@@ -95,12 +95,12 @@ def targets():
         "hinf_norm": (dobkit.hinf_norm, (1 - Q,), {}),
         "place_observer": (dobkit.place_observer, (U.A, U.C), {"poles": [-100.0] * 3}),
         "design_q": (dobkit.design_q, (P,), {"cutoff": 100.0, "integrators": 1,
-                                             "rel_degree": 2, "prototype": "binomial"}),
+                                             "relative_degree": 2, "prototype": "binomial"}),
         "design_def": (dobkit.design_def, (P,), {"cutoff": 100.0, "controller": C}),
         "dob_loop": (dobkit.dob_loop, (P, Q, C), {}),
         "feedback_form": (dobkit.feedback_form, (Q,), {}),
         "stable_cutoffs": (dobkit.stable_cutoffs, (P, [P], [10.0, 100.0]), {"controller": C}),
-        "Uido": (dobkit.Uido, (P,), {"disturbance": 1, "bandwidth": 100.0}),
+        "Uido": (dobkit.Uido, (P,), {"integrators": 1, "cutoff": 100.0}),
         "equivalent_uido": (dobkit.equivalent_uido, (U.to_def(), P), {}),
         "Loop": (dobkit.Loop, (P,), {"dob": Q, "controller": C}),
         "Loop.simulate": (LOOP.simulate, (T,), {"r": 1.0, "d": 0.5, "Ts": None,

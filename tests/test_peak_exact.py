@@ -72,13 +72,13 @@ def test_issue_cases():
     assert abs(got - want) <= 1e-12 * want
     # the eq. (29) Q of a control.ss2tf round trip: numerator [1.3e-15, 2, 1]
     s = dobkit.tf("s")
-    q = dobkit.design_q(1 / (2 * s**2), cutoff=1.0, integrators=2, rel_degree=2)
+    q = dobkit.design_q(1 / (2 * s**2), cutoff=1.0, integrators=2, relative_degree=2)
     num = [1.3e-15, *q.num[-2:]]
     got, _ = dobkit.peak_gain((num, q.den))
     want, _ = mp_sup(num, q.den)
     assert abs(got - want) <= 1e-12 * want
     # Tustin 1 - Q with n_i = 2, rho_q = 4 at Ts = 1 / cutoff
-    q = dobkit.design_q(1 / (2 * s**2), cutoff=1e3, integrators=2, rel_degree=4)
+    q = dobkit.design_q(1 / (2 * s**2), cutoff=1e3, integrators=2, relative_degree=4)
     g = 1 - dobkit.c2d(dobkit.tf(q), 1e-3, "tustin")
     got, _ = dobkit.peak_gain(g)
     want, _ = mp_sup(g.num, g.den, g.dt)

@@ -17,7 +17,7 @@ TAUS = [1e-5, 1e-3, 1e-1, 1.0, 1e2]
 def test_eq24_and_eq29(tau):
     m = 2.0
     Q24 = dobkit.design_q(([1.0], [m, 0.0]), cutoff=1 / tau)
-    assert Q24.order == 1 and Q24.rel_degree == 1 and Q24.integrators == 1 and Q24.n_u == 0
+    assert Q24.order == 1 and Q24.relative_degree == 1 and Q24.integrators == 1 and Q24.n_u == 0
     assert Q24.coefficient_error(dobkit.tf([1.0], [tau, 1.0])) <= 1e-15
     Q29 = dobkit.design_q(([1.0], [m, 0.0, 0.0]), cutoff=1 / tau, integrators=2,
                           prototype="butterworth")
@@ -63,7 +63,7 @@ def test_non_minimum_phase_requirements(seed):
     rho_q = rho_p + int(rng.integers(0, 2))
     cutoff = 10 ** rng.uniform(-0.5, 1.5)
     proto = "binomial" if seed % 2 else "butterworth"
-    Q = dobkit.design_q(P, cutoff=cutoff, integrators=n_i, rel_degree=rho_q, prototype=proto)
+    Q = dobkit.design_q(P, cutoff=cutoff, integrators=n_i, relative_degree=rho_q, prototype=proto)
     assert Q.n_u == n_unstable
     assert Q.order == n_i + rho_q + n_unstable - 1  # eq. (22)
     assert Q.relative_degree == rho_q
@@ -72,7 +72,7 @@ def test_non_minimum_phase_requirements(seed):
         scale = np.polyval(np.abs(Q.num), abs(z))  # sum |c_k| |z|^k: the rounding scale
         assert abs(np.polyval(Q.num, z)) <= 1e-12 * scale
     # 1 - Q has exactly n_i zeros at s = 0 (exact zeros, eq. 19); Q(0) = 1
-    S = Q.one_minus()
+    S = Q.one_minus_q()
     assert np.all(S.num[-n_i:] == 0.0) and S.num[-n_i - 1] != 0.0
     assert Q.dcgain() == 1.0 and S.dcgain() == 0.0
     # Q P_n^-1 proper, stable, and equal to Q / P_n
@@ -97,7 +97,7 @@ def test_explicit_poles_and_pickling():
 @pytest.mark.parametrize(
     ("kwargs", "plant", "exc", "match"),
     [
-        ({"cutoff": 1.0, "rel_degree": 1}, ([1.0], [1.0, 0.0, 0.0]), dobkit.InvalidValueError,
+        ({"cutoff": 1.0, "relative_degree": 1}, ([1.0], [1.0, 0.0, 0.0]), dobkit.InvalidValueError,
          "rho_q = 1 < rho_p = 2"),
         ({"cutoff": 0.0}, ([1.0], [1.0, 0.0]), dobkit.InvalidValueError, "cutoff must be"),
         ({"cutoff": float("nan")}, ([1.0], [1.0, 0.0]), dobkit.InvalidValueError, "cutoff"),

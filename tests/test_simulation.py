@@ -23,11 +23,11 @@ from helpers import s_sym, to_sympy
 
 M = 0.5
 P = dobkit.tf([1.0], [M, 0.0, 0.0])  # a direct-drive moving mass
-C = dobkit.pid(400.0, 0.0, 40.0, tf=1e-3)
+C = dobkit.pid(400.0, 0.0, 40.0, tau_f=1e-3)
 
 
-def q_filter(cutoff=200.0, n_i=1, rel_degree=None):
-    return dobkit.design_q(P, cutoff=cutoff, integrators=n_i, rel_degree=rel_degree)
+def q_filter(cutoff=200.0, n_i=1, relative_degree=None):
+    return dobkit.design_q(P, cutoff=cutoff, integrators=n_i, relative_degree=relative_degree)
 
 
 def scaled_companion(g, name, i, o):
@@ -124,7 +124,7 @@ def test_step_disturbance_matches_sympy_and_residues():
 
 
 def test_foh_matches_forced_response_on_interconnect():
-    q = q_filter(n_i=2, rel_degree=3)
+    q = q_filter(n_i=2, relative_degree=3)
     loop = dobkit.Loop(P, dob=q, controller=C)
     sys = control_loop(P, C, q, q.QPn_inv(P))
     t = np.linspace(0.0, 0.5, 5001)
@@ -170,7 +170,7 @@ def test_internal_model_principle(n_i):
 
 
 def test_uido_loop_equals_its_def_loop():
-    uido = dobkit.Uido(P, disturbance=1, bandwidth=300.0)
+    uido = dobkit.Uido(P, integrators=1, cutoff=300.0)
     a = dobkit.Loop(P, dob=uido, controller=C)
     b = dobkit.Loop(P, dob=uido.to_def(), controller=C)
     t = np.linspace(0.0, 0.3, 3001)
@@ -352,7 +352,7 @@ def _run_pickled(blob):
 def test_loops_pickle_to_worker_processes():
     loops = [
         dobkit.Loop(P, dob=q_filter(), controller=C),
-        dobkit.Loop(P, dob=dobkit.Uido(P, disturbance=1, bandwidth=300.0), controller=C),
+        dobkit.Loop(P, dob=dobkit.Uido(P, integrators=1, cutoff=300.0), controller=C),
     ]
     t = np.linspace(0.0, 0.2, 201)
     blobs = [pickle.dumps((lp, t)) for lp in loops]
@@ -388,7 +388,7 @@ def test_signals_closed_forms():
 
 
 def test_pid_against_its_definition():
-    c = dobkit.pid(2.0, 3.0, 0.5, tf=0.01)
+    c = dobkit.pid(2.0, 3.0, 0.5, tau_f=0.01)
     s = 1j * np.array([0.1, 7.0, 300.0])
     np.testing.assert_allclose(c(s), 2 + 3 / s + 0.5 * s / (0.01 * s + 1), rtol=1e-13)
 

@@ -307,7 +307,7 @@ def test_place_observer_uido_double_integrator_cubic_generator(w):
     # the closed form [10 w^2, 5 w, m w^5, 5 m w^4, 10 m w^3] (the case; the Schur
     # iteration used to fail on this nilpotent A for every w from 1e2 to 1e4).
     m = 2.0
-    U = dobkit.Uido(dobkit.tf([1.0], [m, 0.0, 0.0]), disturbance=3, bandwidth=w)
+    U = dobkit.Uido(dobkit.tf([1.0], [m, 0.0, 0.0]), integrators=3, cutoff=w)
     L = dobkit.place_observer(U.A, U.C, poles=[-w] * 5).ravel()
     want = [10 * w**2, 5 * w, m * w**5, 5 * m * w**4, 10 * m * w**3]
     np.testing.assert_allclose(L, want, rtol=1e-11)

@@ -63,15 +63,15 @@ def test_rounding_level_leading_coefficient_is_refused_naming_it():
     with pytest.raises(dobkit.InvalidValueError, match=r"5\.6e-17.*tol="):
         dobkit.design_q(P, cutoff=1e3, integrators=2)
     with pytest.raises(dobkit.InvalidValueError, match=r"5\.6e-17"):
-        dobkit.Uido(P, bandwidth=1e3)
+        dobkit.Uido(P, cutoff=1e3)
     stripped = dobkit.tf(P, tol=1e-12)
     assert list(stripped.num) == [0.5] and stripped.relative_degree == 2
     q = dobkit.design_q(stripped, cutoff=1e3, integrators=2)
-    assert q.rel_degree == 2
+    assert q.relative_degree == 2
     # a genuine small coefficient is not rounding: a zero at 1e5 rad/s stays
     g = dobkit.tf([1e-5, 1.0], [1.0, 0.0, 0.0])
     assert dobkit.tf(g, tol=1e-12).num.size == 2
-    assert dobkit.design_q(g, cutoff=10.0).rel_degree == 1
+    assert dobkit.design_q(g, cutoff=10.0).relative_degree == 1
     with pytest.raises(dobkit.InvalidValueError, match="tol"):
         dobkit.tf(P, tol=0.5)
 
@@ -81,18 +81,18 @@ def test_unbounded_orders_are_refused_before_any_allocation(bad):
     P = dobkit.tf([1.0], [2.0, 0.0, 0.0])
     with pytest.raises(dobkit.InvalidValueError, match="integrators"):
         dobkit.design_q(P, cutoff=1.0, integrators=bad)
-    with pytest.raises(dobkit.InvalidValueError, match="rel_degree"):
-        dobkit.design_q(P, cutoff=1.0, rel_degree=bad)
-    with pytest.raises(dobkit.InvalidValueError, match="disturbance"):
-        dobkit.Uido(P, disturbance=bad, bandwidth=1.0)
+    with pytest.raises(dobkit.InvalidValueError, match="relative_degree"):
+        dobkit.design_q(P, cutoff=1.0, relative_degree=bad)
+    with pytest.raises(dobkit.InvalidValueError, match="integrators"):
+        dobkit.Uido(P, integrators=bad, cutoff=1.0)
 
 
 def test_orders_up_to_the_limit_work():
     P = dobkit.tf([1.0], [1.0, 0.0])
-    q = dobkit.design_q(P, cutoff=1.0, integrators=30, rel_degree=30)
+    q = dobkit.design_q(P, cutoff=1.0, integrators=30, relative_degree=30)
     assert q.den.size - 1 == 59
     with pytest.raises(dobkit.InvalidValueError, match="n_q"):
-        dobkit.design_q(P, cutoff=1.0, integrators=40, rel_degree=40)
+        dobkit.design_q(P, cutoff=1.0, integrators=40, relative_degree=40)
 
 
 def test_pickles_hold_what_was_designed_not_the_callers_arrays():
@@ -111,7 +111,7 @@ def test_pickles_hold_what_was_designed_not_the_callers_arrays():
 def test_equivalent_uido_of_a_binomial_uido_round_trips():
     P = dobkit.tf([1.0], [2.0, 0.0, 0.0])
     for k in (1, 2, 3):
-        U = dobkit.Uido(P, disturbance=k, bandwidth=300.0)
+        U = dobkit.Uido(P, integrators=k, cutoff=300.0)
         back = dobkit.equivalent_uido(U.to_def(), P)
         np.testing.assert_allclose(back.L, U.L, rtol=1e-9)
 
@@ -141,7 +141,7 @@ def test_batch_result_copies_pickles_and_empty_len():
 
     P = dobkit.tf([1.0], [0.5, 0.0, 0.0])
     loops = [dobkit.Loop(P, dob=dobkit.design_q(P, cutoff=c), controller=dobkit.pid(400.0, 0.0,
-                                                                                    40.0, tf=1e-3))
+                                                                                    40.0, tau_f=1e-3))
              for c in (100.0, 200.0)]
     t = np.linspace(0.0, 0.1, 101)
     b = dobkit.simulate_batch(loops, t, d=1.0)
@@ -289,7 +289,7 @@ import numpy as np
 import dobkit
 P = dobkit.tf([1.0], [0.5, 0.0, 0.0])
 loop = dobkit.Loop(P, dob=dobkit.design_q(P, cutoff=200.0),
-                   controller=dobkit.pid(400.0, 0.0, 40.0, tf=1e-3))
+                   controller=dobkit.pid(400.0, 0.0, 40.0, tau_f=1e-3))
 arm = dobkit.robots.TwoLinkArm(m=(1.0, 0.8), l=(0.5, 0.4), lc=(0.25, 0.2), inertia=(0.02, 0.01))
 traj = dobkit.robots.Trajectory.sinusoid(c=(0.1, -0.2), a=0.3, w=(1.0, 2.0))
 ctl = dobkit.robots.DobTrackingController(mbar=(0.3, 0.1), tau=0.01, zeta=0.9, lam=20.0,
@@ -340,7 +340,7 @@ def test_outputs_beyond_memory_are_a_memory_error_not_an_abort():
         import dobkit
         P = dobkit.tf([1.0], [0.5, 0.0, 0.0])
         loop = dobkit.Loop(P, dob=dobkit.design_q(P, cutoff=200.0),
-                           controller=dobkit.pid(400.0, 0.0, 40.0, tf=1e-3))
+                           controller=dobkit.pid(400.0, 0.0, 40.0, tau_f=1e-3))
         try:
             t = np.arange(0, 5e7) * 1e-5
             loop.simulate(t, r=1.0)
@@ -362,11 +362,11 @@ def _wrong_calls():
 
     P = dobkit.tf([1.0], [0.5, 0.0, 0.0])
     loop = dobkit.Loop(P, dob=dobkit.design_q(P, cutoff=200.0),
-                       controller=dobkit.pid(400.0, 0.0, 40.0, tf=1e-3))
+                       controller=dobkit.pid(400.0, 0.0, 40.0, tau_f=1e-3))
     t = np.linspace(0.0, 0.01, 11)
     traj = dobkit.robots.Trajectory.sinusoid(c=(0.1, -0.2), a=0.3, w=(1.0, 2.0))
     ctl = controllers(traj)[0]
-    D = dobkit.design_def(P, cutoff=100.0, controller=dobkit.pid(400.0, 0.0, 40.0, tf=1e-3))
+    D = dobkit.design_def(P, cutoff=100.0, controller=dobkit.pid(400.0, 0.0, 40.0, tau_f=1e-3))
     family = {"plants": lambda k: dobkit.tf([1.0], [k, 0.0, 0.0]), "parameters": {"k": (0.4, 0.6)}}
     return {
         "saturation=''": (lambda: loop.simulate(t, saturation=""), TypeError),
@@ -393,7 +393,7 @@ def _wrong_calls():
                                      dobkit.InvalidValueError),
         "threads=2**64": (lambda: dobkit.simulate_batch([loop], t, threads=2**64),
                           dobkit.InvalidValueError),
-        "rel_degree=2**63": (lambda: dobkit.design_q(P, cutoff=1.0, rel_degree=2**63),
+        "relative_degree=2**63": (lambda: dobkit.design_q(P, cutoff=1.0, relative_degree=2**63),
                              dobkit.InvalidValueError),
         "allclose(rtol=nan)": (lambda: P.allclose(P, rtol=math.nan), dobkit.InvalidValueError),
         "poles of 1/(1e-320 s + 1)": (lambda: dobkit.tf([1.0], [1e-320, 1.0]).poles(),

@@ -29,7 +29,7 @@ def to_float_tf(expr) -> dobkit.TransferFunction:
 def test_double_integrator_closed_form_gain(k, w, m):
     # det(sI - A_uido + L C_uido) = (s^2 + l2 s + l1) s^k + (1/m) Xi(s) = (s + w)^(2 + k):
     # derived here with sympy, compared coefficient by coefficient.
-    U = dobkit.Uido(dobkit.tf([1.0], [m, 0.0, 0.0]), disturbance=k, bandwidth=w)
+    U = dobkit.Uido(dobkit.tf([1.0], [m, 0.0, 0.0]), integrators=k, cutoff=w)
     ls = sp.symbols(f"l1:{3 + k}")
     lhs = (s**2 + ls[1] * s + ls[0]) * s**k + sum(ls[2 + j] * s**j for j in range(k)) / m
     eqs = sp.Poly(sp.expand(lhs - (s + w) ** (2 + k)), s).all_coeffs()
@@ -51,7 +51,7 @@ def test_double_integrator_closed_form_gain(k, w, m):
     ],
 )
 def test_gain_places_the_poles_exactly_sympy(num, den, k, w, tol):
-    U = dobkit.Uido(dobkit.tf(num, den), disturbance=k, bandwidth=w)
+    U = dobkit.Uido(dobkit.tf(num, den), integrators=k, cutoff=w)
     n = U.A.shape[0]
     A, L, C = sym_matrix(U.A), sym_matrix(U.L), sym_matrix(U.C)
     got = sp.Poly((s * sp.eye(n) - A + L * C).det(method="berkowitz"), s).all_coeffs()
@@ -62,7 +62,7 @@ def test_gain_places_the_poles_exactly_sympy(num, den, k, w, tol):
 
 def test_closed_forms_54_to_59_against_the_state_space():
     P = dobkit.tf([-0.5, 1.0], [1.0, 2.0, 3.0])  # non-minimum-phase zero at s = 2
-    U = dobkit.Uido(P, disturbance=2, bandwidth=4.0)
+    U = dobkit.Uido(P, integrators=2, cutoff=4.0)
     A, B, C, K, L = (sym_matrix(M) for M in (U.A, U.B, U.C, U.K, U.L))
     Minv = (s * sp.eye(A.shape[0]) - A + L * C).inv()
     Hyd = to_float_tf((K * Minv * L)[0, 0])  # eq. (44)
@@ -88,8 +88,8 @@ def test_all_poles_at_one_place_is_the_binomial_q_of_eq18(k):
     # rho_q = rho_p + 1 (sections 3.3, 3.4.1)
     w, m = 50.0, 2.0
     P = dobkit.tf([1.0], [m, 0.0, 0.0])
-    U = dobkit.Uido(P, disturbance=k, bandwidth=w)
-    Qb = dobkit.design_q(P, cutoff=w, integrators=k, rel_degree=3)
+    U = dobkit.Uido(P, integrators=k, cutoff=w)
+    Qb = dobkit.design_q(P, cutoff=w, integrators=k, relative_degree=3)
     assert Qb.order == 2 + k
     assert U.Q.coefficient_error(Qb) <= 1e-12
 
@@ -97,17 +97,17 @@ def test_all_poles_at_one_place_is_the_binomial_q_of_eq18(k):
 @pytest.mark.parametrize("w", [1.0, 1e2, 1e4])
 def test_to_def_reproduces_q_uido(w):
     P = dobkit.tf([-1.0, 1.0], [1.0, 3.0, 2.0])  # NMP: N_u = N
-    U = dobkit.Uido(P, disturbance=2, bandwidth=w)
+    U = dobkit.Uido(P, integrators=2, cutoff=w)
     Q = U.to_def()
     assert isinstance(Q, dobkit.QFilter)
-    assert Q.order == 2 + 2 and Q.n_u == 1 and Q.integrators == 2 and Q.rel_degree == 2
+    assert Q.order == 2 + 2 and Q.n_u == 1 and Q.integrators == 2 and Q.relative_degree == 2
     assert Q.coefficient_error(U.Q) <= 1e-12
 
 
 def test_sinusoidal_generator():
     w0 = 3.0
     P = dobkit.tf([1.0], [1.0, 0.0, 0.0])
-    U = dobkit.Uido(P, disturbance=[1.0, 0.0, w0**2], bandwidth=20.0)
+    U = dobkit.Uido(P, generator=[1.0, 0.0, w0**2], cutoff=20.0)
     S = U.one_minus_q()
     assert abs(S(1j * w0)) <= 1e-12  # 1 - Q vanishes at the generator's frequency
     assert abs(1 - U.Q(1j * w0)) <= 1e-12
@@ -118,13 +118,13 @@ def test_sinusoidal_generator():
 def test_bad_input():
     P = dobkit.tf([1.0], [1.0, 0.0, 0.0])
     with pytest.raises(dobkit.ObservabilityError, match="coincide"):
-        dobkit.Uido(dobkit.tf([1.0, 0.0], [1.0, 2.0, 1.0]), disturbance=1, bandwidth=5.0)
+        dobkit.Uido(dobkit.tf([1.0, 0.0], [1.0, 2.0, 1.0]), integrators=1, cutoff=5.0)
     with pytest.raises(dobkit.ImproperError):
-        dobkit.Uido(dobkit.tf([1.0, 1.0], [1.0, 2.0]), bandwidth=5.0)
+        dobkit.Uido(dobkit.tf([1.0, 1.0], [1.0, 2.0]), cutoff=5.0)
     with pytest.raises(dobkit.InvalidValueError, match="monic"):
-        dobkit.Uido(P, disturbance=[2.0, 0.0, 1.0], bandwidth=5.0)
+        dobkit.Uido(P, generator=[2.0, 0.0, 1.0], cutoff=5.0)
     with pytest.raises(dobkit.InvalidValueError, match="monic"):
-        dobkit.Uido(P, disturbance=[1.0], bandwidth=5.0)
+        dobkit.Uido(P, generator=[1.0], cutoff=5.0)
     with pytest.raises(dobkit.UnstableError):
         dobkit.Uido(P, poles=[-1.0, -2.0, 3.0])
     with pytest.raises(dobkit.DimensionError, match="n_p \\+ k = 3"):
@@ -133,30 +133,30 @@ def test_bad_input():
         dobkit.Uido(P, poles=[-1.0, -1 + 1j, -2 + 1j])
     for w in (0.0, -1.0, float("inf"), float("nan")):
         with pytest.raises(dobkit.InvalidValueError, match="bandwidth"):
-            dobkit.Uido(P, bandwidth=w)
+            dobkit.Uido(P, cutoff=w)
     with pytest.raises(dobkit.InvalidValueError, match="k must be >= 1"):
-        dobkit.Uido(P, disturbance=0, bandwidth=1.0)
+        dobkit.Uido(P, integrators=0, cutoff=1.0)
 
 
 def test_equivalent_uido_both_directions():
     P = dobkit.tf([-1.0, 1.0], [1.0, 3.0, 2.0])  # N = 1 - s, rho_p = 1
-    q = dobkit.design_q(P, cutoff=5.0, integrators=2, rel_degree=2)  # N_u = N automatically
+    q = dobkit.design_q(P, cutoff=5.0, integrators=2, relative_degree=2)  # N_u = N automatically
     U = dobkit.equivalent_uido(q, P)
     assert U.Q.coefficient_error(q) <= 1e-12
-    back = dobkit.Uido(P, disturbance=2, poles=q.design_poles).to_def()
+    back = dobkit.Uido(P, integrators=2, poles=q.design_poles).to_def()
     assert back.coefficient_error(q) <= 1e-12
     with pytest.raises(dobkit.InvalidValueError, match="rho_q = 1"):
         dobkit.equivalent_uido(dobkit.design_q(P, cutoff=5.0), P)
     Pz = dobkit.tf([1.0, 5.0], [1.0, 3.0, 2.0, 0.0])  # stable zero: a DEF leaves it out of N_u
     with pytest.raises(dobkit.InvalidValueError, match="N_u = N"):
-        dobkit.equivalent_uido(dobkit.design_q(Pz, cutoff=5.0, rel_degree=3), Pz)
+        dobkit.equivalent_uido(dobkit.design_q(Pz, cutoff=5.0, relative_degree=3), Pz)
 
 
 def test_from_def_pickles_and_to_def_is_a_qfilter_that_pickles():
     import pickle
 
     P = dobkit.tf([-1.0, 1.0], [1.0, 3.0, 2.0])
-    q = dobkit.design_q(P, cutoff=5.0, integrators=2, rel_degree=2)
+    q = dobkit.design_q(P, cutoff=5.0, integrators=2, relative_degree=2)
     U = dobkit.Uido.from_def(q, P)
     assert dobkit.equivalent_uido is dobkit.Uido.from_def
     U2 = pickle.loads(pickle.dumps(U))
@@ -175,7 +175,7 @@ def test_zeros_at_origin_counts_exact_factors():
     assert G.zeros_at_origin == 1
     assert dobkit.tf([1.0], [1.0, 0.0, 0.0]).zeros_at_origin == -2
     q = dobkit.design_q(dobkit.tf([1.0], [1.0, 0.0, 0.0]), cutoff=10.0, integrators=3)
-    assert q.one_minus().zeros_at_origin == 3
+    assert q.one_minus_q().zeros_at_origin == 3
 
 
 def _simulate_estimation_error(U, generator_state, w_sim, t_end, steps):
@@ -208,7 +208,8 @@ def _simulate_estimation_error(U, generator_state, w_sim, t_end, steps):
 )
 def test_observer_estimates_matching_disturbances(generator, z0):
     P = dobkit.tf([1.0], [2.0, 0.0, 0.0])
-    U = dobkit.Uido(P, disturbance=generator, bandwidth=30.0)
+    kind = "integrators" if isinstance(generator, int) else "generator"
+    U = dobkit.Uido(P, **{kind: generator}, cutoff=30.0)
     err = _simulate_estimation_error(U, z0, 30.0, t_end=3.0, steps=3000)
     assert err[:50].max() > 1e-3  # the estimate starts wrong (observer starts at zero) ...
     assert err[-100:].max() <= 1e-9 * max(1.0, err.max())  # ... and converges exactly
@@ -217,8 +218,8 @@ def test_observer_estimates_matching_disturbances(generator, z0):
 def test_mismatched_generator_leaves_an_error():
     # a constant-disturbance UIDO against a sinusoid: the error does not vanish
     P = dobkit.tf([1.0], [2.0, 0.0, 0.0])
-    U_sin = dobkit.Uido(P, disturbance=[1.0, 0.0, 9.0], bandwidth=30.0)
-    U_const = dobkit.Uido(P, disturbance=1, bandwidth=30.0)
+    U_sin = dobkit.Uido(P, generator=[1.0, 0.0, 9.0], cutoff=30.0)
+    U_const = dobkit.Uido(P, integrators=1, cutoff=30.0)
     # the true sinusoid through U_sin's augmented plant, estimated by U_const's observer
     n_true, n_obs = U_sin.A.shape[0], U_const.A.shape[0]
     obs = U_const.observer_ss()
@@ -236,7 +237,7 @@ def test_mismatched_generator_leaves_an_error():
 def test_zeros_of_h_yd_and_pickling():
     # H_yd = det(sI - A) Xi / Delta (eq. 56): its zeros are the plant's poles and Xi's roots
     P = dobkit.tf([1.0], [1.0, 3.0, 2.0])  # poles -1, -2
-    U = dobkit.Uido(P, disturbance=2, bandwidth=10.0)
+    U = dobkit.Uido(P, integrators=2, cutoff=10.0)
     z = np.sort_complex(U.H_yd.zeros())
     want = np.sort_complex(np.concatenate([[-2.0, -1.0], np.roots(U.Xi)]))
     np.testing.assert_allclose(z, want, rtol=1e-9)
@@ -244,5 +245,5 @@ def test_zeros_of_h_yd_and_pickling():
 
     V = pickle.loads(pickle.dumps(U))
     np.testing.assert_array_equal(V.L, U.L)
-    W = pickle.loads(pickle.dumps(dobkit.Uido(P, disturbance=1, poles=[-3.0, -4.0, -5.0])))
-    assert W.Q.coefficient_error(dobkit.Uido(P, disturbance=1, poles=[-3.0, -4.0, -5.0]).Q) == 0
+    W = pickle.loads(pickle.dumps(dobkit.Uido(P, integrators=1, poles=[-3.0, -4.0, -5.0])))
+    assert W.Q.coefficient_error(dobkit.Uido(P, integrators=1, poles=[-3.0, -4.0, -5.0]).Q) == 0

@@ -8,6 +8,8 @@ import numpy.typing as npt
 from typing_extensions import disjoint_base
 
 __version__: str
+LOOP_SIGNALS: tuple[str, ...]
+ROBOT_SIGNALS: tuple[str, ...]
 __all__ = [
     "DimensionError",
     "DivisionByZeroError",
@@ -33,6 +35,8 @@ __all__ = [
     "TwoLinkArm",
     "Uido",
     "UnstableError",
+    "LOOP_SIGNALS",
+    "ROBOT_SIGNALS",
     "__version__",
     "_design_q",
     "_merge_bodies",
@@ -179,7 +183,6 @@ class QFilter(TransferFunction):
     @property
     def order(self) -> int: ...
     @property
-    def rel_degree(self) -> int: ...
     @property
     def integrators(self) -> int: ...
     @property
@@ -196,7 +199,7 @@ class QFilter(TransferFunction):
     def design_poles(self) -> npt.NDArray[np.complex128]: ...
     @property
     def N_u(self) -> npt.NDArray[np.float64]: ...
-    def one_minus(self) -> TransferFunction: ...
+    def one_minus_q(self) -> TransferFunction: ...
     def QPn_inv(self, plant: Any) -> TransferFunction: ...
 
 def design_q(
@@ -204,7 +207,7 @@ def design_q(
     *,
     cutoff: float | None = None,
     integrators: int = 1,
-    rel_degree: int | None = None,
+    relative_degree: int | None = None,
     prototype: Any = None,
     unstable_zeros: Any = None,
 ) -> QFilter: ...
@@ -225,8 +228,9 @@ class Uido:
         cls,
         plant: Any,
         *,
-        disturbance: Any = None,
-        bandwidth: float | None = None,
+        integrators: int | None = None,
+        generator: npt.ArrayLike | None = None,
+        cutoff: float | None = None,
         poles: npt.ArrayLike | None = None,
         prototype: str = "binomial",
     ) -> Uido: ...
@@ -261,7 +265,7 @@ class Uido:
     def __reduce__(self) -> tuple[Any, ...]: ...
 
 def _uido_from_args(
-    plant: Any, disturbance: Any, bandwidth: float | None, poles: Any, prototype: str
+    plant: Any, generator: Any, cutoff: float | None, poles: Any, prototype: str
 ) -> Uido: ...
 
 @disjoint_base
@@ -417,7 +421,7 @@ def simulate_robots(
 class LoopSystem:
     def __new__(cls, plant: Any, dob: Any = None, controller: Any = None) -> LoopSystem: ...
     @property
-    def n_states(self) -> int: ...
+    def nstates(self) -> int: ...
     def closed_loop(self) -> StateSpace: ...
     def simulate(self, spec: SimSpec) -> dict[str, npt.NDArray[np.float64]]: ...
 
@@ -455,7 +459,7 @@ def simulate_batch(
     systems: list[LoopSystem], specs: list[SimSpec], threads: int | None = None
 ) -> dict[str, npt.NDArray[np.float64]]: ...
 def pid(
-    kp: float, ki: float = 0.0, kd: float = 0.0, *, tf: float | None = None
+    kp: float, ki: float = 0.0, kd: float = 0.0, *, tau_f: float | None = None
 ) -> TransferFunction: ...
 
 @final

@@ -93,7 +93,7 @@ class DefDesign:
         """
         Q, P = self.Q, self.plant
         rho_p = P.relative_degree or 0
-        out = [Check("rho_q >= rho_p", Q.rel_degree, rho_p, ">=", Q.rel_degree >= rho_p)]
+        out = [Check("rho_q >= rho_p", Q.relative_degree, rho_p, ">=", Q.relative_degree >= rho_p)]
         # Q's poles as designed (exact), not roots recomputed off its denominator
         q_re = float(np.max(Q.design_poles.real))
         out.append(Check("Q stable (max Re pole)", q_re, 0.0, "<", q_re < 0))
@@ -104,7 +104,7 @@ class DefDesign:
             )
         )
         out.append(Check("Q P_n^-1 stable (max Re pole)", _max_real(K), 0.0, "<", K.is_stable()))
-        S = Q.one_minus()
+        S = Q.one_minus_q()
         exact_zeros = S.zeros_at_origin
         out.append(
             Check(
@@ -277,7 +277,7 @@ class DefDesign:
         """Bode magnitude of Q, 1 - Q and, with a controller, the overall S and T."""
         from dobkit.plotting import bode_plot
 
-        systems: dict[str, Any] = {"Q": self.Q, "1 - Q": self.Q.one_minus()}
+        systems: dict[str, Any] = {"Q": self.Q, "1 - Q": self.Q.one_minus_q()}
         if self.controller is not None:
             loop = self.closed_loop()
             systems.update({"S (overall)": loop["S"], "T (overall)": loop["T"]})
@@ -291,7 +291,7 @@ def design_def(
     *,
     cutoff: float | None = None,
     integrators: int = 1,
-    rel_degree: int | None = None,
+    relative_degree: int | None = None,
     prototype: Any = "binomial",
     unstable_zeros: Any = "auto",
     controller: Any = None,
@@ -305,7 +305,7 @@ def design_def(
         plant,
         cutoff=cutoff,
         integrators=integrators,
-        rel_degree=rel_degree,
+        relative_degree=relative_degree,
         prototype=prototype,
         unstable_zeros=unstable_zeros,
     )

@@ -25,7 +25,7 @@ from dobkit.signals import Saturation, sample, split_disturbance
 __all__ = ["Loop", "SimResult", "BatchResult", "simulate_batch", "SIGNALS"]
 
 #: The recorded signals, in the order of ``SimResult.outputs``.
-SIGNALS = ("y", "y_m", "e", "u_a", "d_hat", "u", "u_p")
+SIGNALS: tuple[str, ...] = _core.LOOP_SIGNALS
 
 
 @dataclass(frozen=True)
@@ -204,9 +204,9 @@ class Loop:
         )
 
     @property
-    def n_states(self) -> int:
+    def nstates(self) -> int:
         """States of the realised loop (plant, controller, DOB)."""
-        return self._system.n_states
+        return self._system.nstates
 
     def transfer_functions(self) -> dict[str, Any]:
         """Eqs. (1)-(3) / (13)-(17) of this loop, made minimal: ``H_ry``, ``H_dy``, ``H_xiy``

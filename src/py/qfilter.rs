@@ -19,8 +19,8 @@ use crate::tf::TransferFunction;
 /// ----------
 /// order : int
 ///     ``n_q = n_i + rho_q + n_u - 1`` (eq. 22).
-/// rel_degree : int
-///     ``rho_q``.
+/// relative_degree : int
+///     ``rho_q`` (inherited from :class:`TransferFunction`).
 /// integrators : int
 ///     ``n_i``, the integrators of ``1/(1 - Q)`` (eq. 19).
 /// n_u : int
@@ -58,11 +58,6 @@ impl PyQFilter {
     #[getter]
     fn order(&self) -> usize {
         self.inner.order()
-    }
-    /// ``rho_q``.
-    #[getter]
-    fn rel_degree(&self) -> usize {
-        self.inner.rel_degree()
     }
     /// ``n_i``: integrators of ``1/(1 - Q)`` (eq. 19).
     #[getter]
@@ -107,7 +102,7 @@ impl PyQFilter {
     }
 
     /// ``1 - Q``: its numerator has exactly ``n_i`` zeros at ``s = 0`` (eq. 19).
-    fn one_minus(&self) -> PyResult<PyTransferFunction> {
+    fn one_minus_q(&self) -> PyResult<PyTransferFunction> {
         Ok(PyTransferFunction::wrap(self.inner.one_minus()?))
     }
 
@@ -128,7 +123,7 @@ impl PyQFilter {
     fn __repr__(&self) -> String {
         let cutoff = self.cutoff.map_or("None".to_string(), |w| format!("{w:?}"));
         format!(
-            "QFilter(order={}, rel_degree={}, integrators={}, n_u={}, prototype={:?}, cutoff={cutoff})",
+            "QFilter(order={}, relative_degree={}, integrators={}, n_u={}, prototype={:?}, cutoff={cutoff})",
             self.inner.order(),
             self.inner.rel_degree(),
             self.inner.integrators(),
@@ -196,7 +191,9 @@ pub(crate) fn design_q_positional<'py>(
     let py = plant.py();
     let p = super::lti::system_tf(plant)?;
     let integrators = order_arg(integrators, "integrators")?;
-    let rel_degree = rel_degree.map(|r| order_arg(r, "rel_degree")).transpose()?;
+    let rel_degree = rel_degree
+        .map(|r| order_arg(r, "relative_degree"))
+        .transpose()?;
     let (proto, name) = parse_prototype(prototype)?;
     let spec = QSpec {
         cutoff,
@@ -271,7 +268,7 @@ pub(crate) fn wrap_design<'py>(
 ///     Prototype cutoff in rad/s (section 2.4, step 4); not needed with explicit poles.
 /// integrators : int, default 1
 ///     ``n_i``: integrators of ``1/(1 - Q)``, the disturbance model ``1/s^n_i`` (eq. 19).
-/// rel_degree : int, optional
+/// relative_degree : int, optional
 ///     ``rho_q >= rho_p``; default ``rho_p`` (section 2.4, step 2).
 /// prototype : {"binomial", "butterworth"}, array_like of complex, or TransferFunction
 ///     Poles of Q: all at ``-cutoff``, Butterworth on the circle of radius ``cutoff``, an
@@ -303,14 +300,14 @@ pub(crate) fn wrap_design<'py>(
 ///     An improper plant.
 #[pyfunction]
 #[pyo3(
-    signature = (plant, *, cutoff = None, integrators = None, rel_degree = None, prototype = None, unstable_zeros = None),
-    text_signature = "(plant, *, cutoff=None, integrators=1, rel_degree=None, prototype=None, unstable_zeros=None)"
+    signature = (plant, *, cutoff = None, integrators = None, relative_degree = None, prototype = None, unstable_zeros = None),
+    text_signature = "(plant, *, cutoff=None, integrators=1, relative_degree=None, prototype=None, unstable_zeros=None)"
 )]
 pub(crate) fn design_q<'py>(
     plant: &Bound<'py, PyAny>,
     cutoff: Option<f64>,
     integrators: Option<&Bound<'py, PyAny>>,
-    rel_degree: Option<&Bound<'py, PyAny>>,
+    relative_degree: Option<&Bound<'py, PyAny>>,
     prototype: Option<&Bound<'py, PyAny>>,
     unstable_zeros: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyQFilter>> {
@@ -322,7 +319,7 @@ pub(crate) fn design_q<'py>(
         plant,
         cutoff,
         integrators.unwrap_or(&one),
-        rel_degree,
+        relative_degree,
         prototype.unwrap_or(&binomial),
         unstable_zeros.unwrap_or(&auto),
     )

@@ -4,7 +4,7 @@
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyTuple};
 
 use super::convert::{real_vec, signal_mask};
 use super::errors::{DimensionError, InvalidValueError};
@@ -73,7 +73,7 @@ impl PyLoopSystem {
 
     /// Number of states of the whole loop (plant, controller, DOB).
     #[getter]
-    fn n_states(&self) -> usize {
+    fn nstates(&self) -> usize {
         self.inner.n_states()
     }
 
@@ -427,18 +427,20 @@ pub(crate) fn thread_count(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
 /// ----------
 /// kp, ki, kd : float
 ///     Proportional, integral and derivative gains.
-/// tf : float, optional
+/// tau_f : float, optional
 ///     Time constant of the derivative filter (required when ``kd != 0``: a pure derivative is
 ///     improper).
 ///
 /// Returns
 /// -------
 /// TransferFunction
-///     With the factors ``s`` / ``(tf s + 1)`` cancelled exactly where a gain is zero.
+///     With the factors ``s`` / ``(tau_f s + 1)`` cancelled exactly where a gain is zero.
 #[pyfunction]
-#[pyo3(signature = (kp, ki = 0.0, kd = 0.0, *, tf = None))]
-pub(crate) fn pid(kp: f64, ki: f64, kd: f64, tf: Option<f64>) -> PyResult<PyTransferFunction> {
-    Ok(PyTransferFunction::wrap(crate::pid::pid(kp, ki, kd, tf)?))
+#[pyo3(signature = (kp, ki = 0.0, kd = 0.0, *, tau_f = None))]
+pub(crate) fn pid(kp: f64, ki: f64, kd: f64, tau_f: Option<f64>) -> PyResult<PyTransferFunction> {
+    Ok(PyTransferFunction::wrap(crate::pid::pid(
+        kp, ki, kd, tau_f,
+    )?))
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -449,5 +451,7 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(check_nonlinear, m)?)?;
     m.add_function(wrap_pyfunction!(simulate_batch, m)?)?;
     m.add_function(wrap_pyfunction!(pid, m)?)?;
+    // the recorded signals of a loop, named once (in the core)
+    m.add("LOOP_SIGNALS", PyTuple::new(m.py(), sim::OUTPUTS)?)?;
     Ok(())
 }

@@ -3,7 +3,7 @@
 use nalgebra::DMatrix;
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
-use pyo3::types::{PyInt, PyString, PyTuple};
+use pyo3::types::{PyString, PyTuple};
 
 use super::convert::to_numpy;
 use super::convert::{complex_points, int_arg, real_vec};
@@ -22,15 +22,17 @@ use crate::uido::{self, Def, Uido, UidoPoles};
 /// plant : system
 ///     Strictly proper nominal plant ``P_n = N/D`` (eq. 33), realised in the observer
 ///     canonical form of eqs. (34)-(38).
-/// disturbance : int or array_like, default 1
-///     ``k`` for the generator ``1/s^k``, or the descending coefficients of a monic generator
-///     polynomial ``s^k + q_{k-1} s^{k-1} + ... + q_0`` (eqs. 31-32, 39), e.g.
-///     ``[1, 0, w0**2]`` for a sinusoid at ``w0``.
-/// bandwidth : float, optional
-///     Observer bandwidth for the ``prototype`` (all ``n_p + k`` poles at ``-bandwidth``, or
-///     Butterworth of that radius).
+/// integrators : int, default 1
+///     ``k`` for the disturbance generator ``1/s^k`` (eqs. 31-32, 39): the ``n_i`` of a DEF
+///     (:func:`design_q`), the same quantity.
+/// generator : array_like, optional
+///     Instead of ``integrators``: the descending coefficients of a monic generator polynomial
+///     ``s^k + q_{k-1} s^{k-1} + ... + q_0``, e.g. ``[1, 0, w0**2]`` for a sinusoid at ``w0``.
+/// cutoff : float, optional
+///     Observer bandwidth for the ``prototype`` (all ``n_p + k`` poles at ``-cutoff``, or
+///     Butterworth of that radius), as :func:`design_q`'s ``cutoff``.
 /// poles : array_like of complex, optional
-///     Explicit ``n_p + k`` stable, conjugate-closed observer poles (instead of bandwidth).
+///     Explicit ``n_p + k`` stable, conjugate-closed observer poles (instead of ``cutoff``).
 /// prototype : {"binomial", "butterworth"}
 ///
 /// Notes
@@ -54,26 +56,98 @@ pub struct PyUido {
     args: Py<PyTuple>,
 }
 
-fn generator(obj: &Bound<'_, PyAny>) -> PyResult<Poly> {
-    if obj.is_instance_of::<PyInt>() {
-        let k = int_arg(obj, "disturbance")?;
-        if k < 1 {
-            return Err(InvalidValueError::new_err(format!(
-                "disturbance: the generator order k must be >= 1, got {k}"
-            )));
-        }
-        return Ok(Poly::monomial(crate::error::check_order(
-            "disturbance (the generator order k)",
-            k,
-        )?));
+/// The generator `s^k` of `integrators=k`.
+fn integrator_generator(obj: &Bound<'_, PyAny>) -> PyResult<Poly> {
+    let k = int_arg(obj, "integrators")?;
+    if k < 1 {
+        return Err(InvalidValueError::new_err(format!(
+            "integrators: the generator order k must be >= 1, got {k}"
+        )));
     }
-    let c = real_vec(obj, "disturbance")?;
+    Ok(Poly::monomial(crate::error::check_order(
+        "integrators (the generator order k)",
+        k,
+    )?))
+}
+
+/// A monic generator polynomial from descending coefficients.
+fn generator_poly(obj: &Bound<'_, PyAny>) -> PyResult<Poly> {
+    let c = real_vec(obj, "generator")?;
     if c.len() < 2 || c[0] != 1.0 {
         return Err(InvalidValueError::new_err(format!(
-            "disturbance: the generator polynomial must be monic of degree >= 1 (descending coefficients starting with 1), got {c:?}"
+            "generator: the polynomial must be monic of degree >= 1 (descending coefficients starting with 1), got {c:?}"
         )));
     }
     Ok(Poly::from_descending(&c)?)
+}
+
+impl PyUido {
+    /// The design, with the arguments its pickle rebuilds it from (the parsed values, not the
+    /// caller's mutable objects).
+    fn build(
+        py: Python<'_>,
+        plant: crate::tf::TransferFunction,
+        generator: Poly,
+        poles: UidoPoles,
+    ) -> PyResult<Self> {
+        let inner = uido::uido_with_poles(&plant, &generator, &poles)?;
+        let (cutoff, given, prototype) = match &poles {
+            UidoPoles::Prototype {
+                bandwidth,
+                butterworth,
+            } => (
+                Some(*bandwidth),
+                py.None().into_bound(py),
+                if *butterworth {
+                    "butterworth"
+                } else {
+                    "binomial"
+                },
+            ),
+            UidoPoles::Given(p) => (None, PyArray1::from_slice(py, p).into_any(), "binomial"),
+        };
+        let args = PyTuple::new(
+            py,
+            [
+                Bound::new(py, PyTransferFunction::wrap(plant))?.into_any(),
+                PyArray1::from_vec(py, generator.to_descending()).into_any(),
+                cutoff.into_pyobject(py)?.into_any(),
+                given,
+                PyString::new(py, prototype).into_any(),
+            ],
+        )?
+        .unbind();
+        Ok(Self { inner, args })
+    }
+}
+
+/// The observer poles of `cutoff=` with a prototype, or of `poles=`.
+fn observer_poles(
+    cutoff: Option<f64>,
+    poles: Option<&Bound<'_, PyAny>>,
+    prototype: &str,
+) -> PyResult<UidoPoles> {
+    match (cutoff, poles) {
+        (Some(w), None) => Ok(UidoPoles::Prototype {
+            bandwidth: w,
+            butterworth: match prototype {
+                "binomial" => false,
+                "butterworth" => true,
+                other => {
+                    return Err(InvalidValueError::new_err(format!(
+                        "prototype must be 'binomial' or 'butterworth', got {other:?}"
+                    )))
+                }
+            },
+        }),
+        (None, Some(pl)) => {
+            let pts = complex_points(pl, "poles")?;
+            Ok(UidoPoles::Given(pts.as_array().iter().copied().collect()))
+        }
+        _ => Err(pyo3::exceptions::PyTypeError::new_err(
+            "Uido: give exactly one of cutoff= or poles=",
+        )),
+    }
 }
 
 #[pymethods]
@@ -85,60 +159,28 @@ impl PyUido {
     }
 
     #[new]
-    #[pyo3(signature = (plant, *, disturbance = None, bandwidth = None, poles = None, prototype = "binomial"))]
+    #[pyo3(signature = (plant, *, integrators = None, generator = None, cutoff = None, poles = None, prototype = "binomial"))]
     fn new(
         py: Python<'_>,
         plant: &Bound<'_, PyAny>,
-        disturbance: Option<&Bound<'_, PyAny>>,
-        bandwidth: Option<f64>,
+        integrators: Option<&Bound<'_, PyAny>>,
+        generator: Option<&Bound<'_, PyAny>>,
+        cutoff: Option<f64>,
         poles: Option<&Bound<'_, PyAny>>,
         prototype: &str,
     ) -> PyResult<Self> {
         let p = system_tf(plant)?;
-        let one = 1i64.into_pyobject(py)?.into_any();
-        let dist = disturbance.unwrap_or(&one);
-        let g = generator(dist)?;
-        let spec = match (bandwidth, poles) {
-            (Some(w), None) => UidoPoles::Prototype {
-                bandwidth: w,
-                butterworth: match prototype {
-                    "binomial" => false,
-                    "butterworth" => true,
-                    other => {
-                        return Err(InvalidValueError::new_err(format!(
-                            "prototype must be 'binomial' or 'butterworth', got {other:?}"
-                        )))
-                    }
-                },
-            },
-            (None, Some(pl)) => {
-                let pts = complex_points(pl, "poles")?;
-                UidoPoles::Given(pts.as_array().iter().copied().collect())
-            }
-            _ => {
+        let g = match (integrators, generator) {
+            (Some(_), Some(_)) => {
                 return Err(pyo3::exceptions::PyTypeError::new_err(
-                    "Uido: give exactly one of bandwidth= or poles=",
+                    "Uido: give integrators= or generator=, not both",
                 ))
             }
+            (Some(k), None) => integrator_generator(k)?,
+            (None, Some(g)) => generator_poly(g)?,
+            (None, None) => Poly::monomial(1),
         };
-        let inner = uido::uido_with_poles(&p, &g, &spec)?;
-        // What was designed, not the caller's (mutable) objects: the pickle rebuilds from these.
-        let deepcopy = py.import("copy")?.getattr("deepcopy")?;
-        let args = PyTuple::new(
-            py,
-            [
-                Bound::new(py, PyTransferFunction::wrap(p.clone()))?.into_any(),
-                deepcopy.call1((dist,))?,
-                bandwidth.into_pyobject(py)?.into_any(),
-                match poles {
-                    Some(pl) => deepcopy.call1((pl,))?,
-                    None => py.None().into_bound(py),
-                },
-                PyString::new(py, prototype).into_any(),
-            ],
-        )?
-        .unbind();
-        Ok(Self { inner, args })
+        Self::build(py, p, g, observer_poles(cutoff, poles, prototype)?)
     }
 
     /// ``A_uido`` (eq. 41).
@@ -255,21 +297,9 @@ impl PyUido {
             ))
         })?;
         let p = system_tf(plant)?;
-        let inner = Uido::from_def(q.get().inner(), &p)?;
-        let poles = PyArray1::from_vec(py, inner.poles()?).into_any();
-        let k = q.get().inner().integrators();
-        let args = PyTuple::new(
-            py,
-            [
-                Bound::new(py, PyTransferFunction::wrap(p))?.into_any(),
-                k.into_pyobject(py)?.into_any(),
-                py.None().into_bound(py),
-                poles,
-                PyString::new(py, "binomial").into_any(),
-            ],
-        )?
-        .unbind();
-        Ok(Self { inner, args })
+        let u = Uido::from_def(q.get().inner(), &p)?;
+        let generator = Poly::monomial(q.get().inner().integrators());
+        Self::build(py, p, generator, UidoPoles::Given(u.poles()?))
     }
 
     /// The observer as a :class:`StateSpace` with inputs ``(u, y)`` and outputs
@@ -299,19 +329,24 @@ impl PyUido {
     }
 }
 
-/// Rebuilds a :class:`Uido` from its constructor arguments (pickling).
+/// Rebuilds a :class:`Uido` from its parsed arguments (pickling).
 #[pyfunction]
 #[pyo3(name = "_uido_from_args")]
 fn uido_from_args(
     py: Python<'_>,
     plant: &Bound<'_, PyAny>,
-    disturbance: &Bound<'_, PyAny>,
-    bandwidth: Option<f64>,
+    generator: &Bound<'_, PyAny>,
+    cutoff: Option<f64>,
     poles: &Bound<'_, PyAny>,
     prototype: &str,
 ) -> PyResult<PyUido> {
     let poles = (!poles.is_none()).then_some(poles);
-    PyUido::new(py, plant, Some(disturbance), bandwidth, poles, prototype)
+    PyUido::build(
+        py,
+        system_tf(plant)?,
+        generator_poly(generator)?,
+        observer_poles(cutoff, poles, prototype)?,
+    )
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

@@ -17,7 +17,7 @@ def _time_domain_runs() -> dict[str, object]:
     m = MASS
     P = dobkit.tf([1.0], [m, 0.0, 0.0])
     wc, zeta = 40.0, 0.7
-    C = dobkit.pid(m * wc**2, 0.0, 2 * zeta * m * wc, tf=1e-3)
+    C = dobkit.pid(m * wc**2, 0.0, 2 * zeta * m * wc, tau_f=1e-3)
     Q = dobkit.design_q(P, cutoff=400.0, integrators=1)
     pd, dob = dobkit.Loop(P, controller=C), dobkit.Loop(P, dob=Q, controller=C)
     out: dict[str, object] = {"P": P, "C": C, "Q": Q, "pd": pd, "dob": dob}
@@ -48,9 +48,9 @@ def _time_domain_runs() -> dict[str, object]:
         e = lp.simulate(tc, sg.ramp(v), cog, method="rk4").e - lp.simulate(tc, sg.ramp(v)).e
         amps[name] = float(np.max(np.abs(e[tc >= 2.0])))
     w_cog = 2 * np.pi * v / period
-    out.update(cogging_amp=amps, w_cog=w_cog, one_minus_q=float(abs(Q.one_minus()(1j * w_cog))))
+    out.update(cogging_amp=amps, w_cog=w_cog, one_minus_q=float(abs(Q.one_minus_q()(1j * w_cog))))
     # DEF vs UIDO, continuous vs sampled, noise in the command
-    U = dobkit.Uido(P, disturbance=1, bandwidth=400.0)
+    U = dobkit.Uido(P, integrators=1, cutoff=400.0)
     tu = np.linspace(0.0, 0.5, 50001)
     du = sg.step(2.0, t0=0.2)
     yu = dobkit.Loop(P, dob=U, controller=C).simulate(tu, d=du).y

@@ -19,8 +19,8 @@ def uido_section(out_dir: Path) -> Section:
     worst_eq, worst_def, worst_l = 0.0, 0.0, 0.0
     for k in (1, 2, 3):
         for w in (1.0, 1e2, 1e4, 1e5):
-            U = dobkit.Uido(plant, disturbance=k, bandwidth=w)
-            Qb = dobkit.design_q(plant, cutoff=w, integrators=k, rel_degree=3)
+            U = dobkit.Uido(plant, integrators=k, cutoff=w)
+            Qb = dobkit.design_q(plant, cutoff=w, integrators=k, relative_degree=3)
             e_eq = U.Q.coefficient_error(Qb)
             e_def = U.to_def().coefficient_error(U.Q)
             worst_eq, worst_def = max(worst_eq, e_eq), max(worst_def, e_def)
@@ -33,7 +33,7 @@ def uido_section(out_dir: Path) -> Section:
                 f"| {k} | {w:g} | {U.Q.relative_degree} | {Qb.order} | {e_eq:.1e} | {e_def:.1e} |"
             )
     w0 = 3.0
-    Us = dobkit.Uido(plant, disturbance=[1.0, 0.0, w0**2], bandwidth=20.0)
+    Us = dobkit.Uido(plant, generator=[1.0, 0.0, w0**2], cutoff=20.0)
     sin_err = abs(Us.one_minus_q()(1j * w0))
     ok = max(worst_eq, worst_def, worst_l) <= 1e-12 and sin_err <= 1e-12
     header = "| k | bandwidth [rad/s] | rel. degree of Q_UIDO | n_q | vs binomial eq. 18 | to_def |"

@@ -198,7 +198,7 @@ fn _controller_from_bytes<'py>(py: Python<'py>, bytes: &[u8]) -> PyResult<Bound<
     };
     let base = PyClassInitializer::from(PyController { inner, traj });
     Ok(match kind {
-        0 => Bound::new(py, base.add_subclass(PyDob))?.into_any(),
+        0 => Bound::new(py, base.add_subclass(PyDobTracking))?.into_any(),
         1 => Bound::new(py, base.add_subclass(PyPassivity))?.into_any(),
         2 => Bound::new(py, base.add_subclass(PyComputedTorque))?.into_any(),
         _ => Bound::new(py, base.add_subclass(PyPd))?.into_any(),
@@ -237,10 +237,10 @@ fn model(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Robot>> {
 ///     enough for a stable sampled loop on a coupled robot: check
 ///     :meth:`~TrackingController.fast_mode_gain` ``< 2`` along the motion.
 #[pyclass(extends = PyController, module = "dobkit._core", name = "DobTrackingController")]
-pub struct PyDob;
+pub struct PyDobTracking;
 
 #[pymethods]
-impl PyDob {
+impl PyDobTracking {
     #[new]
     #[pyo3(signature = (mbar, tau, zeta, lam, trajectory, *, model = None, dt))]
     #[allow(clippy::too_many_arguments)]
@@ -365,7 +365,7 @@ impl PyPd {
 #[pyfunction]
 pub(crate) fn equivalent_passivity(
     py: Python<'_>,
-    dob: PyRef<'_, PyDob>,
+    dob: PyRef<'_, PyDobTracking>,
 ) -> PyResult<Py<PyPassivity>> {
     let base = dob.as_super();
     let Controller::Dob(d) = &base.inner else {
@@ -384,7 +384,7 @@ pub(crate) fn equivalent_passivity(
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyController>()?;
     m.add_function(wrap_pyfunction!(_controller_from_bytes, m)?)?;
-    m.add_class::<PyDob>()?;
+    m.add_class::<PyDobTracking>()?;
     m.add_class::<PyPassivity>()?;
     m.add_class::<PyComputedTorque>()?;
     m.add_class::<PyPd>()?;

@@ -360,6 +360,10 @@ pub(crate) fn simulate_robots<'py>(
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add(
+        "ROBOT_SIGNALS",
+        pyo3::types::PyTuple::new(m.py(), run::SIGNALS)?,
+    )?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(simulate_robots, m)?)?;
     Ok(())
