@@ -29,14 +29,15 @@ import numpy as np
 import dobkit
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
-from test_peak_gain import mp_peak  # noqa: E402
+from test_peak_gain import mp_peak
 
 
 def designs(n_total: int = 10_000):
     cutoffs = np.logspace(-1, 5, 125)
     combos = []
-    for rho_p, n_i, proto, extra in itertools.product(range(1, 5), range(1, 6),
-                                                       ("binomial", "butterworth"), (0, 1)):
+    for rho_p, n_i, proto, extra in itertools.product(
+        range(1, 5), range(1, 6), ("binomial", "butterworth"), (0, 1)
+    ):
         combos.append((rho_p, n_i, proto, rho_p + extra))
     for (rho_p, n_i, proto, rho_q), w in itertools.product(combos, cutoffs):
         yield rho_p, n_i, proto, rho_q, w
@@ -54,7 +55,7 @@ def control_q(rho_p: int, n_i: int, proto: str, rho_q: int, w: float):
         poles = w * np.exp(1j * np.pi * (2 * k + n_q - 1) / (2 * n_q))
     den = np.real(np.poly(poles))
     den = den / den[-1]  # constant term 1
-    num = den[-(n_q - rho_q + 1):]  # eq. (18): the lowest n_q - rho_q + 1 terms
+    num = den[-(n_q - rho_q + 1) :]  # eq. (18): the lowest n_q - rho_q + 1 terms
     Q = ct.tf(num, den)
     return Q, 1 - Q
 
@@ -64,8 +65,13 @@ def main() -> None:
     t0 = time.perf_counter()
     ours = []
     for rho_p, n_i, proto, rho_q, w in cases:
-        Q = dobkit.design_q(([1.0], [1.0] + [0.0] * rho_p), cutoff=w, integrators=n_i,
-                            relative_degree=rho_q, prototype=proto)
+        Q = dobkit.design_q(
+            ([1.0], [1.0] + [0.0] * rho_p),
+            cutoff=w,
+            integrators=n_i,
+            relative_degree=rho_q,
+            prototype=proto,
+        )
         ours.append((dobkit.peak_gain(Q)[0], dobkit.peak_gain(Q.one_minus_q())[0]))
     t_ours = time.perf_counter() - t0
 
@@ -78,7 +84,7 @@ def main() -> None:
             Q, S = control_q(rho_p, n_i, proto, rho_q, w)
             try:
                 theirs.append((float(ct.linfnorm(Q)[0]), float(ct.linfnorm(S)[0])))
-            except Exception:  # noqa: BLE001 - counted, whatever it is
+            except Exception:
                 theirs.append((np.nan, np.nan))
                 failed += 1
     t_theirs = time.perf_counter() - t0
@@ -90,25 +96,36 @@ def main() -> None:
     print(f"{n} designs, both peaks each (python-control {ct.__version__})\n")
     print("| method | total time | per design | wrong ||Q|| | wrong ||1-Q|| | raised |")
     print("| --- | --- | --- | --- | --- | --- |")
-    print(f"| dobkit design_q + peak_gain | {t_ours:.2f} s | {t_ours / n * 1e6:.0f} us "
-          f"| 0 (reference) | 0 (reference) | 0 |")
-    print(f"| python-control tf algebra + linfnorm | {t_theirs:.2f} s "
-          f"| {t_theirs / n * 1e6:.0f} us | {int(wrong[:, 0].sum())} | {int(wrong[:, 1].sum())} "
-          f"| {failed} |")
+    print(
+        f"| dobkit design_q + peak_gain | {t_ours:.2f} s | {t_ours / n * 1e6:.0f} us "
+        f"| 0 (reference) | 0 (reference) | 0 |"
+    )
+    print(
+        f"| python-control tf algebra + linfnorm | {t_theirs:.2f} s "
+        f"| {t_theirs / n * 1e6:.0f} us | {int(wrong[:, 0].sum())} | {int(wrong[:, 1].sum())} "
+        f"| {failed} |"
+    )
     print(f"\nspeed ratio: {t_theirs / t_ours:.1f}x")
     # mpmath re-check on a sample: every 100th design, both peaks
     wrong_d = wrong_c = 0
     sample = range(0, n, 100)
     for i in sample:
         rho_p, n_i, proto, rho_q, w = cases[i]
-        Q = dobkit.design_q(([1.0], [1.0] + [0.0] * rho_p), cutoff=w, integrators=n_i,
-                            relative_degree=rho_q, prototype=proto)
+        Q = dobkit.design_q(
+            ([1.0], [1.0] + [0.0] * rho_p),
+            cutoff=w,
+            integrators=n_i,
+            relative_degree=rho_q,
+            prototype=proto,
+        )
         for k, G in enumerate((Q, Q.one_minus_q())):
             want = float(mp_peak(G.num, G.den)[0])
             wrong_d += abs(ours_a[i, k] - want) > 1e-9 * want
             wrong_c += not abs(theirs_a[i, k] - want) <= 1e-6 * want
-    print(f"mpmath sample of {2 * len(sample)} peaks: dobkit wrong (> 1e-9) {wrong_d}, "
-          f"python-control wrong (> 1e-6) {wrong_c}")
+    print(
+        f"mpmath sample of {2 * len(sample)} peaks: dobkit wrong (> 1e-9) {wrong_d}, "
+        f"python-control wrong (> 1e-6) {wrong_c}"
+    )
 
 
 if __name__ == "__main__":

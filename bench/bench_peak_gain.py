@@ -22,8 +22,8 @@ import numpy as np
 import dobkit
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
-from mp_reference import mp_gain, mp_peak, mp_sup  # noqa: E402
-from qfilters import binomial_den, butterworth_den, designed_images, eq18, one_minus  # noqa: E402
+from mp_reference import mp_gain, mp_peak, mp_sup
+from qfilters import binomial_den, butterworth_den, designed_images, eq18, one_minus
 
 
 def best_time(fn, number: int = 20, repeat: int = 3) -> float:
@@ -53,19 +53,25 @@ def main() -> None:
                 theirs = float(ct.linfnorm(C)[0])
             wrong_c += abs(theirs - want) > 1e-6 * want
             t_c.append(best_time(lambda C=C: ct.linfnorm(C), number=5))
-        except Exception:  # noqa: BLE001 - a failure is counted, whatever it is
+        except Exception:
             fail_c += 1
     n = len(rows)
     t_d, t_c = np.array(t_d), np.array(t_c)
-    print(f"peak gain over {n} systems (Q and 1 - Q of eq. 18, binomial and Butterworth, orders "
-          f"1-8, all relative degrees, tau 1e-5..1e2); python-control {ct.__version__}\n")
+    print(
+        f"peak gain over {n} systems (Q and 1 - Q of eq. 18, binomial and Butterworth, orders "
+        f"1-8, all relative degrees, tau 1e-5..1e2); python-control {ct.__version__}\n"
+    )
     print("| method | median time per call | max time per call | wrong (> 1e-6 rel.) | raised |")
     print("| --- | --- | --- | --- | --- |")
-    print(f"| `dobkit.peak_gain` | {np.median(t_d) * 1e6:.1f} us | {t_d.max() * 1e6:.1f} us "
-          f"| {wrong_d} / {n} | 0 |")
+    print(
+        f"| `dobkit.peak_gain` | {np.median(t_d) * 1e6:.1f} us | {t_d.max() * 1e6:.1f} us "
+        f"| {wrong_d} / {n} | 0 |"
+    )
     if t_c.size:
-        print(f"| `control.linfnorm` (slycot ab13dd) | {np.median(t_c) * 1e6:.1f} us "
-              f"| {t_c.max() * 1e6:.1f} us | {wrong_c} / {n} | {fail_c} |")
+        print(
+            f"| `control.linfnorm` (slycot ab13dd) | {np.median(t_c) * 1e6:.1f} us "
+            f"| {t_c.max() * 1e6:.1f} us | {wrong_c} / {n} | {fail_c} |"
+        )
     print(f"\nmedian speed ratio: {np.median(t_c) / np.median(t_d):.1f}x" if t_c.size else "")
     discrete()
 
@@ -73,7 +79,8 @@ def main() -> None:
 def discrete() -> None:
     """The 540 ZOH / Tustin images of tests/test_peak_exact.py: dobkit against linfnorm, both
     judged against mpmath (a value below the reference's, or one that is not |G| at the
-    frequency it names, is wrong; a pole exactly on the circle must be refused)."""
+    frequency it names, is wrong; a pole exactly on the circle must be refused).
+    """
     t_d, t_c, wrong_d, wrong_c, fail_c, skipped = [], [], 0, 0, 0, 0
     images = designed_images()
     for _, g in images:
@@ -89,22 +96,28 @@ def discrete() -> None:
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
-                theirs, w_c = (float(v) for v in ct.linfnorm(C))
+                theirs, _w_c = (float(v) for v in ct.linfnorm(C))
             wrong_c += not (theirs >= want * (1 - 1e-6))
             t_c.append(best_time(lambda C=C: ct.linfnorm(C), number=5))
-        except Exception:  # noqa: BLE001 - a failure is counted, whatever it is
+        except Exception:
             fail_c += 1
     n = len(images) - skipped
     t_d, t_c = np.array(t_d), np.array(t_c)
-    print(f"\ndiscrete: {n} ZOH/Tustin images of designed Q and 1 - Q (orders 1-8, Ts*cutoff "
-          f"1e-4..2; {skipped} with a pole exactly on the unit circle left out)\n")
+    print(
+        f"\ndiscrete: {n} ZOH/Tustin images of designed Q and 1 - Q (orders 1-8, Ts*cutoff "
+        f"1e-4..2; {skipped} with a pole exactly on the unit circle left out)\n"
+    )
     print("| method | median time per call | max time per call | wrong | raised |")
     print("| --- | --- | --- | --- | --- |")
-    print(f"| `dobkit.peak_gain` | {np.median(t_d) * 1e6:.1f} us | {t_d.max() * 1e6:.1f} us "
-          f"| {wrong_d} / {n} | 0 |")
+    print(
+        f"| `dobkit.peak_gain` | {np.median(t_d) * 1e6:.1f} us | {t_d.max() * 1e6:.1f} us "
+        f"| {wrong_d} / {n} | 0 |"
+    )
     if t_c.size:
-        print(f"| `control.linfnorm` | {np.median(t_c) * 1e6:.1f} us | {t_c.max() * 1e6:.1f} us "
-              f"| {wrong_c} / {n} | {fail_c} |")
+        print(
+            f"| `control.linfnorm` | {np.median(t_c) * 1e6:.1f} us | {t_c.max() * 1e6:.1f} us "
+            f"| {wrong_c} / {n} | {fail_c} |"
+        )
         print(f"\nmedian speed ratio: {np.median(t_c) / np.median(t_d):.1f}x")
 
 

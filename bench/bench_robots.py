@@ -45,7 +45,8 @@ def controller(dt):
 
 def mujoco_loop(model, data, dt, steps):
     """The DOB law of sections 4.1-4.3 in numpy (designed on the ZOH-sampled nominal plant), in a
-    MuJoCo RK4 loop."""
+    MuJoCo RK4 loop.
+    """
     c, a, w, phi = (np.array(v) for v in (C, A, W, PHI))
     decay = np.expm1(-dt / TAU)
     kv = -MBAR * decay / dt  # the sampled DOB's velocity gain (-> Mbar / tau as dt -> 0)
@@ -105,10 +106,13 @@ def closed_loop(dt=1e-3, t_final=10.0):
     print(f"  dobkit robots.simulate (Rust)    {t_ours * 1e3:8.2f} ms   1.0   ({ns:.0f} ns/step)")
     print(f"  MuJoCo mj_step loop + numpy law  {t_mj * 1e3:8.1f} ms   {t_mj / t_ours:.0f}x slower"
           f"   (max |q_dobkit - q_mujoco| {dev:.1e} rad)")  # fmt: skip
-    print(f"  MuJoCo mj_step alone             {t_step * 1e3:8.1f} ms   "
-          f"{t_step / t_ours:.1f}x slower")
-    print(f"  medians: dobkit {m_ours * 1e3:.2f} ms, MuJoCo loop {m_mj * 1e3:.1f} ms "
-          f"({m_mj / m_ours:.0f}x), mj_step alone {m_step * 1e3:.1f} ms ({m_step / m_ours:.1f}x)")
+    print(
+        f"  MuJoCo mj_step alone             {t_step * 1e3:8.1f} ms   {t_step / t_ours:.1f}x slower"
+    )
+    print(
+        f"  medians: dobkit {m_ours * 1e3:.2f} ms, MuJoCo loop {m_mj * 1e3:.1f} ms "
+        f"({m_mj / m_ours:.0f}x), mj_step alone {m_step * 1e3:.1f} ms ({m_step / m_ours:.1f}x)"
+    )
     print(f"(b) {ns:.0f} ns/step against a floor of ~90 ns (see the comment in the script)")
 
 

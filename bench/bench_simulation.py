@@ -117,8 +117,12 @@ def nonlinear(t_final=10.0):
     t_ours, ours = best(run)
     sys = interconnect(q, nonlinear=True)
     u = np.vstack([r(t), sg.step(1.0, t0=5.0)(t), 0 * t])
-    t_ct, ref = best(lambda: ct.input_output_response(
-        sys, t, u, solve_ivp_kwargs={"rtol": 1e-8, "atol": 1e-12, "max_step": 1e-3}), repeat=1)
+    t_ct, ref = best(
+        lambda: ct.input_output_response(
+            sys, t, u, solve_ivp_kwargs={"rtol": 1e-8, "atol": 1e-12, "max_step": 1e-3}
+        ),
+        repeat=1,
+    )
     dev = np.max(np.abs(ours.y - ref.outputs)) / np.max(np.abs(ref.outputs))
     print(f"(b) friction + saturation, {t_final:g} s at 1 kHz")
     print(f"  dobkit Loop.simulate (rk4)       {t_ours * 1e3:8.2f} ms   1.0")

@@ -22,8 +22,10 @@ import dobkit
 
 def versions() -> str:
     slycot = importlib.util.find_spec("slycot") is not None
-    return (f"python-control {ct.__version__}, numpy {np.__version__}, "
-            f"slycot {'installed' if slycot else 'not installed'}")
+    return (
+        f"python-control {ct.__version__}, numpy {np.__version__}, "
+        f"slycot {'installed' if slycot else 'not installed'}"
+    )
 
 
 def tf2ss_states() -> str:
@@ -58,7 +60,7 @@ def place_repeated() -> str:
         try:
             ct.place(S.A.T, S.C.T, [-10.0] * order)
             theirs = "placed"
-        except Exception as exc:  # noqa: BLE001 - we report whatever it raises
+        except Exception as exc:
             theirs = type(exc).__name__
         rows.append(f"n={order}: control.place {theirs}")
     return "; ".join(rows)

@@ -27,7 +27,8 @@ import dobkit
 
 def normalised_error(num, den, rnum, rden, w) -> float:
     """Max coefficient difference in s = w s' with monic denominators, numerators padded to a
-    common length (so a rounding-level extra leading coefficient is not counted as wrong)."""
+    common length (so a rounding-level extra leading coefficient is not counted as wrong).
+    """
 
     def norm(nu, de):
         nu, de = np.asarray(nu, float)[::-1], np.asarray(de, float)[::-1]  # ascending
@@ -51,8 +52,9 @@ def main(n: int = 10_000) -> None:
     t0 = time.perf_counter()
     ours = [dobkit.Uido(P, integrators=k, cutoff=w).Q for w in bandwidths]
     t_ours = time.perf_counter() - t0
-    wrong_ours = sum(q.den.size != 5 or q.coefficient_error(r) > 1e-6
-                     for q, r in zip(ours, refs, strict=True))
+    wrong_ours = sum(
+        q.den.size != 5 or q.coefficient_error(r) > 1e-6 for q, r in zip(ours, refs, strict=True)
+    )
 
     U = dobkit.Uido(P, integrators=k, cutoff=1.0)  # the matrices do not depend on w
     A, B, C, K = U.A, U.B, U.C, U.K
@@ -65,7 +67,7 @@ def main(n: int = 10_000) -> None:
                 L = np.asarray(ct.acker(A.T, C.T, [-w] * 4)).reshape(-1, 1)
                 h = ct.ss2tf(ct.ss(A - L @ C, B, K, 0.0))
                 theirs.append((-np.asarray(h.num[0][0]), np.asarray(h.den[0][0])))
-            except Exception:  # noqa: BLE001 - counted, whatever it is
+            except Exception:
                 theirs.append(None)
     t_theirs = time.perf_counter() - t0
     lost = raised = missed = 0
@@ -79,14 +81,20 @@ def main(n: int = 10_000) -> None:
             continue
         if normalised_error(num, den, r.num, r.den, w) > 1e-6:
             missed += 1
-    print(f"UIDO of 1/(m s^2) with 1/s^2, {n} bandwidths from 1 to 1e5 rad/s "
-          f"(python-control {ct.__version__})\n")
+    print(
+        f"UIDO of 1/(m s^2) with 1/s^2, {n} bandwidths from 1 to 1e5 rad/s "
+        f"(python-control {ct.__version__})\n"
+    )
     print("| method | total time | per design | lost order | misses closed form > 1e-6 | raised |")
     print("| --- | --- | --- | --- | --- | --- |")
-    print(f"| dobkit `Uido(...).Q` | {t_ours:.2f} s | {t_ours / n * 1e6:.0f} us | 0 "
-          f"| {wrong_ours} | 0 |")
-    print(f"| python-control acker + ss2tf | {t_theirs:.2f} s | {t_theirs / n * 1e6:.0f} us "
-          f"| {lost} | {missed} | {raised} |")
+    print(
+        f"| dobkit `Uido(...).Q` | {t_ours:.2f} s | {t_ours / n * 1e6:.0f} us | 0 "
+        f"| {wrong_ours} | 0 |"
+    )
+    print(
+        f"| python-control acker + ss2tf | {t_theirs:.2f} s | {t_theirs / n * 1e6:.0f} us "
+        f"| {lost} | {missed} | {raised} |"
+    )
     print(f"\nspeed ratio: {t_theirs / t_ours:.1f}x")
 
 

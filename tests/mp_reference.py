@@ -1,7 +1,8 @@
 """Reference peak gains in mpmath, independent of dobkit's method: |G| evaluated from the exact
 binary coefficients on a log grid, every local maximum refined by golden-section search, plus
 the values at DC and at infinity (z = -1). Shared by the tests and bench/bench_peak_gain.py
-(so it must not import pytest)."""
+(so it must not import pytest).
+"""
 
 from __future__ import annotations
 
@@ -25,7 +26,7 @@ def golden_max(g, a, b, iterations):
 
 
 def mp_peak(num, den) -> tuple[mp.mpf, mp.mpf]:
-    """sup |G(jw)| in 50-digit arithmetic from the exact binary coefficients.
+    """Sup |G(jw)| in 50-digit arithmetic from the exact binary coefficients.
 
     Independent of dobkit's method: a 600-point log grid over +-4 decades around the poles in
     mpmath, every local maximum refined by golden-section search on log w to ~1e-40, plus the
@@ -68,7 +69,8 @@ def mp_gain(num, den, omega, dt=None):
 
 def mp_sup(num, den, dt=None, points=200):
     """(sup |G|, where) of the exact rational function with these binary coefficients: inf when
-    the denominator vanishes exactly at DC or at z = -1."""
+    the denominator vanishes exactly at DC or at z = -1.
+    """
     with mp.workdps(DPS):
         n = [mp.mpf(float(c)) for c in num]
         d = [mp.mpf(float(c)) for c in den]
@@ -85,8 +87,10 @@ def mp_sup(num, den, dt=None, points=200):
         else:
             lo, hi = -9.0, math.log10(math.pi)
             at = lambda x: mp.expjpi(mp.mpf(10) ** x / mp.pi)  # noqa: E731
-            ends = [(abs(mp.polyval(n, 1) / mp.polyval(d, 1)), 0.0),
-                    (abs(mp.polyval(n, -1) / mp.polyval(d, -1)), math.pi / dt)]
+            ends = [
+                (abs(mp.polyval(n, 1) / mp.polyval(d, 1)), 0.0),
+                (abs(mp.polyval(n, -1) / mp.polyval(d, -1)), math.pi / dt),
+            ]
 
         def g(x):
             s = at(x)

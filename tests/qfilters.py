@@ -40,7 +40,8 @@ def designed_images():
     Ts * cutoff from 1e-4 to 2, as ``(label, discrete TransferFunction)``.
 
     Built with dobkit's ``design_q`` and ``c2d``: these are inputs of the peak-gain tests and
-    benchmark, not references (the references are in mp_reference.py)."""
+    benchmark, not references (the references are in mp_reference.py).
+    """
     import dobkit
 
     rng = np.random.default_rng(20261215)
@@ -54,8 +55,9 @@ def designed_images():
         proto = ("binomial", "butterworth")[rng.integers(2)]
         cutoff = 10.0 ** rng.uniform(-1, 4)
         try:
-            q = dobkit.design_q(plant, cutoff=cutoff, integrators=n_i, relative_degree=rho,
-                                prototype=proto)
+            q = dobkit.design_q(
+                plant, cutoff=cutoff, integrators=n_i, relative_degree=rho, prototype=proto
+            )
         except dobkit.DobkitError:
             continue
         order = q.den.size - 1

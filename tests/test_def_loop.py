@@ -14,7 +14,7 @@ y, u, ua, dh, r, d, xi = sp.symbols("y u u_a dhat r d xi")
 
 
 def solve_loop(with_controller: bool) -> sp.Expr:
-    """y in terms of (u_a or r), d, xi from the block equations of Figs. 1-2 (our signs)."""
+    """Y in terms of (u_a or r), d, xi from the block equations of Figs. 1-2 (our signs)."""
     eqs = [
         sp.Eq(y, P * (u + d)),  # plant sees u + d
         sp.Eq(u, ua - dh),  # u = u_a - d_hat
@@ -55,11 +55,18 @@ def designs():
     s = dobkit.tf("s")
     m = 2.0
     yield "mass 1/(ms)", 1 / (m * s), dict(cutoff=50.0), 40.0 * (1 + 5 / s)
-    yield "stage 1/(ms^2)", 1 / (m * s**2), dict(cutoff=200.0, integrators=2,
-                                                  prototype="butterworth"), \
-        4000.0 * (s / 20 + 1) / (s / 400 + 1)
-    yield "non-minimum phase", dobkit.tf([-1.0, 1.0], [1.0, 3.0, 2.0]), \
-        dict(cutoff=0.5, integrators=1), dobkit.tf([0.2, 0.1], [1.0, 0.0])
+    yield (
+        "stage 1/(ms^2)",
+        1 / (m * s**2),
+        dict(cutoff=200.0, integrators=2, prototype="butterworth"),
+        4000.0 * (s / 20 + 1) / (s / 400 + 1),
+    )
+    yield (
+        "non-minimum phase",
+        dobkit.tf([-1.0, 1.0], [1.0, 3.0, 2.0]),
+        dict(cutoff=0.5, integrators=1),
+        dobkit.tf([0.2, 0.1], [1.0, 0.0]),
+    )
 
 
 @pytest.mark.parametrize(("name", "Pn_", "kw", "C_"), list(designs()), ids=lambda v: str(v)[:20])
@@ -128,13 +135,15 @@ def test_internal_stability_from_an_independent_characteristic_polynomial(mass_r
     Nc, Dc = poly(C_.num), poly(C_.den)
     Na, Da = poly(K.num), poly(K.den)
     Nq, Dq = poly(Qf.num), poly(Qf.den)
-    M = sp.Matrix([  # unknowns y, u, u_a, a (= K y_m), b (= Q u)
-        [Dp, -Np, 0, 0, 0],
-        [Nc, 0, Dc, 0, 0],
-        [-Na, 0, 0, Da, 0],
-        [0, -Nq, 0, 0, Dq],
-        [0, 1, -1, 1, -1],
-    ])
+    M = sp.Matrix(
+        [  # unknowns y, u, u_a, a (= K y_m), b (= Q u)
+            [Dp, -Np, 0, 0, 0],
+            [Nc, 0, Dc, 0, 0],
+            [-Na, 0, 0, Da, 0],
+            [0, -Nq, 0, 0, Dq],
+            [0, 1, -1, 1, -1],
+        ]
+    )
     charp = sp.Poly(sp.expand(M.det()), s_)
     # roots of the independent polynomial (float coefficients of the exact determinant)
     roots = np.roots([float(c) for c in charp.all_coeffs()])
@@ -151,8 +160,9 @@ def test_feedback_form_eq26_eq30(tau):
     assert K.num.size == 1 and K.den.size == 1 and K.dcgain() == pytest.approx(m / tau, rel=1e-14)
     # prefilter P_n Q^-1 = (tau s + 1)/(m s) (eq. 68 with M = m)
     assert pre.coefficient_error(dobkit.tf([tau, 1.0], [m, 0.0])) <= 1e-14
-    Q29 = dobkit.design_q(([1.0], [m, 0.0, 0.0]), cutoff=1 / tau, integrators=2,
-                          prototype="butterworth")
+    Q29 = dobkit.design_q(
+        ([1.0], [m, 0.0, 0.0]), cutoff=1 / tau, integrators=2, prototype="butterworth"
+    )
     K30, _ = dobkit.feedback_form(Q29)
     assert K30.coefficient_error(dobkit.tf([2 * m * tau, m], [tau**3, 2 * tau**2])) <= 1e-13
     with pytest.raises(dobkit.InvalidValueError, match="rho_q = rho_p"):
@@ -161,8 +171,13 @@ def test_feedback_form_eq26_eq30(tau):
 
 def test_design_def_checks_and_plot():
     s = dobkit.tf("s")
-    D = dobkit.design_def(1 / (2.0 * s**2), cutoff=100.0, integrators=2, prototype="butterworth",
-                          controller=2000.0 * (s / 10 + 1) / (s / 300 + 1))
+    D = dobkit.design_def(
+        1 / (2.0 * s**2),
+        cutoff=100.0,
+        integrators=2,
+        prototype="butterworth",
+        controller=2000.0 * (s / 10 + 1) / (s / 300 + 1),
+    )
     checks = {c.name: c for c in D.checks()}
     assert checks["exact integrators of 1/(1 - Q)"].passed
     # ||Q|| of eq. (29) in closed form: |Q|^2 = (1 + 4x)/(1 + x^3) is stationary where
@@ -191,8 +206,9 @@ def test_robust_stability_against_closed_forms():
     (check,) = D.robust_stability(plants=family)
     assert check.passed and check.value == pytest.approx(min(margins), rel=1e-9)
     assert f"'index': {int(np.argmin(margins))}" in check.note
-    (box,) = D.robust_stability(plants=lambda mt: 1 / (mt * s), parameters={"mt": (0.1, 40.0)},
-                                grid=5)
+    (box,) = D.robust_stability(
+        plants=lambda mt: 1 / (mt * s), parameters={"mt": (0.1, 40.0)}, grid=5
+    )
     grid = np.linspace(0.1, 40.0, 5)
     want = min(-np.max(np.roots([mt * tau, m + kp * tau, kp]).real) for mt in grid)
     assert box.value == pytest.approx(want, rel=1e-9)

@@ -88,9 +88,9 @@ def test_division_by_zero():
 def test_timebase_mixing():
     Gd = dobkit.tf([1.0], [1.0, -0.5], dt=0.1)
     Gd2 = dobkit.tf([1.0], [1.0, -0.5], dt=0.2)
-    with pytest.raises(TimebaseError, match="continuous and dt=0.1"):
+    with pytest.raises(TimebaseError, match=r"continuous and dt=0\.1"):
         G + Gd
-    with pytest.raises(TimebaseError, match="dt=0.1 and dt=0.2"):
+    with pytest.raises(TimebaseError, match=r"dt=0\.1 and dt=0\.2"):
         Gd * Gd2
     with pytest.raises(TimebaseError):
         Gd.feedback(G)
@@ -157,7 +157,7 @@ ALLOWED = (DobkitError, TypeError)
 def only_allowed(fn, *args, **kwargs):
     try:
         fn(*args, **kwargs)
-    except BaseException as e:  # noqa: BLE001 - PanicException is a BaseException
+    except BaseException as e:
         assert isinstance(e, ALLOWED), f"{type(e).__module__}.{type(e).__name__}: {e}"
 
 
@@ -219,7 +219,7 @@ def test_extreme_but_finite_coefficients(num, den, k):
     ):
         try:
             out = op()
-        except BaseException as e:  # noqa: BLE001
+        except BaseException as e:
             assert isinstance(e, ALLOWED), f"{type(e).__name__}: {e}"
             continue
         if isinstance(out, dobkit.TransferFunction):
@@ -241,10 +241,15 @@ def test_state_space_constructors_with_garbage(a, b, c, d):
 @given(garbage, garbage)
 def test_state_space_functions_with_garbage(x, y):
     for op in (
-        lambda: S.similarity(x), lambda: S.frequency_response(x), lambda: dobkit.c2d(x, 0.1),
-        lambda: dobkit.c2d(S, x), lambda: dobkit.c2d(S, 0.1, method=x),
-        lambda: dobkit.c2d(S, 0.1, "tustin", prewarp=x), lambda: dobkit.peak_gain(x),
-        lambda: dobkit.hinf_norm(x), lambda: dobkit.tf([1.0], [1.0, 1.0]).to_ss(x),
+        lambda: S.similarity(x),
+        lambda: S.frequency_response(x),
+        lambda: dobkit.c2d(x, 0.1),
+        lambda: dobkit.c2d(S, x),
+        lambda: dobkit.c2d(S, 0.1, method=x),
+        lambda: dobkit.c2d(S, 0.1, "tustin", prewarp=x),
+        lambda: dobkit.peak_gain(x),
+        lambda: dobkit.hinf_norm(x),
+        lambda: dobkit.tf([1.0], [1.0, 1.0]).to_ss(x),
         lambda: dobkit.place_observer(S.A, S.C, poles=x),
         lambda: dobkit.place_observer(S.A, x, char_poly=y),
     ):
@@ -252,8 +257,11 @@ def test_state_space_functions_with_garbage(x, y):
 
 
 @given(
-    hnp.arrays(np.float64, st.tuples(st.integers(1, 5), st.integers(1, 5)),
-               elements=st.floats(-1e200, 1e200)),
+    hnp.arrays(
+        np.float64,
+        st.tuples(st.integers(1, 5), st.integers(1, 5)),
+        elements=st.floats(-1e200, 1e200),
+    ),
     st.floats(1e-9, 1e3),
 )
 def test_extreme_state_space_never_panics(a, ts):
@@ -263,8 +271,16 @@ def test_extreme_state_space_never_panics(a, ts):
         sys = dobkit.ss(A, np.ones((n, 1)), np.ones((1, n)), 0.0)
     except DobkitError:
         return
-    for op in (sys.to_tf, sys.poles, sys.zeros, sys.char_poly, sys.dcgain,
-               lambda: sys.frequency_response([0.0, 1.0, 1e6]), lambda: dobkit.c2d(sys, ts),
-               lambda: dobkit.c2d(sys, ts, "tustin"), lambda: dobkit.peak_gain(sys),
-               lambda: dobkit.place_observer(A, np.ones((1, n)), poles=[-1.0] * n)):
+    for op in (
+        sys.to_tf,
+        sys.poles,
+        sys.zeros,
+        sys.char_poly,
+        sys.dcgain,
+        lambda: sys.frequency_response([0.0, 1.0, 1e6]),
+        lambda: dobkit.c2d(sys, ts),
+        lambda: dobkit.c2d(sys, ts, "tustin"),
+        lambda: dobkit.peak_gain(sys),
+        lambda: dobkit.place_observer(A, np.ones((1, n)), poles=[-1.0] * n),
+    ):
         only_allowed(op)

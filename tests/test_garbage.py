@@ -35,7 +35,7 @@ from dobkit import robots as R
 from dobkit import signals as sg
 
 matplotlib.use("Agg")
-import matplotlib.pyplot  # noqa: E402, F401 - as control: loaded before the children fork
+import matplotlib.pyplot
 
 EXAMPLES = int(os.environ.get("DOBKIT_GARBAGE_EXAMPLES", "40"))
 # A fixed example sequence in CI; DOBKIT_GARBAGE_SEED=n draws a different one.
@@ -54,33 +54,104 @@ SS = P.to_ss()
 LOOP = dobkit.Loop(P, dob=Q, controller=C)
 T = np.linspace(0.0, 0.01, 11)
 ARM = R.TwoLinkArm(m=(1.0, 0.8), l=(0.5, 0.4), lc=(0.25, 0.2), inertia=(0.02, 0.01))
-CHAIN = R.SerialChain(pos=np.zeros((2, 3)), rot=np.array([np.eye(3)] * 2),
-                      axis=np.array([[0.0, 0.0, 1.0]] * 2), mass=[1.0, 1.0],
-                      com=np.array([[0.2, 0.0, 0.0]] * 2), inertia=np.array([np.eye(3) * 0.01] * 2))
+CHAIN = R.SerialChain(
+    pos=np.zeros((2, 3)),
+    rot=np.array([np.eye(3)] * 2),
+    axis=np.array([[0.0, 0.0, 1.0]] * 2),
+    mass=[1.0, 1.0],
+    com=np.array([[0.2, 0.0, 0.0]] * 2),
+    inertia=np.array([np.eye(3) * 0.01] * 2),
+)
 TRAJ = R.Trajectory.sinusoid(c=(0.1, -0.2), a=0.3, w=(1.0, 2.0))
 
 
 def dob_controller():
-    return R.DobTrackingController(mbar=(0.3, 0.1), tau=0.01, zeta=0.9, lam=20.0,
-                                   trajectory=TRAJ, dt=1e-3)
+    return R.DobTrackingController(
+        mbar=(0.3, 0.1), tau=0.01, zeta=0.9, lam=20.0, trajectory=TRAJ, dt=1e-3
+    )
 
 
-SCALARS = [0, 1, -1, 2, 3, 10**12, 2**63, -(2**63), 2**64, 0.0, -0.0, 1.0, -1.0, 0.5, 1e-3,
-           1e3, 1e-300, 5e-324, 1e300, 1.7e308, math.nan, math.inf, -math.inf, True, False,
-           1 + 1j, np.float32(2.0), np.int64(3)]
-OTHERS = [None, "", "s", "zoh", "tustin", "binomial", "rk4", b"x", [], [1.0], [1.0, 2.0],
-          [[1.0]], [1.0, "a"], [None], (1.0, 2.0), {}, {"a": 1}, object(), np.array([]),
-          np.array(1.0), np.array([[1.0, 2.0], [3.0, 4.0]]), np.array([1 + 2j]),
-          np.array(["a"]), np.array([math.nan]), np.zeros((2, 2, 2)), np.arange(3.0),
-          P, Q, SS, U, LOOP, ARM, CHAIN, TRAJ, sg.step(1.0), lambda *a, **k: 1.0]
+SCALARS = [
+    0,
+    1,
+    -1,
+    2,
+    3,
+    10**12,
+    2**63,
+    -(2**63),
+    2**64,
+    0.0,
+    -0.0,
+    1.0,
+    -1.0,
+    0.5,
+    1e-3,
+    1e3,
+    1e-300,
+    5e-324,
+    1e300,
+    1.7e308,
+    math.nan,
+    math.inf,
+    -math.inf,
+    True,
+    False,
+    1 + 1j,
+    np.float32(2.0),
+    np.int64(3),
+]
+OTHERS = [
+    None,
+    "",
+    "s",
+    "zoh",
+    "tustin",
+    "binomial",
+    "rk4",
+    b"x",
+    [],
+    [1.0],
+    [1.0, 2.0],
+    [[1.0]],
+    [1.0, "a"],
+    [None],
+    (1.0, 2.0),
+    {},
+    {"a": 1},
+    object(),
+    np.array([]),
+    np.array(1.0),
+    np.array([[1.0, 2.0], [3.0, 4.0]]),
+    np.array([1 + 2j]),
+    np.array(["a"]),
+    np.array([math.nan]),
+    np.zeros((2, 2, 2)),
+    np.arange(3.0),
+    P,
+    Q,
+    SS,
+    U,
+    LOOP,
+    ARM,
+    CHAIN,
+    TRAJ,
+    sg.step(1.0),
+    lambda *a, **k: 1.0,
+]
 
 
 def garbage():
     floats = st.floats(allow_nan=True, allow_infinity=True, width=64)
     arrays = st.lists(floats, min_size=0, max_size=6).map(np.array)
-    return st.one_of(st.sampled_from(SCALARS), st.sampled_from(OTHERS), floats,
-                     st.integers(-(2**70), 2**70), arrays,
-                     st.lists(st.sampled_from(SCALARS), max_size=4))
+    return st.one_of(
+        st.sampled_from(SCALARS),
+        st.sampled_from(OTHERS),
+        floats,
+        st.integers(-(2**70), 2**70),
+        arrays,
+        st.lists(st.sampled_from(SCALARS), max_size=4),
+    )
 
 
 # -- targets: (callable, valid positional args, valid keyword args) ---------------------------
@@ -94,8 +165,11 @@ def targets():
         "peak_gain": (dobkit.peak_gain, (Q,), {}),
         "hinf_norm": (dobkit.hinf_norm, (1 - Q,), {}),
         "place_observer": (dobkit.place_observer, (U.A, U.C), {"poles": [-100.0] * 3}),
-        "design_q": (dobkit.design_q, (P,), {"cutoff": 100.0, "integrators": 1,
-                                             "relative_degree": 2, "prototype": "binomial"}),
+        "design_q": (
+            dobkit.design_q,
+            (P,),
+            {"cutoff": 100.0, "integrators": 1, "relative_degree": 2, "prototype": "binomial"},
+        ),
         "design_def": (dobkit.design_def, (P,), {"cutoff": 100.0, "controller": C}),
         "dob_loop": (dobkit.dob_loop, (P, Q, C), {}),
         "feedback_form": (dobkit.feedback_form, (Q,), {}),
@@ -103,8 +177,11 @@ def targets():
         "Uido": (dobkit.Uido, (P,), {"integrators": 1, "cutoff": 100.0}),
         "equivalent_uido": (dobkit.equivalent_uido, (U.to_def(), P), {}),
         "Loop": (dobkit.Loop, (P,), {"dob": Q, "controller": C}),
-        "Loop.simulate": (LOOP.simulate, (T,), {"r": 1.0, "d": 0.5, "Ts": None,
-                                                "method": None, "saturation": None}),
+        "Loop.simulate": (
+            LOOP.simulate,
+            (T,),
+            {"r": 1.0, "d": 0.5, "Ts": None, "method": None, "saturation": None},
+        ),
         "simulate_batch": (dobkit.simulate_batch, ([LOOP, LOOP], T), {"r": 1.0}),
         "pid": (dobkit.pid, (1.0, 2.0, 3.0), {"tf": 1e-3}),
         "as_tf": (dobkit.as_tf, (P,), {}),
@@ -119,17 +196,26 @@ def targets():
         "Trajectory.sinusoid": (R.Trajectory.sinusoid, ((0.1, -0.2), 0.3, (1.0, 2.0)), {}),
         "Trajectory.quintic": (R.Trajectory.quintic, ((0.0, 0.0), (1.0, 1.0), 0.0, 1.0), {}),
         "Trajectory.sampled": (R.Trajectory.sampled, (np.zeros((2, 5)), 1e-3), {}),
-        "DobTrackingController": (R.DobTrackingController, ((0.3, 0.1), 0.01, 0.9, 20.0, TRAJ),
-                                  {"dt": 1e-3}),
+        "DobTrackingController": (
+            R.DobTrackingController,
+            ((0.3, 0.1), 0.01, 0.9, 20.0, TRAJ),
+            {"dt": 1e-3},
+        ),
         "PdController": (R.PdController, ((5.0, 5.0), (1.0, 1.0), TRAJ), {}),
         "robots.simulate": (R.simulate, (ARM, dob_controller()), {"t_final": 0.02, "dt": 1e-3}),
-        "robots.simulate_batch": (R.simulate_batch, ([ARM], [dob_controller()]),
-                                  {"t_final": 0.02, "dt": 1e-3}),
+        "robots.simulate_batch": (
+            R.simulate_batch,
+            ([ARM], [dob_controller()]),
+            {"t_final": 0.02, "dt": 1e-3},
+        ),
         "controller.step": (dob_controller().step, (0.0, [0.1, 0.1], [0.0, 0.0]), {}),
         "controller.reset": (dob_controller().reset, ([0.1, 0.1], [0.0, 0.0]), {}),
         "chain.bias": (CHAIN.bias, ([0.1, 0.2], [0.0, 1.0]), {}),
-        "chain.inverse_dynamics": (CHAIN.inverse_dynamics, ([0.1, 0.2], [0.0, 1.0], [1.0, 0.0]),
-                                   {}),
+        "chain.inverse_dynamics": (
+            CHAIN.inverse_dynamics,
+            ([0.1, 0.2], [0.0, 1.0], [1.0, 0.0]),
+            {},
+        ),
         "chain.mass_matrix": (CHAIN.mass_matrix, ([0.1, 0.2],), {}),
         "arm.forward_dynamics": (ARM.forward_dynamics, ([0.1, 0.2], [0.0, 1.0], [1.0, 0.0]), {}),
         "mujoco.to_mjcf": (dm.to_mjcf, (ARM,), {"timestep": 1e-3}),
@@ -147,11 +233,16 @@ def targets():
         "qfilter.QPn_inv": (Q.QPn_inv, (P,), {}),
         "DefDesign.robust_stability": (D.robust_stability, (), {"plants": [P]}),
         "DefDesign.closed_loop": (D.closed_loop, (), {"P": P}),
-        "_design_q (pickles)": (dobkit._core._design_q,
-                                (P, 100.0, 1, None, "binomial", "auto"), {}),
-        "_controller_from_bytes": (dobkit._core._controller_from_bytes,
-                                   (pickle.loads(pickle.dumps(dob_controller())).__reduce__()[1][0],),
-                                   {}),
+        "_design_q (pickles)": (
+            dobkit._core._design_q,
+            (P, 100.0, 1, None, "binomial", "auto"),
+            {},
+        ),
+        "_controller_from_bytes": (
+            dobkit._core._controller_from_bytes,
+            (pickle.loads(pickle.dumps(dob_controller())).__reduce__()[1][0],),
+            {},
+        ),
     }
     return out
 
@@ -159,13 +250,19 @@ def targets():
 def everything_else(known):
     """Every other public callable: the ``__all__`` of dobkit and its modules, and the public
     methods of one object of each public class. They get garbage in every argument (no valid
-    template), which still finds the panics and wrong error types at their doors."""
+    template), which still finds the panics and wrong error types at their doors.
+    """
     import inspect
 
     import dobkit.plotting
 
-    modules = {"dobkit": dobkit, "robots": R, "signals": sg, "mujoco": dm,
-               "plotting": dobkit.plotting}
+    modules = {
+        "dobkit": dobkit,
+        "robots": R,
+        "signals": sg,
+        "mujoco": dm,
+        "plotting": dobkit.plotting,
+    }
     seen = {id(fn) for fn, _, _ in known.values()}
     out = {}
     for mod_name, mod in modules.items():
@@ -178,24 +275,39 @@ def everything_else(known):
                 seen.add(id(obj))
     res = LOOP.simulate(T, r=1.0)
     instances = {
-        "TransferFunction": P, "QFilter": Q, "StateSpace": SS, "Uido": U, "DefDesign": D,
-        "Loop": LOOP, "SimResult": res, "TwoLinkArm": ARM, "SerialChain": CHAIN,
-        "Trajectory": TRAJ, "DobTrackingController": dob_controller(),
+        "TransferFunction": P,
+        "QFilter": Q,
+        "StateSpace": SS,
+        "Uido": U,
+        "DefDesign": D,
+        "Loop": LOOP,
+        "SimResult": res,
+        "TwoLinkArm": ARM,
+        "SerialChain": CHAIN,
+        "Trajectory": TRAJ,
+        "DobTrackingController": dob_controller(),
         "PassivityController": R.equivalent_passivity(dob_controller()),
         "ComputedTorqueController": R.ComputedTorqueController(0.9, 20.0, TRAJ, model=ARM),
         "PdController": R.PdController((5.0, 5.0), (1.0, 1.0), TRAJ),
-        "Signal": sg.step(1.0), "Friction": sg.Friction(coulomb=1.0),
+        "Signal": sg.step(1.0),
+        "Friction": sg.Friction(coulomb=1.0),
     }
     for cls_name, obj in instances.items():
         for attr in dir(obj):
-            if attr.startswith("_") and attr not in ("__call__", "__add__", "__sub__",
-                                                     "__mul__", "__truediv__", "__pow__"):
+            if attr.startswith("_") and attr not in (
+                "__call__",
+                "__add__",
+                "__sub__",
+                "__mul__",
+                "__truediv__",
+                "__pow__",
+            ):
                 continue
             if attr in ("report",):  # writes files (tested in test_report.py)
                 continue
             try:
                 member = getattr(obj, attr)
-            except Exception:  # noqa: BLE001 - a property that needs state; not a method
+            except Exception:
                 continue
             if callable(member) and not inspect.isclass(member):
                 key = f"{cls_name}.{attr}"
@@ -217,7 +329,7 @@ def verdict(fn, args, kwargs) -> str:
         out = fn(*args, **kwargs)
     except OK:
         return "ok"
-    except BaseException as exc:  # noqa: BLE001 - reported to the parent
+    except BaseException as exc:
         return f"{type(exc).__module__}.{type(exc).__name__}: {str(exc)[:200]}"
     finite_in = all(_finite(a) for a in (*args, *kwargs.values()))
     if finite_in and not _finite(out):
@@ -283,8 +395,13 @@ def test_garbage_never_escapes_as_anything_but_a_dobkit_error_or_type_error(name
 
     examples = EXAMPLES if name in TEMPLATED else max(EXAMPLES // 2, 1)
 
-    @settings(max_examples=examples, deadline=None, derandomize=SEED is None, database=None,
-              suppress_health_check=list(HealthCheck))
+    @settings(
+        max_examples=examples,
+        deadline=None,
+        derandomize=SEED is None,
+        database=None,
+        suppress_health_check=list(HealthCheck),
+    )
     @given(calls(name))
     def run(case):
         fn, args, kwargs = case

@@ -115,8 +115,7 @@ def test_a_pole_on_the_axis_is_unstable():
 def test_frequency_response_at_the_edges_of_the_float_range():
     g = dobkit.tf([1.0], [2.0, 0.0, 0.0])  # 1/(2 s^2): -1/(2 w^2)
     v = g.frequency_response([1e-81, 1e-100, 0.0])
-    np.testing.assert_allclose(v[:2].real, [-1 / (2 * 1e-81**2), -1 / (2 * 1e-100**2)],
-                               rtol=4e-16)
+    np.testing.assert_allclose(v[:2].real, [-1 / (2 * 1e-81**2), -1 / (2 * 1e-100**2)], rtol=4e-16)
     assert v[2] == -np.inf and v[2].imag == 0.0
     assert np.all(v.imag == 0.0)
     S = g.to_ss()

@@ -17,8 +17,10 @@ def cases():
     for tau in TAUS:
         for order in range(1, 11):
             for rel in sorted({1, max(1, order // 2), order}):
-                for proto, den in (("binomial", binomial_den(tau, order)),
-                                   ("butterworth", butterworth_den(tau, order))):
+                for proto, den in (
+                    ("binomial", binomial_den(tau, order)),
+                    ("butterworth", butterworth_den(tau, order)),
+                ):
                     if proto == "butterworth" and order > 8:
                         continue
                     yield tau, order, rel, proto, den
@@ -27,8 +29,11 @@ def cases():
 CASES = list(cases())
 
 
-@pytest.mark.parametrize(("tau", "order", "rel", "proto", "den_asc"), CASES[::3],
-                         ids=[f"{c[3]}-n{c[1]}-r{c[2]}-tau{c[0]:g}" for c in CASES[::3]])
+@pytest.mark.parametrize(
+    ("tau", "order", "rel", "proto", "den_asc"),
+    CASES[::3],
+    ids=[f"{c[3]}-n{c[1]}-r{c[2]}-tau{c[0]:g}" for c in CASES[::3]],
+)
 def test_q_and_one_minus_q_peaks_match_mpmath(tau, order, rel, proto, den_asc):
     num, den = eq18(den_asc, rel)
     for n_, d_ in ((num, den), one_minus(num, den)):

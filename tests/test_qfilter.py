@@ -19,8 +19,9 @@ def test_eq24_and_eq29(tau):
     Q24 = dobkit.design_q(([1.0], [m, 0.0]), cutoff=1 / tau)
     assert Q24.order == 1 and Q24.relative_degree == 1 and Q24.integrators == 1 and Q24.n_u == 0
     assert Q24.coefficient_error(dobkit.tf([1.0], [tau, 1.0])) <= 1e-15
-    Q29 = dobkit.design_q(([1.0], [m, 0.0, 0.0]), cutoff=1 / tau, integrators=2,
-                          prototype="butterworth")
+    Q29 = dobkit.design_q(
+        ([1.0], [m, 0.0, 0.0]), cutoff=1 / tau, integrators=2, prototype="butterworth"
+    )
     want = dobkit.tf([2 * tau, 1.0], [tau**3, 2 * tau**2, 2 * tau, 1.0])
     assert Q29.order == 3 and Q29.coefficient_error(want) <= 1e-15
     np.testing.assert_allclose(Q29.f, [2 * tau, 2 * tau**2, tau**3], rtol=1e-15)
@@ -97,28 +98,59 @@ def test_explicit_poles_and_pickling():
 @pytest.mark.parametrize(
     ("kwargs", "plant", "exc", "match"),
     [
-        ({"cutoff": 1.0, "relative_degree": 1}, ([1.0], [1.0, 0.0, 0.0]), dobkit.InvalidValueError,
-         "rho_q = 1 < rho_p = 2"),
+        (
+            {"cutoff": 1.0, "relative_degree": 1},
+            ([1.0], [1.0, 0.0, 0.0]),
+            dobkit.InvalidValueError,
+            "rho_q = 1 < rho_p = 2",
+        ),
         ({"cutoff": 0.0}, ([1.0], [1.0, 0.0]), dobkit.InvalidValueError, "cutoff must be"),
         ({"cutoff": float("nan")}, ([1.0], [1.0, 0.0]), dobkit.InvalidValueError, "cutoff"),
-        ({"cutoff": 1.0, "integrators": -1}, ([1.0], [1.0, 0.0]), dobkit.InvalidValueError,
-         "integrators"),
-        ({"cutoff": 1.0, "integrators": 0}, ([1.0], [1.0, 0.0]), dobkit.InvalidValueError,
-         "integrators"),
-        ({"cutoff": 1.0, "unstable_zeros": []}, ([-1.0, 1.0], [1.0, 2.0, 1.0]),
-         dobkit.UnstableError, "N_s must be stable"),
+        (
+            {"cutoff": 1.0, "integrators": -1},
+            ([1.0], [1.0, 0.0]),
+            dobkit.InvalidValueError,
+            "integrators",
+        ),
+        (
+            {"cutoff": 1.0, "integrators": 0},
+            ([1.0], [1.0, 0.0]),
+            dobkit.InvalidValueError,
+            "integrators",
+        ),
+        (
+            {"cutoff": 1.0, "unstable_zeros": []},
+            ([-1.0, 1.0], [1.0, 2.0, 1.0]),
+            dobkit.UnstableError,
+            "N_s must be stable",
+        ),
         ({"cutoff": 1.0}, ([1.0, 0.0], [1.0, 2.0, 1.0]), dobkit.ObservabilityError, "3.4.4"),
         ({"cutoff": 1.0}, ([1.0, 0.0, 0.0], [1.0, 1.0]), dobkit.ImproperError, "proper"),
-        ({"prototype": [-1.0]}, ([1.0], [1.0, 0.0, 0.0]), dobkit.DimensionError,
-         "n_q = n_i"),
-        ({"integrators": 2, "prototype": [-1.0, 1.0, -2.0]}, ([1.0], [1.0, 0.0, 0.0]),
-         dobkit.UnstableError, "left half plane"),
-        ({"integrators": 2, "prototype": [-1.0, -1 + 1j, -2 + 1j]}, ([1.0], [1.0, 0.0, 0.0]),
-         dobkit.InvalidValueError, "conjugate"),
-        ({"prototype": "chebyshev", "cutoff": 1.0}, ([1.0], [1.0, 0.0]),
-         dobkit.InvalidValueError, "prototype must be"),
-        ({"cutoff": 1.0, "unstable_zeros": [5.0]}, ([-1.0, 1.0], [1.0, 2.0, 1.0]),
-         dobkit.InvalidValueError, "not zeros of the plant"),
+        ({"prototype": [-1.0]}, ([1.0], [1.0, 0.0, 0.0]), dobkit.DimensionError, "n_q = n_i"),
+        (
+            {"integrators": 2, "prototype": [-1.0, 1.0, -2.0]},
+            ([1.0], [1.0, 0.0, 0.0]),
+            dobkit.UnstableError,
+            "left half plane",
+        ),
+        (
+            {"integrators": 2, "prototype": [-1.0, -1 + 1j, -2 + 1j]},
+            ([1.0], [1.0, 0.0, 0.0]),
+            dobkit.InvalidValueError,
+            "conjugate",
+        ),
+        (
+            {"prototype": "chebyshev", "cutoff": 1.0},
+            ([1.0], [1.0, 0.0]),
+            dobkit.InvalidValueError,
+            "prototype must be",
+        ),
+        (
+            {"cutoff": 1.0, "unstable_zeros": [5.0]},
+            ([-1.0, 1.0], [1.0, 2.0, 1.0]),
+            dobkit.InvalidValueError,
+            "not zeros of the plant",
+        ),
     ],
 )
 def test_bad_designs(kwargs, plant, exc, match):
@@ -137,5 +169,8 @@ def test_explicit_denominator_prototype():
     with pytest.raises(dobkit.DimensionError, match="degree n_q"):
         dobkit.design_q(([1.0], [2.0, 0.0, 0.0]), integrators=2, prototype=dobkit.tf([1], [1, 1]))
     with pytest.raises(dobkit.UnstableError, match="left half plane"):
-        dobkit.design_q(([1.0], [2.0, 0.0, 0.0]), integrators=2,
-                        prototype=dobkit.tf([1.0], [1.0, -1.0, 2.0, 1.0]))
+        dobkit.design_q(
+            ([1.0], [2.0, 0.0, 0.0]),
+            integrators=2,
+            prototype=dobkit.tf([1.0], [1.0, -1.0, 2.0, 1.0]),
+        )

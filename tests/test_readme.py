@@ -16,7 +16,7 @@ def test_there_are_examples():
 
 @pytest.mark.parametrize("code", BLOCKS, ids=[f"block{i}" for i in range(len(BLOCKS))])
 def test_readme_example_runs(code, capsys):
-    exec(compile(code, "README.md", "exec"), {})  # noqa: S102 - the README's own code
+    exec(compile(code, "README.md", "exec"), {})
 
 
 def test_links_stay_inside_the_repository():

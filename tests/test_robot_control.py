@@ -1,6 +1,7 @@
 """Section 4 controllers on any robot: a 7-DOF SerialChain in MuJoCo and in Rust, the DOB
 against computed torque with model error and friction, trajectories, integrators, torque
-limits, batches and bad input."""
+limits, batches and bad input.
+"""
 
 from __future__ import annotations
 
@@ -53,7 +54,8 @@ def dob7(model=MODEL7, dt=1e-3, tau=0.01):
 
 def test_chain_controller_in_mujoco_and_in_rust():
     """(c) for the 7-DOF chain: the DOB controller with model error stepping in a MuJoCo RK4
-    loop (dobkit.mujoco.run_controller) and in dobkit's Rust simulation, 2 s."""
+    loop (dobkit.mujoco.run_controller) and in dobkit's Rust simulation, 2 s.
+    """
     dt = 1e-3
     model, data = load(TRUE7, timestep=dt)
     q0, qd0, _ = TRAJ7(0.0)
@@ -90,7 +92,8 @@ def test_chain_dob_equals_passivity_in_closed_loop():
 @pytest.mark.parametrize("robot", ["two-link", "7-dof"])
 def test_dob_beats_computed_torque_tenfold(robot):
     """(e): with model error and Coulomb + viscous friction, the DOB tracking controller's RMS
-    error is at least 10x below computed torque with the same model and tracking law."""
+    error is at least 10x below computed torque with the same model and tracking law.
+    """
     dt = 1e-3
     if robot == "two-link":
         true = TwoLinkArm(m=(1.3, 0.8), l=(0.6, 0.45), lc=(0.3, 0.2), inertia=(0.04, 0.02))
@@ -114,7 +117,8 @@ def test_dob_beats_computed_torque_tenfold(robot):
 def test_dob_estimate_is_the_disturbance():
     """A constant load torque d (eq. 63: M qdd + C qd + G + d = u) and an exact model: at rest
     after the move, d_hat is the input disturbance of Fig. 2's sign convention (the plant sees
-    u + d_in), d_in = -d, and the tracking error is gone."""
+    u + d_in), d_in = -d, and the tracking error is gone.
+    """
     true = TwoLinkArm(m=(1.3, 0.8), l=(0.6, 0.45), lc=(0.3, 0.2), inertia=(0.04, 0.02), g=0.0)
     traj = Trajectory.quintic([0.0, 0.0], [0.5, -0.3], 0.0, 1.0)
     dob = DobTrackingController(mbar=(0.5, 0.1), tau=0.01, trajectory=traj, model=true, dt=1e-3,
@@ -127,7 +131,8 @@ def test_dob_estimate_is_the_disturbance():
 def test_sampled_dob_is_exact_on_the_nominal_plant():
     """One joint whose inertia is exactly Mbar (centre of mass on the axis, gravity along it):
     with the sampled design (velocity gain c = Mbar (1 - e^(-dt/tau)) / dt) the estimate stays
-    zero along a move; the continuous gain Mbar/tau would read (dt / 2 tau) Mbar u_a."""
+    zero along a move; the continuous gain Mbar/tau would read (dt / 2 tau) Mbar u_a.
+    """
     izz = 0.2
     one = SerialChain([[0, 0, 0]], [np.eye(3)], [[0, 0, 1]], [2.0], [[0, 0, 0.1]],
                       [np.diag([0.3, 0.3, izz])])  # fmt: skip
@@ -146,7 +151,8 @@ def test_sampled_dob_is_exact_on_the_nominal_plant():
 def test_torque_limit_does_not_wind_the_dob_up():
     """The DOB is fed the applied (clipped) torque: under a tight limit it does not wind up.
     What it still estimates is real: the feedforward assumes qdd = u_a, which the clipped torque
-    does not deliver. Fed the computed torque instead, d_hat ran to ~1e4 and overshot 2 rad."""
+    does not deliver. Fed the computed torque instead, d_hat ran to ~1e4 and overshot 2 rad.
+    """
     arm = TwoLinkArm(m=(1.3, 0.8), l=(0.6, 0.45), lc=(0.3, 0.2), inertia=(0.04, 0.02), g=0.0)
     traj = Trajectory.quintic([0.0, 0.0], [1.0, -1.0], 0.0, 0.3)
     dob = DobTrackingController(mbar=(0.5, 0.1), tau=0.01, trajectory=traj, model=arm, dt=1e-3,
@@ -238,7 +244,8 @@ def test_torque_limit_and_batches():
 
 def test_fast_mode_gain_against_numpy():
     """lambda_max(M(q)^-1 K dt) of the sampled velocity feedback, against numpy's eigenvalues of
-    the unsymmetric M^-1 K dt; the equivalent passivity controller has the same; PD has none."""
+    the unsymmetric M^-1 K dt; the equivalent passivity controller has the same; PD has none.
+    """
     dob = dob7(tau=0.004)
     rng = np.random.default_rng(3)
     for q in (TRAJ7(0.0)[0], rng.uniform(-1, 1, 7)):

@@ -32,8 +32,9 @@ def test_two_link_against_mujoco(seed):
     model, data = load(ARM)
     M, bias, qacc = mujoco_terms(model, data, q, qd, tau)
     np.testing.assert_allclose(ARM.mass_matrix(q), M, rtol=0, atol=1e-12)
-    np.testing.assert_allclose(ARM.coriolis_matrix(q, qd) @ qd + ARM.gravity(q), bias,
-                               rtol=0, atol=1e-12)
+    np.testing.assert_allclose(
+        ARM.coriolis_matrix(q, qd) @ qd + ARM.gravity(q), bias, rtol=0, atol=1e-12
+    )
     np.testing.assert_allclose(ARM.forward_dynamics(q, qd, tau), qacc, rtol=1e-11, atol=1e-11)
     _, g_only, _ = mujoco_terms(model, data, q, np.zeros(2))
     np.testing.assert_allclose(ARM.gravity(q), g_only, rtol=0, atol=1e-12)
@@ -72,8 +73,14 @@ TRAJ = dobkit.robots.Sinusoid(c=(0.2, -0.4), a=(0.5, 0.3), w=(2.0, 3.0), phi=(0.
 
 def controller(model=None, dt=1e-3):
     return dobkit.robots.DobTrackingController(
-        mbar=(0.5, 0.1), tau=(0.01, 0.02), zeta=0.9, lam=(20.0, 25.0), trajectory=TRAJ,
-        model=model, dt=dt)
+        mbar=(0.5, 0.1),
+        tau=(0.01, 0.02),
+        zeta=0.9,
+        lam=(20.0, 25.0),
+        trajectory=TRAJ,
+        model=model,
+        dt=dt,
+    )
 
 
 @pytest.mark.parametrize("model", [None, MODEL], ids=["no model", "model error"])
@@ -124,24 +131,34 @@ def test_dob_rejects_friction_and_model_error():
     # With Coulomb + viscous friction and model error, the DOB (tau small) tracks far better
     # than the same tracking law with a slow DOB (tau large: nearly no disturbance rejection).
     dt = 1e-3
-    fast = dobkit.robots.simulate(TRUE, controller(MODEL, dt), t_final=4.0, dt=dt,
-                                  coulomb=(0.5, 0.3), viscous=(0.2, 0.1))
+    fast = dobkit.robots.simulate(
+        TRUE, controller(MODEL, dt), t_final=4.0, dt=dt, coulomb=(0.5, 0.3), viscous=(0.2, 0.1)
+    )
     slow_ctl = dobkit.robots.DobTrackingController(
-        mbar=(0.5, 0.1), tau=(2.0, 2.0), zeta=0.9, lam=(20.0, 25.0), trajectory=TRAJ,
-        model=MODEL, dt=dt)
-    slow = dobkit.robots.simulate(TRUE, slow_ctl, t_final=4.0, dt=dt,
-                                  coulomb=(0.5, 0.3), viscous=(0.2, 0.1))
+        mbar=(0.5, 0.1),
+        tau=(2.0, 2.0),
+        zeta=0.9,
+        lam=(20.0, 25.0),
+        trajectory=TRAJ,
+        model=MODEL,
+        dt=dt,
+    )
+    slow = dobkit.robots.simulate(
+        TRUE, slow_ctl, t_final=4.0, dt=dt, coulomb=(0.5, 0.3), viscous=(0.2, 0.1)
+    )
     rms = lambda r: float(np.sqrt(np.mean(r["e"][:, 1000:] ** 2)))  # noqa: E731
     assert rms(fast) * 10 <= rms(slow), (rms(fast), rms(slow))
 
 
 def test_controller_bad_input():
     with pytest.raises(dobkit.InvalidValueError, match=r"tau\[0\] must be > 0"):
-        dobkit.robots.DobTrackingController(mbar=1.0, tau=(0.0, 0.1), zeta=1.0, lam=1.0,
-                                            trajectory=TRAJ, dt=1e-3)
+        dobkit.robots.DobTrackingController(
+            mbar=1.0, tau=(0.0, 0.1), zeta=1.0, lam=1.0, trajectory=TRAJ, dt=1e-3
+        )
     with pytest.raises(dobkit.InvalidValueError, match="dt must be"):
-        dobkit.robots.DobTrackingController(mbar=1.0, tau=0.1, zeta=1.0, lam=1.0,
-                                            trajectory=TRAJ, dt=0.0)
+        dobkit.robots.DobTrackingController(
+            mbar=1.0, tau=0.1, zeta=1.0, lam=1.0, trajectory=TRAJ, dt=0.0
+        )
     with pytest.raises(dobkit.DimensionError):
         controller().step(0.0, [0.1, 0.2, 0.3], [0.0, 0.0])
     with pytest.raises(dobkit.InvalidValueError, match="samples at dt"):

@@ -1,5 +1,6 @@
 """SerialChain (RNEA, composite rigid bodies, Christoffel C) against MuJoCo, and MJCF round
-trips. MuJoCo runs with explicit inertials, contacts, damping and armature off, RK4."""
+trips. MuJoCo runs with explicit inertials, contacts, damping and armature off, RK4.
+"""
 
 from __future__ import annotations
 
@@ -104,14 +105,15 @@ def test_christoffel_form_skew_symmetry():
 def test_open_loop_rollout_against_mujoco_rk4():
     """(b): a low-energy open-loop run, dobkit RK4 against MuJoCo RK4 with the same
     zero-order-hold torques, over 5 s. Without gravity (an arm in orbit) the motion has no
-    unstable equilibria to amplify rounding exponentially, so the two can agree to 1e-9."""
+    unstable equilibria to amplify rounding exponentially, so the two can agree to 1e-9.
+    """
     chain = seven_dof(5, gravity=(0.0, 0.0, 0.0))
     dt, steps = 1e-3, 5000
     model, data = load(chain, timestep=dt)
     q0 = np.array([0.1, 0.3, -0.2, 0.5, 0.0, -0.4, 0.2])
     t = dt * np.arange(steps)
     tau = 0.02 * np.sin(np.outer(np.arange(1, 8), t) + np.arange(7)[:, None])
-    q, qd = chain.rollout(q0, np.zeros(7), tau, dt)
+    q, _qd = chain.rollout(q0, np.zeros(7), tau, dt)
     data.qpos[:], data.qvel[:] = q0, 0.0
     ref = [data.qpos.copy()]
     for k in range(steps):
@@ -141,7 +143,8 @@ def test_mjcf_round_trip_reproduces_the_dynamics():
 
 def test_from_mujoco_user_model_with_welded_base_and_offsets():
     """An MJCF written by hand: a heavy base welded to the world, quaternion frames, joint
-    positions off the body origin, diagonal inertias in a rotated inertial frame."""
+    positions off the body origin, diagonal inertias in a rotated inertial frame.
+    """
     xml = """<mujoco>
       <option gravity="0 0 -9.81" integrator="RK4"><flag contact="disable"/></option>
       <worldbody>
@@ -293,7 +296,8 @@ def test_run_controller_checks_actuators_and_works_without_them():
 
 def test_two_link_arm_to_chain_has_its_dynamics():
     """TwoLinkArm.to_chain (the MJCF export path): RNEA and composite rigid bodies of the chain
-    against the arm's closed form at random states."""
+    against the arm's closed form at random states.
+    """
     arm = dobkit.robots.TwoLinkArm([1.3, 0.8], [0.6, 0.45], [0.3, 0.2], [0.04, 0.02], g=9.81)
     chain = arm.to_chain()
     assert isinstance(chain, dobkit.robots.RobotModel) and chain.n_joints == 2

@@ -1,6 +1,7 @@
 """The time-domain engine (dobkit.Loop) against independent truths: sympy block algebra with
 mpmath residues, python-control's interconnect + forced_response, scipy's lsim, the internal
-model principle of section 2.3, and the UIDO / DEF equivalence of section 3.3."""
+model principle of section 2.3, and the UIDO / DEF equivalence of section 3.3.
+"""
 
 from __future__ import annotations
 
@@ -34,7 +35,8 @@ def scaled_companion(g, name, i, o):
     """A well-conditioned realisation of g built here, not by python-control's tf -> ss (whose
     route depends on whether slycot is installed): the controllable canonical form of g in the
     time-scaled variable s' = s / w0, with w0 the geometric mean of the pole magnitudes, scaled
-    back (A = w0 A', B = w0 B'), so that its entries are of order w0 instead of w0^n."""
+    back (A = w0 A', B = w0 B'), so that its entries are of order w0 instead of w0^n.
+    """
     num, den = np.asarray(g.num, float), np.asarray(g.den, float)
     n = len(den) - 1
     if n == 0:
@@ -57,7 +59,6 @@ def scaled_companion(g, name, i, o):
 
 def control_loop(plant, controller, q, qpn):
     """Fig. 2 built by python-control from the four blocks: inputs (r, d, xi), outputs (y, u)."""
-
     names = iter(("P", "C", "Q", "QPn"))
 
     def block(g, i, o):
@@ -78,7 +79,8 @@ def control_loop(plant, controller, q, qpn):
 
 def residue_response(num, den, t, dps=40):
     """Inverse Laplace transform of N(s)/(D(s) s) (a unit step through N/D) by residues at
-    mpmath precision: y(t) = N(0)/D(0) + sum_i N(p_i) e^(p_i t) / (p_i D'(p_i))."""
+    mpmath precision: y(t) = N(0)/D(0) + sum_i N(p_i) e^(p_i t) / (p_i D'(p_i)).
+    """
     mpmath.mp.dps = dps
     n = [mpmath.mpf(c) for c in num]
     d = [mpmath.mpf(c) for c in den]
@@ -153,7 +155,8 @@ def test_zoh_matches_scipy_lsim_without_interpolation():
 @pytest.mark.parametrize("n_i", [1, 2])
 def test_internal_model_principle(n_i):
     """Section 2.3: with n_i integrators, a disturbance polynomial of degree < n_i is rejected
-    exactly in steady state; a ramp with n_i = 1 leaves the offset of the final value theorem."""
+    exactly in steady state; a ramp with n_i = 1 leaves the offset of the final value theorem.
+    """
     q = q_filter(n_i=n_i)
     loop = dobkit.Loop(P, dob=q, controller=C)
     t = np.linspace(0.0, 3.0, 30001)
@@ -207,7 +210,8 @@ def test_rk4_agrees_with_exact_and_converges():
 def test_friction_reduction_matches_the_sensitivity_prediction():
     """Coulomb friction on the moving mass, PD alone vs PD + DOB (eq. 16: H_dy = P S_c (1 - Q)).
     The friction force is a square wave at the reference frequency (the mass tracks), so the
-    linear prediction of the error ratio sums |H_dy| over its odd harmonics."""
+    linear prediction of the error ratio sums |H_dy| over its odd harmonics.
+    """
     q = q_filter(cutoff=300.0)
     w_r, fc = 2 * np.pi, 0.5
     t = np.linspace(0.0, 4.0, 40001)
@@ -306,7 +310,8 @@ def test_initial_state_free_response():
 
 def test_initial_position_with_a_dob_does_not_kick():
     """The DOB starts at rest for the initial position (a zero state would see a step in y_m
-    through Q P_n^-1 = m s^2 Q and kick the plant)."""
+    through Q P_n^-1 = m s^2 Q and kick the plant).
+    """
     loop = dobkit.Loop(P, dob=q_filter(), controller=C)
     t = np.linspace(0.0, 0.5, 501)
     for ts in (None, 1e-3):
@@ -506,3 +511,14 @@ def test_simulate_with_garbage(h, n, level, ts, sat, coulomb, smoothing, method,
     except (dobkit.DobkitError, TypeError):
         return
     assert np.all(np.isfinite(res.y))
+
+
+def test_signal_returns_recorded_and_refuses_the_rest():
+    loop = dobkit.Loop(P, dob=q_filter(), controller=C)
+    t = np.linspace(0.0, 0.01, 11)
+    res = loop.simulate(t, r=1.0, signals=("y", "u"))
+    assert np.array_equal(res.signal("y"), res.y)
+    with pytest.raises(dobkit.InvalidValueError, match="not recorded"):
+        res.signal("e")
+    with pytest.raises(dobkit.InvalidValueError, match="not one of"):
+        res.signal("q")

@@ -23,8 +23,9 @@ def sympy_tf_of_ss(A, B, C, D) -> sp.Expr:
     R = lambda M: sp.Matrix(np.atleast_2d(M).tolist()).applyfunc(lambda v: sp.Rational(float(v)))  # noqa: E731
     A, B, C, D = R(A), R(B), R(C), R(D)
     n = A.shape[0]
-    return sp.cancel((C * (s * sp.eye(n) - A).adjugate() * B)[0, 0] / (s * sp.eye(n) - A).det()
-                     + D[0, 0])
+    return sp.cancel(
+        (C * (s * sp.eye(n) - A).adjugate() * B)[0, 0] / (s * sp.eye(n) - A).det() + D[0, 0]
+    )
 
 
 def to_float_tf(expr: sp.Expr) -> dobkit.TransferFunction:
@@ -32,8 +33,9 @@ def to_float_tf(expr: sp.Expr) -> dobkit.TransferFunction:
     num, den = sp.fraction(sp.cancel(sp.together(expr)))
     pn, pd = sp.Poly(num, s), sp.Poly(den, s)
     lc = pd.LC()
-    return dobkit.tf([float(c / lc) for c in pn.all_coeffs()],
-                     [float(c / lc) for c in pd.all_coeffs()])
+    return dobkit.tf(
+        [float(c / lc) for c in pn.all_coeffs()], [float(c / lc) for c in pd.all_coeffs()]
+    )
 
 
 def sympy_of_tf(g: dobkit.TransferFunction) -> sp.Expr:
@@ -86,8 +88,9 @@ def test_general_ss_to_tf_against_sympy(seed):
     # compare against the exact n-th order form: den = det(sI - A) (monic)
     charp = sp.Poly(sp.Matrix(A.tolist()).charpoly(s).as_expr(), s)
     want_num = sp.Poly(sp.cancel(exact * charp.as_expr()), s)
-    want = dobkit.tf([float(c) for c in want_num.all_coeffs()],
-                     [float(c) for c in charp.all_coeffs()])
+    want = dobkit.tf(
+        [float(c) for c in want_num.all_coeffs()], [float(c) for c in charp.all_coeffs()]
+    )
     assert G.coefficient_error(want) <= 1e-12, (G, want)
     del num_e, den_e
 
@@ -105,8 +108,9 @@ def test_small_tau_sensitivity_keeps_its_states(tau):
     w = np.array([0.1, 1.0, 10.0]) / tau
     # y = C x + D with D = 1: at low frequency |S| ~ (tau w)^4 is a difference of O(1) terms,
     # so the state-space response carries an absolute rounding of ~1e-16 (the realisation's).
-    np.testing.assert_allclose(S.frequency_response(w), dobkit.tf(num, den).frequency_response(w),
-                               rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(
+        S.frequency_response(w), dobkit.tf(num, den).frequency_response(w), rtol=1e-12, atol=1e-15
+    )
 
 
 @pytest.mark.parametrize("bandwidth", [1.0, 1e2, 1e4, 1e5])
@@ -164,8 +168,9 @@ def test_c2d_matches_scipy_on_well_scaled_systems(seed):
         Ad, Bd, Cd, Dd, _ = sig.cont2discrete((S.A, S.B, S.C, S.D), T, method=sp_method)
         w = np.linspace(0.1, np.pi / T * 0.9, 50)
         z = np.exp(1j * w * T)
-        ref = np.array([(Cd @ np.linalg.solve(zi * np.eye(S.nstates) - Ad, Bd) + Dd)[0, 0]
-                        for zi in z])
+        ref = np.array(
+            [(Cd @ np.linalg.solve(zi * np.eye(S.nstates) - Ad, Bd) + Dd)[0, 0] for zi in z]
+        )
         np.testing.assert_allclose(Sd.frequency_response(w), ref, rtol=1e-11)
 
 
@@ -174,7 +179,8 @@ def test_tustin_prewarp_matches_at_the_warp_frequency():
     T, wp = 1e-2, 40.0
     Gd = dobkit.c2d(G.to_ss(), T, "tustin", prewarp=wp)
     assert abs(Gd.frequency_response([wp])[0] - G.frequency_response([wp])[0]) <= 1e-12 * abs(
-        G.frequency_response([wp])[0])
+        G.frequency_response([wp])[0]
+    )
     plain = dobkit.c2d(G.to_ss(), T, "tustin")
     assert abs(plain.frequency_response([wp])[0] - G.frequency_response([wp])[0]) > 1e-3
 
@@ -205,6 +211,7 @@ def test_interop_round_trips():
     assert dobkit.as_tf(C).allclose(S.to_tf(), rtol=1e-15)
     assert dobkit.ss(dobkit.tf([1.0], [1.0, 1.0])).nstates == 1
     import pickle
+
     P = pickle.loads(pickle.dumps(S))
     np.testing.assert_array_equal(P.B, S.B)
 

@@ -15,7 +15,7 @@ nonzero = st.integers(min_value=1, max_value=9)
 @st.composite
 def int_tf(draw):
     num = draw(st.lists(ints, min_size=1, max_size=4))
-    den = [draw(nonzero)] + draw(st.lists(ints, min_size=0, max_size=3))
+    den = [draw(nonzero), *draw(st.lists(ints, min_size=0, max_size=3))]
     return num, den
 
 

@@ -1,6 +1,7 @@
 """Regressions of the trust issue: each case failed before (a panic, a hang, a silent change of
 structure, an abort, a pickle that re-ran a different design) and is checked here against a
-closed form or an independent computation."""
+closed form or an independent computation.
+"""
 
 from __future__ import annotations
 
@@ -37,22 +38,29 @@ def test_sampled_loop_with_a_proportional_controller_and_tustin():
 
 
 def run_isolated(code: str, timeout: float = 60.0) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-c", textwrap.dedent(code)], capture_output=True,
-                          text=True, timeout=timeout)
+    return subprocess.run(
+        [sys.executable, "-c", textwrap.dedent(code)],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
 
 
 @pytest.mark.parametrize("ts", [745.0, 5e-324])
 def test_c2d_with_a_subnormal_state_matrix_returns(ts):
     # exp(-745) is subnormal: to_tf looped for ~1e19 iterations in ldexp; now it returns or
     # raises a dobkit error, in a child process so that a hang is a failure, not a dead run
-    proc = run_isolated(f"""
+    proc = run_isolated(
+        f"""
         import dobkit
         try:
             g = dobkit.c2d(dobkit.tf([1], [1, 2, 1]), {ts!r})
             print("ok", g.dt)
         except dobkit.DobkitError as e:
             print("error", type(e).__name__)
-    """, timeout=30.0)
+    """,
+        timeout=30.0,
+    )
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.split()[0] in ("ok", "error")
 
@@ -118,19 +126,23 @@ def test_equivalent_uido_of_a_binomial_uido_round_trips():
 
 # -- Python-side defects --------------------------------------------------------------------
 
+
 def two_link():
-    return dobkit.robots.TwoLinkArm(m=(1.0, 0.8), l=(0.5, 0.4), lc=(0.25, 0.2),
-                                    inertia=(0.02, 0.01))
+    return dobkit.robots.TwoLinkArm(
+        m=(1.0, 0.8), l=(0.5, 0.4), lc=(0.25, 0.2), inertia=(0.02, 0.01)
+    )
 
 
 def controllers(traj):
     R = dobkit.robots
     arm = two_link()
     return [
-        R.DobTrackingController(mbar=(0.3, 0.1), tau=0.01, zeta=0.9, lam=20.0, trajectory=traj,
-                                model=arm, dt=1e-3),
-        R.PassivityController(Kv=(5.0, 2.0), zeta=0.9, lam=20.0, trajectory=traj,
-                              mbar=(0.3, 0.1), dt=1e-3),
+        R.DobTrackingController(
+            mbar=(0.3, 0.1), tau=0.01, zeta=0.9, lam=20.0, trajectory=traj, model=arm, dt=1e-3
+        ),
+        R.PassivityController(
+            Kv=(5.0, 2.0), zeta=0.9, lam=20.0, trajectory=traj, mbar=(0.3, 0.1), dt=1e-3
+        ),
         R.ComputedTorqueController(zeta=0.9, lam=20.0, trajectory=traj, model=arm),
         R.PdController(kp=(50.0, 20.0), kd=(5.0, 2.0), trajectory=traj, model=arm),
     ]
@@ -140,9 +152,8 @@ def test_batch_result_copies_pickles_and_empty_len():
     import copy
 
     P = dobkit.tf([1.0], [0.5, 0.0, 0.0])
-    loops = [dobkit.Loop(P, dob=dobkit.design_q(P, cutoff=c), controller=dobkit.pid(400.0, 0.0,
-                                                                                    40.0, tau_f=1e-3))
-             for c in (100.0, 200.0)]
+    C = dobkit.pid(400.0, 0.0, 40.0, tau_f=1e-3)
+    loops = [dobkit.Loop(P, dob=dobkit.design_q(P, cutoff=c), controller=C) for c in (100.0, 200.0)]
     t = np.linspace(0.0, 0.1, 101)
     b = dobkit.simulate_batch(loops, t, d=1.0)
     for other in (copy.copy(b), copy.deepcopy(b), pickle.loads(pickle.dumps(b))):
@@ -191,7 +202,7 @@ def test_reset_while_a_run_is_going_is_fine():
     def run():
         try:
             dobkit.robots.simulate(two_link(), ctl, t_final=100.0, dt=1e-3)
-        except BaseException as exc:  # noqa: BLE001 - collected and asserted below
+        except BaseException as exc:
             errors.append(exc)
 
     th = threading.Thread(target=run)
@@ -235,7 +246,8 @@ def test_plot_draws_what_was_recorded():
 
 
 def test_report_leaves_the_callers_backend_and_figures_alone(tmp_path):
-    proc = run_isolated(f"""
+    proc = run_isolated(
+        f"""
         import matplotlib
         matplotlib.use("svg")
         import matplotlib.pyplot as plt
@@ -247,7 +259,9 @@ def test_report_leaves_the_callers_backend_and_figures_alone(tmp_path):
         assert plt.fignum_exists(mine.number)
         assert plt.get_fignums() == [mine.number], plt.get_fignums()
         print("ok")
-    """, timeout=300.0)
+    """,
+        timeout=300.0,
+    )
     assert proc.returncode == 0 and "ok" in proc.stdout, proc.stderr[-2000:]
 
 
@@ -273,10 +287,14 @@ def test_nonfinite_robot_inputs_and_results_are_refused():
         ctl.step(np.inf, [0.0, 0.0], [0.0, 0.0])
     with pytest.raises(dobkit.InvalidValueError):
         ctl.step(0.0, [np.nan, 0.0], [0.0, 0.0])
-    chain = R.SerialChain(pos=np.zeros((2, 3)), rot=np.array([np.eye(3)] * 2),
-                          axis=np.array([[0.0, 0.0, 1.0]] * 2), mass=[1.0, 1.0],
-                          com=np.array([[0.2, 0.0, 0.0]] * 2),
-                          inertia=np.array([np.eye(3) * 0.01] * 2))
+    chain = R.SerialChain(
+        pos=np.zeros((2, 3)),
+        rot=np.array([np.eye(3)] * 2),
+        axis=np.array([[0.0, 0.0, 1.0]] * 2),
+        mass=[1.0, 1.0],
+        com=np.array([[0.2, 0.0, 0.0]] * 2),
+        inertia=np.array([np.eye(3) * 0.01] * 2),
+    )
     with pytest.raises(dobkit.NumericalError, match="overflow"):
         chain.bias([0.0, 0.0], [1e300, 0.0])
 
@@ -314,8 +332,8 @@ CALLS = {
     "Loop.simulate": 'loop.simulate(t, r=1.0, signals=("y",), method="rk4")',
     "simulate_batch": 'dobkit.simulate_batch([loop] * 8, t[:5_000_000], r=1.0, signals=("y",))',
     "robots.simulate": 'dobkit.robots.simulate(arm, ctl, t_final=3e4, dt=1e-3, signals=("e",))',
-    "robots.simulate_batch": 'dobkit.robots.simulate_batch([arm] * 8, [ctl] * 8, t_final=3e3, '
-                             'dt=1e-3, signals=("e",))',
+    "robots.simulate_batch": "dobkit.robots.simulate_batch([arm] * 8, [ctl] * 8, t_final=3e3, "
+    'dt=1e-3, signals=("e",))',
 }
 
 
@@ -333,7 +351,8 @@ def test_ctrl_c_stops_a_long_run_promptly(name):
 
 def test_outputs_beyond_memory_are_a_memory_error_not_an_abort():
     # 5e7 points under a 3 GB address-space limit aborted the process (SIGABRT) before
-    proc = run_isolated("""
+    proc = run_isolated(
+        """
         import resource
         resource.setrlimit(resource.RLIMIT_AS, (3 << 30, 3 << 30))
         import numpy as np
@@ -347,7 +366,9 @@ def test_outputs_beyond_memory_are_a_memory_error_not_an_abort():
             print("finished")
         except MemoryError as e:
             print("MemoryError", e)
-    """, timeout=120.0)
+    """,
+        timeout=120.0,
+    )
     assert proc.returncode == 0, (proc.returncode, proc.stderr[-2000:])
     assert proc.stdout.startswith("MemoryError"), proc.stdout
 
@@ -361,8 +382,9 @@ def _wrong_calls():
     import dobkit.mujoco as dm
 
     P = dobkit.tf([1.0], [0.5, 0.0, 0.0])
-    loop = dobkit.Loop(P, dob=dobkit.design_q(P, cutoff=200.0),
-                       controller=dobkit.pid(400.0, 0.0, 40.0, tau_f=1e-3))
+    loop = dobkit.Loop(
+        P, dob=dobkit.design_q(P, cutoff=200.0), controller=dobkit.pid(400.0, 0.0, 40.0, tau_f=1e-3)
+    )
     t = np.linspace(0.0, 0.01, 11)
     traj = dobkit.robots.Trajectory.sinusoid(c=(0.1, -0.2), a=0.3, w=(1.0, 2.0))
     ctl = controllers(traj)[0]
@@ -376,28 +398,43 @@ def _wrong_calls():
         "equivalent_uido([1.0], P)": (lambda: dobkit.equivalent_uido([1.0], P), TypeError),
         "from_mujoco(42)": (lambda: dm.from_mujoco(42), TypeError),
         "run_controller(controller=None)": (
-            lambda: dm.run_controller(*dm.load(two_link()), None, t_final=1.0), TypeError),
+            lambda: dm.run_controller(*dm.load(two_link()), None, t_final=1.0),
+            TypeError,
+        ),
         "simulate_batch([None], t)": (lambda: dobkit.simulate_batch([None], t), TypeError),
         "run_controller(t_final=nan)": (
             lambda: dm.run_controller(*dm.load(two_link()), ctl, t_final=math.nan),
-            dobkit.InvalidValueError),
+            dobkit.InvalidValueError,
+        ),
         "run_controller(t_final=inf)": (
             lambda: dm.run_controller(*dm.load(two_link()), ctl, t_final=math.inf),
-            dobkit.InvalidValueError),
+            dobkit.InvalidValueError,
+        ),
         "run_controller(t_final=-1)": (
             lambda: dm.run_controller(*dm.load(two_link()), ctl, t_final=-1.0),
-            dobkit.InvalidValueError),
-        "robust_stability(grid=0)": (lambda: D.robust_stability(**family, grid=0),
-                                     dobkit.InvalidValueError),
-        "mujoco.load(timestep=-1)": (lambda: dm.load(two_link(), timestep=-1),
-                                     dobkit.InvalidValueError),
-        "threads=2**64": (lambda: dobkit.simulate_batch([loop], t, threads=2**64),
-                          dobkit.InvalidValueError),
-        "relative_degree=2**63": (lambda: dobkit.design_q(P, cutoff=1.0, relative_degree=2**63),
-                             dobkit.InvalidValueError),
+            dobkit.InvalidValueError,
+        ),
+        "robust_stability(grid=0)": (
+            lambda: D.robust_stability(**family, grid=0),
+            dobkit.InvalidValueError,
+        ),
+        "mujoco.load(timestep=-1)": (
+            lambda: dm.load(two_link(), timestep=-1),
+            dobkit.InvalidValueError,
+        ),
+        "threads=2**64": (
+            lambda: dobkit.simulate_batch([loop], t, threads=2**64),
+            dobkit.InvalidValueError,
+        ),
+        "relative_degree=2**63": (
+            lambda: dobkit.design_q(P, cutoff=1.0, relative_degree=2**63),
+            dobkit.InvalidValueError,
+        ),
         "allclose(rtol=nan)": (lambda: P.allclose(P, rtol=math.nan), dobkit.InvalidValueError),
-        "poles of 1/(1e-320 s + 1)": (lambda: dobkit.tf([1.0], [1e-320, 1.0]).poles(),
-                                      dobkit.NumericalError),
+        "poles of 1/(1e-320 s + 1)": (
+            lambda: dobkit.tf([1.0], [1e-320, 1.0]).poles(),
+            dobkit.NumericalError,
+        ),
     }
 
 

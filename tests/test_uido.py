@@ -19,8 +19,9 @@ def to_float_tf(expr) -> dobkit.TransferFunction:
     num, den = sp.fraction(sp.cancel(sp.together(expr)))
     pn, pd = sp.Poly(num, s), sp.Poly(den, s)
     lc = pd.LC()
-    return dobkit.tf([float(c / lc) for c in pn.all_coeffs()],
-                     [float(c / lc) for c in pd.all_coeffs()])
+    return dobkit.tf(
+        [float(c / lc) for c in pn.all_coeffs()], [float(c / lc) for c in pd.all_coeffs()]
+    )
 
 
 @pytest.mark.parametrize("k", [1, 2, 3])
@@ -180,20 +181,22 @@ def test_zeros_at_origin_counts_exact_factors():
 
 def _simulate_estimation_error(U, generator_state, w_sim, t_end, steps):
     """Plant + generator (true, eqs. 31-43) and the observer of observer_ss(), stepped
-    exactly by ZOH (the combined system is autonomous: u = 0, d from the generator)."""
+    exactly by ZOH (the combined system is autonomous: u = 0, d from the generator).
+    """
     A, C, K = U.A, U.C, U.K
     obs = U.observer_ss()
     n = A.shape[0]
     big = np.block([[A, np.zeros((n, n))], [obs.B[:, 1:2] @ C, obs.A]])
-    sysd = dobkit.c2d(dobkit.ss(big, np.zeros((2 * n, 1)), np.zeros((1, 2 * n)), 0.0),
-                      t_end / steps)
+    sysd = dobkit.c2d(
+        dobkit.ss(big, np.zeros((2 * n, 1)), np.zeros((1, 2 * n)), 0.0), t_end / steps
+    )
     Phi = sysd.A
     x = np.concatenate([np.zeros(n - generator_state.size), generator_state, np.zeros(n)])
     err = []
     for _ in range(steps):
         x = Phi @ x
         d = (K @ x[:n])[0]
-        d_hat = (obs.C[0] @ x[n:])
+        d_hat = obs.C[0] @ x[n:]
         err.append(abs(d - d_hat))
     return np.array(err)
 
@@ -224,8 +227,9 @@ def test_mismatched_generator_leaves_an_error():
     n_true, n_obs = U_sin.A.shape[0], U_const.A.shape[0]
     obs = U_const.observer_ss()
     big = np.block([[U_sin.A, np.zeros((n_true, n_obs))], [obs.B[:, 1:2] @ U_sin.C, obs.A]])
-    Phi = dobkit.c2d(dobkit.ss(big, np.zeros((n_true + n_obs, 1)),
-                               np.zeros((1, n_true + n_obs)), 0.0), 1e-3).A
+    Phi = dobkit.c2d(
+        dobkit.ss(big, np.zeros((n_true + n_obs, 1)), np.zeros((1, n_true + n_obs)), 0.0), 1e-3
+    ).A
     x = np.concatenate([[0.0, 0.0, 0.0, 1.5], np.zeros(n_obs)])
     errs = []
     for _ in range(3000):

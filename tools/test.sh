@@ -43,9 +43,12 @@ cargo fmt --all -- --check
 cargo clippy --all-targets -- -D warnings
 cargo clippy --all-targets --no-default-features -- -D warnings
 cargo test --no-default-features
+RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --quiet
 
-step "Python: ruff, stubs against the extension module"
+step "Python: ruff (lint and format), mypy, stubs against the extension module"
 "$py" -m ruff check python tests bench tools
+"$py" -m ruff format --check python tests bench tools
+"$py" -m mypy
 "$py" -m mypy.stubtest dobkit._core
 
 step "the installed wheel is the one under test, not the source tree"

@@ -7,6 +7,7 @@ import sys
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the command line; the exit status (1 when a report section fails)."""
     parser = argparse.ArgumentParser(prog="python -m dobkit", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
     rep = sub.add_parser("report", help="run the paper's examples end to end, write a report")

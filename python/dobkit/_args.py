@@ -18,8 +18,11 @@ from dobkit.exceptions import InvalidValueError
 
 
 def real(value: Any, name: str, *, finite: bool = True) -> float:
-    """``value`` as a float: TypeError for non-numbers (str, bool, None, objects),
-    InvalidValueError for NaN/inf when ``finite``."""
+    """``value`` as a float.
+
+    TypeError for non-numbers (str, bool, None, objects), InvalidValueError for NaN/inf when
+    ``finite``.
+    """
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (numbers.Real, np.number)):
         raise TypeError(f"{name}: expected a real number, got {type(value).__name__} {value!r}")
     x = float(value)

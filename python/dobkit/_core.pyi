@@ -1,16 +1,21 @@
 """Types of dobkit's Rust extension module."""
 
 from collections.abc import Sequence
-from typing import Any, final
+from typing import Any, Literal, final, overload
 
 import numpy as np
 import numpy.typing as npt
 from typing_extensions import disjoint_base
 
+from dobkit._types import JointValues, Operand, SystemLike
+
 __version__: str
 LOOP_SIGNALS: tuple[str, ...]
 ROBOT_SIGNALS: tuple[str, ...]
 __all__ = [
+    "LOOP_SIGNALS",
+    "ROBOT_SIGNALS",
+    "ComputedTorqueController",
     "DimensionError",
     "DivisionByZeroError",
     "DobTrackingController",
@@ -19,30 +24,27 @@ __all__ = [
     "InvalidValueError",
     "LoopSystem",
     "NumericalError",
+    "ObservabilityError",
+    "PassivityController",
+    "PdController",
     "QFilter",
     "RobotModel",
     "SerialChain",
-    "ComputedTorqueController",
-    "PdController",
+    "SimSpec",
+    "StateSpace",
+    "TimebaseError",
     "TrackingController",
     "Trajectory",
-    "StateSpace",
-    "ObservabilityError",
-    "PassivityController",
-    "SimSpec",
-    "TimebaseError",
     "TransferFunction",
     "TwoLinkArm",
     "Uido",
     "UnstableError",
-    "LOOP_SIGNALS",
-    "ROBOT_SIGNALS",
     "__version__",
+    "_controller_from_bytes",
     "_design_q",
     "_merge_bodies",
     "_serial_chain",
     "_trajectory_from_bytes",
-    "_controller_from_bytes",
     "_uido_from_args",
     "as_system",
     "as_tf",
@@ -96,23 +98,26 @@ class TransferFunction:
     def is_strictly_proper(self) -> bool: ...
     def is_stable(self) -> bool: ...
     def is_discrete(self) -> bool: ...
-    def __call__(self, s: Any) -> Any: ...
+    @overload
+    def __call__(self, s: complex) -> complex: ...  # type: ignore[overload-overlap]
+    @overload
+    def __call__(self, s: npt.ArrayLike) -> npt.NDArray[np.complex128]: ...
     def frequency_response(self, omega: npt.ArrayLike) -> npt.NDArray[np.complex128]: ...
     def minreal(self, tol: float | None = None) -> TransferFunction: ...
     def strip_leading(self, tol: float) -> TransferFunction: ...
-    def feedback(self, other: Any = None, sign: float = -1.0) -> TransferFunction: ...
-    def allclose(self, other: Any, rtol: float = 1e-09, atol: float = 0.0) -> bool: ...
-    def coefficient_error(self, other: Any) -> float: ...
-    def to_ss(self, form: str = "observer") -> StateSpace: ...
+    def feedback(self, other: Operand | None = None, sign: float = -1.0) -> TransferFunction: ...
+    def allclose(self, other: Operand, rtol: float = 1e-09, atol: float = 0.0) -> bool: ...
+    def coefficient_error(self, other: Operand) -> float: ...
+    def to_ss(self, form: Literal["observer", "controller"] = "observer") -> StateSpace: ...
     def to_control(self) -> Any: ...
-    def __add__(self, other: Any, /) -> TransferFunction: ...
-    def __radd__(self, other: Any, /) -> TransferFunction: ...
-    def __sub__(self, other: Any, /) -> TransferFunction: ...
-    def __rsub__(self, other: Any, /) -> TransferFunction: ...
-    def __mul__(self, other: Any, /) -> TransferFunction: ...
-    def __rmul__(self, other: Any, /) -> TransferFunction: ...
-    def __truediv__(self, other: Any, /) -> TransferFunction: ...
-    def __rtruediv__(self, other: Any, /) -> TransferFunction: ...
+    def __add__(self, other: Operand, /) -> TransferFunction: ...
+    def __radd__(self, other: Operand, /) -> TransferFunction: ...
+    def __sub__(self, other: Operand, /) -> TransferFunction: ...
+    def __rsub__(self, other: Operand, /) -> TransferFunction: ...
+    def __mul__(self, other: Operand, /) -> TransferFunction: ...
+    def __rmul__(self, other: Operand, /) -> TransferFunction: ...
+    def __truediv__(self, other: Operand, /) -> TransferFunction: ...
+    def __rtruediv__(self, other: Operand, /) -> TransferFunction: ...
     def __neg__(self) -> TransferFunction: ...
     def __pos__(self) -> TransferFunction: ...
     def __pow__(self, exponent: int, modulo: None = None, /) -> TransferFunction: ...
@@ -120,10 +125,10 @@ class TransferFunction:
     def _repr_latex_(self) -> str: ...
     def __reduce__(self) -> tuple[Any, ...]: ...
 
-def as_tf(sys: Any, dt: float | None = None) -> TransferFunction: ...
-def as_system(sys: Any, dt: float | None = None) -> TransferFunction | StateSpace: ...
-def peak_gain(sys: Any) -> tuple[float, float]: ...
-def hinf_norm(sys: Any) -> tuple[float, float]: ...
+def as_tf(sys: SystemLike, dt: float | None = None) -> TransferFunction: ...
+def as_system(sys: SystemLike, dt: float | None = None) -> TransferFunction | StateSpace: ...
+def peak_gain(sys: SystemLike) -> tuple[float, float]: ...
+def hinf_norm(sys: SystemLike) -> tuple[float, float]: ...
 
 @final
 class StateSpace:
@@ -173,7 +178,10 @@ def place_observer(
     char_poly: npt.ArrayLike | None = None,
 ) -> npt.NDArray[np.float64]: ...
 def c2d(
-    sys: Any, Ts: float, method: str = "zoh", prewarp: float | None = None
+    sys: SystemLike,
+    Ts: float,
+    method: Literal["zoh", "tustin"] = "zoh",
+    prewarp: float | None = None,
 ) -> StateSpace | TransferFunction: ...
 
 @final
@@ -200,39 +208,41 @@ class QFilter(TransferFunction):
     @property
     def N_u(self) -> npt.NDArray[np.float64]: ...
     def one_minus_q(self) -> TransferFunction: ...
-    def QPn_inv(self, plant: Any) -> TransferFunction: ...
+    def QPn_inv(self, plant: SystemLike) -> TransferFunction: ...
 
 def design_q(
-    plant: Any,
+    plant: SystemLike,
     *,
     cutoff: float | None = None,
     integrators: int = 1,
     relative_degree: int | None = None,
-    prototype: Any = None,
-    unstable_zeros: Any = None,
+    prototype: Literal["binomial", "butterworth"] | npt.ArrayLike | TransferFunction | None = None,
+    unstable_zeros: Literal["auto"] | npt.ArrayLike | None = None,
 ) -> QFilter: ...
 def _design_q(
-    plant: Any,
+    plant: SystemLike,
     cutoff: float | None,
     integrators: int,
     rel_degree: int | None,
     prototype: Any,
     unstable_zeros: Any,
 ) -> QFilter: ...
-def dob_loop(P: Any, Q: Any, C: Any = None, *, nominal: Any = None) -> dict[str, Any]: ...
+def dob_loop(
+    P: SystemLike, Q: SystemLike, C: SystemLike | None = None, *, nominal: SystemLike | None = None
+) -> dict[str, Any]: ...
 def feedback_form(Q: QFilter) -> tuple[TransferFunction, TransferFunction]: ...
 
 @final
 class Uido:
     def __new__(
         cls,
-        plant: Any,
+        plant: SystemLike,
         *,
         integrators: int | None = None,
         generator: npt.ArrayLike | None = None,
         cutoff: float | None = None,
         poles: npt.ArrayLike | None = None,
-        prototype: str = "binomial",
+        prototype: Literal["binomial", "butterworth"] = "binomial",
     ) -> Uido: ...
     @property
     def nominal(self) -> TransferFunction: ...
@@ -260,12 +270,12 @@ class Uido:
     def char_poly(self) -> npt.NDArray[np.float64]: ...
     def to_def(self) -> QFilter | TransferFunction: ...
     @staticmethod
-    def from_def(q: QFilter, plant: Any) -> Uido: ...
+    def from_def(q: QFilter, plant: SystemLike) -> Uido: ...
     def observer_ss(self) -> StateSpace: ...
     def __reduce__(self) -> tuple[Any, ...]: ...
 
 def _uido_from_args(
-    plant: Any, generator: Any, cutoff: float | None, poles: Any, prototype: str
+    plant: SystemLike, generator: Any, cutoff: float | None, poles: Any, prototype: str
 ) -> Uido: ...
 
 @disjoint_base
@@ -308,12 +318,18 @@ class TwoLinkArm(RobotModel):
 @final
 class Trajectory:
     @staticmethod
-    def sinusoid(c: Any, a: Any, w: Any, phi: Any = None) -> Trajectory: ...
+    def sinusoid(
+        c: JointValues, a: JointValues, w: JointValues, phi: JointValues | None = None
+    ) -> Trajectory: ...
     @staticmethod
-    def quintic(q0: Any, q1: Any, t0: float, t1: float) -> Trajectory: ...
+    def quintic(q0: JointValues, q1: JointValues, t0: float, t1: float) -> Trajectory: ...
     @staticmethod
     def sampled(
-        q: Any, dt: float, t0: float = 0.0, qd: Any = None, qdd: Any = None
+        q: JointValues,
+        dt: float,
+        t0: float = 0.0,
+        qd: JointValues | None = None,
+        qdd: JointValues | None = None,
     ) -> Trajectory: ...
     @property
     def n_joints(self) -> int: ...
@@ -333,18 +349,18 @@ class TrackingController:
     def Kv(self) -> tuple[float, ...] | None: ...
     @property
     def dt(self) -> float | None: ...
-    def fast_mode_gain(self, robot: Any, q: Any = None) -> float | None: ...
-    def reset(self, q0: Any, qd0: Any) -> None: ...
-    def step(self, t: float, q: Any, qd: Any) -> npt.NDArray[np.float64]: ...
+    def fast_mode_gain(self, robot: RobotModel, q: JointValues | None = None) -> float | None: ...
+    def reset(self, q0: JointValues, qd0: JointValues) -> None: ...
+    def step(self, t: float, q: JointValues, qd: JointValues) -> npt.NDArray[np.float64]: ...
 
 @final
 class DobTrackingController(TrackingController):
     def __new__(
         cls,
-        mbar: Any,
-        tau: Any,
-        zeta: Any,
-        lam: Any,
+        mbar: JointValues,
+        tau: JointValues,
+        zeta: JointValues,
+        lam: JointValues,
         trajectory: Trajectory,
         *,
         model: TwoLinkArm | SerialChain | None = None,
@@ -355,12 +371,12 @@ class DobTrackingController(TrackingController):
 class PassivityController(TrackingController):
     def __new__(
         cls,
-        Kv: Any,
-        zeta: Any,
-        lam: Any,
+        Kv: JointValues,
+        zeta: JointValues,
+        lam: JointValues,
         trajectory: Trajectory,
         *,
-        mbar: Any,
+        mbar: JointValues,
         model: TwoLinkArm | SerialChain | None = None,
         dt: float,
     ) -> PassivityController: ...
@@ -368,15 +384,20 @@ class PassivityController(TrackingController):
 @final
 class ComputedTorqueController(TrackingController):
     def __new__(
-        cls, zeta: Any, lam: Any, trajectory: Trajectory, *, model: TwoLinkArm | SerialChain
+        cls,
+        zeta: JointValues,
+        lam: JointValues,
+        trajectory: Trajectory,
+        *,
+        model: TwoLinkArm | SerialChain,
     ) -> ComputedTorqueController: ...
 
 @final
 class PdController(TrackingController):
     def __new__(
         cls,
-        kp: Any,
-        kd: Any,
+        kp: JointValues,
+        kd: JointValues,
         trajectory: Trajectory,
         *,
         model: TwoLinkArm | SerialChain | None = None,
@@ -390,28 +411,28 @@ def simulate(
     *,
     t_final: float,
     dt: float,
-    q0: Any = None,
-    qd0: Any = None,
-    constant: Any = None,
-    coulomb: Any = None,
-    viscous: Any = None,
-    integrator: str = "rk4",
-    torque_limit: Any = None,
+    q0: JointValues | None = None,
+    qd0: JointValues | None = None,
+    constant: JointValues | None = None,
+    coulomb: JointValues | None = None,
+    viscous: JointValues | None = None,
+    integrator: Literal["rk4", "semi_implicit_euler"] = "rk4",
+    torque_limit: JointValues | None = None,
     signals: str | Sequence[str] | None = None,
 ) -> dict[str, npt.NDArray[np.float64]]: ...
 def simulate_robots(
-    robots: list[Any],
+    robots: list[RobotModel],
     controllers: list[TrackingController],
     *,
     t_final: float,
     dt: float,
-    q0: Any = None,
-    qd0: Any = None,
-    constant: Any = None,
-    coulomb: Any = None,
-    viscous: Any = None,
-    integrator: str = "rk4",
-    torque_limit: Any = None,
+    q0: JointValues | None = None,
+    qd0: JointValues | None = None,
+    constant: JointValues | None = None,
+    coulomb: JointValues | None = None,
+    viscous: JointValues | None = None,
+    integrator: Literal["rk4", "semi_implicit_euler"] = "rk4",
+    torque_limit: JointValues | None = None,
     signals: str | Sequence[str] | None = None,
     threads: int | None = None,
     out: dict[str, npt.NDArray[np.float64]] | None = None,
@@ -419,7 +440,12 @@ def simulate_robots(
 
 @final
 class LoopSystem:
-    def __new__(cls, plant: Any, dob: Any = None, controller: Any = None) -> LoopSystem: ...
+    def __new__(
+        cls,
+        plant: SystemLike,
+        dob: SystemLike | QFilter | Uido | None = None,
+        controller: SystemLike | None = None,
+    ) -> LoopSystem: ...
     @property
     def nstates(self) -> int: ...
     def closed_loop(self) -> StateSpace: ...
@@ -429,21 +455,21 @@ class LoopSystem:
 class SimSpec:
     def __new__(
         cls,
-        t: Any,
-        r: Any = None,
-        d: Any = None,
-        xi: Any = None,
+        t: npt.ArrayLike,
+        r: npt.ArrayLike | None = None,
+        d: npt.ArrayLike | None = None,
+        xi: npt.ArrayLike | None = None,
         *,
         friction: tuple[float, float, float | None] | None = None,
         cogging: list[tuple[float, float, float]] = ...,
         saturation: float | None = None,
-        method: str | None = None,
+        method: Literal["exact", "rk4"] | None = None,
         substeps: int = 1,
-        hold: str = "zoh",
+        hold: Literal["zoh", "foh"] = "zoh",
         Ts: float | None = None,
-        discretization: str = "zoh",
+        discretization: Literal["zoh", "tustin"] = "zoh",
         prewarp: float | None = None,
-        x0: Any = None,
+        x0: npt.ArrayLike | None = None,
         record: str | Sequence[str] | None = None,
     ) -> SimSpec: ...
     def __len__(self) -> int: ...
@@ -466,14 +492,14 @@ def pid(
 class SerialChain(RobotModel):
     def __new__(
         cls,
-        pos: Any,
-        rot: Any,
-        axis: Any,
-        mass: Any,
-        com: Any,
-        inertia: Any,
+        pos: npt.ArrayLike,
+        rot: npt.ArrayLike,
+        axis: npt.ArrayLike,
+        mass: npt.ArrayLike,
+        com: npt.ArrayLike,
+        inertia: npt.ArrayLike,
         *,
-        joint_pos: Any = None,
+        joint_pos: npt.ArrayLike | None = None,
         gravity: tuple[float, float, float] = ...,
     ) -> SerialChain: ...
     @property
@@ -492,10 +518,10 @@ class SerialChain(RobotModel):
     def inertia(self) -> npt.NDArray[np.float64]: ...
     @property
     def gravity_vector(self) -> tuple[float, float, float]: ...
-    def mass_matrix_dot(self, q: Any, qd: Any) -> npt.NDArray[np.float64]: ...
-    def bias(self, q: Any, qd: Any) -> npt.NDArray[np.float64]: ...
+    def mass_matrix_dot(self, q: JointValues, qd: JointValues) -> npt.NDArray[np.float64]: ...
+    def bias(self, q: JointValues, qd: JointValues) -> npt.NDArray[np.float64]: ...
     def rollout(
-        self, q0: Any, qd0: Any, tau: Any, dt: float
+        self, q0: JointValues, qd0: JointValues, tau: JointValues, dt: float
     ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]: ...
     def __reduce__(self) -> tuple[Any, ...]: ...
 

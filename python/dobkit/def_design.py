@@ -93,7 +93,8 @@ class DefDesign:
         """
         Q, P = self.Q, self.plant
         rho_p = P.relative_degree or 0
-        out = [Check("rho_q >= rho_p", Q.relative_degree, rho_p, ">=", Q.relative_degree >= rho_p)]
+        rho_q = Q.relative_degree or 0
+        out = [Check("rho_q >= rho_p", rho_q, rho_p, ">=", rho_q >= rho_p)]
         # Q's poles as designed (exact), not roots recomputed off its denominator
         q_re = float(np.max(Q.design_poles.real))
         out.append(Check("Q stable (max Re pole)", q_re, 0.0, "<", q_re < 0))
@@ -193,8 +194,11 @@ class DefDesign:
         return out
 
     def loop_margin(self, P: Any = None) -> float:
-        """Stability margin of the loop with true plant ``P``: ``-max Re`` of the roots of its
-        characteristic polynomial (positive when internally stable)."""
+        """Stability margin of the loop with true plant ``P``.
+
+        ``-max Re`` of the roots of its characteristic polynomial (positive when internally
+        stable).
+        """
         cp = _core.dob_loop(self.plant if P is None else P, self.Q, self.controller)["char_poly"]
         return -_max_real(TransferFunction([1.0], cp))
 
@@ -320,8 +324,10 @@ def stable_cutoffs(
     controller: Any = None,
     **design: Any,
 ) -> tuple[float, float] | None:
-    """The largest interval of cutoffs (from the given grid) for which the DEF keeps every
-    true plant of ``plants`` (a list of systems) internally stable.
+    """The largest interval of cutoffs that keeps every plant of ``plants`` stable.
+
+    The interval is taken from the given grid; ``plants`` is a list of true plants (systems)
+    for which the DEF must keep the loop internally stable.
 
     Each cutoff is designed with :func:`design_def` (``design`` are its keyword arguments) and
     checked by the roots of the loop's characteristic polynomial for every plant. Returns

@@ -29,13 +29,13 @@ from dobkit._core import (
 )
 
 __all__ = [
-    "DobkitError",
-    "InvalidValueError",
     "DimensionError",
-    "ImproperError",
-    "UnstableError",
-    "ObservabilityError",
-    "NumericalError",
     "DivisionByZeroError",
+    "DobkitError",
+    "ImproperError",
+    "InvalidValueError",
+    "NumericalError",
+    "ObservabilityError",
     "TimebaseError",
+    "UnstableError",
 ]

@@ -12,7 +12,7 @@ from typing import Any
 
 from dobkit._core import StateSpace, TransferFunction, as_system, as_tf
 
-__all__ = ["tf", "ss", "as_tf", "as_system", "to_control"]
+__all__ = ["as_system", "as_tf", "ss", "tf", "to_control"]
 
 
 def to_control(sys: TransferFunction | StateSpace) -> Any:

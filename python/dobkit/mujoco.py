@@ -1,5 +1,7 @@
-"""MuJoCo adapters (mujoco is imported lazily): MJCF export of dobkit robots and
-:func:`from_mujoco` for arms users bring as MJCF."""
+"""MuJoCo adapters: MJCF export of dobkit robots and :func:`from_mujoco` for MJCF arms.
+
+mujoco is imported lazily, by the functions that need it.
+"""
 
 from __future__ import annotations
 
@@ -12,7 +14,7 @@ from dobkit._args import real, require
 from dobkit._core import SerialChain, TwoLinkArm
 from dobkit.exceptions import InvalidValueError
 
-__all__ = ["to_mjcf", "load", "from_mujoco", "run_controller"]
+__all__ = ["from_mujoco", "load", "run_controller", "to_mjcf"]
 
 _JOINT = 'type="hinge" damping="0" armature="0" frictionloss="0" limited="false"'
 
@@ -208,8 +210,11 @@ def from_mujoco(model: Any) -> SerialChain:
 
 
 def _torque_channel(model: Any) -> str:
-    """``"ctrl"`` when every joint has one gear-1 motor (in joint order), ``"qfrc"`` without
-    actuators; anything else is refused (a servo would add its own forces)."""
+    """Where the torque goes: ``"ctrl"`` or ``"qfrc"``.
+
+    ``"ctrl"`` when every joint has one gear-1 motor (in joint order), ``"qfrc"`` without
+    actuators; anything else is refused (a servo would add its own forces).
+    """
     import mujoco
 
     if model.nu == 0:
@@ -242,8 +247,10 @@ def run_controller(
     dt: float | None = None,
     disturbance: Any = None,
 ) -> dict[str, np.ndarray]:
-    """Runs a dobkit controller on a MuJoCo model: per step ``mj_forward``, the torque from
-    ``controller.step(k dt, qpos, qvel)``, then ``mj_step``.
+    """Run a dobkit controller on a MuJoCo model.
+
+    Per step ``mj_forward``, the torque from ``controller.step(k dt, qpos, qvel)``, then
+    ``mj_step``.
 
     The torque goes to ``ctrl`` when the model has one unlimited gear-1 motor per joint (as
     :func:`to_mjcf` writes), to ``qfrc_applied`` when it has no actuators; other actuators are
@@ -263,8 +270,9 @@ def run_controller(
 
     _require_model(model)
     require(data, mujoco.MjData, "data")
-    if not (callable(getattr(controller, "step", None)) and callable(getattr(controller, "reset",
-                                                                            None))):
+    if not (
+        callable(getattr(controller, "step", None)) and callable(getattr(controller, "reset", None))
+    ):
         raise TypeError(
             f"controller: expected a dobkit tracking controller (with step and reset), got "
             f"{type(controller).__name__}"
@@ -281,7 +289,7 @@ def run_controller(
     if cdt is not None and abs(cdt - dt) > 1e-12 * dt:
         raise InvalidValueError(f"the controller samples at dt = {cdt}, the model steps {dt}")
     channel = _torque_channel(model)
-    steps = int(round(t_final / dt))
+    steps = round(t_final / dt)
     n = model.nv
     q, qd, tau = (np.zeros((n, steps)) for _ in range(3))
     controller.reset(data.qpos.copy(), data.qvel.copy())

@@ -15,8 +15,10 @@ __all__ = ["bode_plot", "default_omega"]
 
 
 def default_omega(systems: Sequence[Any], points: int = 600) -> np.ndarray:
-    """A log-spaced grid (rad/s) two decades beyond the smallest and largest nonzero pole and
-    zero, ending at the Nyquist frequency ``pi/dt`` when a discrete system is among them.
+    """A log-spaced frequency grid (rad/s) for the Bode plot of ``systems``.
+
+    It reaches two decades beyond the smallest and largest nonzero pole and zero, and ends at
+    the Nyquist frequency ``pi/dt`` when a discrete system is among them.
 
     The poles and zeros of a discrete system count at their continuous equivalents
     ``|ln z| / dt`` (``|z|`` is not a frequency); the grid of discrete systems ends at the
@@ -75,8 +77,7 @@ def bode_plot(
 
     if not isinstance(systems, Mapping):
         raise TypeError(
-            f"bode_plot: systems must be a mapping of label -> system, got "
-            f"{type(systems).__name__}"
+            f"bode_plot: systems must be a mapping of label -> system, got {type(systems).__name__}"
         )
     tfs = {label: as_tf(sys) for label, sys in systems.items()}
     if not tfs:

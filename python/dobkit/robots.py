@@ -1,7 +1,10 @@
-"""Rigid robots of section 4: models with the dynamics of eq. (63) (the closed-form
-:class:`TwoLinkArm` and a :class:`SerialChain` of any length), desired trajectories, the DOB
-tracking controller and its passivity-based equivalent (section 4.4), computed-torque and PD
-baselines, and the closed-loop simulation in Rust (one run or a parallel batch)."""
+"""Rigid robots of section 4 and their DOB tracking control.
+
+Models with the dynamics of eq. (63) (the closed-form :class:`TwoLinkArm` and a
+:class:`SerialChain` of any length), desired trajectories, the DOB tracking controller and its
+passivity-based equivalent (section 4.4), computed-torque and PD baselines, and the
+closed-loop simulation in Rust (one run or a parallel batch).
+"""
 
 from __future__ import annotations
 
@@ -23,23 +26,23 @@ from dobkit._core import (
 from dobkit._core import simulate_robots as _simulate_robots
 
 __all__ = [
-    "RobotModel",
-    "TwoLinkArm",
-    "SerialChain",
-    "Trajectory",
-    "Sinusoid",
-    "TrackingController",
+    "ComputedTorqueController",
     "DobTrackingController",
     "PassivityController",
-    "ComputedTorqueController",
     "PdController",
+    "RobotModel",
+    "SerialChain",
+    "Sinusoid",
+    "TrackingController",
+    "Trajectory",
+    "TwoLinkArm",
     "equivalent_passivity",
     "simulate",
     "simulate_batch",
 ]
 
 
-def Sinusoid(c: Any, a: Any, w: Any, phi: Any = None) -> Trajectory:  # noqa: N802 - a type-like factory
+def Sinusoid(c: Any, a: Any, w: Any, phi: Any = None) -> Trajectory:
     """``q_d(t) = c + a sin(w t + phi)`` per joint: :meth:`Trajectory.sinusoid`."""
     return Trajectory.sinusoid(c, a, w, phi)
 

@@ -28,16 +28,16 @@ from dobkit._args import integer, real, real_array
 from dobkit.exceptions import DimensionError, InvalidValueError
 
 __all__ = [
+    "Cogging",
+    "Friction",
+    "Saturation",
     "Signal",
-    "step",
-    "ramp",
-    "sine",
     "chirp",
     "noise",
-    "Friction",
-    "Cogging",
-    "Saturation",
+    "ramp",
     "sample",
+    "sine",
+    "step",
 ]
 
 
@@ -51,6 +51,7 @@ class Signal:
         _core.check_signal(self._spec())
 
     def __call__(self, t: npt.ArrayLike) -> npt.NDArray[np.float64]:
+        """The signal sampled at the time points ``t``."""
         return _core.sample_signal(self._spec(), real_array(t, "t"))
 
     # numpy defers to Signal's operators, which refuse arrays (TypeError): a Signal is a
@@ -173,7 +174,9 @@ def noise(rms: float, *, bandwidth: float, seed: int = 0, components: int = 64) 
     square ``rms**2``, no power above ``bandwidth``, and a continuous function of ``t``.
     """
     return _Noise(
-        real(rms, "rms"), real(bandwidth, "bandwidth"), integer(seed, "seed"),
+        real(rms, "rms"),
+        real(bandwidth, "bandwidth"),
+        integer(seed, "seed"),
         integer(components, "components"),
     )
 
@@ -215,8 +218,11 @@ class Cogging:
         _core.check_nonlinear(cogging=self._args())
 
     def _args(self) -> tuple[float, float, float]:
-        return (real(self.amplitude, "amplitude"), real(self.period, "period"),
-                real(self.phase, "phase"))
+        return (
+            real(self.amplitude, "amplitude"),
+            real(self.period, "period"),
+            real(self.phase, "phase"),
+        )
 
 
 @dataclass(frozen=True)

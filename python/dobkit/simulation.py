@@ -1,5 +1,6 @@
-"""The DOB loop of Fig. 2 in the time domain: :class:`Loop`, :class:`SimResult`,
-:func:`simulate_batch`.
+"""The DOB loop of Fig. 2 in the time domain.
+
+:class:`Loop`, :class:`SimResult`, :func:`simulate_batch`.
 
 The loop is realised and stepped in Rust (``dobkit._core.LoopSystem``); this module accepts
 dobkit / python-control / ``(num, den)`` systems, signals in every form, and returns results
@@ -22,7 +23,7 @@ from dobkit.exceptions import DimensionError, InvalidValueError
 from dobkit.interop import as_tf
 from dobkit.signals import Saturation, sample, split_disturbance
 
-__all__ = ["Loop", "SimResult", "BatchResult", "simulate_batch", "SIGNALS"]
+__all__ = ["SIGNALS", "BatchResult", "Loop", "SimResult", "simulate_batch"]
 
 #: The recorded signals, in the order of ``SimResult.outputs``.
 SIGNALS: tuple[str, ...] = _core.LOOP_SIGNALS
@@ -47,6 +48,22 @@ class SimResult:
     u: npt.NDArray[np.float64] | None
     u_p: npt.NDArray[np.float64] | None
 
+    def signal(self, name: str) -> npt.NDArray[np.float64]:
+        """The recorded signal ``name`` (one of :data:`SIGNALS`).
+
+        Raises
+        ------
+        InvalidValueError
+            For a name that is not a signal, or a signal that was not recorded.
+        """
+        require(name, str, "signal name")
+        if name not in SIGNALS:
+            raise InvalidValueError(f"signal: {name!r} is not one of {SIGNALS}")
+        value = getattr(self, name)
+        if value is None:
+            raise InvalidValueError(f"signal: {name!r} was not recorded (signals= of simulate)")
+        return value
+
     @property
     def output_labels(self) -> tuple[str, ...]:
         """The recorded signals, in the order of :data:`SIGNALS`."""
@@ -54,8 +71,10 @@ class SimResult:
 
     @property
     def outputs(self) -> npt.NDArray[np.float64]:
-        """The recorded signals as one ``(n_signals, len(t))`` array (python-control's
-        (signal, time) layout), rows named by :attr:`output_labels`."""
+        """The recorded signals as one ``(n_signals, len(t))`` array.
+
+        python-control's (signal, time) layout, rows named by :attr:`output_labels`.
+        """
         return np.vstack([getattr(self, name) for name in self.output_labels])
 
     def plot(self, signals: Sequence[str] | None = None, ax: Any = None) -> Any:
@@ -209,8 +228,10 @@ class Loop:
         return self._system.nstates
 
     def transfer_functions(self) -> dict[str, Any]:
-        """Eqs. (1)-(3) / (13)-(17) of this loop, made minimal: ``H_ry``, ``H_dy``, ``H_xiy``
-        (``= -T`` for ``y_m = y + xi``), ``S``, ``T`` and ``char_poly``.
+        """Eqs. (1)-(3) / (13)-(17) of this loop, made minimal.
+
+        ``H_ry``, ``H_dy``, ``H_xiy`` (``= -T`` for ``y_m = y + xi``), ``S``, ``T`` and
+        ``char_poly``.
 
         The same code as :func:`dobkit.dob_loop`; a UIDO enters through its equivalent DEF
         (``to_def()``, eqs. 60-62).
@@ -371,8 +392,9 @@ def simulate_batch(
         try:
             loops = list(loops)
         except TypeError:
-            raise TypeError(f"loops: expected a Loop or a sequence of Loops, got "
-                            f"{type(loops).__name__}") from None
+            raise TypeError(
+                f"loops: expected a Loop or a sequence of Loops, got {type(loops).__name__}"
+            ) from None
         sizes["loops"] = len(loops)
     if len(set(sizes.values())) > 1:
         raise DimensionError(f"simulate_batch: inconsistent numbers of runs {sizes}")

@@ -95,9 +95,8 @@ impl PyQFilter {
         PyArray1::from_vec(py, self.inner.poles().to_vec())
     }
     /// ``N_u`` (descending, ``N_u(0) = 1``): the plant zeros in Q's numerator.
-    #[getter]
-    #[allow(non_snake_case)]
-    fn N_u<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+    #[getter(N_u)]
+    fn nu_coeffs<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         PyArray1::from_vec(py, self.inner.nu_poly().to_descending())
     }
 
@@ -114,8 +113,8 @@ impl PyQFilter {
     /// ----------
     /// plant : system
     ///     The nominal plant Q was designed for.
-    #[allow(non_snake_case)]
-    fn QPn_inv(&self, plant: &Bound<'_, PyAny>) -> PyResult<PyTransferFunction> {
+    #[pyo3(name = "QPn_inv")]
+    fn qpn_inv(&self, plant: &Bound<'_, PyAny>) -> PyResult<PyTransferFunction> {
         let p = super::lti::system_tf(plant)?;
         Ok(PyTransferFunction::wrap(self.inner.q_pn_inv(&p)?))
     }

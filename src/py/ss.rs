@@ -41,24 +41,20 @@ impl PyStateSpace {
         Ok(Self::wrap(StateSpace::new(a, b, c, d, sampling_time(dt)?)?))
     }
 
-    #[allow(non_snake_case)]
-    #[getter]
-    fn A<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    #[getter(A)]
+    fn a<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         to_numpy(py, self.inner.a())
     }
-    #[allow(non_snake_case)]
-    #[getter]
-    fn B<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    #[getter(B)]
+    fn b<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         to_numpy(py, self.inner.b())
     }
-    #[allow(non_snake_case)]
-    #[getter]
-    fn C<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    #[getter(C)]
+    fn c<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         to_numpy(py, self.inner.c())
     }
-    #[allow(non_snake_case)]
-    #[getter]
-    fn D<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    #[getter(D)]
+    fn d<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         to_numpy(py, self.inner.d())
     }
     /// Sampling time, ``None`` for continuous time.

@@ -184,58 +184,49 @@ impl PyUido {
     }
 
     /// ``A_uido`` (eq. 41).
-    #[getter]
-    #[allow(non_snake_case)]
-    fn A<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    #[getter(A)]
+    fn a<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         to_numpy(py, &self.inner.a)
     }
     /// ``B_uido`` (eq. 42).
-    #[getter]
-    #[allow(non_snake_case)]
-    fn B<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    #[getter(B)]
+    fn b<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         to_numpy(py, &self.inner.b)
     }
     /// ``C_uido`` (eq. 43).
-    #[getter]
-    #[allow(non_snake_case)]
-    fn C<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    #[getter(C)]
+    fn c<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         to_numpy(py, &self.inner.c)
     }
     /// ``K_uido = [0 C_d]`` (eq. 46).
-    #[getter]
-    #[allow(non_snake_case)]
-    fn K<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    #[getter(K)]
+    fn k<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         to_numpy(py, &self.inner.k)
     }
     /// ``L = [L_p; L_k]`` (eq. 47), a column.
-    #[getter]
-    #[allow(non_snake_case)]
-    fn L<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    #[getter(L)]
+    fn l<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let l = &self.inner.l;
         to_numpy(py, &DMatrix::from_column_slice(l.len(), 1, l.as_slice()))
     }
     /// ``Xi(s)`` of eqs. (51)-(52), descending coefficients.
-    #[getter]
-    #[allow(non_snake_case)]
-    fn Xi<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+    #[getter(Xi)]
+    fn xi<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         PyArray1::from_vec(py, self.inner.xi().to_descending())
     }
     /// ``y -> d_hat`` (eqs. 44, 56): ``det(sI - A) Xi / det(sI - A_uido + L C_uido)``.
-    #[getter]
-    #[allow(non_snake_case)]
-    fn H_yd(&self) -> PyResult<PyTransferFunction> {
+    #[getter(H_yd)]
+    fn h_yd(&self) -> PyResult<PyTransferFunction> {
         Ok(PyTransferFunction::wrap(self.inner.h_yd()?))
     }
     /// ``u -> d_hat`` (eqs. 45, 57): ``-N Xi / det(sI - A_uido + L C_uido)``.
-    #[getter]
-    #[allow(non_snake_case)]
-    fn H_ud(&self) -> PyResult<PyTransferFunction> {
+    #[getter(H_ud)]
+    fn h_ud(&self) -> PyResult<PyTransferFunction> {
         Ok(PyTransferFunction::wrap(self.inner.h_ud()?))
     }
     /// ``Q_UIDO = -H_ud`` (eq. 59), relative degree ``rho_p + 1``.
-    #[getter]
-    #[allow(non_snake_case)]
-    fn Q(&self) -> PyResult<PyTransferFunction> {
+    #[getter(Q)]
+    fn q(&self) -> PyResult<PyTransferFunction> {
         Ok(PyTransferFunction::wrap(self.inner.q()?))
     }
     /// ``1 - Q_UIDO = det(sI - A + L_p C) det(sI - A_d) / Delta``: contains the generator.

@@ -2,9 +2,9 @@
 //! sampled every `dt` with the torque held over each step, single runs and batches.
 //!
 //! All unsafe code of the robot engine is here: the outputs are allocated uninitialised and
-//! written once by the runs ([`TrackingRun::blocks`]); a run writes every entry of each
-//! recorded block before it returns `Ok` ([`simulate_into`]), which is what
-//! [`TrackingRun::set_written`] relies on.
+//! written once by the runs (`TrackingRun::blocks`); a run writes every entry of each
+//! recorded block before it returns `Ok` (`simulate_into`), which is what
+//! `TrackingRun::set_written` relies on.
 
 // Index loops over joint vectors and row-major matrices read as the equations they implement.
 #![allow(clippy::needless_range_loop)]

@@ -271,26 +271,22 @@ impl LoopSystem {
 
     /// `(u, u_o, u_a, d_hat)` from the measurement: the command part of the loop equations,
     /// shared by the continuous loop and the sampled controller (`ctrl`, `obs` are the blocks in
-    /// use, `xc`, `xo` their states). Needs a strictly proper plant (`y` from the state).
+    /// use with their states `xc`, `xo`, the signals `(y, r, xi)`). Needs a strictly proper
+    /// plant (`y` from the state).
     #[inline]
-    #[allow(clippy::too_many_arguments)]
     pub(super) fn command(
-        ctrl: Option<&Block>,
-        obs: Option<&Block>,
-        y: f64,
-        r: f64,
-        xi: f64,
-        xc: &[f64],
-        xo: &[f64],
+        ctrl: Option<(&Block, &[f64])>,
+        obs: Option<(&Block, &[f64])>,
+        [y, r, xi]: [f64; 3],
         limit: Option<f64>,
     ) -> (f64, f64, f64, f64) {
         let y_m = y + xi;
         let u_a = match ctrl {
-            Some(c) => dot(&c.c, xc) + c.d[0] * (r - y_m),
+            Some((c, xc)) => dot(&c.c, xc) + c.d[0] * (r - y_m),
             None => r,
         };
         let (rhs, dou) = match obs {
-            Some(o) => (u_a - dot(&o.c, xo) - o.d[1] * y_m, o.d[0]),
+            Some((o, xo)) => (u_a - dot(&o.c, xo) - o.d[1] * y_m, o.d[0]),
             None => (u_a, 0.0),
         };
         let u = solve_command(rhs, dou, limit);
@@ -317,13 +313,9 @@ impl LoopSystem {
         if dp == 0.0 {
             y = dot(&p.c, xp);
             (u, u_o, u_a, d_hat) = Self::command(
-                self.controller.as_ref(),
-                self.observer.as_ref(),
-                y,
-                r,
-                xi,
-                xc,
-                xo,
+                self.controller.as_ref().map(|c| (c, xc)),
+                self.observer.as_ref().map(|o| (o, xo)),
+                [y, r, xi],
                 nl.saturation,
             );
             let v = self.v_row.as_ref().map_or(0.0, |row| dot(row, xp));
@@ -523,7 +515,7 @@ impl LoopSystem {
         let xp0 = self.plant_state(&spec.y0)?;
         match spec.sampling {
             None => self.run_continuous(spec, h, integrator, xp0, stop),
-            Some((ts, method)) => self.run_sampled(spec, h, ts, method, integrator, xp0, stop),
+            Some(sampling) => self.run_sampled(spec, h, sampling, integrator, xp0, stop),
         }
     }
 }

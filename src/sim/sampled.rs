@@ -13,13 +13,11 @@ use crate::exec::Stop;
 use crate::ode::{Integrator, Rk4};
 
 impl LoopSystem {
-    #[allow(clippy::too_many_arguments)]
     pub(super) fn run_sampled(
         &self,
         spec: &SimSpec,
         h: f64,
-        ts: f64,
-        method: Method,
+        (ts, method): (f64, Method),
         integrator: Integrator,
         xp0: Vec<f64>,
         stop: &Stop,
@@ -108,13 +106,9 @@ impl LoopSystem {
             let y_m = y + xi;
             if k % every == 0 {
                 (u, u_o, u_a, d_hat) = Self::command(
-                    ctrl.as_ref(),
-                    obs.as_ref(),
-                    y,
-                    r,
-                    xi,
-                    &xc,
-                    &xo,
+                    ctrl.as_ref().map(|c| (c, &xc[..])),
+                    obs.as_ref().map(|o| (o, &xo[..])),
+                    [y, r, xi],
                     nl.saturation,
                 );
                 if let Some(c) = &ctrl {

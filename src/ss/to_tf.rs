@@ -12,7 +12,7 @@ use super::{balanced, time_scale, StateSpace};
 
 impl StateSpace {
     /// The transfer function of a SISO system, of order `n` (no states are lost; call
-    /// `minreal` to cancel). Exact for the two canonical forms of [`tf_to_ss`].
+    /// `minreal` to cancel). Exact for the two canonical forms of [`super::tf_to_ss`].
     pub fn to_tf(&self) -> Result<TransferFunction> {
         self.require_siso("to_tf")?;
         let n = self.n_states();

@@ -23,17 +23,17 @@ from dobkit.report.uido import uido_section
 
 __all__ = [
     "MASS",
+    "SECTIONS",
     "TAUS",
     "Section",
-    "SECTIONS",
-    "run",
+    "def_design_section",
     "feedback_form_section",
     "peak_gain_section",
-    "state_space_section",
-    "def_design_section",
-    "uido_section",
-    "time_domain_section",
     "robot_section",
+    "run",
+    "state_space_section",
+    "time_domain_section",
+    "uido_section",
 ]
 
 #: Report sections in paper order; each capability adds its own.

@@ -1,6 +1,8 @@
-"""What the report's sections share: the :class:`Section` record, the paper's example
-plants and filters, and the figure helpers (figures the report owns, so a caller's pyplot
-state is left alone)."""
+"""What the report's sections share.
+
+The :class:`Section` record, the paper's example plants and filters, and the figure helpers
+(figures the report owns, so a caller's pyplot state is left alone).
+"""
 
 from __future__ import annotations
 
@@ -30,8 +32,10 @@ class Section:
 
 
 def _figure(**kw):
-    """A figure the report owns (not registered with pyplot, so a caller's backend and open
-    figures are left alone) and its one axis."""
+    """A figure the report owns, and its one axis.
+
+    It is not registered with pyplot, so a caller's backend and open figures are left alone.
+    """
     from matplotlib.figure import Figure
 
     fig = Figure(**kw)
@@ -78,8 +82,10 @@ def _line_figure(
     logy: bool = False,
     legend_size: int = 8,
 ) -> None:
-    """One axis of ``(x, y, label)`` lines written to ``path`` (appended to ``figures``);
-    nothing without matplotlib."""
+    """Write one axis of ``(x, y, label)`` lines to ``path`` (appended to ``figures``).
+
+    Nothing without matplotlib.
+    """
     try:
         fig, ax = _figure(figsize=(7, 3.2))
     except ImportError:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import dobkit
 from dobkit.report._common import (
@@ -17,7 +18,7 @@ def def_design_section(out_dir: Path) -> Section:
     """Section 2.4: Q design (eqs. 18, 21, 22) and checks for three plants (one NMP)."""
     s = dobkit.tf("s")
     m = MASS
-    cases = [
+    cases: list[tuple[str, Any, dict[str, Any], Any]] = [
         ("moving mass 1/(m s), Q of eq. 24", 1 / (m * s), dict(cutoff=1e3), 500.0 * (1 + 20 / s)),
         (
             "positioning stage 1/(m s^2), Q of eq. 29",
@@ -35,7 +36,7 @@ def def_design_section(out_dir: Path) -> Section:
     blocks = []
     ok = True
     summary = []
-    figures = []
+    figures: list[str] = []
     for title, plant, kw, controller in cases:
         D = dobkit.design_def(plant, controller=controller, **kw)
         Q = D.Q

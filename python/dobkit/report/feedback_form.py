@@ -37,7 +37,7 @@ def feedback_form_section(out_dir: Path) -> Section:
         )
     ok = worst <= 1e-12
 
-    figures = []
+    figures: list[str] = []
     try:
         from dobkit.plotting import bode_plot
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -26,7 +27,7 @@ def robot_section(out_dir: Path) -> Section:
     model = TwoLinkArm(m=(1.1, 0.9), l=(0.6, 0.45), lc=(0.28, 0.22), inertia=(0.05, 0.02))
     traj = Sinusoid(c=(0.2, -0.4), a=(0.5, 0.3), w=(2.0, 3.0), phi=(0.0, 0.5))
     dt = 1e-3
-    friction = dict(coulomb=(0.5, 0.3), viscous=(0.2, 0.1))
+    friction: dict[str, Any] = {"coulomb": (0.5, 0.3), "viscous": (0.2, 0.1)}
     rows = []
     results = {}
     for label, tau, mdl in (
@@ -65,7 +66,7 @@ def robot_section(out_dir: Path) -> Section:
 
     true7, model7 = chain(1.0), chain(0.8)
     traj7 = Trajectory.sinusoid(c=np.linspace(-0.3, 0.3, 7), a=0.3, w=np.linspace(1.0, 2.5, 7))
-    fr7 = dict(coulomb=0.3, viscous=0.1)
+    fr7: dict[str, Any] = {"coulomb": 0.3, "viscous": 0.1}
     runs7 = {
         "DOB (tau = 5 ms)": simulate(true7, DobTrackingController(
             mbar=0.05, tau=0.005, zeta=0.9, lam=15.0, trajectory=traj7, model=model7, dt=dt),
@@ -100,12 +101,12 @@ def robot_section(out_dir: Path) -> Section:
     def mu_max(tau: tuple[float, float]) -> float:
         c = DobTrackingController(mbar=(0.5, 0.1), tau=tau, zeta=0.9, lam=(20.0, 25.0),
                                   trajectory=traj, model=model, dt=dt)  # fmt: skip
-        return max(float(c.fast_mode_gain(true, q)) for q in qs)
+        return max(c.fast_mode_gain(true, q) or 0.0 for q in qs)
 
     mu_used = mu_max((0.01, 0.02))
     tau_min = next(t for t in np.geomspace(dt, 10 * dt, 81) if mu_max((t, t)) < 2.0)
     ok = worst <= 1e-9 and cut2 >= 10 and cut7 >= 10 and mu_used < 2.0
-    figures = []
+    figures: list[str] = []
     _line_figure(
         out_dir / "robot_tracking.png",
         figures,

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -10,7 +11,7 @@ import dobkit
 from dobkit.report._common import MASS, Section, _line_figure
 
 
-def _time_domain_runs() -> dict[str, object]:
+def _time_domain_runs() -> dict[str, Any]:
     """The direct-drive examples of the time-domain section (shared with the notebook's story)."""
     from dobkit import signals as sg
 
@@ -20,14 +21,14 @@ def _time_domain_runs() -> dict[str, object]:
     C = dobkit.pid(m * wc**2, 0.0, 2 * zeta * m * wc, tau_f=1e-3)
     Q = dobkit.design_q(P, cutoff=400.0, integrators=1)
     pd, dob = dobkit.Loop(P, controller=C), dobkit.Loop(P, dob=Q, controller=C)
-    out: dict[str, object] = {"P": P, "C": C, "Q": Q, "pd": pd, "dob": dob}
+    out: dict[str, Any] = {"P": P, "C": C, "Q": Q, "pd": pd, "dob": dob}
     # Coulomb friction while tracking a 1 Hz sine: the friction part of the error
     t = np.linspace(0.0, 4.0, 40001)
     r, fc = sg.sine(0.02, omega=2 * np.pi), 1.0
     fric = sg.Friction(coulomb=fc)
     errs = {}
     for name, lp in (("pd", pd), ("dob", dob)):
-        e = lp.simulate(t, r, fric, method="rk4").e - lp.simulate(t, r).e
+        e = lp.simulate(t, r, fric, method="rk4").signal("e") - lp.simulate(t, r).signal("e")
         errs[name] = e
     keep = t >= 1.0
     rms = {k: float(np.sqrt(np.mean(v[keep] ** 2))) for k, v in errs.items()}
@@ -45,7 +46,9 @@ def _time_domain_runs() -> dict[str, object]:
     cog = sg.Cogging(amplitude=a_cog, period=period)
     amps = {}
     for name, lp in (("pd", pd), ("dob", dob)):
-        e = lp.simulate(tc, sg.ramp(v), cog, method="rk4").e - lp.simulate(tc, sg.ramp(v)).e
+        e = lp.simulate(tc, sg.ramp(v), cog, method="rk4").signal("e") - lp.simulate(
+            tc, sg.ramp(v)
+        ).signal("e")
         amps[name] = float(np.max(np.abs(e[tc >= 2.0])))
     w_cog = 2 * np.pi * v / period
     out.update(cogging_amp=amps, w_cog=w_cog, one_minus_q=float(abs(Q.one_minus_q()(1j * w_cog))))
@@ -53,20 +56,22 @@ def _time_domain_runs() -> dict[str, object]:
     U = dobkit.Uido(P, integrators=1, cutoff=400.0)
     tu = np.linspace(0.0, 0.5, 50001)
     du = sg.step(2.0, t0=0.2)
-    yu = dobkit.Loop(P, dob=U, controller=C).simulate(tu, d=du).y
-    yd = dobkit.Loop(P, dob=U.to_def(), controller=C).simulate(tu, d=du).y
+    yu = dobkit.Loop(P, dob=U, controller=C).simulate(tu, d=du).signal("y")
+    yd = dobkit.Loop(P, dob=U.to_def(), controller=C).simulate(tu, d=du).signal("y")
     out["uido_def"] = float(np.max(np.abs(yu - yd)) / np.max(np.abs(yd)))
-    yc = dob.simulate(tu, d=du).y
+    yc = dob.simulate(tu, d=du).signal("y")
     peak = float(np.max(np.abs(yc)))
     out["sampled"] = {
-        (ts, how): float(np.max(np.abs(dob.simulate(tu, d=du, Ts=ts, discretization=how).y - yc)))
+        (ts, how): float(
+            np.max(np.abs(dob.simulate(tu, d=du, Ts=ts, discretization=how).signal("y") - yc))
+        )
         / peak
         for ts in (1e-3, 1e-4, 1e-5)
         for how in ("zoh", "tustin")
     }
     xi = sg.noise(1e-6, bandwidth=2e4, seed=7)
     tn = np.linspace(0.0, 1.0, 100001)
-    out["noise_u_std"] = {name: float(np.std(lp.simulate(tn, xi=xi).u[tn > 0.2]))
+    out["noise_u_std"] = {name: float(np.std(lp.simulate(tn, xi=xi).signal("u")[tn > 0.2]))
                           for name, lp in (("pd", pd), ("dob", dob))}  # fmt: skip
     return out
 
@@ -90,7 +95,7 @@ def time_domain_section(out_dir: Path) -> Section:
         and res["uido_def"] < 1e-9
         and samp[(1e-5, "zoh")] < samp[(1e-4, "zoh")] / 7
     )
-    figures = []
+    figures: list[str] = []
     names = {"pd": "PD", "dob": "PD + DOB"}
     _line_figure(
         out_dir / "time_domain_friction.png",

@@ -161,9 +161,8 @@ impl PyController {
     /// ``K_v`` of eq. (70); for the DOB its sampled velocity gain
     /// ``c = Mbar (1 - e^(-dt/tau)) / dt`` (``Mbar/tau`` of eq. 69 as ``dt -> 0``), the
     /// ``K_v`` of :func:`equivalent_passivity`; None for controllers without one.
-    #[getter]
-    #[allow(non_snake_case)]
-    fn Kv<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyTuple>>> {
+    #[getter(Kv)]
+    fn kv<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyTuple>>> {
         let kv: Vec<f64> = match &self.inner {
             Controller::Dob(d) => d.kv.clone(),
             Controller::Passivity(p) => p.kv.clone(),
@@ -243,7 +242,6 @@ pub struct PyDobTracking;
 impl PyDobTracking {
     #[new]
     #[pyo3(signature = (mbar, tau, zeta, lam, trajectory, *, model = None, dt))]
-    #[allow(clippy::too_many_arguments)]
     fn new(
         mbar: &Bound<'_, PyAny>,
         tau: &Bound<'_, PyAny>,

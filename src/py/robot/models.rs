@@ -291,8 +291,9 @@ impl PySerialChain {
 #[pymethods]
 impl PySerialChain {
     #[new]
-    #[pyo3(signature = (pos, rot, axis, mass, com, inertia, *, joint_pos = None, gravity = (0.0, 0.0, -9.81)))]
+    // The parameter table of the Python constructor, one array per column.
     #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (pos, rot, axis, mass, com, inertia, *, joint_pos = None, gravity = (0.0, 0.0, -9.81)))]
     fn new(
         pos: &Bound<'_, PyAny>,
         rot: &Bound<'_, PyAny>,

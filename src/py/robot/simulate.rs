@@ -41,21 +41,32 @@ fn run_steps(t_final: f64, dt: f64) -> usize {
     }
 }
 
-/// The options of a run, parsed from the keyword arguments of `simulate`.
-#[allow(clippy::too_many_arguments)]
-fn run_spec(
-    n: usize,
+/// The keyword arguments a run shares with every other run of `simulate(_robots)`.
+struct RunOptions<'a, 'py> {
     t_final: f64,
-    q0: Option<&Bound<'_, PyAny>>,
-    qd0: Option<&Bound<'_, PyAny>>,
-    start: &Trajectory,
-    constant: Option<&Bound<'_, PyAny>>,
-    coulomb: Option<&Bound<'_, PyAny>>,
-    viscous: Option<&Bound<'_, PyAny>>,
-    integrator: &str,
-    torque_limit: Option<&Bound<'_, PyAny>>,
+    q0: Option<&'a Bound<'py, PyAny>>,
+    qd0: Option<&'a Bound<'py, PyAny>>,
+    constant: Option<&'a Bound<'py, PyAny>>,
+    coulomb: Option<&'a Bound<'py, PyAny>>,
+    viscous: Option<&'a Bound<'py, PyAny>>,
+    integrator: &'a str,
+    torque_limit: Option<&'a Bound<'py, PyAny>>,
     record: [bool; 5],
-) -> PyResult<RunSpec> {
+}
+
+/// The options of a run of `n` joints whose default start is `start`'s.
+fn run_spec(n: usize, start: &Trajectory, o: &RunOptions<'_, '_>) -> PyResult<RunSpec> {
+    let RunOptions {
+        t_final,
+        q0,
+        qd0,
+        constant,
+        coulomb,
+        viscous,
+        integrator,
+        torque_limit,
+        record,
+    } = *o;
     let opt = |o: Option<&Bound<'_, PyAny>>, what: &str| -> PyResult<Vec<f64>> {
         o.filter(|v| !v.is_none())
             .map(|v| per_joint(v, n, what))
@@ -157,10 +168,11 @@ fn run_dict(
 ///     ``d_hat`` has Fig. 2's sign (the DOB's plant sees ``u + d_in``): a load ``d`` of eq.
 ///     (63) is estimated as ``-d``.
 #[pyfunction]
+// A keyword API: each option is one Python argument (an options struct would be a dict).
+#[allow(clippy::too_many_arguments)]
 #[pyo3(signature = (robot, controller, trajectory = None, *, t_final, dt, q0 = None, qd0 = None,
                     constant = None, coulomb = None, viscous = None, integrator = "rk4",
                     torque_limit = None, signals = None))]
-#[allow(clippy::too_many_arguments)]
 pub(crate) fn simulate<'py>(
     py: Python<'py>,
     robot: &Bound<'py, PyAny>,
@@ -181,19 +193,18 @@ pub(crate) fn simulate<'py>(
     let r = self::robot(robot)?;
     let traj = trajectory.map_or_else(|| controller.traj.clone(), |t| t.inner.clone());
     let n = r.n_joints();
-    let spec = run_spec(
-        n,
+    let options = RunOptions {
         t_final,
         q0,
         qd0,
-        &traj,
         constant,
         coulomb,
         viscous,
         integrator,
         torque_limit,
         record,
-    )?;
+    };
+    let spec = run_spec(n, &traj, &options)?;
     let ctl = controller.inner.clone();
     // The run works on a copy: release the borrow, so that another thread may reset or step
     // the controller meanwhile (it used to raise "Already borrowed").
@@ -216,10 +227,11 @@ pub(crate) fn simulate<'py>(
 /// (one per recorded signal, e.g. the result of an earlier batch), is written in place and
 /// returned: reused memory needs no fresh pages.
 #[pyfunction]
+// A keyword API: each option is one Python argument (an options struct would be a dict).
+#[allow(clippy::too_many_arguments)]
 #[pyo3(name = "simulate_robots", signature = (robots, controllers, *, t_final, dt, q0 = None, qd0 = None, constant = None,
                     coulomb = None, viscous = None, integrator = "rk4", torque_limit = None,
                     signals = None, threads = None, out = None))]
-#[allow(clippy::too_many_arguments)]
 pub(crate) fn simulate_robots<'py>(
     py: Python<'py>,
     robots: Vec<Bound<'py, PyAny>>,
@@ -254,23 +266,20 @@ pub(crate) fn simulate_robots<'py>(
             rs[i].n_joints()
         )));
     }
+    let options = RunOptions {
+        t_final,
+        q0,
+        qd0,
+        constant,
+        coulomb,
+        viscous,
+        integrator,
+        torque_limit,
+        record,
+    };
     let specs = controllers
         .iter()
-        .map(|c| {
-            run_spec(
-                n,
-                t_final,
-                q0,
-                qd0,
-                &c.traj,
-                constant,
-                coulomb,
-                viscous,
-                integrator,
-                torque_limit,
-                record,
-            )
-        })
+        .map(|c| run_spec(n, &c.traj, &options))
         .collect::<PyResult<Vec<_>>>()?;
     let ctls: Vec<(Controller, Trajectory)> = controllers
         .iter()

@@ -39,7 +39,7 @@ impl DobTracking {
     /// A controller with zero filter state (call [`DobTracking::reset`] before a run). The
     /// filter is stepped exactly (ZOH) for any `dt`; `dt` above `tau` is refused: the DOB then
     /// updates more slowly than it is meant to estimate. `dt <= tau` is necessary, not
-    /// sufficient, for a stable sampled loop on a real robot: see [`fast_mode_gain`].
+    /// sufficient, for a stable sampled loop on a real robot: see [`super::fast_mode_gain`].
     pub fn new(
         mbar: Vec<f64>,
         tau: Vec<f64>,

@@ -67,7 +67,6 @@ impl Work {
 }
 
 /// `u += (M_hat - Mbar) qdd_r + C_hat qd_r + G_hat` (eq. 66); nothing without a model.
-#[allow(clippy::too_many_arguments)]
 #[inline]
 fn add_feedforward(
     model: Option<&Robot>,
