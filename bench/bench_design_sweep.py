@@ -32,6 +32,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 from test_peak_gain import mp_peak
 
 
+def design(rho_p, n_i, proto, rho_q, w):
+    """The Q of one sweep case, on the plant 1/s^rho_p."""
+    plant = ([1.0], [1.0] + [0.0] * rho_p)
+    return dobkit.design_q(plant, cutoff=w, integrators=n_i, relative_degree=rho_q, prototype=proto)
+
+
 def designs(n_total: int = 10_000):
     cutoffs = np.logspace(-1, 5, 125)
     combos = []
@@ -65,13 +71,7 @@ def main() -> None:
     t0 = time.perf_counter()
     ours = []
     for rho_p, n_i, proto, rho_q, w in cases:
-        Q = dobkit.design_q(
-            ([1.0], [1.0] + [0.0] * rho_p),
-            cutoff=w,
-            integrators=n_i,
-            relative_degree=rho_q,
-            prototype=proto,
-        )
+        Q = design(rho_p, n_i, proto, rho_q, w)
         ours.append((dobkit.peak_gain(Q)[0], dobkit.peak_gain(Q.one_minus_q())[0]))
     t_ours = time.perf_counter() - t0
 
@@ -111,13 +111,7 @@ def main() -> None:
     sample = range(0, n, 100)
     for i in sample:
         rho_p, n_i, proto, rho_q, w = cases[i]
-        Q = dobkit.design_q(
-            ([1.0], [1.0] + [0.0] * rho_p),
-            cutoff=w,
-            integrators=n_i,
-            relative_degree=rho_q,
-            prototype=proto,
-        )
+        Q = design(rho_p, n_i, proto, rho_q, w)
         for k, G in enumerate((Q, Q.one_minus_q())):
             want = float(mp_peak(G.num, G.den)[0])
             wrong_d += abs(ours_a[i, k] - want) > 1e-9 * want

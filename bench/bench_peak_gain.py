@@ -61,19 +61,32 @@ def main() -> None:
         f"peak gain over {n} systems (Q and 1 - Q of eq. 18, binomial and Butterworth, orders "
         f"1-8, all relative degrees, tau 1e-5..1e2); python-control {ct.__version__}\n"
     )
-    print("| method | median time per call | max time per call | wrong (> 1e-6 rel.) | raised |")
-    print("| --- | --- | --- | --- | --- |")
-    print(
-        f"| `dobkit.peak_gain` | {np.median(t_d) * 1e6:.1f} us | {t_d.max() * 1e6:.1f} us "
-        f"| {wrong_d} / {n} | 0 |"
+    table(
+        "wrong (> 1e-6 rel.)",
+        [
+            ("`dobkit.peak_gain`", t_d, wrong_d, 0),
+            ("`control.linfnorm` (slycot ab13dd)", t_c, wrong_c, fail_c),
+        ],
+        n,
     )
-    if t_c.size:
-        print(
-            f"| `control.linfnorm` (slycot ab13dd) | {np.median(t_c) * 1e6:.1f} us "
-            f"| {t_c.max() * 1e6:.1f} us | {wrong_c} / {n} | {fail_c} |"
-        )
-    print(f"\nmedian speed ratio: {np.median(t_c) / np.median(t_d):.1f}x" if t_c.size else "")
     discrete()
+
+
+def table(wrong: str, rows: list, n: int) -> None:
+    """One Markdown table of (method, times, wrong, raised) rows and the speed ratio of the
+    second method to the first (rows without times are left out).
+    """
+    print(f"| method | median time per call | max time per call | {wrong} | raised |")
+    print("| --- | --- | --- | --- | --- |")
+    for name, t, bad, raised in rows:
+        if t.size:
+            print(
+                f"| {name} | {np.median(t) * 1e6:.1f} us | {t.max() * 1e6:.1f} us "
+                f"| {bad} / {n} | {raised} |"
+            )
+    (_, t_d, _, _), (_, t_c, _, _) = rows
+    if t_c.size:
+        print(f"\nmedian speed ratio: {np.median(t_c) / np.median(t_d):.1f}x")
 
 
 def discrete() -> None:
@@ -107,18 +120,11 @@ def discrete() -> None:
         f"\ndiscrete: {n} ZOH/Tustin images of designed Q and 1 - Q (orders 1-8, Ts*cutoff "
         f"1e-4..2; {skipped} with a pole exactly on the unit circle left out)\n"
     )
-    print("| method | median time per call | max time per call | wrong | raised |")
-    print("| --- | --- | --- | --- | --- |")
-    print(
-        f"| `dobkit.peak_gain` | {np.median(t_d) * 1e6:.1f} us | {t_d.max() * 1e6:.1f} us "
-        f"| {wrong_d} / {n} | 0 |"
+    table(
+        "wrong",
+        [("`dobkit.peak_gain`", t_d, wrong_d, 0), ("`control.linfnorm`", t_c, wrong_c, fail_c)],
+        n,
     )
-    if t_c.size:
-        print(
-            f"| `control.linfnorm` | {np.median(t_c) * 1e6:.1f} us | {t_c.max() * 1e6:.1f} us "
-            f"| {wrong_c} / {n} | {fail_c} |"
-        )
-        print(f"\nmedian speed ratio: {np.median(t_c) / np.median(t_d):.1f}x")
 
 
 if __name__ == "__main__":

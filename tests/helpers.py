@@ -33,3 +33,15 @@ def stable_poly(rng: np.random.Generator, order: int, lo: float = 0.2, hi: float
         else:
             roots.append(-rng.uniform(lo, hi))
     return np.real(np.poly(roots)), roots
+
+
+def planar_chain() -> dobkit.robots.SerialChain:
+    """A small two-joint chain (z axes, links along x) for argument checks."""
+    return dobkit.robots.SerialChain(
+        pos=np.zeros((2, 3)),
+        rot=np.array([np.eye(3)] * 2),
+        axis=np.array([[0.0, 0.0, 1.0]] * 2),
+        mass=[1.0, 1.0],
+        com=np.array([[0.2, 0.0, 0.0]] * 2),
+        inertia=np.array([np.eye(3) * 0.01] * 2),
+    )

@@ -34,6 +34,8 @@ import dobkit.mujoco as dm
 from dobkit import robots as R
 from dobkit import signals as sg
 
+from helpers import planar_chain
+
 matplotlib.use("Agg")
 import matplotlib.pyplot
 
@@ -54,14 +56,7 @@ SS = P.to_ss()
 LOOP = dobkit.Loop(P, dob=Q, controller=C)
 T = np.linspace(0.0, 0.01, 11)
 ARM = R.TwoLinkArm(m=(1.0, 0.8), l=(0.5, 0.4), lc=(0.25, 0.2), inertia=(0.02, 0.01))
-CHAIN = R.SerialChain(
-    pos=np.zeros((2, 3)),
-    rot=np.array([np.eye(3)] * 2),
-    axis=np.array([[0.0, 0.0, 1.0]] * 2),
-    mass=[1.0, 1.0],
-    com=np.array([[0.2, 0.0, 0.0]] * 2),
-    inertia=np.array([np.eye(3) * 0.01] * 2),
-)
+CHAIN = planar_chain()
 TRAJ = R.Trajectory.sinusoid(c=(0.1, -0.2), a=0.3, w=(1.0, 2.0))
 
 

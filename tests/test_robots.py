@@ -71,10 +71,10 @@ MODEL = TwoLinkArm(m=(1.1, 0.9), l=(0.6, 0.45), lc=(0.28, 0.22), inertia=(0.05, 
 TRAJ = dobkit.robots.Sinusoid(c=(0.2, -0.4), a=(0.5, 0.3), w=(2.0, 3.0), phi=(0.0, 0.5))
 
 
-def controller(model=None, dt=1e-3):
+def controller(model=None, dt=1e-3, tau=(0.01, 0.02)):
     return dobkit.robots.DobTrackingController(
         mbar=(0.5, 0.1),
-        tau=(0.01, 0.02),
+        tau=tau,
         zeta=0.9,
         lam=(20.0, 25.0),
         trajectory=TRAJ,
@@ -134,15 +134,7 @@ def test_dob_rejects_friction_and_model_error():
     fast = dobkit.robots.simulate(
         TRUE, controller(MODEL, dt), t_final=4.0, dt=dt, coulomb=(0.5, 0.3), viscous=(0.2, 0.1)
     )
-    slow_ctl = dobkit.robots.DobTrackingController(
-        mbar=(0.5, 0.1),
-        tau=(2.0, 2.0),
-        zeta=0.9,
-        lam=(20.0, 25.0),
-        trajectory=TRAJ,
-        model=MODEL,
-        dt=dt,
-    )
+    slow_ctl = controller(MODEL, dt, tau=(2.0, 2.0))
     slow = dobkit.robots.simulate(
         TRUE, slow_ctl, t_final=4.0, dt=dt, coulomb=(0.5, 0.3), viscous=(0.2, 0.1)
     )

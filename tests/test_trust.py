@@ -16,6 +16,8 @@ import pytest
 import dobkit
 from dobkit import signals as sg
 
+from helpers import planar_chain
+
 s = dobkit.tf("s")
 
 
@@ -287,14 +289,7 @@ def test_nonfinite_robot_inputs_and_results_are_refused():
         ctl.step(np.inf, [0.0, 0.0], [0.0, 0.0])
     with pytest.raises(dobkit.InvalidValueError):
         ctl.step(0.0, [np.nan, 0.0], [0.0, 0.0])
-    chain = R.SerialChain(
-        pos=np.zeros((2, 3)),
-        rot=np.array([np.eye(3)] * 2),
-        axis=np.array([[0.0, 0.0, 1.0]] * 2),
-        mass=[1.0, 1.0],
-        com=np.array([[0.2, 0.0, 0.0]] * 2),
-        inertia=np.array([np.eye(3) * 0.01] * 2),
-    )
+    chain = planar_chain()
     with pytest.raises(dobkit.NumericalError, match="overflow"):
         chain.bias([0.0, 0.0], [1e300, 0.0])
 

@@ -246,18 +246,10 @@ class Loop:
         """The LTI loop as one state space, inputs ``(r, d, xi)``, outputs in :data:`SIGNALS`."""
         return self._system.closed_loop()
 
-    def _spec(
-        self,
-        t: npt.ArrayLike,
-        r: Any = None,
-        d: Any = None,
-        xi: Any = None,
-        *,
-        saturation: Any = None,
-        record: Sequence[str] | None = None,
-        **options: Any,
-    ) -> _core.SimSpec:
+    def _spec(self, t: npt.ArrayLike, r: Any, d: Any, xi: Any, **options: Any) -> _core.SimSpec:
         """The core's spec of a run; ``options`` are :meth:`simulate`'s other keywords."""
+        saturation = options.pop("saturation", None)
+        record = options.pop("record", None)
         t = real_array(t, "t")
         if t.ndim != 1:
             raise DimensionError(f"t must be 1-D, got shape {t.shape}")
@@ -409,7 +401,7 @@ def simulate_batch(
         systems.append(lp._system)
         if spec is None or varying:
             inputs = {k: (varying[k][i] if k in varying else v) for k, v in shared.items()}
-            spec = lp._spec(t, **inputs, record=signals, **options)
+            spec = lp._spec(t, inputs["r"], inputs["d"], inputs["xi"], record=signals, **options)
         specs.append(spec)
     out = _core.simulate_batch(systems, specs, threads)
     return BatchResult(t, out)

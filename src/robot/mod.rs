@@ -9,6 +9,17 @@ pub mod trajectory;
 pub mod two_link;
 
 pub use model::Robot;
+
+/// Checks that `v` has one finite entry for each of `n` joints; the error names `what`.
+pub(crate) fn check_joints(what: &str, v: &[f64], n: usize) -> crate::error::Result<()> {
+    if v.len() != n {
+        return Err(crate::error::Error::Dimension(format!(
+            "{what} has {} entries, the robot has {n} joints",
+            v.len()
+        )));
+    }
+    crate::error::check_finite(what, v)
+}
 pub use serial::{merge_bodies, Link, SerialChain};
 pub use trajectory::Trajectory;
 pub use two_link::TwoLinkArm;

@@ -3,7 +3,7 @@
 
 use nalgebra::DMatrix;
 
-use crate::error::{check_finite, Error, Result};
+use crate::error::Result;
 use crate::robot::{SerialChain, TwoLinkArm};
 
 /// A rigid robot with the dynamics of eq. (63).
@@ -40,14 +40,7 @@ impl Robot {
 
     /// Checks that `v` has one finite entry per joint; the error names `what`.
     pub fn check(&self, what: &str, v: &[f64]) -> Result<()> {
-        if v.len() != self.n_joints() {
-            return Err(Error::Dimension(format!(
-                "{what} has {} entries, the robot has {} joints",
-                v.len(),
-                self.n_joints()
-            )));
-        }
-        check_finite(what, v)
+        crate::robot::check_joints(what, v, self.n_joints())
     }
 
     /// `M(q)`; `q` must have `n_joints` entries (checked by the callers).

@@ -213,14 +213,7 @@ impl SerialChain {
 
     /// Checks that `v` has one finite entry per joint; the error names `what`.
     pub fn check(&self, what: &str, v: &[f64]) -> Result<()> {
-        if v.len() != self.n_joints() {
-            return Err(Error::Dimension(format!(
-                "{what} has {} entries, the chain has {} joints",
-                v.len(),
-                self.n_joints()
-            )));
-        }
-        check_finite(what, v)
+        crate::robot::check_joints(what, v, self.n_joints())
     }
 
     fn kinematics(&self, q: &[f64]) -> Kinematics {

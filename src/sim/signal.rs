@@ -86,35 +86,37 @@ impl SplitMix64 {
 impl Signal {
     /// Validates the parameters (finite; positive where a scale is meant).
     pub fn validate(&self) -> Result<()> {
-        match self {
-            Signal::Step { amplitude, t0 } => {
-                check_param("step amplitude", *amplitude)?;
-                check_param("step t0", *t0)
-            }
-            Signal::Ramp { slope, t0 } => {
-                check_param("ramp slope", *slope)?;
-                check_param("ramp t0", *t0)
-            }
+        // the parameters that need only be finite, per kind
+        let finite: &[(&str, f64)] = match self {
+            Signal::Step { amplitude, t0 } => &[("step amplitude", *amplitude), ("step t0", *t0)],
+            Signal::Ramp { slope, t0 } => &[("ramp slope", *slope), ("ramp t0", *t0)],
             Signal::Sine {
                 amplitude,
                 omega,
                 phase,
-            } => {
-                check_param("sine amplitude", *amplitude)?;
-                check_param("sine omega", *omega)?;
-                check_param("sine phase", *phase)
-            }
+            } => &[
+                ("sine amplitude", *amplitude),
+                ("sine omega", *omega),
+                ("sine phase", *phase),
+            ],
             Signal::Chirp {
                 amplitude,
                 omega0,
                 omega1,
-                t1,
-            } => {
-                check_param("chirp amplitude", *amplitude)?;
-                check_param("chirp omega0", *omega0)?;
-                check_param("chirp omega1", *omega1)?;
-                check_positive("chirp t1", *t1)
-            }
+                ..
+            } => &[
+                ("chirp amplitude", *amplitude),
+                ("chirp omega0", *omega0),
+                ("chirp omega1", *omega1),
+            ],
+            _ => &[],
+        };
+        for (what, v) in finite {
+            check_param(what, *v)?;
+        }
+        match self {
+            Signal::Step { .. } | Signal::Ramp { .. } | Signal::Sine { .. } => Ok(()),
+            Signal::Chirp { t1, .. } => check_positive("chirp t1", *t1),
             Signal::Noise {
                 rms,
                 bandwidth,

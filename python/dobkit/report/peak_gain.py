@@ -5,13 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import dobkit
-from dobkit.report._common import (
-    MASS,
-    TAUS,
-    Section,
-    _eq24,
-    _eq29,
-)
+from dobkit.report._common import MASS, TAUS, Section, _eq24, _eq29
 
 
 def peak_gain_section(out_dir: Path) -> Section:

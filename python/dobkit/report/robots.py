@@ -30,14 +30,19 @@ def robot_section(out_dir: Path) -> Section:
     friction: dict[str, Any] = {"coulomb": (0.5, 0.3), "viscous": (0.2, 0.1)}
     rows = []
     results = {}
+
+    def two_link_dob(tau: tuple[float, float], mdl: Any) -> DobTrackingController:
+        """The report's DOB tracking controller of the two-link arm (sections 4.1-4.3)."""
+        return DobTrackingController(
+            mbar=(0.5, 0.1), tau=tau, zeta=0.9, lam=(20.0, 25.0), trajectory=traj, model=mdl, dt=dt
+        )
+
     for label, tau, mdl in (
         ("DOB, tau = 10/20 ms, model feedforward", (0.01, 0.02), model),
         ("DOB, tau = 10/20 ms, no feedforward (Remark, 4.4)", (0.01, 0.02), None),
         ("slow DOB, tau = 2 s (almost no rejection)", (2.0, 2.0), model),
     ):
-        ctl = DobTrackingController(
-            mbar=(0.5, 0.1), tau=tau, zeta=0.9, lam=(20.0, 25.0), trajectory=traj, model=mdl, dt=dt
-        )
+        ctl = two_link_dob(tau, mdl)
         run = simulate(true, ctl, t_final=4.0, dt=dt, **friction)
         rms = float(np.sqrt(np.mean(run["e"][:, 1000:] ** 2)))
         results[label] = run
@@ -76,15 +81,7 @@ def robot_section(out_dir: Path) -> Section:
     }  # fmt: skip
     rms7 = {k: float(np.sqrt(np.mean(r["e"][:, 1000:] ** 2))) for k, r in runs7.items()}
     # Section 4.4: equivalence of the torques along a closed-loop run
-    ctl = DobTrackingController(
-        mbar=(0.5, 0.1),
-        tau=(0.01, 0.02),
-        zeta=0.9,
-        lam=(20.0, 25.0),
-        trajectory=traj,
-        model=model,
-        dt=dt,
-    )
+    ctl = two_link_dob((0.01, 0.02), model)
     run = results["DOB, tau = 10/20 ms, model feedforward"]
     q0, qd0, _ = traj(0.0)
     ctl.reset(q0, qd0)
@@ -99,8 +96,7 @@ def robot_section(out_dir: Path) -> Section:
     qs = [traj(t)[0] for t in np.linspace(0.0, 4.0, 201)]
 
     def mu_max(tau: tuple[float, float]) -> float:
-        c = DobTrackingController(mbar=(0.5, 0.1), tau=tau, zeta=0.9, lam=(20.0, 25.0),
-                                  trajectory=traj, model=model, dt=dt)  # fmt: skip
+        c = two_link_dob(tau, model)
         return max(c.fast_mode_gain(true, q) or 0.0 for q in qs)
 
     mu_used = mu_max((0.01, 0.02))
