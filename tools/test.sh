@@ -50,6 +50,8 @@ step "Python: ruff (lint and format), mypy, stubs against the extension module"
 "$py" -m ruff format --check python tests bench tools
 "$py" -m mypy
 "$py" -m mypy.stubtest dobkit._core
+# the stub's docstrings are the extension's (tools/stub_docs.py writes them)
+"$py" tools/stub_docs.py --check
 
 step "the installed wheel is the one under test, not the source tree"
 (cd "$venv" && "$py" -c "import dobkit; \

@@ -65,73 +65,339 @@ __all__ = [
     "simulate_robots",
 ]
 
-class DobkitError(ValueError): ...
-class InvalidValueError(DobkitError): ...
-class DimensionError(DobkitError): ...
-class ImproperError(DobkitError): ...
-class UnstableError(DobkitError): ...
-class ObservabilityError(DobkitError): ...
-class NumericalError(DobkitError): ...
-class DivisionByZeroError(DobkitError, ZeroDivisionError): ...
-class TimebaseError(DobkitError): ...
+class DobkitError(ValueError):
+    """Root of dobkit's errors (a ValueError)."""
+
+class InvalidValueError(DobkitError):
+    """A value outside its admissible set: NaN/inf, empty coefficients, zero denominator, dt <= 0, ..."""
+
+class DimensionError(DobkitError):
+    """Shapes or counts that do not fit: 2-D coefficients, MIMO systems where SISO is required, ..."""
+
+class ImproperError(DobkitError):
+    """An improper transfer function where a proper one is required."""
+
+class UnstableError(DobkitError):
+    """An unstable system where a stable one is required."""
+
+class ObservabilityError(DobkitError):
+    """An unobservable pair where an observer is requested."""
+
+class NumericalError(DobkitError):
+    """A computation that could not be carried out to the stated accuracy (overflow, failed verification)."""
+
+class DivisionByZeroError(DobkitError, ZeroDivisionError):
+    """Division by the zero polynomial or the zero transfer function (also a ZeroDivisionError)."""
+
+class TimebaseError(DobkitError):
+    """Mixing continuous and discrete systems, or two different sampling times."""
 
 @disjoint_base
 class TransferFunction:
+    """SISO transfer function ``num(s)/den(s)`` (continuous) or ``num(z)/den(z)`` (discrete).
+
+    Parameters
+    ----------
+    num, den : array_like
+        Coefficients in descending powers, as ``numpy.polyval`` and ``control.tf``.
+    dt : float or None, optional
+        Sampling time in seconds for a discrete-time system; ``None`` or ``0`` for continuous
+        time.
+
+    Notes
+    -----
+    Coefficients are stored as given; only exact leading zeros are removed, never small ones
+    (python-control strips coefficients below machine epsilon, which deletes the states of
+    ``(tau s)^4 / (tau s + 1)^4`` at ``tau = 1e-4``). Arithmetic never cancels factors on its own;
+    call :meth:`minreal` for that. The paper's filters, e.g. ``Q = 1/(tau s + 1)`` of Eq. (24),
+    are built with ordinary algebra on these objects.
+
+    Raises
+    ------
+    InvalidValueError
+        NaN/inf or complex coefficients, empty arrays, an all-zero denominator, ``dt < 0``.
+    DimensionError
+        2-D coefficient arrays.
+    TypeError
+        Inputs that are not numbers.
+    """
+
     __array_ufunc__: None
     def __new__(
         cls, num: npt.ArrayLike, den: npt.ArrayLike, dt: float | None = None
     ) -> TransferFunction: ...
     @property
-    def num(self) -> npt.NDArray[np.float64]: ...
+    def num(self) -> npt.NDArray[np.float64]:
+        """Numerator coefficients, descending powers."""
     @property
-    def den(self) -> npt.NDArray[np.float64]: ...
+    def den(self) -> npt.NDArray[np.float64]:
+        """Denominator coefficients, descending powers."""
     @property
-    def dt(self) -> float | None: ...
+    def dt(self) -> float | None:
+        """Sampling time in seconds, or ``None`` for continuous time."""
     @property
-    def zeros_at_origin(self) -> int: ...
+    def zeros_at_origin(self) -> int:
+        """Exact zeros at the origin net of exact poles there: the power of the factor
+        ``s`` (``z`` for discrete systems) in the coefficients as stored, negative for
+        integrators; ``0`` for the zero transfer function. E.g. ``n_i`` for ``1 - Q`` of a
+        designed filter (eq. 19).
+        """
     @property
-    def relative_degree(self) -> int | None: ...
-    def poles(self) -> npt.NDArray[np.complex128]: ...
-    def zeros(self) -> npt.NDArray[np.complex128]: ...
-    def dcgain(self) -> float: ...
-    def is_proper(self) -> bool: ...
-    def is_strictly_proper(self) -> bool: ...
-    def is_stable(self) -> bool: ...
-    def is_discrete(self) -> bool: ...
+    def relative_degree(self) -> int | None:
+        """``deg den - deg num``; ``None`` for the zero transfer function."""
+    def poles(self) -> npt.NDArray[np.complex128]:
+        """Poles (roots of the denominator) as a complex array.
+
+        Roots at ``s = 0`` are exact; others come from companion-matrix eigenvalues in
+        frequency-normalised coordinates, Newton-polished. Repeated poles are intrinsically
+        accurate to about ``eps**(1/multiplicity)``.
+        """
+    def zeros(self) -> npt.NDArray[np.complex128]:
+        """Zeros (roots of the numerator) as a complex array; empty for the zero function."""
+    def dcgain(self) -> float:
+        """DC gain as a limit (``s -> 0``, or ``z -> 1`` in discrete time).
+
+        Common factors ``s**k`` cancel exactly first: ``s/s`` gives ``1.0`` where
+        python-control gives ``nan``. Leftover integrators give ``+-inf``.
+        """
+    def is_proper(self) -> bool:
+        """True when ``deg num <= deg den``."""
+    def is_strictly_proper(self) -> bool:
+        """True when ``deg num < deg den``."""
+    def is_stable(self) -> bool:
+        """True when every pole lies in the open left half plane (discrete: open unit disc)."""
+    def is_discrete(self) -> bool:
+        """True for discrete-time systems."""
     @overload
     def __call__(self, s: complex) -> complex: ...  # type: ignore[overload-overlap]
     @overload
     def __call__(self, s: npt.ArrayLike) -> npt.NDArray[np.complex128]: ...
-    def frequency_response(self, omega: npt.ArrayLike) -> npt.NDArray[np.complex128]: ...
-    def minreal(self, tol: float | None = None) -> TransferFunction: ...
-    def strip_leading(self, tol: float) -> TransferFunction: ...
-    def feedback(self, other: Operand | None = None, sign: float = -1.0) -> TransferFunction: ...
-    def allclose(self, other: Operand, rtol: float = 1e-09, atol: float = 0.0) -> bool: ...
-    def coefficient_error(self, other: Operand) -> float: ...
-    def to_ss(self, form: Literal["observer", "controller"] = "observer") -> StateSpace: ...
-    def to_control(self) -> Any: ...
-    def __add__(self, other: Operand, /) -> TransferFunction: ...
-    def __radd__(self, other: Operand, /) -> TransferFunction: ...
-    def __sub__(self, other: Operand, /) -> TransferFunction: ...
-    def __rsub__(self, other: Operand, /) -> TransferFunction: ...
-    def __mul__(self, other: Operand, /) -> TransferFunction: ...
-    def __rmul__(self, other: Operand, /) -> TransferFunction: ...
-    def __truediv__(self, other: Operand, /) -> TransferFunction: ...
-    def __rtruediv__(self, other: Operand, /) -> TransferFunction: ...
-    def __neg__(self) -> TransferFunction: ...
-    def __pos__(self) -> TransferFunction: ...
-    def __pow__(self, exponent: int, modulo: None = None, /) -> TransferFunction: ...
-    def __rpow__(self, other: Any, mod: Any = None, /) -> Any: ...
+    def frequency_response(self, omega: npt.ArrayLike) -> npt.NDArray[np.complex128]:
+        """Frequency response ``G(j omega)`` (discrete: ``G(exp(j omega dt))``) as ONE complex array.
+
+        Unlike ``control.frequency_response`` this returns no ``(mag, phase, omega)`` triple:
+        ``mag, phase, w = G.frequency_response(w)`` silently unpacks three complex values when
+        ``len(w) == 3``. Use ``numpy.abs`` and ``numpy.angle`` of the result.
+
+        Parameters
+        ----------
+        omega : array_like
+            Angular frequencies in rad/s, 1-D.
+
+        Returns
+        -------
+        numpy.ndarray
+            Complex response, one value per frequency; at a pole the correctly signed infinity
+            (``1/(2 s**2)`` at ``omega = 0`` is ``-inf + 0j``).
+
+        Notes
+        -----
+        On the imaginary axis a real polynomial splits into even and odd parts in ``-omega**2``,
+        so the response costs real arithmetic; above ``|omega| = 1`` the reversed polynomials are
+        used, powers of ``s`` are applied with exact phase and a separate exponent, and complex
+        division does not square the denominator, so nothing overflows or underflows unless the
+        value itself does. The GIL is released for large inputs.
+        """
+    def minreal(self, tol: float | None = None) -> TransferFunction:
+        """Minimal realisation: cancels common factors of numerator and denominator.
+
+        Powers of ``s`` cancel exactly (they are exact zeros of the coefficients). Other
+        factors are found by a Euclidean gcd on frequency-normalised polynomials, in which a
+        remainder counts as zero when its largest coefficient is at most ``tol`` times the
+        dividend's (default ``1e-8``); the factor is verified by division before it is
+        cancelled. The result has a monic denominator.
+        """
+    def strip_leading(self, tol: float) -> TransferFunction:
+        """The same system with rounding-level leading numerator coefficients removed.
+
+        A leading coefficient is removed while its size relative to the numerator, measured in
+        the frequency scale of the denominator (``|n_m| w0^m / max_k |n_k| w0^k``), is at most
+        ``tol``. Use it on systems from a state-space round trip (``control.ss2tf``), which
+        leave e.g. ``(5.6e-17 s + 0.5)/s**2`` for ``0.5/s**2``; :func:`dobkit.tf` calls it
+        with ``tol=``. Nothing else is ever dropped.
+
+        Parameters
+        ----------
+        tol : float
+            In ``[0, 1e-6]``; ``1e-12`` is ample for double-precision round trips.
+        """
+    def feedback(self, other: Operand | None = None, sign: float = -1.0) -> TransferFunction:
+        """Closed loop ``G / (1 - sign G H)`` with ``H = other`` in the feedback path.
+
+        ``sign = -1`` (default) is negative feedback, as ``control.feedback``.
+        """
+    def allclose(self, other: Operand, rtol: float = 1e-09, atol: float = 0.0) -> bool:
+        """True when ``other`` has the same coefficients after normalisation.
+
+        Both are written in the frequency scale of ``self``'s denominator with monic
+        denominators; numerator and denominator are then compared by
+        ``max|a - b| <= atol + rtol * max(max|a|, max|b|)``. Degrees must agree.
+        """
+    def coefficient_error(self, other: Operand) -> float:
+        """Relative coefficient error to ``other`` after the normalisation of :meth:`allclose`.
+
+        Returns the larger, over numerator and denominator, of
+        ``max|a - b| / max(max|a|, max|b|)``; ``inf`` when the degrees differ.
+        """
+    def to_ss(self, form: Literal["observer", "controller"] = "observer") -> StateSpace:
+        """A state-space realisation with ``n = deg den`` states.
+
+        Parameters
+        ----------
+        form : {"observer", "controller"}
+            ``"observer"`` is the observer canonical form of eqs. (34)-(38): ones on the
+            subdiagonal, ``-a_0 .. -a_{n-1}`` in the last column, ``B`` the numerator
+            coefficients of the strictly proper part, ``C = [0 ... 0 1]``. ``"controller"`` is
+            its dual. Coefficients are normalised to a monic denominator.
+
+        Raises
+        ------
+        ImproperError
+            For an improper transfer function.
+        """
+    def to_control(self) -> Any:
+        """A ``control.TransferFunction`` with the same coefficients and timebase."""
+    def __add__(self, other: Operand, /) -> TransferFunction:
+        """Return self+value."""
+    def __radd__(self, other: Operand, /) -> TransferFunction:
+        """Return value+self."""
+    def __sub__(self, other: Operand, /) -> TransferFunction:
+        """Return self-value."""
+    def __rsub__(self, other: Operand, /) -> TransferFunction:
+        """Return value-self."""
+    def __mul__(self, other: Operand, /) -> TransferFunction:
+        """Return self*value."""
+    def __rmul__(self, other: Operand, /) -> TransferFunction:
+        """Return value*self."""
+    def __truediv__(self, other: Operand, /) -> TransferFunction:
+        """Return self/value."""
+    def __rtruediv__(self, other: Operand, /) -> TransferFunction:
+        """Return value/self."""
+    def __neg__(self) -> TransferFunction:
+        """-self"""
+    def __pos__(self) -> TransferFunction:
+        """+self"""
+    def __pow__(self, exponent: int, modulo: None = None, /) -> TransferFunction:
+        """Return pow(self, value, mod)."""
+    def __rpow__(self, other: Any, mod: Any = None, /) -> Any:
+        """Return pow(value, self, mod)."""
     def _repr_latex_(self) -> str: ...
     def __reduce__(self) -> tuple[Any, ...]: ...
 
-def as_tf(sys: SystemLike, dt: float | None = None) -> TransferFunction: ...
-def as_system(sys: SystemLike, dt: float | None = None) -> TransferFunction | StateSpace: ...
-def peak_gain(sys: SystemLike) -> tuple[float, float]: ...
-def hinf_norm(sys: SystemLike) -> tuple[float, float]: ...
+def as_tf(sys: SystemLike, dt: float | None = None) -> TransferFunction:
+    """Coerces a system description to a :class:`dobkit.TransferFunction`.
+
+    Parameters
+    ----------
+    sys : TransferFunction, StateSpace, control.TransferFunction, control.StateSpace, (num, den) or real number
+        A dobkit transfer function is returned as is. A SISO python-control transfer function
+        is converted with its coefficients and timebase; state-space systems through
+        dobkit's order-preserving ``StateSpace.to_tf``. A ``(num, den)`` pair holds
+        descending coefficients. A real number is a static gain.
+    dt : float or None, optional
+        Timebase for ``(num, den)`` pairs and gains.
+
+    Returns
+    -------
+    TransferFunction
+
+    Raises
+    ------
+    DimensionError
+        For MIMO systems ("SISO only").
+    TypeError
+        For anything else.
+    """
+
+def as_system(sys: SystemLike, dt: float | None = None) -> TransferFunction | StateSpace:
+    """Like :func:`as_tf`, but state-space inputs (dobkit or python-control) stay state space.
+
+    Returns
+    -------
+    StateSpace or TransferFunction
+    """
+
+def peak_gain(sys: SystemLike) -> tuple[float, float]:
+    """Peak gain ``sup_omega |G(j omega)|`` of a SISO system, exactly to rounding.
+
+    Parameters
+    ----------
+    sys : TransferFunction, control.TransferFunction or (num, den)
+        Continuous or discrete (then the supremum over the unit circle, ``omega`` in
+        ``[0, pi/dt]``). Stability is not required.
+
+    Returns
+    -------
+    peak : float
+    omega : float
+        Where the supremum is attained, rad/s; ``inf`` when it is approached as
+        ``omega -> inf``, ``0.0`` at DC.
+
+    Raises
+    ------
+    UnstableError
+        A pole on the imaginary axis (unit circle): the peak is infinite.
+    NumericalError
+        A pole so close to the axis (relative distance ~1e-14) that double precision cannot
+        tell the peak; never a claim of instability for a stable system.
+    ImproperError
+        An improper system: the peak is infinite at ``omega -> inf``.
+
+    Notes
+    -----
+    With ``x = omega**2``, ``|G|**2 = A(x)/B(x)`` for real polynomials, and an interior maximum is
+    a real positive root of ``A' B - A B'``. Those roots are found at every scale (the Newton
+    polygon splits roots decades apart, so a rounding-level ``1e-16 s**3`` numerator term
+    cannot hide the peak); with DC and ``omega -> inf`` (``z = -1``) they are the candidates,
+    each refined locally, and the answer is always an evaluated ``|G|``. A verification grid
+    over the span of the pole and zero scales refines from any point above it. Discrete
+    systems go through the bilinear image, whose coefficients are exact sums rounded once
+    (Tustin ``(z + 1)**k`` factors give exact zeros). No grid can miss a narrow peak, as
+    python-control's ``linfnorm`` and log grids do. This is the check of section 2.4, step 5:
+    ``||Q||inf`` and ``||1 - Q||inf``.
+    """
+
+def hinf_norm(sys: SystemLike) -> tuple[float, float]:
+    """H-infinity norm of a stable SISO system: :func:`peak_gain` after a stability check.
+
+    Returns
+    -------
+    peak : float
+    omega : float
+
+    Raises
+    ------
+    UnstableError
+        For an unstable system, naming its rightmost pole.
+    """
 
 @final
 class StateSpace:
+    """State-space system ``x' = A x + B u, y = C x + D u`` (discrete: ``x[k+1] = ...``).
+
+    Parameters
+    ----------
+    A, B, C, D : array_like
+        ``n x n``, ``n x m``, ``p x n``, ``p x m``. Scalars are 1x1, 1-D sequences one row (as
+        ``numpy.atleast_2d``).
+    dt : float or None, optional
+        Sampling time; ``None`` or ``0`` for continuous time.
+
+    Notes
+    -----
+    SISO first: ``to_tf``, ``zeros``, ``frequency_response`` and ``dcgain`` need one input and
+    one output. ``to_tf`` keeps all ``n`` states (python-control/slycot drop states of badly
+    scaled systems, docs/numerics.md): the characteristic polynomial comes from a balanced Hessenberg
+    form, the numerator from the determinant lemma, both time-scaled; the observer canonical
+    form of eqs. (34)-(38) and the controller form are read back exactly.
+
+    Raises
+    ------
+    DimensionError
+        Non-square ``A`` or mismatched ``B``, ``C``, ``D``.
+    InvalidValueError
+        NaN/inf entries, ``dt < 0``.
+    """
     def __new__(
         cls,
         A: npt.ArrayLike,
@@ -149,25 +415,53 @@ class StateSpace:
     @property
     def D(self) -> npt.NDArray[np.float64]: ...
     @property
-    def dt(self) -> float | None: ...
+    def dt(self) -> float | None:
+        """Sampling time, ``None`` for continuous time."""
     @property
-    def nstates(self) -> int: ...
+    def nstates(self) -> int:
+        """Number of states."""
     @property
-    def ninputs(self) -> int: ...
+    def ninputs(self) -> int:
+        """Number of inputs."""
     @property
-    def noutputs(self) -> int: ...
-    def poles(self) -> npt.NDArray[np.complex128]: ...
-    def zeros(self) -> npt.NDArray[np.complex128]: ...
-    def invariant_zeros(self) -> npt.NDArray[np.complex128]: ...
-    def char_poly(self) -> npt.NDArray[np.float64]: ...
-    def to_tf(self) -> TransferFunction: ...
-    def dcgain(self) -> float: ...
-    def is_stable(self) -> bool: ...
-    def obsv(self) -> npt.NDArray[np.float64]: ...
-    def ctrb(self) -> npt.NDArray[np.float64]: ...
-    def similarity(self, T: npt.ArrayLike) -> StateSpace: ...
-    def frequency_response(self, omega: npt.ArrayLike) -> npt.NDArray[np.complex128]: ...
-    def to_control(self) -> Any: ...
+    def noutputs(self) -> int:
+        """Number of outputs."""
+    def poles(self) -> npt.NDArray[np.complex128]:
+        """Eigenvalues of ``A`` (balanced, bounded Schur iteration)."""
+    def zeros(self) -> npt.NDArray[np.complex128]:
+        """Zeros of a SISO system: roots of the numerator of :meth:`to_tf`."""
+    def invariant_zeros(self) -> npt.NDArray[np.complex128]:
+        """Invariant zeros from the zero dynamics (no polynomial): the independent cross-check of
+        :meth:`zeros`.
+
+        ``D != 0``: eigenvalues of ``A - B D^-1 C``. ``D = 0`` with relative degree ``r``:
+        eigenvalues of ``V^T P A V``, ``P = I - B (C A^(r-1) B)^-1 C A^(r-1)``, ``V`` an
+        orthonormal basis of ``ker [C; ...; C A^(r-1)]`` — the finite spectrum of the Rosenbrock
+        pencil (the zeros of eqs. 53-55) as a standard eigenproblem, time-scaled.
+        """
+    def char_poly(self) -> npt.NDArray[np.float64]:
+        """``det(sI - A)`` as descending coefficients (monic)."""
+    def to_tf(self) -> TransferFunction:
+        """The transfer function of a SISO system, of order ``nstates`` (see the class notes)."""
+    def dcgain(self) -> float:
+        """DC gain: ``D - C A^-1 B`` (continuous) or ``D + C (I - A)^-1 B`` (discrete), solved on
+        the realisation; a pole at DC gives the transfer-function limit.
+        """
+    def is_stable(self) -> bool:
+        """True when every pole is in the open left half plane (discrete: open unit disc)."""
+    def obsv(self) -> npt.NDArray[np.float64]:
+        """Observability matrix ``[C; C A; ...; C A^(n-1)]``."""
+    def ctrb(self) -> npt.NDArray[np.float64]:
+        """Controllability matrix ``[B, A B, ..., A^(n-1) B]``."""
+    def similarity(self, T: npt.ArrayLike) -> StateSpace:
+        """The system in coordinates ``x = T z``: ``(T^-1 A T, T^-1 B, C T, D)``."""
+    def frequency_response(self, omega: npt.ArrayLike) -> npt.NDArray[np.complex128]:
+        """Frequency response ``C (j omega I - A)^-1 B + D`` of a SISO system as one complex array
+        (not python-control's ``(mag, phase, omega)``), by Gaussian elimination per frequency
+        with Smith division (no underflow at ``omega = 1e-100``); discrete: at ``exp(j omega dt)``.
+        """
+    def to_control(self) -> Any:
+        """A ``control.StateSpace`` with the same matrices and timebase."""
     def __reduce__(self) -> tuple[Any, ...]: ...
 
 def place_observer(
@@ -176,39 +470,133 @@ def place_observer(
     *,
     poles: npt.ArrayLike | None = None,
     char_poly: npt.ArrayLike | None = None,
-) -> npt.NDArray[np.float64]: ...
+) -> npt.NDArray[np.float64]:
+    """Observer gain ``L`` with ``det(sI - A + L C)`` equal to the requested polynomial.
+
+    Parameters
+    ----------
+    A : array_like, (n, n)
+    C : array_like, (1, n)
+        One output.
+    poles : array_like of complex, optional
+        ``n`` desired poles, conjugate-closed; repeated poles are the normal case.
+    char_poly : array_like, optional
+        Desired characteristic polynomial, descending coefficients, degree ``n``.
+
+    Returns
+    -------
+    numpy.ndarray, (n, 1)
+
+    Notes
+    -----
+    In observer canonical form (eqs. 36, 38) ``det(sI - A + L C)`` is linear in ``L`` (the
+    structure of eq. 51), so ``L`` is a coefficient difference, exact for repeated poles where
+    ``control.place`` refuses them. Other pairs are transformed to that form in time-scaled
+    coordinates. The result is verified by recomputing ``det(sI - A + L C)``.
+
+    Raises
+    ------
+    ObservabilityError
+        Unobservable ``(A, C)``.
+    DimensionError
+        Wrong number of poles, or ``C`` with more than one row.
+    InvalidValueError
+        Complex poles without their conjugates, NaN/inf.
+    """
+
 def c2d(
     sys: SystemLike,
     Ts: float,
     method: Literal["zoh", "tustin"] = "zoh",
     prewarp: float | None = None,
-) -> StateSpace | TransferFunction: ...
+) -> StateSpace | TransferFunction:
+    """Discretises a continuous-time system with sampling time ``Ts``.
+
+    Parameters
+    ----------
+    sys : StateSpace or TransferFunction (or anything ``dobkit.as_tf`` accepts)
+    Ts : float
+        Sampling time in seconds, > 0.
+    method : {"zoh", "tustin"}
+        ``"zoh"``: exact zero-order hold by the matrix exponential of ``[[A, B], [0, 0]] Ts``.
+        ``"tustin"``: bilinear transform.
+    prewarp : float, optional
+        Tustin only: the frequency (rad/s, below ``pi/Ts``) at which the discrete response
+        equals the continuous one.
+
+    Returns
+    -------
+    StateSpace or TransferFunction
+        The same kind as ``sys``. For simulation keep the state space: a high-order Q as a
+        z-polynomial loses its unit DC gain to rounding, its state-space form does not.
+    """
 
 @final
 class QFilter(TransferFunction):
+    """A Q filter designed by :func:`design_q`: a :class:`TransferFunction` with the design
+    quantities of eqs. (18)-(22) as attributes.
+
+    Attributes
+    ----------
+    order : int
+        ``n_q = n_i + rho_q + n_u - 1`` (eq. 22).
+    relative_degree : int
+        ``rho_q`` (inherited from :class:`TransferFunction`).
+    integrators : int
+        ``n_i``, the integrators of ``1/(1 - Q)`` (eq. 19).
+    n_u : int
+        Degree of ``N_u`` (the plant zeros Q's numerator contains, eq. 20).
+    f : numpy.ndarray
+        ``f_1 .. f_nq`` of the denominator, ascending (``f[0]`` multiplies ``s``).
+    g : numpy.ndarray
+        ``g_1 .. g_nu`` of eq. (21).
+    cutoff : float or None
+    prototype : str
+        ``"binomial"``, ``"butterworth"``, ``"poles"`` or ``"denominator"``.
+    """
     @property
-    def nominal(self) -> TransferFunction: ...
+    def nominal(self) -> TransferFunction:
+        """The nominal plant ``P_n = N_u N_s / D`` this Q was designed for."""
     @property
-    def order(self) -> int: ...
+    def order(self) -> int:
+        """``n_q`` (eq. 22)."""
     @property
     @property
-    def integrators(self) -> int: ...
+    def integrators(self) -> int:
+        """``n_i``: integrators of ``1/(1 - Q)`` (eq. 19)."""
     @property
-    def n_u(self) -> int: ...
+    def n_u(self) -> int:
+        """``n_u = deg N_u``."""
     @property
-    def f(self) -> npt.NDArray[np.float64]: ...
+    def f(self) -> npt.NDArray[np.float64]:
+        """``f_1 .. f_nq``, ascending (``f[0]`` is the coefficient of ``s``)."""
     @property
-    def g(self) -> npt.NDArray[np.float64]: ...
+    def g(self) -> npt.NDArray[np.float64]:
+        """``g_1 .. g_nu`` of eq. (21), ascending."""
     @property
-    def cutoff(self) -> float | None: ...
+    def cutoff(self) -> float | None:
+        """Prototype cutoff in rad/s (``None`` for explicit poles)."""
     @property
-    def prototype(self) -> str: ...
+    def prototype(self) -> str:
+        """``"binomial"``, ``"butterworth"`` or ``"poles"``."""
     @property
-    def design_poles(self) -> npt.NDArray[np.complex128]: ...
+    def design_poles(self) -> npt.NDArray[np.complex128]:
+        """The designed poles of Q (known exactly, never recomputed from coefficients)."""
     @property
-    def N_u(self) -> npt.NDArray[np.float64]: ...
-    def one_minus_q(self) -> TransferFunction: ...
-    def QPn_inv(self, plant: SystemLike) -> TransferFunction: ...
+    def N_u(self) -> npt.NDArray[np.float64]:
+        """``N_u`` (descending, ``N_u(0) = 1``): the plant zeros in Q's numerator."""
+    def one_minus_q(self) -> TransferFunction:
+        """``1 - Q``: its numerator has exactly ``n_i`` zeros at ``s = 0`` (eq. 19)."""
+    def QPn_inv(self, plant: SystemLike) -> TransferFunction:
+        """``Q P_n^-1`` with ``N_u`` cancelled by construction: ``R D / (F N_s)`` where the
+        numerator of Q is ``N_u R``. Proper (``rho_q >= rho_p``) and stable (``F``, ``N_s``
+        stable), also for non-minimum-phase plants (section 2.3).
+
+        Parameters
+        ----------
+        plant : system
+            The nominal plant Q was designed for.
+        """
 
 def design_q(
     plant: SystemLike,
@@ -218,7 +606,49 @@ def design_q(
     relative_degree: int | None = None,
     prototype: Literal["binomial", "butterworth"] | npt.ArrayLike | TransferFunction | None = None,
     unstable_zeros: Literal["auto"] | npt.ArrayLike | None = None,
-) -> QFilter: ...
+) -> QFilter:
+    """Designs the Q filter of a Disturbance Estimating Filter (eqs. 18, 21, 22).
+
+    Parameters
+    ----------
+    plant : system
+        Nominal plant ``P_n = N/D`` (eq. 20), proper, continuous time.
+    cutoff : float
+        Prototype cutoff in rad/s (section 2.4, step 4); not needed with explicit poles.
+    integrators : int, default 1
+        ``n_i``: integrators of ``1/(1 - Q)``, the disturbance model ``1/s^n_i`` (eq. 19).
+    relative_degree : int, optional
+        ``rho_q >= rho_p``; default ``rho_p`` (section 2.4, step 2).
+    prototype : {"binomial", "butterworth"}, array_like of complex, or TransferFunction
+        Poles of Q: all at ``-cutoff``, Butterworth on the circle of radius ``cutoff``, an
+        explicit conjugate-closed list of ``n_q`` stable poles, or a transfer function whose
+        denominator (degree ``n_q``, any scaling) becomes Q's.
+    unstable_zeros : "auto" or array_like of complex
+        ``N_u``: by default every plant zero with ``Re >= 0``; or an explicit list of plant
+        zeros (``N_s`` must stay stable).
+
+    Returns
+    -------
+    QFilter
+        Order ``n_q = n_i + rho_q + n_u - 1`` (eq. 22). The lowest ``n_i`` numerator
+        coefficients equal the denominator's (so ``1 - Q`` has ``s^n_i`` exactly); the
+        remaining ``g_1 .. g_nu`` make ``N_u`` divide the numerator (eq. 21), found from the
+        triangular system ``N_u R = F (mod s^n_i)``. With ``n_u = 0`` this is eq. (18).
+
+    Raises
+    ------
+    InvalidValueError
+        ``rho_q < rho_p``, ``cutoff <= 0`` or not finite, ``integrators < 1``, zeros that are
+        not plant zeros.
+    UnstableError
+        An unstable zero left out of ``N_u``; unstable prototype poles.
+    ObservabilityError
+        A plant zero at ``s = 0`` in ``N_u`` with ``n_i >= 1``: it cancels an integrator (the
+        unobservable augmented plant of section 3.4.4).
+    ImproperError
+        An improper plant.
+    """
+
 def _design_q(
     plant: SystemLike,
     cutoff: float | None,
@@ -226,14 +656,92 @@ def _design_q(
     rel_degree: int | None,
     prototype: Any,
     unstable_zeros: Any,
-) -> QFilter: ...
+) -> QFilter:
+    """Positional form used by pickling; see :func:`design_q`."""
+
 def dob_loop(
     P: SystemLike, Q: SystemLike, C: SystemLike | None = None, *, nominal: SystemLike | None = None
-) -> dict[str, Any]: ...
-def feedback_form(Q: QFilter) -> tuple[TransferFunction, TransferFunction]: ...
+) -> dict[str, Any]:
+    """Closed-loop transfer functions of the DOB loop of Fig. 2 (Fig. 1 without a controller).
+
+    Parameters
+    ----------
+    P : system
+        The true plant (may differ from the nominal plant Q was designed for).
+    Q : QFilter, system or None
+        The DOB filter. A :class:`QFilter` is realised as ``Q P_n^-1 = R D_n / (F N_s)`` and
+        ``Q`` on the plant it was designed for; any other proper Q needs ``nominal`` and its
+        ``Q P_n^-1`` is made minimal by a gcd; None is the loop without DOB.
+    C : system, optional
+        Feedback controller, ``u_a = C (r - y_m)`` with ``y_m = y + xi``.
+    nominal : system, optional
+        ``P_n`` for a Q that is not a QFilter.
+
+    Returns
+    -------
+    dict
+        ``"H_ry"`` (eq. 15; ``y/u_a`` of eq. 1 without ``C``), ``"H_dy"`` (eqs. 2, 16),
+        ``"H_xiy"`` (eqs. 3, 17, sign for ``y_m = y + xi``: ``-T``), ``"S"`` (eq. 14 /
+        ``S_c (1 - Q)``), ``"T"`` (eqs. 13, 17), all over the loop's characteristic polynomial,
+        and ``"char_poly"`` (descending coefficients). Not minimal: call ``minreal()``.
+
+    Notes
+    -----
+    ``Delta = D_c (D_p (G - B) + N_p A) + N_p G N_c`` with ``Q P_n^-1 = A / G``, ``Q = B / G``;
+    internal stability of the loop is ``Delta`` Hurwitz.
+    """
+
+def feedback_form(Q: QFilter) -> tuple[TransferFunction, TransferFunction]:
+    """The feedback form of Fig. 4 (section 2.5): ``(K, prefilter)`` with
+    ``K = (1 - Q)^-1 Q P_n^-1`` (eqs. 26, 30) and the prefilter ``P_n Q^-1``.
+
+    The integrators of ``1/(1 - Q)`` cancel exactly against the ``s`` factors of
+    ``Q P_n^-1``; ``N_u`` cancels by construction. Requires ``rho_q = rho_p``.
+
+    Raises
+    ------
+    InvalidValueError
+        When ``rho_q != rho_p`` (the restructuring of Fig. 4 is then not possible).
+    """
 
 @final
 class Uido:
+    """Unknown Input Disturbance Observer (section 3, Johnson).
+
+    Parameters
+    ----------
+    plant : system
+        Strictly proper nominal plant ``P_n = N/D`` (eq. 33), realised in the observer
+        canonical form of eqs. (34)-(38).
+    integrators : int, default 1
+        ``k`` for the disturbance generator ``1/s^k`` (eqs. 31-32, 39): the ``n_i`` of a DEF
+        (:func:`design_q`), the same quantity.
+    generator : array_like, optional
+        Instead of ``integrators``: the descending coefficients of a monic generator polynomial
+        ``s^k + q_{k-1} s^{k-1} + ... + q_0``, e.g. ``[1, 0, w0**2]`` for a sinusoid at ``w0``.
+    cutoff : float, optional
+        Observer bandwidth for the ``prototype`` (all ``n_p + k`` poles at ``-cutoff``, or
+        Butterworth of that radius), as :func:`design_q`'s ``cutoff``.
+    poles : array_like of complex, optional
+        Explicit ``n_p + k`` stable, conjugate-closed observer poles (instead of ``cutoff``).
+    prototype : {"binomial", "butterworth"}
+
+    Notes
+    -----
+    ``L`` (eq. 47) solves the Bezout form of eq. (51),
+    ``L_p G + N Xi = target - D G``, in time-scaled coordinates, and is verified by recomputing
+    ``det(sI - A_uido + L C_uido)``. ``H_yd``, ``H_ud``, ``Q`` come from the closed forms of
+    eqs. (54)-(59), not from a state-space conversion.
+
+    Raises
+    ------
+    ImproperError
+        A plant that is not strictly proper.
+    ObservabilityError
+        A generator eigenvalue equal to a plant zero (section 3.1.1).
+    InvalidValueError, DimensionError, UnstableError
+        Bad generator, bandwidth, pole count or unstable poles.
+    """
     def __new__(
         cls,
         plant: SystemLike,
@@ -245,55 +753,130 @@ class Uido:
         prototype: Literal["binomial", "butterworth"] = "binomial",
     ) -> Uido: ...
     @property
-    def nominal(self) -> TransferFunction: ...
+    def nominal(self) -> TransferFunction:
+        """The nominal plant ``P_n = N / D`` the observer was designed for (eq. 33)."""
     @property
-    def A(self) -> npt.NDArray[np.float64]: ...
+    def A(self) -> npt.NDArray[np.float64]:
+        """``A_uido`` (eq. 41)."""
     @property
-    def B(self) -> npt.NDArray[np.float64]: ...
+    def B(self) -> npt.NDArray[np.float64]:
+        """``B_uido`` (eq. 42)."""
     @property
-    def C(self) -> npt.NDArray[np.float64]: ...
+    def C(self) -> npt.NDArray[np.float64]:
+        """``C_uido`` (eq. 43)."""
     @property
-    def K(self) -> npt.NDArray[np.float64]: ...
+    def K(self) -> npt.NDArray[np.float64]:
+        """``K_uido = [0 C_d]`` (eq. 46)."""
     @property
-    def L(self) -> npt.NDArray[np.float64]: ...
+    def L(self) -> npt.NDArray[np.float64]:
+        """``L = [L_p; L_k]`` (eq. 47), a column."""
     @property
-    def Xi(self) -> npt.NDArray[np.float64]: ...
+    def Xi(self) -> npt.NDArray[np.float64]:
+        """``Xi(s)`` of eqs. (51)-(52), descending coefficients."""
     @property
-    def H_yd(self) -> TransferFunction: ...
+    def H_yd(self) -> TransferFunction:
+        """``y -> d_hat`` (eqs. 44, 56): ``det(sI - A) Xi / det(sI - A_uido + L C_uido)``."""
     @property
-    def H_ud(self) -> TransferFunction: ...
+    def H_ud(self) -> TransferFunction:
+        """``u -> d_hat`` (eqs. 45, 57): ``-N Xi / det(sI - A_uido + L C_uido)``."""
     @property
-    def Q(self) -> TransferFunction: ...
+    def Q(self) -> TransferFunction:
+        """``Q_UIDO = -H_ud`` (eq. 59), relative degree ``rho_p + 1``."""
     @property
-    def _args(self) -> tuple[Any, ...]: ...
-    def one_minus_q(self) -> TransferFunction: ...
-    def char_poly(self) -> npt.NDArray[np.float64]: ...
-    def to_def(self) -> QFilter | TransferFunction: ...
+    def _args(self) -> tuple[Any, ...]:
+        """``(plant, disturbance, bandwidth, poles, prototype)`` as given, for pickling and
+        :func:`dobkit.interop` helpers.
+        """
+    def one_minus_q(self) -> TransferFunction:
+        """``1 - Q_UIDO = det(sI - A + L_p C) det(sI - A_d) / Delta``: contains the generator."""
+    def char_poly(self) -> npt.NDArray[np.float64]:
+        """``det(sI - A_uido + L C_uido)`` (eq. 50), descending coefficients."""
+    def to_def(self) -> QFilter | TransferFunction:
+        """The equivalent DEF (section 3.3, eqs. 60-61).
+
+        For the generator ``1/s^k``: a :class:`QFilter` of the eq. (21) structure with
+        ``N_u = N``, ``n_i = k``, ``rho_q = rho_p + 1`` and ``n_q = n_p + k``, whose poles are the
+        UIDO's; it is the same filter as :attr:`Q`. For a general generator: ``Q_UIDO`` as a
+        :class:`TransferFunction` of the eq. (62) structure (``1 - Q`` contains the generator
+        polynomial, the numerator contains ``N``).
+        """
     @staticmethod
-    def from_def(q: QFilter, plant: SystemLike) -> Uido: ...
-    def observer_ss(self) -> StateSpace: ...
+    def from_def(q: QFilter, plant: SystemLike) -> Uido:
+        """staticmethod(function) -> method
+
+        Convert a function to be a static method.
+
+        A static method does not receive an implicit first argument.
+        To declare a static method, use this idiom:
+
+             class C:
+                 @staticmethod
+                 def f(arg1, arg2, argN):
+                     ...
+
+        It can be called either on the class (e.g. C.f()) or on an instance
+        (e.g. C().f()). Both the class and the instance are ignored, and
+        neither is passed implicitly as the first argument to the method.
+
+        Static methods in Python are similar to those found in Java or C++.
+        For a more advanced concept, see the classmethod builtin.
+        """
+    def observer_ss(self) -> StateSpace:
+        """The observer as a :class:`StateSpace` with inputs ``(u, y)`` and outputs
+        ``(d_hat, x_hat)`` (the plant-state estimate: the UIDO's second advantage, 3.1.1).
+        """
     def __reduce__(self) -> tuple[Any, ...]: ...
 
 def _uido_from_args(
     plant: SystemLike, generator: Any, cutoff: float | None, poles: Any, prototype: str
-) -> Uido: ...
+) -> Uido:
+    """Rebuilds a :class:`Uido` from its parsed arguments (pickling)."""
 
 @disjoint_base
 class RobotModel:
+    """A rigid robot with the dynamics of eq. (63), ``M(q) qdd + C(q, qd) qd + G(q) = tau``: the
+    base class of :class:`TwoLinkArm` and :class:`SerialChain`, which share these methods.
+    Joint vectors have one finite entry per joint.
+    """
     @property
-    def n_joints(self) -> int: ...
-    def mass_matrix(self, q: npt.ArrayLike) -> npt.NDArray[np.float64]: ...
-    def coriolis_matrix(self, q: npt.ArrayLike, qd: npt.ArrayLike) -> npt.NDArray[np.float64]: ...
-    def gravity(self, q: npt.ArrayLike) -> npt.NDArray[np.float64]: ...
+    def n_joints(self) -> int:
+        """Number of joints."""
+    def mass_matrix(self, q: npt.ArrayLike) -> npt.NDArray[np.float64]:
+        """``M(q)`` (eq. 63; a serial chain's by composite rigid bodies)."""
+    def coriolis_matrix(self, q: npt.ArrayLike, qd: npt.ArrayLike) -> npt.NDArray[np.float64]:
+        """``C(q, qd)`` in the Christoffel form (eq. 63): ``Mdot = C + C^T``, so ``Mdot - 2 C`` is
+        skew-symmetric (the property the passivity-based controller of section 4.4 relies on).
+        """
+    def gravity(self, q: npt.ArrayLike) -> npt.NDArray[np.float64]:
+        """``G(q)`` (eq. 63)."""
     def inverse_dynamics(
         self, q: npt.ArrayLike, qd: npt.ArrayLike, qdd: npt.ArrayLike
-    ) -> npt.NDArray[np.float64]: ...
+    ) -> npt.NDArray[np.float64]:
+        """``M qdd + C qd + G``: the torque that produces ``qdd`` (eq. 63 with ``d = 0``; a serial
+        chain's by recursive Newton-Euler).
+        """
     def forward_dynamics(
         self, q: npt.ArrayLike, qd: npt.ArrayLike, tau: npt.ArrayLike
-    ) -> npt.NDArray[np.float64]: ...
+    ) -> npt.NDArray[np.float64]:
+        """``qdd = M^-1 (tau - C qd - G)``."""
 
 @final
 class TwoLinkArm(RobotModel):
+    """Planar two-link arm in closed form (section 4, eq. 63), gravity along ``-y``.
+
+    Parameters
+    ----------
+    m, l, lc, inertia : pair of float
+        Link masses (kg), lengths (m), centre-of-mass distances from the joint (m) and
+        inertias about the centre of mass (kg m^2), all but ``lc`` > 0.
+    g : float, default 9.81
+
+    Notes
+    -----
+    ``q[0]`` is link 1's absolute angle from the x axis, ``q[1]`` link 2's angle relative to
+    link 1. The Coriolis matrix is in the Christoffel form, so ``Mdot - 2 C`` is
+    skew-symmetric (the property the passivity-based controller of section 4.4 relies on).
+    """
     def __new__(
         cls,
         m: npt.ArrayLike,
@@ -312,17 +895,63 @@ class TwoLinkArm(RobotModel):
     def inertia(self) -> tuple[float, float]: ...
     @property
     def g(self) -> float: ...
-    def to_chain(self) -> SerialChain: ...
+    def to_chain(self) -> SerialChain:
+        """The same arm as a :class:`SerialChain` (joints about z, links along x, gravity along
+        -y; each link's inertia ``diag(I, I, I)``): equal dynamics, and how the arm is exported
+        to MJCF.
+        """
     def __reduce__(self) -> tuple[Any, ...]: ...
 
 @final
 class Trajectory:
+    """A desired joint trajectory: ``traj(t) -> (q_d, qd_d, qdd_d)``.
+
+    Build it with :meth:`sinusoid`, :meth:`quintic` or :meth:`sampled`.
+    """
     @staticmethod
     def sinusoid(
         c: JointValues, a: JointValues, w: JointValues, phi: JointValues | None = None
-    ) -> Trajectory: ...
+    ) -> Trajectory:
+        """staticmethod(function) -> method
+
+        Convert a function to be a static method.
+
+        A static method does not receive an implicit first argument.
+        To declare a static method, use this idiom:
+
+             class C:
+                 @staticmethod
+                 def f(arg1, arg2, argN):
+                     ...
+
+        It can be called either on the class (e.g. C.f()) or on an instance
+        (e.g. C().f()). Both the class and the instance are ignored, and
+        neither is passed implicitly as the first argument to the method.
+
+        Static methods in Python are similar to those found in Java or C++.
+        For a more advanced concept, see the classmethod builtin.
+        """
     @staticmethod
-    def quintic(q0: JointValues, q1: JointValues, t0: float, t1: float) -> Trajectory: ...
+    def quintic(q0: JointValues, q1: JointValues, t0: float, t1: float) -> Trajectory:
+        """staticmethod(function) -> method
+
+        Convert a function to be a static method.
+
+        A static method does not receive an implicit first argument.
+        To declare a static method, use this idiom:
+
+             class C:
+                 @staticmethod
+                 def f(arg1, arg2, argN):
+                     ...
+
+        It can be called either on the class (e.g. C.f()) or on an instance
+        (e.g. C().f()). Both the class and the instance are ignored, and
+        neither is passed implicitly as the first argument to the method.
+
+        Static methods in Python are similar to those found in Java or C++.
+        For a more advanced concept, see the classmethod builtin.
+        """
     @staticmethod
     def sampled(
         q: JointValues,
@@ -330,31 +959,106 @@ class Trajectory:
         t0: float = 0.0,
         qd: JointValues | None = None,
         qdd: JointValues | None = None,
-    ) -> Trajectory: ...
+    ) -> Trajectory:
+        """staticmethod(function) -> method
+
+        Convert a function to be a static method.
+
+        A static method does not receive an implicit first argument.
+        To declare a static method, use this idiom:
+
+             class C:
+                 @staticmethod
+                 def f(arg1, arg2, argN):
+                     ...
+
+        It can be called either on the class (e.g. C.f()) or on an instance
+        (e.g. C().f()). Both the class and the instance are ignored, and
+        neither is passed implicitly as the first argument to the method.
+
+        Static methods in Python are similar to those found in Java or C++.
+        For a more advanced concept, see the classmethod builtin.
+        """
     @property
-    def n_joints(self) -> int: ...
+    def n_joints(self) -> int:
+        """Number of joints."""
     def __call__(
         self, t: float
-    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]: ...
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """Call self as a function."""
 
 @disjoint_base
 class TrackingController:
+    """The interface shared by the tracking controllers: ``reset(q0, qd0)``, then
+    ``step(t, q, qd) -> tau`` once per sample, the desired trajectory evaluated at ``t``.
+    """
     @property
-    def n_joints(self) -> int: ...
+    def n_joints(self) -> int:
+        """Number of joints."""
     @property
-    def trajectory(self) -> Trajectory: ...
+    def trajectory(self) -> Trajectory:
+        """The desired trajectory."""
     @property
-    def d_hat(self) -> npt.NDArray[np.float64]: ...
+    def d_hat(self) -> npt.NDArray[np.float64]:
+        """The DOB's last disturbance estimate (zeros without a DOB)."""
     @property
-    def Kv(self) -> tuple[float, ...] | None: ...
+    def Kv(self) -> tuple[float, ...] | None:
+        """``K_v`` of eq. (70); for the DOB its sampled velocity gain
+        ``c = Mbar (1 - e^(-dt/tau)) / dt`` (``Mbar/tau`` of eq. 69 as ``dt -> 0``), the
+        ``K_v`` of :func:`equivalent_passivity`; None for controllers without one.
+        """
     @property
-    def dt(self) -> float | None: ...
-    def fast_mode_gain(self, robot: RobotModel, q: JointValues | None = None) -> float | None: ...
-    def reset(self, q0: JointValues, qd0: JointValues) -> None: ...
-    def step(self, t: float, q: JointValues, qd: JointValues) -> npt.NDArray[np.float64]: ...
+    def dt(self) -> float | None:
+        """The sampling time of a controller with state (DOB, passivity), else None."""
+    def fast_mode_gain(self, robot: RobotModel, q: JointValues | None = None) -> float | None:
+        """The fast mode of the sampled velocity feedback on ``robot`` at ``q``.
+
+        ``mu = lambda_max(M(q)^-1 K dt)`` with ``K`` the velocity gains (:attr:`Kv`): over one
+        sample the velocity error is multiplied by ``I - M^-1 K dt``, so the sampled loop is
+        stable only for ``mu < 2`` (keep a margin: this freezes ``q``). ``dt <= tau`` does not
+        ensure it: strong coupling or ``Mbar`` above ``M``'s diagonal raise ``mu``.
+
+        Parameters
+        ----------
+        robot : TwoLinkArm or SerialChain
+            The (true) robot.
+        q : array, optional
+            Joint positions; the trajectory's start by default.
+
+        Returns
+        -------
+        float or None
+            ``mu``; None for controllers without a velocity feedback of their own (computed
+            torque, PD).
+        """
+    def reset(self, q0: JointValues, qd0: JointValues) -> None:
+        """Starts a run at ``(q0, qd0)`` (DOB: ``qd_r = qd0``, no disturbance estimate)."""
+    def step(self, t: float, q: JointValues, qd: JointValues) -> npt.NDArray[np.float64]:
+        """The torque for the sample at ``t`` (then the controller's state advances by ``dt``)."""
 
 @final
 class DobTrackingController(TrackingController):
+    """The DOB-based robot tracking controller of sections 4.1-4.3.
+
+    Parameters
+    ----------
+    mbar : float or array
+        Diagonal ``Mbar`` (eq. 64), the constant part of the inertia, per joint.
+    tau : float or array
+        Time constants of the per-joint ``Q = 1/(tau s + 1)`` (eq. 67).
+    zeta, lam : float or array
+        Damping ``Z`` and bandwidth ``Lambda`` of the tracking law (eq. 71).
+    trajectory : Trajectory
+        The desired motion (its joint count sets the controller's).
+    model : TwoLinkArm or SerialChain, optional
+        Estimated model for the feedforward of eq. (66); ``None`` (default) is the Remark of
+        section 4.4 (all nonlinear terms left to the DOB).
+    dt : float
+        Sampling time: the DOB filter is stepped by exact zero-order hold; ``dt <= tau`` is
+        required (the filter must be sampled at least once per time constant). It is not
+        enough for a stable sampled loop on a coupled robot: check
+        :meth:`~TrackingController.fast_mode_gain` ``< 2`` along the motion.
+    """
     def __new__(
         cls,
         mbar: JointValues,
@@ -369,6 +1073,12 @@ class DobTrackingController(TrackingController):
 
 @final
 class PassivityController(TrackingController):
+    """The passivity-based controller of eq. (70):
+    ``u = M_hat qdd_r + C_hat qd_r + G_hat - K_v (qd - qd_r)``, ``qd_r' = qdd_r``.
+
+    Build the one equal to a DOB controller with :func:`equivalent_passivity`; constructed
+    directly, its integrator takes forward-Euler steps of ``dt``.
+    """
     def __new__(
         cls,
         Kv: JointValues,
@@ -383,6 +1093,9 @@ class PassivityController(TrackingController):
 
 @final
 class ComputedTorqueController(TrackingController):
+    """Computed torque without a DOB: ``u = M_hat u_a + C_hat qd + G_hat`` with the tracking law
+    of eq. (71) as ``u_a`` (the baseline the DOB is measured against).
+    """
     def __new__(
         cls,
         zeta: JointValues,
@@ -394,6 +1107,9 @@ class ComputedTorqueController(TrackingController):
 
 @final
 class PdController(TrackingController):
+    """Independent-joint PD ``u = K_p (q_d - q) + K_d (qd_d - qd)``, plus ``G_hat(q)`` when a
+    model is given.
+    """
     def __new__(
         cls,
         kp: JointValues,
@@ -403,7 +1119,13 @@ class PdController(TrackingController):
         model: TwoLinkArm | SerialChain | None = None,
     ) -> PdController: ...
 
-def equivalent_passivity(dob: DobTrackingController) -> PassivityController: ...
+def equivalent_passivity(dob: DobTrackingController) -> PassivityController:
+    """The passivity controller equal to ``dob`` (section 4.4), sampled: ``K_v`` the DOB's velocity
+    gain ``Mbar (1 - e^(-dt/tau)) / dt`` (eq. 69's ``Mbar/tau`` as ``dt -> 0``), a forward-Euler
+    ``qd_r`` integrator, and the initial ``qd_r`` that makes
+    the two produce the same torques from the current state on.
+    """
+
 def simulate(
     robot: TwoLinkArm | SerialChain,
     controller: TrackingController,
@@ -419,7 +1141,38 @@ def simulate(
     integrator: Literal["rk4", "semi_implicit_euler"] = "rk4",
     torque_limit: JointValues | None = None,
     signals: str | Sequence[str] | None = None,
-) -> dict[str, npt.NDArray[np.float64]]: ...
+) -> dict[str, npt.NDArray[np.float64]]:
+    """Closed-loop run in Rust: the torque held over each step, the robot integrated by RK4 (or
+    semi-implicit Euler).
+
+    Parameters
+    ----------
+    robot : TwoLinkArm or SerialChain
+        The true robot (model error: a controller model that differs from it).
+    controller : TrackingController
+        Copied and reset at ``(q0, qd0)`` (the trajectory's start by default).
+    trajectory : Trajectory, optional
+        Replaces the controller's trajectory.
+    t_final, dt : float
+    constant, coulomb, viscous : float or array, optional
+        Disturbance torques on the robot ``d = constant + coulomb sign(qd) + viscous qd``
+        (the robot gets ``u - d``: friction opposes the motion).
+    integrator : {"rk4", "semi_implicit_euler"}
+    torque_limit : float or array, optional
+        Symmetric limits; the applied (clipped) torque is what ``tau`` records.
+    signals : sequence of str, optional
+        The signals to return, of ``("q", "qd", "tau", "e", "d_hat")`` (all by default); a
+        large batch that needs only the tracking errors asks for ``("e",)``.
+
+    Returns
+    -------
+    dict
+        ``t`` (N,), ``q``, ``qd``, ``tau``, ``e = q - q_d``, ``d_hat`` as ``(n_joints, N)``
+        (those of ``signals``).
+        ``d_hat`` has Fig. 2's sign (the DOB's plant sees ``u + d_in``): a load ``d`` of eq.
+        (63) is estimated as ``-d``.
+    """
+
 def simulate_robots(
     robots: list[RobotModel],
     controllers: list[TrackingController],
@@ -436,10 +1189,29 @@ def simulate_robots(
     signals: str | Sequence[str] | None = None,
     threads: int | None = None,
     out: dict[str, npt.NDArray[np.float64]] | None = None,
-) -> dict[str, npt.NDArray[np.float64]]: ...
+) -> dict[str, npt.NDArray[np.float64]]:
+    """Many closed-loop runs in parallel in Rust (rayon, GIL released): one per
+    ``(robot, controller)`` pair, the same options for all. Returns the arrays of
+    :func:`simulate` stacked as ``(n_runs, n_joints, N)``; the numbers do not depend on
+    ``threads``. ``out``, a dict of C-contiguous float64 ``(n_runs, n_joints, N)`` arrays
+    (one per recorded signal, e.g. the result of an earlier batch), is written in place and
+    returned: reused memory needs no fresh pages.
+    """
 
 @final
 class LoopSystem:
+    """The realised loop of Fig. 2 (internal: use :class:`dobkit.Loop`).
+
+    Parameters
+    ----------
+    plant : system
+        The true plant P (continuous, proper).
+    dob : QFilter, Uido, (Q, nominal) or None
+        A designed Q (realised as ``Q P_n^-1`` and ``Q`` over ``F N_s``), a UIDO (its observer
+        state space, eqs. 41-47), or any proper Q with its nominal plant.
+    controller : system or None
+        ``u_a = C (r - y_m)``; without it ``u_a = r`` (Fig. 1).
+    """
     def __new__(
         cls,
         plant: SystemLike,
@@ -447,12 +1219,18 @@ class LoopSystem:
         controller: SystemLike | None = None,
     ) -> LoopSystem: ...
     @property
-    def nstates(self) -> int: ...
-    def closed_loop(self) -> StateSpace: ...
-    def simulate(self, spec: SimSpec) -> dict[str, npt.NDArray[np.float64]]: ...
+    def nstates(self) -> int:
+        """Number of states of the whole loop (plant, controller, DOB)."""
+    def closed_loop(self) -> StateSpace:
+        """The LTI loop as one state space: inputs ``(r, d, xi)``, outputs
+        ``(y, y_m, e, u_a, d_hat, u, u_p)``.
+        """
+    def simulate(self, spec: SimSpec) -> dict[str, npt.NDArray[np.float64]]:
+        """Runs one simulation; returns a dict of the recorded signals (arrays on ``spec``'s ``t``)."""
 
 @final
 class SimSpec:
+    """The inputs and options of one simulation (internal: built by :meth:`dobkit.Loop.simulate`)."""
     def __new__(
         cls,
         t: npt.ArrayLike,
@@ -472,24 +1250,86 @@ class SimSpec:
         x0: npt.ArrayLike | None = None,
         record: str | Sequence[str] | None = None,
     ) -> SimSpec: ...
-    def __len__(self) -> int: ...
+    def __len__(self) -> int:
+        """Return len(self)."""
 
-def sample_signal(spec: Any, t: Any) -> npt.NDArray[np.float64]: ...
-def check_signal(spec: Any) -> None: ...
+def sample_signal(spec: Any, t: Any) -> npt.NDArray[np.float64]:
+    """A time signal evaluated on ``t`` in Rust: ``spec`` is the tuple form of
+    :mod:`dobkit.signals` (``("step", amplitude, t0)``, ``("ramp", slope, t0)``,
+    ``("sine", amplitude, omega, phase)``, ``("chirp", amplitude, omega0, omega1, t1)``,
+    ``("noise", rms, bandwidth, seed, components)``, ``("sum", [(gain, spec), ...])``).
+    """
+
+def check_signal(spec: Any) -> None:
+    """Validates a signal spec without sampling it (raised at construction, before any work)."""
+
 def check_nonlinear(
     friction: tuple[float, float, float | None] | None = None,
     cogging: tuple[float, float, float] | None = None,
     saturation: float | None = None,
-) -> None: ...
+) -> None:
+    """Validates friction ``(coulomb, viscous, smoothing)``, cogging ``(amplitude, period, phase)``
+    and a saturation limit.
+    """
+
 def simulate_batch(
     systems: list[LoopSystem], specs: list[SimSpec], threads: int | None = None
-) -> dict[str, npt.NDArray[np.float64]]: ...
+) -> dict[str, npt.NDArray[np.float64]]:
+    """Runs many simulations in parallel (rayon, GIL released). ``systems`` and ``specs`` have the
+    same length; all specs the same number of time points. Returns a dict of 2-D arrays
+    ``(n_runs, len(t))`` for each recorded signal. Deterministic: each run is
+    sequential, so the numbers do not depend on ``threads``.
+    """
+
 def pid(
     kp: float, ki: float = 0.0, kd: float = 0.0, *, tau_f: float | None = None
-) -> TransferFunction: ...
+) -> TransferFunction:
+    """The PID controller ``kp + ki/s + kd s/(tf s + 1)`` as one proper transfer function.
+
+    Parameters
+    ----------
+    kp, ki, kd : float
+        Proportional, integral and derivative gains.
+    tau_f : float, optional
+        Time constant of the derivative filter (required when ``kd != 0``: a pure derivative is
+        improper).
+
+    Returns
+    -------
+    TransferFunction
+        With the factors ``s`` / ``(tau_f s + 1)`` cancelled exactly where a gain is zero.
+    """
 
 @final
 class SerialChain(RobotModel):
+    """A serial chain of revolute joints from a parameter table (section 4, eq. 63).
+
+    Parameters
+    ----------
+    pos : (n, 3) array
+        Origin of each link frame in its parent's frame (the world for link 0), m.
+    rot : (n, 3, 3) array
+        Orientation of each link frame in its parent's frame at ``q = 0`` (rotation matrices).
+    axis : (n, 3) array
+        Joint axes in the link frames (normalised).
+    mass : (n,) array
+        Link masses, kg, > 0.
+    com : (n, 3) array
+        Centres of mass in the link frames, m.
+    inertia : (n, 3, 3) array
+        Inertia tensors about the centres of mass in the link frames, kg m^2: symmetric,
+        positive definite, principal moments satisfying the triangle inequality.
+    joint_pos : (n, 3) array, optional
+        A point of each joint axis in its link frame (default the link origin).
+    gravity : 3 floats, default (0, 0, -9.81)
+        World gravity, MuJoCo's default.
+
+    Notes
+    -----
+    Recursive Newton-Euler for ``inverse_dynamics``, composite rigid bodies for ``M``, and the
+    Christoffel-form ``C`` from the exact derivatives of ``M`` (``Mdot = C + C^T``: the
+    skew-symmetry of ``Mdot - 2 C`` the passivity argument of section 4.4 needs).
+    """
     def __new__(
         cls,
         pos: npt.ArrayLike,
@@ -518,16 +1358,30 @@ class SerialChain(RobotModel):
     def inertia(self) -> npt.NDArray[np.float64]: ...
     @property
     def gravity_vector(self) -> tuple[float, float, float]: ...
-    def mass_matrix_dot(self, q: JointValues, qd: JointValues) -> npt.NDArray[np.float64]: ...
-    def bias(self, q: JointValues, qd: JointValues) -> npt.NDArray[np.float64]: ...
+    def mass_matrix_dot(self, q: JointValues, qd: JointValues) -> npt.NDArray[np.float64]:
+        """``Mdot(q, qd) = sum_k dM/dq_k qd_k``, from the exact derivatives of ``M``."""
+    def bias(self, q: JointValues, qd: JointValues) -> npt.NDArray[np.float64]:
+        """``C(q, qd) qd + G(q)``: MuJoCo's ``qfrc_bias``."""
     def rollout(
         self, q0: JointValues, qd0: JointValues, tau: JointValues, dt: float
-    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]: ...
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """Open-loop RK4 rollout, the torque ``tau[:, k]`` held over step ``k`` (as MuJoCo's
+        ``ctrl`` with gear 1): returns ``(q, qd)``, each ``(n_joints, N + 1)``.
+        """
     def __reduce__(self) -> tuple[Any, ...]: ...
 
-def _serial_chain(args: tuple[Any, ...], kwargs: dict[str, Any]) -> SerialChain: ...
+def _serial_chain(args: tuple[Any, ...], kwargs: dict[str, Any]) -> SerialChain:
+    """Rebuilds a pickled :class:`SerialChain` (``(args, kwargs)`` of its constructor)."""
+
 def _merge_bodies(
     a: tuple[float, Any, Any], b: tuple[float, Any, Any]
-) -> tuple[float, npt.NDArray[np.float64], npt.NDArray[np.float64]]: ...
-def _trajectory_from_bytes(bytes: bytes) -> Trajectory: ...
-def _controller_from_bytes(bytes: bytes) -> TrackingController: ...
+) -> tuple[float, npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """Two rigid bodies welded together (``(mass, com, inertia about com)`` each, one frame):
+    masses added, inertias moved to the common centre by the parallel-axis theorem.
+    """
+
+def _trajectory_from_bytes(bytes: bytes) -> Trajectory:
+    """Rebuilds a pickled :class:`Trajectory`."""
+
+def _controller_from_bytes(bytes: bytes) -> TrackingController:
+    """Rebuilds a pickled tracking controller of the right class, state included."""
