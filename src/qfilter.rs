@@ -70,6 +70,26 @@ pub struct QFilter {
     plant_ns: Poly,
 }
 
+/// `poles` when there are `n` of them, all in the open left half plane: otherwise a
+/// `Dimension` error saying `count` (what `n` is), or an `Unstable` one naming the first pole
+/// (`what`) outside.
+pub(crate) fn stable_poles(
+    poles: &[Complex64],
+    n: usize,
+    count: &str,
+    what: &str,
+) -> Result<Vec<Complex64>> {
+    if poles.len() != n {
+        return Err(Error::Dimension(format!("{count}, got {}", poles.len())));
+    }
+    if let Some(bad) = poles.iter().find(|z| z.re.is_nan() || z.re >= 0.0) {
+        return Err(Error::Unstable(format!(
+            "{what} must be in the open left half plane, got {bad}"
+        )));
+    }
+    Ok(poles.to_vec())
+}
+
 /// Butterworth poles of radius `w`, order `n`, exactly conjugate-paired.
 pub(crate) fn butterworth_poles(n: usize, w: f64) -> Vec<Complex64> {
     let mut out = Vec::with_capacity(n);
@@ -252,20 +272,12 @@ pub fn design_q(plant: &TransferFunction, spec: &QSpec) -> Result<QFilter> {
             }
             r
         }
-        Prototype::Poles(p) => {
-            if p.len() != n_q {
-                return Err(Error::Dimension(format!(
-                    "the prototype needs n_q = n_i + rho_q + n_u - 1 = {n_i} + {rho_q} + {n_u} - 1 = {n_q} poles (eq. 22), got {}",
-                    p.len()
-                )));
-            }
-            if let Some(bad) = p.iter().find(|z| z.re.is_nan() || z.re >= 0.0) {
-                return Err(Error::Unstable(format!(
-                    "prototype poles must be in the open left half plane, got {bad}"
-                )));
-            }
-            p.clone()
-        }
+        Prototype::Poles(p) => stable_poles(
+            p,
+            n_q,
+            &format!("the prototype needs n_q = n_i + rho_q + n_u - 1 = {n_i} + {rho_q} + {n_u} - 1 = {n_q} poles (eq. 22)"),
+            "prototype poles",
+        )?,
         other => {
             let w = spec.cutoff.ok_or_else(|| {
                 Error::InvalidValue(

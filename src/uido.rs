@@ -207,20 +207,12 @@ pub fn uido_with_poles(
             bandwidth,
             butterworth,
         } => prototype_poles(n, *bandwidth, *butterworth)?,
-        UidoPoles::Given(roots) => {
-            if roots.len() != n {
-                return Err(Error::Dimension(format!(
-                    "poles: the UIDO has n_p + k = {n} poles, got {}",
-                    roots.len()
-                )));
-            }
-            if let Some(bad) = roots.iter().find(|z| z.re.is_nan() || z.re >= 0.0) {
-                return Err(Error::Unstable(format!(
-                    "observer poles must be in the open left half plane, got {bad}"
-                )));
-            }
-            roots.clone()
-        }
+        UidoPoles::Given(roots) => crate::qfilter::stable_poles(
+            roots,
+            n,
+            &format!("poles: the UIDO has n_p + k = {n} poles"),
+            "observer poles",
+        )?,
     };
     let mut u = uido(plant, generator, &Poly::from_roots(&roots)?)?;
     u.poles = Some(roots);

@@ -45,3 +45,28 @@ def planar_chain() -> dobkit.robots.SerialChain:
         com=np.array([[0.2, 0.0, 0.0]] * 2),
         inertia=np.array([np.eye(3) * 0.01] * 2),
     )
+
+
+def dob_shadowed_by_passivity(robot, trajectory, dob, *, steps: int, dt: float):
+    """Section 4.4 in a MuJoCo loop: ``dob`` drives ``robot`` (its MJCF model) from the
+    trajectory's start, and the controller of ``equivalent_passivity(dob)`` is stepped on the
+    same states. Returns that controller and the worst relative torque difference.
+    """
+    import mujoco
+
+    from dobkit.mujoco import load
+
+    model, data = load(robot, timestep=dt)
+    q0, qd0, _ = trajectory(0.0)
+    data.qpos[:], data.qvel[:] = q0, qd0
+    dob.reset(q0, qd0)
+    pas = dobkit.robots.equivalent_passivity(dob)
+    worst = 0.0
+    for k in range(steps):
+        mujoco.mj_forward(model, data)
+        q, qd = data.qpos.copy(), data.qvel.copy()
+        a, b = dob.step(k * dt, q, qd), pas.step(k * dt, q, qd)
+        worst = max(worst, float(np.max(np.abs(a - b) / np.maximum(np.abs(a), 1.0))))
+        data.ctrl[:] = a
+        mujoco.mj_step(model, data)
+    return pas, worst

@@ -18,10 +18,11 @@ from dobkit.robots import (
     SerialChain,
     Trajectory,
     TwoLinkArm,
-    equivalent_passivity,
     simulate,
     simulate_batch,
 )
+
+from helpers import dob_shadowed_by_passivity
 
 
 def rotation(axis, angle):
@@ -71,21 +72,8 @@ def test_chain_controller_in_mujoco_and_in_rust():
 def test_chain_dob_equals_passivity_in_closed_loop():
     """(d) on the 7-DOF chain with model error, in a MuJoCo loop."""
     dt = 1e-3
-    model, data = load(TRUE7, timestep=dt)
-    q0, qd0, _ = TRAJ7(0.0)
-    data.qpos[:], data.qvel[:] = q0, qd0
-    dob = dob7()
-    dob.reset(q0, qd0)
-    pas = equivalent_passivity(dob)
+    pas, worst = dob_shadowed_by_passivity(TRUE7, TRAJ7, dob7(), steps=1500, dt=dt)
     assert pas.Kv == pytest.approx((0.05 * -np.expm1(-0.1) / dt,) * 7, rel=1e-14)
-    worst = 0.0
-    for k in range(1500):
-        mujoco.mj_forward(model, data)
-        q, qd = data.qpos.copy(), data.qvel.copy()
-        a, b = dob.step(k * dt, q, qd), pas.step(k * dt, q, qd)
-        worst = max(worst, float(np.max(np.abs(a - b) / np.maximum(np.abs(a), 1.0))))
-        data.ctrl[:] = a
-        mujoco.mj_step(model, data)
     assert worst <= 1e-9
 
 

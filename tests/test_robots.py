@@ -12,6 +12,8 @@ import dobkit
 from dobkit.mujoco import load, to_mjcf
 from dobkit.robots import TwoLinkArm
 
+from helpers import dob_shadowed_by_passivity
+
 ARM = TwoLinkArm(m=(1.3, 0.8), l=(0.6, 0.45), lc=(0.3, 0.2), inertia=(0.04, 0.02))
 
 
@@ -107,23 +109,11 @@ def test_dob_and_passivity_controllers_are_equivalent_in_closed_loop():
     # Section 4.4 in a MuJoCo loop with model error: both controllers see the same states;
     # the DOB drives the robot, the passivity controller of equivalent_passivity shadows it.
     dt = 1e-3
-    mj_model, data = load(TRUE, timestep=dt)
-    q0, qd0, _ = TRAJ(0.0)
-    data.qpos[:], data.qvel[:] = q0, qd0
-    dob = controller(MODEL, dt)
-    dob.reset(q0, qd0)
-    pas = dobkit.robots.equivalent_passivity(dob)
+    pas, worst = dob_shadowed_by_passivity(TRUE, TRAJ, controller(MODEL, dt), steps=3000, dt=dt)
     # eq. (69) sampled: K_v = Mbar (1 - e^(-dt/tau)) / dt, -> Mbar / tau as dt -> 0
     want = tuple(m * -np.expm1(-dt / t) / dt for m, t in ((0.5, 0.01), (0.1, 0.02)))
     assert pas.Kv == pytest.approx(want, rel=1e-14)
     assert want == pytest.approx((0.5 / 0.01, 0.1 / 0.02), rel=0.06)
-    worst = 0.0
-    for k in range(3000):
-        q, qd = data.qpos.copy(), data.qvel.copy()
-        a, b = dob.step(k * dt, q, qd), pas.step(k * dt, q, qd)
-        worst = max(worst, float(np.max(np.abs(a - b) / np.maximum(np.abs(a), 1.0))))
-        data.ctrl[:] = a
-        mujoco.mj_step(mj_model, data)
     assert worst <= 1e-9
 
 

@@ -29,7 +29,8 @@ def _doc(obj: Any) -> str | None:
     if not isinstance(doc, str) or not doc.strip():
         return None
     # the default docstrings of object/type are not dobkit's
-    if doc in (object.__doc__, type.__doc__, object.__new__.__doc__, object.__init__.__doc__):
+    defaults = (object, type, staticmethod, classmethod, object.__new__, object.__init__)
+    if doc in {d.__doc__ for d in defaults}:
         return None
     return inspect.cleandoc(doc)
 
@@ -43,6 +44,8 @@ def _runtime(module: Any, path: list[str]) -> Any:
             if name not in obj.__dict__:
                 return None
             obj = obj.__dict__[name]
+            if isinstance(obj, (staticmethod, classmethod)):
+                obj = obj.__func__
         else:
             obj = getattr(obj, name, None)
         if obj is None:

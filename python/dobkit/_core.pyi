@@ -802,24 +802,29 @@ class Uido:
         """
     @staticmethod
     def from_def(q: QFilter, plant: SystemLike) -> Uido:
-        """staticmethod(function) -> method
+        """The UIDO that implements the DEF filter ``q`` on the nominal ``plant`` (section 3.3, the
+        other direction of :meth:`to_def`), if one exists.
 
-        Convert a function to be a static method.
+        A DEF is a UIDO exactly when its Q has the UIDO's structure (eqs. 59-61): relative
+        degree ``rho_q = rho_p + 1`` (section 3.4.1), ``N_u = N`` (every plant zero in Q's
+        numerator, section 3.4.2) and hence order ``n_q = n_p + n_i``. The UIDO then has the
+        generator ``1/s^n_i`` and Q's poles as observer poles.
 
-        A static method does not receive an implicit first argument.
-        To declare a static method, use this idiom:
+        Parameters
+        ----------
+        q : QFilter
+            From :func:`design_q`.
+        plant : system
+            The nominal plant ``q`` was designed for.
 
-             class C:
-                 @staticmethod
-                 def f(arg1, arg2, argN):
-                     ...
+        Returns
+        -------
+        Uido
 
-        It can be called either on the class (e.g. C.f()) or on an instance
-        (e.g. C().f()). Both the class and the instance are ignored, and
-        neither is passed implicitly as the first argument to the method.
-
-        Static methods in Python are similar to those found in Java or C++.
-        For a more advanced concept, see the classmethod builtin.
+        Raises
+        ------
+        InvalidValueError
+            Naming the condition that fails (relative degree, ``N_u``, another plant).
         """
     def observer_ss(self) -> StateSpace:
         """The observer as a :class:`StateSpace` with inputs ``(u, y)`` and outputs
@@ -912,45 +917,11 @@ class Trajectory:
     def sinusoid(
         c: JointValues, a: JointValues, w: JointValues, phi: JointValues | None = None
     ) -> Trajectory:
-        """staticmethod(function) -> method
-
-        Convert a function to be a static method.
-
-        A static method does not receive an implicit first argument.
-        To declare a static method, use this idiom:
-
-             class C:
-                 @staticmethod
-                 def f(arg1, arg2, argN):
-                     ...
-
-        It can be called either on the class (e.g. C.f()) or on an instance
-        (e.g. C().f()). Both the class and the instance are ignored, and
-        neither is passed implicitly as the first argument to the method.
-
-        Static methods in Python are similar to those found in Java or C++.
-        For a more advanced concept, see the classmethod builtin.
-        """
+        """``q_d(t) = c + a sin(w t + phi)`` per joint (scalars apply to every joint)."""
     @staticmethod
     def quintic(q0: JointValues, q1: JointValues, t0: float, t1: float) -> Trajectory:
-        """staticmethod(function) -> method
-
-        Convert a function to be a static method.
-
-        A static method does not receive an implicit first argument.
-        To declare a static method, use this idiom:
-
-             class C:
-                 @staticmethod
-                 def f(arg1, arg2, argN):
-                     ...
-
-        It can be called either on the class (e.g. C.f()) or on an instance
-        (e.g. C().f()). Both the class and the instance are ignored, and
-        neither is passed implicitly as the first argument to the method.
-
-        Static methods in Python are similar to those found in Java or C++.
-        For a more advanced concept, see the classmethod builtin.
+        """A rest-to-rest quintic move from ``q0`` at ``t0`` to ``q1`` at ``t1`` (zero velocity
+        and acceleration at both ends), held outside ``[t0, t1]``.
         """
     @staticmethod
     def sampled(
@@ -960,24 +931,8 @@ class Trajectory:
         qd: JointValues | None = None,
         qdd: JointValues | None = None,
     ) -> Trajectory:
-        """staticmethod(function) -> method
-
-        Convert a function to be a static method.
-
-        A static method does not receive an implicit first argument.
-        To declare a static method, use this idiom:
-
-             class C:
-                 @staticmethod
-                 def f(arg1, arg2, argN):
-                     ...
-
-        It can be called either on the class (e.g. C.f()) or on an instance
-        (e.g. C().f()). Both the class and the instance are ignored, and
-        neither is passed implicitly as the first argument to the method.
-
-        Static methods in Python are similar to those found in Java or C++.
-        For a more advanced concept, see the classmethod builtin.
+        """Samples ``q`` of shape ``(n_joints, N)`` at ``t0 + k dt``, linearly interpolated;
+        ``qd`` and ``qdd`` by second-order differences unless given (same shape).
         """
     @property
     def n_joints(self) -> int:

@@ -20,6 +20,13 @@ fn grid(t_end: f64, n: usize) -> Grid {
     }
 }
 
+/// The moving mass `1/(0.5 s^2)` with a PD controller and the binomial Q at 200 rad/s.
+fn moving_mass() -> (TransferFunction, crate::qfilter::QFilter, TransferFunction) {
+    let p = tf(&[1.0], &[0.0, 0.0, 0.5]);
+    let q = q_for(&p, 200.0, 1);
+    (p, q, tf(&[400.0, 40.0], &[1.0, 1e-3]))
+}
+
 fn q_for(p: &TransferFunction, w: f64, n_i: usize) -> crate::qfilter::QFilter {
     let spec = QSpec {
         cutoff: Some(w),
@@ -132,9 +139,7 @@ fn internal_model_principle() {
 
 #[test]
 fn rk4_and_sampled_converge_to_exact() {
-    let p = tf(&[1.0], &[0.0, 0.0, 0.5]);
-    let c = tf(&[400.0, 40.0], &[1.0, 1e-3]);
-    let q = q_for(&p, 200.0, 1);
+    let (p, q, c) = moving_mass();
     let sys = LoopSystem::new(&p, Dob::Def(&q), Some(&c)).unwrap();
     let spec = |n| {
         let mut spec = SimSpec::new(grid(0.2, n));
@@ -177,9 +182,7 @@ fn max_diff(a: &[f64], b: &[f64]) -> f64 {
 
 #[test]
 fn generic_filter_equals_designed_q() {
-    let p = tf(&[1.0], &[0.0, 0.0, 0.5]);
-    let q = q_for(&p, 200.0, 1);
-    let c = tf(&[400.0, 40.0], &[1.0, 1e-3]);
+    let (p, q, c) = moving_mass();
     let a = LoopSystem::new(&p, Dob::Def(&q), Some(&c)).unwrap();
     let filt = Dob::Filter {
         q: q.tf(),
@@ -247,9 +250,7 @@ fn bad_input() {
 
 #[test]
 fn initial_position_with_a_dob_at_the_setpoint_stays_put() {
-    let p = tf(&[1.0], &[0.0, 0.0, 0.5]);
-    let q = q_for(&p, 200.0, 1);
-    let c = tf(&[400.0, 40.0], &[1.0, 1e-3]);
+    let (p, q, c) = moving_mass();
     let sys = LoopSystem::new(&p, Dob::Def(&q), Some(&c)).unwrap();
     for sampling in [None, Some((1e-3, Method::Zoh))] {
         let mut spec = SimSpec::new(grid(0.5, 500));

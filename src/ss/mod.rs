@@ -618,32 +618,13 @@ mod tests {
 
     #[test]
     fn bad_shapes() {
-        let e = StateSpace::new(
-            DMatrix::zeros(2, 3),
-            DMatrix::zeros(2, 1),
-            DMatrix::zeros(1, 2),
-            DMatrix::zeros(1, 1),
-            None,
-        );
-        assert!(matches!(e, Err(Error::Dimension(_))));
-        let e = StateSpace::new(
-            DMatrix::zeros(2, 2),
-            DMatrix::zeros(3, 1),
-            DMatrix::zeros(1, 2),
-            DMatrix::zeros(1, 1),
-            None,
-        );
-        assert!(matches!(e, Err(Error::Dimension(_))));
-        let mut a = DMatrix::zeros(2, 2);
+        let z = DMatrix::zeros;
+        let ss = |a, b| StateSpace::new(a, b, z(1, 2), z(1, 1), None);
+        assert!(matches!(ss(z(2, 3), z(2, 1)), Err(Error::Dimension(_))));
+        assert!(matches!(ss(z(2, 2), z(3, 1)), Err(Error::Dimension(_))));
+        let mut a = z(2, 2);
         a[(1, 0)] = f64::NAN;
-        let e = StateSpace::new(
-            a,
-            DMatrix::zeros(2, 1),
-            DMatrix::zeros(1, 2),
-            DMatrix::zeros(1, 1),
-            None,
-        )
-        .unwrap_err();
+        let e = ss(a, z(2, 1)).unwrap_err();
         assert!(e.to_string().contains("(1, 0)"));
         assert!(matches!(
             tf_to_ss(&tf(&[0.0, 0.0, 1.0], &[1.0, 1.0]), Form::Observer),
