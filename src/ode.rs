@@ -54,13 +54,6 @@ pub trait Vector:
 {
     /// `n` zeros (`n` is `N` for an array).
     fn zeros(n: usize) -> Self;
-
-    /// A copy of `v` (whose length the caller has checked).
-    fn from_slice(v: &[f64]) -> Self {
-        let mut out = Self::zeros(v.len());
-        out.as_mut().copy_from_slice(v);
-        out
-    }
 }
 
 impl<const N: usize> Vector for [f64; N] {

@@ -145,3 +145,10 @@ def test_controller_bad_input():
         controller().step(0.0, [0.1, 0.2, 0.3], [0.0, 0.0])
     with pytest.raises(dobkit.InvalidValueError, match="samples at dt"):
         dobkit.robots.simulate(TRUE, controller(dt=1e-3), t_final=1.0, dt=2e-3)
+
+
+def test_two_link_mjcf_keeps_its_names():
+    """The arm is exported as its two-joint chain under the arm's names."""
+    mj_model, _ = load(TRUE, timestep=1e-3)
+    assert [mj_model.joint(i).name for i in range(2)] == ["j1", "j2"]
+    assert [mj_model.body(i).name for i in (1, 2)] == ["link1", "link2"]

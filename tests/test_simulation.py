@@ -522,3 +522,10 @@ def test_signal_returns_recorded_and_refuses_the_rest():
         res.signal("e")
     with pytest.raises(dobkit.InvalidValueError, match="not one of"):
         res.signal("q")
+
+
+def test_internal_spec_keywords_are_refused():
+    with pytest.raises(TypeError, match="friction"):
+        dobkit.Loop(P, dob=q_filter(), controller=C).simulate(
+            np.linspace(0.0, 0.01, 11), friction=(1.0, 0.0, None)
+        )

@@ -324,3 +324,13 @@ def test_place_observer_uido_double_integrator_cubic_generator(w):
     ref = sp.Poly((s + sp.Rational(w)) ** 5, s).all_coeffs()
     for k, (g, r) in enumerate(zip(got, ref, strict=True)):
         assert abs(float(g - r)) <= 1e-11 * float(abs(r)), (k, float(g), float(r))
+
+
+def test_matrices_come_back_c_contiguous():
+    """Numpy's default layout for every matrix the core returns."""
+    S = dobkit.ss([[0.0, 1.0], [-2.0, -3.0]], [[0.0], [1.0]], [[1.0, 0.0]], [[0.0]])
+    U = dobkit.Uido(dobkit.tf([1.0], [1.0, 0.0, 0.0]), integrators=1, cutoff=10.0)
+    arm = dobkit.robots.TwoLinkArm((1.0, 0.8), (0.5, 0.4), (0.25, 0.2), (0.02, 0.01))
+    for m in (S.A, S.B, S.C, S.obsv(), U.A, U.L, arm.mass_matrix([0.1, 0.2])):
+        assert m.flags.c_contiguous and m.dtype == np.float64
+    assert np.array_equal(S.A, [[0.0, 1.0], [-2.0, -3.0]])

@@ -784,8 +784,8 @@ class Uido:
         """``Q_UIDO = -H_ud`` (eq. 59), relative degree ``rho_p + 1``."""
     @property
     def _args(self) -> tuple[Any, ...]:
-        """``(plant, disturbance, bandwidth, poles, prototype)`` as given, for pickling and
-        :func:`dobkit.interop` helpers.
+        """``(plant, generator, cutoff, poles, prototype)`` as parsed: what the pickle rebuilds
+        the design from.
         """
     def one_minus_q(self) -> TransferFunction:
         """``1 - Q_UIDO = det(sI - A + L_p C) det(sI - A_d) / Delta``: contains the generator."""

@@ -24,7 +24,10 @@ def _f(values: Any) -> str:
     return " ".join(repr(float(v)) for v in np.ravel(values))
 
 
-def _chain_mjcf(robot: SerialChain, timestep: float) -> str:
+def _chain_mjcf(
+    robot: SerialChain, timestep: float, *, name: str = "dobkit_serial_chain", first: int = 0
+) -> str:
+    """The MJCF of ``robot``: bodies ``link{first}``, ... with joints ``j{first}``, ...."""
     n = robot.n_joints
     pos, rot, axis, jpos = robot.pos, robot.rot, robot.axis, robot.joint_pos
     mass, com, inertia = robot.mass, robot.com, robot.inertia
@@ -34,14 +37,17 @@ def _chain_mjcf(robot: SerialChain, timestep: float) -> str:
         r = rot[i]
         full = [inertia[i][0, 0], inertia[i][1, 1], inertia[i][2, 2],
                 inertia[i][0, 1], inertia[i][0, 2], inertia[i][1, 2]]  # fmt: skip
+        k = i + first
         body.append(
-            f'{ind}<body name="link{i}" pos="{_f(pos[i])}" xyaxes="{_f(r[:, 0])} {_f(r[:, 1])}">\n'
-            f'{ind}  <joint name="j{i}" {_JOINT} pos="{_f(jpos[i])}" axis="{_f(axis[i])}"/>\n'
+            f'{ind}<body name="link{k}" pos="{_f(pos[i])}" xyaxes="{_f(r[:, 0])} {_f(r[:, 1])}">\n'
+            f'{ind}  <joint name="j{k}" {_JOINT} pos="{_f(jpos[i])}" axis="{_f(axis[i])}"/>\n'
             f'{ind}  <inertial pos="{_f(com[i])}" mass="{_f(mass[i])}" fullinertia="{_f(full)}"/>'
         )
         close.append(f"{ind}</body>")
-    motors = "\n".join(f'    <motor joint="j{i}" gear="1" ctrllimited="false"/>' for i in range(n))
-    return f"""<mujoco model="dobkit_serial_chain">
+    motors = "\n".join(
+        f'    <motor joint="j{i + first}" gear="1" ctrllimited="false"/>' for i in range(n)
+    )
+    return f"""<mujoco model="{name}">
   <compiler angle="radian" inertiafromgeom="false"/>
   <option timestep="{timestep!r}" integrator="RK4" gravity="{_f(robot.gravity_vector)}">
     <flag contact="disable"/>
@@ -70,8 +76,10 @@ def to_mjcf(robot: TwoLinkArm | SerialChain, *, timestep: float = 1e-3) -> str:
     if timestep <= 0:
         raise InvalidValueError(f"timestep must be > 0 s, got {timestep}")
     require(robot, (TwoLinkArm, SerialChain), "robot")
-    # a planar arm is exported as the two-joint chain with its dynamics
-    return _chain_mjcf(robot.to_chain() if isinstance(robot, TwoLinkArm) else robot, timestep)
+    if isinstance(robot, TwoLinkArm):
+        # the two-joint chain with its dynamics, under the arm's names (link1/j1, link2/j2)
+        return _chain_mjcf(robot.to_chain(), timestep, name="dobkit_two_link", first=1)
+    return _chain_mjcf(robot, timestep)
 
 
 def load(robot: TwoLinkArm | SerialChain, **kwargs: Any) -> tuple[Any, Any]:

@@ -25,6 +25,9 @@ from dobkit.signals import Saturation, sample, split_disturbance
 
 __all__ = ["SIGNALS", "BatchResult", "Loop", "SimResult", "simulate_batch"]
 
+#: The keywords of :meth:`Loop.simulate` the core's spec takes as they are.
+_SIM_OPTIONS = {"Ts", "method", "hold", "discretization", "prewarp", "substeps", "x0"}
+
 #: The recorded signals, in the order of ``SimResult.outputs``.
 SIGNALS: tuple[str, ...] = _core.LOOP_SIGNALS
 
@@ -250,6 +253,9 @@ class Loop:
         """The core's spec of a run; ``options`` are :meth:`simulate`'s other keywords."""
         saturation = options.pop("saturation", None)
         record = options.pop("record", None)
+        unknown = sorted(set(options) - _SIM_OPTIONS)
+        if unknown:
+            raise TypeError(f"simulate() got an unexpected keyword argument {unknown[0]!r}")
         t = real_array(t, "t")
         if t.ndim != 1:
             raise DimensionError(f"t must be 1-D, got shape {t.shape}")

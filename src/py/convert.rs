@@ -184,8 +184,13 @@ pub(crate) fn complex_points<'py>(
 }
 
 /// `obj` as a numpy array of a real (integer or float) dtype: `TypeError` for bools and
-/// other dtypes, `InvalidValueError` for complex ones.
-fn real_ndarray<'py>(obj: &Bound<'py, PyAny>, what: &str) -> PyResult<Bound<'py, PyUntypedArray>> {
+/// other dtypes, and for complex ones an `InvalidValueError` when `complex_is_value` (a
+/// matrix of the right kind with the wrong entries), else a `TypeError`.
+fn real_ndarray<'py>(
+    obj: &Bound<'py, PyAny>,
+    what: &str,
+    complex_is_value: bool,
+) -> PyResult<Bound<'py, PyUntypedArray>> {
     if obj.is_instance_of::<PyBool>() {
         return Err(PyTypeError::new_err(format!(
             "{what}: expected real numbers, got a bool"
@@ -194,7 +199,7 @@ fn real_ndarray<'py>(obj: &Bound<'py, PyAny>, what: &str) -> PyResult<Bound<'py,
     let arr = as_ndarray(obj, what)?;
     match arr.dtype().kind() {
         b'f' | b'i' | b'u' => Ok(arr),
-        b'c' => Err(InvalidValueError::new_err(format!(
+        b'c' if complex_is_value => Err(InvalidValueError::new_err(format!(
             "{what}: complex entries are not supported (got dtype {})",
             arr.dtype()
         ))),
@@ -208,7 +213,7 @@ fn real_ndarray<'py>(obj: &Bound<'py, PyAny>, what: &str) -> PyResult<Bound<'py,
 /// A real matrix from a scalar (1x1), a 1-D sequence (one row, as numpy.atleast_2d) or a 2-D
 /// array; finite entries. `what` names the argument.
 pub(crate) fn real_matrix(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<nalgebra::DMatrix<f64>> {
-    let arr = real_ndarray(obj, what)?;
+    let arr = real_ndarray(obj, what, true)?;
     let shape = arr.shape().to_vec();
     let (r, c) = match shape.len() {
         0 => (1, 1),
@@ -242,7 +247,7 @@ pub(crate) fn real_array(
     what: &str,
     shape: &[usize],
 ) -> PyResult<Vec<f64>> {
-    let arr = real_ndarray(obj, what)?;
+    let arr = real_ndarray(obj, what, false)?;
     if arr.shape() != shape {
         return Err(DimensionError::new_err(format!(
             "{what}: expected shape {shape:?}, got {:?}",
@@ -297,13 +302,15 @@ pub(crate) fn signal_mask<const K: usize>(
     Ok(keep)
 }
 
-/// A core matrix as a new numpy array (rust-numpy's nalgebra conversion).
+/// A core matrix as a new C-ordered numpy array, as numpy makes them (nalgebra stores
+/// columns; the storage of the transpose is the row-major copy, made once).
 pub(crate) fn to_numpy<'py>(
     py: Python<'py>,
     m: &nalgebra::DMatrix<f64>,
 ) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
-    use numpy::ToPyArray;
-    Ok(m.to_pyarray(py))
+    use numpy::PyArrayMethods;
+    let rows = m.transpose();
+    numpy::PyArray1::from_slice(py, rows.as_slice()).reshape([m.nrows(), m.ncols()])
 }
 
 /// The canonical form of `to_ss(form=)`.
@@ -321,13 +328,16 @@ pub(crate) fn parse_form(form: &str) -> PyResult<crate::ss::Form> {
 /// Above this many points a frequency response is computed with the GIL released.
 const DETACH_POINTS: usize = 4096;
 
+/// A frequency response as returned to Python.
+pub(crate) type Response<'py> = PyResult<Bound<'py, numpy::PyArray1<Complex64>>>;
+
 /// `f(omega)` of a real array `omega` as a complex numpy array: the frequency responses of
 /// `TransferFunction` and `StateSpace`, the GIL released for large inputs.
 pub(crate) fn response<'py>(
     py: Python<'py>,
     omega: &Bound<'py, PyAny>,
     f: impl Fn(&[f64]) -> crate::Result<Vec<Complex64>> + Send + Sync,
-) -> PyResult<Bound<'py, numpy::PyArray1<Complex64>>> {
+) -> Response<'py> {
     let w = real_vec(omega, "omega")?;
     let out = if w.len() >= DETACH_POINTS {
         py.detach(|| f(&w))?

@@ -114,7 +114,9 @@ fn is_control<'py>(obj: &Bound<'py, PyAny>, name: &str) -> PyResult<bool> {
 /// python-control's timebase: `0` is continuous; `None`/`True` (unspecified) are refused.
 fn control_dt(obj: &Bound<'_, PyAny>) -> PyResult<Option<f64>> {
     let dt = obj.getattr("dt")?;
-    if dt.is_none() || dt.is_instance_of::<PyBool>() {
+    // True (any sampling time) or None is unspecified; False == 0 is continuous
+    let unspecified = dt.is_none() || (dt.is_instance_of::<PyBool>() && dt.extract::<bool>()?);
+    if unspecified {
         return Err(PyTypeError::new_err(
             "python-control system with unspecified sampling time (dt=True or None); give dobkit the sampling time in seconds",
         ));
@@ -191,6 +193,14 @@ fn real_number(obj: &Bound<'_, PyAny>) -> PyResult<Option<f64>> {
     Ok(Some(obj.extract()?))
 }
 
+/// The static gain `k` as `TransferFunction([k], [1], dt)` builds it (a non-finite gain is a
+/// non-finite numerator).
+fn gain_tf(py: Python<'_>, k: f64, dt: Option<f64>) -> PyResult<TransferFunction> {
+    let num = pyo3::types::PyList::new(py, [k])?;
+    let den = pyo3::types::PyList::new(py, [1.0])?;
+    tf_from_coeffs(num.as_any(), den.as_any(), dt)
+}
+
 /// The right-hand operand of `TransferFunction` arithmetic beyond `TransferFunction`, `int`
 /// and `float`: numpy reals and python-control transfer functions; `None` for anything else
 /// (the operator returns `NotImplemented`).
@@ -199,13 +209,14 @@ pub(crate) fn operand(
     dt: Option<f64>,
 ) -> PyResult<Option<TransferFunction>> {
     if let Some(k) = real_number(obj)? {
-        return Ok(Some(TransferFunction::gain(k, dt)?));
+        return Ok(Some(gain_tf(obj.py(), k, dt)?));
     }
     from_control_tf(obj)
 }
 
-/// Any system description as a core value; `dt` is the timebase of pairs and numbers.
-pub(crate) fn system(obj: &Bound<'_, PyAny>, dt: Option<f64>) -> PyResult<System> {
+/// Any system description as a core value; `dt` is the timebase of pairs and numbers (and
+/// is read only for them).
+pub(crate) fn system(obj: &Bound<'_, PyAny>, dt: Option<&Bound<'_, PyAny>>) -> PyResult<System> {
     if let Ok(g) = obj.cast::<PyTransferFunction>() {
         return Ok(System::Tf(g.get().inner.clone()));
     }
@@ -223,12 +234,13 @@ pub(crate) fn system(obj: &Bound<'_, PyAny>, dt: Option<f64>) -> PyResult<System
             return Ok(System::Tf(tf_from_coeffs(
                 &pair.get_item(0)?,
                 &pair.get_item(1)?,
-                dt,
+                super::convert::sampling_time(dt)?,
             )?));
         }
     }
     if let Some(k) = real_number(obj)? {
-        return Ok(System::Tf(TransferFunction::gain(k, dt)?));
+        let dt = super::convert::sampling_time(dt)?;
+        return Ok(System::Tf(gain_tf(obj.py(), k, dt)?));
     }
     Err(PyTypeError::new_err(format!(
         "expected a dobkit.TransferFunction, a SISO control.TransferFunction, a (num, den) pair or a real number, got {}",
@@ -242,19 +254,18 @@ pub(crate) fn system_tf(obj: &Bound<'_, PyAny>) -> PyResult<TransferFunction> {
     system_tf_dt(obj, None)
 }
 
-fn system_tf_dt(obj: &Bound<'_, PyAny>, dt: Option<f64>) -> PyResult<TransferFunction> {
+fn system_tf_dt(
+    obj: &Bound<'_, PyAny>,
+    dt: Option<&Bound<'_, PyAny>>,
+) -> PyResult<TransferFunction> {
+    if let Some(s) = from_control_ss(obj)? {
+        // the MIMO check names the python-control system
+        require_siso(obj)?;
+        return Ok(s.to_tf()?);
+    }
     match system(obj, dt)? {
         System::Tf(g) => Ok(g),
-        System::Ss(s) => {
-            if !s.is_siso() {
-                return Err(DimensionError::new_err(format!(
-                    "SISO only: got a state-space system with {} outputs and {} inputs",
-                    s.c().nrows(),
-                    s.b().ncols()
-                )));
-            }
-            Ok(s.to_tf()?)
-        }
+        System::Ss(s) => Ok(s.to_tf()?),
     }
 }
 
@@ -315,7 +326,7 @@ pub(crate) fn as_tf<'py>(
     if sys.cast::<PyTransferFunction>().is_ok() {
         return Ok(sys.clone());
     }
-    let g = system_tf_dt(sys, super::convert::sampling_time(dt)?)?;
+    let g = system_tf_dt(sys, dt)?;
     Ok(Py::new(sys.py(), PyTransferFunction::wrap(g))?
         .into_bound(sys.py())
         .into_any())
@@ -336,7 +347,7 @@ pub(crate) fn as_system<'py>(
         return Ok(sys.clone());
     }
     let py = sys.py();
-    Ok(match system(sys, super::convert::sampling_time(dt)?)? {
+    Ok(match system(sys, dt)? {
         System::Tf(g) => Py::new(py, PyTransferFunction::wrap(g))?
             .into_bound(py)
             .into_any(),

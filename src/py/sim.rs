@@ -164,14 +164,10 @@ impl PySimSpec {
         record: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let grid = times(t)?;
-        let substeps = usize::try_from(substeps)
-            .ok()
-            .filter(|s| (1..=1_000_000).contains(s))
-            .ok_or_else(|| {
-                InvalidValueError::new_err(format!(
-                    "substeps must be in 1..=1000000, got {substeps}"
-                ))
-            })?;
+        let substeps = usize::try_from(substeps).map_err(|_| {
+            InvalidValueError::new_err(format!("substeps must be in 1..=1000000, got {substeps}"))
+        })?;
+        Integrator::Rk4 { substeps }.validate()?;
         let n = grid.len;
         let mut spec = SimSpec::new(grid);
         spec.r = signal_or_zeros(r, "r", n)?;

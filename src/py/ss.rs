@@ -8,7 +8,7 @@ use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
-use super::convert::{real_matrix, real_vec, response, sampling_time, to_numpy};
+use super::convert::{real_matrix, real_vec, response, sampling_time, to_numpy, Response};
 use super::errors::InvalidValueError;
 use super::lti::{system, to_control, PyStateSpace, PyTransferFunction, System};
 use crate::discrete::{self, Method};
@@ -146,11 +146,7 @@ impl PyStateSpace {
     /// Frequency response ``C (j omega I - A)^-1 B + D`` of a SISO system as one complex array
     /// (not python-control's ``(mag, phase, omega)``), by Gaussian elimination per frequency
     /// with Smith division (no underflow at ``omega = 1e-100``); discrete: at ``exp(j omega dt)``.
-    fn frequency_response<'py>(
-        &self,
-        py: Python<'py>,
-        omega: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray1<Complex64>>> {
+    fn frequency_response<'py>(&self, py: Python<'py>, omega: &Bound<'py, PyAny>) -> Response<'py> {
         response(py, omega, |w| self.inner.frequency_response(w))
     }
 

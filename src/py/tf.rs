@@ -7,7 +7,7 @@ use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyComplex, PyFloat, PyInt, PyTuple};
 
-use super::convert::{complex_points, parse_form, response, sampling_time};
+use super::convert::{complex_points, parse_form, response, sampling_time, Response};
 use super::errors::InvalidValueError;
 use super::format;
 use super::lti::{to_control, PyStateSpace, PyTransferFunction, System};
@@ -104,10 +104,7 @@ impl PyTransferFunction {
     /// designed filter (eq. 19).
     #[getter]
     fn zeros_at_origin(&self) -> i64 {
-        if self.inner.is_zero() {
-            return 0;
-        }
-        self.inner.num().valuation() as i64 - self.inner.den().valuation() as i64
+        self.inner.zeros_at_origin()
     }
 
     /// Poles (roots of the denominator) as a complex array.
@@ -206,11 +203,7 @@ impl PyTransferFunction {
     /// used, powers of ``s`` are applied with exact phase and a separate exponent, and complex
     /// division does not square the denominator, so nothing overflows or underflows unless the
     /// value itself does. The GIL is released for large inputs.
-    fn frequency_response<'py>(
-        &self,
-        py: Python<'py>,
-        omega: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray1<Complex64>>> {
+    fn frequency_response<'py>(&self, py: Python<'py>, omega: &Bound<'py, PyAny>) -> Response<'py> {
         response(py, omega, |w| self.inner.frequency_response(w))
     }
 

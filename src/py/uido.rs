@@ -91,7 +91,18 @@ impl PyUido {
         poles: UidoPoles,
     ) -> PyResult<Self> {
         let inner = uido::uido_with_poles(&plant, &generator, &poles)?;
-        let (cutoff, given, prototype) = match &poles {
+        Self::with_args(py, inner, plant, &generator, &poles)
+    }
+
+    /// A designed UIDO with the arguments that rebuild it.
+    fn with_args(
+        py: Python<'_>,
+        inner: Uido,
+        plant: crate::tf::TransferFunction,
+        generator: &Poly,
+        poles: &UidoPoles,
+    ) -> PyResult<Self> {
+        let (cutoff, given, prototype) = match poles {
             UidoPoles::Prototype {
                 bandwidth,
                 butterworth,
@@ -288,9 +299,10 @@ impl PyUido {
             ))
         })?;
         let p = system_tf(plant)?;
-        let u = Uido::from_def(q.get().inner(), &p)?;
+        let inner = Uido::from_def(q.get().inner(), &p)?;
         let generator = Poly::monomial(q.get().inner().integrators());
-        Self::build(py, p, generator, UidoPoles::Given(u.poles()?))
+        let poles = UidoPoles::Given(inner.poles()?);
+        Self::with_args(py, inner, p, &generator, &poles)
     }
 
     /// The observer as a :class:`StateSpace` with inputs ``(u, y)`` and outputs
@@ -298,8 +310,8 @@ impl PyUido {
     fn observer_ss(&self) -> PyResult<PyStateSpace> {
         Ok(PyStateSpace::wrap(self.inner.observer_ss()?))
     }
-    /// ``(plant, disturbance, bandwidth, poles, prototype)`` as given, for pickling and
-    /// :func:`dobkit.interop` helpers.
+    /// ``(plant, generator, cutoff, poles, prototype)`` as parsed: what the pickle rebuilds
+    /// the design from.
     #[getter]
     fn _args<'py>(&self, py: Python<'py>) -> Bound<'py, PyTuple> {
         self.args.bind(py).clone()

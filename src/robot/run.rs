@@ -532,7 +532,7 @@ where
     x.as_mut()[n..].copy_from_slice(qd0);
     // a compile-time constant for fixed-size vectors
     let n = x.as_ref().len() / 2;
-    let z = || V::from_slice(&vec![0.0; n]);
+    let z = || V::zeros(n);
     let (mut q_d, mut qd_d, mut qdd_d) = (z(), z(), z());
     let (mut u, mut u_lim, mut tr, mut dh) = (z(), z(), z(), z());
     let mut stages = Mechanical::<V>::new(n);

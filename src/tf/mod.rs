@@ -234,6 +234,15 @@ impl TransferFunction {
         self.num.roots()
     }
 
+    /// Exact zeros at the origin net of exact poles there: the power of the factor `s` (`z`)
+    /// in the coefficients as stored, negative for integrators; 0 for the zero function.
+    pub fn zeros_at_origin(&self) -> i64 {
+        if self.is_zero() {
+            return 0;
+        }
+        self.num.valuation() as i64 - self.den.valuation() as i64
+    }
+
     /// `deg D - deg N`; `None` for the zero transfer function.
     pub fn relative_degree(&self) -> Option<i64> {
         (!self.is_zero()).then(|| self.den.degree() as i64 - self.num.degree() as i64)
@@ -625,5 +634,17 @@ mod tests {
         d[6] *= 1.0 + 1e-6;
         let c = TransferFunction::new(Poly::constant(1.0), Poly::new(d).unwrap(), None).unwrap();
         assert!(!a.allclose(&c, 1e-9, 0.0).unwrap());
+    }
+
+    /// The net power of `s` at the origin, as written: `s^2 (s + 1) / (s (s + 2))` has one,
+    /// `1/s^2` minus two, the zero function none.
+    #[test]
+    fn zeros_at_origin_counts_exact_factors() {
+        assert_eq!(
+            tf(&[0.0, 0.0, 1.0, 1.0], &[0.0, 2.0, 1.0]).zeros_at_origin(),
+            1
+        );
+        assert_eq!(tf(&[1.0], &[0.0, 0.0, 1.0]).zeros_at_origin(), -2);
+        assert_eq!(tf(&[0.0], &[1.0, 1.0]).zeros_at_origin(), 0);
     }
 }

@@ -117,8 +117,8 @@ cutoff 400 rad/s), simulated by `dobkit.Loop` in Rust (exact discretisation for 
 - **Cogging** (0.05 N, 4 mm pitch) at 20 mm/s, a tone at {res["w_cog"]:.1f} rad/s: steady-state
   error amplitude {cog["pd"]:.3e} m with PD, {cog["dob"]:.3e} m with the DOB; ratio
   {cog_ratio:.5f} against |1 - Q(j w)| = {omq:.5f} (P = P_n, so H_dy,DOB / H_dy,PD = 1 - Q).
-- **UIDO = DEF** in time (section 3.3): the loop with `Uido(P, 1, 400)` and with its `to_def()`
-  give the same y to {res["uido_def"]:.1e} (relative).
+- **UIDO = DEF** in time (section 3.3): the loop with `Uido(P, integrators=1, cutoff=400)`
+  and with its `to_def()` give the same y to {res["uido_def"]:.1e} (relative).
 - **Sampled data**: controller and DOB discretised and run every Ts, plant continuous; the
   deviation from the continuous loop after a 2 N load step, relative to its peak:
 

@@ -122,7 +122,7 @@ fn pair(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<[f64; 2]> {
     let v = real_vec(obj, what)?;
     <[f64; 2]>::try_from(v.as_slice()).map_err(|_| {
         DimensionError::new_err(format!(
-            "{what}: the two-link arm has 2 links, got {} values",
+            "{what}: the two-link arm has 2 joints, got {} values",
             v.len()
         ))
     })
