@@ -12,6 +12,7 @@
 use std::mem::MaybeUninit;
 
 use crate::error::{check_finite, Error, Result};
+use crate::exec::Stop;
 use crate::ode::{JointVec, Mechanical, Vector};
 use crate::robot::control::{check_dt, positive, Controller, Sample};
 use crate::robot::model::Robot;
@@ -90,8 +91,6 @@ pub struct RunSpec {
     /// Which of [`SIGNALS`] to record (the others come back empty): a large batch that needs
     /// only the tracking errors keeps a fifth of the memory.
     pub record: [bool; 5],
-    /// Cancellation (Ctrl-C), looked at every few thousand steps.
-    pub stop: crate::exec::Stop,
 }
 
 /// The recorded signals of a run, in the order of [`RunSpec::record`].
@@ -310,7 +309,8 @@ fn check_output_size(runs: usize, n: usize, steps: usize, record: &[bool; 5]) ->
     Ok(())
 }
 
-/// Runs a copy of `controller` on `robot` along `traj` with sampling time `dt`. The inner
+/// Runs a copy of `controller` on `robot` along `traj` with sampling time `dt`, ended early
+/// with `Interrupted` when `stop` is set (looked at every [`Stop::EVERY`] steps). The inner
 /// loop allocates nothing for the two-link arm (a serial chain's dynamics allocate).
 pub fn run(
     robot: &Robot,
@@ -318,13 +318,21 @@ pub fn run(
     traj: &Trajectory,
     dt: f64,
     spec: &RunSpec,
+    stop: &Stop,
 ) -> Result<TrackingRun> {
     let start = prepare(robot, controller, traj, dt, spec)?;
     let n = robot.n_joints();
     check_output_size(1, n, start.steps, &spec.record)?;
     let mut out = TrackingRun::alloc(1, n, start.steps, dt, &spec.record)?;
     let block = out.blocks(&spec.record).pop().expect("one block");
-    run_into(robot, controller, traj, dt, spec, &start, block)?;
+    let input = RunInput {
+        traj,
+        dt,
+        spec,
+        start: &start,
+        stop,
+    };
+    run_into(robot, controller, input, block)?;
     // SAFETY: the run returned Ok, so it wrote its whole block
     unsafe { out.set_written(&spec.record) };
     Ok(out)
@@ -336,12 +344,13 @@ pub fn run(
 pub fn run_batch(
     jobs: &[(&Robot, &Controller, &Trajectory, f64, &RunSpec)],
     threads: Option<usize>,
+    stop: &Stop,
 ) -> Result<TrackingRun> {
     let batch = prepare_batch(jobs)?;
     let (runs, n, steps, dt, record) = (jobs.len(), batch.n, batch.steps, batch.dt, batch.record);
     check_output_size(runs, n, steps, &record)?;
     let mut out = TrackingRun::alloc(runs, n, steps, dt, &record)?;
-    run_blocks(jobs, &batch.starts, out.blocks(&record), threads)?;
+    run_blocks(jobs, &batch.starts, out.blocks(&record), threads, stop)?;
     // SAFETY: every run returned Ok, so each wrote its whole block
     unsafe { out.set_written(&record) };
     Ok(out)
@@ -355,6 +364,7 @@ pub fn run_batch_into(
     jobs: &[(&Robot, &Controller, &Trajectory, f64, &RunSpec)],
     threads: Option<usize>,
     out: [&mut [f64]; 5],
+    stop: &Stop,
 ) -> Result<Vec<f64>> {
     let batch = prepare_batch(jobs)?;
     let len = jobs.len() * batch.n * batch.steps;
@@ -381,6 +391,7 @@ pub fn run_batch_into(
         &batch.starts,
         split_blocks(fields, jobs.len(), batch.n * batch.steps),
         threads,
+        stop,
     )?;
     Ok((0..batch.steps).map(|k| k as f64 * batch.dt).collect())
 }
@@ -436,6 +447,7 @@ fn run_blocks(
     starts: &[Start],
     blocks: Vec<Block<'_>>,
     threads: Option<usize>,
+    stop: &Stop,
 ) -> Result<()> {
     use rayon::prelude::*;
     let pool = crate::exec::thread_pool(threads)?;
@@ -443,7 +455,16 @@ fn run_blocks(
         blocks
             .into_par_iter()
             .zip(jobs.par_iter().zip(starts))
-            .map(|(block, (&(r, c, tr, dt, s), start))| run_into(r, c, tr, dt, s, start, block))
+            .map(|(block, (&(r, c, traj, dt, spec), start))| {
+                let input = RunInput {
+                    traj,
+                    dt,
+                    spec,
+                    start,
+                    stop,
+                };
+                run_into(r, c, input, block)
+            })
             .collect()
     });
     for (i, r) in results.into_iter().enumerate() {
@@ -456,20 +477,12 @@ fn run_blocks(
 fn run_into(
     robot: &Robot,
     controller: &Controller,
-    traj: &Trajectory,
-    dt: f64,
-    spec: &RunSpec,
-    start: &Start,
+    input: RunInput<'_>,
     out: Block<'_>,
 ) -> Result<()> {
+    let start = input.start;
     let mut ctl = controller.clone();
     ctl.reset(&start.q0, &start.qd0);
-    let input = RunInput {
-        traj,
-        dt,
-        spec,
-        start,
-    };
     match robot {
         // fixed-size joint vectors: the step unrolls over the two joints (the inner loop)
         Robot::TwoLink(arm) => simulate_into::<[f64; 2], _>(
@@ -496,6 +509,7 @@ struct RunInput<'a> {
     dt: f64,
     spec: &'a RunSpec,
     start: &'a Start,
+    stop: &'a Stop,
 }
 
 /// The loop of [`run`] on validated input, `fd(q, qd, tau, qdd)` the robot's forward dynamics.
@@ -515,6 +529,7 @@ where
         dt,
         spec,
         start,
+        stop,
     } = input;
     let (steps, q0, qd0) = (start.steps, &start.q0[..], &start.qd0[..]);
     let rec = out.each_ref().map(|b| !b.is_empty());
@@ -540,7 +555,7 @@ where
         && spec.disturbance.coulomb.is_empty()
         && spec.disturbance.viscous.is_empty());
     for k in 0..steps {
-        spec.stop.check(k)?;
+        stop.check(k)?;
         let tk = k as f64 * dt;
         traj.eval_into(tk, q_d.as_mut(), qd_d.as_mut(), qdd_d.as_mut());
         let desired = (q_d.as_ref(), qd_d.as_ref(), qdd_d.as_ref());

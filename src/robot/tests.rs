@@ -4,6 +4,7 @@
 use super::run::*;
 use super::{Robot, Trajectory, TwoLinkArm};
 use crate::error::Error;
+use crate::exec::Stop;
 use crate::robot::control::*;
 
 /// The two storage paths of [`run`]: the closed-form arm on fixed-size vectors and the same
@@ -31,10 +32,9 @@ fn fixed_size_and_chain_paths_agree() {
             integrator,
             torque_limit: Some(vec![4.0, 1.5]),
             record: [true; 5],
-            stop: crate::exec::Stop::default(),
         };
-        let a = run(&arm, &c, &traj(), dt, &spec).unwrap();
-        let b = run(&chain, &c, &traj(), dt, &spec).unwrap();
+        let a = run(&arm, &c, &traj(), dt, &spec, &Stop::default()).unwrap();
+        let b = run(&chain, &c, &traj(), dt, &spec, &Stop::default()).unwrap();
         let clipped = a
             .tau
             .iter()
@@ -85,15 +85,14 @@ fn batch_blocks_are_the_single_runs() {
         integrator: Integrator::RK4,
         torque_limit: None,
         record: [true; 5],
-        stop: crate::exec::Stop::default(),
     };
     let tr = traj();
     let jobs: Vec<_> = ctls.iter().map(|c| (&robot, c, &tr, dt, &spec)).collect();
     for threads in [1, 2] {
-        let b = run_batch(&jobs, Some(threads)).unwrap();
+        let b = run_batch(&jobs, Some(threads), &Stop::default()).unwrap();
         assert_eq!((b.runs, b.n, b.t.len()), (3, 2, 300));
         for (r, c) in ctls.iter().enumerate() {
-            let one = run(&robot, c, &tr, dt, &spec).unwrap();
+            let one = run(&robot, c, &tr, dt, &spec, &Stop::default()).unwrap();
             let block = |v: &[f64]| v[r * 600..(r + 1) * 600].to_vec();
             assert_eq!(block(&b.q), one.q);
             assert_eq!(block(&b.d_hat), one.d_hat);
@@ -107,8 +106,8 @@ fn batch_blocks_are_the_single_runs() {
     };
     let jobs_e: Vec<_> = ctls.iter().map(|c| (&robot, c, &tr, dt, &e_only)).collect();
     let (all, e) = (
-        run_batch(&jobs, None).unwrap(),
-        run_batch(&jobs_e, None).unwrap(),
+        run_batch(&jobs, None, &Stop::default()).unwrap(),
+        run_batch(&jobs_e, None, &Stop::default()).unwrap(),
     );
     assert_eq!(e.e, all.e);
     assert!(e.q.is_empty() && e.qd.is_empty() && e.tau.is_empty() && e.d_hat.is_empty());
@@ -117,26 +116,36 @@ fn batch_blocks_are_the_single_runs() {
     let [q, qd, tau, e_, d_hat] = &mut bufs[..] else {
         unreachable!()
     };
-    let t = run_batch_into(&jobs, Some(2), [q, qd, tau, e_, d_hat]).unwrap();
+    let t = run_batch_into(&jobs, Some(2), [q, qd, tau, e_, d_hat], &Stop::default()).unwrap();
     assert_eq!(t, all.t);
     assert_eq!((&bufs[0], &bufs[3], &bufs[4]), (&all.q, &all.e, &all.d_hat));
     let mut short_buf = vec![0.0; 10];
     let [q, qd, tau, _, d_hat] = &mut bufs[..] else {
         unreachable!()
     };
-    let wrong = run_batch_into(&jobs, None, [q, qd, tau, &mut short_buf, d_hat]);
+    let wrong = run_batch_into(
+        &jobs,
+        None,
+        [q, qd, tau, &mut short_buf, d_hat],
+        &Stop::default(),
+    );
     assert!(matches!(wrong, Err(Error::Dimension(m)) if m.contains("for e has 10 entries")));
     let mixed_record = [jobs[0], jobs_e[1]];
     assert!(
-        matches!(run_batch(&mixed_record, None), Err(Error::InvalidValue(m)) if m.starts_with("run 1:"))
+        matches!(run_batch(&mixed_record, None, &Stop::default()), Err(Error::InvalidValue(m)) if m.starts_with("run 1:"))
     );
     let short = RunSpec {
         t_final: 0.2,
         ..spec.clone()
     };
     let mixed = [jobs[0], (&robot, &ctls[1], &tr, dt, &short)];
-    assert!(matches!(run_batch(&mixed, None), Err(Error::Dimension(m)) if m.starts_with("run 1:")));
-    assert!(matches!(run_batch(&[], None), Err(Error::Dimension(_))));
+    assert!(
+        matches!(run_batch(&mixed, None, &Stop::default()), Err(Error::Dimension(m)) if m.starts_with("run 1:"))
+    );
+    assert!(matches!(
+        run_batch(&[], None, &Stop::default()),
+        Err(Error::Dimension(_))
+    ));
 }
 
 /// The fast mode against the closed-form eigenvalue of the 2x2 `M^-1 D` (trace and
@@ -173,9 +182,8 @@ fn fast_mode_gain_closed_form_and_stability() {
             integrator: Integrator::RK4,
             torque_limit: None,
             record: [false, false, true, false, false],
-            stop: crate::exec::Stop::default(),
         };
-        let tau_max = run(&robot, &c, &traj(), dt, &spec)
+        let tau_max = run(&robot, &c, &traj(), dt, &spec, &Stop::default())
             .unwrap()
             .tau
             .iter()
@@ -214,9 +222,16 @@ fn friction_follows_the_stage_velocity() {
         integrator: Integrator::RK4,
         torque_limit: None,
         record: [true; 5],
-        stop: crate::exec::Stop::default(),
     };
-    let out = run(&Robot::TwoLink(arm), &c, &traj(), dt, &spec).unwrap();
+    let out = run(
+        &Robot::TwoLink(arm),
+        &c,
+        &traj(),
+        dt,
+        &spec,
+        &Stop::default(),
+    )
+    .unwrap();
     let u = [out.tau[0], out.tau[2]]; // the command of step 0 (joint-major, N = 2)
     let f = |q: [f64; 2], v: [f64; 2]| {
         let t = [0, 1].map(|i| {
@@ -266,13 +281,46 @@ fn dt_bound_and_dimensions() {
         integrator: Integrator::RK4,
         torque_limit: None,
         record: [true; 5],
-        stop: crate::exec::Stop::default(),
     };
     let robot = arm([1.3, 0.8], [0.3, 0.2], [0.04, 0.02]);
     assert!(matches!(
-        run(&robot, &c, &tr, 1e-3, &spec),
+        run(&robot, &c, &tr, 1e-3, &spec, &Stop::default()),
         Err(Error::Dimension(_))
     ));
+}
+
+/// A set stop flag ends a single run and every run of a batch with `Interrupted`, at the
+/// first look (step 0).
+#[test]
+fn a_set_stop_flag_ends_robot_runs() {
+    use std::sync::atomic::AtomicBool;
+    use std::sync::Arc;
+    let gains = Tracking::new(vec![0.9, 0.9], vec![20.0, 25.0]).unwrap();
+    let dt = 1e-3;
+    let c = Controller::Dob(
+        DobTracking::new(vec![0.5, 0.1], vec![0.01, 0.02], gains, None, dt).unwrap(),
+    );
+    let robot = arm([1.3, 0.8], [0.3, 0.2], [0.04, 0.02]);
+    let spec = RunSpec {
+        t_final: 1.0,
+        start: None,
+        disturbance: Disturbance::default(),
+        integrator: Integrator::RK4,
+        torque_limit: None,
+        record: [true; 5],
+    };
+    let stop = Stop::new(Arc::new(AtomicBool::new(true)));
+    let tr = traj();
+    assert!(matches!(
+        run(&robot, &c, &tr, dt, &spec, &stop),
+        Err(Error::Interrupted(_))
+    ));
+    let jobs = [(&robot, &c, &tr, dt, &spec); 3];
+    assert!(matches!(
+        run_batch(&jobs, Some(2), &stop),
+        Err(Error::Interrupted(_))
+    ));
+    assert!(run(&robot, &c, &tr, dt, &spec, &Stop::default()).is_ok());
 }
 
 pub(crate) fn arm(m: [f64; 2], lc: [f64; 2], i: [f64; 2]) -> Robot {

@@ -108,7 +108,6 @@ fn run_spec(n: usize, start: &Trajectory, o: &RunOptions<'_, '_>) -> PyResult<Ru
             .map(|v| per_joint(v, n, "torque_limit"))
             .transpose()?,
         record,
-        stop: crate::exec::Stop::default(),
     })
 }
 
@@ -210,13 +209,7 @@ pub(crate) fn simulate<'py>(
     // the controller meanwhile (it used to raise "Already borrowed").
     drop(controller);
     let steps = run_steps(t_final, dt);
-    let run = interruptible(py, steps, |stop| {
-        let spec = RunSpec {
-            stop: stop.clone(),
-            ..spec
-        };
-        run::run(&r, &ctl, &traj, dt, &spec)
-    })??;
+    let run = interruptible(py, steps, |stop| run::run(&r, &ctl, &traj, dt, &spec, stop))??;
     run_dict(py, run, record, false)
 }
 
@@ -287,19 +280,9 @@ pub(crate) fn simulate_robots<'py>(
         .collect();
     drop(controllers); // the runs work on copies: no borrow held while the GIL is released
     let steps = run_steps(t_final, dt).saturating_mul(rs.len());
-    let with_stop = |stop: &crate::exec::Stop| -> Vec<RunSpec> {
-        specs
-            .iter()
-            .map(|s| RunSpec {
-                stop: stop.clone(),
-                ..s.clone()
-            })
-            .collect()
-    };
     let Some(out) = out else {
         let runs = interruptible(py, steps, |stop| {
-            let specs = with_stop(stop);
-            run::run_batch(&batch_jobs(&rs, &ctls, &specs, dt), threads)
+            run::run_batch(&batch_jobs(&rs, &ctls, &specs, dt), threads, stop)
         })??;
         return run_dict(py, runs, record, true);
     };
@@ -356,8 +339,7 @@ pub(crate) fn simulate_robots<'py>(
         }
     }
     let t = interruptible(py, steps, |stop| {
-        let specs = with_stop(stop);
-        run::run_batch_into(&batch_jobs(&rs, &ctls, &specs, dt), threads, fields)
+        run::run_batch_into(&batch_jobs(&rs, &ctls, &specs, dt), threads, fields, stop)
     })??;
     drop(views);
     let d = PyDict::new(py);
