@@ -274,14 +274,7 @@ fn dt_bound_and_dimensions() {
         DobTracking::new(vec![0.5, 0.1], vec![0.01, 0.02], gains, None, 1e-3).unwrap(),
     );
     let tr = Trajectory::sinusoid(vec![0.0; 3], vec![0.1; 3], vec![1.0; 3], vec![0.0; 3]).unwrap();
-    let spec = RunSpec {
-        t_final: 1.0,
-        start: None,
-        disturbance: Disturbance::default(),
-        integrator: Integrator::RK4,
-        torque_limit: None,
-        record: [true; 5],
-    };
+    let spec = plain_spec(1.0);
     let robot = arm([1.3, 0.8], [0.3, 0.2], [0.04, 0.02]);
     assert!(matches!(
         run(&robot, &c, &tr, 1e-3, &spec, &Stop::default()),
@@ -301,14 +294,7 @@ fn a_set_stop_flag_ends_robot_runs() {
         DobTracking::new(vec![0.5, 0.1], vec![0.01, 0.02], gains, None, dt).unwrap(),
     );
     let robot = arm([1.3, 0.8], [0.3, 0.2], [0.04, 0.02]);
-    let spec = RunSpec {
-        t_final: 1.0,
-        start: None,
-        disturbance: Disturbance::default(),
-        integrator: Integrator::RK4,
-        torque_limit: None,
-        record: [true; 5],
-    };
+    let spec = plain_spec(1.0);
     let stop = Stop::new(Arc::new(AtomicBool::new(true)));
     let tr = traj();
     assert!(matches!(
@@ -321,6 +307,19 @@ fn a_set_stop_flag_ends_robot_runs() {
         Err(Error::Interrupted(_))
     ));
     assert!(run(&robot, &c, &tr, dt, &spec, &Stop::default()).is_ok());
+}
+
+/// A run of `t_final` from the trajectory's start: no disturbance, no limit, RK4, every
+/// signal recorded.
+fn plain_spec(t_final: f64) -> RunSpec {
+    RunSpec {
+        t_final,
+        start: None,
+        disturbance: Disturbance::default(),
+        integrator: Integrator::RK4,
+        torque_limit: None,
+        record: [true; 5],
+    }
 }
 
 pub(crate) fn arm(m: [f64; 2], lc: [f64; 2], i: [f64; 2]) -> Robot {
