@@ -209,6 +209,7 @@ mod tests {
             rel_degree: None,
             prototype: proto,
             unstable_zeros: UnstableZeros::Auto,
+            delay: 0,
         }
     }
 

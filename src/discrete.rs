@@ -172,10 +172,69 @@ pub fn c2d_tf(g: &TransferFunction, ts: f64, method: Method) -> Result<TransferF
     c2d(&sys, ts, method)?.to_tf()
 }
 
+/// The ZOH image of a continuous-time transfer function in the delta operator, computed without
+/// passing through z coefficients: with `Psi = int_0^Ts e^(A s) ds` (the top-right block of
+/// `exp([[A, I], [0, 0]] Ts)`), `Phi - I = A Psi`, so `A_delta = A Psi / Ts` and
+/// `B_delta = Psi B / Ts` are formed without the cancellation of `Phi - I`, and
+/// `C (delta I - A_delta)^-1 B_delta + D` is the exact ZOH image. A fast-sampled plant (poles
+/// within `1e-4` of `z = 1`) keeps every digit its z form would lose.
+pub fn zoh_delta(g: &TransferFunction, ts: f64) -> Result<TransferFunction> {
+    check_ts(ts)?;
+    if g.is_discrete() {
+        return Err(Error::Timebase(
+            "c2d needs a continuous-time system; this one is already discrete".into(),
+        ));
+    }
+    let sys = tf_to_ss(g, Form::Observer)?;
+    let n = sys.n_states();
+    if n == 0 {
+        return TransferFunction::new_delta(g.num().clone(), g.den().clone(), ts);
+    }
+    let mut aug = DMatrix::zeros(2 * n, 2 * n);
+    aug.view_mut((0, 0), (n, n)).copy_from(&(sys.a() * ts));
+    aug.view_mut((0, n), (n, n))
+        .copy_from(&(DMatrix::<f64>::identity(n, n) * ts));
+    let e = expm_balanced(&aug)?;
+    let psi = e.view((0, n), (n, n)).into_owned();
+    let a_delta = sys.a() * &psi / ts;
+    let b_delta = &psi * sys.b() / ts;
+    let cont =
+        StateSpace::new(a_delta, b_delta, sys.c().clone(), sys.d().clone(), None)?.to_tf()?;
+    TransferFunction::new_delta(cont.num().clone(), cont.den().clone(), ts)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::poly::Poly;
+
+    #[test]
+    fn zoh_delta_matches_the_closed_forms() {
+        // 1/s^2 -> Ts^2 (z + 1) / (2 (z - 1)^2): in delta, (1 + Ts delta / 2) / delta^2
+        let ts = 1e-5;
+        let g = TransferFunction::new(Poly::constant(1.0), Poly::monomial(2), None).unwrap();
+        let d = zoh_delta(&g, ts).unwrap();
+        let want = TransferFunction::new_delta(
+            Poly::new(vec![1.0, ts / 2.0]).unwrap(),
+            Poly::monomial(2),
+            ts,
+        )
+        .unwrap();
+        assert!(d.coefficient_error(&want).unwrap() <= 1e-13, "{d:?}");
+        // 1/(s + a): ((1 - e)/a) / (z - e), e = e^{-a Ts}; in delta ((1 - e)/(a Ts)) / (delta + (1 - e)/Ts)
+        let a = 3.0;
+        let g = TransferFunction::new(Poly::constant(1.0), Poly::new(vec![a, 1.0]).unwrap(), None)
+            .unwrap();
+        let d = zoh_delta(&g, ts).unwrap();
+        let k = -(-a * ts).exp_m1() / ts;
+        let want = TransferFunction::new_delta(
+            Poly::constant(k / a),
+            Poly::new(vec![k, 1.0]).unwrap(),
+            ts,
+        )
+        .unwrap();
+        assert!(d.coefficient_error(&want).unwrap() <= 1e-14, "{d:?}");
+    }
 
     #[test]
     fn zoh_of_double_integrator_closed_form() {

@@ -20,7 +20,7 @@ use num_complex::Complex64;
 
 use crate::error::{Error, Result};
 use crate::poly::{freq_scale, Poly};
-use crate::tf::{ImagAxis, TransferFunction};
+use crate::tf::{ImagAxis, TransferFunction, Var};
 
 /// Result of a peak-gain computation: the supremum and where it is attained, in rad/s
 /// (`f64::INFINITY` when approached as `w -> inf`, `0` at DC).
@@ -117,7 +117,7 @@ pub(crate) fn exact_dot(pairs: impl IntoIterator<Item = (f64, f64)>) -> Result<f
     let sum = parts.iter().fold(0.0, |acc, v| acc + v);
     if !sum.is_finite() {
         return Err(Error::Numerical(
-            "exact sum: the bilinear image's coefficients overflow".into(),
+            "exact sum: the sum overflows (coefficients too large for double precision)".into(),
         ));
     }
     Ok(sum)
@@ -145,14 +145,40 @@ fn grow_expansion(parts: &mut Vec<f64>, mut x: f64) {
     }
 }
 
+/// `p(delta) (1 - s)^n` with `delta = (2/dt) s/(1 - s)`: the bilinear image of a
+/// delta-polynomial, `sum_j c_j (2/dt)^j s^j (1 - s)^(n - j)`, each coefficient an exact sum
+/// rounded once. Poles near `z = 1` sit near `delta = p` and map to `s ~ p dt / 2`: the image
+/// keeps the prototype's scale, which the z route only approximates by exact summation.
+fn bilinear_delta(p: &Poly, n: usize, dt: f64) -> Result<Poly> {
+    let c: Vec<f64> = p
+        .coeffs()
+        .iter()
+        .enumerate()
+        .map(|(j, &v)| v * (2.0 / dt).powi(j as i32))
+        .collect();
+    let mut image = vec![0.0; n + 1];
+    for (m, out) in image.iter_mut().enumerate() {
+        // the coefficient of s^m in s^j (1 - s)^(n - j) is that of s^(m - j) in (1 - s)^(n - j)
+        let pairs = c
+            .iter()
+            .enumerate()
+            .take(m + 1)
+            .map(|(j, &v)| (v, binomial_mix(n - j, 0, m - j)));
+        *out = exact_dot(pairs)?;
+    }
+    Poly::new(image)
+}
+
 /// The continuous-time equivalent used for the peak: itself, or its bilinear image.
 fn continuous_image(g: &TransferFunction) -> Result<(Poly, Poly)> {
-    match g.dt() {
-        None => Ok((g.num().clone(), g.den().clone())),
-        Some(_) => {
-            let n = g.num().degree().max(g.den().degree());
-            Ok((bilinear(g.num(), n)?, bilinear(g.den(), n)?))
-        }
+    let n = g.num().degree().max(g.den().degree());
+    match (g.var(), g.dt()) {
+        (Var::Delta, Some(dt)) => Ok((
+            bilinear_delta(g.num(), n, dt)?,
+            bilinear_delta(g.den(), n, dt)?,
+        )),
+        (_, None) => Ok((g.num().clone(), g.den().clone())),
+        _ => Ok((bilinear(g.num(), n)?, bilinear(g.den(), n)?)),
     }
 }
 

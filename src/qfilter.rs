@@ -10,6 +10,14 @@
 //! `N_u R = F (mod s^n_i)`: `R` is the power-series quotient `F / N_u` truncated after `n_i`
 //! terms (this needs `N_u(0) != 0`), and the `g_m` are the coefficients of `s^(n_i + m - 1)`
 //! in `N_u R`. With `n_u = 0` this is eq. (18).
+//!
+//! Discrete time uses the same algebra in the delta operator `delta = (z - 1)/dt`
+//! (docs/digital.md): `z = 1` is `delta = 0`, so matching the lowest `n_i` coefficients of the
+//! numerator and `F(delta)` gives `1 - Q` the factor `delta^n_i = ((z - 1)/dt)^n_i` exactly and
+//! `Q(1) = 1`. The poles are the continuous prototype's mapped exactly,
+//! `delta = (e^{p dt} - 1)/dt`, or given in z; `N_u` takes the plant zeros on or outside the
+//! unit circle (the ZOH sampling zeros among them), and the nominal's relative degree in z (its
+//! one-sample ZOH delay plus any computation delay `z^-d`) sets `rho_q`.
 
 use num_complex::Complex64;
 
@@ -24,17 +32,22 @@ pub enum Prototype {
     Binomial,
     /// Butterworth poles on the circle of radius `cutoff`.
     Butterworth,
-    /// Explicit stable poles, conjugate-closed, `n_q` of them.
+    /// Explicit stable poles in the `s` plane, conjugate-closed, `n_q` of them (mapped by
+    /// `z = e^{p dt}` for a discrete design).
     Poles(Vec<Complex64>),
+    /// Explicit poles in the `z` plane (discrete designs), inside the unit circle.
+    ZPoles(Vec<Complex64>),
     /// An explicit denominator of degree `n_q` (any scaling; normalised to `F(0) = 1`). Its
-    /// poles are not known, so they are computed once, for the stability check.
+    /// poles are not known, so they are computed once, for the stability check. In `s`; a
+    /// discrete design maps its roots by `z = e^{p dt}`.
     Denominator(Poly),
 }
 
 /// Which plant zeros form `N_u` (eq. 20).
 #[derive(Clone, Debug, PartialEq)]
 pub enum UnstableZeros {
-    /// Every plant zero with `Re >= 0` (right half plane and imaginary axis).
+    /// Every plant zero with `Re >= 0` (right half plane and imaginary axis); in discrete time
+    /// every zero with `|z| >= 1 - 1e-8` (on or outside the unit circle, sampling zeros too).
     Auto,
     /// An explicit conjugate-closed list; each must be a zero of the plant.
     Given(Vec<Complex64>),
@@ -53,6 +66,98 @@ pub struct QSpec {
     pub prototype: Prototype,
     /// The `N_u` selection.
     pub unstable_zeros: UnstableZeros,
+    /// Computation delay `d` in samples (discrete designs): the design nominal is `P_n z^-d`.
+    pub delay: usize,
+}
+
+impl Default for QSpec {
+    fn default() -> Self {
+        Self {
+            cutoff: None,
+            integrators: 1,
+            rel_degree: None,
+            prototype: Prototype::Binomial,
+            unstable_zeros: UnstableZeros::Auto,
+            delay: 0,
+        }
+    }
+}
+
+/// Where the design's polynomials live: `s`, or `delta = (z - 1)/dt`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Domain {
+    S,
+    Delta(f64),
+}
+
+impl Domain {
+    /// Strictly stable: `Re v < 0`, or `|1 + dt v| < 1` written as `2 Re v + dt |v|^2 < 0` so
+    /// that a pole near `z = 1` is not rounded onto it.
+    fn is_stable(self, v: Complex64) -> bool {
+        match self {
+            Domain::S => v.re < 0.0,
+            Domain::Delta(dt) => 2.0 * v.re + dt * v.norm_sqr() < 0.0,
+        }
+    }
+
+    /// A zero that belongs in `N_u` under [`UnstableZeros::Auto`]: `Re >= 0`, or `|z|^2 >=
+    /// 1 - 2e-8` (a computed sampling zero at `z = -1` lands within rounding of the circle).
+    fn goes_to_nu(self, v: Complex64) -> bool {
+        match self {
+            Domain::S => v.re >= 0.0,
+            Domain::Delta(dt) => dt * (2.0 * v.re + dt * v.norm_sqr()) >= -2e-8,
+        }
+    }
+
+    /// A plane point (`s` or `z`) of a pole or zero in the design variable.
+    fn plane(self, v: Complex64) -> Complex64 {
+        match self {
+            Domain::S => v,
+            Domain::Delta(dt) => v * dt + 1.0,
+        }
+    }
+
+    /// The image of a continuous-time pole: itself, or `(e^{p dt} - 1)/dt` computed without
+    /// the cancellation of `e^{p dt} - 1`.
+    fn map_s(self, p: Complex64) -> Complex64 {
+        match self {
+            Domain::S => p,
+            Domain::Delta(dt) => {
+                let (a, b) = (p.re * dt, p.im * dt);
+                let h = (0.5 * b).sin();
+                Complex64::new(a.exp_m1() * b.cos() - 2.0 * h * h, a.exp() * b.sin()) / dt
+            }
+        }
+    }
+
+    fn dt(self) -> Option<f64> {
+        match self {
+            Domain::S => None,
+            Domain::Delta(dt) => Some(dt),
+        }
+    }
+
+    fn tf(self, num: Poly, den: Poly) -> Result<TransferFunction> {
+        match self {
+            Domain::S => TransferFunction::new(num, den, None),
+            Domain::Delta(dt) => TransferFunction::new_delta(num, den, dt),
+        }
+    }
+
+    /// Where a plant zero lies, for messages.
+    fn describe(self, v: Complex64) -> String {
+        match self {
+            Domain::S => format!("s = {v}"),
+            Domain::Delta(_) => format!("z = {}", self.plane(v)),
+        }
+    }
+
+    fn stable_region(self) -> &'static str {
+        match self {
+            Domain::S => "the open left half plane",
+            Domain::Delta(_) => "the open unit disc",
+        }
+    }
 }
 
 /// A designed Q filter with the quantities of eqs. (18)-(22).
@@ -62,12 +167,18 @@ pub struct QFilter {
     order: usize,
     rel_degree: usize,
     integrators: usize,
+    // In the design variable (s or delta), as designed.
     poles: Vec<Complex64>,
     n_u: Poly,
     r: Poly,
-    // The design plant P_n = gain * N_u N_s / D, for the exact Q P_n^-1.
+    // The design plant P_n z^-d = gain * N_u N_s / D (delay included), for the exact Q P_n^-1.
     plant_den: Poly,
     plant_ns: Poly,
+    domain: Domain,
+    delay: usize,
+    // Q P_n^-1 as (num, den) when it is not R D / (F N_s) of the fields above: the Tustin image
+    // of the continuous block, whose (z + 1) factors cancel exactly only in this form.
+    block: Option<(Poly, Poly)>,
 }
 
 /// `poles` when there are `n` of them, all in the open left half plane: otherwise a
@@ -165,13 +276,75 @@ pub(crate) fn rounding_leading_error(
     ))
 }
 
-/// Designs Q for the nominal plant `plant` (eqs. 18, 21, 22).
-pub fn design_q(plant: &TransferFunction, spec: &QSpec) -> Result<QFilter> {
-    if plant.is_discrete() {
-        return Err(Error::Timebase(
-            "design_q works on continuous-time nominal plants".into(),
-        ));
+/// `den (1 + dt delta)^d`: the denominator of `P_n z^-d` in delta (`z = 1 + dt delta`); the
+/// delay's poles at `z = 0` are stable.
+fn with_delay(den: &Poly, dt: f64, d: usize) -> Result<Poly> {
+    let shift = Poly::new(vec![1.0, dt])?;
+    (0..d).try_fold(den.clone(), |acc, _| acc.try_mul(&shift))
+}
+
+/// The numerator of eq. (21), `N_u R`, with its lowest `n_i` coefficients set to those of `F`
+/// exactly, so that `1 - Q = (F - N_u R)/F` has the factor `v^n_i` in its coefficients as
+/// stored. `R`'s lowest `n_i` coefficients are the power series `F / N_u mod v^n_i`
+/// (`N_u(0) = 1`); `r_high` are its coefficients above those (a Tustin image has some).
+fn eq21_numerator(f: &Poly, n_u: &Poly, n_i: usize, r_high: &[f64]) -> Result<(Poly, Poly)> {
+    let fc = f.coeffs();
+    let nuc = n_u.coeffs();
+    let mut r = vec![0.0; n_i];
+    for k in 0..n_i {
+        let mut acc = fc.get(k).copied().unwrap_or(0.0);
+        for j in 1..=k.min(n_u.degree()) {
+            acc -= nuc[j] * r[k - j];
+        }
+        r[k] = acc; // / nuc[0] == 1
     }
+    r.extend_from_slice(r_high);
+    let r = Poly::new(r)?;
+    let mut numc: Vec<f64> = n_u.try_mul(&r)?.coeffs().to_vec();
+    numc.resize(numc.len().max(n_i), 0.0);
+    for (k, c) in numc.iter_mut().enumerate().take(n_i) {
+        *c = fc.get(k).copied().unwrap_or(0.0);
+    }
+    Ok((r, Poly::new(numc)?))
+}
+
+/// `p(s)` of nominal degree `k` under `s = a v / (1 + b v)`, times `(1 + b v)^k`:
+/// `sum_j p_j a^j v^j (1 + b v)^(k - j)`. With `v = delta`, `a = c dt / 2`, `b = dt / 2` this is
+/// the Tustin map `s = c (z - 1)/(z + 1)` (`c = 2/dt`, or prewarped).
+fn bilinear_sub(p: &Poly, k: usize, a: f64, b: f64) -> Result<Poly> {
+    let mut out = vec![0.0; k + 1];
+    for (j, &pj) in p.coeffs().iter().enumerate() {
+        let head = pj * a.powi(j as i32);
+        let mut binom = 1.0;
+        for i in 0..=(k - j) {
+            out[j + i] += head * binom * b.powi(i as i32);
+            binom = binom * (k - j - i) as f64 / (i + 1) as f64;
+        }
+    }
+    Poly::new(out)
+}
+
+/// The plant zeros that go into `N_u` by default, in the design variable.
+fn auto_nu(zeros: &[Complex64], domain: Domain) -> Vec<Complex64> {
+    zeros
+        .iter()
+        .copied()
+        .filter(|&z| domain.goes_to_nu(z))
+        .collect()
+}
+
+/// `"continuous"` or `"dt=T"`, for messages.
+fn timebase(dt: Option<f64>) -> String {
+    dt.map_or("continuous".to_string(), |t| format!("dt={t}"))
+}
+
+/// Designs Q for the nominal plant `plant` (eqs. 18, 21, 22): in `s` for a continuous plant,
+/// in `delta = (z - 1)/dt` for a discrete one (its coefficients in z or delta).
+pub fn design_q(plant: &TransferFunction, spec: &QSpec) -> Result<QFilter> {
+    let (plant, domain) = match plant.dt() {
+        None => (plant.clone(), Domain::S),
+        Some(dt) => (plant.to_delta()?, Domain::Delta(dt)),
+    };
     if plant.is_zero() {
         return Err(Error::InvalidValue(
             "the nominal plant is the zero transfer function".into(),
@@ -185,15 +358,32 @@ pub fn design_q(plant: &TransferFunction, spec: &QSpec) -> Result<QFilter> {
         )));
     }
     if let Some((k, c, rel)) = plant.rounding_level_leading() {
-        return Err(rounding_leading_error("nominal plant", k, c, rel, plant));
+        return Err(rounding_leading_error("nominal plant", k, c, rel, &plant));
     }
-    let rho_p = plant.den().degree() - plant.num().degree();
+    let delay = spec.delay;
+    if delay > 0 && domain == Domain::S {
+        return Err(Error::Timebase(format!(
+            "delay = {delay} samples needs a discrete-time nominal plant; this one is continuous \
+             (discretise it with c2d first)"
+        )));
+    }
+    crate::error::check_order("delay", delay as i64)?;
+    let plant_den = match domain {
+        Domain::Delta(dt) => with_delay(plant.den(), dt, delay)?,
+        Domain::S => plant.den().clone(),
+    };
+    let rho_p = plant_den.degree() - plant.num().degree();
     let rho_q = spec.rel_degree.unwrap_or(rho_p);
     crate::error::check_order("rel_degree", rho_q as i64)?;
     crate::error::check_order("integrators", spec.integrators as i64)?;
     if rho_q < rho_p {
+        let why = if domain == Domain::S {
+            String::new()
+        } else {
+            format!(" (in z: the ZOH nominal's one-sample delay and the {delay}-sample computation delay count)")
+        };
         return Err(Error::InvalidValue(format!(
-            "rho_q = {rho_q} < rho_p = {rho_p}: Q P_n^-1 would be improper (section 2.1, requirement 1)"
+            "rho_q = {rho_q} < rho_p = {rho_p}{why}: Q P_n^-1 would be improper (section 2.1, requirement 1)"
         )));
     }
     let n_i = spec.integrators;
@@ -210,30 +400,47 @@ pub fn design_q(plant: &TransferFunction, spec: &QSpec) -> Result<QFilter> {
     } else {
         conjugate_closed(&num.roots()?, 1e-9)?
     };
+    let to_var = |z: Complex64| match domain {
+        Domain::S => z,
+        Domain::Delta(dt) => (z - 1.0) / dt,
+    };
     let nu_roots: Vec<Complex64> = match &spec.unstable_zeros {
-        UnstableZeros::Auto => zeros.iter().copied().filter(|z| z.re >= 0.0).collect(),
-        UnstableZeros::Given(list) => list.clone(),
+        UnstableZeros::Auto => auto_nu(&zeros, domain),
+        UnstableZeros::Given(list) => list.iter().map(|&z| to_var(z)).collect(),
+    };
+    let dc = if domain == Domain::S {
+        "s = 0"
+    } else {
+        "z = 1"
     };
     if let Some(z0) = nu_roots
         .iter()
         .find(|z| z.norm() == 0.0 || z.norm() < 1e-12 * num.norm_inf())
     {
         return Err(Error::Observability(format!(
-            "the plant zero at s = {z0} would go into N_u, but with n_i = {n_i} >= 1 it cancels an integrator of 1/(1 - Q): the augmented plant is unobservable (section 3.4.4); such a plant cannot reject constant disturbances with a DOB"
+            "the plant zero at {} would go into N_u, but with n_i = {n_i} >= 1 it cancels an integrator of 1/(1 - Q) at {dc}: the augmented plant is unobservable (section 3.4.4); such a plant cannot reject constant disturbances with a DOB",
+            domain.describe(*z0)
         )));
     }
     let n_u_poly = Poly::from_roots(&nu_roots)?;
     let n_u_poly = n_u_poly.scale(1.0 / n_u_poly.coeffs()[0])?; // N_u(0) = 1
     let ns = num.div_exact(&n_u_poly, 1e-8).map_err(|_| {
+        let given: Vec<Complex64> = nu_roots.iter().map(|&v| domain.plane(v)).collect();
         Error::InvalidValue(format!(
-            "the requested unstable zeros {nu_roots:?} are not zeros of the plant numerator"
+            "the requested unstable zeros {given:?} are not zeros of the plant numerator"
         ))
     })?;
     if ns.degree() > 0 {
         let ns_roots = ns.roots()?;
-        if let Some(bad) = ns_roots.iter().find(|z| z.re >= 0.0) {
+        if let Some(bad) = ns_roots.iter().find(|&&z| domain.goes_to_nu(z)) {
+            let what = if domain == Domain::S {
+                "N_s must be stable (eq. 20)"
+            } else {
+                "N_s must have its zeros strictly inside the unit circle (eq. 20 in z; ZOH sampling zeros count)"
+            };
             return Err(Error::Unstable(format!(
-                "N_s must be stable (eq. 20), but it keeps the plant zero {bad}: add it to unstable_zeros"
+                "{what}, but it keeps the plant zero {}: add it to unstable_zeros",
+                domain.describe(*bad)
             )));
         }
     }
@@ -244,7 +451,10 @@ pub fn design_q(plant: &TransferFunction, spec: &QSpec) -> Result<QFilter> {
         n_q as i64,
     )?;
 
-    // Poles of Q.
+    // Poles of Q, in the design variable.
+    let count = format!(
+        "the prototype needs n_q = n_i + rho_q + n_u - 1 = {n_i} + {rho_q} + {n_u} - 1 = {n_q} poles (eq. 22)"
+    );
     let explicit_den = match &spec.prototype {
         Prototype::Denominator(d) => {
             if d.degree() != n_q {
@@ -258,11 +468,14 @@ pub fn design_q(plant: &TransferFunction, spec: &QSpec) -> Result<QFilter> {
                     "the prototype denominator has a root at s = 0".into(),
                 ));
             }
-            Some(d.scale(1.0 / d.coeffs()[0])?)
+            // A continuous denominator is the design's own only in s.
+            (domain == Domain::S)
+                .then(|| d.scale(1.0 / d.coeffs()[0]))
+                .transpose()?
         }
         _ => None,
     };
-    let poles = match &spec.prototype {
+    let s_poles = match &spec.prototype {
         Prototype::Denominator(d) => {
             let r = d.roots()?;
             if let Some(bad) = r.iter().find(|z| z.re.is_nan() || z.re >= 0.0) {
@@ -270,14 +483,10 @@ pub fn design_q(plant: &TransferFunction, spec: &QSpec) -> Result<QFilter> {
                     "prototype poles must be in the open left half plane, got {bad}"
                 )));
             }
-            r
+            Some(conjugate_closed(&r, 1e-9)?)
         }
-        Prototype::Poles(p) => stable_poles(
-            p,
-            n_q,
-            &format!("the prototype needs n_q = n_i + rho_q + n_u - 1 = {n_i} + {rho_q} + {n_u} - 1 = {n_q} poles (eq. 22)"),
-            "prototype poles",
-        )?,
+        Prototype::Poles(p) => Some(stable_poles(p, n_q, &count, "prototype poles")?),
+        Prototype::ZPoles(_) => None,
         other => {
             let w = spec.cutoff.ok_or_else(|| {
                 Error::InvalidValue(
@@ -289,36 +498,47 @@ pub fn design_q(plant: &TransferFunction, spec: &QSpec) -> Result<QFilter> {
                     "cutoff must be finite and > 0 rad/s, got {w}"
                 )));
             }
-            match other {
+            Some(match other {
                 Prototype::Binomial => vec![Complex64::new(-w, 0.0); n_q],
                 _ => butterworth_poles(n_q, w),
-            }
+            })
         }
     };
+    let poles: Vec<Complex64> = match (&spec.prototype, s_poles) {
+        (Prototype::ZPoles(zp), _) => {
+            let Domain::Delta(dt) = domain else {
+                return Err(Error::Timebase(
+                    "z-plane poles need a discrete-time nominal plant; give s-plane poles for a continuous design".into(),
+                ));
+            };
+            if zp.len() != n_q {
+                return Err(Error::Dimension(format!("{count}, got {}", zp.len())));
+            }
+            if let Some(bad) = zp.iter().find(|z| z.norm().is_nan() || z.norm() >= 1.0) {
+                return Err(Error::Unstable(format!(
+                    "z-plane poles must be inside the unit circle, got {bad}"
+                )));
+            }
+            zp.iter().map(|&z| (z - 1.0) / dt).collect()
+        }
+        (_, Some(p)) => p.into_iter().map(|v| domain.map_s(v)).collect(),
+        (_, None) => unreachable!("every prototype but ZPoles gives s-plane poles"),
+    };
+    if let Some(bad) = poles.iter().find(|&&v| !domain.is_stable(v)) {
+        // Only an s pole so fast that e^{p dt} underflows to z = 0 ... or rounding at z = 1.
+        return Err(Error::Unstable(format!(
+            "a pole of Q at {} is not in {}",
+            domain.describe(*bad),
+            domain.stable_region()
+        )));
+    }
     let f = match explicit_den {
         Some(f) => f,
         None => unit_dc_poly(&poles)?,
     };
 
-    // R = F / N_u mod s^n_i (power series; N_u(0) = 1), then numerator = N_u R with its lowest
-    // n_i coefficients set to those of F exactly (eq. 21).
-    let fc = f.coeffs();
-    let nuc = n_u_poly.coeffs();
-    let mut r = vec![0.0; n_i];
-    for k in 0..n_i {
-        let mut acc = fc[k];
-        for j in 1..=k.min(n_u) {
-            acc -= nuc[j] * r[k - j];
-        }
-        r[k] = acc; // / nuc[0] == 1
-    }
-    let r = Poly::new(r)?;
-    let prod = n_u_poly.try_mul(&r)?;
-    let mut numc: Vec<f64> = prod.coeffs().to_vec();
-    numc.resize(n_i + n_u, 0.0);
-    numc[..n_i].copy_from_slice(&fc[..n_i]);
-    let qnum = Poly::new(numc)?;
-    let tf = TransferFunction::new(qnum, f, None)?;
+    let (r, qnum) = eq21_numerator(&f, &n_u_poly, n_i, &[])?;
+    let tf = domain.tf(qnum, f)?;
     Ok(QFilter {
         tf,
         order: n_q,
@@ -327,12 +547,129 @@ pub fn design_q(plant: &TransferFunction, spec: &QSpec) -> Result<QFilter> {
         poles,
         n_u: n_u_poly,
         r,
-        plant_den: plant.den().clone(),
+        plant_den,
         plant_ns: ns,
+        domain,
+        delay,
+        block: None,
     })
 }
 
 impl QFilter {
+    /// The discrete Q that keeps this design's structure (eqs. 18-22 in delta): `1 - Q` keeps
+    /// `(z - 1)^n_i` exactly and `Q(1) = 1`, which no per-block discretisation does.
+    ///
+    /// * ZOH: the design redone on the ZOH image of the nominal ([`crate::discrete::zoh_delta`])
+    ///   with this design's poles mapped exactly (`z = e^{p dt}`), so `Q P_n^-1` is the
+    ///   causal, stable block for the sampled plant. `N_u` takes the image's zeros on or outside
+    ///   the unit circle (sampling zeros included) and `rho_q` in z makes the order `n_q` the
+    ///   continuous design's.
+    /// * Tustin: `Q(c (z - 1)/(z + 1))` with every factor of eq. (21) mapped, so `Q P_n^-1` is
+    ///   exactly the Tustin image of the continuous block (the map is a ring homomorphism);
+    ///   `rho_q` in z is 0.
+    pub fn c2d(&self, ts: f64, method: crate::discrete::Method) -> Result<QFilter> {
+        use crate::discrete::Method;
+        if self.domain != Domain::S {
+            return Err(Error::Timebase(
+                "c2d needs a continuous-time Q; this one is already discrete".into(),
+            ));
+        }
+        if !(ts.is_finite() && ts > 0.0) {
+            return Err(Error::InvalidValue(format!(
+                "sampling time Ts must be finite and > 0, got {ts}"
+            )));
+        }
+        let domain = Domain::Delta(ts);
+        match method {
+            Method::Zoh => {
+                let p = crate::discrete::zoh_delta(&self.nominal()?, ts)?;
+                let zeros = if p.num().degree() == 0 {
+                    Vec::new()
+                } else {
+                    conjugate_closed(&p.num().roots()?, 1e-9)?
+                };
+                let n_u = auto_nu(&zeros, domain).len();
+                let rho_p = p.den().degree() - p.num().degree();
+                let rho_q = (self.order + 1)
+                    .checked_sub(self.integrators + n_u)
+                    .filter(|&r| r >= rho_p);
+                let Some(rho_q) = rho_q else {
+                    return Err(Error::InvalidValue(format!(
+                        "the ZOH nominal has n_u = {n_u} zeros on or outside the unit circle: an order-{} Q with n_i = {} cannot keep rho_q >= {rho_p} (eq. 22 in z); design a higher-order Q",
+                        self.order, self.integrators
+                    )));
+                };
+                design_q(
+                    &p,
+                    &QSpec {
+                        cutoff: None,
+                        integrators: self.integrators,
+                        rel_degree: Some(rho_q),
+                        prototype: Prototype::Poles(self.poles.clone()),
+                        unstable_zeros: UnstableZeros::Auto,
+                        delay: 0,
+                    },
+                )
+            }
+            Method::Tustin { prewarp } => {
+                let c = match prewarp {
+                    None => 2.0 / ts,
+                    Some(w) => {
+                        if !(w.is_finite() && w > 0.0 && w * ts < std::f64::consts::PI) {
+                            return Err(Error::InvalidValue(format!(
+                                "prewarp frequency must be finite, > 0 and below the Nyquist frequency pi/Ts = {:e} rad/s, got {w}",
+                                std::f64::consts::PI / ts
+                            )));
+                        }
+                        w / (w * ts / 2.0).tan()
+                    }
+                };
+                let (a, b) = (c * ts / 2.0, ts / 2.0);
+                let map = |p: &Poly, k: usize| bilinear_sub(p, k, a, b);
+                let (n_q, n_i, n_u) = (self.order, self.integrators, self.n_u.degree());
+                let rho_q = self.rel_degree;
+                let f = map(self.tf.den(), n_q)?;
+                let n_u_poly = map(&self.n_u, n_u)?;
+                // R (1 + b delta)^rho_q: its coefficients above n_i - 1 complete eq. (21)'s R
+                let lift = Poly::new(vec![1.0, b])?;
+                let r_full =
+                    (0..rho_q).try_fold(map(&self.r, n_i - 1)?, |acc, _| acc.try_mul(&lift))?;
+                let (r, qnum) = eq21_numerator(
+                    &f,
+                    &n_u_poly,
+                    n_i,
+                    r_full.coeffs().get(n_i..).unwrap_or(&[]),
+                )?;
+                let n_p = self.plant_den.degree();
+                let n_s = self.plant_ns.degree();
+                let rho_p = n_p - n_u - n_s;
+                let ns_image = map(&self.plant_ns, n_s)?;
+                let ns = (0..rho_p).try_fold(ns_image.clone(), |acc, _| acc.try_mul(&lift))?;
+                // Q P_n^-1 = R D / (F N_s) mapped as one function: (1 + b delta)^(rho_q - rho_p)
+                let d_image = map(&self.plant_den, n_p)?;
+                let block_num = (rho_p..rho_q)
+                    .try_fold(map(&self.r, n_i - 1)?.try_mul(&d_image)?, |acc, _| {
+                        acc.try_mul(&lift)
+                    })?;
+                let block = Some((block_num, f.try_mul(&ns_image)?));
+                Ok(QFilter {
+                    tf: domain.tf(qnum, f)?,
+                    order: n_q,
+                    rel_degree: 0,
+                    integrators: n_i,
+                    poles: self.poles.iter().map(|&p| p / (a - b * p)).collect(),
+                    n_u: n_u_poly,
+                    r,
+                    plant_den: d_image,
+                    plant_ns: ns,
+                    domain,
+                    delay: 0,
+                    block,
+                })
+            }
+        }
+    }
+
     /// Q as a transfer function.
     pub fn tf(&self) -> &TransferFunction {
         &self.tf
@@ -353,11 +690,24 @@ impl QFilter {
     pub fn n_u(&self) -> usize {
         self.n_u.degree()
     }
-    /// The poles of Q, as designed (never recomputed).
+    /// The poles of Q, as designed (never recomputed), in the design variable: `s`, or
+    /// `delta = (z - 1)/dt` for a discrete design (see [`Self::plane_poles`]).
     pub fn poles(&self) -> &[Complex64] {
         &self.poles
     }
-    /// `N_u` with `N_u(0) = 1`.
+    /// The poles in the `s` or `z` plane (`z = 1 + dt delta`).
+    pub fn plane_poles(&self) -> Vec<Complex64> {
+        self.poles.iter().map(|&v| self.domain.plane(v)).collect()
+    }
+    /// Sampling time of a discrete design; `None` in continuous time.
+    pub fn dt(&self) -> Option<f64> {
+        self.domain.dt()
+    }
+    /// The computation delay `d` (samples) the design nominal `P_n z^-d` includes.
+    pub fn delay(&self) -> usize {
+        self.delay
+    }
+    /// `N_u` with `N_u(0) = 1` (in the design variable).
     pub fn nu_poly(&self) -> &Poly {
         &self.n_u
     }
@@ -377,58 +727,77 @@ impl QFilter {
             .collect()
     }
 
-    /// The design plant's `(N_s, D)`: `P_n = N_u N_s / D` with `N_u(0) = 1`.
+    /// The design plant's `(N_s, D)`: `P_n z^-d = N_u N_s / D` with `N_u(0) = 1`.
     pub fn design_plant(&self) -> (&Poly, &Poly) {
         (&self.plant_ns, &self.plant_den)
     }
 
-    /// The design plant `P_n = N_u N_s / D`.
+    /// The design plant `P_n = N_u N_s / D` (with the computation delay: `P_n z^-d`).
     pub fn nominal(&self) -> Result<TransferFunction> {
-        TransferFunction::new(
-            self.n_u.try_mul(&self.plant_ns)?,
-            self.plant_den.clone(),
-            None,
-        )
+        self.domain
+            .tf(self.n_u.try_mul(&self.plant_ns)?, self.plant_den.clone())
     }
 
-    /// `1 - Q`, whose numerator has exactly `n_i` zeros at `s = 0` (eq. 19).
+    /// `1 - Q`, whose numerator has exactly `n_i` zeros at `s = 0` (eq. 19), or the factor
+    /// `delta^n_i = ((z - 1)/dt)^n_i` in discrete time.
     pub fn one_minus(&self) -> Result<TransferFunction> {
-        TransferFunction::gain(1.0, None)?.try_sub(&self.tf)
+        TransferFunction::gain(1.0, self.dt())?.try_sub(&self.tf)
     }
 
     /// `Q P_n^-1` for the design plant with `N_u` cancelled by construction:
     /// `R D / (F N_s)` (proper because `rho_q >= rho_p`, stable because `F` and `N_s` are).
     pub fn q_pn_inv(&self, plant: &TransferFunction) -> Result<TransferFunction> {
         // The gain of P_n sits in N_s (N_u(0) = 1), so Q / P_n = N_u R / F * D / (N_u N_s).
-        let same = plant.den().coeffs() == self.plant_den.coeffs()
-            && plant
-                .num()
-                .div_exact(&self.n_u, 1e-8)
-                .map(|ns| {
-                    TransferFunction::new(ns, Poly::constant(1.0), None)
-                        .and_then(|a| {
-                            a.allclose(
-                                &TransferFunction::new(
-                                    self.plant_ns.clone(),
-                                    Poly::constant(1.0),
-                                    None,
-                                )?,
-                                1e-12,
-                                0.0,
+        let plant = match self.domain {
+            Domain::S if !plant.is_discrete() => plant.clone(),
+            Domain::Delta(dt) if plant.dt() == Some(dt) => {
+                let p = plant.to_delta()?;
+                TransferFunction::new_delta(
+                    p.num().clone(),
+                    with_delay(p.den(), dt, self.delay)?,
+                    dt,
+                )?
+            }
+            _ => return Err(Error::Timebase(format!(
+                "q_pn_inv needs the nominal plant in the timebase Q was designed in ({}), got {}",
+                timebase(self.dt()),
+                timebase(plant.dt())
+            ))),
+        };
+        let same = match self.domain {
+            // a continuous nominal is the design's own polynomials
+            Domain::S => {
+                plant.den().coeffs() == self.plant_den.coeffs()
+                    && plant
+                        .num()
+                        .div_exact(&self.n_u, 1e-8)
+                        .ok()
+                        .and_then(|ns| {
+                            let a = TransferFunction::new(ns, Poly::constant(1.0), None).ok()?;
+                            let b = TransferFunction::new(
+                                self.plant_ns.clone(),
+                                Poly::constant(1.0),
+                                None,
                             )
+                            .ok()?;
+                            a.allclose(&b, 1e-12, 0.0).ok()
                         })
                         .unwrap_or(false)
-                })
-                .unwrap_or(false);
+            }
+            // a sampled one comes from the user's own c2d: the same function to rounding
+            Domain::Delta(_) => plant.allclose(&self.nominal()?, 1e-9, 0.0).unwrap_or(false),
+        };
         if !same {
             return Err(Error::InvalidValue(
                 "q_pn_inv needs the nominal plant Q was designed for".into(),
             ));
         }
-        TransferFunction::new(
+        if let Some((n, d)) = &self.block {
+            return self.domain.tf(n.clone(), d.clone());
+        }
+        self.domain.tf(
             self.r.try_mul(&self.plant_den)?,
             self.tf.den().try_mul(&self.plant_ns)?,
-            None,
         )
     }
 }
@@ -445,6 +814,7 @@ mod tests {
             rel_degree: None,
             prototype: Prototype::Binomial,
             unstable_zeros: UnstableZeros::Auto,
+            delay: 0,
         }
     }
 
@@ -518,6 +888,192 @@ mod tests {
         assert!(matches!(
             design_q(&tf(&[0.0, 0.0, 1.0], &[1.0, 1.0]), &spec(1.0, 1)),
             Err(Error::Improper(_))
+        ));
+    }
+
+    /// A z-domain transfer function from ascending z coefficients.
+    fn ztf(n: &[f64], d: &[f64], dt: f64) -> TransferFunction {
+        TransferFunction::new(
+            Poly::new(n.to_vec()).unwrap(),
+            Poly::new(d.to_vec()).unwrap(),
+            Some(dt),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn discrete_first_order_is_the_closed_form() {
+        // ZOH of 1/(m s): Ts/(m (z - 1)); n_i = 1 binomial: Q = (1 - a)/(z - a), a = e^{-w Ts}
+        let (m, ts, w) = (2.0, 1e-4, 300.0);
+        let p = ztf(&[ts / m], &[-1.0 / m, 1.0 / m], ts);
+        let q = design_q(&p, &spec(w, 1)).unwrap();
+        assert_eq!(q.dt(), Some(ts));
+        let a = (-w * ts).exp();
+        let want = ztf(&[1.0 - a], &[-a, 1.0], ts);
+        for theta in [1e-6, 1e-3, 0.3, 3.0] {
+            let z = Complex64::from_polar(1.0, theta);
+            let (g, h) = (q.tf().eval(z), want.eval(z));
+            assert!(
+                (g - h).norm() <= 1e-12 * h.norm(),
+                "theta={theta}: {g} vs {h}"
+            );
+        }
+        assert_eq!(q.tf().dcgain(), 1.0);
+        assert!((q.plane_poles()[0].re - a).abs() <= 1e-15);
+    }
+
+    #[test]
+    fn discrete_structure_keeps_integrators_and_sampling_zeros() {
+        let ts = 1e-5;
+        // ZOH images: 1/s^2 -> Ts^2 (z + 1) / (2 (z - 1)^2); 1/s^3 -> Ts^3 (z^2 + 4 z + 1) / (6 (z - 1)^3)
+        let p2 = ztf(&[ts * ts / 2.0, ts * ts / 2.0], &[1.0, -2.0, 1.0], ts);
+        let p3 = ztf(
+            &[ts.powi(3) / 6.0, 4.0 * ts.powi(3) / 6.0, ts.powi(3) / 6.0],
+            &[-1.0, 3.0, -3.0, 1.0],
+            ts,
+        );
+        for (p, n_u) in [(&p2, 1), (&p3, 1)] {
+            for n_i in 1..=4 {
+                for w in [1e1, 1e3, 1e5] {
+                    let q = design_q(p, &spec(w, n_i)).unwrap();
+                    assert_eq!(q.n_u(), n_u);
+                    assert_eq!(q.rel_degree(), 1, "rho_q in z is the ZOH nominal's");
+                    assert_eq!(q.order(), n_i + 1 + n_u - 1);
+                    assert_eq!(q.tf().dcgain(), 1.0);
+                    assert_eq!(q.one_minus().unwrap().zeros_at_dc(), n_i as i64);
+                    let qp = q.q_pn_inv(p).unwrap();
+                    assert!(qp.is_proper() && qp.is_stable().unwrap(), "n_i={n_i} w={w}");
+                }
+            }
+        }
+        // the sampling zero at z = -1 (1/s^2) and near -3.73 (1/s^3) are zeros of Q
+        let q2 = design_q(&p2, &spec(1e3, 2)).unwrap();
+        assert!(q2.tf().eval(Complex64::new(-1.0, 0.0)).norm() <= 1e-12);
+        let q3 = design_q(&p3, &spec(1e3, 2)).unwrap();
+        let z_out = Complex64::new(-2.0 - 3f64.sqrt(), 0.0);
+        assert!(q3.tf().eval(z_out).norm() <= 1e-10);
+        // ... and the inside one, -2 + sqrt 3, stays in N_s: Q P_n^-1 has it as a pole
+        let qp = q3.q_pn_inv(&p3).unwrap();
+        assert!(qp
+            .poles()
+            .unwrap()
+            .iter()
+            .any(|z| (z - Complex64::new(-2.0 + 3f64.sqrt(), 0.0)).norm() <= 1e-9));
+    }
+
+    #[test]
+    fn discrete_delay_and_refusals() {
+        let ts = 1e-3;
+        let p = ztf(&[ts], &[-1.0, 1.0], ts);
+        let mut s = spec(100.0, 2);
+        s.delay = 2;
+        let q = design_q(&p, &s).unwrap();
+        assert_eq!(q.rel_degree(), 3);
+        assert_eq!(q.order(), 2 + 3 - 1);
+        let qp = q.q_pn_inv(&p).unwrap();
+        assert!(qp.is_proper() && qp.is_stable().unwrap());
+        assert_eq!(q.nominal().unwrap().relative_degree(), Some(3));
+        // rho_q below the delayed nominal's
+        s.rel_degree = Some(2);
+        assert!(matches!(design_q(&p, &s), Err(Error::InvalidValue(_))));
+        // delay on a continuous plant
+        let mut c = spec(1.0, 1);
+        c.delay = 1;
+        assert!(matches!(
+            design_q(&tf(&[1.0], &[0.0, 1.0]), &c),
+            Err(Error::Timebase(_))
+        ));
+        // z poles: count, inside the circle, continuous plant
+        let mut z = spec(1.0, 1);
+        z.prototype = Prototype::ZPoles(vec![Complex64::new(0.5, 0.0)]);
+        let qz = design_q(&p, &z).unwrap();
+        assert!((qz.plane_poles()[0] - 0.5).norm() <= 1e-15);
+        z.prototype = Prototype::ZPoles(vec![Complex64::new(1.0, 0.0)]);
+        assert!(matches!(design_q(&p, &z), Err(Error::Unstable(_))));
+        z.prototype = Prototype::ZPoles(vec![Complex64::new(0.5, 0.0); 2]);
+        assert!(matches!(design_q(&p, &z), Err(Error::Dimension(_))));
+        z.prototype = Prototype::ZPoles(vec![Complex64::new(0.5, 0.0)]);
+        assert!(matches!(
+            design_q(&tf(&[1.0], &[0.0, 1.0]), &z),
+            Err(Error::Timebase(_))
+        ));
+        // the sampling zero at z = -1 kept out of N_u
+        let p2 = ztf(&[ts * ts / 2.0, ts * ts / 2.0], &[1.0, -2.0, 1.0], ts);
+        let mut s = spec(100.0, 2);
+        s.unstable_zeros = UnstableZeros::Given(vec![]);
+        let e = design_q(&p2, &s).unwrap_err();
+        assert!(
+            matches!(e, Error::Unstable(_)) && e.to_string().contains("z = -0.99999"),
+            "{e}"
+        );
+        // a zero at z = 1 cancels an integrator
+        let p1 = ztf(&[-ts, ts], &[0.25, -1.0, 1.0], ts);
+        assert!(matches!(
+            design_q(&p1, &spec(10.0, 1)),
+            Err(Error::Observability(_))
+        ));
+        // Q for another timebase
+        let other = ztf(&[2.0 * ts], &[-1.0, 1.0], 2.0 * ts);
+        assert!(matches!(q.q_pn_inv(&other), Err(Error::Timebase(_))));
+    }
+
+    #[test]
+    fn c2d_keeps_the_structure() {
+        use crate::discrete::Method;
+        // P_n = 1/(m s^2) and a non-minimum-phase plant; Ts * cutoff from 1e-4 to 0.5
+        let num = Poly::new(vec![2.0, -1.0, -1.0]).unwrap();
+        let den = Poly::from_roots(&[-1.0, -1.0, -3.0].map(|r| Complex64::new(r, 0.0))).unwrap();
+        let nmp = TransferFunction::new(num, den, None).unwrap();
+        let rigid = tf(&[1.0], &[0.0, 0.0, 2.0]);
+        for p in [&rigid, &nmp] {
+            for n_i in 1..=4 {
+                for (w, ts) in [(1e3, 1e-7), (1e3, 1e-4), (10.0, 0.05)] {
+                    let q = design_q(p, &spec(w, n_i)).unwrap();
+                    for method in [
+                        Method::Zoh,
+                        Method::Tustin { prewarp: None },
+                        Method::Tustin { prewarp: Some(w) },
+                    ] {
+                        let qd = q.c2d(ts, method).unwrap();
+                        assert_eq!(qd.order(), q.order(), "{method:?}");
+                        assert_eq!(qd.tf().dcgain(), 1.0, "{method:?} n_i={n_i} w={w} ts={ts}");
+                        assert_eq!(qd.one_minus().unwrap().zeros_at_dc(), n_i as i64);
+                        let block = qd.q_pn_inv(&qd.nominal().unwrap()).unwrap();
+                        assert!(
+                            block.is_proper() && block.is_stable().unwrap(),
+                            "{method:?} n_i={n_i} w={w} ts={ts} {:?} {:?}",
+                            block.poles().unwrap(),
+                            p.zeros()
+                        );
+                        if let Method::Tustin { prewarp } = method {
+                            // Q_d(z) = Q(c (z - 1)/(z + 1)), and the same for Q P_n^-1
+                            let c = prewarp.map_or(2.0 / ts, |w| w / (w * ts / 2.0).tan());
+                            let qp = q.q_pn_inv(p).unwrap();
+                            for theta in [1e-3, 0.1, 1.0, 2.5] {
+                                let z = Complex64::from_polar(1.0, theta);
+                                let s = (z - 1.0) / (z + 1.0) * c;
+                                let (a, b) = (qd.tf().eval(z), q.tf().eval(s));
+                                assert!((a - b).norm() <= 1e-9 * b.norm().max(1e-3), "{a} {b}");
+                                let (a, b) = (block.eval(z), qp.eval(s));
+                                assert!((a - b).norm() <= 1e-8 * b.norm(), "{a} {b}");
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        let q = design_q(&rigid, &spec(1e3, 2)).unwrap();
+        let qd = q.c2d(1e-4, Method::Zoh).unwrap();
+        assert!(matches!(qd.c2d(1e-4, Method::Zoh), Err(Error::Timebase(_))));
+        for bad in [0.0, -1.0, f64::NAN] {
+            assert!(matches!(
+                q.c2d(bad, Method::Zoh),
+                Err(Error::InvalidValue(_))
+            ));
+        }
+        assert!(matches!(
+            q.c2d(1e-3, Method::Tustin { prewarp: Some(1e4) }),
+            Err(Error::InvalidValue(_))
         ));
     }
 }

@@ -326,6 +326,7 @@ impl Uido {
             rel_degree: Some(self.d.degree() - self.n.degree() + 1),
             prototype: Prototype::Poles(self.poles()?),
             unstable_zeros: UnstableZeros::Given(zeros),
+            delay: 0,
         };
         let q = design_q(&plant, &spec)?;
         Ok(Def::Q {
@@ -340,6 +341,11 @@ impl Uido {
     /// and `N_u = N` (so `n_q = n_p + n_i`). It has the generator `1/s^n_i` and `q`'s poles.
     /// Any other `q`, or a `q` designed for another plant, is an `InvalidValue` naming why.
     pub fn from_def(q: &QFilter, plant: &TransferFunction) -> Result<Uido> {
+        if q.dt().is_some() || plant.is_discrete() {
+            return Err(Error::Timebase(
+                "no equivalent UIDO: Johnson's UIDO (section 3) is continuous-time; this Q or plant is discrete".into(),
+            ));
+        }
         let (n_n, n_p) = (plant.num().degree(), plant.den().degree());
         let rho_p = n_p.saturating_sub(n_n);
         if q.rel_degree() != rho_p + 1 {
@@ -513,6 +519,7 @@ mod tests {
             rel_degree,
             prototype: Prototype::Binomial,
             unstable_zeros,
+            delay: 0,
         };
         let plain = design_q(&p, &spec(Some(3), UnstableZeros::Auto)).unwrap();
         let steep = design_q(&p, &spec(Some(4), UnstableZeros::Auto)).unwrap();

@@ -179,6 +179,7 @@ fn parse_unstable(obj: &Bound<'_, PyAny>) -> PyResult<UnstableZeros> {
 /// Positional form used by pickling; see :func:`design_q`.
 #[pyfunction]
 #[pyo3(name = "_design_q")]
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn design_q_positional<'py>(
     plant: &Bound<'py, PyAny>,
     cutoff: Option<f64>,
@@ -186,6 +187,8 @@ pub(crate) fn design_q_positional<'py>(
     rel_degree: Option<&Bound<'py, PyAny>>,
     prototype: &Bound<'py, PyAny>,
     unstable_zeros: &Bound<'py, PyAny>,
+    delay: &Bound<'py, PyAny>,
+    z_poles: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyQFilter>> {
     let py = plant.py();
     let p = super::lti::system_tf(plant)?;
@@ -193,13 +196,29 @@ pub(crate) fn design_q_positional<'py>(
     let rel_degree = rel_degree
         .map(|r| order_arg(r, "relative_degree"))
         .transpose()?;
-    let (proto, name) = parse_prototype(prototype)?;
+    let (proto, name) = match z_poles {
+        Some(z) => {
+            if !prototype.is_none() {
+                return Err(InvalidValueError::new_err(
+                    "give either prototype or z_poles, not both",
+                ));
+            }
+            let pts = complex_points(z, "z_poles")?;
+            (
+                Prototype::ZPoles(pts.as_array().iter().copied().collect()),
+                "poles".to_string(),
+            )
+        }
+        None if prototype.is_none() => (Prototype::Binomial, "binomial".to_string()),
+        None => parse_prototype(prototype)?,
+    };
     let spec = QSpec {
         cutoff,
         integrators,
         rel_degree,
         prototype: proto,
         unstable_zeros: parse_unstable(unstable_zeros)?,
+        delay: order_arg(delay, "delay")?,
     };
     let q = qfilter::design_q(&p, &spec)?;
     wrap_design(py, p, &spec, q, name)
@@ -216,10 +235,12 @@ pub(crate) fn wrap_design<'py>(
     prototype_name: String,
 ) -> PyResult<Bound<'py, PyQFilter>> {
     let points = |v: &[Complex64]| PyArray1::from_slice(py, v).into_any();
+    let none = py.None().into_bound(py);
     let prototype = match &spec.prototype {
         Prototype::Binomial => PyString::new(py, "binomial").into_any(),
         Prototype::Butterworth => PyString::new(py, "butterworth").into_any(),
         Prototype::Poles(p) => points(p),
+        Prototype::ZPoles(_) => none.clone(),
         Prototype::Denominator(d) => Bound::new(
             py,
             PyTransferFunction::wrap(TransferFunction::new(Poly::constant(1.0), d.clone(), None)?),
@@ -239,12 +260,17 @@ pub(crate) fn wrap_design<'py>(
             spec.rel_degree.into_pyobject(py)?.into_any(),
             prototype,
             unstable_zeros,
+            spec.delay.into_pyobject(py)?.into_any(),
+            match &spec.prototype {
+                Prototype::ZPoles(z) => points(z),
+                _ => none,
+            },
         ],
     )?
     .unbind();
     let explicit = matches!(
         spec.prototype,
-        Prototype::Poles(_) | Prototype::Denominator(_)
+        Prototype::Poles(_) | Prototype::Denominator(_) | Prototype::ZPoles(_)
     );
     let init = PyClassInitializer::from(PyTransferFunction::wrap(q.tf().clone())).add_subclass(
         PyQFilter {
@@ -262,9 +288,12 @@ pub(crate) fn wrap_design<'py>(
 /// Parameters
 /// ----------
 /// plant : system
-///     Nominal plant ``P_n = N/D`` (eq. 20), proper, continuous time.
+///     Nominal plant ``P_n = N/D`` (eq. 20), proper; continuous, or discrete (``dt`` set, e.g.
+///     the ZOH image from :func:`c2d`) for a digital DOB designed in the delta operator
+///     ``delta = (z - 1)/dt`` (docs/digital.md).
 /// cutoff : float
-///     Prototype cutoff in rad/s (section 2.4, step 4); not needed with explicit poles.
+///     Prototype cutoff in rad/s (section 2.4, step 4); not needed with explicit poles. In a
+///     discrete design the prototype's poles ``p`` are mapped exactly, ``z = exp(p dt)``.
 /// integrators : int, default 1
 ///     ``n_i``: integrators of ``1/(1 - Q)``, the disturbance model ``1/s^n_i`` (eq. 19).
 /// relative_degree : int, optional
@@ -272,10 +301,17 @@ pub(crate) fn wrap_design<'py>(
 /// prototype : {"binomial", "butterworth"}, array_like of complex, or TransferFunction
 ///     Poles of Q: all at ``-cutoff``, Butterworth on the circle of radius ``cutoff``, an
 ///     explicit conjugate-closed list of ``n_q`` stable poles, or a transfer function whose
-///     denominator (degree ``n_q``, any scaling) becomes Q's.
+///     denominator (degree ``n_q``, any scaling) becomes Q's. Always in the ``s`` plane.
 /// unstable_zeros : "auto" or array_like of complex
-///     ``N_u``: by default every plant zero with ``Re >= 0``; or an explicit list of plant
-///     zeros (``N_s`` must stay stable).
+///     ``N_u``: by default every plant zero with ``Re >= 0`` (discrete: ``|z| >= 1``, which
+///     takes in the ZOH sampling zeros such as ``z = -1`` of ``1/s^2``); or an explicit list
+///     of plant zeros (``N_s`` must stay stable), in the plant's own plane.
+/// delay : int, default 0
+///     Computation delay ``d`` in samples (discrete designs): Q is designed for ``P_n z^-d``,
+///     so ``rho_q >= rho_p + d`` and ``Q (P_n z^-d)^-1`` is causal.
+/// z_poles : array_like of complex, optional
+///     Explicit poles of a discrete Q in the ``z`` plane (inside the unit circle), instead
+///     of ``prototype``.
 ///
 /// Returns
 /// -------
@@ -283,7 +319,9 @@ pub(crate) fn wrap_design<'py>(
 ///     Order ``n_q = n_i + rho_q + n_u - 1`` (eq. 22). The lowest ``n_i`` numerator
 ///     coefficients equal the denominator's (so ``1 - Q`` has ``s^n_i`` exactly); the
 ///     remaining ``g_1 .. g_nu`` make ``N_u`` divide the numerator (eq. 21), found from the
-///     triangular system ``N_u R = F (mod s^n_i)``. With ``n_u = 0`` this is eq. (18).
+///     triangular system ``N_u R = F (mod s^n_i)``. With ``n_u = 0`` this is eq. (18). A
+///     discrete Q is the same construction in ``delta``: ``1 - Q`` has ``(z - 1)^n_i``
+///     exactly and ``Q(1) = 1`` exactly.
 ///
 /// Raises
 /// ------
@@ -291,7 +329,10 @@ pub(crate) fn wrap_design<'py>(
 ///     ``rho_q < rho_p``, ``cutoff <= 0`` or not finite, ``integrators < 1``, zeros that are
 ///     not plant zeros.
 /// UnstableError
-///     An unstable zero left out of ``N_u``; unstable prototype poles.
+///     An unstable zero left out of ``N_u`` (discrete: a zero on or outside the unit
+///     circle); unstable prototype poles.
+/// TimebaseError
+///     ``delay`` or ``z_poles`` with a continuous plant.
 /// ObservabilityError
 ///     A plant zero at ``s = 0`` in ``N_u`` with ``n_i >= 1``: it cancels an integrator (the
 ///     unobservable augmented plant of section 3.4.4).
@@ -299,9 +340,10 @@ pub(crate) fn wrap_design<'py>(
 ///     An improper plant.
 #[pyfunction]
 #[pyo3(
-    signature = (plant, *, cutoff = None, integrators = None, relative_degree = None, prototype = None, unstable_zeros = None),
-    text_signature = "(plant, *, cutoff=None, integrators=1, relative_degree=None, prototype=None, unstable_zeros=None)"
+    signature = (plant, *, cutoff = None, integrators = None, relative_degree = None, prototype = None, unstable_zeros = None, delay = None, z_poles = None),
+    text_signature = "(plant, *, cutoff=None, integrators=1, relative_degree=None, prototype=None, unstable_zeros=None, delay=0, z_poles=None)"
 )]
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn design_q<'py>(
     plant: &Bound<'py, PyAny>,
     cutoff: Option<f64>,
@@ -309,18 +351,23 @@ pub(crate) fn design_q<'py>(
     relative_degree: Option<&Bound<'py, PyAny>>,
     prototype: Option<&Bound<'py, PyAny>>,
     unstable_zeros: Option<&Bound<'py, PyAny>>,
+    delay: Option<&Bound<'py, PyAny>>,
+    z_poles: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyQFilter>> {
     let py = plant.py();
-    let binomial = PyString::new(py, "binomial").into_any();
+    let none = py.None().into_bound(py);
     let auto = PyString::new(py, "auto").into_any();
     let one = 1i64.into_pyobject(py)?.into_any();
+    let zero = 0i64.into_pyobject(py)?.into_any();
     design_q_positional(
         plant,
         cutoff,
         integrators.unwrap_or(&one),
         relative_degree,
-        prototype.unwrap_or(&binomial),
+        prototype.unwrap_or(&none),
         unstable_zeros.unwrap_or(&auto),
+        delay.unwrap_or(&zero),
+        z_poles,
     )
 }
 

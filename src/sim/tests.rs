@@ -34,6 +34,7 @@ fn q_for(p: &TransferFunction, w: f64, n_i: usize) -> crate::qfilter::QFilter {
         rel_degree: None,
         prototype: Prototype::Binomial,
         unstable_zeros: UnstableZeros::Auto,
+        delay: 0,
     };
     design_q(p, &spec).unwrap()
 }

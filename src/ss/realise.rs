@@ -46,6 +46,8 @@ pub fn row_observer_ss(nums: &[Poly], den: &Poly) -> Result<StateSpace> {
 }
 
 /// A proper SISO transfer function in the requested canonical form, with `n = deg den` states.
+/// A delta-form function is realised in `delta` (`A_delta`, `B_delta`) and returned as the
+/// shift form `Phi = I + dt A_delta`, `Gamma = dt B_delta`.
 pub fn tf_to_ss(g: &TransferFunction, form: Form) -> Result<StateSpace> {
     if !g.is_proper() {
         return Err(Error::Improper(format!(
@@ -54,7 +56,18 @@ pub fn tf_to_ss(g: &TransferFunction, form: Form) -> Result<StateSpace> {
             g.den().degree()
         )));
     }
-    let obs = row_observer_ss(std::slice::from_ref(g.num()), g.den())?;
+    let mut obs = row_observer_ss(std::slice::from_ref(g.num()), g.den())?;
+    if let (crate::tf::Var::Delta, Some(dt)) = (g.var(), g.dt()) {
+        // x[k+1] = x[k] + dt (A_delta x[k] + B_delta u[k])
+        let n = obs.n_states();
+        obs = StateSpace::new(
+            DMatrix::identity(n, n) + obs.a() * dt,
+            obs.b() * dt,
+            obs.c().clone(),
+            obs.d().clone(),
+            None,
+        )?;
+    }
     match form {
         Form::Observer => StateSpace::new(
             obs.a().clone(),

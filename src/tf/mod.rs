@@ -1,4 +1,13 @@
-//! SISO rational transfer functions `N(s)/D(s)` (continuous) or `N(z)/D(z)` (discrete).
+//! SISO rational transfer functions `N(s)/D(s)` (continuous) or, in discrete time, `N(z)/D(z)`
+//! or `N(delta)/D(delta)` in the delta operator `delta = (z - 1)/dt`.
+//!
+//! Why two discrete forms: a filter sampled fast (`dt * cutoff = 1e-4`) has its poles within
+//! `1e-4` of `z = 1`, and its z coefficients then hold the low-frequency behaviour only in
+//! differences of nearly equal numbers: `1 - Q` loses its `(z - 1)^n_i` factor and `Q(1)`
+//! misses 1 (docs/numerics.md). In `delta` the same filter has coefficients of the continuous
+//! prototype's scale, `(z - 1)^k` is the exact factor `delta^k`, and the DC value is
+//! `N(0)/D(0)`. Designed discrete filters are kept in `delta`; a user's z coefficients stay in
+//! z, and combining the two converts the z operand to `delta` (the accurate direction).
 //!
 //! The algebra never cancels anything behind the user's back (as python-control); cancellation
 //! is explicit in [`TransferFunction::minreal`], exact for powers of `s` and by a gcd with a stated
@@ -18,13 +27,25 @@ pub(crate) use eval::{cdiv, ImagAxis};
 /// Default relative tolerance of [`TransferFunction::minreal`]'s gcd.
 pub const MINREAL_TOL: f64 = 1e-8;
 
+/// The variable a transfer function's coefficients are polynomials in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Var {
+    /// Continuous time, `s`.
+    S,
+    /// Discrete time, the shift `z`.
+    Z,
+    /// Discrete time, the delta operator `delta = (z - 1)/dt`.
+    Delta,
+}
+
 /// A SISO transfer function. `dt == None` is continuous time; `Some(T)` discrete with sampling
-/// time `T > 0`.
+/// time `T > 0`, with coefficients in `z` or in `delta = (z - 1)/T` ([`Var`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct TransferFunction {
     num: Poly,
     den: Poly,
     dt: Option<f64>,
+    var: Var,
 }
 
 fn check_dt(dt: Option<f64>) -> Result<Option<f64>> {
@@ -63,11 +84,85 @@ impl TransferFunction {
                 "the denominator must not be the zero polynomial".into(),
             ));
         }
+        let dt = check_dt(dt)?;
         Ok(Self {
             num,
             den,
-            dt: check_dt(dt)?,
+            dt,
+            var: if dt.is_some() { Var::Z } else { Var::S },
         })
+    }
+
+    /// Builds `num(delta)/den(delta)` with `delta = (z - 1)/dt`: a discrete transfer function
+    /// kept in the delta operator.
+    pub fn new_delta(num: Poly, den: Poly, dt: f64) -> Result<Self> {
+        let mut g = Self::new(num, den, Some(dt))?;
+        g.var = Var::Delta;
+        Ok(g)
+    }
+
+    /// The same kind of function (timebase and variable) with other coefficients.
+    fn like(&self, num: Poly, den: Poly) -> Result<Self> {
+        let mut g = Self::new(num, den, self.dt)?;
+        g.var = self.var;
+        Ok(g)
+    }
+
+    /// The variable of the coefficients.
+    pub fn var(&self) -> Var {
+        self.var
+    }
+
+    /// The same function with coefficients in `delta = (z - 1)/dt`: `z = 1 + dt delta`
+    /// substituted, each coefficient an exact sum rounded once. Errors for continuous time.
+    pub fn to_delta(&self) -> Result<Self> {
+        match (self.var, self.dt) {
+            (Var::Delta, _) => Ok(self.clone()),
+            (Var::Z, Some(dt)) => {
+                Self::new_delta(z_to_delta(&self.num, dt)?, z_to_delta(&self.den, dt)?, dt)
+            }
+            _ => Err(Error::Timebase(
+                "the delta operator is for discrete-time systems; this one is continuous".into(),
+            )),
+        }
+    }
+
+    /// The same function with coefficients in `z`. From `delta` this is where accuracy can go:
+    /// a fast-sampled filter's z coefficients cannot hold its low-frequency behaviour.
+    pub fn to_z(&self) -> Result<Self> {
+        match (self.var, self.dt) {
+            (Var::Delta, Some(dt)) => Self::new(
+                delta_to_z(&self.num, dt)?,
+                delta_to_z(&self.den, dt)?,
+                Some(dt),
+            ),
+            _ => Ok(self.clone()),
+        }
+    }
+
+    /// Both operands in one variable: `delta` when either is (the accurate direction).
+    fn aligned(&self, other: &Self) -> Result<(Self, Self)> {
+        self.common_dt(other)?;
+        if self.var == other.var {
+            return Ok((self.clone(), other.clone()));
+        }
+        Ok((self.to_delta()?, other.to_delta()?))
+    }
+
+    /// A point `z` of the discrete plane in this function's variable.
+    fn point(&self, z: Complex64) -> Complex64 {
+        match (self.var, self.dt) {
+            (Var::Delta, Some(dt)) => (z - 1.0) / dt,
+            _ => z,
+        }
+    }
+
+    /// A pole or zero in this function's variable as a point of the `s` or `z` plane.
+    fn plane(&self, v: Complex64) -> Complex64 {
+        match (self.var, self.dt) {
+            (Var::Delta, Some(dt)) => v * dt + 1.0,
+            _ => v,
+        }
     }
 
     /// The static gain `k` in the given timebase.
@@ -118,15 +213,12 @@ impl TransferFunction {
 
     /// `self + other`. Equal denominators are kept as they are (no spurious common factor).
     pub fn try_add(&self, other: &Self) -> Result<Self> {
-        let dt = self.common_dt(other)?;
-        if self.den == other.den {
-            return Self::new(self.num.try_add(&other.num)?, self.den.clone(), dt);
+        let (a, b) = self.aligned(other)?;
+        if a.den == b.den {
+            return a.like(a.num.try_add(&b.num)?, a.den.clone());
         }
-        let n = self
-            .num
-            .try_mul(&other.den)?
-            .try_add(&other.num.try_mul(&self.den)?)?;
-        Self::new(n, self.den.try_mul(&other.den)?, dt)
+        let n = a.num.try_mul(&b.den)?.try_add(&b.num.try_mul(&a.den)?)?;
+        a.like(n, a.den.try_mul(&b.den)?)
     }
 
     /// `self - other`.
@@ -136,35 +228,26 @@ impl TransferFunction {
 
     /// `self * other` (series connection).
     pub fn try_mul(&self, other: &Self) -> Result<Self> {
-        let dt = self.common_dt(other)?;
-        Self::new(
-            self.num.try_mul(&other.num)?,
-            self.den.try_mul(&other.den)?,
-            dt,
-        )
+        let (a, b) = self.aligned(other)?;
+        a.like(a.num.try_mul(&b.num)?, a.den.try_mul(&b.den)?)
     }
 
     /// `self / other`. Errors with `ZeroDivision` when `other` is the zero transfer function.
     pub fn try_div(&self, other: &Self) -> Result<Self> {
-        let dt = self.common_dt(other)?;
-        if other.is_zero() {
+        let (a, b) = self.aligned(other)?;
+        if b.is_zero() {
             return Err(Error::ZeroDivision(
                 "division by the zero transfer function".into(),
             ));
         }
-        Self::new(
-            self.num.try_mul(&other.den)?,
-            self.den.try_mul(&other.num)?,
-            dt,
-        )
+        a.like(a.num.try_mul(&b.den)?, a.den.try_mul(&b.num)?)
     }
 
     /// `-self`.
     pub fn neg(&self) -> Self {
         Self {
             num: -&self.num,
-            den: self.den.clone(),
-            dt: self.dt,
+            ..self.clone()
         }
     }
 
@@ -175,13 +258,13 @@ impl TransferFunction {
                 "the zero transfer function has no inverse".into(),
             ));
         }
-        Self::new(self.den.clone(), self.num.clone(), self.dt)
+        self.like(self.den.clone(), self.num.clone())
     }
 
     /// `k * self`.
     pub fn scale(&self, k: f64) -> Result<Self> {
         crate::error::check_finite("scalar", &[k])?;
-        Self::new(self.num.scale(k)?, self.den.clone(), self.dt)
+        self.like(self.num.scale(k)?, self.den.clone())
     }
 
     /// Closed loop `G / (1 - sign G H)` of `self = G` with `other = H` in the feedback path;
@@ -189,18 +272,18 @@ impl TransferFunction {
     /// (`1 - sign G H == 0` identically).
     pub fn feedback(&self, other: &Self, sign: f64) -> Result<Self> {
         crate::error::check_finite("feedback sign", &[sign])?;
-        let dt = self.common_dt(other)?;
-        let num = self.num.try_mul(&other.den)?;
-        let den = self
+        let (g, h) = self.aligned(other)?;
+        let num = g.num.try_mul(&h.den)?;
+        let den = g
             .den
-            .try_mul(&other.den)?
-            .try_sub(&self.num.try_mul(&other.num)?.scale(sign)?)?;
+            .try_mul(&h.den)?
+            .try_sub(&g.num.try_mul(&h.num)?.scale(sign)?)?;
         if den.is_zero() {
             return Err(Error::ZeroDivision(
                 "the feedback loop is singular: 1 - sign*G*H is identically zero".into(),
             ));
         }
-        Self::new(num, den, dt)
+        g.like(num, den)
     }
 
     /// Minimal realisation: cancels common powers of `s` exactly and other common factors by a
@@ -214,33 +297,65 @@ impl TransferFunction {
             )));
         }
         if self.is_zero() {
-            return Self::new(Poly::zero(), Poly::constant(1.0), self.dt);
+            return self.like(Poly::zero(), Poly::constant(1.0));
         }
         let (_, n, d) = gcd_cofactors(&self.num, &self.den, tol)?;
         let lead = d.leading();
-        Self::new(n.scale(1.0 / lead)?, d.scale(1.0 / lead)?, self.dt)
+        self.like(n.scale(1.0 / lead)?, d.scale(1.0 / lead)?)
     }
 
-    /// Poles: roots of the denominator.
+    /// Poles: roots of the denominator, in the `s` or `z` plane.
     pub fn poles(&self) -> Result<Vec<Complex64>> {
-        self.den.roots()
+        Ok(self
+            .den
+            .roots()?
+            .into_iter()
+            .map(|v| self.plane(v))
+            .collect())
     }
 
-    /// Zeros: roots of the numerator (none for the zero transfer function).
+    /// Zeros: roots of the numerator (none for the zero transfer function), in the `s` or `z`
+    /// plane.
     pub fn zeros(&self) -> Result<Vec<Complex64>> {
         if self.is_zero() {
             return Ok(Vec::new());
         }
-        self.num.roots()
+        Ok(self
+            .num
+            .roots()?
+            .into_iter()
+            .map(|v| self.plane(v))
+            .collect())
     }
 
     /// Exact zeros at the origin net of exact poles there: the power of the factor `s` (`z`)
-    /// in the coefficients as stored, negative for integrators; 0 for the zero function.
+    /// in the coefficients as stored, negative for integrators; 0 for the zero function. A
+    /// delta-form function counts them on its z form.
     pub fn zeros_at_origin(&self) -> i64 {
         if self.is_zero() {
             return 0;
         }
+        if self.var == Var::Delta {
+            return self.to_z().map_or(0, |g| g.zeros_at_origin());
+        }
         self.num.valuation() as i64 - self.den.valuation() as i64
+    }
+
+    /// Exact zeros at DC net of exact poles there: the power of `s` (continuous) or of
+    /// `delta = (z - 1)/dt` (delta form) in the coefficients as stored, negative for
+    /// integrators. For z coefficients the roots at `z = 1` are counted by synthetic division
+    /// as in [`Self::dcgain`]. These are the `n_i` of eq. (19) in `1 - Q`.
+    pub fn zeros_at_dc(&self) -> i64 {
+        if self.is_zero() {
+            return 0;
+        }
+        match self.var {
+            Var::Z => {
+                shift_to_one(&self.num).valuation() as i64
+                    - shift_to_one(&self.den).valuation() as i64
+            }
+            _ => self.num.valuation() as i64 - self.den.valuation() as i64,
+        }
     }
 
     /// `deg D - deg N`; `None` for the zero transfer function.
@@ -283,7 +398,7 @@ impl TransferFunction {
                 _ => break,
             }
         }
-        Self::new(num, self.den.clone(), self.dt)
+        self.like(num, self.den.clone())
     }
 
     /// `deg N < deg D`.
@@ -294,13 +409,15 @@ impl TransferFunction {
     /// Asymptotic stability: every pole in the open left half plane (continuous) or the open
     /// unit disc (discrete). A pole at `s = 0` is detected exactly from the coefficients.
     pub fn is_stable(&self) -> Result<bool> {
-        if self.dt.is_none() && self.den.valuation() > 0 {
+        if self.var != Var::Z && self.den.valuation() > 0 {
             return Ok(false);
         }
-        let poles = self.poles()?;
-        Ok(match self.dt {
-            None => poles.iter().all(|p| p.re < 0.0),
-            Some(_) => poles.iter().all(|p| p.norm() < 1.0),
+        let roots = self.den.roots()?;
+        Ok(match (self.var, self.dt) {
+            (Var::S, _) => roots.iter().all(|p| p.re < 0.0),
+            // |1 + dt v| < 1 written without forming 1 + dt v, which rounds away a pole near z = 1
+            (Var::Delta, Some(dt)) => roots.iter().all(|v| 2.0 * v.re + dt * v.norm_sqr() < 0.0),
+            _ => roots.iter().all(|p| p.norm() < 1.0),
         })
     }
 
@@ -314,9 +431,9 @@ impl TransferFunction {
         if self.is_zero() {
             return 0.0;
         }
-        let (n, d) = match self.dt {
-            None => (self.num.clone(), self.den.clone()),
-            Some(_) => (shift_to_one(&self.num), shift_to_one(&self.den)),
+        let (n, d) = match self.var {
+            Var::Z => (shift_to_one(&self.num), shift_to_one(&self.den)),
+            _ => (self.num.clone(), self.den.clone()),
         };
         let (kn, kd) = (n.valuation(), d.valuation());
         let n0 = n.coeffs()[kn];
@@ -330,11 +447,14 @@ impl TransferFunction {
 
     /// Value at a complex point (`s` or `z`), overflow-free for large `|s|`.
     pub fn eval(&self, s: Complex64) -> Complex64 {
-        eval_ratio(&self.num, &self.den, s)
+        eval_ratio(&self.num, &self.den, self.point(s))
     }
 
-    /// Values at many complex points.
+    /// Values at many complex points (`s` or `z`).
     pub fn eval_many(&self, s: &[Complex64]) -> Vec<Complex64> {
+        if self.var == Var::Delta {
+            return s.iter().map(|&z| self.eval(z)).collect();
+        }
         if s.len() > 1 && s.iter().all(|z| z.norm() > 1.0) {
             // Reverse once, not per point.
             let (nr, dr) = (self.num.reversed(), self.den.reversed());
@@ -359,6 +479,10 @@ impl TransferFunction {
                 let ev = ImagAxis::new(&self.num, &self.den);
                 omega.iter().map(|&w| ev.eval(w)).collect()
             }
+            Some(dt) if self.var == Var::Delta => omega
+                .iter()
+                .map(|&w| eval_ratio(&self.num, &self.den, delta_on_circle(w * dt, dt)))
+                .collect(),
             Some(dt) => omega
                 .iter()
                 .map(|&w| {
@@ -372,19 +496,19 @@ impl TransferFunction {
     /// Both functions written in the frequency scale of `self`'s denominator, with monic
     /// denominators: `(n1, d1, n2, d2)`. `None` when the degrees differ.
     fn normalised_pair(&self, other: &Self) -> Result<Option<[Poly; 4]>> {
-        self.common_dt(other)?;
-        if self.num.degree() != other.num.degree() || self.den.degree() != other.den.degree() {
+        let (me, other) = self.aligned(other)?;
+        if me.num.degree() != other.num.degree() || me.den.degree() != other.den.degree() {
             return Ok(None);
         }
-        let w = crate::poly::freq_scale(&self.den);
+        let w = crate::poly::freq_scale(&me.den);
         let norm = |tf: &Self| -> Result<(Poly, Poly)> {
             let n = tf.num.scale_var(w)?;
             let d = tf.den.scale_var(w)?;
             let l = d.leading();
             Ok((n.scale(1.0 / l)?, d.scale(1.0 / l)?))
         };
-        let (n1, d1) = norm(self)?;
-        let (n2, d2) = norm(other)?;
+        let (n1, d1) = norm(&me)?;
+        let (n2, d2) = norm(&other)?;
         Ok(Some([n1, d1, n2, d2]))
     }
 
@@ -437,6 +561,66 @@ impl TransferFunction {
         };
         Ok(close(&n1, &n2) && close(&d1, &d2))
     }
+}
+
+/// `delta = (e^{j theta} - 1)/dt` on the unit circle, without the cancellation of `z - 1`:
+/// `e^{j theta} - 1 = -2 sin^2(theta/2) + j sin(theta)`.
+pub(crate) fn delta_on_circle(theta: f64, dt: f64) -> Complex64 {
+    let h = (0.5 * theta).sin();
+    Complex64::new(-2.0 * h * h, theta.sin()) / dt
+}
+
+/// `C(k, j)` as an exact `f64` (every order a filter has stays far below 2^53).
+fn choose(k: usize, j: usize) -> f64 {
+    if j > k {
+        return 0.0;
+    }
+    let j = j.min(k - j);
+    (0..j)
+        .fold(1.0, |acc, i| acc * (k - i) as f64 / (i + 1) as f64)
+        .round()
+}
+
+/// `p(1 + dt delta)` as a polynomial in `delta`: `c_j = dt^j sum_k a_k C(k, j)`, the sum exact
+/// and rounded once ([`crate::norm::exact_dot`]), so the low-order coefficients that hold a
+/// fast-sampled filter's DC behaviour come out as accurately as the z coefficients define them.
+fn z_to_delta(p: &Poly, dt: f64) -> Result<Poly> {
+    let a = p.coeffs();
+    let mut out = Vec::with_capacity(a.len());
+    for j in 0..a.len() {
+        let s = crate::norm::exact_dot(
+            a.iter()
+                .enumerate()
+                .skip(j)
+                .map(|(k, &c)| (c, choose(k, j))),
+        )?;
+        out.push(s * dt.powi(j as i32));
+    }
+    Poly::new(out)
+}
+
+/// `p((z - 1)/dt)` as a polynomial in `z`: `a_k = sum_j c_j dt^-j C(j, k) (-1)^(j - k)`.
+fn delta_to_z(p: &Poly, dt: f64) -> Result<Poly> {
+    let c: Vec<f64> = p
+        .coeffs()
+        .iter()
+        .enumerate()
+        .map(|(j, &v)| v / dt.powi(j as i32))
+        .collect();
+    let mut out = Vec::with_capacity(c.len());
+    for k in 0..c.len() {
+        let terms = c.iter().enumerate().skip(k).map(|(j, &v)| {
+            let sign = if (j - k) % 2 == 1 { -1.0 } else { 1.0 };
+            (v, sign * choose(j, k))
+        });
+        out.push(crate::norm::exact_dot(terms)?);
+    }
+    if out.iter().any(|v| !v.is_finite()) {
+        return Err(Error::Numerical(format!(
+            "the z coefficients of this delta-form function overflow at dt = {dt:e}"
+        )));
+    }
+    Poly::new(out)
 }
 
 /// `p(1 + w)` as a polynomial in `w` (Taylor shift), for limits at `z = 1`.
@@ -646,5 +830,65 @@ mod tests {
         );
         assert_eq!(tf(&[1.0], &[0.0, 0.0, 1.0]).zeros_at_origin(), -2);
         assert_eq!(tf(&[0.0], &[1.0, 1.0]).zeros_at_origin(), 0);
+    }
+
+    #[test]
+    fn delta_form_is_the_same_function() {
+        // (z - 0.5) / (z^2 - 1.5 z + 0.56) at dt = 0.1
+        let dt = 0.1;
+        let z = TransferFunction::new(
+            Poly::new(vec![-0.5, 1.0]).unwrap(),
+            Poly::new(vec![0.56, -1.5, 1.0]).unwrap(),
+            Some(dt),
+        )
+        .unwrap();
+        let d = z.to_delta().unwrap();
+        assert_eq!(d.var(), Var::Delta);
+        // delta form by hand: z = 1 + dt v -> num 0.5 + dt v, den 0.06 + 0.5 dt v + dt^2 v^2
+        let want = TransferFunction::new_delta(
+            Poly::new(vec![0.5, dt]).unwrap(),
+            Poly::new(vec![0.06, 0.5 * dt, dt * dt]).unwrap(),
+            dt,
+        )
+        .unwrap();
+        assert!(d.coefficient_error(&want).unwrap() <= 1e-15);
+        let back = d.to_z().unwrap();
+        assert!(back.coefficient_error(&z).unwrap() <= 1e-15);
+        let w = [0.0, 0.3, 5.0, 31.0];
+        for (a, b) in d
+            .frequency_response(&w)
+            .unwrap()
+            .iter()
+            .zip(z.frequency_response(&w).unwrap())
+        {
+            assert!((a - b).norm() <= 1e-14 * b.norm(), "{a} {b}");
+        }
+        assert!((d.dcgain() - z.dcgain()).abs() <= 1e-15);
+        let (pd, pz) = (d.poles().unwrap(), z.poles().unwrap());
+        for p in &pz {
+            assert!(
+                pd.iter().any(|q| (q - p).norm() <= 1e-14),
+                "{p} not in {pd:?}"
+            );
+        }
+        assert_eq!(d.is_stable().unwrap(), z.is_stable().unwrap());
+        // mixing the forms converts to delta; the timebase must still agree
+        let sum = d.try_add(&z).unwrap();
+        assert_eq!(sum.var(), Var::Delta);
+        assert!((sum.dcgain() - 2.0 * z.dcgain()).abs() <= 1e-14);
+        let other =
+            TransferFunction::new_delta(Poly::constant(1.0), Poly::constant(1.0), 0.2).unwrap();
+        assert!(matches!(d.try_add(&other), Err(Error::Timebase(_))));
+        let cont = tf(&[1.0], &[1.0, 1.0]);
+        assert!(matches!(cont.to_delta(), Err(Error::Timebase(_))));
+        // the peak of the delta form equals the z form's
+        let (a, b) = (crate::peak_gain(&d).unwrap(), crate::peak_gain(&z).unwrap());
+        assert!((a.gain - b.gain).abs() <= 1e-13 * b.gain && (a.omega - b.omega).abs() <= 1e-9);
+        // a pole at z = 1 exactly: delta = 0
+        let integ =
+            TransferFunction::new_delta(Poly::constant(1.0), Poly::monomial(1), dt).unwrap();
+        assert!(!integ.is_stable().unwrap());
+        assert!(integ.dcgain().is_infinite());
+        assert_eq!(integ.zeros_at_dc(), -1);
     }
 }
