@@ -103,6 +103,10 @@ class TransferFunction:
     dt : float or None, optional
         Sampling time in seconds for a discrete-time system; ``None`` or ``0`` for continuous
         time.
+    var : {"z", "delta"}, default "z"
+        Discrete time: the coefficients are in ``z``, or in the delta operator
+        ``delta = (z - 1)/dt``, the form that keeps a fast-sampled filter exact (discrete
+        :class:`QFilter` objects are held in it; docs/digital.md).
 
     Notes
     -----
@@ -124,23 +128,67 @@ class TransferFunction:
 
     __array_ufunc__: None
     def __new__(
-        cls, num: npt.ArrayLike, den: npt.ArrayLike, dt: float | None = None
+        cls,
+        num: npt.ArrayLike,
+        den: npt.ArrayLike,
+        dt: float | None = None,
+        *,
+        var: Literal["z", "delta"] = "z",
     ) -> TransferFunction: ...
     @property
     def num(self) -> npt.NDArray[np.float64]:
-        """Numerator coefficients, descending powers."""
+        """Numerator coefficients, descending powers of ``s`` or ``z`` (python-control's form).
+
+        A discrete function kept in the delta operator (``var == "delta"``, e.g. a discrete
+        :class:`QFilter`) converts here; fast-sampled filters lose accuracy in z
+        coefficients, so read ``delta_num`` for the exact ones.
+        """
     @property
     def den(self) -> npt.NDArray[np.float64]:
-        """Denominator coefficients, descending powers."""
+        """Denominator coefficients, descending powers of ``s`` or ``z`` (see ``num``)."""
+    @property
+    def var(self) -> Literal["s", "z", "delta"]:
+        """``"s"`` (continuous), ``"z"`` or ``"delta"``: the variable the coefficients are
+        held in. ``delta = (z - 1)/dt`` keeps a fast-sampled filter's ``(z - 1)^k`` factors
+        and unit DC gain exact (docs/digital.md).
+        """
+    @property
+    def delta_num(self) -> npt.NDArray[np.float64]:
+        """Numerator coefficients in descending powers of ``delta = (z - 1)/dt`` (discrete
+        systems; a z-form function is converted exactly, each coefficient rounded once).
+        """
+    @property
+    def delta_den(self) -> npt.NDArray[np.float64]:
+        """Denominator coefficients in descending powers of ``delta = (z - 1)/dt``."""
+    def to_delta(self) -> TransferFunction:
+        """The same discrete function held in the delta operator ``delta = (z - 1)/dt``.
+
+        Raises
+        ------
+        TimebaseError
+            For a continuous-time function.
+        """
+    def to_z(self) -> TransferFunction:
+        """The same function held in z coefficients (continuous functions are returned as
+        they are). Fast-sampled filters lose accuracy in this form.
+        """
     @property
     def dt(self) -> float | None:
         """Sampling time in seconds, or ``None`` for continuous time."""
+    @property
+    def zeros_at_dc(self) -> int:
+        """Exact zeros at DC net of exact poles there: the power of ``s`` (continuous) or of
+        ``z - 1`` (discrete) in the coefficients, negative for integrators. ``n_i`` for
+        ``1 - Q`` of any designed filter, continuous or discrete (eq. 19). In the delta
+        form this is exact; in z coefficients roots at ``z = 1`` are counted by synthetic
+        division to rounding.
+        """
     @property
     def zeros_at_origin(self) -> int:
         """Exact zeros at the origin net of exact poles there: the power of the factor
         ``s`` (``z`` for discrete systems) in the coefficients as stored, negative for
         integrators; ``0`` for the zero transfer function. E.g. ``n_i`` for ``1 - Q`` of a
-        designed filter (eq. 19).
+        designed continuous filter (eq. 19).
         """
     @property
     def relative_degree(self) -> int | None:
@@ -504,32 +552,27 @@ def place_observer(
         Complex poles without their conjugates, NaN/inf.
     """
 
+@overload
+def c2d(
+    sys: QFilter,
+    Ts: float,
+    method: Literal["zoh", "tustin"] = "zoh",
+    prewarp: float | None = None,
+) -> QFilter: ...
+@overload
+def c2d(
+    sys: StateSpace,
+    Ts: float,
+    method: Literal["zoh", "tustin"] = "zoh",
+    prewarp: float | None = None,
+) -> StateSpace: ...
+@overload
 def c2d(
     sys: SystemLike,
     Ts: float,
     method: Literal["zoh", "tustin"] = "zoh",
     prewarp: float | None = None,
-) -> StateSpace | TransferFunction:
-    """Discretises a continuous-time system with sampling time ``Ts``.
-
-    Parameters
-    ----------
-    sys : StateSpace or TransferFunction (or anything ``dobkit.as_tf`` accepts)
-    Ts : float
-        Sampling time in seconds, > 0.
-    method : {"zoh", "tustin"}
-        ``"zoh"``: exact zero-order hold by the matrix exponential of ``[[A, B], [0, 0]] Ts``.
-        ``"tustin"``: bilinear transform.
-    prewarp : float, optional
-        Tustin only: the frequency (rad/s, below ``pi/Ts``) at which the discrete response
-        equals the continuous one.
-
-    Returns
-    -------
-    StateSpace or TransferFunction
-        The same kind as ``sys``. For simulation keep the state space: a high-order Q as a
-        z-polynomial loses its unit DC gain to rounding, its state-space form does not.
-    """
+) -> StateSpace | TransferFunction: ...
 
 @final
 class QFilter(TransferFunction):
@@ -580,13 +623,22 @@ class QFilter(TransferFunction):
     def prototype(self) -> str:
         """``"binomial"``, ``"butterworth"`` or ``"poles"``."""
     @property
+    def delay(self) -> int:
+        """The computation delay ``d`` in samples that the design nominal ``P_n z^-d``
+        includes (discrete designs; ``0`` otherwise).
+        """
+    @property
     def design_poles(self) -> npt.NDArray[np.complex128]:
-        """The designed poles of Q (known exactly, never recomputed from coefficients)."""
+        """The designed poles of Q (known exactly, never recomputed from coefficients), in
+        the ``s`` plane, or the ``z`` plane for a discrete Q.
+        """
     @property
     def N_u(self) -> npt.NDArray[np.float64]:
         """``N_u`` (descending, ``N_u(0) = 1``): the plant zeros in Q's numerator."""
     def one_minus_q(self) -> TransferFunction:
-        """``1 - Q``: its numerator has exactly ``n_i`` zeros at ``s = 0`` (eq. 19)."""
+        """``1 - Q``: its numerator has exactly ``n_i`` zeros at ``s = 0`` (eq. 19), or the
+        factor ``(z - 1)^n_i`` of a discrete Q (held exactly in the delta operator).
+        """
     def QPn_inv(self, plant: SystemLike) -> TransferFunction:
         """``Q P_n^-1`` with ``N_u`` cancelled by construction: ``R D / (F N_s)`` where the
         numerator of Q is ``N_u R``. Proper (``rho_q >= rho_p``) and stable (``F``, ``N_s``
@@ -606,15 +658,20 @@ def design_q(
     relative_degree: int | None = None,
     prototype: Literal["binomial", "butterworth"] | npt.ArrayLike | TransferFunction | None = None,
     unstable_zeros: Literal["auto"] | npt.ArrayLike | None = None,
+    delay: int = 0,
+    z_poles: npt.ArrayLike | None = None,
 ) -> QFilter:
     """Designs the Q filter of a Disturbance Estimating Filter (eqs. 18, 21, 22).
 
     Parameters
     ----------
     plant : system
-        Nominal plant ``P_n = N/D`` (eq. 20), proper, continuous time.
+        Nominal plant ``P_n = N/D`` (eq. 20), proper; continuous, or discrete (``dt`` set, e.g.
+        the ZOH image from :func:`c2d`) for a digital DOB designed in the delta operator
+        ``delta = (z - 1)/dt`` (docs/digital.md).
     cutoff : float
-        Prototype cutoff in rad/s (section 2.4, step 4); not needed with explicit poles.
+        Prototype cutoff in rad/s (section 2.4, step 4); not needed with explicit poles. In a
+        discrete design the prototype's poles ``p`` are mapped exactly, ``z = exp(p dt)``.
     integrators : int, default 1
         ``n_i``: integrators of ``1/(1 - Q)``, the disturbance model ``1/s^n_i`` (eq. 19).
     relative_degree : int, optional
@@ -622,10 +679,17 @@ def design_q(
     prototype : {"binomial", "butterworth"}, array_like of complex, or TransferFunction
         Poles of Q: all at ``-cutoff``, Butterworth on the circle of radius ``cutoff``, an
         explicit conjugate-closed list of ``n_q`` stable poles, or a transfer function whose
-        denominator (degree ``n_q``, any scaling) becomes Q's.
+        denominator (degree ``n_q``, any scaling) becomes Q's. Always in the ``s`` plane.
     unstable_zeros : "auto" or array_like of complex
-        ``N_u``: by default every plant zero with ``Re >= 0``; or an explicit list of plant
-        zeros (``N_s`` must stay stable).
+        ``N_u``: by default every plant zero with ``Re >= 0`` (discrete: ``|z| >= 1``, which
+        takes in the ZOH sampling zeros such as ``z = -1`` of ``1/s^2``); or an explicit list
+        of plant zeros (``N_s`` must stay stable), in the plant's own plane.
+    delay : int, default 0
+        Computation delay ``d`` in samples (discrete designs): Q is designed for ``P_n z^-d``,
+        so ``rho_q >= rho_p + d`` and ``Q (P_n z^-d)^-1`` is causal.
+    z_poles : array_like of complex, optional
+        Explicit poles of a discrete Q in the ``z`` plane (inside the unit circle), instead
+        of ``prototype``.
 
     Returns
     -------
@@ -633,7 +697,9 @@ def design_q(
         Order ``n_q = n_i + rho_q + n_u - 1`` (eq. 22). The lowest ``n_i`` numerator
         coefficients equal the denominator's (so ``1 - Q`` has ``s^n_i`` exactly); the
         remaining ``g_1 .. g_nu`` make ``N_u`` divide the numerator (eq. 21), found from the
-        triangular system ``N_u R = F (mod s^n_i)``. With ``n_u = 0`` this is eq. (18).
+        triangular system ``N_u R = F (mod s^n_i)``. With ``n_u = 0`` this is eq. (18). A
+        discrete Q is the same construction in ``delta``: ``1 - Q`` has ``(z - 1)^n_i``
+        exactly and ``Q(1) = 1`` exactly.
 
     Raises
     ------
@@ -641,7 +707,10 @@ def design_q(
         ``rho_q < rho_p``, ``cutoff <= 0`` or not finite, ``integrators < 1``, zeros that are
         not plant zeros.
     UnstableError
-        An unstable zero left out of ``N_u``; unstable prototype poles.
+        An unstable zero left out of ``N_u`` (discrete: a zero on or outside the unit
+        circle); unstable prototype poles.
+    TimebaseError
+        ``delay`` or ``z_poles`` with a continuous plant.
     ObservabilityError
         A plant zero at ``s = 0`` in ``N_u`` with ``n_i >= 1``: it cancels an integrator (the
         unobservable augmented plant of section 3.4.4).
@@ -656,6 +725,8 @@ def _design_q(
     rel_degree: int | None,
     prototype: Any,
     unstable_zeros: Any,
+    delay: int,
+    z_poles: npt.ArrayLike | None,
 ) -> QFilter:
     """Positional form used by pickling; see :func:`design_q`."""
 

@@ -36,9 +36,13 @@ def tf(*args: Any, dt: float | None = None, tol: float | None = None) -> Transfe
     -----
     ``tf(num, den)``
         Descending coefficients, e.g. ``tf([1], [tau, 1])`` for Q of Eq. (24).
+    ``tf(num, den, dt)``
+        The same with the sampling time positional, as ``control.tf``.
     ``tf(sys)``
         Conversion of a dobkit or SISO python-control transfer function or a ``(num, den)``
-        pair.
+        pair. A :class:`QFilter` becomes a plain transfer function without its design data,
+        so that ``c2d(tf(q), Ts)`` discretises the block, where ``c2d(q, Ts)`` keeps the
+        design's structure.
     ``tf("s")`` / ``tf("z", dt=Ts)``
         The Laplace variable / the shift operator, to write ``1 / (tau * s + 1)``.
 
@@ -63,6 +67,10 @@ def tf(*args: Any, dt: float | None = None, tol: float | None = None) -> Transfe
 
 
 def _tf(*args: Any, dt: float | None = None) -> TransferFunction:
+    if len(args) == 3:
+        if dt is not None:
+            raise TypeError("tf(num, den, dt): give dt positionally or by keyword, not both")
+        return TransferFunction(args[0], args[1], dt=args[2])
     if len(args) == 2:
         return TransferFunction(args[0], args[1], dt=dt)
     if len(args) == 1:
@@ -77,8 +85,15 @@ def _tf(*args: Any, dt: float | None = None) -> TransferFunction:
                     raise TypeError("tf('z') needs the sampling time: tf('z', dt=Ts)")
                 return TransferFunction([1.0, 0.0], [1.0], dt=dt)
             raise TypeError(f"tf() takes 's' or 'z' as a string, got {arg!r}")
+        if isinstance(arg, TransferFunction) and type(arg) is not TransferFunction:
+            # a QFilter: the plain function, without the design data
+            if dt is not None:
+                raise TypeError("tf(sys): sys has its own timebase; dt= is for (num, den)")
+            if arg.var == "delta":
+                return TransferFunction(arg.delta_num, arg.delta_den, arg.dt, var="delta")
+            return TransferFunction(arg.num, arg.den, arg.dt)
         return as_tf(arg, dt=dt)
-    raise TypeError(f"tf() takes 1 or 2 positional arguments, got {len(args)}")
+    raise TypeError(f"tf() takes 1 to 3 positional arguments, got {len(args)}")
 
 
 def ss(*args: Any, dt: float | None = None) -> StateSpace:

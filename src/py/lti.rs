@@ -23,6 +23,10 @@ use crate::tf::TransferFunction;
 /// dt : float or None, optional
 ///     Sampling time in seconds for a discrete-time system; ``None`` or ``0`` for continuous
 ///     time.
+/// var : {"z", "delta"}, default "z"
+///     Discrete time: the coefficients are in ``z``, or in the delta operator
+///     ``delta = (z - 1)/dt``, the form that keeps a fast-sampled filter exact (discrete
+///     :class:`QFilter` objects are held in it; docs/digital.md).
 ///
 /// Notes
 /// -----
@@ -171,6 +175,16 @@ pub(crate) fn tf_from_coeffs(
     den: &Bound<'_, PyAny>,
     dt: Option<f64>,
 ) -> PyResult<TransferFunction> {
+    tf_from_coeffs_in(num, den, dt, "z")
+}
+
+/// As [`tf_from_coeffs`], with discrete coefficients in `var` (`"z"` or `"delta"`).
+pub(crate) fn tf_from_coeffs_in(
+    num: &Bound<'_, PyAny>,
+    den: &Bound<'_, PyAny>,
+    dt: Option<f64>,
+    var: &str,
+) -> PyResult<TransferFunction> {
     let n = Poly::from_descending(&real_vec(num, "numerator")?)?;
     let d = Poly::from_descending(&real_vec(den, "denominator")?)?;
     if d.is_zero() {
@@ -178,7 +192,16 @@ pub(crate) fn tf_from_coeffs(
             "denominator: all coefficients are zero",
         ));
     }
-    Ok(TransferFunction::new(n, d, dt)?)
+    match (var, dt) {
+        ("z", _) | ("s", None) => Ok(TransferFunction::new(n, d, dt)?),
+        ("delta", Some(t)) => Ok(TransferFunction::new_delta(n, d, t)?),
+        ("delta", None) => Err(super::errors::TimebaseError::new_err(
+            "var='delta' is the delta operator (z - 1)/dt of a discrete system: give dt",
+        )),
+        (other, _) => Err(super::errors::InvalidValueError::new_err(format!(
+            "var must be 'z' or 'delta', got {other:?}"
+        ))),
+    }
 }
 
 /// A real number that is not a bool (Python's and numpy's ints and floats), as a gain.
@@ -277,6 +300,7 @@ pub(crate) fn to_control<'py>(py: Python<'py>, sys: &System) -> PyResult<Bound<'
     match sys {
         System::Tf(g) => {
             kw.set_item("dt", g.dt().unwrap_or(0.0))?;
+            let g = g.to_z()?; // python-control holds z coefficients
             ct.call_method(
                 "tf",
                 (g.num().to_descending(), g.den().to_descending()),

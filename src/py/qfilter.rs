@@ -37,7 +37,8 @@ pub struct PyQFilter {
     inner: QFilter,
     cutoff: Option<f64>,
     prototype: String,
-    args: Py<PyTuple>,
+    // (callable, args) that rebuild this filter: the design, or c2d of the continuous one
+    reduce: Py<PyTuple>,
 }
 
 impl PyQFilter {
@@ -89,10 +90,18 @@ impl PyQFilter {
     fn prototype(&self) -> &str {
         &self.prototype
     }
-    /// The designed poles of Q (known exactly, never recomputed from coefficients).
+    /// The designed poles of Q (known exactly, never recomputed from coefficients), in
+    /// the ``s`` plane, or the ``z`` plane for a discrete Q.
     #[getter]
     fn design_poles<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<Complex64>> {
-        PyArray1::from_vec(py, self.inner.poles().to_vec())
+        PyArray1::from_vec(py, self.inner.plane_poles())
+    }
+
+    /// The computation delay ``d`` in samples that the design nominal ``P_n z^-d``
+    /// includes (discrete designs; ``0`` otherwise).
+    #[getter]
+    fn delay(&self) -> usize {
+        self.inner.delay()
     }
     /// ``N_u`` (descending, ``N_u(0) = 1``): the plant zeros in Q's numerator.
     #[getter(N_u)]
@@ -100,7 +109,8 @@ impl PyQFilter {
         PyArray1::from_vec(py, self.inner.nu_poly().to_descending())
     }
 
-    /// ``1 - Q``: its numerator has exactly ``n_i`` zeros at ``s = 0`` (eq. 19).
+    /// ``1 - Q``: its numerator has exactly ``n_i`` zeros at ``s = 0`` (eq. 19), or the
+    /// factor ``(z - 1)^n_i`` of a discrete Q (held exactly in the delta operator).
     fn one_minus_q(&self) -> PyResult<PyTransferFunction> {
         Ok(PyTransferFunction::wrap(self.inner.one_minus()?))
     }
@@ -132,9 +142,7 @@ impl PyQFilter {
     }
 
     fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
-        let py = slf.py();
-        let f = py.import("dobkit._core")?.getattr("_design_q")?;
-        PyTuple::new(py, [f, slf.get().args.bind(py).clone().into_any()])
+        Ok(slf.get().reduce.bind(slf.py()).clone())
     }
 }
 
@@ -266,21 +274,49 @@ pub(crate) fn wrap_design<'py>(
                 _ => none,
             },
         ],
-    )?
-    .unbind();
+    )?;
+    let f = py.import("dobkit._core")?.getattr("_design_q")?;
     let explicit = matches!(
         spec.prototype,
         Prototype::Poles(_) | Prototype::Denominator(_) | Prototype::ZPoles(_)
     );
+    let cutoff = if explicit { None } else { spec.cutoff };
+    let reduce = PyTuple::new(py, [f, args.into_any()])?.unbind();
+    wrap(py, q, cutoff, prototype_name, reduce)
+}
+
+fn wrap<'py>(
+    py: Python<'py>,
+    q: QFilter,
+    cutoff: Option<f64>,
+    prototype: String,
+    reduce: Py<PyTuple>,
+) -> PyResult<Bound<'py, PyQFilter>> {
     let init = PyClassInitializer::from(PyTransferFunction::wrap(q.tf().clone())).add_subclass(
         PyQFilter {
-            cutoff: if explicit { None } else { spec.cutoff },
+            cutoff,
             inner: q,
-            prototype: prototype_name,
-            args,
+            prototype,
+            reduce,
         },
     );
     Bound::new(py, init)
+}
+
+/// `c2d` of a designed filter: the structure-keeping discrete QFilter ([`QFilter::c2d`]),
+/// pickled as that same call.
+pub(crate) fn c2d_q<'py>(
+    q: &Bound<'py, PyQFilter>,
+    ts: f64,
+    method: crate::discrete::Method,
+    call: Bound<'py, PyTuple>,
+) -> PyResult<Bound<'py, PyQFilter>> {
+    let py = q.py();
+    let me = q.get();
+    let inner = me.inner.c2d(ts, method)?;
+    let f = py.import("dobkit._core")?.getattr("c2d")?;
+    let reduce = PyTuple::new(py, [f, call.into_any()])?.unbind();
+    wrap(py, inner, me.cutoff, me.prototype.clone(), reduce)
 }
 
 /// Designs the Q filter of a Disturbance Estimating Filter (eqs. 18, 21, 22).

@@ -278,9 +278,23 @@ pub(crate) fn place_observer<'py>(
 ///
 /// Returns
 /// -------
-/// StateSpace or TransferFunction
-///     The same kind as ``sys``. For simulation keep the state space: a high-order Q as a
-///     z-polynomial loses its unit DC gain to rounding, its state-space form does not.
+/// StateSpace, TransferFunction or QFilter
+///     The same kind as ``sys``. A transfer function is the exact image of its blocks, and
+///     a z polynomial cannot hold everything: a 10th-order binomial Q's z coefficients give
+///     DC gain 1.0014, and per-block ZOH of a designed Q leaves ``1 - Q`` one zero at
+///     ``z = 1`` instead of ``n_i``. A :class:`QFilter` is therefore discretised as a
+///     design (see Notes); for simulation of other blocks keep the state space.
+///
+/// Notes
+/// -----
+/// For a :class:`QFilter` designed in continuous time the result is the discrete QFilter
+/// that keeps the structure of eqs. (18)-(22): ``1 - Q`` has ``(z - 1)^n_i`` exactly and
+/// ``Q(1) = 1``, held in the delta operator ``delta = (z - 1)/Ts``. With ``"zoh"`` the design
+/// is redone on the ZOH image of its nominal, its poles mapped exactly (``z = exp(p Ts)``),
+/// the image's zeros on or outside the unit circle (ZOH sampling zeros) in ``N_u``: ``Q
+/// P_n^-1`` is then the causal, stable block for the sampled plant. With ``"tustin"`` every
+/// factor of eq. (21) is mapped, and ``Q P_n^-1`` is the Tustin image of the continuous
+/// block.
 #[pyfunction]
 #[pyo3(signature = (sys, Ts, method = "zoh", prewarp = None))]
 #[allow(non_snake_case)]
@@ -305,6 +319,18 @@ pub(crate) fn c2d<'py>(
             )))
         }
     };
+    if let Ok(q) = sys.cast::<super::qfilter::PyQFilter>() {
+        let call = PyTuple::new(
+            py,
+            [
+                sys.clone(),
+                Ts.into_pyobject(py)?.into_any(),
+                method.into_pyobject(py)?.into_any(),
+                prewarp.into_pyobject(py)?.into_any(),
+            ],
+        )?;
+        return Ok(super::qfilter::c2d_q(q, Ts, m, call)?.into_any());
+    }
     if let Ok(s) = sys.cast::<PyStateSpace>() {
         let out = discrete::c2d(&s.get().inner, Ts, m)?;
         return Ok(Py::new(py, PyStateSpace::wrap(out))?

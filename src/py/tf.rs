@@ -11,7 +11,7 @@ use super::convert::{complex_points, parse_form, response, sampling_time, Respon
 use super::errors::InvalidValueError;
 use super::format;
 use super::lti::{to_control, PyStateSpace, PyTransferFunction, System};
-use crate::tf::TransferFunction;
+use crate::tf::{TransferFunction, Var};
 
 impl PyTransferFunction {
     /// The right-hand operand of an arithmetic operator as a transfer function in `self`'s
@@ -44,27 +44,35 @@ impl PyTransferFunction {
     }
 
     fn var(&self) -> &'static str {
-        if self.inner.is_discrete() {
-            "z"
-        } else {
-            "s"
+        match self.inner.var() {
+            Var::S => "s",
+            Var::Z => "z",
+            Var::Delta => "delta",
         }
+    }
+
+    /// Descending z coefficients `(num, den)`: python-control's form.
+    fn z_coeffs(&self) -> PyResult<(Vec<f64>, Vec<f64>)> {
+        let g = self.inner.to_z()?;
+        Ok((g.num().to_descending(), g.den().to_descending()))
     }
 }
 
 #[pymethods]
 impl PyTransferFunction {
     #[new]
-    #[pyo3(signature = (num, den, dt = None))]
+    #[pyo3(signature = (num, den, dt = None, *, var = "z"))]
     fn new(
         num: &Bound<'_, PyAny>,
         den: &Bound<'_, PyAny>,
         dt: Option<&Bound<'_, PyAny>>,
+        var: &str,
     ) -> PyResult<Self> {
-        Ok(Self::wrap(super::lti::tf_from_coeffs(
+        Ok(Self::wrap(super::lti::tf_from_coeffs_in(
             num,
             den,
             sampling_time(dt)?,
+            var,
         )?))
     }
 
@@ -74,16 +82,57 @@ impl PyTransferFunction {
         py.None()
     }
 
-    /// Numerator coefficients, descending powers.
+    /// Numerator coefficients, descending powers of ``s`` or ``z`` (python-control's form).
+    ///
+    /// A discrete function kept in the delta operator (``var == "delta"``, e.g. a discrete
+    /// :class:`QFilter`) converts here; fast-sampled filters lose accuracy in z
+    /// coefficients, so read ``delta_num`` for the exact ones.
     #[getter]
-    fn num<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_vec(py, self.inner.num().to_descending())
+    fn num<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        Ok(PyArray1::from_vec(py, self.z_coeffs()?.0))
     }
 
-    /// Denominator coefficients, descending powers.
+    /// Denominator coefficients, descending powers of ``s`` or ``z`` (see ``num``).
     #[getter]
-    fn den<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_vec(py, self.inner.den().to_descending())
+    fn den<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        Ok(PyArray1::from_vec(py, self.z_coeffs()?.1))
+    }
+
+    /// ``"s"`` (continuous), ``"z"`` or ``"delta"``: the variable the coefficients are
+    /// held in. ``delta = (z - 1)/dt`` keeps a fast-sampled filter's ``(z - 1)^k`` factors
+    /// and unit DC gain exact (docs/digital.md).
+    #[getter(var)]
+    fn variable(&self) -> &'static str {
+        self.var()
+    }
+
+    /// Numerator coefficients in descending powers of ``delta = (z - 1)/dt`` (discrete
+    /// systems; a z-form function is converted exactly, each coefficient rounded once).
+    #[getter]
+    fn delta_num<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        Ok(PyArray1::from_vec(py, self.inner.to_delta()?.num().to_descending()))
+    }
+
+    /// Denominator coefficients in descending powers of ``delta = (z - 1)/dt``.
+    #[getter]
+    fn delta_den<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        Ok(PyArray1::from_vec(py, self.inner.to_delta()?.den().to_descending()))
+    }
+
+    /// The same discrete function held in the delta operator ``delta = (z - 1)/dt``.
+    ///
+    /// Raises
+    /// ------
+    /// TimebaseError
+    ///     For a continuous-time function.
+    fn to_delta(&self) -> PyResult<Self> {
+        Ok(Self::wrap(self.inner.to_delta()?))
+    }
+
+    /// The same function held in z coefficients (continuous functions are returned as
+    /// they are). Fast-sampled filters lose accuracy in this form.
+    fn to_z(&self) -> PyResult<Self> {
+        Ok(Self::wrap(self.inner.to_z()?))
     }
 
     /// Sampling time in seconds, or ``None`` for continuous time.
@@ -101,10 +150,20 @@ impl PyTransferFunction {
     /// Exact zeros at the origin net of exact poles there: the power of the factor
     /// ``s`` (``z`` for discrete systems) in the coefficients as stored, negative for
     /// integrators; ``0`` for the zero transfer function. E.g. ``n_i`` for ``1 - Q`` of a
-    /// designed filter (eq. 19).
+    /// designed continuous filter (eq. 19).
     #[getter]
     fn zeros_at_origin(&self) -> i64 {
         self.inner.zeros_at_origin()
+    }
+
+    /// Exact zeros at DC net of exact poles there: the power of ``s`` (continuous) or of
+    /// ``z - 1`` (discrete) in the coefficients, negative for integrators. ``n_i`` for
+    /// ``1 - Q`` of any designed filter, continuous or discrete (eq. 19). In the delta
+    /// form this is exact; in z coefficients roots at ``z = 1`` are counted by synthetic
+    /// division to rounding.
+    #[getter]
+    fn zeros_at_dc(&self) -> i64 {
+        self.inner.zeros_at_dc()
     }
 
     /// Poles (roots of the denominator) as a complex array.
@@ -377,9 +436,10 @@ impl PyTransferFunction {
     fn __repr__(&self) -> String {
         let n = format::list(&self.inner.num().to_descending());
         let d = format::list(&self.inner.den().to_descending());
-        match self.inner.dt() {
-            None => format!("TransferFunction({n}, {d})"),
-            Some(t) => format!("TransferFunction({n}, {d}, dt={t:?})"),
+        match (self.inner.dt(), self.inner.var()) {
+            (None, _) => format!("TransferFunction({n}, {d})"),
+            (Some(t), Var::Delta) => format!("TransferFunction({n}, {d}, dt={t:?}, var='delta')"),
+            (Some(t), _) => format!("TransferFunction({n}, {d}, dt={t:?})"),
         }
     }
 
@@ -412,11 +472,22 @@ impl PyTransferFunction {
             me.inner.den().to_descending(),
             me.inner.dt(),
         );
+        let kind = slf.get_type().into_any();
+        if me.inner.var() == Var::Delta {
+            // keyword-only var: rebuild through functools.partial
+            let kw = pyo3::types::PyDict::new(py);
+            kw.set_item("var", "delta")?;
+            let f = py
+                .import("functools")?
+                .getattr("partial")?
+                .call((kind,), Some(&kw))?;
+            return PyTuple::new(py, [f, args.into_pyobject(py)?.into_any()]);
+        }
         PyTuple::new(
             py,
             [
                 // the object's own class, so that a Python subclass unpickles as itself
-                slf.get_type().into_any(),
+                kind,
                 args.into_pyobject(py)?.into_any(),
             ],
         )

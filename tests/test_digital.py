@@ -1,0 +1,289 @@
+"""The digital DOB: discrete Q design in the delta operator and structure-keeping c2d.
+
+References are independent of dobkit's construction: sympy solves the discrete design's
+linear conditions directly in z (numerator coefficients such that ``(z - 1)^n_i`` divides
+``F - Num`` and ``N_u`` divides ``Num``), mpmath does the same in 50 digits for the accuracy
+target, and scipy's ``cont2discrete`` checks the Tustin and ZOH images where it is accurate.
+"""
+
+from __future__ import annotations
+
+import pickle
+
+import mpmath as mp
+import numpy as np
+import pytest
+import scipy.signal as sig
+import sympy as sp
+
+import dobkit
+from dobkit import InvalidValueError, ObservabilityError, TimebaseError, UnstableError
+
+Z = sp.symbols("z")
+
+
+def sympy_q(plant_num, plant_den, z_poles, n_i, rho_q=None, delay=0):
+    """The discrete Q of eqs. (18)-(22) in z, solved as linear conditions in sympy.
+
+    ``Q = Num / F`` with ``F = prod (z - p) / prod (1 - p)`` (so ``F(1) = 1``), ``deg Num =
+    n_q - rho_q``; conditions: ``F - Num = 0 (mod (z - 1)^n_i)`` and ``Num(z_u) = 0`` for each
+    plant zero on or outside the unit circle. Returns ``(Q, N_u zeros, rho_q)``.
+    """
+    num = sp.Poly(plant_num, Z)
+    den = sp.Poly(plant_den, Z) * sp.Poly(Z, Z) ** delay
+    zeros = sp.roots(num, Z, multiple=True)
+    unstable = [r for r in zeros if sp.Abs(sp.N(r, 30)) >= 1 - sp.Rational(1, 10**8)]
+    rho_p = den.degree() - num.degree()
+    rho_q = rho_p if rho_q is None else rho_q
+    n_q = n_i + rho_q + len(unstable) - 1
+    assert len(z_poles) == n_q
+    f = sp.prod([(Z - p) / (1 - p) for p in z_poles])
+    m = n_q - rho_q
+    b = sp.symbols(f"b0:{m + 1}")
+    numq = sum(b[k] * Z**k for k in range(m + 1))
+    eqs = [sp.diff(f - numq, Z, k).subs(Z, 1) for k in range(n_i)]
+    eqs += [numq.subs(Z, r) for r in unstable]
+    sol = sp.solve(eqs, b, dict=True)[0]
+    return sp.simplify(numq.subs(sol) / f), unstable, rho_q
+
+
+def zoh_1_over_s(k, ts):
+    """Exact ZOH images (ascending powers of z dropped: sympy expressions) of 1/s^k."""
+    return {
+        1: (ts, Z - 1),
+        2: (ts**2 * (Z + 1) / 2, (Z - 1) ** 2),
+        3: (ts**3 * (Z**2 + 4 * Z + 1) / 6, (Z - 1) ** 3),
+    }[k]
+
+
+def as_dobkit(num, den, ts):
+    n = [float(c) for c in sp.Poly(num, Z).all_coeffs()]
+    d = [float(c) for c in sp.Poly(den, Z).all_coeffs()]
+    return dobkit.tf(n, d, float(ts))
+
+
+def check_against(q, qs, points):
+    f = sp.lambdify(Z, qs, "mpmath")
+    for z in points:
+        want = complex(f(mp.mpc(z)))
+        assert abs(q(z) - want) <= 1e-11 * abs(want), (z, q(z), want)
+
+
+POINTS = [np.exp(1j * t) for t in (1e-3, 0.2, 1.0, 2.9)] + [0.3 + 0.1j]
+
+
+@pytest.mark.parametrize("n_i", [1, 2, 3])
+@pytest.mark.parametrize("k", [1, 2, 3])
+def test_design_matches_the_sympy_solution(k, n_i):
+    ts, m = sp.Rational(1, 1000), sp.Rational(3, 2)
+    num, den = zoh_1_over_s(k, ts)
+    num = num / m
+    plant = as_dobkit(num, den, ts)
+    probe = dobkit.design_q(plant, cutoff=1.0, integrators=n_i)
+    zp = [sp.Rational(9, 10) + sp.Rational(j, 100) for j in range(probe.order)]
+    qs, unstable, rho_q = sympy_q(num, den, zp, n_i)
+    q = dobkit.design_q(plant, integrators=n_i, z_poles=[float(p) for p in zp])
+    assert q.order == probe.order and q.relative_degree == rho_q == 1
+    assert q.n_u == len(unstable)  # the sampling zero outside: none, -1, -2 - sqrt 3
+    assert q.var == "delta" and q.dt == float(ts)
+    check_against(q, qs, POINTS)
+    # the identities, symbolically on the sympy solution
+    one_minus = sp.Poly(sp.numer(sp.together(1 - qs)), Z)
+    assert sp.roots(one_minus, Z).get(sp.Integer(1), 0) == n_i
+    assert qs.subs(Z, 1) == 1
+    for r in unstable:
+        assert sp.simplify(sp.numer(sp.together(qs)).subs(Z, r)) == 0
+    # ... and on dobkit's: exact in the coefficients as stored
+    assert q.one_minus_q().zeros_at_dc == n_i
+    assert q.dcgain() == 1.0
+    block = q.QPn_inv(plant)
+    assert block.is_proper() and block.is_stable()
+
+
+def test_non_minimum_phase_discrete_plant():
+    # P(z) = (z - 3/2)(z + 1/2) / ((z - 1/2)(z - 4/5)(z - 3/10)): the zero at 3/2 into N_u
+    ts = sp.Rational(1, 100)
+    num = (Z - sp.Rational(3, 2)) * (Z + sp.Rational(1, 2))
+    den = (Z - sp.Rational(1, 2)) * (Z - sp.Rational(4, 5)) * (Z - sp.Rational(3, 10))
+    plant = as_dobkit(sp.expand(num), sp.expand(den), ts)
+    for n_i in (1, 2):
+        zp = [sp.Rational(6, 10) + sp.Rational(j, 50) for j in range(n_i + 1)]
+        qs, unstable, _ = sympy_q(num, den, zp, n_i)
+        assert unstable == [sp.Rational(3, 2)]
+        q = dobkit.design_q(plant, integrators=n_i, z_poles=[float(p) for p in zp])
+        assert q.n_u == 1 and q.order == n_i + 1
+        check_against(q, qs, POINTS)
+        assert abs(q(1.5)) <= 1e-13
+        block = q.QPn_inv(plant)
+        assert block.is_proper() and block.is_stable()
+
+
+def test_computation_delay_raises_the_relative_degree():
+    ts = sp.Rational(1, 1000)
+    num, den = zoh_1_over_s(1, ts)
+    plant = as_dobkit(num, den, ts)
+    for d in (1, 2):
+        zp = [sp.Rational(8, 10) + sp.Rational(j, 100) for j in range(2 + 1 + d - 1)]
+        qs, _, rho_q = sympy_q(num, den, zp, 2, delay=d)
+        q = dobkit.design_q(plant, integrators=2, delay=d, z_poles=[float(p) for p in zp])
+        assert q.relative_degree == rho_q == 1 + d and q.delay == d
+        check_against(q, qs, POINTS)
+        # Q (P_n z^-d)^-1 is causal and stable
+        block = q.QPn_inv(plant)
+        assert block.is_proper() and block.is_stable()
+        assert q.nominal.relative_degree == 1 + d
+
+
+def test_prototype_poles_are_mapped_exactly():
+    ts, w = 1e-4, 2 * np.pi * 300
+    plant = dobkit.c2d(dobkit.tf([1.0], [2.0, 0.0, 0.0]), ts)
+    for proto in ("binomial", "butterworth"):
+        q = dobkit.design_q(plant, cutoff=w, integrators=2, prototype=proto)
+        qc = dobkit.design_q(
+            dobkit.tf([1.0], [2.0, 0.0, 0.0]), cutoff=w, integrators=2, prototype=proto
+        )
+        want = np.exp(qc.design_poles * ts)
+        got = q.design_poles
+        assert np.max(np.abs(np.sort_complex(got) - np.sort_complex(want))) <= 1e-14
+
+
+def mp_one_minus_q(z_poles, n_i, w_u, theta):
+    """|1 - Q(e^{j theta})| in 50 digits for the design with these poles and N_u zeros.
+
+    In w = z - 1: F(w) = prod (w + a_p) / prod a_p with a_p = 1 - z_p; Num(w) = sum b_k w^k
+    with b_k = F_k for k < n_i and Num(w_u) = 0 for each N_u zero (a linear solve).
+    """
+    with mp.workdps(50):
+        coeffs = [mp.mpf(1)]
+        for a in (1 - p for p in z_poles):
+            nxt = [mp.mpf(0)] * (len(coeffs) + 1)
+            for i, c in enumerate(coeffs):
+                nxt[i] += c * a
+                nxt[i + 1] += c
+            coeffs = nxt
+        scale = coeffs[0]
+        f = [c / scale for c in coeffs]
+        m = n_i + len(w_u)
+        b = f[:n_i] + [mp.mpf(0)] * len(w_u)
+        if w_u:
+            a_mat = mp.matrix([[wu ** (n_i + j) for j in range(len(w_u))] for wu in w_u])
+            rhs = mp.matrix([-sum(f[k] * wu**k for k in range(n_i)) for wu in w_u])
+            sol = mp.lu_solve(a_mat, rhs)
+            b[n_i:] = [sol[j] for j in range(len(w_u))]
+        w = mp.expj(theta) - 1
+        fw = sum(c * w**k for k, c in enumerate(f))
+        nw = sum(c * w**k for k, c in enumerate(b[:m]))
+        return abs((fw - nw) / fw)
+
+
+@pytest.mark.parametrize("x", [1e-4, 1e-3, 1e-2, 1e-1, 1.0])
+def test_one_minus_q_at_1hz_to_1e_9(x):
+    """Item 3's target: |1 - Q| at 1 Hz within 1e-9 of the exact design, orders 1-8."""
+    w = 2 * np.pi * 1e3
+    ts = x / w
+    plants = [
+        (dobkit.tf([ts], [1.0, -1.0], ts), []),  # ZOH of 1/s: orders n_i
+        (dobkit.tf([ts * ts / 2, ts * ts / 2], [1.0, -2.0, 1.0], ts), [mp.mpf(-2)]),  # 1/s^2
+    ]
+    worst = 0.0
+    for plant, w_u in plants:
+        for n_i in range(1, 9):
+            q = dobkit.design_q(plant, cutoff=w, integrators=n_i)
+            if q.order > 8:
+                continue
+            z_poles = [mp.exp(mp.mpf(-w) * mp.mpf(ts))] * q.order
+            want = mp_one_minus_q(z_poles, n_i, w_u, mp.mpf(2 * np.pi * ts))
+            got = abs(q.one_minus_q().frequency_response([2 * np.pi])[0])
+            worst = max(worst, float(abs(got - want) / want))
+    assert worst <= 1e-9, worst
+
+
+@pytest.mark.parametrize("method", ["zoh", "tustin"])
+@pytest.mark.parametrize("n_i", [1, 2, 3, 4])
+def test_c2d_keeps_the_integrators(method, n_i):
+    ts, w = 1e-5, 2 * np.pi * 1e3
+    qc = dobkit.design_q(dobkit.tf([1.0], [1.0, 0.0, 0.0]), cutoff=w, integrators=n_i)
+    qd = dobkit.c2d(qc, ts, method)
+    assert isinstance(qd, dobkit.QFilter) and qd.dt == ts
+    assert qd.dcgain() == 1.0
+    assert qd.one_minus_q().zeros_at_dc == n_i
+    # the low-frequency slope of |1 - Q| is n_i decades per decade
+    mag = np.abs(qd.one_minus_q().frequency_response([1.0, 10.0]))
+    assert abs(np.log10(mag[1] / mag[0]) - n_i) <= 1e-3
+    # per-block ZOH of Q keeps one zero only (the failure this fixes)
+    block = dobkit.c2d(dobkit.tf(qc.num, qc.den), ts)
+    one_minus = 1 - block
+    mag = np.abs(one_minus.frequency_response([1.0, 10.0]))
+    if n_i > 1:
+        assert np.log10(mag[1] / mag[0]) < n_i - 0.5
+    assert pickle.loads(pickle.dumps(qd)).allclose(qd, rtol=0.0)
+    assert qd.QPn_inv(qd.nominal).is_stable()
+
+
+def test_c2d_tustin_and_zoh_match_scipy_where_scipy_is_accurate():
+    ts, w = 1e-3, 100.0  # Ts * cutoff = 0.1: well-scaled z coefficients
+    p = dobkit.tf([1.0], [2.0, 0.0, 0.0])
+    qc = dobkit.design_q(p, cutoff=w, integrators=2, prototype="butterworth")
+    qt = dobkit.c2d(qc, ts, "tustin")
+    nz, dz, _ = sig.cont2discrete((qc.num, qc.den), ts, method="bilinear")
+    want = dobkit.tf(np.ravel(nz), dz, ts)
+    assert qt.allclose(want, rtol=1e-10)
+    qz = dobkit.c2d(qc, ts, "zoh")
+    # the ZOH nominal: the closed form Ts^2 (z + 1) / (4 (z - 1)^2) to rounding; scipy's
+    # cont2discrete (through eigenvalues) is itself off by ~1e-8 here
+    exact = dobkit.tf([ts * ts / 4, ts * ts / 4], [1.0, -2.0, 1.0], ts)
+    assert qz.nominal.allclose(exact, rtol=1e-14)
+    nz, dz, _ = sig.cont2discrete(([1.0], [2.0, 0.0, 0.0]), ts, method="zoh")
+    assert qz.nominal.allclose(dobkit.tf(np.trim_zeros(np.ravel(nz), "f"), dz, ts), rtol=1e-7)
+    # ZOH: Q's poles are the continuous design's mapped by z = exp(p Ts)
+    assert np.allclose(
+        np.sort_complex(qz.design_poles),
+        np.sort_complex(np.exp(qc.design_poles * ts)),
+        rtol=1e-14,
+        atol=0,
+    )
+
+
+def test_delta_form_round_trips():
+    g = dobkit.tf([1.0, -0.5], [1.0, -1.5, 0.56], 0.1)
+    d = g.to_delta()
+    assert d.var == "delta" and g.var == "z"
+    np.testing.assert_allclose(d.num, g.num, rtol=1e-15)
+    np.testing.assert_allclose(d.delta_den, [0.01, 0.05, 0.06], rtol=1e-14)
+    again = dobkit.TransferFunction(d.delta_num, d.delta_den, 0.1, var="delta")
+    assert again.allclose(g) and eval(repr(d), vars(dobkit)).allclose(g)
+    assert pickle.loads(pickle.dumps(d)).var == "delta"
+    assert d.to_control().dt == 0.1
+
+
+def test_bad_input():
+    ts = 1e-3
+    p2 = dobkit.tf([ts * ts / 2, ts * ts / 2], [1.0, -2.0, 1.0], ts)
+    with pytest.raises(UnstableError, match=r"z = -0\.99999"):
+        dobkit.design_q(p2, cutoff=100.0, integrators=2, unstable_zeros=[])
+    cont = dobkit.tf([1.0], [1.0, 0.0])
+    with pytest.raises(TimebaseError, match="delay = 1"):
+        dobkit.design_q(cont, cutoff=1.0, delay=1)
+    with pytest.raises(TimebaseError, match="z-plane poles"):
+        dobkit.design_q(cont, z_poles=[0.5])
+    with pytest.raises(UnstableError, match="inside the unit circle"):
+        dobkit.design_q(dobkit.tf([ts], [1.0, -1.0], ts), z_poles=[1.2])
+    with pytest.raises(InvalidValueError, match="not both"):
+        dobkit.design_q(p2, prototype="binomial", z_poles=[0.5])
+    with pytest.raises(ObservabilityError, match="z = 1"):
+        dobkit.design_q(dobkit.tf([ts, -ts], [1.0, -1.0, 0.25], ts), cutoff=10.0)
+    qc = dobkit.design_q(dobkit.tf([1.0], [1.0, 0.0, 0.0]), cutoff=100.0, integrators=2)
+    for bad in (0.0, -1.0, float("nan")):
+        with pytest.raises(InvalidValueError, match="Ts"):
+            dobkit.c2d(qc, bad)
+    qd = dobkit.c2d(qc, ts)
+    with pytest.raises(TimebaseError, match="already discrete"):
+        dobkit.c2d(qd, ts)
+    with pytest.raises(TimebaseError, match="timebase"):
+        qd.QPn_inv(dobkit.c2d(dobkit.tf([1.0], [1.0, 0.0, 0.0]), 2 * ts))
+    with pytest.raises(TimebaseError, match="delta"):
+        dobkit.TransferFunction([1.0], [1.0, 1.0], var="delta")
+    with pytest.raises(InvalidValueError, match="var"):
+        dobkit.TransferFunction([1.0], [1.0, 1.0], 0.1, var="w")
+    with pytest.raises(TimebaseError):
+        dobkit.Uido.from_def(qd, qd.nominal)
