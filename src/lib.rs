@@ -9,6 +9,7 @@
 //! Python surface uses descending powers, converted in [`poly::Poly::from_descending`] /
 //! [`poly::Poly::to_descending`] only.
 
+pub mod codegen;
 pub mod def;
 pub mod discrete;
 pub mod error;

@@ -758,11 +758,13 @@ impl QFilter {
                     dt,
                 )?
             }
-            _ => return Err(Error::Timebase(format!(
+            _ => {
+                return Err(Error::Timebase(format!(
                 "q_pn_inv needs the nominal plant in the timebase Q was designed in ({}), got {}",
                 timebase(self.dt()),
                 timebase(plant.dt())
-            ))),
+            )))
+            }
         };
         let same = match self.domain {
             // a continuous nominal is the design's own polynomials

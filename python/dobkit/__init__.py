@@ -6,7 +6,7 @@ The numerics live in a Rust core (``dobkit._core``); this package adds python-co
 plotting and the ``python -m dobkit report`` main job.
 """
 
-from dobkit import exceptions, robots, signals
+from dobkit import codegen, exceptions, robots, signals
 from dobkit._core import (
     QFilter,
     StateSpace,
@@ -60,6 +60,7 @@ __all__ = [
     "peak_gain",
     "hinf_norm",
     "exceptions",
+    "codegen",
     "robots",
     *exceptions.__all__,
 ]

@@ -42,6 +42,8 @@ __all__ = [
     "__version__",
     "_controller_from_bytes",
     "_design_q",
+    "_dob_c",
+    "_dob_estimate",
     "_merge_bodies",
     "_serial_chain",
     "_trajectory_from_bytes",
@@ -1411,3 +1413,12 @@ def _trajectory_from_bytes(bytes: bytes) -> Trajectory:
 
 def _controller_from_bytes(bytes: bytes) -> TrackingController:
     """Rebuilds a pickled tracking controller of the right class, state included."""
+
+def _dob_estimate(q: QFilter, y: npt.ArrayLike, u_prev: npt.ArrayLike) -> npt.NDArray[np.float64]:
+    """``d_hat[k] = (Q P_n^-1) y[k] - (Q z) u_prev[k]`` of a discrete Q from zero state: the
+    estimator the generated C code runs, in the same arithmetic. See
+    :func:`dobkit.codegen.estimate`.
+    """
+
+def _dob_c(q: QFilter, name: str, real: str) -> tuple[str, str]:
+    """``(header, source)`` of the C99 estimator; see :func:`dobkit.codegen.to_c`."""

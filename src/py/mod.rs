@@ -3,6 +3,7 @@
 
 use pyo3::prelude::*;
 
+mod codegen;
 mod convert;
 mod def;
 pub(crate) mod errors;
@@ -29,5 +30,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     uido::register(m)?;
     robot::register(m)?;
     sim::register(m)?;
+    codegen::register(m)?;
     Ok(())
 }

@@ -110,13 +110,19 @@ impl PyTransferFunction {
     /// systems; a z-form function is converted exactly, each coefficient rounded once).
     #[getter]
     fn delta_num<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        Ok(PyArray1::from_vec(py, self.inner.to_delta()?.num().to_descending()))
+        Ok(PyArray1::from_vec(
+            py,
+            self.inner.to_delta()?.num().to_descending(),
+        ))
     }
 
     /// Denominator coefficients in descending powers of ``delta = (z - 1)/dt``.
     #[getter]
     fn delta_den<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        Ok(PyArray1::from_vec(py, self.inner.to_delta()?.den().to_descending()))
+        Ok(PyArray1::from_vec(
+            py,
+            self.inner.to_delta()?.den().to_descending(),
+        ))
     }
 
     /// The same discrete function held in the delta operator ``delta = (z - 1)/dt``.

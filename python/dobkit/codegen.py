@@ -1,0 +1,113 @@
+"""Code for the drive: the discrete disturbance observer as C99.
+
+The estimator is ``d_hat[k] = (Q P_n^-1) y[k] - (Q z) u[k-1]`` (the DOB of eqs. 1-17 in
+discrete time): the drive samples ``y[k]``, calls ``NAME_step(&s, y, u_prev)`` with the
+command it applied in the previous sample, and gets ``d_hat[k]``. Each block runs in the delta
+operator ``delta = (z - 1)/Ts`` in frequency-normalised observer form, never as a z polynomial
+(docs/digital.md).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+import numpy.typing as npt
+
+from dobkit._core import QFilter, _dob_c, _dob_estimate
+
+__all__ = ["CCode", "estimate", "to_c"]
+
+
+@dataclass(frozen=True)
+class CCode:
+    """Generated C99 code: ``NAME.h`` and ``NAME.c``.
+
+    Attributes
+    ----------
+    name : str
+        The C prefix: ``NAME_state``, ``NAME_init``, ``NAME_step``.
+    header, source : str
+        The contents of ``NAME.h`` and ``NAME.c``.
+    """
+
+    name: str
+    header: str
+    source: str
+
+    def write(self, directory: str | Path) -> tuple[Path, Path]:
+        """Writes ``NAME.h`` and ``NAME.c`` into ``directory`` (created if missing).
+
+        Returns
+        -------
+        (Path, Path)
+            The header and source paths.
+        """
+        d = Path(directory)
+        d.mkdir(parents=True, exist_ok=True)
+        h, c = d / f"{self.name}.h", d / f"{self.name}.c"
+        h.write_text(self.header)
+        c.write_text(self.source)
+        return h, c
+
+
+def to_c(dob: QFilter, *, name: str = "dob", real: Literal["double", "float"] = "double") -> CCode:
+    """C99 code of the discrete DOB built on ``dob`` (a discrete :class:`QFilter`).
+
+    The interface is::
+
+        typedef struct { ... } NAME_state;
+        void NAME_init(NAME_state *s);
+        double NAME_step(NAME_state *s, double y, double u_prev);   /* float with real="float" */
+
+    ``NAME_step`` returns ``d_hat`` for this sample from the sampled measurement ``y`` and the
+    command applied in the previous sample. No allocation, no libm.
+
+    Parameters
+    ----------
+    dob : QFilter
+        A discrete Q with ``rho_q >= 1`` in z: ``design_q`` on a discrete nominal, or
+        ``c2d(q, Ts, "zoh")``. Its nominal ``P_n`` (eq. 20) is the one it was designed for.
+    name : str, default "dob"
+        The C identifier prefix.
+    real : {"double", "float"}
+        The floating type. ``"double"`` runs exactly the arithmetic of :func:`estimate`.
+
+    Returns
+    -------
+    CCode
+
+    Raises
+    ------
+    TimebaseError
+        A continuous-time Q.
+    InvalidValueError
+        ``rho_q = 0`` in z (a Tustin image: ``d_hat[k]`` would need ``u[k]``), a name that is
+        not a C identifier, or ``real`` not one of the two.
+    """
+    if not isinstance(dob, QFilter):
+        raise TypeError(f"to_c: expected a discrete dobkit QFilter, got {type(dob).__name__}")
+    header, source = _dob_c(dob, name, real)
+    return CCode(name=name, header=header, source=source)
+
+
+def estimate(dob: QFilter, y: npt.ArrayLike, u_prev: npt.ArrayLike) -> npt.NDArray[np.float64]:
+    """``d_hat[k] = (Q P_n^-1) y[k] - (Q z) u_prev[k]`` from zero state, as the C code runs it.
+
+    Parameters
+    ----------
+    dob : QFilter
+        A discrete Q, as for :func:`to_c`.
+    y, u_prev : array_like
+        The sampled measurement and the command of the previous sample, equal lengths.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``d_hat``, one value per sample.
+    """
+    if not isinstance(dob, QFilter):
+        raise TypeError(f"estimate: expected a discrete dobkit QFilter, got {type(dob).__name__}")
+    return _dob_estimate(dob, y, u_prev)

@@ -1,0 +1,195 @@
+"""The generated C estimator, compiled with the machine's cc, against dobkit's own estimator.
+
+And that estimator against an independent 50-digit recursion of the exact design.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import subprocess
+from pathlib import Path
+
+import mpmath as mp
+import numpy as np
+import pytest
+
+import dobkit
+from dobkit import InvalidValueError, TimebaseError
+
+HARNESS = """
+#include "{name}.h"
+void run({t} *y, {t} *u, {t} *out, long n)
+{{
+    {name}_state s;
+    long k;
+    {name}_init(&s);
+    for (k = 0; k < n; ++k) out[k] = {name}_step(&s, y[k], u[k]);
+}}
+"""
+
+
+def compile_estimator(code, real, tmp_path):
+    c_type = {"double": "double", "float": "float"}[real]
+    code.write(tmp_path)
+    (tmp_path / "harness.c").write_text(HARNESS.format(name=code.name, t=c_type))
+    lib = tmp_path / f"lib{code.name}.so"
+    cmd = [
+        "cc",
+        "-std=c99",
+        "-Wall",
+        "-Wextra",
+        "-Werror",
+        "-O2",
+        "-shared",
+        "-fPIC",
+        "-o",
+        str(lib),
+        str(tmp_path / f"{code.name}.c"),
+        str(tmp_path / "harness.c"),
+    ]
+    subprocess.run(cmd, check=True, capture_output=True, text=True)
+    so = ctypes.CDLL(str(lib))
+    np_type = {"double": np.float64, "float": np.float32}[real]
+
+    def run(y, u):
+        y, u = np.ascontiguousarray(y, np_type), np.ascontiguousarray(u, np_type)
+        out = np.empty_like(y)
+        ptr = ctypes.POINTER({"double": ctypes.c_double, "float": ctypes.c_float}[real])
+        so.run(
+            y.ctypes.data_as(ptr),
+            u.ctypes.data_as(ptr),
+            out.ctypes.data_as(ptr),
+            ctypes.c_long(y.size),
+        )
+        return out
+
+    return run
+
+
+def fourth_order_dob(ts=1e-4, hz=200.0):
+    """A 4th-order DOB: 1/(m s^2) sampled by ZOH (its sampling zero at -1 in N_u), n_i = 3."""
+    plant = dobkit.c2d(dobkit.tf([1.0], [0.5, 0.0, 0.0]), ts)
+    q = dobkit.design_q(plant, cutoff=2 * np.pi * hz, integrators=3)
+    assert q.order == 4
+    return plant, q
+
+
+def signals(n, seed=1):
+    rng = np.random.default_rng(seed)
+    t = np.arange(n)
+    y = np.cumsum(np.cumsum(rng.normal(size=n))) * 1e-6 + np.sin(2 * np.pi * t / 5000)
+    u = rng.normal(size=n) + np.sign(np.sin(2 * np.pi * t / 3000))
+    return y, u
+
+
+def test_c_double_is_dobkit_to_1e_12(tmp_path):
+    _, q = fourth_order_dob()
+    code = dobkit.codegen.to_c(q, name="servo_dob")
+    assert "servo_dob_state" in code.header and "malloc" not in code.source
+    assert "#include <math.h>" not in code.source
+    run = compile_estimator(code, "double", tmp_path)
+    y, u = signals(100_000)
+    want = dobkit.codegen.estimate(q, y, u)
+    got = run(y, u)
+    assert np.max(np.abs(got - want)) <= 1e-12 * np.max(np.abs(want))
+
+
+def test_c_float_compiles_and_follows(tmp_path):
+    # a smoke test of the float variant; its derived error bound is still to be stated
+    _, q = fourth_order_dob()
+    run = compile_estimator(dobkit.codegen.to_c(q, name="dobf", real="float"), "float", tmp_path)
+    y, u = signals(20_000)
+    want = dobkit.codegen.estimate(q, y, u)
+    got = run(y, u).astype(np.float64)
+    assert np.max(np.abs(got - want)) <= 1e-3 * np.max(np.abs(want))
+
+
+def mp_estimate(q, plant, y, u):
+    """d_hat by the difference equations of the exact design, in 50 digits.
+
+    The blocks are rebuilt from the delta coefficients and the plant's z coefficients as
+    rationals in z (z = 1 + Ts delta exactly in mpmath), then run as direct-form recursions:
+    nothing of dobkit's realisation is used.
+    """
+    with mp.workdps(50):
+        ts = mp.mpf(q.dt)
+
+        def z_poly(delta_desc):
+            # sum c_j ((z - 1)/Ts)^j, descending input, ascending mp output
+            c = [mp.mpf(float(v)) for v in delta_desc[::-1]]
+            out = [mp.mpf(0)] * len(c)
+            for j, cj in enumerate(c):
+                # (z - 1)^j / Ts^j
+                term = [mp.mpf(1)]
+                for _ in range(j):
+                    term = [
+                        a - b for a, b in zip([mp.mpf(0), *term], [*term, mp.mpf(0)], strict=True)
+                    ]
+                for k, tk in enumerate(term):
+                    out[k] += cj * tk / ts**j
+            return out
+
+        def mul(a, b):
+            out = [mp.mpf(0)] * (len(a) + len(b) - 1)
+            for i, x in enumerate(a):
+                for j, v in enumerate(b):
+                    out[i + j] += x * v
+            return out
+
+        qn, qd = z_poly(q.delta_num), z_poly(q.delta_den)
+        pn = [mp.mpf(float(v)) for v in plant.num[::-1]]
+        pd = [mp.mpf(float(v)) for v in plant.den[::-1]]
+        # Q P_n^-1 = qn pd / (qd pn);  -Q z = -qn z / qd
+        blocks = [(mul(qn, pd), mul(qd, pn), y), ([-v for v in [mp.mpf(0), *qn]], qd, u)]
+        total = [mp.mpf(0)] * len(y)
+        for num, den, x in blocks:
+            n = len(den) - 1
+            num = num + [mp.mpf(0)] * (len(den) - len(num))
+            # sum den_i o[k - n + i] = sum num_i x[k - n + i]  (ascending: index i <-> z^i)
+            o = [mp.mpf(0)] * len(x)
+            xs = [mp.mpf(float(v)) for v in x]
+            for k in range(len(x)):
+                acc = sum(num[i] * xs[k - n + i] for i in range(n + 1) if k - n + i >= 0)
+                acc -= sum(den[i] * o[k - n + i] for i in range(n) if k - n + i >= 0)
+                o[k] = acc / den[n]
+            total = [a + b for a, b in zip(total, o, strict=True)]
+        return np.array([float(v) for v in total])
+
+
+@pytest.mark.parametrize("ts", [1e-3, 1e-4])
+def test_estimator_matches_the_exact_recursion(ts):
+    plant, q = fourth_order_dob(ts=ts)
+    y, u = signals(1500, seed=2)
+    want = mp_estimate(q, plant, y, u)
+    got = dobkit.codegen.estimate(q, y, u)
+    assert np.max(np.abs(got - want)) <= 1e-9 * np.max(np.abs(want))
+
+
+def test_constant_input_disturbance_is_estimated():
+    # y of the ZOH plant for a step d at the plant input (u = 0): d_hat -> 1 (n_i >= 1)
+    _, q = fourth_order_dob(ts=1e-4, hz=50.0)
+    n = 40_000
+    y = (np.arange(n) * 1e-4) ** 2  # 1/(0.5 s^2): y = t^2 for a unit step
+    d = dobkit.codegen.estimate(q, y, np.zeros(n))
+    assert abs(d[-1] - 1.0) <= 1e-8
+
+
+def test_bad_input(tmp_path):
+    _, q = fourth_order_dob()
+    for name in ("", "2dob", "my-dob", "float"):
+        with pytest.raises(InvalidValueError, match="C identifier"):
+            dobkit.codegen.to_c(q, name=name)
+    with pytest.raises(InvalidValueError, match="real"):
+        dobkit.codegen.to_c(q, real="half")  # type: ignore[arg-type]
+    qc = dobkit.design_q(dobkit.tf([1.0], [1.0, 0.0]), cutoff=10.0)
+    with pytest.raises(TimebaseError, match="discrete"):
+        dobkit.codegen.to_c(qc)
+    with pytest.raises(InvalidValueError, match="rho_q = 0"):
+        dobkit.codegen.to_c(dobkit.c2d(qc, 0.01, "tustin"))
+    with pytest.raises(TypeError, match="QFilter"):
+        dobkit.codegen.to_c(dobkit.tf([1.0], [1.0, 0.5], 0.1))  # type: ignore[arg-type]
+    with pytest.raises(dobkit.DimensionError):
+        dobkit.codegen.estimate(q, [1.0, 2.0], [1.0])
+    h, c = dobkit.codegen.to_c(q).write(tmp_path / "out")
+    assert h.read_text().startswith("/*") and c.name == "dob.c"
+    assert not Path(tmp_path / "out" / "harness.c").exists()
