@@ -37,8 +37,11 @@ pub struct LoopTfs {
     pub s: TransferFunction,
     /// Complementary sensitivity `T = 1 - S` (eqs. 13, 17): `-H_xi_y`.
     pub t: TransferFunction,
-    /// Characteristic polynomial `Delta` of the whole loop.
+    /// Characteristic polynomial `Delta` of the whole loop: in `s`, or in
+    /// `delta = (z - 1)/dt` for a sampled loop.
     pub char_poly: Poly,
+    /// Sampling time of a sampled loop; `None` in continuous time.
+    pub dt: Option<f64>,
 }
 
 /// The DOB of a loop, as the two filters it runs: `d_hat = Q P_n^-1 y_m - Q u = (A y_m - B u) / G`.
@@ -77,13 +80,31 @@ impl Dob<'_> {
                 Ok((g, a, b))
             }
             Dob::Uido(u) => {
+                // Johnson's UIDO is continuous-time (section 3)
                 let (n, d, _) = u.polys();
                 let xi = u.xi();
                 Ok((u.char_poly().clone(), d.try_mul(xi)?, n.try_mul(xi)?))
             }
             Dob::Filter { q, nominal } => {
-                check_continuous("Q", q)?;
-                check_continuous("the nominal plant", nominal)?;
+                // one variable for the polynomial algebra: s, or delta for sampled blocks
+                let (q, nominal) = match q.dt() {
+                    None => {
+                        check_continuous("the nominal plant", nominal)?;
+                        ((*q).clone(), (*nominal).clone())
+                    }
+                    Some(t) => {
+                        if nominal.dt() != Some(t) {
+                            return Err(Error::Timebase(format!(
+                                "Q has dt = {t} but its nominal plant {}",
+                                nominal
+                                    .dt()
+                                    .map_or("is continuous".to_string(), |n| format!("has dt = {n}"))
+                            )));
+                        }
+                        (q.to_delta()?, nominal.to_delta()?)
+                    }
+                };
+                let (q, nominal) = (&q, &nominal);
                 if !q.is_proper() {
                     return Err(Error::Improper(format!(
                         "Q must be proper, its numerator degree {} exceeds its denominator degree {}",
@@ -121,17 +142,80 @@ fn check_continuous(what: &str, g: &TransferFunction) -> Result<()> {
     Ok(())
 }
 
+impl Dob<'_> {
+    /// The DOB's sampling time (`None`: continuous, or no DOB).
+    fn dt(&self) -> Option<f64> {
+        match self {
+            Dob::Def(q) => q.dt(),
+            Dob::Filter { q, .. } => q.dt(),
+            Dob::None | Dob::Uido(_) => None,
+        }
+    }
+
+    /// True when the DOB has a timebase of its own (a DOB at all).
+    fn is_some(&self) -> bool {
+        !matches!(self, Dob::None)
+    }
+}
+
 /// The transfer functions and characteristic polynomial of Fig. 2 (Fig. 1 when `c` is None)
 /// for the true plant `p` and the DOB `dob` (with its own nominal plant).
+///
+/// A sampled loop (eqs. 1-17 in z): a discrete DOB and controller with the discrete true
+/// plant, typically the ZOH image of the continuous one (`c2d(P, Ts)`, times `z^-d` for a
+/// computation delay). The same elimination holds with every polynomial in
+/// `delta = (z - 1)/dt`, and internal stability is `Delta` with its roots in the unit disc.
+/// All blocks must share one timebase: a continuous plant with a discrete DOB is a
+/// `Timebase` error that says to sample the plant.
 pub fn loop_tfs(
     p: &TransferFunction,
     dob: Dob<'_>,
     c: Option<&TransferFunction>,
 ) -> Result<LoopTfs> {
-    check_continuous("the plant", p)?;
-    if let Some(c) = c {
-        check_continuous("the controller", c)?;
-    }
+    let dt = match (p.dt(), dob.dt(), c.and_then(|c| c.dt())) {
+        (None, None, None) => {
+            if let Some(c) = c {
+                check_continuous("the controller", c)?;
+            }
+            None
+        }
+        (pd, qd, cd) => {
+            let dt = pd.or(qd).or(cd);
+            let mismatch = |what: &str, got: Option<f64>| {
+                let want = dt.map_or(String::new(), |t| format!("{t}"));
+                Error::Timebase(match got {
+                    None if what == "the plant" => format!(
+                        "the plant is continuous but the loop is sampled at dt = {want}: analyse the sampled-data loop with the plant's ZOH image, c2d(P, {want})"
+                    ),
+                    None => format!("{what} is continuous but the loop is sampled at dt = {want}"),
+                    Some(t) => format!("{what} has dt = {t}, the loop dt = {want}"),
+                })
+            };
+            if pd != dt {
+                return Err(mismatch("the plant", pd));
+            }
+            if dob.is_some() && qd != dt {
+                return Err(mismatch("the DOB", qd));
+            }
+            if let Some(c) = c {
+                if c.dt() != dt {
+                    return Err(mismatch("the controller", c.dt()));
+                }
+            }
+            dt
+        }
+    };
+    // one variable for the algebra: s, or delta
+    let to_var = |g: &TransferFunction| -> Result<TransferFunction> {
+        if dt.is_some() {
+            g.to_delta()
+        } else {
+            Ok(g.clone())
+        }
+    };
+    let p = to_var(p)?;
+    let c = c.map(to_var).transpose()?;
+    let c = c.as_ref();
     let (g, a, b) = dob.polys()?;
     let (np, dp) = (p.num(), p.den());
     let one = Poly::constant(1.0);
@@ -148,7 +232,10 @@ pub fn loop_tfs(
             "the loop's characteristic polynomial is identically zero".into(),
         ));
     }
-    let tf = |n: Poly| TransferFunction::new(n, delta.clone(), None);
+    let tf = |n: Poly| match dt {
+        None => TransferFunction::new(n, delta.clone(), None),
+        Some(t) => TransferFunction::new_delta(n, delta.clone(), t),
+    };
     let h_ry = tf(np.try_mul(&g)?.try_mul(&reference)?)?;
     let h_dy = tf(dc.try_mul(np)?.try_mul(&g_minus_b)?)?;
     let t_num = np
@@ -165,12 +252,18 @@ pub fn loop_tfs(
         s,
         t,
         char_poly: delta,
+        dt,
     })
 }
 
-/// True when the loop's characteristic polynomial has all roots in the open left half plane.
+/// True when the loop's characteristic polynomial has all roots in the open left half plane
+/// (a sampled loop: in the open unit disc).
 pub fn is_internally_stable(l: &LoopTfs) -> Result<bool> {
-    TransferFunction::new(Poly::constant(1.0), l.char_poly.clone(), None)?.is_stable()
+    let one = Poly::constant(1.0);
+    match l.dt {
+        None => TransferFunction::new(one, l.char_poly.clone(), None)?.is_stable(),
+        Some(t) => TransferFunction::new_delta(one, l.char_poly.clone(), t)?.is_stable(),
+    }
 }
 
 /// The feedback form of Fig. 4 (section 2.5): `K = (1 - Q)^-1 Q P_n^-1` and the prefilter
@@ -187,12 +280,15 @@ pub fn feedback_form(q: &QFilter) -> Result<(TransferFunction, TransferFunction)
         )));
     }
     // K = (1 - Q)^-1 Q P_n^-1 = F / (F - N_u R) * R D_n / (F N_s) = R D_n / ((F - N_u R) N_s)
-    let s_num = q.one_minus()?.num().clone(); // F - numerator, exact s^n_i factor
-    let k =
-        TransferFunction::new(q.r_poly().try_mul(dn)?, s_num.try_mul(ns)?, None)?.minreal(None)?;
+    let s_num = q.one_minus()?.num().clone(); // F - numerator, exact s^n_i (delta^n_i) factor
+    // in the design's variable: s, or delta for a discrete Q
+    let tf = |n: Poly, d: Poly| match q.dt() {
+        None => TransferFunction::new(n, d, None),
+        Some(t) => TransferFunction::new_delta(n, d, t),
+    };
+    let k = tf(q.r_poly().try_mul(dn)?, s_num.try_mul(ns)?)?.minreal(None)?;
     // P_n Q^-1 = N_u N_s / D_n * F / (N_u R) = N_s F / (D_n R)
-    let pre = TransferFunction::new(ns.try_mul(q.tf().den())?, dn.try_mul(q.r_poly())?, None)?
-        .minreal(None)?;
+    let pre = tf(ns.try_mul(q.tf().den())?, dn.try_mul(q.r_poly())?)?.minreal(None)?;
     Ok((k, pre))
 }
 
@@ -268,5 +364,64 @@ mod tests {
         s.rel_degree = Some(2);
         let q = design_q(&tf(&[1.0], &[0.0, 1.0]), &s).unwrap();
         assert!(matches!(feedback_form(&q), Err(Error::InvalidValue(_))));
+    }
+
+    #[test]
+    fn sampled_loop_matches_the_closed_forms() {
+        use num_complex::Complex64;
+        // ZOH of 1/(2 s^2) at Ts = 1e-4, Q with n_i = 2 at 300 rad/s, a discrete PD controller
+        let ts = 1e-4;
+        let pz = |d: &[f64]| {
+            TransferFunction::new(
+                Poly::new(vec![ts * ts / 4.0, ts * ts / 4.0]).unwrap(),
+                Poly::new(d.to_vec()).unwrap(),
+                Some(ts),
+            )
+            .unwrap()
+        };
+        let p = pz(&[1.0, -2.0, 1.0]);
+        let q = design_q(&p, &spec(300.0, 2, Prototype::Binomial)).unwrap();
+        // C = kp + kd (z - 1)/(Ts z)
+        let (kp, kd) = (200.0, 20.0);
+        let c = TransferFunction::new(
+            Poly::new(vec![-kd / ts, kp + kd / ts]).unwrap(),
+            Poly::new(vec![0.0, 1.0]).unwrap(),
+            Some(ts),
+        )
+        .unwrap();
+        let l = loop_tfs(&p, Dob::Def(&q), Some(&c)).unwrap();
+        assert_eq!(l.dt, Some(ts));
+        // P = P_n: S = (1 - Q) / (1 + P C) and H_dy = P S, at points on the circle
+        let one_minus = q.one_minus().unwrap();
+        for theta in [1e-4, 1e-2, 0.5, 3.0] {
+            let z = Complex64::from_polar(1.0, theta);
+            let sc = (Complex64::new(1.0, 0.0) + p.eval(z) * c.eval(z)).inv();
+            let want = one_minus.eval(z) * sc;
+            let got = l.s.eval(z);
+            assert!((got - want).norm() <= 1e-9 * want.norm(), "theta={theta}: {got} {want}");
+            let got = l.h_dy.eval(z);
+            assert!((got - want * p.eval(z)).norm() <= 1e-9 * (want * p.eval(z)).norm());
+        }
+        assert!(is_internally_stable(&l).unwrap());
+        // a 40-sample computation delay the design ignores destabilises this loop
+        let mut slow = Poly::new(vec![1.0, -2.0, 1.0]).unwrap();
+        for _ in 0..40 {
+            slow = slow.try_mul(&Poly::monomial(1)).unwrap();
+        }
+        let delayed = pz(slow.coeffs());
+        let ld = loop_tfs(&delayed, Dob::Def(&q), Some(&c)).unwrap();
+        assert!(!is_internally_stable(&ld).unwrap());
+        // timebases must agree
+        let cont = tf(&[1.0], &[0.0, 0.0, 2.0]);
+        let e = loop_tfs(&cont, Dob::Def(&q), Some(&c)).unwrap_err();
+        assert!(matches!(e, Error::Timebase(_)) && e.to_string().contains("c2d(P"), "{e}");
+        let qc = design_q(&cont, &spec(300.0, 2, Prototype::Binomial)).unwrap();
+        assert!(matches!(loop_tfs(&p, Dob::Def(&qc), Some(&c)), Err(Error::Timebase(_))));
+        assert!(matches!(loop_tfs(&p, Dob::Def(&q), Some(&tf(&[1.0], &[1.0]))), Err(Error::Timebase(_))));
+        // the feedback form of a discrete Q: K = Q P_n^-1 / (1 - Q)
+        let (k, _) = feedback_form(&q).unwrap();
+        let z = Complex64::from_polar(1.0, 0.3);
+        let want = q.q_pn_inv(&p).unwrap().eval(z) / one_minus.eval(z);
+        assert!((k.eval(z) - want).norm() <= 1e-9 * want.norm());
     }
 }

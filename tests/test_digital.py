@@ -287,3 +287,76 @@ def test_bad_input():
         dobkit.TransferFunction([1.0], [1.0, 1.0], 0.1, var="w")
     with pytest.raises(TimebaseError):
         dobkit.Uido.from_def(qd, qd.nominal)
+
+
+@pytest.mark.parametrize("delay", [0, 12])
+def test_sampled_loop_against_python_control(delay):
+    """Eqs. (1)-(17) in z, and internal stability, against python-control's interconnection."""
+    import control as ct
+
+    ts = 1e-3  # Ts * cutoff = 0.1: z coefficients python-control can use
+    P = dobkit.c2d(dobkit.tf([1.0], [2.0, 0.0, 0.0]), ts)
+    C = dobkit.tf([20.0 + 8.0 / ts, -8.0 / ts], [1.0, 0.0], ts)  # PD: kp + kd (z - 1)/(Ts z)
+    Q = dobkit.design_q(P, cutoff=100.0, integrators=2)
+    true = P * dobkit.tf([1.0], [1.0] + [0.0] * delay, ts)  # P z^-delay, the design ignores it
+    loop = dobkit.dob_loop(true, Q, C)
+    assert loop["dt"] == ts
+    ref = ct.interconnect(
+        [
+            ct.tf(true.num, true.den, ts, inputs="v", outputs="y"),
+            ct.tf(C.num, C.den, ts, inputs="e", outputs="ua"),
+            ct.tf(Q.QPn_inv(P).num, Q.QPn_inv(P).den, ts, inputs="y", outputs="a"),
+            ct.tf(Q.num, Q.den, ts, inputs="u", outputs="b"),
+            ct.summing_junction(inputs=["-y"], output="e", dt=ts),  # r = 0
+            ct.summing_junction(inputs=["a", "-b"], output="dhat", dt=ts),
+            ct.summing_junction(inputs=["ua", "-dhat"], output="u", dt=ts),
+            ct.summing_junction(inputs=["u", "d"], output="v", dt=ts),
+        ],
+        inputs=["d"],
+        outputs=["y"],
+    )
+    w = np.array([0.5, 5.0, 50.0, 500.0, 2500.0])
+    got = loop["H_dy"].frequency_response(w)
+    # python-control's interconnection in z coefficients is good to ~2e-7 at low frequency
+    # here (its 1 - Q forms by cancellation); the 40-digit closed form below is the exact check
+    want = np.array([complex(ref(np.exp(1j * x * ts))) for x in w])
+    np.testing.assert_allclose(got, want, rtol=1e-6)
+    if delay == 0:
+        # P = P_n: H_dy = P (1 - Q) / (1 + P C), eqs. (2), (16), from the exact coefficients
+        def ev(g, x):
+            n = [mp.mpf(float(c)) for c in (g.delta_num if g.var == "delta" else g.num)]
+            d = [mp.mpf(float(c)) for c in (g.delta_den if g.var == "delta" else g.den)]
+            return mp.polyval(n, x) / mp.polyval(d, x)
+
+        with mp.workdps(40):
+            for x, g in zip(w, got, strict=True):
+                z = mp.expj(mp.mpf(x) * mp.mpf(ts))
+                p, c, q = ev(P, z), ev(C, z), ev(Q, (z - 1) / mp.mpf(ts))
+                exact = complex(p * (1 - q) / (1 + p * c))
+                assert abs(g - exact) <= 1e-12 * abs(exact), (x, g, exact)
+    # internal stability: the spectral radius of the interconnection's state matrix
+    radius = float(np.max(np.abs(np.linalg.eigvals(ref.A))))
+    char = dobkit.TransferFunction([1.0], loop["char_poly"], ts, var="delta")
+    ours = float(np.max(np.abs(char.poles())))
+    assert abs(ours - radius) <= 1e-6
+    assert char.is_stable() == (radius < 1) == (delay == 0)
+    design = dobkit.DefDesign(P, Q, C)
+    assert design.is_internally_stable(true) == (delay == 0)
+    assert (design.loop_margin(true) > 0) == (delay == 0)
+
+
+def test_sampled_def_design_checks():
+    ts = 1e-4
+    P = dobkit.c2d(dobkit.tf([1.0], [2.0, 0.0, 0.0]), ts)
+    C = dobkit.tf([200.0 + 20.0 / ts, -20.0 / ts], [1.0, 0.0], ts)
+    d = dobkit.design_def(P, cutoff=300.0, integrators=2, controller=C)
+    checks = {c.name: c for c in d.checks()}
+    assert all(c.passed for c in checks.values()), [str(c) for c in checks.values()]
+    assert checks["exact integrators of 1/(1 - Q)"].value == 2
+    assert checks["Q stable (max |pole|)"].limit == 1.0
+    # a computation delay in the design: the default loop includes it
+    d2 = dobkit.design_def(P, cutoff=300.0, integrators=2, controller=C, delay=2)
+    assert d2.Q.delay == 2 and d2.closed_loop()["dt"] == ts
+    assert d2.is_internally_stable()
+    with pytest.raises(TimebaseError, match=r"c2d\(P"):
+        dobkit.dob_loop(dobkit.tf([1.0], [2.0, 0.0, 0.0]), d.Q, C)

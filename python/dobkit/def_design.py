@@ -38,8 +38,23 @@ class Check:
 
 
 def _max_real(tf: TransferFunction) -> float:
+    """The stability figure of ``tf``'s poles: max Re (continuous) or max |z| (discrete)."""
     poles = tf.poles()
+    if tf.dt is not None:
+        return float(np.max(np.abs(poles))) if poles.size else 0.0
     return float(np.max(poles.real)) if poles.size else -np.inf
+
+
+def _bound(tf: TransferFunction) -> tuple[str, float]:
+    """How ``_max_real`` is named and where stability ends: Re < 0, or |z| < 1."""
+    return ("max |pole|", 1.0) if tf.dt is not None else ("max Re pole", 0.0)
+
+
+def _char(loop: dict[str, Any]) -> TransferFunction:
+    """``1 / Delta`` of a loop from :func:`dobkit._core.dob_loop` (in delta when sampled)."""
+    if loop["dt"] is None:
+        return TransferFunction([1.0], loop["char_poly"])
+    return TransferFunction([1.0], loop["char_poly"], loop["dt"], var="delta")
 
 
 class DefDesign:
@@ -57,20 +72,28 @@ class DefDesign:
     def __repr__(self) -> str:
         return f"DefDesign(Q={self.Q!r}, controller={'None' if self.controller is None else 'C'})"
 
+    def _true(self, P: Any) -> Any:
+        """The true plant of the loop: ``P``, or the nominal with Q's computation delay."""
+        if P is not None:
+            return P
+        return self.Q.nominal if self.Q.delay else self.plant
+
     def closed_loop(self, P: Any = None) -> dict[str, Any]:
         """Transfer functions of Fig. 2 (Fig. 1 without controller) for the true plant ``P``.
 
         Eqs. (1)-(3) and (13)-(17) with ``y_m = y + xi`` (so ``H_xiy = -T``; the paper drops
-        the sign). Default ``P = P_n``. Returns the dict of :func:`dobkit._core.dob_loop` with
+        the sign). Default ``P = P_n`` (``P_n z^-d`` with a computation delay). Returns the dict of :func:`dobkit._core.dob_loop` with
         every transfer function made minimal.
         """
-        loop = _core.dob_loop(self.plant if P is None else P, self.Q, self.controller)
+        loop = _core.dob_loop(self._true(P), self.Q, self.controller)
         return {k: (v.minreal() if isinstance(v, TransferFunction) else v) for k, v in loop.items()}
 
     def is_internally_stable(self, P: Any = None) -> bool:
-        """Stability of the whole loop from its characteristic polynomial (not one TF)."""
-        cp = _core.dob_loop(self.plant if P is None else P, self.Q, self.controller)["char_poly"]
-        return TransferFunction([1.0], cp).is_stable()
+        """Stability of the whole loop from its characteristic polynomial (not one TF).
+
+        A sampled design (discrete Q) needs a discrete ``P``, e.g. ``c2d(P, Ts)``.
+        """
+        return _char(_core.dob_loop(self._true(P), self.Q, self.controller)).is_stable()
 
     def feedback_form(self) -> tuple[TransferFunction, TransferFunction]:
         """``(K, prefilter)`` of Fig. 4: eqs. (26) and (30) for the paper's examples."""
@@ -96,17 +119,19 @@ class DefDesign:
         rho_q = Q.relative_degree or 0
         out = [Check("rho_q >= rho_p", rho_q, rho_p, ">=", rho_q >= rho_p)]
         # Q's poles as designed (exact), not roots recomputed off its denominator
-        q_re = float(np.max(Q.design_poles.real))
-        out.append(Check("Q stable (max Re pole)", q_re, 0.0, "<", q_re < 0))
+        label, edge = _bound(Q)
+        poles = Q.design_poles
+        q_re = float(np.max(np.abs(poles) if Q.dt is not None else poles.real))
+        out.append(Check(f"Q stable ({label})", q_re, edge, "<", q_re < edge))
         K = Q.QPn_inv(P)
         out.append(
             Check(
                 "Q P_n^-1 proper (relative degree)", K.relative_degree or 0, 0, ">=", K.is_proper()
             )
         )
-        out.append(Check("Q P_n^-1 stable (max Re pole)", _max_real(K), 0.0, "<", K.is_stable()))
+        out.append(Check(f"Q P_n^-1 stable ({label})", _max_real(K), edge, "<", K.is_stable()))
         S = Q.one_minus_q()
-        exact_zeros = S.zeros_at_origin
+        exact_zeros = S.zeros_at_dc
         out.append(
             Check(
                 "exact integrators of 1/(1 - Q)",
@@ -114,7 +139,7 @@ class DefDesign:
                 Q.integrators,
                 "==",
                 exact_zeros == Q.integrators,
-                "zeros of 1 - Q at s = 0 (eq. 19)",
+                "zeros of 1 - Q at s = 0 (eq. 19)" if Q.dt is None else "zeros of 1 - Q at z = 1",
             )
         )
         q_peak, q_w = peak_gain(Q)
@@ -142,12 +167,12 @@ class DefDesign:
         if self.controller is not None:
             C = self.controller
             loop = self.closed_loop()
-            cp = TransferFunction([1.0], loop["char_poly"])
+            cp = _char(loop)
             out.append(
                 Check(
-                    "internal stability (max Re root of the loop)",
+                    f"internal stability ({_bound(cp)[0]} of the loop)",
                     _max_real(cp),
-                    0.0,
+                    _bound(cp)[1],
                     "<",
                     cp.is_stable(),
                 )
@@ -196,11 +221,11 @@ class DefDesign:
     def loop_margin(self, P: Any = None) -> float:
         """Stability margin of the loop with true plant ``P``.
 
-        ``-max Re`` of the roots of its characteristic polynomial (positive when internally
-        stable).
+        ``-max Re`` of the roots of its characteristic polynomial, or for a sampled loop
+        ``1 - max |z|`` (positive when internally stable).
         """
-        cp = _core.dob_loop(self.plant if P is None else P, self.Q, self.controller)["char_poly"]
-        return -_max_real(TransferFunction([1.0], cp))
+        cp = _char(_core.dob_loop(self._true(P), self.Q, self.controller))
+        return -_max_real(cp) if cp.dt is None else 1.0 - _max_real(cp)
 
     def robust_stability(
         self,
@@ -299,11 +324,14 @@ def design_def(
     prototype: Any = "binomial",
     unstable_zeros: Any = "auto",
     controller: Any = None,
+    delay: int = 0,
 ) -> DefDesign:
     """The design procedure of section 2.4: Q by :func:`dobkit.design_q`, plus the checks.
 
     Parameters are those of :func:`dobkit.design_q`; ``controller`` is the feedback
     controller C of Fig. 2 (needed for the overall sensitivities and the separation checks).
+    A discrete ``plant`` (the ZOH image) gives the sampled design, ``delay`` its computation
+    delay in samples; the loop checks then run in z (docs/digital.md).
     """
     Q = design_q(
         plant,
@@ -312,6 +340,7 @@ def design_def(
         relative_degree=relative_degree,
         prototype=prototype,
         unstable_zeros=unstable_zeros,
+        delay=delay,
     )
     return DefDesign(plant, Q, controller)
 

@@ -15,7 +15,9 @@ use crate::def::{self, Dob};
 /// Parameters
 /// ----------
 /// P : system
-///     The true plant (may differ from the nominal plant Q was designed for).
+///     The true plant (may differ from the nominal plant Q was designed for). For a
+///     sampled loop (a discrete Q or C) the discrete plant: its ZOH image ``c2d(P, Ts)``,
+///     times ``z**-d`` for a computation delay of ``d`` samples.
 /// Q : QFilter, system or None
 ///     The DOB filter. A :class:`QFilter` is realised as ``Q P_n^-1 = R D_n / (F N_s)`` and
 ///     ``Q`` on the plant it was designed for; any other proper Q needs ``nominal`` and its
@@ -31,12 +33,22 @@ use crate::def::{self, Dob};
 ///     ``"H_ry"`` (eq. 15; ``y/u_a`` of eq. 1 without ``C``), ``"H_dy"`` (eqs. 2, 16),
 ///     ``"H_xiy"`` (eqs. 3, 17, sign for ``y_m = y + xi``: ``-T``), ``"S"`` (eq. 14 /
 ///     ``S_c (1 - Q)``), ``"T"`` (eqs. 13, 17), all over the loop's characteristic polynomial,
-///     and ``"char_poly"`` (descending coefficients). Not minimal: call ``minreal()``.
+///     ``"char_poly"`` (descending coefficients, in ``s``, or in ``delta = (z - 1)/dt`` for a
+///     sampled loop) and ``"dt"`` (``None`` in continuous time). Not minimal: call
+///     ``minreal()``.
+///
+/// Raises
+/// ------
+/// TimebaseError
+///     Blocks in different timebases, e.g. a continuous plant with a discrete Q (pass the
+///     plant's ZOH image).
 ///
 /// Notes
 /// -----
 /// ``Delta = D_c (D_p (G - B) + N_p A) + N_p G N_c`` with ``Q P_n^-1 = A / G``, ``Q = B / G``;
-/// internal stability of the loop is ``Delta`` Hurwitz.
+/// internal stability of the loop is ``Delta`` Hurwitz (a sampled loop: its roots, in
+/// delta, inside the image of the unit disc). The sampled loop is the same elimination at
+/// the sampling instants, every polynomial in delta (docs/digital.md).
 #[pyfunction]
 #[pyo3(name = "dob_loop", signature = (P, Q, C = None, *, nominal = None))]
 #[allow(non_snake_case)]
@@ -75,6 +87,7 @@ pub(crate) fn dob_loop<'py>(
         "char_poly",
         PyArray1::from_vec(py, l.char_poly.to_descending()),
     )?;
+    d.set_item("dt", l.dt)?;
     Ok(d)
 }
 
