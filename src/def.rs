@@ -98,7 +98,9 @@ impl Dob<'_> {
                                 "Q has dt = {t} but its nominal plant {}",
                                 nominal
                                     .dt()
-                                    .map_or("is continuous".to_string(), |n| format!("has dt = {n}"))
+                                    .map_or("is continuous".to_string(), |n| format!(
+                                        "has dt = {n}"
+                                    ))
                             )));
                         }
                         (q.to_delta()?, nominal.to_delta()?)
@@ -281,7 +283,7 @@ pub fn feedback_form(q: &QFilter) -> Result<(TransferFunction, TransferFunction)
     }
     // K = (1 - Q)^-1 Q P_n^-1 = F / (F - N_u R) * R D_n / (F N_s) = R D_n / ((F - N_u R) N_s)
     let s_num = q.one_minus()?.num().clone(); // F - numerator, exact s^n_i (delta^n_i) factor
-    // in the design's variable: s, or delta for a discrete Q
+                                              // in the design's variable: s, or delta for a discrete Q
     let tf = |n: Poly, d: Poly| match q.dt() {
         None => TransferFunction::new(n, d, None),
         Some(t) => TransferFunction::new_delta(n, d, t),
@@ -398,7 +400,10 @@ mod tests {
             let sc = (Complex64::new(1.0, 0.0) + p.eval(z) * c.eval(z)).inv();
             let want = one_minus.eval(z) * sc;
             let got = l.s.eval(z);
-            assert!((got - want).norm() <= 1e-9 * want.norm(), "theta={theta}: {got} {want}");
+            assert!(
+                (got - want).norm() <= 1e-9 * want.norm(),
+                "theta={theta}: {got} {want}"
+            );
             let got = l.h_dy.eval(z);
             assert!((got - want * p.eval(z)).norm() <= 1e-9 * (want * p.eval(z)).norm());
         }
@@ -414,10 +419,19 @@ mod tests {
         // timebases must agree
         let cont = tf(&[1.0], &[0.0, 0.0, 2.0]);
         let e = loop_tfs(&cont, Dob::Def(&q), Some(&c)).unwrap_err();
-        assert!(matches!(e, Error::Timebase(_)) && e.to_string().contains("c2d(P"), "{e}");
+        assert!(
+            matches!(e, Error::Timebase(_)) && e.to_string().contains("c2d(P"),
+            "{e}"
+        );
         let qc = design_q(&cont, &spec(300.0, 2, Prototype::Binomial)).unwrap();
-        assert!(matches!(loop_tfs(&p, Dob::Def(&qc), Some(&c)), Err(Error::Timebase(_))));
-        assert!(matches!(loop_tfs(&p, Dob::Def(&q), Some(&tf(&[1.0], &[1.0]))), Err(Error::Timebase(_))));
+        assert!(matches!(
+            loop_tfs(&p, Dob::Def(&qc), Some(&c)),
+            Err(Error::Timebase(_))
+        ));
+        assert!(matches!(
+            loop_tfs(&p, Dob::Def(&q), Some(&tf(&[1.0], &[1.0]))),
+            Err(Error::Timebase(_))
+        ));
         // the feedback form of a discrete Q: K = Q P_n^-1 / (1 - Q)
         let (k, _) = feedback_form(&q).unwrap();
         let z = Complex64::from_polar(1.0, 0.3);

@@ -109,3 +109,47 @@ def mp_sup(num, den, dt=None, points=200):
                     w = 10.0**x if dt is None else 10.0**x / dt
                     best = (v, w)
         return float(best[0]), best[1]
+
+
+def mp_z_poly(delta_desc, dt):
+    """``sum c_j ((z - 1)/dt)^j`` in 50 digits: descending delta coefficients (exact binary
+    values) in, ascending z coefficients out.
+    """
+    ts = mp.mpf(dt)
+    c = [mp.mpf(float(v)) for v in delta_desc[::-1]]
+    out = [mp.mpf(0)] * len(c)
+    for j, cj in enumerate(c):
+        term = [mp.mpf(1)]  # (z - 1)^j, ascending
+        for _ in range(j):
+            term = [a - b for a, b in zip([mp.mpf(0), *term], [*term, mp.mpf(0)], strict=True)]
+        for k, tk in enumerate(term):
+            out[k] += cj * tk / ts**j
+    return out
+
+
+def mp_lfilter(num, den, x):
+    """The direct-form recursion ``sum den_i o[k-n+i] = sum num_i x[k-n+i]`` in 50 digits
+    (ascending z coefficients, ``len(num) <= len(den)``), from zero state.
+    """
+    n = len(den) - 1
+    num = list(num) + [mp.mpf(0)] * (len(den) - len(num))
+    xs = [mp.mpf(float(v)) for v in x]
+    out = [mp.mpf(0)] * len(xs)
+    for k in range(len(xs)):
+        acc = sum(num[i] * xs[k - n + i] for i in range(n + 1) if k - n + i >= 0)
+        acc -= sum(den[i] * out[k - n + i] for i in range(n) if k - n + i >= 0)
+        out[k] = acc / den[n]
+    return out
+
+
+def mp_response(g, x):
+    """A dobkit discrete transfer function driven by ``x``, in 50 digits from its exact
+    coefficients (delta or z form).
+    """
+    with mp.workdps(50):
+        if g.var == "delta":
+            num, den = mp_z_poly(g.delta_num, g.dt), mp_z_poly(g.delta_den, g.dt)
+        else:
+            num = [mp.mpf(float(v)) for v in g.num[::-1]]
+            den = [mp.mpf(float(v)) for v in g.den[::-1]]
+        return [float(v) for v in mp_lfilter(num, den, x)]

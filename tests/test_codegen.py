@@ -12,6 +12,7 @@ from pathlib import Path
 import mpmath as mp
 import numpy as np
 import pytest
+from mp_reference import mp_lfilter, mp_z_poly
 
 import dobkit
 from dobkit import InvalidValueError, TimebaseError
@@ -107,27 +108,14 @@ def test_c_float_compiles_and_follows(tmp_path):
 def mp_estimate(q, plant, y, u):
     """d_hat by the difference equations of the exact design, in 50 digits.
 
-    The blocks are rebuilt from the delta coefficients and the plant's z coefficients as
-    rationals in z (z = 1 + Ts delta exactly in mpmath), then run as direct-form recursions:
-    nothing of dobkit's realisation is used.
+    The two blocks ``Q P_n^-1 = qn pd / (qd pn)`` and ``-Q z`` are rebuilt from Q's delta
+    coefficients and the plant's z coefficients as rationals in z and run as direct-form
+    recursions: nothing of dobkit's realisation is used.
     """
     with mp.workdps(50):
-        ts = mp.mpf(q.dt)
-
-        def z_poly(delta_desc):
-            # sum c_j ((z - 1)/Ts)^j, descending input, ascending mp output
-            c = [mp.mpf(float(v)) for v in delta_desc[::-1]]
-            out = [mp.mpf(0)] * len(c)
-            for j, cj in enumerate(c):
-                # (z - 1)^j / Ts^j
-                term = [mp.mpf(1)]
-                for _ in range(j):
-                    term = [
-                        a - b for a, b in zip([mp.mpf(0), *term], [*term, mp.mpf(0)], strict=True)
-                    ]
-                for k, tk in enumerate(term):
-                    out[k] += cj * tk / ts**j
-            return out
+        qn, qd = mp_z_poly(q.delta_num, q.dt), mp_z_poly(q.delta_den, q.dt)
+        pn = [mp.mpf(float(v)) for v in plant.num[::-1]]
+        pd = [mp.mpf(float(v)) for v in plant.den[::-1]]
 
         def mul(a, b):
             out = [mp.mpf(0)] * (len(a) + len(b) - 1)
@@ -136,24 +124,9 @@ def mp_estimate(q, plant, y, u):
                     out[i + j] += x * v
             return out
 
-        qn, qd = z_poly(q.delta_num), z_poly(q.delta_den)
-        pn = [mp.mpf(float(v)) for v in plant.num[::-1]]
-        pd = [mp.mpf(float(v)) for v in plant.den[::-1]]
-        # Q P_n^-1 = qn pd / (qd pn);  -Q z = -qn z / qd
-        blocks = [(mul(qn, pd), mul(qd, pn), y), ([-v for v in [mp.mpf(0), *qn]], qd, u)]
-        total = [mp.mpf(0)] * len(y)
-        for num, den, x in blocks:
-            n = len(den) - 1
-            num = num + [mp.mpf(0)] * (len(den) - len(num))
-            # sum den_i o[k - n + i] = sum num_i x[k - n + i]  (ascending: index i <-> z^i)
-            o = [mp.mpf(0)] * len(x)
-            xs = [mp.mpf(float(v)) for v in x]
-            for k in range(len(x)):
-                acc = sum(num[i] * xs[k - n + i] for i in range(n + 1) if k - n + i >= 0)
-                acc -= sum(den[i] * o[k - n + i] for i in range(n) if k - n + i >= 0)
-                o[k] = acc / den[n]
-            total = [a + b for a, b in zip(total, o, strict=True)]
-        return np.array([float(v) for v in total])
+        gy = mp_lfilter(mul(qn, pd), mul(qd, pn), y)
+        gu = mp_lfilter([-v for v in [mp.mpf(0), *qn]], qd, u)
+        return np.array([float(a + b) for a, b in zip(gy, gu, strict=True)])
 
 
 @pytest.mark.parametrize("ts", [1e-3, 1e-4])

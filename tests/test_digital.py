@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 import scipy.signal as sig
 import sympy as sp
+from mp_reference import mp_response
 
 import dobkit
 from dobkit import InvalidValueError, ObservabilityError, TimebaseError, UnstableError
@@ -360,3 +361,73 @@ def test_sampled_def_design_checks():
     assert d2.is_internally_stable()
     with pytest.raises(TimebaseError, match=r"c2d\(P"):
         dobkit.dob_loop(dobkit.tf([1.0], [2.0, 0.0, 0.0]), d.Q, C)
+
+
+def sampled_servo(ts=1e-3):
+    """1/(2 s^2), its ZOH image, a discrete PD and a discrete Q at 100 rad/s (n_i = 2)."""
+    pc = dobkit.tf([1.0], [2.0, 0.0, 0.0])
+    p = dobkit.c2d(pc, ts)
+    c = dobkit.tf([20.0 + 8.0 / ts, -8.0 / ts], [1.0, 0.0], ts)
+    return pc, p, c, dobkit.design_q(p, cutoff=100.0, integrators=2)
+
+
+@pytest.mark.parametrize("delay", [0, 3])
+def test_sampled_loop_simulation_is_the_z_loop(delay):
+    """A discrete Q and C on the continuous plant: at the sampling instants y is the z
+    transfer function's response, computed here by a 50-digit recursion of its exact
+    coefficients (scipy's dlsim on the z form is ~4e-8 off on this loop).
+    """
+    ts = 1e-3
+    pc, _, c, q = sampled_servo(ts)
+    loop = dobkit.Loop(pc, dob=q, controller=c, delay=delay * ts)
+    assert loop.dt == ts
+    t = np.arange(0, 0.3 + 1e-12, ts / 10)
+    res = loop.simulate(t, d=1.0)
+    h_dy = loop.transfer_functions()["H_dy"]
+    want = np.array(mp_response(h_dy, np.ones(len(t[::10]))))
+    assert np.max(np.abs(res.y[::10] - want)) <= 1e-12 * np.max(np.abs(want))
+    # d_hat follows the constant input disturbance (n_i = 2): the DOB's purpose
+    long = np.arange(0, 2.0 + 1e-12, ts)
+    assert abs(loop.simulate(long, d=1.0).d_hat[-1] - 1.0) <= 1e-6
+
+
+def test_delay_is_a_delay_line_on_the_grid():
+    ts = 1e-3
+    pc, _, c, q = sampled_servo(ts)
+    t = np.arange(0, 0.05 + 1e-12, ts / 10)
+    # a delay of half a sample on a grid of a tenth: the plant input is the command shifted
+    half = dobkit.Loop(pc, dob=q, controller=c, delay=ts / 2).simulate(t, r=1.0)
+    u, u_p = half.u, half.u_p
+    np.testing.assert_array_equal(u_p[5:], u[:-5])
+    assert np.all(u_p[:5] == 0.0)
+    with pytest.raises(InvalidValueError, match="would do"):
+        dobkit.Loop(pc, dob=q, controller=c, delay=ts / 3).simulate(t, r=1.0)
+    with pytest.raises(InvalidValueError, match="whole number of samples"):
+        dobkit.Loop(pc, dob=q, controller=c, delay=ts / 2).transfer_functions()
+    # a continuous loop with a delay: refused (not implemented), never silently ignored
+    qc = dobkit.design_q(pc, cutoff=100.0, integrators=2)
+    cont = dobkit.Loop(pc, dob=qc, controller=dobkit.pid(20.0, 0.0, 8.0, tau_f=1e-3), delay=ts)
+    with pytest.raises(InvalidValueError, match="sampled loop"):
+        cont.simulate(t, r=1.0)
+    # ... but with Ts= it is a sampled loop
+    assert cont.simulate(t, r=1.0, Ts=ts).u_p[9] == 0.0
+    with pytest.raises(InvalidValueError, match="delay"):
+        dobkit.Loop(pc, dob=q, controller=c, delay=-1.0)
+
+
+def test_discrete_blocks_refuse_a_mixed_timebase():
+    ts = 1e-3
+    pc, p, c, q = sampled_servo(ts)
+    qc = dobkit.design_q(pc, cutoff=100.0, integrators=2)
+    with pytest.raises(TimebaseError, match="c2d"):
+        dobkit.Loop(pc, dob=qc, controller=c)
+    with pytest.raises(TimebaseError, match="continuous"):
+        dobkit.Loop(pc, dob=q, controller=dobkit.pid(20.0, 0.0, 8.0, tau_f=1e-3))
+    with pytest.raises(TimebaseError):
+        dobkit.Loop(p, dob=q, controller=c)  # the true plant stays continuous
+    loop = dobkit.Loop(pc, dob=q, controller=c)
+    t = np.arange(0, 0.01, ts / 10)
+    with pytest.raises(TimebaseError, match="differs"):
+        loop.simulate(t, Ts=2 * ts)
+    with pytest.raises(TimebaseError, match="sampled-data"):
+        loop.closed_loop()

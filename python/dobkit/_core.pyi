@@ -740,7 +740,9 @@ def dob_loop(
     Parameters
     ----------
     P : system
-        The true plant (may differ from the nominal plant Q was designed for).
+        The true plant (may differ from the nominal plant Q was designed for). For a
+        sampled loop (a discrete Q or C) the discrete plant: its ZOH image ``c2d(P, Ts)``,
+        times ``z**-d`` for a computation delay of ``d`` samples.
     Q : QFilter, system or None
         The DOB filter. A :class:`QFilter` is realised as ``Q P_n^-1 = R D_n / (F N_s)`` and
         ``Q`` on the plant it was designed for; any other proper Q needs ``nominal`` and its
@@ -756,12 +758,22 @@ def dob_loop(
         ``"H_ry"`` (eq. 15; ``y/u_a`` of eq. 1 without ``C``), ``"H_dy"`` (eqs. 2, 16),
         ``"H_xiy"`` (eqs. 3, 17, sign for ``y_m = y + xi``: ``-T``), ``"S"`` (eq. 14 /
         ``S_c (1 - Q)``), ``"T"`` (eqs. 13, 17), all over the loop's characteristic polynomial,
-        and ``"char_poly"`` (descending coefficients). Not minimal: call ``minreal()``.
+        ``"char_poly"`` (descending coefficients, in ``s``, or in ``delta = (z - 1)/dt`` for a
+        sampled loop) and ``"dt"`` (``None`` in continuous time). Not minimal: call
+        ``minreal()``.
+
+    Raises
+    ------
+    TimebaseError
+        Blocks in different timebases, e.g. a continuous plant with a discrete Q (pass the
+        plant's ZOH image).
 
     Notes
     -----
     ``Delta = D_c (D_p (G - B) + N_p A) + N_p G N_c`` with ``Q P_n^-1 = A / G``, ``Q = B / G``;
-    internal stability of the loop is ``Delta`` Hurwitz.
+    internal stability of the loop is ``Delta`` Hurwitz (a sampled loop: its roots, in
+    delta, inside the image of the unit disc). The sampled loop is the same elimination at
+    the sampling instants, every polynomial in delta (docs/digital.md).
     """
 
 def feedback_form(Q: QFilter) -> tuple[TransferFunction, TransferFunction]:
@@ -1236,9 +1248,10 @@ class LoopSystem:
         The true plant P (continuous, proper).
     dob : QFilter, Uido, (Q, nominal) or None
         A designed Q (realised as ``Q P_n^-1`` and ``Q`` over ``F N_s``), a UIDO (its observer
-        state space, eqs. 41-47), or any proper Q with its nominal plant.
+        state space, eqs. 41-47), or any proper Q with its nominal plant. A discrete Q runs as
+        designed, in the delta operator, and makes the loop sampled at its ``dt``.
     controller : system or None
-        ``u_a = C (r - y_m)``; without it ``u_a = r`` (Fig. 1).
+        ``u_a = C (r - y_m)``; without it ``u_a = r`` (Fig. 1). Discrete when the DOB is.
     """
     def __new__(
         cls,
@@ -1277,6 +1290,7 @@ class SimSpec:
         prewarp: float | None = None,
         x0: npt.ArrayLike | None = None,
         record: str | Sequence[str] | None = None,
+        delay: float = 0.0,
     ) -> SimSpec: ...
     def __len__(self) -> int:
         """Return len(self)."""

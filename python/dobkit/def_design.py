@@ -82,8 +82,8 @@ class DefDesign:
         """Transfer functions of Fig. 2 (Fig. 1 without controller) for the true plant ``P``.
 
         Eqs. (1)-(3) and (13)-(17) with ``y_m = y + xi`` (so ``H_xiy = -T``; the paper drops
-        the sign). Default ``P = P_n`` (``P_n z^-d`` with a computation delay). Returns the dict of :func:`dobkit._core.dob_loop` with
-        every transfer function made minimal.
+        the sign). Default ``P = P_n`` (``P_n z^-d`` with a computation delay). Returns the
+        dict of :func:`dobkit._core.dob_loop` with every transfer function made minimal.
         """
         loop = _core.dob_loop(self._true(P), self.Q, self.controller)
         return {k: (v.minreal() if isinstance(v, TransferFunction) else v) for k, v in loop.items()}
@@ -170,7 +170,9 @@ class DefDesign:
             cp = _char(loop)
             out.append(
                 Check(
-                    f"internal stability ({_bound(cp)[0]} of the loop)",
+                    "internal stability (max {} root of the loop)".format(
+                        "Re" if cp.dt is None else "|z|"
+                    ),
                     _max_real(cp),
                     _bound(cp)[1],
                     "<",

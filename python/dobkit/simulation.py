@@ -18,9 +18,9 @@ import numpy.typing as npt
 
 from dobkit import _core
 from dobkit._args import real, real_array, require
-from dobkit._core import QFilter, TransferFunction, Uido
+from dobkit._core import QFilter, TransferFunction, Uido, c2d
 from dobkit.exceptions import DimensionError, InvalidValueError
-from dobkit.interop import as_tf
+from dobkit.interop import as_tf, tf
 from dobkit.signals import Saturation, sample, split_disturbance
 
 __all__ = ["SIGNALS", "BatchResult", "Loop", "SimResult", "simulate_batch"]
@@ -173,13 +173,34 @@ class Loop:
         eqs. 41-47), or any proper Q with ``nominal``. None: the loop without DOB.
     controller : system, optional
         ``C``, e.g. :func:`dobkit.pid`. Proper (give a derivative filter).
+    delay : float, default 0
+        Computation / transport delay at the plant input, in seconds: the plant receives the
+        command applied ``delay`` earlier (zero before). Sampled loops only; a multiple of the
+        simulation step, exact there (a delay line on the grid, so a fraction of a sample is
+        the exact ZOH split when the step divides it).
+
+    Notes
+    -----
+    A discrete DOB (a :class:`QFilter` designed on the ZOH nominal, or ``c2d(q, Ts)``) and a
+    discrete controller run as designed, in the delta operator, and make the loop sampled at
+    their ``dt``: this is the digital DOB on a drive (docs/digital.md). The plant stays
+    continuous between samples.
     """
 
     def __init__(
-        self, plant: Any, *, nominal: Any = None, dob: Any = None, controller: Any = None
+        self,
+        plant: Any,
+        *,
+        nominal: Any = None,
+        dob: Any = None,
+        controller: Any = None,
+        delay: float = 0.0,
     ) -> None:
         from dobkit.def_design import DefDesign
 
+        self.delay = real(delay, "delay")
+        if not (np.isfinite(self.delay) and self.delay >= 0):
+            raise InvalidValueError(f"delay must be finite and >= 0 seconds, got {delay}")
         self.plant = as_tf(plant)
         if isinstance(dob, DefDesign):
             if controller is None:
@@ -220,10 +241,19 @@ class Loop:
 
     def __repr__(self) -> str:
         kind = type(self.dob).__name__ if self.dob is not None else "None"
+        delay = f", delay={self.delay!r}" if self.delay else ""
         return (
             f"Loop(plant={self.plant!r}, dob={kind}, "
-            f"controller={'None' if self.controller is None else repr(self.controller)})"
+            f"controller={'None' if self.controller is None else repr(self.controller)}{delay})"
         )
+
+    @property
+    def dt(self) -> float | None:
+        """Sampling time of the loop's discrete blocks (``None``: continuous blocks)."""
+        for block in (self.dob, self.controller):
+            if isinstance(block, TransferFunction) and block.dt is not None:
+                return block.dt
+        return None
 
     @property
     def nstates(self) -> int:
@@ -237,12 +267,34 @@ class Loop:
         ``char_poly``.
 
         The same code as :func:`dobkit.dob_loop`; a UIDO enters through its equivalent DEF
-        (``to_def()``, eqs. 60-62).
+        (``to_def()``, eqs. 60-62). A loop with discrete blocks gives the sampled loop in z at
+        the sampling instants: the plant's ZOH image, with a whole-sample ``delay`` as
+        ``z^-k`` on the command (``d`` enters after it).
         """
         dob: Any = self.dob
         if isinstance(dob, Uido):
             dob = dob.to_def()
-        loop = _core.dob_loop(self.plant, dob, self.controller, nominal=self.nominal)
+        plant = self.plant
+        dt, delay = self.dt, 0
+        if dt is not None:
+            # the sampled loop at the sampling instants: the plant's ZOH image, delayed
+            steps = self.delay / dt
+            if abs(steps - round(steps)) > 1e-9 * max(1.0, steps):
+                raise InvalidValueError(
+                    f"transfer_functions: delay = {self.delay} s is not a whole number of "
+                    f"samples (dt = {dt}); only whole-sample delays have a z transfer function here"
+                )
+            delay = round(steps)
+            plant = tf(c2d(plant, dt)) * tf([1.0], [1.0] + [0.0] * delay, dt)
+        elif self.delay:
+            raise InvalidValueError(
+                "transfer_functions: a delay in a continuous-time loop has no rational transfer "
+                "function; give a discrete DOB"
+            )
+        loop = _core.dob_loop(plant, dob, self.controller, nominal=self.nominal)
+        if dt is not None and delay:
+            # d enters after the delay line, the command before: y = P (z^-k u + d)
+            loop["H_dy"] = loop["H_dy"] * tf([1.0] + [0.0] * delay, [1.0], dt)
         return {k: (v.minreal() if isinstance(v, TransferFunction) else v) for k, v in loop.items()}
 
     def closed_loop(self) -> _core.StateSpace:
@@ -272,6 +324,7 @@ class Loop:
             cogging=[c._args() for c in cogging],
             saturation=None if limit is None else real(limit, "saturation"),
             record=None if record is None else list(record),
+            delay=self.delay,
             **options,
         )
 

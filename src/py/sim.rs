@@ -28,9 +28,10 @@ use crate::sim::{
 ///     The true plant P (continuous, proper).
 /// dob : QFilter, Uido, (Q, nominal) or None
 ///     A designed Q (realised as ``Q P_n^-1`` and ``Q`` over ``F N_s``), a UIDO (its observer
-///     state space, eqs. 41-47), or any proper Q with its nominal plant.
+///     state space, eqs. 41-47), or any proper Q with its nominal plant. A discrete Q runs as
+///     designed, in the delta operator, and makes the loop sampled at its ``dt``.
 /// controller : system or None
-///     ``u_a = C (r - y_m)``; without it ``u_a = r`` (Fig. 1).
+///     ``u_a = C (r - y_m)``; without it ``u_a = r`` (Fig. 1). Discrete when the DOB is.
 #[pyclass(frozen, module = "dobkit._core", name = "LoopSystem")]
 pub struct PyLoopSystem {
     pub(crate) inner: LoopSystem,
@@ -144,7 +145,8 @@ impl PySimSpec {
     #[new]
     #[pyo3(signature = (t, r = None, d = None, xi = None, *, friction = None, cogging = Vec::new(),
                         saturation = None, method = None, substeps = 1, hold = "zoh", Ts = None,
-                        discretization = "zoh", prewarp = None, x0 = None, record = None))]
+                        discretization = "zoh", prewarp = None, x0 = None, record = None,
+                        delay = 0.0))]
     #[allow(clippy::too_many_arguments, non_snake_case)]
     fn new(
         t: &Bound<'_, PyAny>,
@@ -162,6 +164,7 @@ impl PySimSpec {
         prewarp: Option<f64>,
         x0: Option<&Bound<'_, PyAny>>,
         record: Option<&Bound<'_, PyAny>>,
+        delay: f64,
     ) -> PyResult<Self> {
         let grid = times(t)?;
         let substeps = usize::try_from(substeps).map_err(|_| {
@@ -207,6 +210,7 @@ impl PySimSpec {
             }
         };
         spec.sampling = Ts.map(|ts| (ts, disc));
+        spec.delay = delay;
         if let Some(x0) = x0.filter(|o| !o.is_none()) {
             spec.y0 = real_vec(x0, "x0")?;
         }

@@ -16,6 +16,9 @@
 //!   exceeds [`RK4_BOUND`].
 //! - sampled data (`Ts`): controller and DOB discretised (zoh or tustin) and updated every `Ts`,
 //!   their outputs held; the plant stays continuous (stepped exactly, or by RK4 with forces).
+//!   Blocks given in discrete time (a discrete QFilter, a discrete controller) are used as
+//!   they are, stepped in the delta operator (`x += Ts (A_delta x + B_delta w)`), and make the
+//!   loop sampled at their `dt`. A delay at the plant input is a delay line on the grid.
 
 // Index loops over small dense row-major matrices say what they compute more plainly than zips.
 #![allow(clippy::needless_range_loop)]
@@ -68,6 +71,9 @@ pub struct SimSpec {
     pub hold: Hold,
     /// Sampled-data controller and DOB: `(Ts, discretisation)`.
     pub sampling: Option<(f64, Method)>,
+    /// Computation / transport delay at the plant input, seconds (sampled loops): the plant
+    /// receives the command the loop applied `delay` earlier (zero before that).
+    pub delay: f64,
     /// Initial plant output and derivatives `(y, y', ...)`; the controller starts at zero
     /// state, the DOB at rest for the initial position.
     pub y0: Vec<f64>,
@@ -87,6 +93,7 @@ impl SimSpec {
             integrator: None,
             hold: Hold::Zoh,
             sampling: None,
+            delay: 0.0,
             y0: Vec::new(),
             record: [true; 7],
         }
@@ -112,6 +119,9 @@ pub(super) struct Block {
     /// First output row only.
     pub(super) d: Vec<f64>,
     pub(super) ss: StateSpace,
+    /// `Some(Ts)`: a discrete block in delta form, updated `x += Ts (A x + B w)`; `None`:
+    /// continuous (`x' = A x + B w`) or shift form (`x <- A x + B w`) by context.
+    pub(super) h: Option<f64>,
 }
 
 pub(super) fn row_major(m: &DMatrix<f64>) -> Vec<f64> {
@@ -138,6 +148,29 @@ impl Block {
             c: row_major(ss.c()),
             d: row_major(ss.d()),
             ss,
+            h: None,
+        }
+    }
+
+    /// A discrete block from its delta-form realisation (`ss` holds `A_delta, B_delta`).
+    fn delta(ss: &StateSpace, h: f64) -> Result<Self> {
+        let mut b = Self::new(ss)?;
+        b.h = Some(h);
+        Ok(b)
+    }
+
+    /// One sample of a discrete block: `x += h (A x + B w)` in delta form, `x <- A x + B w`
+    /// in shift form. `tmp` holds at least `n` values.
+    #[inline]
+    pub(super) fn update(&self, x: &mut [f64], w: &[f64], tmp: &mut [f64]) {
+        let tmp = &mut tmp[..self.n];
+        self.deriv(x, w, tmp);
+        match self.h {
+            Some(h) => x
+                .iter_mut()
+                .zip(tmp.iter())
+                .for_each(|(xi, d)| *xi += h * d),
+            None => x.copy_from_slice(tmp),
         }
     }
 
@@ -185,6 +218,8 @@ pub struct LoopSystem {
     /// `1 - Q(inf) + P(inf) (C(inf) + (Q P_n^-1)(inf))`: the algebraic loop's determinant (the
     /// observer's `u` feedthrough is `-Q(inf)`).
     pub(super) det: f64,
+    /// The sampling time of blocks given in discrete time (then the loop is sampled).
+    pub(super) dt: Option<f64>,
 }
 
 fn continuous_proper(what: &str, g: &TransferFunction) -> Result<StateSpace> {
@@ -205,28 +240,82 @@ fn continuous_proper(what: &str, g: &TransferFunction) -> Result<StateSpace> {
 
 impl LoopSystem {
     /// Realises the loop for the true plant `plant`, the DOB and the controller.
+    ///
+    /// The plant is continuous. The DOB and the controller are continuous, or both (those
+    /// present) discrete with one `dt`: a discrete QFilter and controller run as designed,
+    /// in delta form, and the loop is sampled at their `dt`.
     pub fn new(
         plant: &TransferFunction,
         dob: Dob<'_>,
         controller: Option<&TransferFunction>,
     ) -> Result<Self> {
         let p = Block::new(&continuous_proper("the plant", plant)?)?;
-        let controller = controller
-            .map(|c| continuous_proper("the controller", c).and_then(|s| Block::new(&s)))
-            .transpose()?;
+        let dob_dt = match dob {
+            Dob::Def(q) => q.dt(),
+            Dob::Filter { q, .. } => q.dt(),
+            _ => None,
+        };
+        let ctrl_dt = controller.and_then(|c| c.dt());
+        let dt = match (
+            dob_dt,
+            ctrl_dt,
+            controller.is_some(),
+            matches!(dob, Dob::None),
+        ) {
+            (None, None, _, _) => None,
+            (Some(a), Some(b), _, _) if a == b => Some(a),
+            (Some(a), None, false, _) => Some(a),
+            (None, Some(b), _, true) => Some(b),
+            (a, b, _, _) => {
+                let f =
+                    |d: Option<f64>| d.map_or("continuous".to_string(), |t| format!("dt = {t}"));
+                return Err(Error::Timebase(format!(
+                    "the DOB is {} and the controller {}: give both in discrete time with one dt (c2d(C, Ts)), or both continuous with Ts= in simulate",
+                    f(a),
+                    f(b)
+                )));
+            }
+        };
+        let controller = match (controller, dt) {
+            (None, _) => None,
+            (Some(c), Some(t)) => {
+                if !c.is_proper() {
+                    return Err(Error::Improper(
+                        "the controller is improper: give a derivative filter".into(),
+                    ));
+                }
+                let c = c.to_delta()?;
+                Some(Block::delta(
+                    &row_observer_ss(std::slice::from_ref(c.num()), c.den())?,
+                    t,
+                )?)
+            }
+            (Some(c), None) => Some(Block::new(&continuous_proper("the controller", c)?)?),
+        };
         let observer = match dob {
             Dob::None => None,
             Dob::Uido(u) => Some(Block::new(&u.observer_ss()?)?),
             d => {
+                // in s, or in delta for a discrete DOB
                 let (g, a, b) = d.polys()?;
-                Some(Block::new(&row_observer_ss(&[-&b, a], &g)?)?)
+                let ss = row_observer_ss(&[-&b, a], &g)?;
+                Some(match dt {
+                    Some(t) => Block::delta(&ss, t)?,
+                    None => Block::new(&ss)?,
+                })
             }
         };
         if let Some(o) = &observer {
-            let bad = eigenvalues(o.ss.a())?.into_iter().find(|l| l.re >= 0.0);
+            let unstable = |l: &num_complex::Complex64| match o.h {
+                None => l.re >= 0.0,
+                Some(h) => 2.0 * l.re + h * l.norm_sqr() >= 0.0,
+            };
+            let bad = eigenvalues(o.ss.a())?.into_iter().find(unstable);
             if let Some(l) = bad {
+                let at =
+                    o.h.map_or(format!("{l}"), |h| format!("z = {}", l * h + 1.0));
                 return Err(Error::Unstable(format!(
-                    "the DOB's own dynamics have a pole at {l} (Q P_n^-1 or Q unstable): design Q with design_q, which cancels right-half-plane zeros of P_n"
+                    "the DOB's own dynamics have a pole at {at} (Q P_n^-1 or Q unstable): design Q with design_q, which cancels right-half-plane zeros of P_n"
                 )));
             }
         }
@@ -252,6 +341,7 @@ impl LoopSystem {
             observer,
             v_row,
             det,
+            dt,
         })
     }
 
@@ -357,6 +447,11 @@ impl LoopSystem {
     /// The LTI loop as one state space: inputs `(r, d, xi)`, outputs [`OUTPUTS`]. Built by
     /// evaluating the loop equations on unit vectors (they are linear without nonlinear elements).
     pub fn closed_loop(&self) -> Result<StateSpace> {
+        if let Some(t) = self.dt {
+            return Err(Error::Timebase(format!(
+                "this loop has discrete blocks (dt = {t}): it is a sampled-data loop, with no single continuous state space; simulate it, or analyse it with dob_loop on the plant's ZOH image"
+            )));
+        }
         let n = self.n_states();
         let lin = Nonlinear::default();
         let mut a = DMatrix::zeros(n, n);
@@ -505,15 +600,37 @@ impl LoopSystem {
             ));
         }
         let forces = nl.friction.is_some() || !nl.cogging.is_empty();
-        let sampled_exact_ok = spec.sampling.is_some() && !forces;
+        let sampled_exact_ok = (spec.sampling.is_some() || self.dt.is_some()) && !forces;
         if integrator == Integrator::Exact && !nl.is_linear() && !sampled_exact_ok {
             return Err(Error::InvalidValue(
                 "method='exact' needs an LTI loop (or, with Ts, an LTI plant); friction, cogging or continuous-time saturation need method='rk4'"
                     .into(),
             ));
         }
+        let sampling = match (self.dt, spec.sampling) {
+            (None, s) => s,
+            (Some(t), None) => Some((t, Method::Zoh)), // the method is unused: nothing to discretise
+            (Some(t), Some((ts, m))) if ts == t => Some((ts, m)),
+            (Some(t), Some((ts, _))) => {
+                return Err(Error::Timebase(format!(
+                    "Ts = {ts} differs from the dt = {t} of the loop's discrete blocks"
+                )))
+            }
+        };
+        if !(spec.delay.is_finite() && spec.delay >= 0.0) {
+            return Err(Error::InvalidValue(format!(
+                "delay must be finite and >= 0 seconds, got {}",
+                spec.delay
+            )));
+        }
+        if spec.delay > 0.0 && sampling.is_none() {
+            return Err(Error::InvalidValue(format!(
+                "delay = {:e} s needs a sampled loop (Ts=, or discrete blocks); a delay in a continuous-time simulation is not implemented",
+                spec.delay
+            )));
+        }
         let xp0 = self.plant_state(&spec.y0)?;
-        match spec.sampling {
+        match sampling {
             None => self.run_continuous(spec, h, integrator, xp0, stop),
             Some(sampling) => self.run_sampled(spec, h, sampling, integrator, xp0, stop),
         }

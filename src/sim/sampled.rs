@@ -1,5 +1,6 @@
-//! The sampled-data DOB loop: controller and DOB discretised (zoh or tustin) and updated
-//! every `Ts` with their outputs held, the plant continuous between samples.
+//! The sampled-data DOB loop: controller and DOB discretised (zoh or tustin), or given in
+//! discrete time, updated every `Ts` with their outputs held, the plant continuous between
+//! samples; an optional delay line between the applied command and the plant input.
 
 // Index loops over small dense row-major matrices say what they compute more plainly than zips.
 #![allow(clippy::needless_range_loop)]
@@ -41,16 +42,27 @@ impl LoopSystem {
                 "sampled data needs a strictly proper plant: y at the sampling instant may not depend on the command being computed".into(),
             ));
         }
-        let ctrl = self
-            .controller
-            .as_ref()
-            .map(|c| c2d(&c.ss, ts, method).map(Block::raw))
-            .transpose()?;
-        let obs = self
-            .observer
-            .as_ref()
-            .map(|o| c2d(&o.ss, ts, method).map(Block::raw))
-            .transpose()?;
+        // blocks given in discrete time run as they are; continuous ones are discretised here
+        let sampled = |b: &Block| -> Result<Block> {
+            match b.h {
+                Some(_) => Ok(b.clone()),
+                None => c2d(&b.ss, ts, method).map(Block::raw),
+            }
+        };
+        let ctrl = self.controller.as_ref().map(sampled).transpose()?;
+        let obs = self.observer.as_ref().map(sampled).transpose()?;
+        let delay_ratio = spec.delay / h;
+        let delay_steps = delay_ratio.round();
+        if (delay_ratio - delay_steps).abs() > 1e-9 * delay_steps.max(1.0) {
+            let n = delay_ratio.ceil().max(1.0);
+            return Err(Error::InvalidValue(format!(
+                "delay = {:e} s is not a multiple of the time step h = {h:e} s (ratio {delay_ratio}); a step of {:e} s would do (delay / {n})",
+                spec.delay,
+                spec.delay / n
+            )));
+        }
+        // the delay line: the command applied at step k reaches the plant at step k + steps
+        let mut line = vec![0.0; delay_steps as usize];
         let nl = &spec.nonlinear;
         if let Some(o) = &obs {
             if 1.0 + o.d[0] <= 0.0 {
@@ -88,7 +100,8 @@ impl LoopSystem {
         let mut xp = xp0;
         let mut xc = vec![0.0; nc];
         let mut xo = match &obs {
-            Some(o) => rest_state(&o.ss, dot(&p.c, &xp), true),
+            // at rest: x = A x + B w (shift form), A x + B w = 0 (delta form)
+            Some(o) => rest_state(&o.ss, dot(&p.c, &xp), o.h.is_none()),
             None => Vec::new(),
         };
         let mut tmp = vec![0.0; nc.max(no).max(p.n)];
@@ -112,15 +125,17 @@ impl LoopSystem {
                     nl.saturation,
                 );
                 if let Some(c) = &ctrl {
-                    c.deriv(&xc, &[r - y_m], &mut tmp[..nc]);
-                    xc.copy_from_slice(&tmp[..nc]);
+                    c.update(&mut xc, &[r - y_m], &mut tmp);
                 }
                 if let Some(o) = &obs {
-                    o.deriv(&xo, &[u_o, y_m], &mut tmp[..no]);
-                    xo.copy_from_slice(&tmp[..no]);
+                    o.update(&mut xo, &[u_o, y_m], &mut tmp);
                 }
             }
-            let z = [y, y_m, r - y_m, u_a, d_hat, u, u_o + d + force(&xp)];
+            let u_in = match line.len() {
+                0 => u_o,
+                n => std::mem::replace(&mut line[k % n], u_o),
+            };
+            let z = [y, y_m, r - y_m, u_a, d_hat, u, u_in + d + force(&xp)];
             record(&mut out, z, &spec.record);
             if k + 1 == len {
                 break;
@@ -135,7 +150,7 @@ impl LoopSystem {
                         for j in 0..p.n {
                             acc += row[j] * xp[j];
                         }
-                        tmp[i] = acc + g0[(i, 0)] * (u_o + d) + g1[(i, 0)] * dd;
+                        tmp[i] = acc + g0[(i, 0)] * (u_in + d) + g1[(i, 0)] * dd;
                     }
                     xp.copy_from_slice(&tmp[..p.n]);
                 }
@@ -150,7 +165,7 @@ impl LoopSystem {
                             } else {
                                 d
                             };
-                            p.deriv(xs, &[u_o + dk + force(xs)], dx);
+                            p.deriv(xs, &[u_in + dk + force(xs)], dx);
                             Ok(())
                         })?;
                     }
