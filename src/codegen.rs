@@ -95,7 +95,9 @@ impl DobFilter {
                 q.rel_degree()
             )));
         }
-        let gy = q.q_pn_inv(&q.nominal()?)?;
+        // Q (P_n z^-d)^-1: with a computation delay the design nominal includes z^-d, and
+        // u_prev is the command computed (not yet applied) in the previous sample
+        let gy = q.design_block()?;
         // -Q z: z = 1 + dt delta
         let gu = q
             .tf()

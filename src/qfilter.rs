@@ -794,6 +794,12 @@ impl QFilter {
                 "q_pn_inv needs the nominal plant Q was designed for".into(),
             ));
         }
+        self.design_block()
+    }
+
+    /// `Q (P_n z^-d)^-1` of the design itself: `R D / (F N_s)` with the design's polynomials
+    /// (no plant to check against; [`Self::q_pn_inv`] is the checked form).
+    pub fn design_block(&self) -> Result<TransferFunction> {
         if let Some((n, d)) = &self.block {
             return self.domain.tf(n.clone(), d.clone());
         }

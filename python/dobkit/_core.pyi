@@ -570,6 +570,13 @@ def c2d(
 ) -> StateSpace: ...
 @overload
 def c2d(
+    sys: TransferFunction,
+    Ts: float,
+    method: Literal["zoh", "tustin"] = "zoh",
+    prewarp: float | None = None,
+) -> TransferFunction: ...
+@overload
+def c2d(
     sys: SystemLike,
     Ts: float,
     method: Literal["zoh", "tustin"] = "zoh",

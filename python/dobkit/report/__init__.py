@@ -14,6 +14,7 @@ from pathlib import Path
 import dobkit
 from dobkit.report._common import MASS, TAUS, Section
 from dobkit.report.def_design import def_design_section
+from dobkit.report.digital import digital_section
 from dobkit.report.feedback_form import feedback_form_section
 from dobkit.report.peak_gain import peak_gain_section
 from dobkit.report.robots import robot_section
@@ -27,6 +28,7 @@ __all__ = [
     "TAUS",
     "Section",
     "def_design_section",
+    "digital_section",
     "feedback_form_section",
     "peak_gain_section",
     "robot_section",
@@ -43,6 +45,7 @@ SECTIONS: list[Callable[[Path], Section]] = [
     peak_gain_section,
     state_space_section,
     time_domain_section,
+    digital_section,
     uido_section,
     robot_section,
 ]
