@@ -22,7 +22,7 @@ import numpy as np
 import dobkit
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
-from mp_reference import mp_gain, mp_peak, mp_sup
+from mp_reference import coefficients, mp_gain, mp_peak, mp_sup
 from qfilters import binomial_den, butterworth_den, designed_images, eq18, one_minus
 
 
@@ -97,12 +97,13 @@ def discrete() -> None:
     t_d, t_c, wrong_d, wrong_c, fail_c, skipped = [], [], 0, 0, 0, 0
     images = designed_images()
     for _, g in images:
-        want, _ = mp_sup(g.num, g.den, g.dt)
+        num, den, delta = coefficients(g)
+        want, _ = mp_sup(num, den, g.dt, delta=delta)
         if not np.isfinite(want):
             skipped += 1
             continue
         got, omega = dobkit.peak_gain(g)
-        at = mp_gain(g.num, g.den, omega, g.dt)
+        at = mp_gain(num, den, omega, g.dt, delta=delta)
         wrong_d += not (got >= want * (1 - 1e-9) and abs(got - at) <= 1e-9 * at)
         t_d.append(best_time(lambda g=g: dobkit.peak_gain(g)))
         C = ct.tf(list(g.num), list(g.den), g.dt)

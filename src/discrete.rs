@@ -5,6 +5,7 @@
 use nalgebra::DMatrix;
 
 use crate::error::{Error, Result};
+use crate::poly::Poly;
 use crate::ss::{tf_to_ss, Form, StateSpace};
 use crate::tf::TransferFunction;
 
@@ -164,19 +165,51 @@ pub fn c2d(sys: &StateSpace, ts: f64, method: Method) -> Result<StateSpace> {
     }
 }
 
-/// Discretises a continuous-time transfer function through its observer canonical form; the
-/// result is the transfer function of the discretised state space (use [`c2d`] on the state
-/// space for simulation).
+/// Discretises a continuous-time transfer function, in the delta operator: ZOH by
+/// [`zoh_delta`] (the exact image without forming `Phi - I`), Tustin by substituting
+/// `s = c delta / (1 + (dt/2) delta)` (`c = 1`, or `tan`-prewarped) into the coefficients.
+///
+/// Through z coefficients a fast-sampled image loses everything: the ZOH image of `1/s^3` at
+/// `Ts = 1.3e-8` has the numerator `Ts^3 (z^2 + 4 z + 1)/6 ~ 4e-25`, which a state-space
+/// round trip to z returns as exactly 0. In delta it is exact at low frequency; the far
+/// sampling zero (`z = -3.73`) comes out to ~4e-8 relative there.
 pub fn c2d_tf(g: &TransferFunction, ts: f64, method: Method) -> Result<TransferFunction> {
-    let sys = tf_to_ss(g, Form::Observer)?;
-    c2d(&sys, ts, method)?.to_tf()
+    check_ts(ts)?;
+    if g.is_discrete() {
+        return Err(Error::Timebase(
+            "c2d needs a continuous-time system; this one is already discrete".into(),
+        ));
+    }
+    if !g.is_proper() {
+        return Err(Error::Improper(format!(
+            "an improper transfer function has no discretisation here (numerator degree {} > denominator degree {})",
+            g.num().degree(),
+            g.den().degree()
+        )));
+    }
+    match method {
+        Method::Zoh => zoh_delta(g, ts),
+        Method::Tustin { prewarp } => {
+            let a = match prewarp {
+                None => 1.0,
+                Some(w) => {
+                    check_prewarp(w, ts)?;
+                    w * ts / 2.0 / (w * ts / 2.0).tan()
+                }
+            };
+            let n = g.den().degree();
+            let num = crate::qfilter::bilinear_sub(g.num(), n, a, ts / 2.0)?;
+            let den = crate::qfilter::bilinear_sub(g.den(), n, a, ts / 2.0)?;
+            TransferFunction::new_delta(num, den, ts)
+        }
+    }
 }
 
 /// The ZOH image of a continuous-time transfer function in the delta operator, computed without
 /// passing through z coefficients: with `Psi = int_0^Ts e^(A s) ds` (the top-right block of
-/// `exp([[A, I], [0, 0]] Ts)`), `Phi - I = A Psi`, so `A_delta = A Psi / Ts` and
-/// `B_delta = Psi B / Ts` are formed without the cancellation of `Phi - I`, and
-/// `C (delta I - A_delta)^-1 B_delta + D` is the exact ZOH image. A fast-sampled plant (poles
+/// `exp([[A, I], [0, 0]] Ts)`), `Phi - I = A Psi` is formed without its cancellation, and
+/// `C (w I - A Psi)^-1 Psi B + D` with `w = z - 1 = Ts delta` is the exact ZOH image
+/// (`A_delta = A Psi / Ts`, `B_delta = Psi B / Ts`). A fast-sampled plant (poles
 /// within `1e-4` of `z = 1`) keeps every digit its z form would lose.
 pub fn zoh_delta(g: &TransferFunction, ts: f64) -> Result<TransferFunction> {
     check_ts(ts)?;
@@ -196,17 +229,66 @@ pub fn zoh_delta(g: &TransferFunction, ts: f64) -> Result<TransferFunction> {
         .copy_from(&(DMatrix::<f64>::identity(n, n) * ts));
     let e = expm_balanced(&aug)?;
     let psi = e.view((0, n), (n, n)).into_owned();
-    let a_delta = sys.a() * &psi / ts;
-    let b_delta = &psi * sys.b() / ts;
-    let cont =
-        StateSpace::new(a_delta, b_delta, sys.c().clone(), sys.d().clone(), None)?.to_tf()?;
-    TransferFunction::new_delta(cont.num().clone(), cont.den().clone(), ts)
+    // The transfer function in w = Ts delta = z - 1 (A_w = Phi - I = A Psi, B_w = Gamma):
+    // there a sampling zero near z = -1 sits at |w| ~ 1, not at 1/Ts, and ss -> tf keeps its
+    // coefficient; then w = Ts delta, one rounding per coefficient.
+    let a_w = sys.a() * &psi;
+    let b_w = &psi * sys.b();
+    let g_w = StateSpace::new(a_w, b_w, sys.c().clone(), sys.d().clone(), None)?.to_tf()?;
+    // each integrator s = 0 of the plant is a pole z = 1, w = 0, exactly: its coefficients
+    // are exact zeros, not the rounding the characteristic polynomial leaves there
+    let mut den = g_w.den().coeffs().to_vec();
+    let k = g.den().valuation().min(den.len().saturating_sub(1));
+    den[..k].iter_mut().for_each(|c| *c = 0.0);
+    let den = Poly::new(den)?;
+    TransferFunction::new_delta(g_w.num().scale_var(ts)?, den.scale_var(ts)?, ts)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::poly::Poly;
+
+    #[test]
+    fn c2d_tf_survives_fast_sampling() {
+        use num_complex::Complex64;
+        // 1/s^3 at Ts = 1.3e-8: Ts^3 (z^2 + 4 z + 1) / (6 (z - 1)^3); in delta
+        // (1 + Ts delta + Ts^2 delta^2 / 6) / delta^3
+        let ts = 1.3e-8;
+        let g = TransferFunction::new(Poly::constant(1.0), Poly::monomial(3), None).unwrap();
+        let d = c2d_tf(&g, ts, Method::Zoh).unwrap();
+        let want = TransferFunction::new_delta(
+            Poly::new(vec![1.0, ts, ts * ts / 6.0]).unwrap(),
+            Poly::monomial(3),
+            ts,
+        )
+        .unwrap();
+        assert_eq!(d.den().valuation(), 3, "the integrators are exact: {d:?}");
+        assert_eq!(d.zeros_at_dc(), -3);
+        // exact at low frequency; the far sampling zero (z = -3.73, |delta| ~ 4.7/Ts) is
+        // carried by the numerator's smallest coefficient, to ~4e-8 here
+        for (theta, tol) in [(1e-6, 1e-14), (1e-3, 1e-13), (0.3, 1e-9), (3.0, 1e-7)] {
+            let z = Complex64::from_polar(1.0, theta);
+            let (a, b) = (d.eval(z), want.eval(z));
+            assert!((a - b).norm() <= tol * b.norm(), "theta {theta}: {a} {b}");
+        }
+        // Tustin: G_d(z) = G(c (z - 1)/(z + 1)), with and without prewarping
+        let g = TransferFunction::new(
+            Poly::new(vec![3.0, 1.0]).unwrap(),
+            Poly::new(vec![2.0, 3.0, 1.0]).unwrap(),
+            None,
+        )
+        .unwrap();
+        for (ts, pre) in [(1e-6, None), (0.1, None), (0.1, Some(5.0))] {
+            let d = c2d_tf(&g, ts, Method::Tustin { prewarp: pre }).unwrap();
+            let c = pre.map_or(2.0 / ts, |w: f64| w / (w * ts / 2.0).tan());
+            for theta in [1e-6, 0.3, 3.0] {
+                let z = Complex64::from_polar(1.0, theta);
+                let (a, b) = (d.eval(z), g.eval((z - 1.0) / (z + 1.0) * c));
+                assert!((a - b).norm() <= 1e-9 * b.norm(), "{a} {b}");
+            }
+        }
+    }
 
     #[test]
     fn zoh_delta_matches_the_closed_forms() {

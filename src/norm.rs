@@ -159,12 +159,22 @@ fn bilinear_delta(p: &Poly, n: usize, dt: f64) -> Result<Poly> {
     let mut image = vec![0.0; n + 1];
     for (m, out) in image.iter_mut().enumerate() {
         // the coefficient of s^m in s^j (1 - s)^(n - j) is that of s^(m - j) in (1 - s)^(n - j)
-        let pairs = c
+        let pairs: Vec<(f64, f64)> = c
             .iter()
             .enumerate()
             .take(m + 1)
-            .map(|(j, &v)| (v, binomial_mix(n - j, 0, m - j)));
-        *out = exact_dot(pairs)?;
+            .map(|(j, &v)| (v, binomial_mix(n - j, 0, m - j)))
+            .collect();
+        let sum = exact_dot(pairs.iter().copied())?;
+        // A root at delta = -2/dt (z = -1: the Tustin images' and ZOH sampling zeros) makes the
+        // top coefficients cancel exactly in exact arithmetic; here the products c_j (2/dt)^j
+        // were rounded first, so what is left at rounding level of the terms is that zero.
+        let terms: f64 = pairs.iter().map(|(a, b)| (a * b).abs()).sum();
+        *out = if sum.abs() <= 32.0 * f64::EPSILON * terms {
+            0.0
+        } else {
+            sum
+        };
     }
     Poly::new(image)
 }

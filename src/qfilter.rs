@@ -311,7 +311,7 @@ fn eq21_numerator(f: &Poly, n_u: &Poly, n_i: usize, r_high: &[f64]) -> Result<(P
 /// `p(s)` of nominal degree `k` under `s = a v / (1 + b v)`, times `(1 + b v)^k`:
 /// `sum_j p_j a^j v^j (1 + b v)^(k - j)`. With `v = delta`, `a = c dt / 2`, `b = dt / 2` this is
 /// the Tustin map `s = c (z - 1)/(z + 1)` (`c = 2/dt`, or prewarped).
-fn bilinear_sub(p: &Poly, k: usize, a: f64, b: f64) -> Result<Poly> {
+pub(crate) fn bilinear_sub(p: &Poly, k: usize, a: f64, b: f64) -> Result<Poly> {
     let mut out = vec![0.0; k + 1];
     for (j, &pj) in p.coeffs().iter().enumerate() {
         let head = pj * a.powi(j as i32);
@@ -341,6 +341,15 @@ fn timebase(dt: Option<f64>) -> String {
 /// Designs Q for the nominal plant `plant` (eqs. 18, 21, 22): in `s` for a continuous plant,
 /// in `delta = (z - 1)/dt` for a discrete one (its coefficients in z or delta).
 pub fn design_q(plant: &TransferFunction, spec: &QSpec) -> Result<QFilter> {
+    // The rounding-level test reads the coefficients in s or z: a round trip leaves its
+    // noise there. In delta a ZOH sampling zero near z = -1 sits at |delta| ~ 2/dt, so its
+    // leading coefficient is small against a pole scale far below 1/dt, and is not noise.
+    let rounding = if plant.is_zero() {
+        None
+    } else {
+        plant.to_z()?.rounding_level_leading()
+    };
+    let original = plant;
     let (plant, domain) = match plant.dt() {
         None => (plant.clone(), Domain::S),
         Some(dt) => (plant.to_delta()?, Domain::Delta(dt)),
@@ -357,8 +366,8 @@ pub fn design_q(plant: &TransferFunction, spec: &QSpec) -> Result<QFilter> {
             plant.den().degree()
         )));
     }
-    if let Some((k, c, rel)) = plant.rounding_level_leading() {
-        return Err(rounding_leading_error("nominal plant", k, c, rel, &plant));
+    if let Some((k, c, rel)) = rounding {
+        return Err(rounding_leading_error("nominal plant", k, c, rel, original));
     }
     let delay = spec.delay;
     if delay > 0 && domain == Domain::S {

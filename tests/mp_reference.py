@@ -58,24 +58,46 @@ def mp_peak(num, den) -> tuple[mp.mpf, mp.mpf]:
 DPS = 30
 
 
-def mp_gain(num, den, omega, dt=None):
-    """|G| at one frequency, in mpmath from the exact binary coefficients."""
-    with mp.workdps(DPS):
-        n = [mp.mpf(float(c)) for c in num]
-        d = [mp.mpf(float(c)) for c in den]
-        s = mp.mpc(0, omega) if dt is None else mp.expj(mp.mpf(omega) * dt)
-        return float(abs(mp.polyval(n, s) / mp.polyval(d, s)))
+def coefficients(g):
+    """``(num, den, delta)``: a dobkit function's exact binary coefficients, descending, in
+    its own variable (delta coefficients for a delta-form function).
+    """
+    if getattr(g, "var", "s") == "delta":
+        return g.delta_num, g.delta_den, True
+    return g.num, g.den, False
 
 
-def mp_sup(num, den, dt=None, points=200):
-    """(sup |G|, where) of the exact rational function with these binary coefficients: inf when
-    the denominator vanishes exactly at DC or at z = -1.
+def mp_gain(num, den, omega, dt=None, delta=False):
+    """|G| at one frequency, in mpmath from the exact binary coefficients (in delta =
+    (z - 1)/dt when ``delta``).
     """
     with mp.workdps(DPS):
         n = [mp.mpf(float(c)) for c in num]
         d = [mp.mpf(float(c)) for c in den]
+        s = mp.mpc(0, omega) if dt is None else mp.expj(mp.mpf(omega) * dt)
+        if delta:
+            s = (s - 1) / mp.mpf(dt)
+        return float(abs(mp.polyval(n, s) / mp.polyval(d, s)))
+
+
+def mp_sup(num, den, dt=None, points=200, delta=False):
+    """(sup |G|, where) of the exact rational function with these binary coefficients: inf when
+    the denominator vanishes exactly at DC or at z = -1. With ``delta`` the coefficients are
+    in delta = (z - 1)/dt, and each point z is mapped to (z - 1)/dt in mpmath.
+    """
+    with mp.workdps(DPS):
+        n = [mp.mpf(float(c)) for c in num]
+        d = [mp.mpf(float(c)) for c in den]
+
+        def var(z):
+            return (z - 1) / mp.mpf(dt) if delta else z
+
+        def ratio(z):
+            v = var(z)
+            return mp.polyval(n, v) / mp.polyval(d, v)
+
         edges = [0] if dt is None else [1, -1]
-        if any(mp.polyval(d, z) == 0 for z in edges):
+        if any(mp.polyval(d, var(z)) == 0 for z in edges):
             return math.inf, 0.0
         if dt is None:
             lo = -8.0
@@ -87,14 +109,10 @@ def mp_sup(num, den, dt=None, points=200):
         else:
             lo, hi = -9.0, math.log10(math.pi)
             at = lambda x: mp.expjpi(mp.mpf(10) ** x / mp.pi)  # noqa: E731
-            ends = [
-                (abs(mp.polyval(n, 1) / mp.polyval(d, 1)), 0.0),
-                (abs(mp.polyval(n, -1) / mp.polyval(d, -1)), math.pi / dt),
-            ]
+            ends = [(abs(ratio(1)), 0.0), (abs(ratio(-1)), math.pi / dt)]
 
         def g(x):
-            s = at(x)
-            return abs(mp.polyval(n, s) / mp.polyval(d, s))
+            return abs(ratio(at(x)))
 
         xs = [lo + (hi - lo) * k / (points - 1) for k in range(points)]
         vals = [g(x) for x in xs]

@@ -37,7 +37,8 @@ def one_minus(num: np.ndarray, den: np.ndarray) -> tuple[np.ndarray, np.ndarray]
 
 def designed_images():
     """540 random Q / 1 - Q of eq. (18), orders 1-8, discretised by ZOH and Tustin at
-    Ts * cutoff from 1e-4 to 2, as ``(label, discrete TransferFunction)``.
+    Ts * cutoff from 1e-4 to 2, as ``(label, discrete TransferFunction)``: about half in
+    delta form (what ``c2d`` returns), half converted to z coefficients.
 
     Built with dobkit's ``design_q`` and ``c2d``: these are inputs of the peak-gain tests and
     benchmark, not references (the references are in mp_reference.py).
@@ -66,6 +67,7 @@ def designed_images():
         ts = 10.0 ** rng.uniform(-4, math.log10(2.0)) / cutoff
         method = ("zoh", "tustin")[rng.integers(2)]
         kind = ("Q", "1-Q (c2d first)", "1-Q (c2d of 1-Q)")[rng.integers(3)]
+        form = ("delta", "z")[rng.integers(2)]
         qz = dobkit.c2d(dobkit.tf(q), ts, method)
         if kind == "Q":
             g = qz
@@ -73,6 +75,10 @@ def designed_images():
             g = 1 - qz
         else:
             g = dobkit.c2d(1 - dobkit.tf(q), ts, method)
-        label = f"{kind} {method} n={order} ni={n_i} rho={rho} {proto} Ts*wc={ts * cutoff:.2e}"
+        if form == "z":  # the same image as z coefficients, what a user's tf(num, den, dt) holds
+            g = g.to_z()
+        label = (
+            f"{kind} {method} {form} n={order} ni={n_i} rho={rho} {proto} Ts*wc={ts * cutoff:.2e}"
+        )
         out.append((label, g))
     return out

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 import scipy.signal as sig
 import sympy as sp
-from mp_reference import mp_response
+from mp_reference import coefficients, mp_response
 
 import dobkit
 from dobkit import InvalidValueError, ObservabilityError, TimebaseError, UnstableError
@@ -324,15 +324,17 @@ def test_sampled_loop_against_python_control(delay):
     np.testing.assert_allclose(got, want, rtol=1e-6)
     if delay == 0:
         # P = P_n: H_dy = P (1 - Q) / (1 + P C), eqs. (2), (16), from the exact coefficients
-        def ev(g, x):
-            n = [mp.mpf(float(c)) for c in (g.delta_num if g.var == "delta" else g.num)]
-            d = [mp.mpf(float(c)) for c in (g.delta_den if g.var == "delta" else g.den)]
+        def ev(g, z):
+            """G at the point z, from its exact coefficients in its own variable."""
+            num, den, delta = coefficients(g)
+            x = (z - 1) / mp.mpf(ts) if delta else z
+            n, d = ([mp.mpf(float(c)) for c in v] for v in (num, den))
             return mp.polyval(n, x) / mp.polyval(d, x)
 
         with mp.workdps(40):
             for x, g in zip(w, got, strict=True):
                 z = mp.expj(mp.mpf(x) * mp.mpf(ts))
-                p, c, q = ev(P, z), ev(C, z), ev(Q, (z - 1) / mp.mpf(ts))
+                p, c, q = ev(P, z), ev(C, z), ev(Q, z)
                 exact = complex(p * (1 - q) / (1 + p * c))
                 assert abs(g - exact) <= 1e-12 * abs(exact), (x, g, exact)
     # internal stability: the spectral radius of the interconnection's state matrix

@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 import pytest
-from mp_reference import mp_gain, mp_sup
+from mp_reference import coefficients, mp_gain, mp_sup
 from qfilters import designed_images
 
 import dobkit
@@ -29,7 +29,8 @@ def test_discretised_q_and_one_minus_q_peaks_match_mpmath(chunk):
     # being |G| at the frequency it names.
     bad = []
     for label, g in IMAGES[chunk::6]:
-        want, _ = mp_sup(g.num, g.den, g.dt)
+        num, den, delta = coefficients(g)
+        want, _ = mp_sup(num, den, g.dt, delta=delta)
         if want == math.inf:  # the rounded coefficients put a pole exactly on z = 1 or -1
             with pytest.raises(dobkit.UnstableError):
                 dobkit.peak_gain(g)
@@ -40,7 +41,7 @@ def test_discretised_q_and_one_minus_q_peaks_match_mpmath(chunk):
             bad.append((label, "raised", str(exc)))
             continue
         assert 0.0 <= omega <= math.pi / g.dt * (1 + 1e-15)
-        at = mp_gain(g.num, g.den, omega, g.dt)
+        at = mp_gain(num, den, omega, g.dt, delta=delta)
         if not (got >= want * (1 - 1e-9) and abs(got - at) <= 1e-9 * at):
             bad.append((label, got, want, at))
     assert not bad, bad[:5]
@@ -81,7 +82,8 @@ def test_issue_cases():
     q = dobkit.design_q(1 / (2 * s**2), cutoff=1e3, integrators=2, relative_degree=4)
     g = 1 - dobkit.c2d(dobkit.tf(q), 1e-3, "tustin")
     got, _ = dobkit.peak_gain(g)
-    want, _ = mp_sup(g.num, g.den, g.dt)
+    num, den, delta = coefficients(g)
+    want, _ = mp_sup(num, den, g.dt, delta=delta)
     assert abs(got - want) <= 1e-10 * want
 
 

@@ -279,11 +279,14 @@ pub(crate) fn place_observer<'py>(
 /// Returns
 /// -------
 /// StateSpace, TransferFunction or QFilter
-///     The same kind as ``sys``. A transfer function is the exact image of its blocks, and
-///     a z polynomial cannot hold everything: a 10th-order binomial Q's z coefficients give
-///     DC gain 1.0014, and per-block ZOH of a designed Q leaves ``1 - Q`` one zero at
-///     ``z = 1`` instead of ``n_i``. A :class:`QFilter` is therefore discretised as a
-///     design (see Notes); for simulation of other blocks keep the state space.
+///     The same kind as ``sys``. A transfer function comes back in the delta operator
+///     (``var == "delta"``): its ZOH image computed without ``Phi - I``, its Tustin image by
+///     substitution. A z polynomial cannot hold a fast-sampled image: the ZOH numerator of
+///     ``1/s^3`` at ``Ts = 1.3e-8`` (``~4e-25``) comes back as 0 through a state-space round
+///     trip, and an order-10 Q's ``Q(1)`` from its z coefficients is 0.845 at ``Ts = 1e-5``.
+///     ``.num`` / ``.den`` still give z coefficients. Per-block ZOH of a designed Q also
+///     leaves ``1 - Q`` one zero at ``z = 1`` instead of ``n_i``, in any form: a
+///     :class:`QFilter` is therefore discretised as a design (see Notes).
 ///
 /// Notes
 /// -----
