@@ -11,7 +11,7 @@ Plants 1/s^k (k = 1..3), n_i = 1..4, binomial Q, cutoff 10^U(0, 4) rad/s, Ts * c
 A design is counted **wrong** when `1 - Q` lost integrators (its low-frequency slope, measured
 between `1e-4` and `1e-3` of the cutoff, is more than 0.1 below `n_i`) or when `|Q(1) - 1| > 1e-9`
 (Q evaluated at z = 1 from the route's own representation). Both routes are timed over all
-designs, in one run.
+designs, in one run, with the garbage collector off during the timed loops (as `timeit` does).
 
     python -m pip install ".[bench]"
     python bench/bench_digital_design.py [n]
@@ -19,6 +19,7 @@ designs, in one run.
 
 from __future__ import annotations
 
+import gc
 import sys
 import time
 import warnings
@@ -53,6 +54,7 @@ def main(n: int = 10_000) -> None:
         dobkit.design_q(plants[k], cutoff=wc, integrators=n_i) for k, n_i, wc, _ in designs
     ]
 
+    gc.disable()  # as timeit does: the results kept for the checks would make GC passes grow
     t0 = time.perf_counter()
     ours = []
     for k, n_i, wc, ts in designs:
@@ -74,6 +76,7 @@ def main(n: int = 10_000) -> None:
                 peaks = (np.nan, np.nan)
             theirs.append((qd, s, *peaks))
     t_control = time.perf_counter() - t0
+    gc.enable()
 
     bad_ours = sum(
         wrong(q, s, n_i, wc, ts, complex(q(1.0)))
