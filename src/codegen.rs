@@ -74,6 +74,78 @@ impl Section {
     }
 }
 
+impl Section {
+    /// `sum_j |C Phi^j e_i|` for each state `i` (`Phi = I + h A'`, `C = e_{n-1}`): the l1 norm
+    /// of the impulse response from an injection into state `i` to the output. Iterated
+    /// until the tail is below `1e-14` of the sum (at most `limit` steps).
+    fn injection_l1(&self, limit: usize) -> Result<Vec<f64>> {
+        let n = self.n_states();
+        let mut v = vec![0.0; n];
+        if n == 0 {
+            return Ok(v);
+        }
+        v[n - 1] = 1.0; // the row C Phi^0
+        let mut sum = vec![0.0; n];
+        let mut next = vec![0.0; n];
+        for step in 0..limit {
+            let size: f64 = v.iter().map(|x| x.abs()).sum();
+            sum.iter_mut().zip(&v).for_each(|(s, x)| *s += x.abs());
+            let total: f64 = sum.iter().sum();
+            if step > 8 * n && size <= 1e-14 * total {
+                return Ok(sum);
+            }
+            // next = v Phi = v + h v A' with A' the observer companion form:
+            // (v A')_j = v_{j+1} (j < n-1), (v A')_{n-1} = -sum_i v_i a_i
+            let last: f64 = -v.iter().zip(&self.a).map(|(x, a)| x * a).sum::<f64>();
+            for j in 0..n {
+                let va = if j + 1 < n { v[j + 1] } else { last };
+                next[j] = v[j] + self.h * va;
+            }
+            std::mem::swap(&mut v, &mut next);
+        }
+        Err(Error::Numerical(format!(
+            "the float error bound needs the impulse response to decay, and it has not after {limit} samples (poles too close to z = 1 for this bound)"
+        )))
+    }
+
+    /// Runs the block in double precision, and returns the first-order bound on how far the
+    /// same block in single precision (coefficients and arithmetic) can be from it after
+    /// `u.len()` samples, given `input_err` already in its input. See
+    /// [`DobFilter::float_error_bound`].
+    fn float_bound(&self, u: &[f64], l1_self: f64, inj: &[f64]) -> f64 {
+        let n = self.n_states();
+        let eps = f64::from(f32::EPSILON) / 2.0; // unit roundoff of f32
+        let mut x = vec![0.0f64; n];
+        let mut eta = vec![0.0f64; n];
+        let (mut out_max, mut y_max, mut u_max) = (0.0f64, 0.0f64, 0.0f64);
+        for &uk in u {
+            u_max = u_max.max(uk.abs());
+            if n == 0 {
+                y_max = y_max.max((self.d * uk).abs());
+                continue;
+            }
+            let last = x[n - 1];
+            out_max = out_max.max(last.abs() + 2.0 * (self.d * uk).abs());
+            y_max = y_max.max((last + self.d * uk).abs());
+            let mut new = x.clone();
+            for i in 0..n {
+                let prev = if i > 0 { x[i - 1] } else { 0.0 };
+                let terms = prev.abs() + (self.a[i] * last).abs() + (self.b[i] * uk).abs();
+                let e = prev - self.a[i] * last + self.b[i] * uk;
+                new[i] = x[i] + self.h * e;
+                // |x_new| for the add, 7 h (terms) for two products, two adds, h's product
+                // and the rounding of a_i, b_i and h to single precision
+                eta[i] = eta[i].max(new[i].abs() + 7.0 * self.h * terms);
+            }
+            x = new;
+        }
+        let states: f64 = inj.iter().zip(&eta).map(|(l, e)| l * e).sum();
+        // state rounding through the dynamics, the output's own two roundings and d's, and
+        // the rounding of the input to single precision through the whole block
+        eps * (states + out_max + y_max + l1_self * u_max)
+    }
+}
+
 /// The estimator `d_hat = G_y y + G_u u_prev` with `G_y = Q P_n^-1` and `G_u = -Q z`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct DobFilter {
@@ -135,6 +207,43 @@ impl DobFilter {
             .zip(u_prev)
             .map(|(&yk, &uk)| self.y.step(&mut xy, yk) + self.u.step(&mut xu, uk))
             .collect())
+    }
+
+    /// A first-order bound on `max_k |d_hat_float[k] - d_hat_double[k]|` for the code
+    /// generated with [`Real::Float`] run on `y`, `u_prev` (the same signals).
+    ///
+    /// Derivation (unit roundoff `u = 2^-24`): the single-precision block is the double one
+    /// with an error `eta_k` injected into every state update and the output. An update
+    /// `x_i += h (x_{i-1} - a_i x_{n-1} + b_i u)` rounds the add (`u |x_i'|`), the two products
+    /// and two sums inside and the product by `h` (`4u h T_i`, `T_i` the sum of the terms'
+    /// magnitudes), and uses `a_i`, `b_i`, `h` rounded to single precision (`3u h T_i`): `|eta_i|
+    /// <= u (|x_i'| + 7 h T_i)`. The error dynamics are the block's own, `e_{k+1} = Phi e_k +
+    /// eta_k`, so the output error is at most `sum_i L_i max_k |eta_{k,i}|` with `L_i` the l1
+    /// norm of `C Phi^j e_i`. The output `x_{n-1} + d u` adds `u (|x_{n-1}| + 2 |d u| + |y|)`,
+    /// and the input's own rounding to single precision `u ||G||_1 max |u|`. The two blocks'
+    /// bounds add, with `u |d_hat|` for their sum. First order: products of roundings are
+    /// dropped, which is safe while the bound is far below the signal.
+    pub fn float_error_bound(&self, y: &[f64], u_prev: &[f64]) -> Result<f64> {
+        self.run(y, u_prev)?; // the checks
+        const LIMIT: usize = 50_000_000;
+        let mut total = 0.0;
+        let mut d_max = 0.0f64;
+        for (sec, input) in [(&self.y, y), (&self.u, u_prev)] {
+            let inj = sec.injection_l1(LIMIT)?;
+            // ||G||_1 of the block: its direct term plus the response through B
+            let l1_self = sec.d.abs()
+                + sec
+                    .b
+                    .iter()
+                    .zip(&inj)
+                    .map(|(b, l)| (sec.h * b).abs() * l)
+                    .sum::<f64>();
+            total += sec.float_bound(input, l1_self, &inj);
+        }
+        for v in self.run(y, u_prev)? {
+            d_max = d_max.max(v.abs());
+        }
+        Ok(total + f64::from(f32::EPSILON) / 2.0 * d_max)
     }
 
     /// C99 header and source: `NAME_state`, `NAME_init`, `NAME_step(s, y, u_prev)`.
@@ -283,6 +392,23 @@ mod tests {
         let y: Vec<f64> = (0..n).map(|k| (k as f64 * ts).powi(2) / 4.0).collect();
         let d = f.run(&y, &vec![0.0; n]).unwrap();
         assert!((d[n - 1] - 1.0).abs() <= 1e-9, "{}", d[n - 1]);
+    }
+
+    #[test]
+    fn float_bound_is_linear_in_the_signals() {
+        // every term of the bound is a magnitude of a linear filter's signals: doubling the
+        // inputs doubles it (exactly, up to the rounding of the double run)
+        let q = discrete_q(1e-3, 100.0, 2);
+        let f = DobFilter::new(&q).unwrap();
+        let y: Vec<f64> = (0..5000).map(|k| (k as f64 * 1e-2).sin()).collect();
+        let u: Vec<f64> = (0..5000).map(|k| (k as f64 * 3e-2).cos()).collect();
+        let b1 = f.float_error_bound(&y, &u).unwrap();
+        let (y2, u2): (Vec<f64>, Vec<f64>) = (
+            y.iter().map(|v| 2.0 * v).collect(),
+            u.iter().map(|v| 2.0 * v).collect(),
+        );
+        let b2 = f.float_error_bound(&y2, &u2).unwrap();
+        assert!(b1 > 0.0 && (b2 / b1 - 2.0).abs() <= 1e-12, "{b1} {b2}");
     }
 
     #[test]

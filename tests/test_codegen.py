@@ -95,14 +95,32 @@ def test_c_double_is_dobkit_to_1e_12(tmp_path):
     assert np.max(np.abs(got - want)) <= 1e-12 * np.max(np.abs(want))
 
 
-def test_c_float_compiles_and_follows(tmp_path):
-    # a smoke test of the float variant; its derived error bound is still to be stated
-    _, q = fourth_order_dob()
+@pytest.mark.parametrize(
+    "plant, ts, useful",
+    [
+        # velocity input, 1/(m s): Q P_n^-1 = m s Q differentiates once
+        (dobkit.tf([1.0], [0.5, 0.0]), 1e-3, True),
+        (dobkit.tf([1.0], [0.5, 0.0]), 1e-4, True),
+        # position input, 1/(m s^2): it differentiates twice; in single precision that loses
+        # a few percent on these signals, and the bound says so
+        (dobkit.tf([1.0], [0.5, 0.0, 0.0]), 1e-3, False),
+    ],
+)
+def test_c_float_is_within_the_derived_bound(tmp_path, plant, ts, useful):
+    q = dobkit.design_q(dobkit.c2d(plant, ts), cutoff=2 * np.pi * 20, integrators=2)
     run = compile_estimator(dobkit.codegen.to_c(q, name="dobf", real="float"), "float", tmp_path)
-    y, u = signals(20_000)
+    rng = np.random.default_rng(3)
+    n = 100_000
+    t = np.arange(n) * ts
+    y = np.sin(2 * np.pi * t) + 1e-3 * rng.normal(size=n)
+    u = np.cos(2 * np.pi * 3 * t) + rng.normal(size=n)
     want = dobkit.codegen.estimate(q, y, u)
     got = run(y, u).astype(np.float64)
-    assert np.max(np.abs(got - want)) <= 1e-3 * np.max(np.abs(want))
+    err = float(np.max(np.abs(got - want)))
+    bound = dobkit.codegen.float_error_bound(q, y, u)
+    assert err <= bound, (err, bound)
+    if useful:  # the bound says something: well below the signal, within 1e4 of the error
+        assert bound <= 1e-2 * np.max(np.abs(want)) and bound <= 1e4 * err, (err, bound)
 
 
 def mp_estimate(q, plant, y, u):

@@ -44,6 +44,7 @@ __all__ = [
     "_design_q",
     "_dob_c",
     "_dob_estimate",
+    "_dob_float_bound",
     "_merge_bodies",
     "_serial_chain",
     "_trajectory_from_bytes",
@@ -1443,3 +1444,8 @@ def _dob_estimate(q: QFilter, y: npt.ArrayLike, u_prev: npt.ArrayLike) -> npt.ND
 
 def _dob_c(q: QFilter, name: str, real: str) -> tuple[str, str]:
     """``(header, source)`` of the C99 estimator; see :func:`dobkit.codegen.to_c`."""
+
+def _dob_float_bound(q: QFilter, y: npt.ArrayLike, u_prev: npt.ArrayLike) -> float:
+    """The derived bound on the single-precision code's deviation from the double estimator on
+    these signals; see :func:`dobkit.codegen.float_error_bound`.
+    """

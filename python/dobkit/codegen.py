@@ -16,9 +16,9 @@ from typing import Literal
 import numpy as np
 import numpy.typing as npt
 
-from dobkit._core import QFilter, _dob_c, _dob_estimate
+from dobkit._core import QFilter, _dob_c, _dob_estimate, _dob_float_bound
 
-__all__ = ["CCode", "estimate", "to_c"]
+__all__ = ["CCode", "estimate", "float_error_bound", "to_c"]
 
 
 @dataclass(frozen=True)
@@ -111,3 +111,40 @@ def estimate(dob: QFilter, y: npt.ArrayLike, u_prev: npt.ArrayLike) -> npt.NDArr
     if not isinstance(dob, QFilter):
         raise TypeError(f"estimate: expected a discrete dobkit QFilter, got {type(dob).__name__}")
     return _dob_estimate(dob, y, u_prev)
+
+
+def float_error_bound(dob: QFilter, y: npt.ArrayLike, u_prev: npt.ArrayLike) -> float:
+    """A bound on ``max |d_hat_float - d_hat_double|`` of the ``real="float"`` code here.
+
+    First-order rounding analysis with the unit roundoff ``u = 2**-24``. Each state update of
+    the delta-form blocks ``x_i += h (x_{i-1} - a_i x_{n-1} + b_i u)`` injects an error of at
+    most ``u (|x_i'| + 7 h T_i)`` (``T_i`` the magnitudes of the three terms; the constant
+    counts the roundings of the add, two products, two sums, the product by ``h`` and of
+    ``a_i``, ``b_i``, ``h`` to single precision). The errors propagate by the block's own
+    dynamics, so they reach the output through the l1 norms of ``C Phi^j e_i``. The bound adds
+    the output's roundings, the input's rounding through the block's l1 norm, and the final
+    sum. It is computed from the double-precision run on the same ``y`` and ``u_prev``.
+
+    Parameters
+    ----------
+    dob : QFilter
+        A discrete Q, as for :func:`to_c`.
+    y, u_prev : array_like
+        The signals, as for :func:`estimate`.
+
+    Returns
+    -------
+    float
+        The bound, in the units of ``d_hat``.
+
+    Raises
+    ------
+    NumericalError
+        The impulse response does not decay within 5e7 samples (poles too close to ``z = 1``
+        for this bound).
+    """
+    if not isinstance(dob, QFilter):
+        raise TypeError(
+            f"float_error_bound: expected a discrete dobkit QFilter, got {type(dob).__name__}"
+        )
+    return _dob_float_bound(dob, y, u_prev)

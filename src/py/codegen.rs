@@ -24,6 +24,20 @@ fn dob_estimate<'py>(
     Ok(PyArray1::from_vec(q.py(), out))
 }
 
+/// The derived bound on the single-precision code's deviation from the double estimator on
+/// these signals; see :func:`dobkit.codegen.float_error_bound`.
+#[pyfunction]
+#[pyo3(name = "_dob_float_bound")]
+fn dob_float_bound(
+    q: &Bound<'_, PyQFilter>,
+    y: &Bound<'_, PyAny>,
+    u_prev: &Bound<'_, PyAny>,
+) -> PyResult<f64> {
+    let f = DobFilter::new(q.get().inner())?;
+    let (y, u) = (real_vec(y, "y")?, real_vec(u_prev, "u_prev")?);
+    Ok(q.py().detach(|| f.float_error_bound(&y, &u))?)
+}
+
 /// ``(header, source)`` of the C99 estimator; see :func:`dobkit.codegen.to_c`.
 #[pyfunction]
 #[pyo3(name = "_dob_c")]
@@ -43,5 +57,6 @@ fn dob_c(q: &Bound<'_, PyQFilter>, name: &str, real: &str) -> PyResult<(String, 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(dob_estimate, m)?)?;
     m.add_function(wrap_pyfunction!(dob_c, m)?)?;
+    m.add_function(wrap_pyfunction!(dob_float_bound, m)?)?;
     Ok(())
 }
