@@ -83,6 +83,46 @@ def signals(n, seed=1):
     return y, u
 
 
+RUST_MAIN = """
+mod dob;
+use std::io::Read;
+fn main() {
+    let mut raw = Vec::new();
+    std::io::stdin().read_to_end(&mut raw).unwrap();
+    let v: Vec<f64> = raw.chunks(8).map(|c| f64::from_le_bytes(c.try_into().unwrap())).collect();
+    let (y, u) = v.split_at(v.len() / 2);
+    let mut s = dob::State::new();
+    let out: Vec<u8> = y.iter().zip(u).flat_map(|(a, b)| s.step(*a, *b).to_le_bytes()).collect();
+    use std::io::Write;
+    std::io::stdout().write_all(&out).unwrap();
+}
+"""
+
+
+def test_rust_module_is_no_std_and_runs_the_same_numbers(tmp_path):
+    _, q = fourth_order_dob()
+    (tmp_path / "dob.rs").write_text(dobkit.codegen.to_rust(q))
+    # a no_std library crate compiles it, with warnings as errors
+    (tmp_path / "lib.rs").write_text("#![no_std]\npub mod dob;\n")
+    subprocess.run(
+        ["rustc", "--edition", "2021", "--crate-type", "rlib", "-D", "warnings", "-O",
+         "--out-dir", str(tmp_path), str(tmp_path / "lib.rs")],
+        check=True, capture_output=True, text=True,
+    )  # fmt: skip
+    (tmp_path / "main.rs").write_text(RUST_MAIN)
+    exe = tmp_path / "run"
+    subprocess.run(
+        ["rustc", "--edition", "2021", "-O", "-o", str(exe), str(tmp_path / "main.rs")],
+        check=True, capture_output=True, text=True,
+    )  # fmt: skip
+    y, u = signals(20_000)
+    data = np.concatenate([y, u]).astype("<f8").tobytes()
+    out = subprocess.run([str(exe)], input=data, capture_output=True, check=True).stdout
+    got = np.frombuffer(out, dtype="<f8")
+    want = dobkit.codegen.estimate(q, y, u)
+    assert np.max(np.abs(got - want)) <= 1e-12 * np.max(np.abs(want))
+
+
 def test_c_double_is_dobkit_to_1e_12(tmp_path):
     _, q = fourth_order_dob()
     code = dobkit.codegen.to_c(q, name="servo_dob")

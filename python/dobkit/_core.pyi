@@ -45,6 +45,7 @@ __all__ = [
     "_dob_c",
     "_dob_estimate",
     "_dob_float_bound",
+    "_dob_rust",
     "_merge_bodies",
     "_serial_chain",
     "_trajectory_from_bytes",
@@ -1449,3 +1450,6 @@ def _dob_float_bound(q: QFilter, y: npt.ArrayLike, u_prev: npt.ArrayLike) -> flo
     """The derived bound on the single-precision code's deviation from the double estimator on
     these signals; see :func:`dobkit.codegen.float_error_bound`.
     """
+
+def _dob_rust(q: QFilter) -> str:
+    """The Rust ``no_std`` module of the estimator; see :func:`dobkit.codegen.to_rust`."""

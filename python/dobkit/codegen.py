@@ -16,9 +16,9 @@ from typing import Literal
 import numpy as np
 import numpy.typing as npt
 
-from dobkit._core import QFilter, _dob_c, _dob_estimate, _dob_float_bound
+from dobkit._core import QFilter, _dob_c, _dob_estimate, _dob_float_bound, _dob_rust
 
-__all__ = ["CCode", "estimate", "float_error_bound", "to_c"]
+__all__ = ["CCode", "estimate", "float_error_bound", "to_c", "to_rust"]
 
 
 @dataclass(frozen=True)
@@ -91,6 +91,29 @@ def to_c(dob: QFilter, *, name: str = "dob", real: Literal["double", "float"] = 
         raise TypeError(f"to_c: expected a discrete dobkit QFilter, got {type(dob).__name__}")
     header, source = _dob_c(dob, name, real)
     return CCode(name=name, header=header, source=source)
+
+
+def to_rust(dob: QFilter) -> str:
+    """The same estimator as a Rust module: ``no_std``, no allocation, ``f64``.
+
+    ``State::new()`` is the estimator at rest and ``State::step(&mut self, y, u_prev)`` returns
+    ``d_hat`` for the sample. The statements are those of the C code and of :func:`estimate`,
+    in the same order, so all three give the same numbers. Save it as ``NAME.rs`` and declare
+    ``mod NAME;`` in a ``#![no_std]`` crate.
+
+    Parameters
+    ----------
+    dob : QFilter
+        A discrete Q, as for :func:`to_c`.
+
+    Returns
+    -------
+    str
+        The module's source.
+    """
+    if not isinstance(dob, QFilter):
+        raise TypeError(f"to_rust: expected a discrete dobkit QFilter, got {type(dob).__name__}")
+    return _dob_rust(dob)
 
 
 def estimate(dob: QFilter, y: npt.ArrayLike, u_prev: npt.ArrayLike) -> npt.NDArray[np.float64]:

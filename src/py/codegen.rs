@@ -54,7 +54,15 @@ fn dob_c(q: &Bound<'_, PyQFilter>, name: &str, real: &str) -> PyResult<(String, 
     Ok(DobFilter::new(q.get().inner())?.to_c(name, real)?)
 }
 
+/// The Rust ``no_std`` module of the estimator; see :func:`dobkit.codegen.to_rust`.
+#[pyfunction]
+#[pyo3(name = "_dob_rust")]
+fn dob_rust(q: &Bound<'_, PyQFilter>) -> PyResult<String> {
+    Ok(DobFilter::new(q.get().inner())?.to_rust())
+}
+
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(dob_rust, m)?)?;
     m.add_function(wrap_pyfunction!(dob_estimate, m)?)?;
     m.add_function(wrap_pyfunction!(dob_c, m)?)?;
     m.add_function(wrap_pyfunction!(dob_float_bound, m)?)?;
