@@ -8,6 +8,7 @@ target, and scipy's ``cont2discrete`` checks the Tustin and ZOH images where it 
 
 from __future__ import annotations
 
+import itertools
 import pickle
 
 import mpmath as mp
@@ -406,12 +407,11 @@ def test_delay_is_a_delay_line_on_the_grid():
         dobkit.Loop(pc, dob=q, controller=c, delay=ts / 3).simulate(t, r=1.0)
     with pytest.raises(InvalidValueError, match="whole number of samples"):
         dobkit.Loop(pc, dob=q, controller=c, delay=ts / 2).transfer_functions()
-    # a continuous loop with a delay: refused (not implemented), never silently ignored
+    # a continuous loop takes the same delay line; with Ts= it is a sampled loop
     qc = dobkit.design_q(pc, cutoff=100.0, integrators=2)
     cont = dobkit.Loop(pc, dob=qc, controller=dobkit.pid(20.0, 0.0, 8.0, tau_f=1e-3), delay=ts)
-    with pytest.raises(InvalidValueError, match="sampled loop"):
-        cont.simulate(t, r=1.0)
-    # ... but with Ts= it is a sampled loop
+    res = cont.simulate(t, r=1.0)
+    np.testing.assert_array_equal(res.u_p[10:], res.u[:-10])
     assert cont.simulate(t, r=1.0, Ts=ts).u_p[9] == 0.0
     with pytest.raises(InvalidValueError, match="delay"):
         dobkit.Loop(pc, dob=q, controller=c, delay=-1.0)
@@ -433,3 +433,53 @@ def test_discrete_blocks_refuse_a_mixed_timebase():
         loop.simulate(t, Ts=2 * ts)
     with pytest.raises(TimebaseError, match="sampled-data"):
         loop.closed_loop()
+
+
+def dde_reference(K, T, t_end):
+    """The solution of y'(t) = K (r(t - T) - y(t - T)), t >= T, r(t) = t, y = 0 before.
+
+    The delayed integrator loop tracking a ramp, by the method of steps in sympy: exact
+    piecewise polynomials, one per delay interval. The ramp keeps the delayed command
+    continuous, so a linear interpolation of it is second-order accurate.
+    """
+    s = sp.symbols("s")
+    pieces = [sp.Integer(0)]  # on [0, T]
+    m = 1
+    while m * T <= t_end:
+        prev = pieces[-1].subs(s, s - T)  # y(s - T) on [mT, (m+1)T]
+        start = pieces[-1].subs(s, m * T)
+        pieces.append(sp.expand(start + sp.integrate(K * ((s - T) - prev), (s, m * T, s))))
+        m += 1
+
+    def y(t):
+        k = min(int(t // T), len(pieces) - 1)
+        return float(pieces[k].subs(s, sp.Rational(t).limit_denominator(10**12)))
+
+    return y
+
+
+@pytest.mark.parametrize("hold, order", [("zoh", 1), ("foh", 2)])
+def test_continuous_delay_line_converges_to_the_delay(hold, order):
+    """The continuous loop with a delay line on the grid, against the exact DDE solution.
+
+    First order in the step with zoh, second with foh.
+    """
+    K, T = sp.Rational(3), sp.Rational(1, 5)
+    ref = dde_reference(K, T, 1.0)
+    loop = dobkit.Loop(dobkit.tf([1.0], [1.0, 0.0]), controller=dobkit.tf([3.0], [1.0]),
+                       delay=0.2)  # fmt: skip
+    errors = []
+    for n in (200, 400, 800):
+        t = np.linspace(0.0, 1.0, n + 1)
+        y = loop.simulate(t, r=t, hold=hold).y
+        errors.append(max(abs(y[k] - ref(t[k])) for k in range(0, n + 1, n // 20)))
+    rates = [np.log2(a / b) for a, b in itertools.pairwise(errors)]
+    assert all(abs(r - order) < 0.15 for r in rates), (errors, rates)
+    # the exact stepping and RK4 (fine substeps) run the same delay-line model
+    t = np.linspace(0.0, 1.0, 401)
+    exact = loop.simulate(t, r=t, hold=hold).y
+    rk4 = loop.simulate(t, r=t, hold=hold, method="rk4", substeps=8).y
+    assert np.max(np.abs(exact - rk4)) <= 1e-9
+    # u_p is the command of 0.2 s earlier
+    res = loop.simulate(t, r=1.0)
+    np.testing.assert_allclose(res.u_p[80:], res.u[:-80], rtol=0, atol=1e-15)

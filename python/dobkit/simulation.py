@@ -175,9 +175,11 @@ class Loop:
         ``C``, e.g. :func:`dobkit.pid`. Proper (give a derivative filter).
     delay : float, default 0
         Computation / transport delay at the plant input, in seconds: the plant receives the
-        command applied ``delay`` earlier (zero before). Sampled loops only; a multiple of the
-        simulation step, exact there (a delay line on the grid, so a fraction of a sample is
-        the exact ZOH split when the step divides it).
+        command applied ``delay`` earlier (zero before). A multiple of the simulation step: a
+        delay line on the grid. In a sampled loop that is exact (a fraction of a sample is the
+        exact ZOH split when the step divides it). In a continuous loop the delayed command
+        is held over each step (``hold="zoh"``, first order in the step) or interpolated
+        (``"foh"``, second order), and the loop is stepped exactly for that input.
 
     Notes
     -----

@@ -393,6 +393,21 @@ impl LoopSystem {
         nl: &Nonlinear,
         xdot: &mut [f64],
     ) -> [f64; 7] {
+        self.eval_delayed(x, w, nl, xdot, None).0
+    }
+
+    /// [`Self::eval`] with the plant input cut: with `delayed = Some(v)` the plant receives
+    /// `v + d + f` (the command of a delay line) instead of the command `u_o` the loop applies
+    /// now, which is returned alongside the signals. Needs `D_p = 0` when `delayed` is given.
+    #[inline]
+    pub(super) fn eval_delayed(
+        &self,
+        x: &[f64],
+        w: [f64; 3],
+        nl: &Nonlinear,
+        xdot: &mut [f64],
+        delayed: Option<f64>,
+    ) -> ([f64; 7], f64) {
         let (np, nc, _) = self.sizes();
         let (xp, rest) = x.split_at(np);
         let (xc, xo) = rest.split_at(nc);
@@ -409,7 +424,7 @@ impl LoopSystem {
                 nl.saturation,
             );
             let v = self.v_row.as_ref().map_or(0.0, |row| dot(row, xp));
-            u_p = u_o + d + nl.plant_force(y, v);
+            u_p = delayed.unwrap_or(u_o) + d + nl.plant_force(y, v);
         } else {
             // A biproper plant closes an algebraic loop through D_p: solve the 2x2 system for
             // (u, y) exactly (LTI only).
@@ -441,7 +456,45 @@ impl LoopSystem {
         if let Some(o) = &self.observer {
             o.deriv(xo, &[u_o, y_m], dxo);
         }
-        [y, y_m, e, u_a, d_hat, u, u_p]
+        ([y, y_m, e, u_a, d_hat, u, u_p], u_o)
+    }
+
+    /// The LTI loop with its plant input cut for a delay line: inputs `(r, d, xi, v)` with `v`
+    /// the delayed command, outputs [`OUTPUTS`] and the applied command `u_o` (8 rows).
+    pub(super) fn cut_loop(&self) -> Result<StateSpace> {
+        let n = self.n_states();
+        let lin = Nonlinear::default();
+        let mut a = DMatrix::zeros(n, n);
+        let mut b = DMatrix::zeros(n, 4);
+        let mut c = DMatrix::zeros(8, n);
+        let mut d = DMatrix::zeros(8, 4);
+        let mut x = vec![0.0; n];
+        let mut xdot = vec![0.0; n];
+        let row = |z: [f64; 7], u: f64| {
+            let mut v: Vec<f64> = z.to_vec();
+            v.push(u);
+            nalgebra::DVector::from_vec(v)
+        };
+        for j in 0..n {
+            x[j] = 1.0;
+            let (z, u) = self.eval_delayed(&x, [0.0; 3], &lin, &mut xdot, Some(0.0));
+            x[j] = 0.0;
+            a.set_column(j, &nalgebra::DVector::from_column_slice(&xdot));
+            c.set_column(j, &row(z, u));
+        }
+        for j in 0..4 {
+            let mut w = [0.0; 3];
+            let v = if j < 3 {
+                w[j] = 1.0;
+                0.0
+            } else {
+                1.0
+            };
+            let (z, u) = self.eval_delayed(&x, w, &lin, &mut xdot, Some(v));
+            b.set_column(j, &nalgebra::DVector::from_column_slice(&xdot));
+            d.set_column(j, &row(z, u));
+        }
+        StateSpace::new(a, b, c, d, None)
     }
 
     /// The LTI loop as one state space: inputs `(r, d, xi)`, outputs [`OUTPUTS`]. Built by
@@ -623,11 +676,10 @@ impl LoopSystem {
                 spec.delay
             )));
         }
-        if spec.delay > 0.0 && sampling.is_none() {
-            return Err(Error::InvalidValue(format!(
-                "delay = {:e} s needs a sampled loop (Ts=, or discrete blocks); a delay in a continuous-time simulation is not implemented",
-                spec.delay
-            )));
+        if spec.delay > 0.0 && self.plant.d[0] != 0.0 {
+            return Err(Error::Improper(
+                "a delay at the plant input needs a strictly proper plant".into(),
+            ));
         }
         let xp0 = self.plant_state(&spec.y0)?;
         match sampling {
@@ -656,6 +708,22 @@ pub(super) fn rest_state(ss: &StateSpace, y: f64, discrete: bool) -> Vec<f64> {
         .solve(&rhs)
         .filter(|x| x.iter().all(|v| v.is_finite()))
         .map_or_else(|| vec![0.0; n], |x| x.iter().copied().collect())
+}
+
+/// The delay of `spec` in grid steps of `h`: a refusal naming a step that would do when it is
+/// not a whole number of them.
+pub(super) fn delay_steps(spec: &SimSpec, h: f64) -> Result<usize> {
+    let ratio = spec.delay / h;
+    let steps = ratio.round();
+    if (ratio - steps).abs() > 1e-9 * steps.max(1.0) {
+        let n = ratio.ceil().max(1.0);
+        return Err(Error::InvalidValue(format!(
+            "delay = {:e} s is not a multiple of the time step h = {h:e} s (ratio {ratio}); a step of {:e} s would do (delay / {n})",
+            spec.delay,
+            spec.delay / n
+        )));
+    }
+    Ok(steps as usize)
 }
 
 /// `v[k]`, with an empty signal meaning zero.

@@ -6,7 +6,8 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::loop_system::{
-    at, check_state, dot, record, rest_state, Block, Hold, LoopSystem, SimOutput, SimSpec,
+    at, check_state, delay_steps, dot, record, rest_state, Block, Hold, LoopSystem, SimOutput,
+    SimSpec,
 };
 use crate::discrete::{c2d, hold_matrices, Method};
 use crate::error::{Error, Result};
@@ -51,18 +52,8 @@ impl LoopSystem {
         };
         let ctrl = self.controller.as_ref().map(sampled).transpose()?;
         let obs = self.observer.as_ref().map(sampled).transpose()?;
-        let delay_ratio = spec.delay / h;
-        let delay_steps = delay_ratio.round();
-        if (delay_ratio - delay_steps).abs() > 1e-9 * delay_steps.max(1.0) {
-            let n = delay_ratio.ceil().max(1.0);
-            return Err(Error::InvalidValue(format!(
-                "delay = {:e} s is not a multiple of the time step h = {h:e} s (ratio {delay_ratio}); a step of {:e} s would do (delay / {n})",
-                spec.delay,
-                spec.delay / n
-            )));
-        }
         // the delay line: the command applied at step k reaches the plant at step k + steps
-        let mut line = vec![0.0; delay_steps as usize];
+        let mut line = vec![0.0; delay_steps(spec, h)?];
         let nl = &spec.nonlinear;
         if let Some(o) = &obs {
             if 1.0 + o.d[0] <= 0.0 {
