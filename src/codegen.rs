@@ -133,8 +133,8 @@ impl Section {
                 let terms = prev.abs() + (self.a[i] * last).abs() + (self.b[i] * uk).abs();
                 let e = prev - self.a[i] * last + self.b[i] * uk;
                 new[i] = x[i] + self.h * e;
-                // |x_new| for the add, 7 h (terms) for two products, two adds, h's product
-                // and the rounding of a_i, b_i and h to single precision
+                // |x_new| for the add; 7 h (terms) for E's products and sums (3), the product
+                // by h (1) and the rounding of a_i, b_i (1) and h (1), with a margin
                 eta[i] = eta[i].max(new[i].abs() + 7.0 * self.h * terms);
             }
             x = new;
@@ -213,16 +213,18 @@ impl DobFilter {
     /// generated with [`Real::Float`] run on `y`, `u_prev` (the same signals).
     ///
     /// Derivation (unit roundoff `u = 2^-24`): the single-precision block is the double one
-    /// with an error `eta_k` injected into every state update and the output. An update
-    /// `x_i += h (x_{i-1} - a_i x_{n-1} + b_i u)` rounds the add (`u |x_i'|`), the two products
-    /// and two sums inside and the product by `h` (`4u h T_i`, `T_i` the sum of the terms'
-    /// magnitudes), and uses `a_i`, `b_i`, `h` rounded to single precision (`3u h T_i`): `|eta_i|
-    /// <= u (|x_i'| + 7 h T_i)`. The error dynamics are the block's own, `e_{k+1} = Phi e_k +
-    /// eta_k`, so the output error is at most `sum_i L_i max_k |eta_{k,i}|` with `L_i` the l1
-    /// norm of `C Phi^j e_i`. The output `x_{n-1} + d u` adds `u (|x_{n-1}| + 2 |d u| + |y|)`,
-    /// and the input's own rounding to single precision `u ||G||_1 max |u|`. The two blocks'
-    /// bounds add, with `u |d_hat|` for their sum. First order: products of roundings are
-    /// dropped, which is safe while the bound is far below the signal.
+    /// with an error `eta_k` injected into every state update and the output. In an update
+    /// `x_i += h E`, `E = x_{i-1} - a_i x_{n-1} + b_i u`, with `T_i` the sum of the three terms'
+    /// magnitudes: the two products and the two sums of `E` err by at most `3u T_i`, the
+    /// product by `h` by `u h T_i`, the rounding of `a_i`, `b_i` to single precision by `u T_i`
+    /// and of `h` by `u h T_i`; so `4u h T_i + 2u h T_i`, taken as `7u h T_i` for the
+    /// second-order terms, and the add rounds by `u |x_i'|`: `|eta_i| <= u (|x_i'| + 7 h T_i)`.
+    /// The error dynamics are the block's own, `e_{k+1} = Phi e_k + eta_k`, so the output error
+    /// is at most `sum_i L_i max_k |eta_{k,i}|` with `L_i` the l1 norm of `C Phi^j e_i`. The
+    /// output `x_{n-1} + d u` adds `u (|x_{n-1}| + 2 |d u| + |y|)`, and the input's own
+    /// rounding to single precision `u ||G||_1 max |u|`. The two blocks' bounds add, with
+    /// `u |d_hat|` for their sum. First order: products of roundings are dropped, which is
+    /// safe while the bound is far below the signal.
     pub fn float_error_bound(&self, y: &[f64], u_prev: &[f64]) -> Result<f64> {
         self.run(y, u_prev)?; // the checks
         const LIMIT: usize = 50_000_000;

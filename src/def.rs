@@ -69,16 +69,7 @@ impl Dob<'_> {
     pub fn polys(&self) -> Result<(Poly, Poly, Poly)> {
         match self {
             Dob::None => Ok((Poly::constant(1.0), Poly::zero(), Poly::zero())),
-            Dob::Def(q) => {
-                let (ns, dn) = q.design_plant();
-                let f = q.tf().den();
-                let g = f.try_mul(ns)?;
-                let a = q.r_poly().try_mul(dn)?;
-                // Q's own numerator (lowest n_i coefficients = F's exactly), so G - B = N_s (F - num Q)
-                // keeps the exact s^n_i of eq. (19); it equals N_u R to rounding.
-                let b = q.tf().num().try_mul(ns)?;
-                Ok((g, a, b))
-            }
+            Dob::Def(q) => q.dob_polys(),
             Dob::Uido(u) => {
                 // Johnson's UIDO is continuous-time (section 3)
                 let (n, d, _) = u.polys();
@@ -281,14 +272,15 @@ pub fn feedback_form(q: &QFilter) -> Result<(TransferFunction, TransferFunction)
             q.rel_degree()
         )));
     }
-    // K = (1 - Q)^-1 Q P_n^-1 = F / (F - N_u R) * R D_n / (F N_s) = R D_n / ((F - N_u R) N_s)
-    let s_num = q.one_minus()?.num().clone(); // F - numerator, exact s^n_i (delta^n_i) factor
-                                              // in the design's variable: s, or delta for a discrete Q
+    // K = (1 - Q)^-1 Q P_n^-1 = (A / G) / ((G - B) / G) = A / (G - B): R D_n / ((F - N_u R) N_s)
+    // for eq. (21), with G - B = N_s (F - num Q) keeping the exact s^n_i (delta^n_i)
+    let (g, a, b) = q.dob_polys()?;
+    // in the design's variable: s, or delta for a discrete Q
     let tf = |n: Poly, d: Poly| match q.dt() {
         None => TransferFunction::new(n, d, None),
         Some(t) => TransferFunction::new_delta(n, d, t),
     };
-    let k = tf(q.r_poly().try_mul(dn)?, s_num.try_mul(ns)?)?.minreal(None)?;
+    let k = tf(a, g.try_sub(&b)?)?.minreal(None)?;
     // P_n Q^-1 = N_u N_s / D_n * F / (N_u R) = N_s F / (D_n R)
     let pre = tf(ns.try_mul(q.tf().den())?, dn.try_mul(q.r_poly())?)?.minreal(None)?;
     Ok((k, pre))

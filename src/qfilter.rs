@@ -176,9 +176,10 @@ pub struct QFilter {
     plant_ns: Poly,
     domain: Domain,
     delay: usize,
-    // Q P_n^-1 as (num, den) when it is not R D / (F N_s) of the fields above: the Tustin image
-    // of the continuous block, whose (z + 1) factors cancel exactly only in this form.
-    block: Option<(Poly, Poly)>,
+    // Q P_n^-1 as (num, den, N_s) when it is not R D / (F N_s) of the fields above: the Tustin
+    // image of the continuous block, whose (z + 1) factors cancel exactly only in this form,
+    // over F times the image of N_s (without the nominal's (1 + dt delta / 2)^rho_p).
+    block: Option<(Poly, Poly, Poly)>,
 }
 
 /// `poles` when there are `n` of them, all in the open left half plane: otherwise a
@@ -341,14 +342,8 @@ fn timebase(dt: Option<f64>) -> String {
 /// Designs Q for the nominal plant `plant` (eqs. 18, 21, 22): in `s` for a continuous plant,
 /// in `delta = (z - 1)/dt` for a discrete one (its coefficients in z or delta).
 pub fn design_q(plant: &TransferFunction, spec: &QSpec) -> Result<QFilter> {
-    // The rounding-level test reads the coefficients in s or z: a round trip leaves its
-    // noise there. In delta a ZOH sampling zero near z = -1 sits at |delta| ~ 2/dt, so its
-    // leading coefficient is small against a pole scale far below 1/dt, and is not noise.
-    let rounding = if plant.is_zero() {
-        None
-    } else {
-        plant.to_z()?.rounding_level_leading()
-    };
+    // read in s or z (a delta-form plant is judged on its z form: rounding_level_leading)
+    let rounding = plant.rounding_level_leading();
     let original = plant;
     let (plant, domain) = match plant.dt() {
         None => (plant.clone(), Domain::S),
@@ -660,7 +655,7 @@ impl QFilter {
                     .try_fold(map(&self.r, n_i - 1)?.try_mul(&d_image)?, |acc, _| {
                         acc.try_mul(&lift)
                     })?;
-                let block = Some((block_num, f.try_mul(&ns_image)?));
+                let block = Some((block_num, f.try_mul(&ns_image)?, ns_image));
                 Ok(QFilter {
                     tf: domain.tf(qnum, f)?,
                     order: n_q,
@@ -806,10 +801,27 @@ impl QFilter {
         self.design_block()
     }
 
+    /// The DOB as the two filters it runs, over one denominator: `(G, A, B)` with
+    /// `Q P_n^-1 = A / G` and `Q = B / G`. For eq. (21) `G = F N_s`, `A = R D`, `B = num(Q) N_s`
+    /// (Q's own numerator, whose lowest `n_i` coefficients are F's exactly, so
+    /// `G - B = N_s (F - num Q)` keeps the exact `s^n_i`); for a Tustin image the block's own
+    /// polynomials, so that no `(z + 1)` factor is shared by all three.
+    pub fn dob_polys(&self) -> Result<(Poly, Poly, Poly)> {
+        let (g, a, ns) = match &self.block {
+            Some((n, d, ns)) => (d.clone(), n.clone(), ns),
+            None => (
+                self.tf.den().try_mul(&self.plant_ns)?,
+                self.r.try_mul(&self.plant_den)?,
+                &self.plant_ns,
+            ),
+        };
+        Ok((g, a, self.tf.num().try_mul(ns)?))
+    }
+
     /// `Q (P_n z^-d)^-1` of the design itself: `R D / (F N_s)` with the design's polynomials
     /// (no plant to check against; [`Self::q_pn_inv`] is the checked form).
     pub fn design_block(&self) -> Result<TransferFunction> {
-        if let Some((n, d)) = &self.block {
+        if let Some((n, d, _)) = &self.block {
             return self.domain.tf(n.clone(), d.clone());
         }
         self.domain.tf(

@@ -483,3 +483,55 @@ def test_continuous_delay_line_converges_to_the_delay(hold, order):
     # u_p is the command of 0.2 s earlier
     res = loop.simulate(t, r=1.0)
     np.testing.assert_allclose(res.u_p[80:], res.u[:-80], rtol=0, atol=1e-15)
+
+
+def test_a_tustin_q_runs_in_loops_without_spurious_poles():
+    """c2d(q, Ts, "tustin") in dob_loop, DefDesign and Loop: the loop's polynomials come from
+    the Tustin block, so no (z + 1) factor is shared by all of them; against the same Q given
+    as a plain transfer function with its nominal (the gcd route).
+    """
+    ts = 1e-3
+    pc = dobkit.tf([1.0], [2.0, 0.0, 0.0])
+    q = dobkit.design_q(pc, cutoff=300.0, integrators=2)
+    qd = dobkit.c2d(q, ts, "tustin")
+    cd = dobkit.c2d(dobkit.pid(400.0, 0.0, 60.0, tau_f=2e-3), ts, "tustin")
+    nominal = dobkit.c2d(pc, ts, "tustin")  # built independently of qd
+    assert qd.QPn_inv(nominal).allclose(qd.QPn_inv(qd.nominal), rtol=1e-9)
+    for true in (nominal, dobkit.c2d(pc, ts)):
+        ours = dobkit.dob_loop(true, qd, cd)
+        gcd = dobkit.dob_loop(true, dobkit.tf(qd), cd, nominal=nominal)
+        r1 = np.max(
+            np.abs(dobkit.TransferFunction([1.0], ours["char_poly"], ts, var="delta").poles())
+        )
+        r2 = np.max(
+            np.abs(dobkit.TransferFunction([1.0], gcd["char_poly"], ts, var="delta").poles())
+        )
+        assert abs(r1 - r2) <= 1e-9 and r1 < 1, (r1, r2)
+        w = np.array([1.0, 30.0, 300.0, 2000.0])
+        np.testing.assert_allclose(
+            ours["H_dy"].frequency_response(w), gcd["H_dy"].frequency_response(w), rtol=1e-8
+        )
+    assert all(c.passed for c in dobkit.DefDesign(nominal, qd, cd).checks())
+    t = np.arange(0.0, 0.05, ts / 10)
+    res = dobkit.Loop(pc, dob=qd, controller=cd).simulate(t, d=1.0)
+    assert np.all(np.isfinite(res.y))
+
+
+def test_review_refusals():
+    ts = 1e-3
+    pc, _, c, q = sampled_servo(ts)
+    t = np.arange(0.0, 0.01, ts / 10)
+    # a delay far longer than the run: the plant never sees a command, no huge allocation
+    for delay in (1e9, 1e20):
+        res = dobkit.Loop(pc, dob=q, controller=c, delay=delay).simulate(t, r=1.0)
+        assert np.all(res.u_p == 0.0)
+    # strip_leading judges a delta-form function on its z coefficients: sampling zeros stay
+    p3 = dobkit.c2d(dobkit.tf([1.0], [1.0, 0.0, 0.0, 0.0]), 1e-6)
+    assert p3.var == "delta"
+    kept = dobkit.tf(p3, tol=1e-12)
+    assert kept.relative_degree == p3.relative_degree == 1
+    assert dobkit.design_q(kept, cutoff=100.0, integrators=1).n_u == 1
+    # a discrete transfer function as the prototype is refused, not read as s coefficients
+    p1 = dobkit.c2d(dobkit.tf([1.0], [1.0, 0.0]), ts)
+    with pytest.raises(TimebaseError, match="z_poles"):
+        dobkit.design_q(p1, prototype=dobkit.c2d(dobkit.tf([1.0], [0.01, 1.0]), ts))

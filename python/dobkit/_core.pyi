@@ -601,7 +601,8 @@ class QFilter(TransferFunction):
     n_u : int
         Degree of ``N_u`` (the plant zeros Q's numerator contains, eq. 20).
     f : numpy.ndarray
-        ``f_1 .. f_nq`` of the denominator, ascending (``f[0]`` multiplies ``s``).
+        ``f_1 .. f_nq`` of the denominator, ascending (``f[0]`` multiplies ``s``, or
+        ``delta = (z - 1)/dt`` for a discrete Q).
     g : numpy.ndarray
         ``g_1 .. g_nu`` of eq. (21).
     cutoff : float or None
@@ -623,10 +624,12 @@ class QFilter(TransferFunction):
         """``n_u = deg N_u``."""
     @property
     def f(self) -> npt.NDArray[np.float64]:
-        """``f_1 .. f_nq``, ascending (``f[0]`` is the coefficient of ``s``)."""
+        """``f_1 .. f_nq``, ascending (``f[0]`` is the coefficient of ``s``; of
+        ``delta = (z - 1)/dt`` for a discrete Q).
+        """
     @property
     def g(self) -> npt.NDArray[np.float64]:
-        """``g_1 .. g_nu`` of eq. (21), ascending."""
+        """``g_1 .. g_nu`` of eq. (21), ascending (in ``delta`` for a discrete Q)."""
     @property
     def cutoff(self) -> float | None:
         """Prototype cutoff in rad/s (``None`` for explicit poles)."""
@@ -645,7 +648,9 @@ class QFilter(TransferFunction):
         """
     @property
     def N_u(self) -> npt.NDArray[np.float64]:
-        """``N_u`` (descending, ``N_u(0) = 1``): the plant zeros in Q's numerator."""
+        """``N_u`` (descending, ``N_u(0) = 1``): the plant zeros in Q's numerator (a polynomial
+        in ``delta`` with ``N_u`` = 1 at ``z = 1`` for a discrete Q).
+        """
     def one_minus_q(self) -> TransferFunction:
         """``1 - Q``: its numerator has exactly ``n_i`` zeros at ``s = 0`` (eq. 19), or the
         factor ``(z - 1)^n_i`` of a discrete Q (held exactly in the delta operator).

@@ -141,9 +141,10 @@ def float_error_bound(dob: QFilter, y: npt.ArrayLike, u_prev: npt.ArrayLike) -> 
 
     First-order rounding analysis with the unit roundoff ``u = 2**-24``. Each state update of
     the delta-form blocks ``x_i += h (x_{i-1} - a_i x_{n-1} + b_i u)`` injects an error of at
-    most ``u (|x_i'| + 7 h T_i)`` (``T_i`` the magnitudes of the three terms; the constant
-    counts the roundings of the add, two products, two sums, the product by ``h`` and of
-    ``a_i``, ``b_i``, ``h`` to single precision). The errors propagate by the block's own
+    most ``u (|x_i'| + 7 h T_i)``, with ``T_i`` the magnitudes of the three terms: ``3u T_i``
+    for the two products and two sums, ``u h T_i`` for the product by ``h``, ``u T_i`` and
+    ``u h T_i`` for ``a_i``, ``b_i`` and ``h`` rounded to single precision (6, with a margin),
+    and ``u |x_i'|`` for the add. The errors propagate by the block's own
     dynamics, so they reach the output through the l1 norms of ``C Phi^j e_i``. The bound adds
     the output's roundings, the input's rounding through the block's l1 norm, and the final
     sum. It is computed from the double-precision run on the same ``y`` and ``u_prev``.

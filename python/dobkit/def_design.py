@@ -91,7 +91,9 @@ class DefDesign:
     def is_internally_stable(self, P: Any = None) -> bool:
         """Stability of the whole loop from its characteristic polynomial (not one TF).
 
-        A sampled design (discrete Q) needs a discrete ``P``, e.g. ``c2d(P, Ts)``.
+        A sampled design (discrete Q) needs a discrete ``P``, e.g. ``c2d(P, Ts)``; with a
+        computation delay in the design, an explicit ``P`` (and every plant given to
+        :meth:`robust_stability`) must include it, ``P z^-d``: only the default does.
         """
         return _char(_core.dob_loop(self._true(P), self.Q, self.controller)).is_stable()
 

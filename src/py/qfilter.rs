@@ -26,7 +26,8 @@ use crate::tf::TransferFunction;
 /// n_u : int
 ///     Degree of ``N_u`` (the plant zeros Q's numerator contains, eq. 20).
 /// f : numpy.ndarray
-///     ``f_1 .. f_nq`` of the denominator, ascending (``f[0]`` multiplies ``s``).
+///     ``f_1 .. f_nq`` of the denominator, ascending (``f[0]`` multiplies ``s``, or
+///     ``delta = (z - 1)/dt`` for a discrete Q).
 /// g : numpy.ndarray
 ///     ``g_1 .. g_nu`` of eq. (21).
 /// cutoff : float or None
@@ -70,12 +71,13 @@ impl PyQFilter {
     fn n_u(&self) -> usize {
         self.inner.n_u()
     }
-    /// ``f_1 .. f_nq``, ascending (``f[0]`` is the coefficient of ``s``).
+    /// ``f_1 .. f_nq``, ascending (``f[0]`` is the coefficient of ``s``; of
+    /// ``delta = (z - 1)/dt`` for a discrete Q).
     #[getter]
     fn f<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         PyArray1::from_vec(py, self.inner.f())
     }
-    /// ``g_1 .. g_nu`` of eq. (21), ascending.
+    /// ``g_1 .. g_nu`` of eq. (21), ascending (in ``delta`` for a discrete Q).
     #[getter]
     fn g<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         PyArray1::from_vec(py, self.inner.g())
@@ -103,7 +105,8 @@ impl PyQFilter {
     fn delay(&self) -> usize {
         self.inner.delay()
     }
-    /// ``N_u`` (descending, ``N_u(0) = 1``): the plant zeros in Q's numerator.
+    /// ``N_u`` (descending, ``N_u(0) = 1``): the plant zeros in Q's numerator (a polynomial
+    /// in ``delta`` with ``N_u`` = 1 at ``z = 1`` for a discrete Q).
     #[getter(N_u)]
     fn nu_coeffs<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         PyArray1::from_vec(py, self.inner.nu_poly().to_descending())
@@ -148,6 +151,11 @@ impl PyQFilter {
 
 fn parse_prototype(obj: &Bound<'_, PyAny>) -> PyResult<(Prototype, String)> {
     if let Ok(g) = obj.cast::<PyTransferFunction>() {
+        if let Some(dt) = g.get().inner.dt() {
+            return Err(super::errors::TimebaseError::new_err(format!(
+                "prototype: a transfer function prototype gives Q's denominator in the s plane, this one is discrete (dt={dt}); give z-plane poles as z_poles=, or a continuous prototype"
+            )));
+        }
         return Ok((
             Prototype::Denominator(g.get().inner.den().clone()),
             "denominator".into(),

@@ -710,8 +710,9 @@ pub(super) fn rest_state(ss: &StateSpace, y: f64, discrete: bool) -> Vec<f64> {
         .map_or_else(|| vec![0.0; n], |x| x.iter().copied().collect())
 }
 
-/// The delay of `spec` in grid steps of `h`: a refusal naming a step that would do when it is
-/// not a whole number of them.
+/// The delay of `spec` in grid steps of `h`, at most the run's length (a longer delay means
+/// the plant never sees a command in the run): a refusal naming a step that would do when it
+/// is not a whole number of them.
 pub(super) fn delay_steps(spec: &SimSpec, h: f64) -> Result<usize> {
     let ratio = spec.delay / h;
     let steps = ratio.round();
@@ -723,7 +724,7 @@ pub(super) fn delay_steps(spec: &SimSpec, h: f64) -> Result<usize> {
             spec.delay / n
         )));
     }
-    Ok(steps as usize)
+    Ok((steps.min(spec.grid.len as f64)) as usize)
 }
 
 /// `v[k]`, with an empty signal meaning zero.

@@ -330,7 +330,7 @@ impl TransferFunction {
 
     /// Exact zeros at the origin net of exact poles there: the power of the factor `s` (`z`)
     /// in the coefficients as stored, negative for integrators; 0 for the zero function. A
-    /// delta-form function counts them on its z form.
+    /// delta-form function counts them on its z form, converted (rounded) for the purpose.
     pub fn zeros_at_origin(&self) -> i64 {
         if self.is_zero() {
             return 0;
@@ -375,6 +375,11 @@ impl TransferFunction {
     /// (`control.ss2tf`) leaves where an exact zero belongs: `1/(2 s^2)` arrives as
     /// `(5.6e-17 s + 0.5)/s^2`, whose relative degree reads 1 instead of 2.
     pub fn rounding_level_leading(&self) -> Option<(usize, f64, f64)> {
+        if self.var == Var::Delta {
+            // in delta a ZOH sampling zero near z = -1 sits at |delta| ~ 2/dt and has a
+            // legitimately small leading coefficient: the test reads the z coefficients
+            return self.to_z().ok()?.rounding_level_leading();
+        }
         let rel = leading_relative_size(&self.num, &self.den)?;
         (rel <= 64.0 * f64::EPSILON).then(|| (self.num.degree(), self.num.leading(), rel))
     }
@@ -386,6 +391,10 @@ impl TransferFunction {
             return Err(Error::InvalidValue(format!(
                 "tol must be in [0, 1e-6] (a relative size at which a leading coefficient is rounding), got {tol}"
             )));
+        }
+        if self.var == Var::Delta {
+            // judged and stripped in z (see rounding_level_leading), returned in delta
+            return self.to_z()?.strip_leading(tol)?.to_delta();
         }
         let mut num = self.num.clone();
         while num.degree() > 0 {
