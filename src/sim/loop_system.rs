@@ -462,39 +462,7 @@ impl LoopSystem {
     /// The LTI loop with its plant input cut for a delay line: inputs `(r, d, xi, v)` with `v`
     /// the delayed command, outputs [`OUTPUTS`] and the applied command `u_o` (8 rows).
     pub(super) fn cut_loop(&self) -> Result<StateSpace> {
-        let n = self.n_states();
-        let lin = Nonlinear::default();
-        let mut a = DMatrix::zeros(n, n);
-        let mut b = DMatrix::zeros(n, 4);
-        let mut c = DMatrix::zeros(8, n);
-        let mut d = DMatrix::zeros(8, 4);
-        let mut x = vec![0.0; n];
-        let mut xdot = vec![0.0; n];
-        let row = |z: [f64; 7], u: f64| {
-            let mut v: Vec<f64> = z.to_vec();
-            v.push(u);
-            nalgebra::DVector::from_vec(v)
-        };
-        for j in 0..n {
-            x[j] = 1.0;
-            let (z, u) = self.eval_delayed(&x, [0.0; 3], &lin, &mut xdot, Some(0.0));
-            x[j] = 0.0;
-            a.set_column(j, &nalgebra::DVector::from_column_slice(&xdot));
-            c.set_column(j, &row(z, u));
-        }
-        for j in 0..4 {
-            let mut w = [0.0; 3];
-            let v = if j < 3 {
-                w[j] = 1.0;
-                0.0
-            } else {
-                1.0
-            };
-            let (z, u) = self.eval_delayed(&x, w, &lin, &mut xdot, Some(v));
-            b.set_column(j, &nalgebra::DVector::from_column_slice(&xdot));
-            d.set_column(j, &row(z, u));
-        }
-        StateSpace::new(a, b, c, d, None)
+        self.linearise(true)
     }
 
     /// The LTI loop as one state space: inputs `(r, d, xi)`, outputs [`OUTPUTS`]. Built by
@@ -505,27 +473,48 @@ impl LoopSystem {
                 "this loop has discrete blocks (dt = {t}): it is a sampled-data loop, with no single continuous state space; simulate it, or analyse it with dob_loop on the plant's ZOH image"
             )));
         }
+        self.linearise(false)
+    }
+
+    /// The loop equations evaluated on unit vectors: the state space of [`Self::closed_loop`],
+    /// or with `cut` that of [`Self::cut_loop`] (a fourth input, the delayed command, and an
+    /// eighth output, the applied command).
+    fn linearise(&self, cut: bool) -> Result<StateSpace> {
         let n = self.n_states();
+        let (m, rows) = if cut { (4, 8) } else { (3, 7) };
         let lin = Nonlinear::default();
         let mut a = DMatrix::zeros(n, n);
-        let mut b = DMatrix::zeros(n, 3);
-        let mut c = DMatrix::zeros(7, n);
-        let mut d = DMatrix::zeros(7, 3);
+        let mut b = DMatrix::zeros(n, m);
+        let mut c = DMatrix::zeros(rows, n);
+        let mut d = DMatrix::zeros(rows, m);
         let mut x = vec![0.0; n];
         let mut xdot = vec![0.0; n];
+        let column = |x: &[f64], input: Option<usize>, xdot: &mut [f64]| {
+            let mut w = [0.0; 3];
+            let mut v = 0.0;
+            match input {
+                Some(3) => v = 1.0,
+                Some(j) => w[j] = 1.0,
+                None => {}
+            }
+            let (z, u) = self.eval_delayed(x, w, &lin, xdot, cut.then_some(v));
+            let mut out = z.to_vec();
+            if cut {
+                out.push(u);
+            }
+            nalgebra::DVector::from_vec(out)
+        };
         for j in 0..n {
             x[j] = 1.0;
-            let z = self.eval(&x, [0.0; 3], &lin, &mut xdot);
+            let z = column(&x, None, &mut xdot);
             x[j] = 0.0;
             a.set_column(j, &nalgebra::DVector::from_column_slice(&xdot));
-            c.set_column(j, &nalgebra::DVector::from_column_slice(&z));
+            c.set_column(j, &z);
         }
-        for j in 0..3 {
-            let mut w = [0.0; 3];
-            w[j] = 1.0;
-            let z = self.eval(&x, w, &lin, &mut xdot);
+        for j in 0..m {
+            let z = column(&x, Some(j), &mut xdot);
             b.set_column(j, &nalgebra::DVector::from_column_slice(&xdot));
-            d.set_column(j, &nalgebra::DVector::from_column_slice(&z));
+            d.set_column(j, &z);
         }
         StateSpace::new(a, b, c, d, None)
     }
