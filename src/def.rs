@@ -249,6 +249,33 @@ pub fn loop_tfs(
     })
 }
 
+/// [`loop_tfs`] of a sampled loop with a computation delay of `k` samples at the plant input:
+/// the plant is `P z^-k` for the command, while `d` enters after the delay line
+/// (`y = P (z^-k u + d)`), so `H_dy` is the delayed loop's times `z^k`. `P` must be discrete.
+pub fn loop_tfs_delayed(
+    p: &TransferFunction,
+    dob: Dob<'_>,
+    c: Option<&TransferFunction>,
+    k: usize,
+) -> Result<LoopTfs> {
+    if k == 0 {
+        return loop_tfs(p, dob, c);
+    }
+    let Some(dt) = p.dt() else {
+        return Err(Error::Timebase(format!(
+            "a delay of {k} samples needs a discrete plant (its ZOH image, c2d(P, Ts))"
+        )));
+    };
+    crate::error::check_order("delay", k as i64)?;
+    let p = p.to_delta()?;
+    let z = Poly::new(vec![1.0, dt])?; // z = 1 + dt delta
+    let zk = (1..k).try_fold(z.clone(), |acc, _| acc.try_mul(&z))?;
+    let delayed = TransferFunction::new_delta(p.num().clone(), p.den().try_mul(&zk)?, dt)?;
+    let mut l = loop_tfs(&delayed, dob, c)?;
+    l.h_dy = TransferFunction::new_delta(l.h_dy.num().try_mul(&zk)?, l.h_dy.den().clone(), dt)?;
+    Ok(l)
+}
+
 /// True when the loop's characteristic polynomial has all roots in the open left half plane
 /// (a sampled loop: in the open unit disc).
 pub fn is_internally_stable(l: &LoopTfs) -> Result<bool> {
@@ -429,5 +456,46 @@ mod tests {
         let z = Complex64::from_polar(1.0, 0.3);
         let want = q.q_pn_inv(&p).unwrap().eval(z) / one_minus.eval(z);
         assert!((k.eval(z) - want).norm() <= 1e-9 * want.norm());
+    }
+
+    #[test]
+    fn a_delayed_sampled_loop_delays_the_command_not_d() {
+        use num_complex::Complex64;
+        let ts = 1e-3;
+        let p = TransferFunction::new(
+            Poly::new(vec![ts * ts / 4.0, ts * ts / 4.0]).unwrap(),
+            Poly::new(vec![1.0, -2.0, 1.0]).unwrap(),
+            Some(ts),
+        )
+        .unwrap();
+        let q = design_q(&p, &spec(100.0, 2, Prototype::Binomial)).unwrap();
+        let c = TransferFunction::new(Poly::constant(20.0), Poly::constant(1.0), Some(ts)).unwrap();
+        let l3 = loop_tfs_delayed(&p, Dob::Def(&q), Some(&c), 3).unwrap();
+        // y = P (z^-3 u + d): the loop with the plant P z^-3 (built here in z) and H_dy z^3;
+        // S (= H_dy / P_true) is that loop's
+        let z3 = |z: Complex64| z.powi(3);
+        let pd = TransferFunction::new(
+            p.num().clone(),
+            p.den().try_mul(&Poly::monomial(3)).unwrap(),
+            Some(ts),
+        )
+        .unwrap();
+        let ld = loop_tfs(&pd, Dob::Def(&q), Some(&c)).unwrap();
+        for theta in [1e-3, 0.2, 2.0] {
+            let z = Complex64::from_polar(1.0, theta);
+            let (a, b) = (l3.h_dy.eval(z), ld.h_dy.eval(z) * z3(z));
+            assert!((a - b).norm() <= 1e-9 * b.norm(), "{a} {b}");
+            assert!((l3.s.eval(z) - ld.s.eval(z)).norm() <= 1e-9 * ld.s.eval(z).norm());
+        }
+        assert_eq!(
+            loop_tfs_delayed(&p, Dob::Def(&q), Some(&c), 0).unwrap(),
+            loop_tfs(&p, Dob::Def(&q), Some(&c)).unwrap()
+        );
+        let cont = tf(&[1.0], &[0.0, 0.0, 2.0]);
+        let qc = design_q(&cont, &spec(100.0, 2, Prototype::Binomial)).unwrap();
+        assert!(matches!(
+            loop_tfs_delayed(&cont, Dob::Def(&qc), None, 1),
+            Err(Error::Timebase(_))
+        ));
     }
 }

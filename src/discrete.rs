@@ -19,7 +19,7 @@ pub enum Method {
     Tustin { prewarp: Option<f64> },
 }
 
-fn check_ts(ts: f64) -> Result<()> {
+pub(crate) fn check_ts(ts: f64) -> Result<()> {
     if ts.is_finite() && ts > 0.0 {
         Ok(())
     } else {
@@ -29,7 +29,7 @@ fn check_ts(ts: f64) -> Result<()> {
     }
 }
 
-fn check_prewarp(w: f64, ts: f64) -> Result<()> {
+pub(crate) fn check_prewarp(w: f64, ts: f64) -> Result<()> {
     if w.is_finite() && w > 0.0 && w * ts < std::f64::consts::PI {
         Ok(())
     } else {

@@ -578,11 +578,7 @@ impl QFilter {
                 "c2d needs a continuous-time Q; this one is already discrete".into(),
             ));
         }
-        if !(ts.is_finite() && ts > 0.0) {
-            return Err(Error::InvalidValue(format!(
-                "sampling time Ts must be finite and > 0, got {ts}"
-            )));
-        }
+        crate::discrete::check_ts(ts)?;
         let domain = Domain::Delta(ts);
         match method {
             Method::Zoh => {
@@ -619,12 +615,7 @@ impl QFilter {
                 let c = match prewarp {
                     None => 2.0 / ts,
                     Some(w) => {
-                        if !(w.is_finite() && w > 0.0 && w * ts < std::f64::consts::PI) {
-                            return Err(Error::InvalidValue(format!(
-                                "prewarp frequency must be finite, > 0 and below the Nyquist frequency pi/Ts = {:e} rad/s, got {w}",
-                                std::f64::consts::PI / ts
-                            )));
-                        }
+                        crate::discrete::check_prewarp(w, ts)?;
                         w / (w * ts / 2.0).tan()
                     }
                 };

@@ -747,7 +747,12 @@ def _design_q(
     """Positional form used by pickling; see :func:`design_q`."""
 
 def dob_loop(
-    P: SystemLike, Q: SystemLike, C: SystemLike | None = None, *, nominal: SystemLike | None = None
+    P: SystemLike,
+    Q: SystemLike,
+    C: SystemLike | None = None,
+    *,
+    nominal: SystemLike | None = None,
+    delay: int = 0,
 ) -> dict[str, Any]:
     """Closed-loop transfer functions of the DOB loop of Fig. 2 (Fig. 1 without a controller).
 
@@ -765,6 +770,10 @@ def dob_loop(
         Feedback controller, ``u_a = C (r - y_m)`` with ``y_m = y + xi``.
     nominal : system, optional
         ``P_n`` for a Q that is not a QFilter.
+    delay : int, default 0
+        A computation delay of that many samples at the plant input of a sampled loop: the
+        command reaches ``P`` as ``z**-delay``, ``d`` enters after the delay line, so
+        ``H_dy`` is ``y = P (z**-delay u + d)``'s.
 
     Returns
     -------

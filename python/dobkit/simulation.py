@@ -20,7 +20,7 @@ from dobkit import _core
 from dobkit._args import real, real_array, require
 from dobkit._core import QFilter, TransferFunction, Uido, c2d
 from dobkit.exceptions import DimensionError, InvalidValueError
-from dobkit.interop import as_tf, tf
+from dobkit.interop import as_tf
 from dobkit.signals import Saturation, sample, split_disturbance
 
 __all__ = ["SIGNALS", "BatchResult", "Loop", "SimResult", "simulate_batch"]
@@ -276,8 +276,7 @@ class Loop:
         dob: Any = self.dob
         if isinstance(dob, Uido):
             dob = dob.to_def()
-        plant = self.plant
-        dt, delay = self.dt, 0
+        plant, dt, delay = self.plant, self.dt, 0
         if dt is not None:
             # the sampled loop at the sampling instants: the plant's ZOH image, delayed
             steps = self.delay / dt
@@ -286,17 +285,13 @@ class Loop:
                     f"transfer_functions: delay = {self.delay} s is not a whole number of "
                     f"samples (dt = {dt}); only whole-sample delays have a z transfer function here"
                 )
-            delay = round(steps)
-            plant = tf(c2d(plant, dt)) * tf([1.0], [1.0] + [0.0] * delay, dt)
+            plant, delay = c2d(plant, dt), round(steps)
         elif self.delay:
             raise InvalidValueError(
                 "transfer_functions: a delay in a continuous-time loop has no rational transfer "
                 "function; give a discrete DOB"
             )
-        loop = _core.dob_loop(plant, dob, self.controller, nominal=self.nominal)
-        if dt is not None and delay:
-            # d enters after the delay line, the command before: y = P (z^-k u + d)
-            loop["H_dy"] = loop["H_dy"] * tf([1.0] + [0.0] * delay, [1.0], dt)
+        loop = _core.dob_loop(plant, dob, self.controller, nominal=self.nominal, delay=delay)
         return {k: (v.minreal() if isinstance(v, TransferFunction) else v) for k, v in loop.items()}
 
     def closed_loop(self) -> _core.StateSpace:

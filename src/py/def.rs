@@ -26,6 +26,10 @@ use crate::def::{self, Dob};
 ///     Feedback controller, ``u_a = C (r - y_m)`` with ``y_m = y + xi``.
 /// nominal : system, optional
 ///     ``P_n`` for a Q that is not a QFilter.
+/// delay : int, default 0
+///     A computation delay of that many samples at the plant input of a sampled loop: the
+///     command reaches ``P`` as ``z**-delay``, ``d`` enters after the delay line, so
+///     ``H_dy`` is ``y = P (z**-delay u + d)``'s.
 ///
 /// Returns
 /// -------
@@ -50,21 +54,22 @@ use crate::def::{self, Dob};
 /// delta, inside the image of the unit disc). The sampled loop is the same elimination at
 /// the sampling instants, every polynomial in delta (docs/digital.md).
 #[pyfunction]
-#[pyo3(name = "dob_loop", signature = (P, Q, C = None, *, nominal = None))]
+#[pyo3(name = "dob_loop", signature = (P, Q, C = None, *, nominal = None, delay = 0))]
 #[allow(non_snake_case)]
 pub(crate) fn dob_loop<'py>(
     P: &Bound<'py, PyAny>,
     Q: Option<&Bound<'py, PyAny>>,
     C: Option<&Bound<'py, PyAny>>,
     nominal: Option<&Bound<'py, PyAny>>,
+    delay: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
     let py = P.py();
     let p = system_tf(P)?;
     let c = C.filter(|c| !c.is_none()).map(system_tf).transpose()?;
     let l = match Q.filter(|q| !q.is_none()) {
-        None => def::loop_tfs(&p, Dob::None, c.as_ref())?,
+        None => def::loop_tfs_delayed(&p, Dob::None, c.as_ref(), delay)?,
         Some(q) => match q.cast::<PyQFilter>() {
-            Ok(qf) => def::loop_tfs(&p, Dob::Def(qf.get().inner()), c.as_ref())?,
+            Ok(qf) => def::loop_tfs_delayed(&p, Dob::Def(qf.get().inner()), c.as_ref(), delay)?,
             Err(_) => {
                 let n = nominal.filter(|n| !n.is_none()).ok_or_else(|| {
                     InvalidValueError::new_err(
@@ -73,7 +78,7 @@ pub(crate) fn dob_loop<'py>(
                 })?;
                 let (q, n) = (system_tf(q)?, system_tf(n)?);
                 let dob = Dob::Filter { q: &q, nominal: &n };
-                def::loop_tfs(&p, dob, c.as_ref())?
+                def::loop_tfs_delayed(&p, dob, c.as_ref(), delay)?
             }
         },
     };
