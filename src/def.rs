@@ -42,6 +42,10 @@ pub struct LoopTfs {
     pub char_poly: Poly,
     /// Sampling time of a sampled loop; `None` in continuous time.
     pub dt: Option<f64>,
+    /// The loop gain broken at the plant input, `L = P (C + Q P_n^-1) / (1 - Q)`:
+    /// `u = (C r - L v) ...` for the plant input `v`, so `1 + L` has the numerator `Delta`.
+    /// Its margins are the DOB loop's ([`crate::margins::margins`]).
+    pub l_in: TransferFunction,
 }
 
 /// The DOB of a loop, as the two filters it runs: `d_hat = Q P_n^-1 y_m - Q u = (A y_m - B u) / G`.
@@ -238,6 +242,13 @@ pub fn loop_tfs(
     let h_xiy = tf(-&t_num)?;
     let s = tf(dc.try_mul(dp)?.try_mul(&g_minus_b)?)?;
     let t = tf(t_num)?;
+    // L = (N_p / D_p) (N_c G + D_c A) / (D_c (G - B)); 1 + L = Delta / (D_p D_c (G - B))
+    let l_num = np.try_mul(&nc.try_mul(&g)?.try_add(&dc.try_mul(&a)?)?)?;
+    let l_den = dp.try_mul(&dc)?.try_mul(&g_minus_b)?;
+    let l_in = match dt {
+        None => TransferFunction::new(l_num, l_den, None)?,
+        Some(t) => TransferFunction::new_delta(l_num, l_den, t)?,
+    };
     Ok(LoopTfs {
         h_ry,
         h_dy,
@@ -246,6 +257,7 @@ pub fn loop_tfs(
         t,
         char_poly: delta,
         dt,
+        l_in,
     })
 }
 

@@ -180,7 +180,7 @@ fn bilinear_delta(p: &Poly, n: usize, dt: f64) -> Result<Poly> {
 }
 
 /// The continuous-time equivalent used for the peak: itself, or its bilinear image.
-fn continuous_image(g: &TransferFunction) -> Result<(Poly, Poly)> {
+pub(crate) fn continuous_image(g: &TransferFunction) -> Result<(Poly, Poly)> {
     let n = g.num().degree().max(g.den().degree());
     match (g.var(), g.dt()) {
         (Var::Delta, Some(dt)) => Ok((
@@ -410,7 +410,7 @@ fn abs_eval(p: &Poly, x: f64) -> f64 {
 }
 
 /// Maps a frequency of the continuous image back to the system's own axis.
-fn to_physical(g: &TransferFunction, w: f64) -> f64 {
+pub(crate) fn to_physical(g: &TransferFunction, w: f64) -> f64 {
     match g.dt() {
         None => w,
         Some(dt) if w.is_infinite() => std::f64::consts::PI / dt,
@@ -432,7 +432,7 @@ fn axis_pole(g: &TransferFunction, omega: f64) -> Error {
 /// Real positive roots of `p`, generously: every computed root with positive real part and an
 /// imaginary part within `1e-6` of its magnitude, Newton-polished on the real axis. Extra
 /// candidates are harmless (the gain is evaluated at each); a missed one would not be.
-fn candidate_points(p: &Poly) -> Result<Vec<f64>> {
+pub(crate) fn candidate_points(p: &Poly) -> Result<Vec<f64>> {
     let mut out = Vec::new();
     for r in p.roots()? {
         if r.re > 0.0 && r.im.abs() <= 0.1 * r.norm() {

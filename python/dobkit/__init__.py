@@ -25,6 +25,7 @@ from dobkit._core import (
 from dobkit.def_design import Check, DefDesign, design_def, stable_cutoffs
 from dobkit.exceptions import *  # noqa: F403 - the hierarchy, listed once in exceptions.__all__
 from dobkit.interop import as_system, as_tf, ss, tf, to_control
+from dobkit.margins import Margins, margins
 from dobkit.simulation import BatchResult, Loop, SimResult, simulate_batch
 
 #: The UIDO of a DEF filter (section 3.3): :meth:`Uido.from_def`.
@@ -61,6 +62,8 @@ __all__ = [
     "hinf_norm",
     "exceptions",
     "codegen",
+    "Margins",
+    "margins",
     "robots",
     *exceptions.__all__,
 ]

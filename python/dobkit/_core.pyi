@@ -46,6 +46,7 @@ __all__ = [
     "_dob_estimate",
     "_dob_float_bound",
     "_dob_rust",
+    "_margins",
     "_merge_bodies",
     "_serial_chain",
     "_trajectory_from_bytes",
@@ -782,7 +783,9 @@ def dob_loop(
         ``"H_xiy"`` (eqs. 3, 17, sign for ``y_m = y + xi``: ``-T``), ``"S"`` (eq. 14 /
         ``S_c (1 - Q)``), ``"T"`` (eqs. 13, 17), all over the loop's characteristic polynomial,
         ``"char_poly"`` (descending coefficients, in ``s``, or in ``delta = (z - 1)/dt`` for a
-        sampled loop) and ``"dt"`` (``None`` in continuous time). Not minimal: call
+        sampled loop), ``"dt"`` (``None`` in continuous time) and ``"L"``, the loop gain broken
+        at the plant input ``P (C + Q P_n^-1) / (1 - Q)``, whose margins
+        (:func:`dobkit.margins`) are the DOB loop's. Not minimal: call
         ``minreal()``.
 
     Raises
@@ -1467,3 +1470,30 @@ def _dob_float_bound(q: QFilter, y: npt.ArrayLike, u_prev: npt.ArrayLike) -> flo
 
 def _dob_rust(q: QFilter) -> str:
     """The Rust ``no_std`` module of the estimator; see :func:`dobkit.codegen.to_rust`."""
+
+def _margins(L: SystemLike) -> tuple[float, float, float, float, float, float, float, float]:
+    """Stability margins of a loop gain ``L``, exact (from the crossing polynomials, no grid).
+
+    Parameters
+    ----------
+    L : system
+        The loop gain, proper, continuous or discrete; for the DOB loop the ``"L"`` of
+        :func:`dob_loop` (broken at the plant input), or :meth:`Loop.margins`.
+
+    Returns
+    -------
+    tuple
+        ``(gain, gain_omega, phase, phase_omega, delay, delay_omega, modulus, modulus_omega)``:
+        the gain margin ``1/|L|`` at the phase crossover where it is smallest, the phase margin
+        in degrees at the gain crossover where it is smallest, the delay margin in seconds
+        (smallest ``PM / w``; 0 when a phase margin is not positive) and the modulus margin
+        ``min |1 + L|``, each with its frequency in rad/s (``inf`` and ``nan`` when there is no
+        crossover). :func:`dobkit.margins` wraps it as a :class:`dobkit.Margins`.
+
+    Raises
+    ------
+    ImproperError
+        An improper loop gain.
+    InvalidValueError
+        The zero loop gain.
+    """

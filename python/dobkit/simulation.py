@@ -21,6 +21,7 @@ from dobkit._args import real, real_array, require
 from dobkit._core import QFilter, TransferFunction, Uido, c2d
 from dobkit.exceptions import DimensionError, InvalidValueError
 from dobkit.interop import as_tf
+from dobkit.margins import Margins
 from dobkit.signals import Saturation, sample, split_disturbance
 
 __all__ = ["SIGNALS", "BatchResult", "Loop", "SimResult", "simulate_batch"]
@@ -293,6 +294,17 @@ class Loop:
             )
         loop = _core.dob_loop(plant, dob, self.controller, nominal=self.nominal, delay=delay)
         return {k: (v.minreal() if isinstance(v, TransferFunction) else v) for k, v in loop.items()}
+
+    def margins(self) -> Margins:
+        """Gain, phase, delay and modulus margins of this loop broken at the plant input.
+
+        The loop gain is ``L = P (C + Q P_n^-1) / (1 - Q)`` (``"L"`` of
+        :meth:`transfer_functions`; a sampled loop's in z with its delay), and the margins are
+        exact (:func:`dobkit.margins`).
+        """
+        from dobkit.margins import margins
+
+        return margins(self.transfer_functions()["L"])
 
     def closed_loop(self) -> _core.StateSpace:
         """The LTI loop as one state space, inputs ``(r, d, xi)``, outputs in :data:`SIGNALS`."""

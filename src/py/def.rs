@@ -38,7 +38,9 @@ use crate::def::{self, Dob};
 ///     ``"H_xiy"`` (eqs. 3, 17, sign for ``y_m = y + xi``: ``-T``), ``"S"`` (eq. 14 /
 ///     ``S_c (1 - Q)``), ``"T"`` (eqs. 13, 17), all over the loop's characteristic polynomial,
 ///     ``"char_poly"`` (descending coefficients, in ``s``, or in ``delta = (z - 1)/dt`` for a
-///     sampled loop) and ``"dt"`` (``None`` in continuous time). Not minimal: call
+///     sampled loop), ``"dt"`` (``None`` in continuous time) and ``"L"``, the loop gain broken
+///     at the plant input ``P (C + Q P_n^-1) / (1 - Q)``, whose margins
+///     (:func:`dobkit.margins`) are the DOB loop's. Not minimal: call
 ///     ``minreal()``.
 ///
 /// Raises
@@ -93,6 +95,7 @@ pub(crate) fn dob_loop<'py>(
         PyArray1::from_vec(py, l.char_poly.to_descending()),
     )?;
     d.set_item("dt", l.dt)?;
+    d.set_item("L", PyTransferFunction::wrap(l.l_in))?;
     Ok(d)
 }
 
@@ -116,7 +119,52 @@ pub(crate) fn feedback_form(
     Ok((PyTransferFunction::wrap(k), PyTransferFunction::wrap(pre)))
 }
 
+/// The eight numbers of [`crate::margins::Margins`], in its field order.
+type MarginTuple = (f64, f64, f64, f64, f64, f64, f64, f64);
+
+/// Stability margins of a loop gain ``L``, exact (from the crossing polynomials, no grid).
+///
+/// Parameters
+/// ----------
+/// L : system
+///     The loop gain, proper, continuous or discrete; for the DOB loop the ``"L"`` of
+///     :func:`dob_loop` (broken at the plant input), or :meth:`Loop.margins`.
+///
+/// Returns
+/// -------
+/// tuple
+///     ``(gain, gain_omega, phase, phase_omega, delay, delay_omega, modulus, modulus_omega)``:
+///     the gain margin ``1/|L|`` at the phase crossover where it is smallest, the phase margin
+///     in degrees at the gain crossover where it is smallest, the delay margin in seconds
+///     (smallest ``PM / w``; 0 when a phase margin is not positive) and the modulus margin
+///     ``min |1 + L|``, each with its frequency in rad/s (``inf`` and ``nan`` when there is no
+///     crossover). :func:`dobkit.margins` wraps it as a :class:`dobkit.Margins`.
+///
+/// Raises
+/// ------
+/// ImproperError
+///     An improper loop gain.
+/// InvalidValueError
+///     The zero loop gain.
+#[pyfunction]
+#[pyo3(name = "_margins")]
+#[allow(non_snake_case)]
+fn margins(L: &Bound<'_, PyAny>) -> PyResult<MarginTuple> {
+    let m = crate::margins::margins(&system_tf(L)?)?;
+    Ok((
+        m.gain,
+        m.gain_omega,
+        m.phase,
+        m.phase_omega,
+        m.delay,
+        m.delay_omega,
+        m.modulus,
+        m.modulus_omega,
+    ))
+}
+
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(margins, m)?)?;
     m.add_function(wrap_pyfunction!(dob_loop, m)?)?;
     m.add_function(wrap_pyfunction!(feedback_form, m)?)?;
     Ok(())

@@ -1,0 +1,75 @@
+"""Stability margins of the DOB loop: gain, phase, delay and modulus, exact (section 2.4).
+
+The DOB loop of Fig. 2 broken at the plant input has the loop gain
+``L = P (C + Q P_n^-1) / (1 - Q)`` (``"L"`` of :func:`dobkit.dob_loop`): ``1 + L`` has the loop's
+characteristic polynomial as numerator. Its margins come from the exact crossing polynomials
+(``|L| = 1`` and ``Im L = 0`` as polynomials in ``w^2``, roots at every scale) and the exact peak
+of ``1/(1 + L)``, never from a frequency grid.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from dobkit._core import _margins
+
+__all__ = ["Margins", "margins"]
+
+
+@dataclass(frozen=True)
+class Margins:
+    """Stability margins of a loop gain, each with its angular frequency (rad/s).
+
+    A margin without a crossover of its kind is ``inf`` with frequency ``nan``.
+
+    Attributes
+    ----------
+    gain : float
+        ``1 / |L|`` at the phase crossover (``L`` real negative) where it is smallest.
+    phase : float
+        ``180 + arg L`` in degrees at the gain crossover (``|L| = 1``) where it is smallest.
+    delay : float
+        Seconds: the smallest ``PM / w`` over the gain crossovers, the largest extra delay
+        ``e^(-s T)`` the loop tolerates (0 when a phase margin is not positive).
+    modulus : float
+        ``min |1 + L|``, the distance of the Nyquist curve from -1.
+    gain_omega, phase_omega, delay_omega, modulus_omega : float
+        Where each occurs.
+    """
+
+    gain: float
+    gain_omega: float
+    phase: float
+    phase_omega: float
+    delay: float
+    delay_omega: float
+    modulus: float
+    modulus_omega: float
+
+
+def margins(L: Any) -> Margins:
+    """Stability margins of the loop gain ``L``, exact (no frequency grid).
+
+    Parameters
+    ----------
+    L : system
+        Proper loop gain, continuous or discrete. For the DOB loop use ``dob_loop(...)["L"]``
+        or :meth:`dobkit.Loop.margins` (broken at the plant input).
+
+    Returns
+    -------
+    Margins
+
+    Examples
+    --------
+    ``P = P_n = 1/s`` with ``Q = 1/(tau s + 1)`` and no outer controller gives
+    ``L = 1/(tau s)``, whose delay margin is ``pi tau / 2``:
+
+    >>> import dobkit
+    >>> tau = 1e-3
+    >>> m = dobkit.margins(dobkit.tf([1.0], [tau, 0.0]))
+    >>> round(m.phase, 9), round(m.delay / tau, 12)
+    (90.0, 1.570796326795)
+    """
+    return Margins(*_margins(L))
