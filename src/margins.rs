@@ -146,6 +146,84 @@ pub fn margins(l: &TransferFunction) -> Result<Margins> {
     Ok(out)
 }
 
+/// Whether the DOB loop with Q designed at `cutoff` (the other choices in `spec`) is stable
+/// with an extra delay `delay` (seconds, exact `e^(-s T)`) at the plant input: internally
+/// stable without it (its characteristic polynomial) and with a delay margin above `delay`.
+fn stable_with_delay(
+    plant: &TransferFunction,
+    spec: &crate::qfilter::QSpec,
+    controller: Option<&TransferFunction>,
+    cutoff: f64,
+    delay: f64,
+) -> Result<bool> {
+    let mut spec = spec.clone();
+    spec.cutoff = Some(cutoff);
+    let q = crate::qfilter::design_q(plant, &spec)?;
+    let l = crate::def::loop_tfs(plant, crate::def::Dob::Def(&q), controller)?;
+    if !crate::def::is_internally_stable(&l)? {
+        return Ok(false);
+    }
+    Ok(margins(&l.l_in)?.delay > delay)
+}
+
+/// The largest cutoff (rad/s) of Q, designed by `spec` on the nominal `plant`, for which the
+/// DOB loop stays stable with an extra plant-input delay `delay` (seconds, the exact
+/// `e^(-s T)`, no Pade): the first stability boundary above `lo`, found from a log grid of
+/// 16 points per decade up to `hi` and bisected to `rtol` relative. `None` when the loop is
+/// not stable at `lo`; `hi` when it is stable on the whole grid.
+pub fn max_cutoff_for_delay(
+    plant: &TransferFunction,
+    spec: &crate::qfilter::QSpec,
+    controller: Option<&TransferFunction>,
+    delay: f64,
+    (lo, hi): (f64, f64),
+    rtol: f64,
+) -> Result<Option<f64>> {
+    if !(delay.is_finite() && delay >= 0.0) {
+        return Err(Error::InvalidValue(format!(
+            "delay must be finite and >= 0 seconds, got {delay}"
+        )));
+    }
+    if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && hi > lo) {
+        return Err(Error::InvalidValue(format!(
+            "the cutoff range must satisfy 0 < low < high (finite), got ({lo}, {hi})"
+        )));
+    }
+    if !(rtol.is_finite() && rtol > 0.0 && rtol < 1.0) {
+        return Err(Error::InvalidValue(format!(
+            "rtol must be in (0, 1), got {rtol}"
+        )));
+    }
+    let ok = |w: f64| stable_with_delay(plant, spec, controller, w, delay);
+    if !ok(lo)? {
+        return Ok(None);
+    }
+    let points = ((hi / lo).log10() * 16.0).ceil().max(1.0) as usize;
+    let ratio = (hi / lo).powf(1.0 / points as f64);
+    let (mut a, mut b) = (lo, lo);
+    let mut found = false;
+    for _ in 0..points {
+        b = (a * ratio).min(hi);
+        if !ok(b)? {
+            found = true;
+            break;
+        }
+        a = b;
+    }
+    if !found {
+        return Ok(Some(hi));
+    }
+    while b / a > 1.0 + rtol {
+        let mid = (a * b).sqrt();
+        if ok(mid)? {
+            a = mid;
+        } else {
+            b = mid;
+        }
+    }
+    Ok(Some(a))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -178,6 +256,25 @@ mod tests {
         assert!((m.phase_omega - wc).abs() <= 1e-12, "{m:?}");
         let pm = 180.0 - 3.0 * wc.atan().to_degrees();
         assert!((m.phase - pm).abs() <= 1e-9);
+    }
+
+    #[test]
+    fn the_integrator_dob_limit_is_pi_over_2t() {
+        // P = P_n = 1/(s + 1), Q = 1/(s/w + 1): L = Q / (1 - Q) = w / s, delay margin
+        // pi / (2 w), so w < pi / (2 T); Delta = (s + 1)(s/w + 1) is stable for every w
+        let p = tf(&[1.0], &[1.0, 1.0]);
+        let spec = crate::qfilter::QSpec::default();
+        for t in [1e-4, 1e-2] {
+            let w = max_cutoff_for_delay(&p, &spec, None, t, (1.0, 1e6), 1e-9)
+                .unwrap()
+                .unwrap();
+            let want = std::f64::consts::PI / (2.0 * t);
+            assert!((w / want - 1.0).abs() <= 2e-9, "T={t}: {w} vs {want}");
+        }
+        let e = max_cutoff_for_delay(&p, &spec, None, -1.0, (1.0, 1e6), 1e-6);
+        assert!(matches!(e, Err(Error::InvalidValue(_))));
+        let e = max_cutoff_for_delay(&p, &spec, None, 1.0, (1e3, 1.0), 1e-6);
+        assert!(matches!(e, Err(Error::InvalidValue(_))));
     }
 
     #[test]

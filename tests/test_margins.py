@@ -76,8 +76,49 @@ def test_sampled_loop_margins_and_the_delay_they_predict():
         assert char.is_stable() == stable, (k, m.delay / ts)
 
 
+@pytest.mark.parametrize("delay", [1e-4, 1e-3, 2e-2])
+def test_largest_cutoff_for_a_delay(delay):
+    """P = P_n = 1/(s + 1), Q = 1/(s/w + 1): L = w/s, so the delay limit is w < pi/(2 T)."""
+    w = dobkit.max_cutoff_for_delay(dobkit.tf([1.0], [1.0, 1.0]), delay, rtol=1e-9)
+    assert abs(w * 2 * delay / np.pi - 1) <= 2e-9
+
+
+def test_largest_cutoff_for_a_delay_against_eigenvalues():
+    """A servo with a PD controller and n_i = 2: the boundary against the loop's stability.
+
+    That stability is decided independently, by the sampled loop's characteristic roots at a
+    fine sampling time (the delay a whole number of samples).
+    """
+    m, delay = 0.5, 2e-3
+    p = dobkit.tf([1.0], [m, 0.0, 0.0])
+    c = dobkit.pid(m * 25.0, 0.0, 2 * 0.7 * m * 5.0, tau_f=1e-2)
+    w = dobkit.max_cutoff_for_delay(p, delay, controller=c, integrators=2, rtol=1e-6)
+    assert w is not None and 5.0 < w < 1e4
+    ts = delay / 20
+
+    def radius(cutoff):
+        q = dobkit.design_q(p, cutoff=cutoff, integrators=2)
+        qd, cd = dobkit.c2d(q, ts, "tustin"), dobkit.c2d(c, ts, "tustin")
+        true = dobkit.c2d(p, ts) * dobkit.tf([1.0], [1.0] + [0.0] * 20, ts)
+        cp = dobkit.dob_loop(true, qd, cd)["char_poly"]
+        return np.max(np.abs(dobkit.TransferFunction([1.0], cp, ts, var="delta").poles()))
+
+    assert radius(0.95 * w) < 1 < radius(1.05 * w)
+
+
 def test_bad_input():
     with pytest.raises(InvalidValueError):
         dobkit.margins(dobkit.tf([0.0], [1.0]))
     with pytest.raises(ImproperError):
         dobkit.margins(dobkit.tf([1.0, 0.0, 0.0], [1.0, 1.0]))
+    p = dobkit.tf([1.0], [1.0, 1.0])
+    bad = [
+        {"delay": -1.0},
+        {"delay": float("nan")},
+        {"delay": 1e-3, "cutoffs": (1e3, 1.0)},
+        {"delay": 1e-3, "rtol": 0.0},
+        {"delay": 1e-3, "prototype": "chebyshev"},
+    ]
+    for kwargs in bad:
+        with pytest.raises(InvalidValueError):
+            dobkit.max_cutoff_for_delay(p, **kwargs)

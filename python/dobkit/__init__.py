@@ -25,7 +25,7 @@ from dobkit._core import (
 from dobkit.def_design import Check, DefDesign, design_def, stable_cutoffs
 from dobkit.exceptions import *  # noqa: F403 - the hierarchy, listed once in exceptions.__all__
 from dobkit.interop import as_system, as_tf, ss, tf, to_control
-from dobkit.margins import Margins, margins
+from dobkit.margins import Margins, margins, max_cutoff_for_delay
 from dobkit.simulation import BatchResult, Loop, SimResult, simulate_batch
 
 #: The UIDO of a DEF filter (section 3.3): :meth:`Uido.from_def`.
@@ -64,6 +64,7 @@ __all__ = [
     "codegen",
     "Margins",
     "margins",
+    "max_cutoff_for_delay",
     "robots",
     *exceptions.__all__,
 ]

@@ -47,6 +47,7 @@ __all__ = [
     "_dob_float_bound",
     "_dob_rust",
     "_margins",
+    "_max_cutoff_for_delay",
     "_merge_bodies",
     "_serial_chain",
     "_trajectory_from_bytes",
@@ -1496,4 +1497,19 @@ def _margins(L: SystemLike) -> tuple[float, float, float, float, float, float, f
         An improper loop gain.
     InvalidValueError
         The zero loop gain.
+    """
+
+def _max_cutoff_for_delay(
+    plant: SystemLike,
+    delay: float,
+    controller: SystemLike | None,
+    integrators: int,
+    prototype: str,
+    low: float,
+    high: float,
+    rtol: float,
+) -> float | None:
+    """Positional core of :func:`dobkit.max_cutoff_for_delay`: the nominal ``plant``, the
+    ``delay`` in seconds, the controller (or None), ``integrators``, the prototype name
+    (``"binomial"`` or ``"butterworth"``), the cutoff range and ``rtol``.
     """

@@ -12,9 +12,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from dobkit._core import _margins
+from dobkit._core import _margins, _max_cutoff_for_delay
 
-__all__ = ["Margins", "margins"]
+__all__ = ["Margins", "margins", "max_cutoff_for_delay"]
 
 
 @dataclass(frozen=True)
@@ -73,3 +73,58 @@ def margins(L: Any) -> Margins:
     (90.0, 1.570796326795)
     """
     return Margins(*_margins(L))
+
+
+def max_cutoff_for_delay(
+    plant: Any,
+    delay: float,
+    *,
+    controller: Any = None,
+    integrators: int = 1,
+    prototype: str = "binomial",
+    cutoffs: tuple[float, float] = (1e-2, 1e8),
+    rtol: float = 1e-6,
+) -> float | None:
+    """The largest Q cutoff for which the DOB loop tolerates a plant-input delay (section 2.4).
+
+    Q is designed by :func:`dobkit.design_q` on the nominal ``plant`` at each cutoff; the loop
+    (with ``controller``, true plant = nominal) is stable with the delay ``e^(-s T)`` when it
+    is internally stable without it and its delay margin (:func:`margins`, exact) exceeds
+    ``T``. The first stability boundary above ``cutoffs[0]`` is located on a log grid of 16
+    points per decade and bisected to ``rtol``.
+
+    Parameters
+    ----------
+    plant : system
+        The nominal plant ``P_n`` (continuous).
+    delay : float
+        ``T`` in seconds, >= 0.
+    controller : system, optional
+        The outer controller ``C`` of Fig. 2.
+    integrators : int, default 1
+        ``n_i`` of Q (eq. 19).
+    prototype : {"binomial", "butterworth"}
+        Q's pole prototype.
+    cutoffs : (float, float)
+        The cutoff range searched, rad/s.
+    rtol : float
+        Relative tolerance of the boundary.
+
+    Returns
+    -------
+    float or None
+        The boundary in rad/s; ``cutoffs[1]`` when the loop is stable on the whole range;
+        None when it is not stable at ``cutoffs[0]``.
+
+    Examples
+    --------
+    ``P = P_n = 1/(s + 1)`` with ``Q = 1/(s/w + 1)`` has ``L = w/s`` and the delay margin
+    ``pi/(2 w)``, so a 1 ms delay allows ``w < pi/2 * 1000``:
+
+    >>> import dobkit
+    >>> w = dobkit.max_cutoff_for_delay(dobkit.tf([1.0], [1.0, 1.0]), 1e-3, rtol=1e-9)
+    >>> round(w / 1570.7963267948965, 6)
+    1.0
+    """
+    low, high = cutoffs
+    return _max_cutoff_for_delay(plant, delay, controller, integrators, prototype, low, high, rtol)

@@ -163,7 +163,49 @@ fn margins(L: &Bound<'_, PyAny>) -> PyResult<MarginTuple> {
     ))
 }
 
+/// Positional core of :func:`dobkit.max_cutoff_for_delay`: the nominal ``plant``, the
+/// ``delay`` in seconds, the controller (or None), ``integrators``, the prototype name
+/// (``"binomial"`` or ``"butterworth"``), the cutoff range and ``rtol``.
+#[pyfunction]
+#[pyo3(name = "_max_cutoff_for_delay")]
+#[allow(clippy::too_many_arguments)]
+fn max_cutoff_for_delay(
+    plant: &Bound<'_, PyAny>,
+    delay: f64,
+    controller: Option<&Bound<'_, PyAny>>,
+    integrators: &Bound<'_, PyAny>,
+    prototype: &str,
+    low: f64,
+    high: f64,
+    rtol: f64,
+) -> PyResult<Option<f64>> {
+    let p = system_tf(plant)?;
+    let c = controller
+        .filter(|c| !c.is_none())
+        .map(system_tf)
+        .transpose()?;
+    let prototype = match prototype {
+        "binomial" => crate::qfilter::Prototype::Binomial,
+        "butterworth" => crate::qfilter::Prototype::Butterworth,
+        other => {
+            return Err(InvalidValueError::new_err(format!(
+                "prototype must be 'binomial' or 'butterworth', got {other:?}"
+            )))
+        }
+    };
+    let spec = crate::qfilter::QSpec {
+        integrators: super::convert::order_arg(integrators, "integrators")?,
+        prototype,
+        ..crate::qfilter::QSpec::default()
+    };
+    let range = (low, high);
+    Ok(plant.py().detach(|| {
+        crate::margins::max_cutoff_for_delay(&p, &spec, c.as_ref(), delay, range, rtol)
+    })?)
+}
+
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(max_cutoff_for_delay, m)?)?;
     m.add_function(wrap_pyfunction!(margins, m)?)?;
     m.add_function(wrap_pyfunction!(dob_loop, m)?)?;
     m.add_function(wrap_pyfunction!(feedback_form, m)?)?;
