@@ -10,7 +10,9 @@
 //! [`crate::peak_gain`].
 
 use crate::error::{Error, Result};
-use crate::norm::{candidate_points, continuous_image, peak_gain, to_physical};
+use crate::norm::{
+    candidate_points, continuous_image, even_odd, mag2_poly, peak_gain, to_physical,
+};
 use crate::poly::{freq_scale, Poly};
 use crate::tf::TransferFunction;
 
@@ -36,26 +38,6 @@ pub struct Margins {
     pub modulus: f64,
     /// Frequency of the modulus margin.
     pub modulus_omega: f64,
-}
-
-/// `(E, O)` with `p(jw) = E(w^2) + j w O(w^2)`.
-fn even_odd(p: &Poly) -> Result<(Poly, Poly)> {
-    let c = p.coeffs();
-    let part = |start: usize| -> Result<Poly> {
-        let v: Vec<f64> = c
-            .iter()
-            .skip(start)
-            .step_by(2)
-            .enumerate()
-            .map(|(k, &a)| if k % 2 == 1 { -a } else { a })
-            .collect();
-        if v.is_empty() {
-            Ok(Poly::zero())
-        } else {
-            Poly::new(v)
-        }
-    };
-    Ok((part(0)?, part(1)?))
 }
 
 /// Positive frequencies (of the scaled image) where the polynomial in `y = w^2` vanishes.
@@ -85,11 +67,7 @@ pub fn margins(l: &TransferFunction) -> Result<Margins> {
     let (n, d) = (n.scale_var(w0)?, d.scale_var(w0)?);
     let (en, on) = even_odd(&n)?;
     let (ed, od) = even_odd(&d)?;
-    let y = Poly::monomial(1);
-    let mag = en
-        .try_mul(&en)?
-        .try_add(&y.try_mul(&on.try_mul(&on)?)?)?
-        .try_sub(&ed.try_mul(&ed)?.try_add(&y.try_mul(&od.try_mul(&od)?)?)?)?;
+    let mag = mag2_poly(&n)?.try_sub(&mag2_poly(&d)?)?;
     let imag = on.try_mul(&ed)?.try_sub(&en.try_mul(&od)?)?;
     let at = |wn: f64| -> Result<(f64, num_complex::Complex64)> {
         let w = to_physical(l, wn * w0);

@@ -19,7 +19,7 @@
 use num_complex::Complex64;
 
 use crate::error::{Error, Result};
-use crate::poly::{freq_scale, Poly};
+use crate::poly::{choose, freq_scale, Poly};
 use crate::tf::{ImagAxis, TransferFunction, Var};
 
 /// Result of a peak-gain computation: the supremum and where it is attained, in rad/s
@@ -32,21 +32,30 @@ pub struct Peak {
     pub omega: f64,
 }
 
-/// `|p(jw)|^2` as a real polynomial in `x = w^2`: `E(-x)^2 + x O(-x)^2` with `p = E(s^2) + s O(s^2)`.
-fn mag2_poly(p: &Poly) -> Result<Poly> {
+/// `(E, O)` with `p(jw) = E(w^2) + j w O(w^2)`: the even and odd parts of a real polynomial
+/// in `y = w^2`.
+pub(crate) fn even_odd(p: &Poly) -> Result<(Poly, Poly)> {
     let c = p.coeffs();
-    let flip = |v: Vec<f64>| -> Vec<f64> {
-        v.into_iter()
+    let part = |start: usize| -> Result<Poly> {
+        let v: Vec<f64> = c
+            .iter()
+            .skip(start)
+            .step_by(2)
             .enumerate()
-            .map(|(i, a)| if i % 2 == 1 { -a } else { a })
-            .collect()
+            .map(|(k, &a)| if k % 2 == 1 { -a } else { a })
+            .collect();
+        if v.is_empty() {
+            Ok(Poly::zero())
+        } else {
+            Poly::new(v)
+        }
     };
-    let e = Poly::new(flip(c.iter().step_by(2).copied().collect()))?;
-    let o = if c.len() > 1 {
-        Poly::new(flip(c.iter().skip(1).step_by(2).copied().collect()))?
-    } else {
-        Poly::zero()
-    };
+    Ok((part(0)?, part(1)?))
+}
+
+/// `|p(jw)|^2 = E^2 + y O^2` as a real polynomial in `y = w^2` ([`even_odd`]).
+pub(crate) fn mag2_poly(p: &Poly) -> Result<Poly> {
+    let (e, o) = even_odd(p)?;
     e.try_mul(&e)?.try_add(&o.try_mul(&o)?.shift_up(1))
 }
 
@@ -73,15 +82,6 @@ fn bilinear(p: &Poly, n: usize) -> Result<Poly> {
 /// `T(n, k, j)`: the coefficient of `s^j` in `(1 + s)^k (1 - s)^(n - k)`, an integer (exact in
 /// `f64` while it stays below 2^53, i.e. for every order a filter has).
 fn binomial_mix(n: usize, k: usize, j: usize) -> f64 {
-    let choose = |a: usize, b: usize| -> f64 {
-        if b > a {
-            return 0.0;
-        }
-        let b = b.min(a - b);
-        (0..b)
-            .fold(1.0, |acc, i| acc * (a - i) as f64 / (i + 1) as f64)
-            .round()
-    };
     let mut sum = 0.0;
     for i in 0..=j.min(k) {
         let m = j - i;

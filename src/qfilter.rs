@@ -279,7 +279,7 @@ pub(crate) fn rounding_leading_error(
 
 /// `den (1 + dt delta)^d`: the denominator of `P_n z^-d` in delta (`z = 1 + dt delta`); the
 /// delay's poles at `z = 0` are stable.
-fn with_delay(den: &Poly, dt: f64, d: usize) -> Result<Poly> {
+pub(crate) fn with_delay(den: &Poly, dt: f64, d: usize) -> Result<Poly> {
     let shift = Poly::new(vec![1.0, dt])?;
     (0..d).try_fold(den.clone(), |acc, _| acc.try_mul(&shift))
 }

@@ -320,6 +320,17 @@ impl Poly {
     }
 }
 
+/// `C(k, j)` as an exact `f64` (every order a filter has stays far below 2^53); 0 for `j > k`.
+pub(crate) fn choose(k: usize, j: usize) -> f64 {
+    if j > k {
+        return 0.0;
+    }
+    let j = j.min(k - j);
+    (0..j)
+        .fold(1.0, |acc, i| acc * (k - i) as f64 / (i + 1) as f64)
+        .round()
+}
+
 /// `x = m 2^e` with `0.5 <= |m| < 1` (finite, nonzero `x`).
 pub(crate) fn frexp(x: f64) -> (f64, i64) {
     let e = x.abs().log2().floor() as i64 + 1;

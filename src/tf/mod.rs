@@ -17,7 +17,7 @@
 use num_complex::Complex64;
 
 use crate::error::{Error, Result};
-use crate::poly::{gcd_cofactors, Poly};
+use crate::poly::{choose, gcd_cofactors, Poly};
 
 mod eval;
 
@@ -577,17 +577,6 @@ impl TransferFunction {
 pub(crate) fn delta_on_circle(theta: f64, dt: f64) -> Complex64 {
     let h = (0.5 * theta).sin();
     Complex64::new(-2.0 * h * h, theta.sin()) / dt
-}
-
-/// `C(k, j)` as an exact `f64` (every order a filter has stays far below 2^53).
-fn choose(k: usize, j: usize) -> f64 {
-    if j > k {
-        return 0.0;
-    }
-    let j = j.min(k - j);
-    (0..j)
-        .fold(1.0, |acc, i| acc * (k - i) as f64 / (i + 1) as f64)
-        .round()
 }
 
 /// `p(1 + dt delta)` as a polynomial in `delta`: `c_j = dt^j sum_k a_k C(k, j)`, the sum exact
