@@ -169,39 +169,7 @@ pub fn loop_tfs(
     dob: Dob<'_>,
     c: Option<&TransferFunction>,
 ) -> Result<LoopTfs> {
-    let dt = match (p.dt(), dob.dt(), c.and_then(|c| c.dt())) {
-        (None, None, None) => {
-            if let Some(c) = c {
-                check_continuous("the controller", c)?;
-            }
-            None
-        }
-        (pd, qd, cd) => {
-            let dt = pd.or(qd).or(cd);
-            let mismatch = |what: &str, got: Option<f64>| {
-                let want = dt.map_or(String::new(), |t| format!("{t}"));
-                Error::Timebase(match got {
-                    None if what == "the plant" => format!(
-                        "the plant is continuous but the loop is sampled at dt = {want}: analyse the sampled-data loop with the plant's ZOH image, c2d(P, {want})"
-                    ),
-                    None => format!("{what} is continuous but the loop is sampled at dt = {want}"),
-                    Some(t) => format!("{what} has dt = {t}, the loop dt = {want}"),
-                })
-            };
-            if pd != dt {
-                return Err(mismatch("the plant", pd));
-            }
-            if dob.is_some() && qd != dt {
-                return Err(mismatch("the DOB", qd));
-            }
-            if let Some(c) = c {
-                if c.dt() != dt {
-                    return Err(mismatch("the controller", c.dt()));
-                }
-            }
-            dt
-        }
-    };
+    let dt = loop_dt(p.dt(), &dob, c)?;
     // one variable for the algebra: s, or delta
     let to_var = |g: &TransferFunction| -> Result<TransferFunction> {
         if dt.is_some() {
@@ -221,9 +189,8 @@ pub fn loop_tfs(
         None => (Poly::zero(), one.clone(), one.clone()),
     };
     let g_minus_b = g.try_sub(&b)?;
-    let delta = dc
-        .try_mul(&dp.try_mul(&g_minus_b)?.try_add(&np.try_mul(&a)?)?)?
-        .try_add(&np.try_mul(&g)?.try_mul(&nc)?)?;
+    let (f1, f2) = char_factors(&g, &a, &b, &nc, &dc)?;
+    let delta = f1.try_mul(dp)?.try_add(&f2.try_mul(np)?)?;
     if delta.is_zero() {
         return Err(Error::Numerical(
             "the loop's characteristic polynomial is identically zero".into(),
@@ -259,6 +226,76 @@ pub fn loop_tfs(
         dt,
         l_in,
     })
+}
+
+/// `(F_1, F_2)` with `Delta = F_1 D_p + F_2 N_p`: `F_1 = D_c (G - B)`, `F_2 = D_c A + G N_c`.
+/// The characteristic polynomial is linear in the plant's coefficients, which is what makes
+/// the value set of a plant family with affine coefficients a polygon ([`crate::robust`]).
+fn char_factors(g: &Poly, a: &Poly, b: &Poly, nc: &Poly, dc: &Poly) -> Result<(Poly, Poly)> {
+    let f1 = dc.try_mul(&g.try_sub(b)?)?;
+    let f2 = dc.try_mul(a)?.try_add(&g.try_mul(nc)?)?;
+    Ok((f1, f2))
+}
+
+/// The sampling time of a loop of these blocks, or the `Timebase` error naming the block that
+/// does not fit (a continuous plant in a sampled loop: sample it with `c2d(P, Ts)`).
+fn loop_dt(pd: Option<f64>, dob: &Dob<'_>, c: Option<&TransferFunction>) -> Result<Option<f64>> {
+    match (pd, dob.dt(), c.and_then(|c| c.dt())) {
+        (None, None, None) => {
+            if let Some(c) = c {
+                check_continuous("the controller", c)?;
+            }
+            Ok(None)
+        }
+        (pd, qd, cd) => {
+            let dt = pd.or(qd).or(cd);
+            let mismatch = |what: &str, got: Option<f64>| {
+                let want = dt.map_or(String::new(), |t| format!("{t}"));
+                Error::Timebase(match got {
+                    None if what == "the plant" => format!(
+                        "the plant is continuous but the loop is sampled at dt = {want}: analyse the sampled-data loop with the plant's ZOH image, c2d(P, {want})"
+                    ),
+                    None => format!("{what} is continuous but the loop is sampled at dt = {want}"),
+                    Some(t) => format!("{what} has dt = {t}, the loop dt = {want}"),
+                })
+            };
+            if pd != dt {
+                return Err(mismatch("the plant", pd));
+            }
+            if dob.is_some() && qd != dt {
+                return Err(mismatch("the DOB", qd));
+            }
+            if let Some(c) = c {
+                if c.dt() != dt {
+                    return Err(mismatch("the controller", c.dt()));
+                }
+            }
+            Ok(dt)
+        }
+    }
+}
+
+/// `(F_1, F_2, dt)` of the loop of `dob` and `c` around a plant with sampling time `pd`:
+/// `Delta = F_1 D_p + F_2 N_p` for every plant `N_p / D_p` of that timebase, with the
+/// polynomials in `s`, or in `delta = (z - 1)/dt` for a sampled loop (the plant's
+/// coefficients then in delta too).
+pub fn loop_char_factors(
+    pd: Option<f64>,
+    dob: Dob<'_>,
+    c: Option<&TransferFunction>,
+) -> Result<(Poly, Poly, Option<f64>)> {
+    let dt = loop_dt(pd, &dob, c)?;
+    let c = match (c, dt) {
+        (Some(c), Some(_)) => Some(c.to_delta()?),
+        (c, _) => c.cloned(),
+    };
+    let (g, a, b) = dob.polys()?;
+    let (nc, dc) = match &c {
+        Some(c) => (c.num().clone(), c.den().clone()),
+        None => (Poly::zero(), Poly::constant(1.0)),
+    };
+    let (f1, f2) = char_factors(&g, &a, &b, &nc, &dc)?;
+    Ok((f1, f2, dt))
 }
 
 /// [`loop_tfs`] of a sampled loop with a computation delay of `k` samples at the plant input:

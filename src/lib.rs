@@ -21,6 +21,7 @@ pub mod pid;
 pub mod poly;
 pub mod qfilter;
 pub mod robot;
+pub mod robust;
 pub mod sim;
 pub mod ss;
 pub mod tf;

@@ -149,7 +149,7 @@ fn grow_expansion(parts: &mut Vec<f64>, mut x: f64) {
 /// delta-polynomial, `sum_j c_j (2/dt)^j s^j (1 - s)^(n - j)`, each coefficient an exact sum
 /// rounded once. Poles near `z = 1` sit near `delta = p` and map to `s ~ p dt / 2`: the image
 /// keeps the prototype's scale, which the z route only approximates by exact summation.
-fn bilinear_delta(p: &Poly, n: usize, dt: f64) -> Result<Poly> {
+pub(crate) fn bilinear_delta(p: &Poly, n: usize, dt: f64) -> Result<Poly> {
     let c: Vec<f64> = p
         .coeffs()
         .iter()

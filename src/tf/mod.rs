@@ -582,7 +582,7 @@ pub(crate) fn delta_on_circle(theta: f64, dt: f64) -> Complex64 {
 /// `p(1 + dt delta)` as a polynomial in `delta`: `c_j = dt^j sum_k a_k C(k, j)`, the sum exact
 /// and rounded once ([`crate::norm::exact_dot`]), so the low-order coefficients that hold a
 /// fast-sampled filter's DC behaviour come out as accurately as the z coefficients define them.
-fn z_to_delta(p: &Poly, dt: f64) -> Result<Poly> {
+pub(crate) fn z_to_delta(p: &Poly, dt: f64) -> Result<Poly> {
     let a = p.coeffs();
     let mut out = Vec::with_capacity(a.len());
     for j in 0..a.len() {
