@@ -209,9 +209,11 @@ def test_robust_stability_against_closed_forms():
     (box,) = D.robust_stability(
         plants=lambda mt: 1 / (mt * s), parameters={"mt": (0.1, 40.0)}, grid=5
     )
-    grid = np.linspace(0.1, 40.0, 5)
-    want = min(-np.max(np.roots([mt * tau, m + kp * tau, kp]).real) for mt in grid)
-    assert box.value == pytest.approx(want, rel=1e-9)
+    # the function is affine in m_t: a proof. Delta is Hurwitz for every m_t > 0 and loses
+    # its leading coefficient at m_t = 0, which the box scaled about its centre 20.05 by
+    # r = 20.05 / 19.95 reaches
+    assert box.passed and "edge theorem" in box.note
+    assert box.value == pytest.approx(20.05 / 19.95, rel=1e-9)
     # small gain: ||W T|| = |W| ||T||
     T = D.closed_loop()["T"]
     for w in (0.3, 3.0):
@@ -227,6 +229,6 @@ def test_stable_cutoff_interval_against_routh_hurwitz():
     s = dobkit.tf("s")
     plants = [1 / (mt * s * (eps * s + 1)) for mt in (0.5, 1.0, 2.0)]
     grid = np.logspace(0, 3, 31)
-    lo, hi = dobkit.stable_cutoffs(1 / (m * s), plants, grid, controller=kp)
-    stable = grid[grid < 1 / (eps - m / kp)]
-    assert lo == pytest.approx(grid[0]) and hi == pytest.approx(stable.max())
+    ((lo, hi),) = dobkit.stable_cutoffs(1 / (m * s), plants, grid, controller=kp)
+    # the grid only seeds the search: the boundary itself, from its stable side
+    assert lo == grid[0] and hi == pytest.approx(1 / (eps - m / kp), rel=1e-6) and hi < 100

@@ -26,6 +26,13 @@ from dobkit.def_design import Check, DefDesign, design_def, stable_cutoffs
 from dobkit.exceptions import *  # noqa: F403 - the hierarchy, listed once in exceptions.__all__
 from dobkit.interop import as_system, as_tf, ss, tf, to_control
 from dobkit.margins import Margins, margins, max_cutoff_for_delay
+from dobkit.robust import (
+    FastPolynomial,
+    PlantFamily,
+    RobustVerdict,
+    fast_polynomial,
+    robust_stability,
+)
 from dobkit.simulation import BatchResult, Loop, SimResult, simulate_batch
 
 #: The UIDO of a DEF filter (section 3.3): :meth:`Uido.from_def`.
@@ -65,6 +72,11 @@ __all__ = [
     "Margins",
     "margins",
     "max_cutoff_for_delay",
+    "PlantFamily",
+    "RobustVerdict",
+    "robust_stability",
+    "FastPolynomial",
+    "fast_polynomial",
     "robots",
     *exceptions.__all__,
 ]

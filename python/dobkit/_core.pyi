@@ -15,6 +15,7 @@ ROBOT_SIGNALS: tuple[str, ...]
 __all__ = [
     "LOOP_SIGNALS",
     "ROBOT_SIGNALS",
+    "AffineFamily",
     "ComputedTorqueController",
     "DimensionError",
     "DivisionByZeroError",
@@ -46,10 +47,13 @@ __all__ = [
     "_dob_estimate",
     "_dob_float_bound",
     "_dob_rust",
+    "_fast_polynomial",
     "_margins",
     "_max_cutoff_for_delay",
     "_merge_bodies",
+    "_robust_stability",
     "_serial_chain",
+    "_stable_cutoffs",
     "_trajectory_from_bytes",
     "_uido_from_args",
     "as_system",
@@ -1512,4 +1516,98 @@ def _max_cutoff_for_delay(
     """Positional core of :func:`dobkit.max_cutoff_for_delay`: the nominal ``plant``, the
     ``delay`` in seconds, the controller (or None), ``integrators``, the prototype name
     (``"binomial"`` or ``"butterworth"``), the cutoff range and ``rtol``.
+    """
+
+@final
+class AffineFamily:
+    """A plant family whose coefficients are affine in interval parameters:
+    ``N = N_0 + sum theta_i N_i``, ``D = D_0 + sum theta_i D_i``, ``lo_i <= theta_i <= hi_i``.
+
+    The core of :class:`dobkit.PlantFamily` (use that). ``num`` and ``den`` are lists of
+    ``m + 1`` descending coefficient arrays (the constant term first, then one per
+    parameter), ``bounds`` the ``m`` intervals, ``names`` the parameters' names.
+    """
+    def __new__(
+        cls,
+        num: Sequence[npt.ArrayLike],
+        den: Sequence[npt.ArrayLike],
+        bounds: Sequence[tuple[float, float]],
+        names: Sequence[str],
+        dt: float | None = None,
+    ) -> AffineFamily: ...
+    @staticmethod
+    def interval(
+        num: Sequence[tuple[float, float]],
+        den: Sequence[tuple[float, float]],
+        dt: float | None = None,
+    ) -> AffineFamily:
+        """Independent interval coefficients (descending ``(low, high)`` pairs, equal ends for a
+        fixed coefficient); the uncertain ones are named ``num[k]`` / ``den[k]``.
+        """
+    @property
+    def names(self) -> list[str]:
+        """The parameters' names."""
+    @property
+    def bounds(self) -> npt.NDArray[np.float64]:
+        """The parameters' intervals, shape ``(m, 2)``."""
+    @property
+    def centre(self) -> npt.NDArray[np.float64]:
+        """The centre of the box."""
+    @property
+    def dt(self) -> float | None:
+        """Sampling time (coefficients in ``z``), or None."""
+    @property
+    def relative_degree(self) -> int:
+        """The relative degree, the same for every member."""
+    def terms(
+        self,
+    ) -> tuple[list[npt.NDArray[np.float64]], list[npt.NDArray[np.float64]]]:
+        """The affine terms: ``(num, den)``, each a list of ``m + 1`` descending arrays."""
+    def member(self, theta: npt.ArrayLike) -> TransferFunction:
+        """The member plant at the parameter values ``theta``."""
+    def high_frequency_gain(self) -> tuple[float, float]:
+        """``(min, max)`` over the box of the high-frequency gain ``lead N / lead D``."""
+    def __reduce__(self) -> tuple[Any, tuple[Any, ...]]: ...
+
+def _robust_stability(
+    family: AffineFamily,
+    Q: SystemLike | None,
+    C: SystemLike | None = None,
+    nominal: SystemLike | None = None,
+    rtol: float = 1e-6,
+) -> dict[str, Any]:
+    """Core of :func:`dobkit.robust_stability`: the edge-theorem verdict on ``family`` for the
+    loop of ``Q`` (and ``nominal`` for a Q that is not a QFilter) and the controller ``C``;
+    a dict with ``stable``, ``centre_stable``, ``margin``, ``omega``, ``critical``, ``worst``,
+    ``edges``.
+    """
+
+def _stable_cutoffs(
+    plant: SystemLike,
+    plants: AffineFamily | Sequence[SystemLike],
+    cutoffs: npt.ArrayLike,
+    controller: SystemLike | None = None,
+    rtol: float = 1e-6,
+    *,
+    integrators: int,
+    relative_degree: int | None,
+    prototype: Any,
+    unstable_zeros: Any,
+    delay: int,
+) -> list[tuple[float, float]]:
+    """Core of :func:`dobkit.stable_cutoffs`: ``plants`` an :class:`AffineFamily` or a list of
+    systems; the design keywords are :func:`design_q`'s.
+    """
+
+def _fast_polynomial(
+    Q: SystemLike,
+) -> tuple[
+    npt.NDArray[np.float64],
+    npt.NDArray[np.float64],
+    float,
+    list[tuple[float, float]],
+    tuple[float, float] | None,
+]:
+    """Core of :func:`dobkit.fast_polynomial`: ``(base, N_q, w0, stable_ratios, limits)`` with
+    ``p_f = base + gamma N_q`` (descending, in ``sigma = s / w0``).
     """

@@ -6,14 +6,13 @@ this module assembles them into the design object and its named checks.
 
 from __future__ import annotations
 
-import itertools
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from dobkit import _core
-from dobkit._args import integer, real, real_array
+from dobkit._args import real, real_array
 from dobkit._core import QFilter, TransferFunction, design_q, peak_gain
 from dobkit.exceptions import InvalidValueError
 from dobkit.interop import as_tf
@@ -238,6 +237,7 @@ class DefDesign:
         plants: Any = None,
         parameters: dict[str, Any] | None = None,
         grid: int = 9,
+        rtol: float = 1e-6,
     ) -> list[Check]:
         """Section 2.4, step 6: robust stability against model error.
 
@@ -247,12 +247,18 @@ class DefDesign:
             Multiplicative uncertainty weight, ``P = P_n (1 + Delta W)`` with
             ``||Delta||inf <= 1``: small-gain test ``||W T||inf < 1`` with the overall ``T``
             (``Q`` without a controller).
-        plants : iterable of systems, or callable
-            A family of true plants: a list, or a function of keyword parameters evaluated on
-            the box ``parameters`` (``name -> (low, high)``), ``grid`` points per parameter
-            (ends included). Each is checked by the roots of the loop's characteristic
-            polynomial; the worst plant and its margin are reported.
+        plants : PlantFamily, list of systems, or callable
+            The true plants. A :class:`dobkit.PlantFamily` gets :func:`dobkit.robust_stability`:
+            for interval and affine families a proof (edge theorem), whose check value is the
+            stability margin (the box scaling that destabilises, > 1 passes). A list is
+            checked member by member (the value is the worst loop margin ``-max Re``). A
+            function of keyword parameters on the box ``parameters`` (``name -> (low, high)``)
+            is :meth:`dobkit.PlantFamily.function` with ``grid`` points per parameter.
+        rtol : float
+            Relative tolerance of the family margin.
         """
+        from dobkit.robust import PlantFamily, robust_stability
+
         out: list[Check] = []
         if W is not None:
             T = self.closed_loop()["T"] if self.controller is not None else self.Q
@@ -262,42 +268,54 @@ class DefDesign:
                     "small gain ||W T||inf", peak, 1.0, "<", peak < 1.0, f"at omega = {w:.4g} rad/s"
                 )
             )
-        if plants is not None:
-            if callable(plants):
-                if not parameters:
-                    raise TypeError("a plant family given as a function needs parameters=")
-                if integer(grid, "grid") < 2:
-                    raise InvalidValueError(
-                        f"grid must be >= 2 (points per parameter, ends included), got {grid}"
+        if plants is None:
+            return out
+        if callable(plants) and not isinstance(plants, PlantFamily):
+            if not parameters:
+                raise TypeError("a plant family given as a function needs parameters=")
+            plants = PlantFamily.function(plants, grid=grid, **parameters)
+        if isinstance(plants, PlantFamily):
+            v = robust_stability(plants, self.Q, self.controller, rtol=rtol)
+            worst = ", ".join(f"{k} = {x:.6g}" for k, x in v.worst.items())
+            if v.certified:
+                at = "DC" if v.omega == 0 else f"omega = {v.omega:.6g} rad/s"
+                out.append(
+                    Check(
+                        "robust stability over the plant family (margin: box scaling)",
+                        v.margin,
+                        1.0,
+                        ">",
+                        v.stable,
+                        f"{v.method}; worst member {worst}, boundary at {at}",
                     )
-                names = list(parameters)
-                axes = [
-                    np.linspace(real(lo, f"{k} low"), real(hi, f"{k} high"), grid)
-                    for k, (lo, hi) in parameters.items()
-                ]
-                family = [
-                    (
-                        dict(zip(names, point, strict=True)),
-                        plants(**dict(zip(names, point, strict=True))),
-                    )
-                    for point in itertools.product(*axes)
-                ]
-            else:
-                family = [({"index": i}, p) for i, p in enumerate(plants)]
-            if not family:
-                raise InvalidValueError("robust_stability: the plant family is empty")
-            margins = [(self.loop_margin(p), label) for label, p in family]
-            worst, where = min(margins, key=lambda m: m[0])
-            out.append(
-                Check(
-                    "robust stability over the plant family (worst margin)",
-                    worst,
-                    0.0,
-                    ">",
-                    worst > 0,
-                    f"worst plant {where}, {len(family)} plants",
                 )
+            else:
+                out.append(
+                    Check(
+                        "robust stability over the plant family (worst loop margin)",
+                        v.loop_margin,
+                        0.0,
+                        ">",
+                        v.stable,
+                        f"{v.method}; worst member {worst}",
+                    )
+                )
+            return out
+        family = [({"index": i}, p) for i, p in enumerate(plants)]
+        if not family:
+            raise InvalidValueError("robust_stability: the plant family is empty")
+        margins = [(self.loop_margin(p), label) for label, p in family]
+        worst_m, where = min(margins, key=lambda m: m[0])
+        out.append(
+            Check(
+                "robust stability over the plant list (worst loop margin)",
+                worst_m,
+                0.0,
+                ">",
+                worst_m > 0,
+                f"worst plant {where}, {len(family)} plants",
             )
+        )
         return out
 
     def report(self) -> str:
@@ -355,32 +373,77 @@ def stable_cutoffs(
     cutoffs: Any,
     *,
     controller: Any = None,
+    rtol: float = 1e-6,
     **design: Any,
-) -> tuple[float, float] | None:
-    """The largest interval of cutoffs that keeps every plant of ``plants`` stable.
+) -> list[tuple[float, float]]:
+    """The intervals of Q cutoff that keep every plant of ``plants`` stable (section 2.4).
 
-    The interval is taken from the given grid; ``plants`` is a list of true plants (systems)
-    for which the DEF must keep the loop internally stable.
+    Each cutoff is designed with :func:`design_def` on the nominal ``plant`` (``design`` are
+    its keyword arguments: ``integrators``, ``relative_degree``, ``prototype``,
+    ``unstable_zeros``, ``delay``) and checked for every true plant: a
+    :class:`dobkit.PlantFamily` by the edge theorem (a proof), a list member by member.
+    ``cutoffs`` (sorted) only seeds the search: every change of verdict between neighbours is
+    bisected until the stable and the unstable cutoff are within ``rtol`` relative.
 
-    Each cutoff is designed with :func:`design_def` (``design`` are its keyword arguments) and
-    checked by the roots of the loop's characteristic polynomial for every plant. Returns
-    ``(low, high)`` of the longest run of consecutive stable grid points, or ``None``.
+    Returns
+    -------
+    list of (float, float)
+        The stable intervals ``(low, high)``; each end is a located boundary (its stable side),
+        or the grid's end where the interval reaches it.
+
+    Examples
+    --------
+    The DO-DAT example: the DOB with ``Q = 1/(s/w + 1)`` on ``P_n = (s^2 + s + 5)/(s + 1)^3``
+    and ``C = 1/(s + 1)`` loses stability for ``beta < 0`` once the cutoff is high enough.
+
+    >>> import numpy as np, dobkit
+    >>> Pn = dobkit.tf([1, 1, 5], [1, 3, 3, 1])
+    >>> F = dobkit.PlantFamily.interval(num=[1.0, (-0.2, 2.0), 5.0], den=[1, 3, 3, 1])
+    >>> C = dobkit.tf([1], [1, 1])
+    >>> out = dobkit.stable_cutoffs(Pn, F, np.logspace(-1, 2, 13), controller=C)
+    >>> [(round(a, 4), round(b, 4)) for a, b in out]
+    [(1.5956, 4.8577)]
     """
+    from dobkit.robust import PlantFamily
+
     grid = np.sort(real_array(cutoffs, "cutoffs").ravel())
     if grid.size == 0:
         raise InvalidValueError("stable_cutoffs: cutoffs is empty")
-    plants = list(plants)
-    ok = []
-    for w in grid:
-        D = design_def(plant, cutoff=float(w), controller=controller, **design)
-        ok.append(all(D.loop_margin(p) > 0 for p in plants))
-    best: tuple[int, int] | None = None
-    start = None
-    for i, good in enumerate([*ok, False]):
-        if good and start is None:
-            start = i
-        elif not good and start is not None:
-            if best is None or i - start > best[1] - best[0] + 1:
-                best = (start, i - 1)
-            start = None
-    return None if best is None else (float(grid[best[0]]), float(grid[best[1]]))
+    unknown = set(design) - {
+        "integrators",
+        "relative_degree",
+        "prototype",
+        "unstable_zeros",
+        "delay",
+    }
+    if unknown:
+        raise TypeError(f"stable_cutoffs: unexpected design keywords {sorted(unknown)}")
+    if isinstance(plants, PlantFamily):
+        if plants._core is not None:
+            family: Any = plants._core
+        else:
+            import warnings
+
+            warnings.warn(
+                "stable_cutoffs: the family is not affine in its parameters; its members are "
+                "sampled, not proven",
+                stacklevel=2,
+            )
+            family = [p for _, p in plants.samples()]
+    else:
+        family = [as_tf(p) for p in plants]
+        if not family:
+            raise InvalidValueError("stable_cutoffs: the plant list is empty")
+    out = _core._stable_cutoffs(
+        plant,
+        family,
+        grid,
+        controller,
+        real(rtol, "rtol"),
+        integrators=design.get("integrators", 1),
+        relative_degree=design.get("relative_degree"),
+        prototype=design.get("prototype", "binomial"),
+        unstable_zeros=design.get("unstable_zeros", "auto"),
+        delay=design.get("delay", 0),
+    )
+    return [(float(a), float(b)) for a, b in out]

@@ -13,6 +13,7 @@ mod lti;
 mod norm;
 mod qfilter;
 mod robot;
+mod robust;
 mod sim;
 mod ss;
 mod tf;
@@ -31,5 +32,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     robot::register(m)?;
     sim::register(m)?;
     codegen::register(m)?;
+    robust::register(m)?;
     Ok(())
 }

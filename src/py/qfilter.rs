@@ -192,22 +192,16 @@ fn parse_unstable(obj: &Bound<'_, PyAny>) -> PyResult<UnstableZeros> {
     ))
 }
 
-/// Positional form used by pickling; see :func:`design_q`.
-#[pyfunction]
-#[pyo3(name = "_design_q")]
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn design_q_positional<'py>(
-    plant: &Bound<'py, PyAny>,
+/// The design choices of :func:`design_q` as a [`QSpec`] and the prototype's name.
+pub(crate) fn spec_args(
     cutoff: Option<f64>,
-    integrators: &Bound<'py, PyAny>,
-    rel_degree: Option<&Bound<'py, PyAny>>,
-    prototype: &Bound<'py, PyAny>,
-    unstable_zeros: &Bound<'py, PyAny>,
-    delay: &Bound<'py, PyAny>,
-    z_poles: Option<&Bound<'py, PyAny>>,
-) -> PyResult<Bound<'py, PyQFilter>> {
-    let py = plant.py();
-    let p = super::lti::system_tf(plant)?;
+    integrators: &Bound<'_, PyAny>,
+    rel_degree: Option<&Bound<'_, PyAny>>,
+    prototype: &Bound<'_, PyAny>,
+    unstable_zeros: &Bound<'_, PyAny>,
+    delay: &Bound<'_, PyAny>,
+    z_poles: Option<&Bound<'_, PyAny>>,
+) -> PyResult<(QSpec, String)> {
     let integrators = order_arg(integrators, "integrators")?;
     let rel_degree = rel_degree
         .map(|r| order_arg(r, "relative_degree"))
@@ -236,6 +230,34 @@ pub(crate) fn design_q_positional<'py>(
         unstable_zeros: parse_unstable(unstable_zeros)?,
         delay: order_arg(delay, "delay")?,
     };
+    Ok((spec, name))
+}
+
+/// Positional form used by pickling; see :func:`design_q`.
+#[pyfunction]
+#[pyo3(name = "_design_q")]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn design_q_positional<'py>(
+    plant: &Bound<'py, PyAny>,
+    cutoff: Option<f64>,
+    integrators: &Bound<'py, PyAny>,
+    rel_degree: Option<&Bound<'py, PyAny>>,
+    prototype: &Bound<'py, PyAny>,
+    unstable_zeros: &Bound<'py, PyAny>,
+    delay: &Bound<'py, PyAny>,
+    z_poles: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyQFilter>> {
+    let py = plant.py();
+    let p = super::lti::system_tf(plant)?;
+    let (spec, name) = spec_args(
+        cutoff,
+        integrators,
+        rel_degree,
+        prototype,
+        unstable_zeros,
+        delay,
+        z_poles,
+    )?;
     let q = qfilter::design_q(&p, &spec)?;
     wrap_design(py, p, &spec, q, name)
 }

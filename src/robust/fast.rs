@@ -45,9 +45,9 @@ pub fn fast_polynomial(q: &TransferFunction) -> Result<FastPolynomial> {
         ));
     }
     let w0 = freq_scale(q.den());
-    let lead = q.den().leading();
-    let den = q.den().scale(1.0 / lead)?.scale_var(w0)?;
-    let nq = q.num().scale(1.0 / lead)?.scale_var(w0)?;
+    let (den, nq) = (q.den().scale_var(w0)?, q.num().scale_var(w0)?);
+    let lead = den.leading();
+    let (den, nq) = (den.scale(1.0 / lead)?, nq.scale(1.0 / lead)?);
     Ok(FastPolynomial {
         base: den.try_sub(&nq)?,
         nq,

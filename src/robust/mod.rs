@@ -495,7 +495,21 @@ pub fn robust_stability(
     };
     let worst = match &hi {
         Some(z) if z.r > 0.0 => {
-            let t: Vec<f64> = z.t.iter().map(|t| t / z.r).collect();
+            // on the box's boundary: |t| <= 1, rounding-level values snapped to the centre or
+            // a face
+            let t: Vec<f64> =
+                z.t.iter()
+                    .map(|t| {
+                        let t = (t / z.r).clamp(-1.0, 1.0);
+                        if t.abs() <= 1e-9 {
+                            0.0
+                        } else if (1.0 - t.abs()) <= 1e-9 {
+                            t.signum()
+                        } else {
+                            t
+                        }
+                    })
+                    .collect();
             theta(&t)
         }
         _ => centre.clone(),
