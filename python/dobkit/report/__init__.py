@@ -18,6 +18,7 @@ from dobkit.report.digital import digital_section
 from dobkit.report.feedback_form import feedback_form_section
 from dobkit.report.peak_gain import peak_gain_section
 from dobkit.report.robots import robot_section
+from dobkit.report.robust import robust_section
 from dobkit.report.state_space import state_space_section
 from dobkit.report.time_domain import time_domain_section
 from dobkit.report.uido import uido_section
@@ -32,6 +33,7 @@ __all__ = [
     "feedback_form_section",
     "peak_gain_section",
     "robot_section",
+    "robust_section",
     "run",
     "state_space_section",
     "time_domain_section",
@@ -46,6 +48,7 @@ SECTIONS: list[Callable[[Path], Section]] = [
     state_space_section,
     time_domain_section,
     digital_section,
+    robust_section,
     uido_section,
     robot_section,
 ]
