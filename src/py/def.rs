@@ -68,22 +68,9 @@ pub(crate) fn dob_loop<'py>(
     let py = P.py();
     let p = system_tf(P)?;
     let c = C.filter(|c| !c.is_none()).map(system_tf).transpose()?;
-    let l = match Q.filter(|q| !q.is_none()) {
-        None => def::loop_tfs_delayed(&p, Dob::None, c.as_ref(), delay)?,
-        Some(q) => match q.cast::<PyQFilter>() {
-            Ok(qf) => def::loop_tfs_delayed(&p, Dob::Def(qf.get().inner()), c.as_ref(), delay)?,
-            Err(_) => {
-                let n = nominal.filter(|n| !n.is_none()).ok_or_else(|| {
-                    InvalidValueError::new_err(
-                        "a Q that is not a QFilter needs its nominal plant: dob_loop(P, Q, C, nominal=P_n)",
-                    )
-                })?;
-                let (q, n) = (system_tf(q)?, system_tf(n)?);
-                let dob = Dob::Filter { q: &q, nominal: &n };
-                def::loop_tfs_delayed(&p, dob, c.as_ref(), delay)?
-            }
-        },
-    };
+    let l = with_dob(Q, nominal, |dob| {
+        Ok(def::loop_tfs_delayed(&p, dob, c.as_ref(), delay)?)
+    })?;
     let d = PyDict::new(py);
     d.set_item("H_ry", PyTransferFunction::wrap(l.h_ry))?;
     d.set_item("H_dy", PyTransferFunction::wrap(l.h_dy))?;
@@ -97,6 +84,30 @@ pub(crate) fn dob_loop<'py>(
     d.set_item("dt", l.dt)?;
     d.set_item("L", PyTransferFunction::wrap(l.l_in))?;
     Ok(d)
+}
+
+/// The DOB of a loop from its Python arguments: a QFilter, a proper Q with its ``nominal``, or
+/// None (no DOB).
+pub(crate) fn with_dob<R>(
+    q: Option<&Bound<'_, PyAny>>,
+    nominal: Option<&Bound<'_, PyAny>>,
+    f: impl FnOnce(Dob<'_>) -> PyResult<R>,
+) -> PyResult<R> {
+    match q.filter(|q| !q.is_none()) {
+        None => f(Dob::None),
+        Some(q) => match q.cast::<PyQFilter>() {
+            Ok(qf) => f(Dob::Def(qf.get().inner())),
+            Err(_) => {
+                let n = nominal.filter(|n| !n.is_none()).ok_or_else(|| {
+                    InvalidValueError::new_err(
+                        "a Q that is not a QFilter needs its nominal plant: dob_loop(P, Q, C, nominal=P_n)",
+                    )
+                })?;
+                let (q, n) = (system_tf(q)?, system_tf(n)?);
+                f(Dob::Filter { q: &q, nominal: &n })
+            }
+        },
+    }
 }
 
 /// The feedback form of Fig. 4 (section 2.5): ``(K, prefilter)`` with

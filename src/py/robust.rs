@@ -6,9 +6,9 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use super::convert::real_vec;
+use super::def::with_dob;
 use super::lti::{system_tf, PyTransferFunction};
-use super::qfilter::{spec_args, PyQFilter};
-use crate::def::Dob;
+use super::qfilter::spec_args;
 use crate::poly::Poly;
 use crate::robust::{self, PlantFamily, Plants};
 use crate::tf::TransferFunction;
@@ -151,29 +151,6 @@ impl PyAffineFamily {
             .map(|(n, (a, b))| format!("{n} in [{a}, {b}]"))
             .collect();
         format!("AffineFamily({})", parts.join(", "))
-    }
-}
-
-/// The DOB of a loop from its Python arguments (a QFilter, or a proper Q with its nominal).
-fn with_dob<R>(
-    q: Option<&Bound<'_, PyAny>>,
-    nominal: Option<&Bound<'_, PyAny>>,
-    f: impl FnOnce(Dob<'_>) -> PyResult<R>,
-) -> PyResult<R> {
-    match q.filter(|q| !q.is_none()) {
-        None => f(Dob::None),
-        Some(q) => match q.cast::<PyQFilter>() {
-            Ok(qf) => f(Dob::Def(qf.get().inner())),
-            Err(_) => {
-                let n = nominal.filter(|n| !n.is_none()).ok_or_else(|| {
-                    super::errors::InvalidValueError::new_err(
-                        "a Q that is not a QFilter needs its nominal plant (nominal=P_n)",
-                    )
-                })?;
-                let (q, n) = (system_tf(q)?, system_tf(n)?);
-                f(Dob::Filter { q: &q, nominal: &n })
-            }
-        },
     }
 }
 

@@ -34,6 +34,21 @@ fn affine_range(c0: f64, c: &[f64], bounds: &[(f64, f64)]) -> (f64, f64) {
         })
 }
 
+/// A parameter's interval: finite, `lo <= hi`.
+fn check_interval(name: &str, lo: f64, hi: f64) -> Result<()> {
+    if !(lo.is_finite() && hi.is_finite()) {
+        return Err(Error::InvalidValue(format!(
+            "the interval of {name} must be finite, got ({lo}, {hi})"
+        )));
+    }
+    if lo > hi {
+        return Err(Error::InvalidValue(format!(
+            "the interval of {name} is inverted: low {lo} > high {hi}"
+        )));
+    }
+    Ok(())
+}
+
 impl PlantFamily {
     /// The family `N_0 + sum theta_i N_i` over `D_0 + sum theta_i D_i` (ascending
     /// polynomials in `s`, or in `z` for `dt = Some(..)`), `theta_i` in `bounds[i]`.
@@ -62,16 +77,7 @@ impl PlantFamily {
             )));
         }
         for (name, &(lo, hi)) in names.iter().zip(&bounds) {
-            if !(lo.is_finite() && hi.is_finite()) {
-                return Err(Error::InvalidValue(format!(
-                    "the interval of {name} must be finite, got ({lo}, {hi})"
-                )));
-            }
-            if lo > hi {
-                return Err(Error::InvalidValue(format!(
-                    "the interval of {name} is inverted: low {lo} > high {hi}"
-                )));
-            }
+            check_interval(name, lo, hi)?;
         }
         if let Some(dt) = dt {
             if !(dt.is_finite() && dt > 0.0) {
@@ -110,16 +116,7 @@ impl PlantFamily {
             let mut c = vec![0.0; n];
             for (k, &(lo, hi)) in coeffs.iter().enumerate() {
                 let name = format!("{what}[{k}]");
-                if !(lo.is_finite() && hi.is_finite()) {
-                    return Err(Error::InvalidValue(format!(
-                        "the interval of {name} must be finite, got ({lo}, {hi})"
-                    )));
-                }
-                if lo > hi {
-                    return Err(Error::InvalidValue(format!(
-                        "the interval of {name} is inverted: low {lo} > high {hi}"
-                    )));
-                }
+                check_interval(&name, lo, hi)?;
                 if lo == hi {
                     c[n - 1 - k] = lo;
                 } else {
