@@ -18,7 +18,6 @@ leading denominator one in +-15 % (6 intervals).
 from __future__ import annotations
 
 import gc
-import itertools
 import sys
 import time
 
@@ -47,8 +46,10 @@ def main(subsample: int = 2000) -> None:
     rng = np.random.default_rng(0)
     points = [[rng.choice(ax) for ax in axes] for _ in range(subsample)]
     ctc = ct.tf(c.num, c.den)
-    print(f"{'cutoff':>7} | {'dobkit verdict':>14} | {'margin':>7} | {'dobkit [ms]':>11} | "
-          f"{'grid verdict':>12} | {'grid [s], extrapolated':>22} | ratio")
+    print(
+        f"{'cutoff':>7} | {'dobkit verdict':>14} | {'margin':>7} | {'dobkit [ms]':>11} | "
+        f"{'grid verdict':>12} | {'grid [s], extrapolated':>22} | ratio"
+    )
     for cutoff in (0.3, 2.0, 10.0):
         q = dobkit.design_q(pn, cutoff=cutoff, integrators=2)
         assert q.order == 4
@@ -72,12 +73,13 @@ def main(subsample: int = 2000) -> None:
                 stable = False
         t_grid = (time.perf_counter() - t0) / subsample * n_grid
         gc.enable()
-        print(f"{cutoff:7.1f} | {'stable' if v.stable else 'unstable':>14} | {v.margin:7.4f} | "
-              f"{1e3 * t_dob:11.2f} | {'stable' if stable else 'unstable':>12} | "
-              f"{t_grid:22.0f} | {t_grid / t_dob:.0f}x")
+        print(
+            f"{cutoff:7.1f} | {'stable' if v.stable else 'unstable':>14} | {v.margin:7.4f} | "
+            f"{1e3 * t_dob:11.2f} | {'stable' if stable else 'unstable':>12} | "
+            f"{t_grid:22.0f} | {t_grid / t_dob:.0f}x"
+        )
     # the proof against the full corner set (2^6 vertices) and the subsample, by numpy roots
-    print(f"grid: {n_grid} plants, {subsample} timed; dobkit checks "
-          f"{v.details['edges']} box edges")
+    print(f"grid: {n_grid} plants, {subsample} timed; dobkit checks {v.details['edges']} box edges")
 
 
 if __name__ == "__main__":
