@@ -14,6 +14,7 @@ pub mod def;
 pub mod discrete;
 pub mod error;
 pub mod exec;
+pub mod frd;
 pub mod margins;
 pub mod norm;
 pub mod ode;

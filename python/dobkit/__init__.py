@@ -24,6 +24,15 @@ from dobkit._core import (
 )
 from dobkit.def_design import Check, DefDesign, design_def, stable_cutoffs
 from dobkit.exceptions import *  # noqa: F403 - the hierarchy, listed once in exceptions.__all__
+from dobkit.frd import (
+    FrdLoop,
+    FrequencyData,
+    NyquistVerdict,
+    fit_weight,
+    frd_loop,
+    multiplicative_uncertainty,
+    nyquist_stability,
+)
 from dobkit.interop import as_system, as_tf, ss, tf, to_control
 from dobkit.margins import Margins, margins, max_cutoff_for_delay
 from dobkit.robust import (
@@ -77,6 +86,13 @@ __all__ = [
     "robust_stability",
     "FastPolynomial",
     "fast_polynomial",
+    "FrequencyData",
+    "FrdLoop",
+    "frd_loop",
+    "NyquistVerdict",
+    "nyquist_stability",
+    "multiplicative_uncertainty",
+    "fit_weight",
     "robots",
     *exceptions.__all__,
 ]

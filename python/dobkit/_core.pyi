@@ -48,14 +48,19 @@ __all__ = [
     "_dob_float_bound",
     "_dob_rust",
     "_fast_polynomial",
+    "_fit_weight",
+    "_frd_check",
+    "_frd_loop",
     "_margins",
     "_max_cutoff_for_delay",
     "_merge_bodies",
+    "_nyquist",
     "_robust_stability",
     "_serial_chain",
     "_stable_cutoffs",
     "_trajectory_from_bytes",
     "_uido_from_args",
+    "_uncertainty",
     "as_system",
     "as_tf",
     "c2d",
@@ -1611,3 +1616,43 @@ def _fast_polynomial(
     """Core of :func:`dobkit.fast_polynomial`: ``(base, N_q, w0, stable_ratios, limits)`` with
     ``p_f = base + gamma N_q`` (descending, in ``sigma = s / w0``).
     """
+
+def _frd_check(omega: npt.NDArray[np.float64], h: npt.NDArray[np.complex128]) -> None:
+    """Checks frequency data as :class:`dobkit.FrequencyData` does: at least 2 positive, strictly
+    increasing frequencies, finite values (errors name the index).
+    """
+
+def _frd_loop(
+    omega: npt.NDArray[np.float64],
+    h: npt.NDArray[np.complex128],
+    Q: SystemLike | None,
+    C: SystemLike | None = None,
+    nominal: SystemLike | None = None,
+) -> dict[str, npt.NDArray[np.complex128]]:
+    """Core of :func:`dobkit.frd_loop`: ``Q``, ``1 - Q`` (models) and ``S``, ``T``, ``L`` per
+    measurement on the data frequencies, with the measured true plant ``h`` (one row per
+    measurement).
+    """
+
+def _nyquist(
+    omega: npt.NDArray[np.float64],
+    h: npt.NDArray[np.complex128],
+    Q: SystemLike | None,
+    C: SystemLike | None,
+    nominal: SystemLike | None,
+    plant_unstable: int,
+    plant_integrators: int | None,
+) -> list[tuple[bool, int, int, int, int]]:
+    """Core of :func:`dobkit.nyquist_stability`: per measurement ``(stable, Z, P, integrators,
+    encirclements)``.
+    """
+
+def _uncertainty(
+    omega: npt.NDArray[np.float64], h: npt.NDArray[np.complex128], nominal: SystemLike
+) -> npt.NDArray[np.float64]:
+    """Core of :func:`dobkit.multiplicative_uncertainty`: ``|P / P_n - 1|`` per measurement."""
+
+def _fit_weight(
+    omega: npt.NDArray[np.float64], bound: npt.NDArray[np.float64], order: int
+) -> tuple[TransferFunction, int]:
+    """Core of :func:`dobkit.fit_weight`: ``(W, order)`` bounding ``bound`` at ``omega``."""

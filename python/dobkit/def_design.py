@@ -270,6 +270,12 @@ class DefDesign:
             )
         if plants is None:
             return out
+        from dobkit.frd import is_frd
+
+        if is_frd(plants) or (
+            isinstance(plants, list) and plants and all(is_frd(p) for p in plants)
+        ):
+            return out + self._frd_checks(plants)
         if callable(plants) and not isinstance(plants, PlantFamily):
             if not parameters:
                 raise TypeError("a plant family given as a function needs parameters=")
@@ -314,6 +320,41 @@ class DefDesign:
                 ">",
                 worst_m > 0,
                 f"worst plant {where}, {len(family)} plants",
+            )
+        )
+        return out
+
+    def _frd_checks(self, plants: Any) -> list[Check]:
+        """Section 2.4 on measured data: Nyquist per measurement and ``|Delta T| < 1``."""
+        from dobkit.frd import as_frd, multiplicative_uncertainty, nyquist_stability
+
+        data = as_frd(plants)
+        verdicts = nyquist_stability(data, self.Q, self.controller)
+        bad = [k for k, v in enumerate(verdicts) if not v.stable]
+        out = [
+            Check(
+                "Nyquist stability with the measured plant",
+                float(len(bad)),
+                0.0,
+                "==",
+                not bad,
+                f"unstable measurements {bad}" if bad else f"{len(verdicts)} measurements",
+            )
+        ]
+        T = self.closed_loop()["T"] if self.controller is not None else self.Q
+        t = np.abs(T.frequency_response(data.omega))
+        delta = multiplicative_uncertainty(data, self._true(None))
+        prod = delta * t[None, :]
+        k, i = np.unravel_index(int(np.argmax(prod)), prod.shape)
+        worst = float(prod[k, i])
+        out.append(
+            Check(
+                "robust stability on the data max |Delta T|",
+                worst,
+                1.0,
+                "<",
+                worst < 1.0,
+                f"measurement {k} at omega = {data.omega[i]:.4g} rad/s",
             )
         )
         return out

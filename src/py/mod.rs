@@ -8,6 +8,7 @@ mod convert;
 mod def;
 pub(crate) mod errors;
 mod format;
+mod frd;
 mod interrupt;
 mod lti;
 mod norm;
@@ -33,5 +34,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     sim::register(m)?;
     codegen::register(m)?;
     robust::register(m)?;
+    frd::register(m)?;
     Ok(())
 }

@@ -1,0 +1,603 @@
+//! Measured frequency-response data (FRD) of the true plant in the DOB loop (section 2.4):
+//! the loop's sensitivities on the data, Nyquist stability with a measured plant, the
+//! multiplicative uncertainty against `P_n` and its robust check, and a fitted upper-bound
+//! weight `W(s)`.
+//!
+//! With `Q P_n^-1 = A / G`, `Q = B / G` and `C = N_c / D_c`, dividing the characteristic
+//! polynomial by `D_p D_c G` gives `1 - Q + P (K + C)` (`K = Q P_n^-1`), so on data
+//! `S = (1 - Q) / (1 - Q + P (K + C))`, `T = 1 - S`, and the loop gain broken at the plant input
+//! is `L = P M` with the model part `M = (K + C) / (1 - Q) = F_2 / F_1`
+//! ([`crate::def::loop_char_factors`]). Everything but `P` is a model, evaluated exactly once.
+
+use num_complex::Complex64;
+use rayon::prelude::*;
+
+use crate::def::{loop_char_factors, Dob};
+use crate::error::{Error, Result};
+use crate::poly::Poly;
+use crate::tf::TransferFunction;
+
+/// Frequency-response measurements of one plant: `h[m][i]` is measurement `m` at `omega[i]`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FrequencyData {
+    omega: Vec<f64>,
+    h: Vec<Vec<Complex64>>,
+}
+
+impl FrequencyData {
+    /// Checks: at least 2 frequencies, finite, positive and strictly increasing; every value
+    /// finite; every measurement on the same grid.
+    pub fn new(omega: Vec<f64>, h: Vec<Vec<Complex64>>) -> Result<Self> {
+        if omega.len() < 2 {
+            return Err(Error::InvalidValue(format!(
+                "frequency data need at least 2 frequencies, got {}",
+                omega.len()
+            )));
+        }
+        if let Some((i, w)) = omega
+            .iter()
+            .enumerate()
+            .find(|(_, w)| !(w.is_finite() && **w > 0.0))
+        {
+            return Err(Error::InvalidValue(format!(
+                "frequencies must be finite and > 0, got omega[{i}] = {w}"
+            )));
+        }
+        if let Some(i) = (1..omega.len()).find(|&i| omega[i] <= omega[i - 1]) {
+            return Err(Error::InvalidValue(format!(
+                "frequencies must be strictly increasing: omega[{i}] = {} after omega[{}] = {}",
+                omega[i],
+                i - 1,
+                omega[i - 1]
+            )));
+        }
+        if h.is_empty() {
+            return Err(Error::InvalidValue(
+                "frequency data need at least one measurement".into(),
+            ));
+        }
+        for (m, row) in h.iter().enumerate() {
+            if row.len() != omega.len() {
+                return Err(Error::Dimension(format!(
+                    "measurement {m} has {} values for {} frequencies",
+                    row.len(),
+                    omega.len()
+                )));
+            }
+            if let Some((i, v)) = row
+                .iter()
+                .enumerate()
+                .find(|(_, v)| !(v.re.is_finite() && v.im.is_finite()))
+            {
+                return Err(Error::InvalidValue(format!(
+                    "measurement {m} has a non-finite value {v} at omega[{i}] = {}",
+                    omega[i]
+                )));
+            }
+        }
+        Ok(Self { omega, h })
+    }
+    /// The frequencies, rad/s.
+    pub fn omega(&self) -> &[f64] {
+        &self.omega
+    }
+    /// The measurements.
+    pub fn values(&self) -> &[Vec<Complex64>] {
+        &self.h
+    }
+}
+
+/// The model part of the loop on the data grid: `Q`, `1 - Q`, `K + C` and the nominal `P_n`.
+struct Model {
+    q: Vec<Complex64>,
+    one_minus_q: Vec<Complex64>,
+    k_plus_c: Vec<Complex64>,
+    /// `M = F_2 / F_1`, the loop gain per unit plant (exact polynomials).
+    f1: Poly,
+    f2: Poly,
+}
+
+fn model(omega: &[f64], dob: Dob<'_>, c: Option<&TransferFunction>) -> Result<Model> {
+    if c.is_some_and(|c| c.is_discrete()) || matches!(dob, Dob::Def(q) if q.dt().is_some()) {
+        return Err(Error::Timebase(
+            "frequency data are of a continuous plant: the DOB and controller must be continuous"
+                .into(),
+        ));
+    }
+    let (g, a, b) = dob.polys()?;
+    let q = TransferFunction::new(b.clone(), g.clone(), None)?.frequency_response(omega)?;
+    let one_minus_q =
+        TransferFunction::new(g.try_sub(&b)?, g.clone(), None)?.frequency_response(omega)?;
+    let k = TransferFunction::new(a, g, None)?.frequency_response(omega)?;
+    let cv = match c {
+        Some(c) => c.frequency_response(omega)?,
+        None => vec![Complex64::new(0.0, 0.0); omega.len()],
+    };
+    let k_plus_c = k.iter().zip(&cv).map(|(a, b)| a + b).collect();
+    let (f1, f2, _) = loop_char_factors(None, dob, c)?;
+    Ok(Model {
+        q,
+        one_minus_q,
+        k_plus_c,
+        f1,
+        f2,
+    })
+}
+
+/// The loop on each measurement: `S`, `T`, `L` at the data frequencies, and `Q`, `1 - Q`.
+#[derive(Clone, Debug)]
+pub struct FrdLoop {
+    /// `Q(j w)` (a model).
+    pub q: Vec<Complex64>,
+    /// `1 - Q(j w)`.
+    pub one_minus_q: Vec<Complex64>,
+    /// `S` per measurement.
+    pub s: Vec<Vec<Complex64>>,
+    /// `T = 1 - S` per measurement.
+    pub t: Vec<Vec<Complex64>>,
+    /// The loop gain broken at the plant input, `L = P (K + C) / (1 - Q)`, per measurement.
+    pub l: Vec<Vec<Complex64>>,
+}
+
+/// `S`, `T` and `L` of the DOB loop with the measured plant, per measurement.
+pub fn frd_loop(
+    data: &FrequencyData,
+    dob: Dob<'_>,
+    c: Option<&TransferFunction>,
+) -> Result<FrdLoop> {
+    let m = model(&data.omega, dob, c)?;
+    let per: Vec<(Vec<Complex64>, Vec<Complex64>, Vec<Complex64>)> = data
+        .h
+        .par_iter()
+        .map(|p| {
+            let n = p.len();
+            let (mut s, mut t, mut l) = (
+                Vec::with_capacity(n),
+                Vec::with_capacity(n),
+                Vec::with_capacity(n),
+            );
+            for ((p, kc), omq) in p.iter().zip(&m.k_plus_c).zip(&m.one_minus_q) {
+                let pk = p * kc;
+                let den = omq + pk;
+                s.push(omq / den);
+                t.push(pk / den);
+                l.push(pk / omq);
+            }
+            (s, t, l)
+        })
+        .collect();
+    let mut out = FrdLoop {
+        q: m.q,
+        one_minus_q: m.one_minus_q,
+        s: Vec::with_capacity(per.len()),
+        t: Vec::with_capacity(per.len()),
+        l: Vec::with_capacity(per.len()),
+    };
+    for (s, t, l) in per {
+        out.s.push(s);
+        out.t.push(t);
+        out.l.push(l);
+    }
+    Ok(out)
+}
+
+/// The largest `|v|` and the frequency where it is.
+pub fn data_peak(omega: &[f64], v: &[Complex64]) -> (f64, f64) {
+    v.iter()
+        .zip(omega)
+        .map(|(v, &w)| (v.norm(), w))
+        .fold((0.0, f64::NAN), |a, b| if b.0 > a.0 { b } else { a })
+}
+
+/// Nyquist's verdict on the loop with one measured plant.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Nyquist {
+    /// The closed loop has no pole in the closed right half plane.
+    pub stable: bool,
+    /// `Z`: closed-loop poles in the right half plane, `P - N`.
+    pub closed_loop_unstable: i64,
+    /// `P`: the loop gain's open right-half-plane poles (the plant's, as given, and the model
+    /// part's, exact).
+    pub open_loop_unstable: usize,
+    /// Poles of `L` at `s = 0` (the indentation of the Nyquist contour).
+    pub integrators: usize,
+    /// Counter-clockwise encirclements of `-1` by `L` over the whole contour.
+    pub encirclements: i64,
+}
+
+/// Nyquist stability of the DOB loop with a measured plant.
+///
+/// `plant_unstable`: the plant's poles in the open right half plane (the data cannot tell);
+/// `plant_integrators`: its poles at `s = 0`, or `None` to read them off the slope of the
+/// lowest half-decade of data (least squares). The data must start low enough that `L` is on its low-frequency
+/// asymptote (within 30 degrees) and end where `|L| < 0.5`; consecutive points may not turn
+/// `1 + L` by more than 90 degrees (the count would be ambiguous). Errors name which.
+pub fn nyquist(
+    data: &FrequencyData,
+    dob: Dob<'_>,
+    c: Option<&TransferFunction>,
+    plant_unstable: usize,
+    plant_integrators: Option<usize>,
+) -> Result<Vec<Nyquist>> {
+    let m = model(&data.omega, dob, c)?;
+    // the model part M = F_2 / F_1: its RHP poles exact, its integrators from the valuations
+    let v1 = m.f1.valuation();
+    let v2 = m.f2.valuation();
+    let f1 = m.f1.shift_down(v1)?;
+    let mut model_unstable = 0;
+    for r in f1.roots()? {
+        if r.re.abs() <= 1e-12 * r.norm() {
+            return Err(Error::InvalidValue(format!(
+                "the loop's model part has a pole on the imaginary axis at {r}: Nyquist's \
+                 contour would need an indentation there"
+            )));
+        }
+        if r.re > 0.0 {
+            model_unstable += 1;
+        }
+    }
+    let model_int = v1 as i64 - v2 as i64;
+    let w = &data.omega;
+    data.h
+        .iter()
+        .enumerate()
+        .map(|(k, p)| {
+            let np = match plant_integrators {
+                Some(n) => n as i64,
+                None => {
+                    // least squares over the lowest half-decade (at least two points): one
+                    // noisy pair is no slope
+                    let top = w[0] * 10f64.sqrt();
+                    let n_low = w.iter().take_while(|&&x| x <= top).count().max(2);
+                    let (xs, ys): (Vec<f64>, Vec<f64>) =
+                        (0..n_low).map(|i| (w[i].ln(), p[i].norm().ln())).unzip();
+                    let (mx, my) = (
+                        xs.iter().sum::<f64>() / n_low as f64,
+                        ys.iter().sum::<f64>() / n_low as f64,
+                    );
+                    let sxy: f64 = xs.iter().zip(&ys).map(|(x, y)| (x - mx) * (y - my)).sum();
+                    let sxx: f64 = xs.iter().map(|x| (x - mx).powi(2)).sum();
+                    let slope = -sxy / sxx;
+                    let n = slope.round();
+                    if (slope - n).abs() > 0.25 || n < 0.0 {
+                        return Err(Error::InvalidValue(format!(
+                            "measurement {k}: the plant's low-frequency slope is {slope:.3} \
+                             decades per decade, not an integer: give the plant's integrators"
+                        )));
+                    }
+                    n as i64
+                }
+            };
+            let ints = model_int + np;
+            if ints < 0 {
+                return Err(Error::InvalidValue(format!(
+                    "measurement {k}: the loop gain has {} zeros at s = 0",
+                    -ints
+                )));
+            }
+            let l: Vec<Complex64> = (0..w.len())
+                .map(|i| p[i] * m.k_plus_c[i] / m.one_minus_q[i])
+                .collect();
+            let one = Complex64::new(1.0, 0.0);
+            let f: Vec<Complex64> = l.iter().map(|l| one + l).collect();
+            let half_pi = std::f64::consts::FRAC_PI_2;
+            // from 0+ to the first point: along the asymptote arg L = -k pi/2 + m pi
+            let a0 = f[0].arg();
+            let base = -(ints as f64) * half_pi;
+            let off = (a0 - base) / std::f64::consts::PI;
+            let start_off = (off - off.round()) * std::f64::consts::PI;
+            if start_off.abs() > 30f64.to_radians() {
+                return Err(Error::InvalidValue(format!(
+                    "measurement {k}: at the lowest frequency {} rad/s the loop is {:.1} degrees \
+                     off its low-frequency asymptote; the data must start lower",
+                    w[0],
+                    start_off.to_degrees()
+                )));
+            }
+            let mut total = start_off;
+            for i in 1..f.len() {
+                let step = (f[i] / f[i - 1]).arg();
+                if step.abs() > half_pi {
+                    return Err(Error::InvalidValue(format!(
+                        "measurement {k}: 1 + L turns by {:.0} degrees between {} and {} rad/s; \
+                         the data are too coarse there to count encirclements",
+                        step.to_degrees(),
+                        w[i - 1],
+                        w[i]
+                    )));
+                }
+                total += step;
+            }
+            let end = *l.last().unwrap_or(&Complex64::new(0.0, 0.0));
+            if end.norm() >= 0.5 {
+                return Err(Error::InvalidValue(format!(
+                    "measurement {k}: |L| = {:.3} at the highest frequency {} rad/s; the data \
+                     must extend past the loop's crossover (|L| < 0.5)",
+                    end.norm(),
+                    w[w.len() - 1]
+                )));
+            }
+            // beyond the data: 1 + L stays in the right half plane and ends on the real axis
+            total -= f[f.len() - 1].arg();
+            let around = 2.0 * total - ints as f64 * std::f64::consts::PI;
+            let n_ccw = around / (2.0 * std::f64::consts::PI);
+            let n = n_ccw.round();
+            if (n_ccw - n).abs() > 0.05 {
+                return Err(Error::Numerical(format!(
+                    "measurement {k}: the winding number {n_ccw:.3} is not an integer"
+                )));
+            }
+            let open = plant_unstable + model_unstable;
+            let z = open as i64 - n as i64;
+            Ok(Nyquist {
+                stable: z == 0,
+                closed_loop_unstable: z,
+                open_loop_unstable: open,
+                integrators: ints as usize,
+                encirclements: n as i64,
+            })
+        })
+        .collect()
+}
+
+/// `|P / P_n - 1|` per measurement: the multiplicative uncertainty of the data.
+pub fn multiplicative_uncertainty(
+    data: &FrequencyData,
+    nominal: &TransferFunction,
+) -> Result<Vec<Vec<f64>>> {
+    if nominal.is_discrete() {
+        return Err(Error::Timebase(
+            "the nominal plant must be continuous for frequency data".into(),
+        ));
+    }
+    let pn = nominal.frequency_response(&data.omega)?;
+    if let Some(i) = pn.iter().position(|v| v.norm() == 0.0) {
+        return Err(Error::ZeroDivision(format!(
+            "the nominal plant is zero at omega = {} rad/s",
+            data.omega[i]
+        )));
+    }
+    Ok(data
+        .h
+        .iter()
+        .map(|p| {
+            p.iter()
+                .zip(&pn)
+                .map(|(p, n)| (p / n - 1.0).norm())
+                .collect()
+        })
+        .collect())
+}
+
+/// A stable, minimum-phase `W(s)` of order `order` with `|W(j w_i)| >= bound_i` at every given
+/// frequency.
+///
+/// `W = K prod (s/z_k + 1) / prod (s/p_k + 1)` with real `z_k, p_k > 0` (stable and
+/// minimum-phase by construction) is fitted to `log bound` by Levenberg-Marquardt in
+/// `log z`, `log p`, with points under the fit weighted 100 times those above (an upper
+/// envelope), from a few starting shapes; then `K` is raised until `W` bounds every point.
+/// Order 0 is the constant `max bound`. Returns `W` and the order.
+pub fn fit_weight(omega: &[f64], bound: &[f64], order: usize) -> Result<(TransferFunction, usize)> {
+    if omega.len() != bound.len() || omega.len() < 2 {
+        return Err(Error::Dimension(format!(
+            "fit_weight needs as many bounds as frequencies (>= 2), got {} and {}",
+            bound.len(),
+            omega.len()
+        )));
+    }
+    if let Some(b) = bound.iter().find(|b| !(b.is_finite() && **b >= 0.0)) {
+        return Err(Error::InvalidValue(format!(
+            "uncertainty bounds must be finite and >= 0, got {b}"
+        )));
+    }
+    if let Some(w) = omega.iter().find(|w| !(w.is_finite() && **w > 0.0)) {
+        return Err(Error::InvalidValue(format!(
+            "frequencies must be finite and > 0, got {w}"
+        )));
+    }
+    crate::error::check_order("order", order as i64)?;
+    let top = bound.iter().cloned().fold(0.0, f64::max);
+    if top == 0.0 || order == 0 {
+        return Ok((
+            TransferFunction::new(Poly::constant(top), Poly::constant(1.0), None)?,
+            0,
+        ));
+    }
+    let floor = top * 1e-9;
+    let target: Vec<f64> = bound.iter().map(|b| b.max(floor).ln()).collect();
+    let x: Vec<f64> = omega.iter().map(|w| w.ln()).collect();
+    let (lo, hi) = (x[0].min(x[x.len() - 1]), x[0].max(x[x.len() - 1]));
+    let n = order;
+    let mut best: Option<(f64, Vec<f64>)> = None;
+    // starting shapes: zeros and poles interleaved both ways, and all zeros low / poles high
+    for start in 0..3 {
+        let mut th = vec![0.0; 2 * n + 1];
+        th[0] = target.iter().sum::<f64>() / target.len() as f64;
+        for k in 0..n {
+            let f = (k as f64 + 0.5) / n as f64;
+            let (zf, pf) = match start {
+                0 => (f - 0.25 / n as f64, f + 0.25 / n as f64),
+                1 => (f + 0.25 / n as f64, f - 0.25 / n as f64),
+                _ => (0.5 * f, 0.5 + 0.5 * f),
+            };
+            th[1 + k] = lo + (hi - lo) * zf;
+            th[1 + n + k] = lo + (hi - lo) * pf;
+        }
+        let (cost, th) = levenberg_marquardt(&x, &target, th, n);
+        if best.as_ref().map_or(true, |b| cost < b.0) {
+            best = Some((cost, th));
+        }
+    }
+    let (_, th) = best.ok_or_else(|| Error::Numerical("fit_weight: no fit".into()))?;
+    let mut num = Poly::constant(1.0);
+    let mut den = Poly::constant(1.0);
+    for k in 0..n {
+        num = num.try_mul(&Poly::new(vec![1.0, (-th[1 + k]).exp()])?)?;
+        den = den.try_mul(&Poly::new(vec![1.0, (-th[1 + n + k]).exp()])?)?;
+    }
+    let w = TransferFunction::new(num, den, None)?;
+    let resp = w.frequency_response(omega)?;
+    let k = bound
+        .iter()
+        .zip(&resp)
+        .map(|(b, r)| b / r.norm())
+        .fold(0.0, f64::max);
+    if !(k.is_finite() && k > 0.0) {
+        return Err(Error::Numerical(format!(
+            "fit_weight: the fitted shape does not scale to a bound (gain {k})"
+        )));
+    }
+    Ok((w.scale(k * (1.0 + 1e-12))?, n))
+}
+
+/// `log |W(j e^x)|` for the parameters `[log K, log z_1.., log p_1..]`, with its gradient.
+fn log_mag(th: &[f64], n: usize, x: f64, grad: &mut [f64]) -> f64 {
+    let w2 = (2.0 * x).exp();
+    let mut v = th[0];
+    grad[0] = 1.0;
+    for k in 0..n {
+        let xz = w2 * (-2.0 * th[1 + k]).exp();
+        let xp = w2 * (-2.0 * th[1 + n + k]).exp();
+        v += 0.5 * xz.ln_1p() - 0.5 * xp.ln_1p();
+        grad[1 + k] = -xz / (1.0 + xz);
+        grad[1 + n + k] = xp / (1.0 + xp);
+    }
+    v
+}
+
+/// Weighted least squares of `log |W| - target` (under-estimates weigh 100x) by
+/// Levenberg-Marquardt; returns the cost and the parameters.
+fn levenberg_marquardt(x: &[f64], target: &[f64], mut th: Vec<f64>, n: usize) -> (f64, Vec<f64>) {
+    use nalgebra::{DMatrix, DVector};
+    let p = th.len();
+    let mut grad = vec![0.0; p];
+    let cost_of = |th: &[f64], grad: &mut [f64]| -> f64 {
+        x.iter()
+            .zip(target)
+            .map(|(&xi, &ti)| {
+                let r = log_mag(th, n, xi, grad) - ti;
+                if r < 0.0 {
+                    100.0 * r * r
+                } else {
+                    r * r
+                }
+            })
+            .sum()
+    };
+    let mut cost = cost_of(&th, &mut grad);
+    let mut lambda = 1e-3;
+    for _ in 0..200 {
+        let mut jtj = DMatrix::<f64>::zeros(p, p);
+        let mut jtr = DVector::<f64>::zeros(p);
+        for (&xi, &ti) in x.iter().zip(target) {
+            let r = log_mag(&th, n, xi, &mut grad) - ti;
+            let wt = if r < 0.0 { 100.0 } else { 1.0 };
+            for a in 0..p {
+                jtr[a] += wt * grad[a] * r;
+                for b in 0..p {
+                    jtj[(a, b)] += wt * grad[a] * grad[b];
+                }
+            }
+        }
+        let mut improved = false;
+        for _ in 0..10 {
+            let mut m = jtj.clone();
+            for a in 0..p {
+                m[(a, a)] += lambda * (1.0 + jtj[(a, a)]);
+            }
+            let Some(step) = m.lu().solve(&jtr) else {
+                lambda *= 10.0;
+                continue;
+            };
+            let trial: Vec<f64> = th.iter().zip(step.iter()).map(|(t, d)| t - d).collect();
+            let c = cost_of(&trial, &mut grad);
+            if c.is_finite() && c < cost {
+                let rel = (cost - c) / cost.max(1e-300);
+                th = trial;
+                cost = c;
+                lambda = (lambda / 3.0).max(1e-12);
+                improved = rel > 1e-12;
+                break;
+            }
+            lambda *= 10.0;
+        }
+        if !improved {
+            break;
+        }
+    }
+    (cost, th)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::test_util::tf;
+
+    fn sample(g: &TransferFunction, w: &[f64]) -> FrequencyData {
+        FrequencyData::new(w.to_vec(), vec![g.frequency_response(w).unwrap()]).unwrap()
+    }
+
+    fn logspace(a: f64, b: f64, n: usize) -> Vec<f64> {
+        (0..n)
+            .map(|i| 10f64.powf(a + (b - a) * i as f64 / (n - 1) as f64))
+            .collect()
+    }
+
+    #[test]
+    fn nyquist_counts_against_the_characteristic_polynomial() {
+        // P = k/(s + 1)^3 with C = 1 and no DOB: stable iff k < 8
+        let w = logspace(-3.0, 3.0, 2000);
+        let c = tf(&[1.0], &[1.0]);
+        for k in [0.5, 4.0, 7.5, 8.5, 20.0] {
+            let p = tf(&[k], &[1.0, 3.0, 3.0, 1.0]);
+            let n = nyquist(&sample(&p, &w), Dob::None, Some(&c), 0, Some(0)).unwrap();
+            assert_eq!(n[0].stable, k < 8.0, "k = {k}: {:?}", n[0]);
+            if k > 8.0 {
+                assert_eq!(n[0].closed_loop_unstable, 2);
+            }
+        }
+        // an unstable plant 2/(s - 1) with C = 1: stable (s + 1) with P = 1 counted
+        let p = tf(&[2.0], &[-1.0, 1.0]);
+        let n = nyquist(&sample(&p, &w), Dob::None, Some(&c), 1, Some(0)).unwrap();
+        assert!(n[0].stable && n[0].encirclements == 1, "{:?}", n[0]);
+        let n = nyquist(&sample(&p, &w), Dob::None, Some(&c), 0, Some(0)).unwrap();
+        assert!(!n[0].stable);
+    }
+
+    #[test]
+    fn bad_data_are_named() {
+        let e = FrequencyData::new(vec![1.0], vec![vec![Complex64::new(1.0, 0.0)]]).unwrap_err();
+        assert!(e.to_string().contains("at least 2"), "{e}");
+        let one = Complex64::new(1.0, 0.0);
+        let e = FrequencyData::new(vec![1.0, 1.0], vec![vec![one, one]]).unwrap_err();
+        assert!(e.to_string().contains("strictly increasing"), "{e}");
+        let nan = Complex64::new(f64::NAN, 0.0);
+        let e = FrequencyData::new(vec![1.0, 2.0], vec![vec![one, nan]]).unwrap_err();
+        assert!(e.to_string().contains("omega[1] = 2"), "{e}");
+    }
+
+    #[test]
+    fn fitted_weight_bounds_and_is_minimum_phase() {
+        // a lead-like uncertainty 0.1 (s/2 + 1)/(s/200 + 1), sampled, bounded by a fit of order 1
+        let u = tf(&[0.1, 0.05], &[1.0, 0.005]);
+        let w = logspace(-1.0, 4.0, 300);
+        let m: Vec<f64> = u
+            .frequency_response(&w)
+            .unwrap()
+            .iter()
+            .map(|v| v.norm())
+            .collect();
+        let (fit, order) = fit_weight(&w, &m, 1).unwrap();
+        assert_eq!(order, 1);
+        let r = fit.frequency_response(&w).unwrap();
+        for (r, m) in r.iter().zip(&m) {
+            assert!(
+                r.norm() >= *m && r.norm() <= m * 1.01,
+                "{} vs {m}",
+                r.norm()
+            );
+        }
+        assert!(fit.is_stable().unwrap());
+        assert!(fit.zeros().unwrap().iter().all(|z| z.re < 0.0));
+    }
+}

@@ -1,0 +1,170 @@
+"""The DOB loop with measured frequency-response data (section 2.4): sensitivities on data,
+Nyquist stability with a measured plant against characteristic roots, the multiplicative
+uncertainty and a fitted weight that bounds it. The data are models sampled on non-uniform,
+noisy grids, as real measurements are.
+"""
+
+from __future__ import annotations
+
+import control as ct
+import numpy as np
+import pytest
+
+import dobkit
+from dobkit import DimensionError, InvalidValueError
+
+RNG = np.random.default_rng(3)
+
+
+def measured_grid(lo: float, hi: float, n: int) -> np.ndarray:
+    """Sorted random log-spaced frequencies (a swept-sine grid is not log-uniform)."""
+    return np.sort(10 ** RNG.uniform(lo, hi, n))
+
+
+def noisy(h: np.ndarray, rel: float = 0.01, deg: float = 0.5) -> np.ndarray:
+    mag = 1 + rel * RNG.standard_normal(h.shape)
+    ph = np.deg2rad(deg) * RNG.standard_normal(h.shape)
+    return h * mag * np.exp(1j * ph)
+
+
+def two_mass(m1: float, m2: float, k: float, c: float) -> ct.TransferFunction:
+    """Motor-side position over force of a two-mass stage."""
+    s = ct.tf("s")
+    return (m2 * s**2 + c * s + k) / (s**2 * (m1 * m2 * s**2 + (m1 + m2) * (c * s + k)))
+
+
+def test_sensitivities_on_data_match_the_model_loop():
+    s = dobkit.tf("s")
+    P = two_mass(0.8, 0.3, 4e4, 2.0)
+    Pn = 1 / (1.1 * s**2)
+    C = (400 + 40 * s) / (0.002 * s + 1)
+    q = dobkit.design_q(Pn, cutoff=60.0, integrators=2)
+    w = measured_grid(-1, 3.5, 700)
+    loop = dobkit.frd_loop((w, P(1j * w)), q, C)
+    # the same loop from the exact model's transfer functions, evaluated at w
+    model = dobkit.dob_loop(dobkit.as_tf(P), q, C)
+    for name in ("S", "T"):
+        want = model[name].frequency_response(w)
+        assert np.allclose(loop.__getattribute__(name)[0], want, rtol=1e-9, atol=1e-12)
+    # and L against python-control's own algebra
+    K = ct.tf(*[np.asarray(v) for v in (q.QPn_inv(Pn).num, q.QPn_inv(Pn).den)])
+    Qc = ct.tf(q.num, q.den)
+    Cc = ct.tf(C.num, C.den)
+    L = P * (K + Cc) / (1 - Qc)
+    assert np.allclose(loop.L[0], L(1j * w), rtol=1e-8)
+    peaks = loop.peaks()
+    i = int(np.argmax(np.abs(loop.S[0])))
+    assert peaks["S"] == (pytest.approx(abs(loop.S[0, i])), pytest.approx(w[i]))
+
+
+@pytest.mark.parametrize("cutoff", [5.0, 30.0, 80.0, 200.0, 600.0, 2000.0])
+def test_nyquist_on_noisy_data_against_characteristic_roots(cutoff):
+    # the two-mass stage under a rigid-body DOB: stable or not depending on the cutoff
+    s = dobkit.tf("s")
+    P = two_mass(0.8, 0.3, 4e4, 2.0)
+    Pn = 1 / (1.1 * s**2)
+    C = (400 + 40 * s) / (0.002 * s + 1)
+    q = dobkit.design_q(Pn, cutoff=cutoff, integrators=2)
+    roots = np.roots(dobkit.dob_loop(dobkit.as_tf(P), q, C)["char_poly"])
+    margin = -np.max(roots.real)
+    w = measured_grid(-3, 5, 6000)
+    data = [(w, noisy(P(1j * w))) for _ in range(3)]
+    verdicts = dobkit.nyquist_stability(data, q, C, integrators=2)
+    assert len(verdicts) == 3
+    for v in verdicts:
+        assert v.stable == (margin > 0), (cutoff, v, margin)
+        assert v.integrators == 2 + 2  # the plant's two and 1 - Q's n_i = 2
+
+
+def test_nyquist_counts_an_unstable_plant():
+    # P = 1/(s - 1) stabilised by the DOB and C = 3: one RHP pole, one counter-clockwise turn
+    s = dobkit.tf("s")
+    P = 1 / (s - 1)
+    q = dobkit.design_q(1 / (s + 1), cutoff=20.0, integrators=1)
+    margin = -np.max(np.roots(dobkit.dob_loop(P, q, 3.0)["char_poly"]).real)
+    w = measured_grid(-4, 4, 4000)
+    h = P.frequency_response(w)
+    (v,) = dobkit.nyquist_stability((w, h), q, 3.0, unstable_poles=1, integrators=0)
+    assert v.stable == (margin > 0)
+    (wrong,) = dobkit.nyquist_stability((w, h), q, 3.0, unstable_poles=0, integrators=0)
+    assert wrong.stable != v.stable
+
+
+def test_coarse_or_short_data_cannot_decide():
+    s = dobkit.tf("s")
+    q = dobkit.design_q(1 / s, cutoff=10.0)
+    w = np.logspace(-2, 0.5, 30)  # ends before the crossover
+    with pytest.raises(InvalidValueError, match="extend past the loop's crossover"):
+        dobkit.nyquist_stability((w, 1 / (1j * w)), q, 50.0)
+    w = np.array([1e-3, 1e-2, 10.0, 1e5])  # jumps across the crossover
+    with pytest.raises(InvalidValueError, match="too coarse"):
+        dobkit.nyquist_stability((w, (1 / (1j * w)) * np.exp(-1j * w * 0.05)), q, 50.0)
+
+
+def test_uncertainty_and_the_robust_check_on_data():
+    s = dobkit.tf("s")
+    Pn = 1 / (1.1 * s**2)
+    C = (400 + 40 * s) / (0.002 * s + 1)
+    w = measured_grid(-1, 3.5, 4000)
+    sets = [two_mass(0.8, m2, 4e4 * kf, 2.0) for m2, kf in ((0.3, 1.0), (0.25, 0.8), (0.35, 1.2))]
+    data = [(w, noisy(P(1j * w))) for P in sets]
+    delta = dobkit.multiplicative_uncertainty(data, Pn)
+    want = np.abs(np.array([h for _, h in data]) / Pn.frequency_response(w) - 1)
+    assert np.allclose(delta, want, rtol=1e-12)
+    for cutoff in (20.0, 400.0):
+        D = dobkit.design_def(Pn, cutoff=cutoff, integrators=2, controller=C)
+        nyq, small_gain = D.robust_stability(plants=data)
+        T = np.abs(D.closed_loop()["T"].frequency_response(w))
+        assert small_gain.value == pytest.approx(np.max(delta * T), rel=1e-12)
+        # small gain is sufficient: when it passes, Nyquist must agree
+        if small_gain.passed:
+            assert nyq.passed
+
+
+def test_fitted_weight_bounds_every_measurement_and_is_minimum_phase():
+    s = dobkit.tf("s")
+    Pn = 1 / (1.1 * s**2)
+    w = measured_grid(-1, 3, 500)
+    data = [
+        (w, noisy(two_mass(0.8, m2, 4e4, 5.0)(1j * w), rel=0.03, deg=2)) for m2 in (0.2, 0.3, 0.4)
+    ]
+    bound = dobkit.multiplicative_uncertainty(data, Pn).max(axis=0)
+    for order in (1, 2, 3):
+        W = dobkit.fit_weight(data, Pn, order=order)
+        mag = np.abs(W.frequency_response(w))
+        assert np.all(mag >= bound)
+        assert W.is_stable() and np.all(np.real(W.zeros()) < 0)
+        # a real fit, not a constant: it follows the data within a decade on average
+        assert np.median(mag / bound) < 10
+    # a constant bound is what order 0 gives
+    W0 = dobkit.fit_weight((w, bound), order=0)
+    assert np.allclose(np.abs(W0.frequency_response(w)), bound.max())
+
+
+def test_python_control_frequency_response_data_is_accepted():
+    s = dobkit.tf("s")
+    q = dobkit.design_q(1 / s, cutoff=10.0)
+    w = np.logspace(-3, 4, 500)
+    frd = ct.frd(ct.tf([1.0], [1.3, 0.0]), w)
+    a = dobkit.frd_loop(frd, q, 2.0)
+    b = dobkit.frd_loop((w, 1 / (1.3j * w)), q, 2.0)
+    assert np.allclose(a.S, b.S, rtol=1e-12)
+    (v,) = dobkit.nyquist_stability(frd, q, 2.0)
+    assert v.stable
+
+
+@pytest.mark.parametrize(
+    "omega, H, err, match",
+    [
+        ([1.0], [1.0], InvalidValueError, "at least 2"),
+        ([1.0, 1.0, 2.0], [1, 1, 1], InvalidValueError, "strictly increasing"),
+        ([2.0, 1.0], [1, 1], InvalidValueError, "strictly increasing"),
+        ([1.0, 2.0], [1.0, np.nan], InvalidValueError, "omega\\[1\\] = 2"),
+        ([0.0, 2.0], [1.0, 1.0], InvalidValueError, "omega\\[0\\] = 0"),
+        ([1.0, 2.0], [1.0, 2.0, 3.0], DimensionError, "3 values"),
+        ([1.0, 2.0], "ab", TypeError, "complex"),
+    ],
+)
+def test_bad_frequency_data_is_named(omega, H, err, match):
+    with pytest.raises(err, match=match):
+        dobkit.FrequencyData(omega, H)
