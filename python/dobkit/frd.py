@@ -86,8 +86,10 @@ class FrequencyData:
 
 
 def as_frd(data: Any) -> FrequencyData:
-    """``data`` as :class:`FrequencyData`: itself, a ``control.FrequencyResponseData`` (SISO),
-    an ``(omega, H)`` pair, or a list of those on one grid.
+    """``data`` as :class:`FrequencyData`.
+
+    Accepts itself, a SISO ``control.FrequencyResponseData``, an ``(omega, H)`` pair, or a list
+    of those on one grid.
     """
     if isinstance(data, FrequencyData):
         return data
