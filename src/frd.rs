@@ -17,17 +17,18 @@ use crate::error::{Error, Result};
 use crate::poly::Poly;
 use crate::tf::TransferFunction;
 
-/// Frequency-response measurements of one plant: `h[m][i]` is measurement `m` at `omega[i]`.
-#[derive(Clone, Debug, PartialEq)]
-pub struct FrequencyData {
-    omega: Vec<f64>,
-    h: Vec<Vec<Complex64>>,
+/// Frequency-response measurements of one plant, borrowed: `h` is row-major, measurement `m`
+/// at `omega[i]` is `h[m * omega.len() + i]` (a numpy array's own memory, not copied).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrequencyData<'a> {
+    omega: &'a [f64],
+    h: &'a [Complex64],
 }
 
-impl FrequencyData {
-    /// Checks: at least 2 frequencies, finite, positive and strictly increasing; every value
-    /// finite; every measurement on the same grid.
-    pub fn new(omega: Vec<f64>, h: Vec<Vec<Complex64>>) -> Result<Self> {
+impl<'a> FrequencyData<'a> {
+    /// Checks: at least 2 frequencies, finite, positive and strictly increasing; at least one
+    /// measurement, every value finite; `h.len()` a multiple of `omega.len()`.
+    pub fn new(omega: &'a [f64], h: &'a [Complex64]) -> Result<Self> {
         if omega.len() < 2 {
             return Err(Error::InvalidValue(format!(
                 "frequency data need at least 2 frequencies, got {}",
@@ -51,39 +52,40 @@ impl FrequencyData {
                 omega[i - 1]
             )));
         }
-        if h.is_empty() {
-            return Err(Error::InvalidValue(
-                "frequency data need at least one measurement".into(),
-            ));
+        if h.is_empty() || h.len() % omega.len() != 0 {
+            return Err(Error::Dimension(format!(
+                "{} values are not whole measurements of {} frequencies",
+                h.len(),
+                omega.len()
+            )));
         }
-        for (m, row) in h.iter().enumerate() {
-            if row.len() != omega.len() {
-                return Err(Error::Dimension(format!(
-                    "measurement {m} has {} values for {} frequencies",
-                    row.len(),
-                    omega.len()
-                )));
-            }
-            if let Some((i, v)) = row
-                .iter()
-                .enumerate()
-                .find(|(_, v)| !(v.re.is_finite() && v.im.is_finite()))
-            {
-                return Err(Error::InvalidValue(format!(
-                    "measurement {m} has a non-finite value {v} at omega[{i}] = {}",
-                    omega[i]
-                )));
-            }
+        if let Some(k) = h
+            .iter()
+            .position(|v| !(v.re.is_finite() && v.im.is_finite()))
+        {
+            let (m, i) = (k / omega.len(), k % omega.len());
+            return Err(Error::InvalidValue(format!(
+                "measurement {m} has a non-finite value {} at omega[{i}] = {}",
+                h[k], omega[i]
+            )));
         }
         Ok(Self { omega, h })
     }
     /// The frequencies, rad/s.
-    pub fn omega(&self) -> &[f64] {
-        &self.omega
+    pub fn omega(&self) -> &'a [f64] {
+        self.omega
     }
-    /// The measurements.
-    pub fn values(&self) -> &[Vec<Complex64>] {
-        &self.h
+    /// Number of measurements.
+    pub fn len(&self) -> usize {
+        self.h.len() / self.omega.len()
+    }
+    /// Never true (there is at least one measurement).
+    pub fn is_empty(&self) -> bool {
+        self.h.is_empty()
+    }
+    /// The measurements, one slice each.
+    pub fn rows(&self) -> std::slice::Chunks<'a, Complex64> {
+        self.h.chunks(self.omega.len())
     }
 }
 
@@ -124,69 +126,158 @@ fn model(omega: &[f64], dob: Dob<'_>, c: Option<&TransferFunction>) -> Result<Mo
     })
 }
 
-/// The loop on each measurement: `S`, `T`, `L` at the data frequencies, and `Q`, `1 - Q`.
-#[derive(Clone, Debug)]
-pub struct FrdLoop {
-    /// `Q(j w)` (a model).
-    pub q: Vec<Complex64>,
-    /// `1 - Q(j w)`.
-    pub one_minus_q: Vec<Complex64>,
-    /// `S` per measurement.
-    pub s: Vec<Vec<Complex64>>,
-    /// `T = 1 - S` per measurement.
-    pub t: Vec<Vec<Complex64>>,
-    /// The loop gain broken at the plant input, `L = P (K + C) / (1 - Q)`, per measurement.
-    pub l: Vec<Vec<Complex64>>,
-}
+/// The model part of the loop on the data grid: `(Q, 1 - Q)`.
+pub type ModelResponse = (Vec<Complex64>, Vec<Complex64>);
 
-/// `S`, `T` and `L` of the DOB loop with the measured plant, per measurement.
-pub fn frd_loop(
-    data: &FrequencyData,
+/// `S`, `T` and `L = P (K + C) / (1 - Q)` of the DOB loop with the measured plant, written
+/// row-major into `s`, `t`, `l` (each `data.len() * omega.len()`); returns `Q` and `1 - Q`.
+/// One pass per measurement, in parallel: `1 / (1 - Q + P (K + C))` once per point.
+pub fn frd_loop_into(
+    data: &FrequencyData<'_>,
     dob: Dob<'_>,
     c: Option<&TransferFunction>,
-) -> Result<FrdLoop> {
-    let m = model(&data.omega, dob, c)?;
-    let per: Vec<(Vec<Complex64>, Vec<Complex64>, Vec<Complex64>)> = data
-        .h
-        .par_iter()
-        .map(|p| {
-            let n = p.len();
-            let (mut s, mut t, mut l) = (
-                Vec::with_capacity(n),
-                Vec::with_capacity(n),
-                Vec::with_capacity(n),
-            );
-            for ((p, kc), omq) in p.iter().zip(&m.k_plus_c).zip(&m.one_minus_q) {
-                let pk = p * kc;
-                let den = omq + pk;
-                s.push(omq / den);
-                t.push(pk / den);
-                l.push(pk / omq);
-            }
-            (s, t, l)
-        })
-        .collect();
-    let mut out = FrdLoop {
-        q: m.q,
-        one_minus_q: m.one_minus_q,
-        s: Vec::with_capacity(per.len()),
-        t: Vec::with_capacity(per.len()),
-        l: Vec::with_capacity(per.len()),
-    };
-    for (s, t, l) in per {
-        out.s.push(s);
-        out.t.push(t);
-        out.l.push(l);
+    s: &mut [Complex64],
+    t: &mut [Complex64],
+    l: &mut [Complex64],
+) -> Result<ModelResponse> {
+    let n = data.omega.len();
+    if [s.len(), t.len(), l.len()]
+        .iter()
+        .any(|&k| k != data.h.len())
+    {
+        return Err(Error::Dimension(format!(
+            "frd_loop: the output buffers must hold {} values",
+            data.h.len()
+        )));
     }
-    Ok(out)
+    let m = model(data.omega, dob, c)?;
+    let inv_omq: Vec<Complex64> = m.one_minus_q.iter().map(|v| v.inv()).collect();
+    s.par_chunks_mut(n)
+        .zip(t.par_chunks_mut(n))
+        .zip(l.par_chunks_mut(n))
+        .zip(data.h.par_chunks(n))
+        .for_each(|(((s, t), l), p)| {
+            for i in 0..n {
+                let pk = p[i] * m.k_plus_c[i];
+                let inv = (m.one_minus_q[i] + pk).inv();
+                s[i] = m.one_minus_q[i] * inv;
+                t[i] = pk * inv;
+                l[i] = pk * inv_omq[i];
+            }
+        });
+    Ok((m.q, m.one_minus_q))
 }
 
-/// The largest `|v|` and the frequency where it is.
-pub fn data_peak(omega: &[f64], v: &[Complex64]) -> (f64, f64) {
-    v.iter()
-        .zip(omega)
-        .map(|(v, &w)| (v.norm(), w))
-        .fold((0.0, f64::NAN), |a, b| if b.0 > a.0 { b } else { a })
+/// The analysis of section 2.4 on data, per measurement, in one pass over the data (nothing
+/// per point is kept): the peaks of `|S|` and `|T|` on the data, the robust check
+/// `max |Delta T_n|` (`Delta = P / P_n - 1`, `T_n` the nominal loop's `T`), each with its
+/// frequency, and the envelope `max_k |Delta_k|` over the measurements at each frequency.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FrdSummary {
+    /// `(max |S|, omega)` per measurement.
+    pub s_peak: Vec<(f64, f64)>,
+    /// `(max |T|, omega)` per measurement.
+    pub t_peak: Vec<(f64, f64)>,
+    /// `(max |Delta T_n|, omega)` per measurement.
+    pub robust: Vec<(f64, f64)>,
+    /// `max_k |Delta_k(j omega_i)|`.
+    pub envelope: Vec<f64>,
+}
+
+/// [`FrdSummary`] of the DOB loop with the measured plant and the nominal `nominal`.
+pub fn frd_summary(
+    data: &FrequencyData<'_>,
+    dob: Dob<'_>,
+    c: Option<&TransferFunction>,
+    nominal: &TransferFunction,
+) -> Result<FrdSummary> {
+    let w = data.omega;
+    let n = w.len();
+    let m = model(w, dob, c)?;
+    if nominal.is_discrete() {
+        return Err(Error::Timebase(
+            "the nominal plant must be continuous for frequency data".into(),
+        ));
+    }
+    let pn = nominal.frequency_response(w)?;
+    if let Some(i) = pn.iter().position(|v| v.norm() == 0.0) {
+        return Err(Error::ZeroDivision(format!(
+            "the nominal plant is zero at omega = {} rad/s",
+            w[i]
+        )));
+    }
+    let inv_pn: Vec<Complex64> = pn.iter().map(|v| v.inv()).collect();
+    // |T_n|^2 of the nominal loop, a model; squares throughout (a hypot per point would
+    // cost more than the rest of the pass)
+    let t_n2: Vec<f64> = (0..n)
+        .map(|i| {
+            let pk = pn[i] * m.k_plus_c[i];
+            (pk / (m.one_minus_q[i] + pk)).norm_sqr()
+        })
+        .collect();
+    // the models as separate real and imaginary arrays, so that the per-point pass below is
+    // plain f64 arithmetic the compiler vectorises; squares throughout (no hypot), one
+    // division per point
+    let split =
+        |v: &[Complex64]| -> (Vec<f64>, Vec<f64>) { v.iter().map(|c| (c.re, c.im)).unzip() };
+    let (kr, ki) = split(&m.k_plus_c);
+    let (or, oi) = split(&m.one_minus_q);
+    let (pr_, pi_) = split(&inv_pn);
+    let omq2: Vec<f64> = m.one_minus_q.iter().map(|v| v.norm_sqr()).collect();
+    type Row = ((f64, f64), (f64, f64), (f64, f64));
+    // the largest value by a branch-free (vectorised) reduction, then where it is
+    let argmax = |v: &[f64]| -> (f64, f64) {
+        let top = v.iter().fold(0.0, |a: f64, &b| if b > a { b } else { a });
+        match v.iter().position(|&x| x == top) {
+            Some(i) if top > 0.0 => (top, w[i]),
+            _ => (0.0, f64::NAN),
+        }
+    };
+    let (rows, envelope2): (Vec<Row>, Vec<f64>) = data
+        .h
+        .par_chunks(n)
+        .fold(
+            || (Vec::new(), vec![0.0f64; n]),
+            |(mut rows, mut env), p| {
+                let (mut s2, mut t2, mut r2) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+                // every slice cut to n: no bounds checks in the loop, so it vectorises
+                let (p, kr, ki, or, oi) = (&p[..n], &kr[..n], &ki[..n], &or[..n], &oi[..n]);
+                let (pr_, pi_, omq2, t_n2) = (&pr_[..n], &pi_[..n], &omq2[..n], &t_n2[..n]);
+                let (s2b, t2b, r2b, envb) =
+                    (&mut s2[..n], &mut t2[..n], &mut r2[..n], &mut env[..n]);
+                for i in 0..n {
+                    let (a, b) = (p[i].re, p[i].im);
+                    let (pkr, pki) = (a * kr[i] - b * ki[i], a * ki[i] + b * kr[i]);
+                    let (dr, di) = (or[i] + pkr, oi[i] + pki);
+                    let r = 1.0 / (dr * dr + di * di);
+                    s2b[i] = omq2[i] * r;
+                    t2b[i] = (pkr * pkr + pki * pki) * r;
+                    let (er, ei) = (a * pr_[i] - b * pi_[i] - 1.0, a * pi_[i] + b * pr_[i]);
+                    let d2 = er * er + ei * ei;
+                    r2b[i] = d2 * t_n2[i];
+                    envb[i] = if d2 > envb[i] { d2 } else { envb[i] };
+                }
+                rows.push((argmax(&s2), argmax(&t2), argmax(&r2)));
+                (rows, env)
+            },
+        )
+        .reduce(
+            || (Vec::new(), vec![0.0f64; n]),
+            |(mut a, mut ea), (b, eb)| {
+                a.extend(b);
+                for (x, y) in ea.iter_mut().zip(eb) {
+                    *x = x.max(y);
+                }
+                (a, ea)
+            },
+        );
+    let root = |(v, w): (f64, f64)| (v.sqrt(), w);
+    Ok(FrdSummary {
+        s_peak: rows.iter().map(|r| root(r.0)).collect(),
+        t_peak: rows.iter().map(|r| root(r.1)).collect(),
+        robust: rows.iter().map(|r| root(r.2)).collect(),
+        envelope: envelope2.into_iter().map(f64::sqrt).collect(),
+    })
 }
 
 /// Nyquist's verdict on the loop with one measured plant.
@@ -213,13 +304,13 @@ pub struct Nyquist {
 /// asymptote (within 30 degrees) and end where `|L| < 0.5`; consecutive points may not turn
 /// `1 + L` by more than 90 degrees (the count would be ambiguous). Errors name which.
 pub fn nyquist(
-    data: &FrequencyData,
+    data: &FrequencyData<'_>,
     dob: Dob<'_>,
     c: Option<&TransferFunction>,
     plant_unstable: usize,
     plant_integrators: Option<usize>,
 ) -> Result<Vec<Nyquist>> {
-    let m = model(&data.omega, dob, c)?;
+    let m = model(data.omega, dob, c)?;
     // the model part M = F_2 / F_1: its RHP poles exact, its integrators from the valuations
     let v1 = m.f1.valuation();
     let v2 = m.f2.valuation();
@@ -237,9 +328,8 @@ pub fn nyquist(
         }
     }
     let model_int = v1 as i64 - v2 as i64;
-    let w = &data.omega;
-    data.h
-        .iter()
+    let w = data.omega;
+    data.rows()
         .enumerate()
         .map(|(k, p)| {
             let np = match plant_integrators {
@@ -340,33 +430,41 @@ pub fn nyquist(
         .collect()
 }
 
-/// `|P / P_n - 1|` per measurement: the multiplicative uncertainty of the data.
-pub fn multiplicative_uncertainty(
-    data: &FrequencyData,
+/// `|P / P_n - 1|` per measurement (the multiplicative uncertainty of the data), row-major
+/// into `out`.
+pub fn multiplicative_uncertainty_into(
+    data: &FrequencyData<'_>,
     nominal: &TransferFunction,
-) -> Result<Vec<Vec<f64>>> {
+    out: &mut [f64],
+) -> Result<()> {
     if nominal.is_discrete() {
         return Err(Error::Timebase(
             "the nominal plant must be continuous for frequency data".into(),
         ));
     }
-    let pn = nominal.frequency_response(&data.omega)?;
+    if out.len() != data.h.len() {
+        return Err(Error::Dimension(format!(
+            "multiplicative_uncertainty: the output must hold {} values",
+            data.h.len()
+        )));
+    }
+    let pn = nominal.frequency_response(data.omega)?;
     if let Some(i) = pn.iter().position(|v| v.norm() == 0.0) {
         return Err(Error::ZeroDivision(format!(
             "the nominal plant is zero at omega = {} rad/s",
             data.omega[i]
         )));
     }
-    Ok(data
-        .h
-        .iter()
-        .map(|p| {
-            p.iter()
-                .zip(&pn)
-                .map(|(p, n)| (p / n - 1.0).norm())
-                .collect()
-        })
-        .collect())
+    let inv: Vec<Complex64> = pn.iter().map(|v| v.inv()).collect();
+    let n = data.omega.len();
+    out.par_chunks_mut(n)
+        .zip(data.h.par_chunks(n))
+        .for_each(|(o, p)| {
+            for i in 0..n {
+                o[i] = (p[i] * inv[i] - 1.0).norm();
+            }
+        });
+    Ok(())
 }
 
 /// A stable, minimum-phase `W(s)` of order `order` with `|W(j w_i)| >= bound_i` at every given
@@ -533,8 +631,8 @@ mod tests {
     use super::*;
     use crate::test_util::tf;
 
-    fn sample(g: &TransferFunction, w: &[f64]) -> FrequencyData {
-        FrequencyData::new(w.to_vec(), vec![g.frequency_response(w).unwrap()]).unwrap()
+    fn sample(g: &TransferFunction, w: &[f64]) -> Vec<Complex64> {
+        g.frequency_response(w).unwrap()
     }
 
     fn logspace(a: f64, b: f64, n: usize) -> Vec<f64> {
@@ -550,7 +648,15 @@ mod tests {
         let c = tf(&[1.0], &[1.0]);
         for k in [0.5, 4.0, 7.5, 8.5, 20.0] {
             let p = tf(&[k], &[1.0, 3.0, 3.0, 1.0]);
-            let n = nyquist(&sample(&p, &w), Dob::None, Some(&c), 0, Some(0)).unwrap();
+            let h = sample(&p, &w);
+            let n = nyquist(
+                &FrequencyData::new(&w, &h).unwrap(),
+                Dob::None,
+                Some(&c),
+                0,
+                Some(0),
+            )
+            .unwrap();
             assert_eq!(n[0].stable, k < 8.0, "k = {k}: {:?}", n[0]);
             if k > 8.0 {
                 assert_eq!(n[0].closed_loop_unstable, 2);
@@ -558,21 +664,31 @@ mod tests {
         }
         // an unstable plant 2/(s - 1) with C = 1: stable (s + 1) with P = 1 counted
         let p = tf(&[2.0], &[-1.0, 1.0]);
-        let n = nyquist(&sample(&p, &w), Dob::None, Some(&c), 1, Some(0)).unwrap();
+        let h = sample(&p, &w);
+        let d = FrequencyData::new(&w, &h).unwrap();
+        let n = nyquist(&d, Dob::None, Some(&c), 1, Some(0)).unwrap();
         assert!(n[0].stable && n[0].encirclements == 1, "{:?}", n[0]);
-        let n = nyquist(&sample(&p, &w), Dob::None, Some(&c), 0, Some(0)).unwrap();
+        let n = nyquist(
+            &FrequencyData::new(&w, &h).unwrap(),
+            Dob::None,
+            Some(&c),
+            0,
+            Some(0),
+        )
+        .unwrap();
         assert!(!n[0].stable);
     }
 
     #[test]
     fn bad_data_are_named() {
-        let e = FrequencyData::new(vec![1.0], vec![vec![Complex64::new(1.0, 0.0)]]).unwrap_err();
-        assert!(e.to_string().contains("at least 2"), "{e}");
         let one = Complex64::new(1.0, 0.0);
-        let e = FrequencyData::new(vec![1.0, 1.0], vec![vec![one, one]]).unwrap_err();
+        let e = FrequencyData::new(&[1.0], &[one]).unwrap_err();
+        assert!(e.to_string().contains("at least 2"), "{e}");
+        let e = FrequencyData::new(&[1.0, 1.0], &[one, one]).unwrap_err();
         assert!(e.to_string().contains("strictly increasing"), "{e}");
         let nan = Complex64::new(f64::NAN, 0.0);
-        let e = FrequencyData::new(vec![1.0, 2.0], vec![vec![one, nan]]).unwrap_err();
+        let e = FrequencyData::new(&[1.0, 2.0], &[one, one, one, nan]).unwrap_err();
+        assert!(e.to_string().contains("measurement 1"), "{e}");
         assert!(e.to_string().contains("omega[1] = 2"), "{e}");
     }
 

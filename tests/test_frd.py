@@ -168,3 +168,25 @@ def test_python_control_frequency_response_data_is_accepted():
 def test_bad_frequency_data_is_named(omega, H, err, match):
     with pytest.raises(err, match=match):
         dobkit.FrequencyData(omega, H)
+
+
+def test_analysis_pass_against_the_arrays_and_numpy():
+    s = dobkit.tf("s")
+    Pn = 1 / (1.1 * s**2)
+    C = (400 + 40 * s) / (0.002 * s + 1)
+    q = dobkit.design_q(Pn, cutoff=60.0, integrators=2)
+    w = measured_grid(-1, 3.5, 3000)
+    data = [(w, noisy(two_mass(0.8, m2, 4e4, 2.0)(1j * w))) for m2 in (0.2, 0.3, 0.4, 0.5)]
+    a = dobkit.frd_analysis(data, q, C)
+    loop = dobkit.frd_loop(data, q, C)
+    for peak, arr in ((a.S_peak, loop.S), (a.T_peak, loop.T)):
+        mag = np.abs(arr)
+        assert np.allclose(peak[:, 0], mag.max(axis=1), rtol=1e-12)
+        assert np.array_equal(peak[:, 1], w[np.argmax(mag, axis=1)])
+    # the robust check with numpy: |P/P_n - 1| |T_n|, T_n of the nominal loop
+    H = np.array([h for _, h in data])
+    delta = np.abs(H / Pn.frequency_response(w) - 1)
+    tn = np.abs(dobkit.DefDesign(Pn, q, C).closed_loop()["T"].frequency_response(w))
+    assert np.allclose(a.robust[:, 0], (delta * tn).max(axis=1), rtol=1e-9)
+    assert np.allclose(a.envelope, delta.max(axis=0), rtol=1e-12)
+    assert a.passed == bool(np.all((delta * tn).max(axis=1) < 1))

@@ -25,10 +25,12 @@ from dobkit._core import (
 from dobkit.def_design import Check, DefDesign, design_def, stable_cutoffs
 from dobkit.exceptions import *  # noqa: F403 - the hierarchy, listed once in exceptions.__all__
 from dobkit.frd import (
+    FrdAnalysis,
     FrdLoop,
     FrequencyData,
     NyquistVerdict,
     fit_weight,
+    frd_analysis,
     frd_loop,
     multiplicative_uncertainty,
     nyquist_stability,
@@ -88,6 +90,8 @@ __all__ = [
     "fast_polynomial",
     "FrequencyData",
     "FrdLoop",
+    "FrdAnalysis",
+    "frd_analysis",
     "frd_loop",
     "NyquistVerdict",
     "nyquist_stability",

@@ -51,6 +51,7 @@ __all__ = [
     "_fit_weight",
     "_frd_check",
     "_frd_loop",
+    "_frd_summary",
     "_margins",
     "_max_cutoff_for_delay",
     "_merge_bodies",
@@ -1656,3 +1657,16 @@ def _fit_weight(
     omega: npt.NDArray[np.float64], bound: npt.NDArray[np.float64], order: int
 ) -> tuple[TransferFunction, int]:
     """Core of :func:`dobkit.fit_weight`: ``(W, order)`` bounding ``bound`` at ``omega``."""
+
+def _frd_summary(
+    omega: npt.NDArray[np.float64],
+    h: npt.NDArray[np.complex128],
+    Q: SystemLike | None,
+    C: SystemLike | None,
+    nominal: SystemLike | None,
+    pn: SystemLike,
+) -> dict[str, npt.NDArray[np.float64]]:
+    """Core of :func:`dobkit.frd_analysis`: per measurement the peaks of ``|S|``, ``|T|`` and
+    ``|Delta T_n|`` on the data (``Delta = P / pn - 1``) with their frequencies, shape
+    ``(n, 2)`` each, and the envelope ``max_k |Delta_k|``.
+    """

@@ -326,7 +326,7 @@ class DefDesign:
 
     def _frd_checks(self, plants: Any) -> list[Check]:
         """Section 2.4 on measured data: Nyquist per measurement and ``|Delta T| < 1``."""
-        from dobkit.frd import as_frd, multiplicative_uncertainty, nyquist_stability
+        from dobkit.frd import as_frd, frd_analysis, nyquist_stability
 
         data = as_frd(plants)
         verdicts = nyquist_stability(data, self.Q, self.controller)
@@ -341,12 +341,9 @@ class DefDesign:
                 f"unstable measurements {bad}" if bad else f"{len(verdicts)} measurements",
             )
         ]
-        T = self.closed_loop()["T"] if self.controller is not None else self.Q
-        t = np.abs(T.frequency_response(data.omega))
-        delta = multiplicative_uncertainty(data, self._true(None))
-        prod = delta * t[None, :]
-        k, i = np.unravel_index(int(np.argmax(prod)), prod.shape)
-        worst = float(prod[k, i])
+        a = frd_analysis(data, self.Q, self.controller, nominal=self.plant)
+        k = int(np.argmax(a.robust[:, 0]))
+        worst, at = float(a.robust[k, 0]), float(a.robust[k, 1])
         out.append(
             Check(
                 "robust stability on the data max |Delta T|",
@@ -354,7 +351,7 @@ class DefDesign:
                 1.0,
                 "<",
                 worst < 1.0,
-                f"measurement {k} at omega = {data.omega[i]:.4g} rad/s",
+                f"measurement {k} at omega = {at:.4g} rad/s",
             )
         )
         return out

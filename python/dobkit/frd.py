@@ -23,11 +23,13 @@ from dobkit.exceptions import DimensionError, InvalidValueError
 from dobkit.interop import as_tf
 
 __all__ = [
+    "FrdAnalysis",
     "FrdLoop",
     "FrequencyData",
     "NyquistVerdict",
     "as_frd",
     "fit_weight",
+    "frd_analysis",
     "frd_loop",
     "multiplicative_uncertainty",
     "nyquist_stability",
@@ -186,6 +188,69 @@ def frd_loop(P: Any, Q: Any, C: Any = None, *, nominal: Any = None) -> FrdLoop:
     d = as_frd(P)
     out = _core._frd_loop(d.omega, d.H, Q, C, nominal)
     return FrdLoop(d.omega, out["Q"], out["1 - Q"], out["S"], out["T"], out["L"])
+
+
+@dataclass(frozen=True)
+class FrdAnalysis:
+    """Section 2.4 on measured data, per measurement (one pass over the data).
+
+    Attributes
+    ----------
+    omega : ndarray
+        The data frequencies.
+    S_peak, T_peak : ndarray
+        ``(n_measurements, 2)``: the largest ``|S|`` / ``|T|`` on the data and its frequency.
+    robust : ndarray
+        ``(n_measurements, 2)``: ``max |Delta T_n|`` (``Delta = P / P_n - 1``, ``T_n`` the
+        nominal loop's complementary sensitivity) and its frequency; below 1 is the small-gain
+        check of section 2.4 on the data.
+    envelope : ndarray
+        ``max_k |Delta_k|`` at each frequency (what :func:`fit_weight` bounds).
+    """
+
+    omega: npt.NDArray[np.float64]
+    S_peak: npt.NDArray[np.float64]
+    T_peak: npt.NDArray[np.float64]
+    robust: npt.NDArray[np.float64]
+    envelope: npt.NDArray[np.float64]
+
+    @property
+    def passed(self) -> bool:
+        """``max |Delta T_n| < 1`` for every measurement."""
+        return bool(np.all(self.robust[:, 0] < 1.0))
+
+
+def frd_analysis(P: Any, Q: Any, C: Any = None, *, nominal: Any = None) -> FrdAnalysis:
+    """Peaks on the data and the robust check ``|Delta T_n| < 1`` of section 2.4.
+
+    Everything :func:`frd_loop` would give arrays for, reduced to what a design check reads,
+    in one pass over the data (nothing per point is stored).
+
+    Parameters
+    ----------
+    P : frequency data
+        The measured plant (one or many measurements).
+    Q : QFilter or system
+        The DOB filter; ``P_n`` is its nominal (a QFilter's design plant, or ``nominal``).
+    C : system, optional
+        The feedback controller.
+
+    Examples
+    --------
+    >>> import numpy as np, dobkit
+    >>> s = dobkit.tf("s")
+    >>> q = dobkit.design_q(1 / s, cutoff=10.0)
+    >>> w = np.logspace(-2, 3, 400)
+    >>> a = dobkit.frd_analysis((w, 1 / (1.3j * w)), q, 2.0)
+    >>> a.passed, round(float(a.robust[0, 0]), 4)
+    (True, 0.2525)
+    """
+    d = as_frd(P)
+    pn = nominal if nominal is not None else getattr(Q, "nominal", None)
+    if pn is None:
+        raise InvalidValueError("frd_analysis needs P_n: pass a QFilter or nominal=")
+    out = _core._frd_summary(d.omega, d.H, Q, C, nominal, pn)
+    return FrdAnalysis(d.omega, out["S"], out["T"], out["robust"], out["envelope"])
 
 
 @dataclass(frozen=True)

@@ -1,8 +1,11 @@
-//! Bindings of the DOB loop with measured frequency-response data (section 2.4): arrays in,
-//! arrays out; :mod:`dobkit.frd` adds the data object and the conversions.
+//! Bindings of the DOB loop with measured frequency-response data (section 2.4): numpy arrays
+//! in (viewed, not copied), numpy arrays out; :mod:`dobkit.frd` adds the data object and the
+//! conversions.
 
 use num_complex::Complex64;
-use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
+use numpy::{
+    PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
+};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -10,18 +13,12 @@ use super::def::with_dob;
 use super::lti::{system_tf, PyTransferFunction};
 use crate::frd::{self, FrequencyData};
 
-fn data(
-    omega: PyReadonlyArray1<'_, f64>,
-    h: PyReadonlyArray2<'_, Complex64>,
-) -> PyResult<FrequencyData> {
-    let omega = omega.as_array().to_vec();
-    let h = h.as_array();
-    let rows = h.outer_iter().map(|r| r.to_vec()).collect();
-    Ok(FrequencyData::new(omega, rows)?)
-}
-
-fn rows<'py>(py: Python<'py>, v: &[Vec<Complex64>]) -> PyResult<Bound<'py, PyArray2<Complex64>>> {
-    Ok(PyArray2::from_vec2(py, v)?)
+/// The C-contiguous memory of the numpy arrays as frequency data, checked.
+fn view<'a>(
+    omega: &'a PyReadonlyArray1<'_, f64>,
+    h: &'a PyReadonlyArray2<'_, Complex64>,
+) -> PyResult<FrequencyData<'a>> {
+    Ok(FrequencyData::new(omega.as_slice()?, h.as_slice()?)?)
 }
 
 /// Core of :func:`dobkit.frd_loop`: ``Q``, ``1 - Q`` (models) and ``S``, ``T``, ``L`` per
@@ -38,17 +35,55 @@ fn frd_loop<'py>(
     nominal: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let py = omega.py();
-    let d = data(omega, h)?;
+    let d = view(&omega, &h)?;
     let c = C.filter(|c| !c.is_none()).map(system_tf).transpose()?;
-    let l = with_dob(Q, nominal, |dob| {
-        Ok(py.detach(|| frd::frd_loop(&d, dob, c.as_ref()))?)
+    let (rows, cols) = (h.shape()[0], h.shape()[1]);
+    // numpy's zeros are calloc'd: the one write below is the first touch of the pages
+    let arrays = [(); 3].map(|_| PyArray2::<Complex64>::zeros(py, [rows, cols], false));
+    let [mut s, mut t, mut l] = arrays.each_ref().map(|a| a.readwrite());
+    let (s_buf, t_buf, l_buf) = (s.as_slice_mut()?, t.as_slice_mut()?, l.as_slice_mut()?);
+    let (q, omq) = with_dob(Q, nominal, |dob| {
+        Ok(py.detach(|| frd::frd_loop_into(&d, dob, c.as_ref(), s_buf, t_buf, l_buf))?)
     })?;
     let out = PyDict::new(py);
-    out.set_item("Q", PyArray1::from_vec(py, l.q))?;
-    out.set_item("1 - Q", PyArray1::from_vec(py, l.one_minus_q))?;
-    out.set_item("S", rows(py, &l.s)?)?;
-    out.set_item("T", rows(py, &l.t)?)?;
-    out.set_item("L", rows(py, &l.l)?)?;
+    out.set_item("Q", PyArray1::from_vec(py, q))?;
+    out.set_item("1 - Q", PyArray1::from_vec(py, omq))?;
+    for (name, a) in ["S", "T", "L"].iter().zip(&arrays) {
+        out.set_item(*name, a)?;
+    }
+    Ok(out)
+}
+
+/// Core of :func:`dobkit.frd_analysis`: per measurement the peaks of ``|S|``, ``|T|`` and
+/// ``|Delta T_n|`` on the data (``Delta = P / pn - 1``) with their frequencies, shape
+/// ``(n, 2)`` each, and the envelope ``max_k |Delta_k|``.
+#[pyfunction]
+#[pyo3(name = "_frd_summary", signature = (omega, h, Q, C, nominal, pn))]
+#[allow(non_snake_case)]
+fn frd_summary<'py>(
+    omega: PyReadonlyArray1<'py, f64>,
+    h: PyReadonlyArray2<'py, Complex64>,
+    Q: Option<&Bound<'py, PyAny>>,
+    C: Option<&Bound<'py, PyAny>>,
+    nominal: Option<&Bound<'py, PyAny>>,
+    pn: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let py = omega.py();
+    let d = view(&omega, &h)?;
+    let c = C.filter(|c| !c.is_none()).map(system_tf).transpose()?;
+    let pn = system_tf(pn)?;
+    let sum = with_dob(Q, nominal, |dob| {
+        Ok(py.detach(|| frd::frd_summary(&d, dob, c.as_ref(), &pn))?)
+    })?;
+    let pairs = |v: &[(f64, f64)]| -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let flat: Vec<f64> = v.iter().flat_map(|&(a, b)| [a, b]).collect();
+        PyArray1::from_vec(py, flat).reshape([v.len(), 2])
+    };
+    let out = PyDict::new(py);
+    out.set_item("S", pairs(&sum.s_peak)?)?;
+    out.set_item("T", pairs(&sum.t_peak)?)?;
+    out.set_item("robust", pairs(&sum.robust)?)?;
+    out.set_item("envelope", PyArray1::from_vec(py, sum.envelope))?;
     Ok(out)
 }
 
@@ -69,7 +104,7 @@ fn nyquist<'py>(
     plant_unstable: usize,
     plant_integrators: Option<usize>,
 ) -> PyResult<Vec<NyquistTuple>> {
-    let d = data(omega, h)?;
+    let d = view(&omega, &h)?;
     let c = C.filter(|c| !c.is_none()).map(system_tf).transpose()?;
     let v = with_dob(Q, nominal, |dob| {
         Ok(frd::nyquist(
@@ -102,10 +137,16 @@ fn uncertainty<'py>(
     nominal: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let py = omega.py();
-    let d = data(omega, h)?;
+    let d = view(&omega, &h)?;
     let n = system_tf(nominal)?;
-    let u = frd::multiplicative_uncertainty(&d, &n)?;
-    Ok(PyArray2::from_vec2(py, &u)?)
+    let (rows, cols) = (h.shape()[0], h.shape()[1]);
+    let u = PyArray2::<f64>::zeros(py, [rows, cols], false);
+    {
+        let mut rw = u.readwrite();
+        let buf = rw.as_slice_mut()?;
+        py.detach(|| frd::multiplicative_uncertainty_into(&d, &n, buf))?;
+    }
+    Ok(u)
 }
 
 /// Core of :func:`dobkit.fit_weight`: ``(W, order)`` bounding ``bound`` at ``omega``.
@@ -125,13 +166,14 @@ fn fit_weight(
 #[pyfunction]
 #[pyo3(name = "_frd_check")]
 fn frd_check(omega: PyReadonlyArray1<'_, f64>, h: PyReadonlyArray2<'_, Complex64>) -> PyResult<()> {
-    data(omega, h)?;
+    view(&omega, &h)?;
     Ok(())
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(frd_check, m)?)?;
     m.add_function(wrap_pyfunction!(frd_loop, m)?)?;
+    m.add_function(wrap_pyfunction!(frd_summary, m)?)?;
     m.add_function(wrap_pyfunction!(nyquist, m)?)?;
     m.add_function(wrap_pyfunction!(uncertainty, m)?)?;
     m.add_function(wrap_pyfunction!(fit_weight, m)?)?;
