@@ -280,6 +280,73 @@ pub fn frd_summary(
     })
 }
 
+/// Stability margins of a loop gain known at samples `l` on `omega`: the crossovers located
+/// between samples by interpolation (log-magnitude and phase linear in `log omega` for the
+/// gain crossovers, `L` linear for the phase crossovers), the modulus margin the smallest
+/// sampled `|1 + L|`. Data margins, not exact: between samples the data say nothing.
+pub fn data_margins(omega: &[f64], l: &[Complex64]) -> Result<crate::margins::Margins> {
+    if omega.len() != l.len() || omega.len() < 2 {
+        return Err(Error::Dimension(format!(
+            "data margins need the loop at every frequency (>= 2), got {} values for {}",
+            l.len(),
+            omega.len()
+        )));
+    }
+    let mut out = crate::margins::Margins {
+        gain: f64::INFINITY,
+        gain_omega: f64::NAN,
+        phase: f64::INFINITY,
+        phase_omega: f64::NAN,
+        delay: f64::INFINITY,
+        delay_omega: f64::NAN,
+        modulus: f64::INFINITY,
+        modulus_omega: f64::NAN,
+    };
+    for i in 0..l.len() {
+        let m = (l[i] + 1.0).norm();
+        if m < out.modulus {
+            out.modulus = m;
+            out.modulus_omega = omega[i];
+        }
+        if i + 1 == l.len() {
+            break;
+        }
+        let (a, b) = (l[i], l[i + 1]);
+        let (la, lb) = (a.norm().ln(), b.norm().ln());
+        if la * lb <= 0.0 && la != lb {
+            let t = la / (la - lb);
+            let wc = (omega[i].ln() + t * (omega[i + 1] / omega[i]).ln()).exp();
+            let phase = a.arg() + t * (b / a).arg();
+            // 180 + arg L wrapped into (-180, 180]
+            let mut pm = (phase.to_degrees() + 360.0).rem_euclid(360.0) - 180.0;
+            if pm <= -180.0 {
+                pm += 360.0;
+            }
+            if pm < out.phase {
+                out.phase = pm;
+                out.phase_omega = wc;
+            }
+            let delay = if pm > 0.0 { pm.to_radians() / wc } else { 0.0 };
+            if delay < out.delay {
+                out.delay = delay;
+                out.delay_omega = wc;
+            }
+        }
+        if a.im * b.im <= 0.0 && a.im != b.im {
+            let t = a.im / (a.im - b.im);
+            let x = a.re + t * (b.re - a.re);
+            if x < 0.0 {
+                let gm = 1.0 / -x;
+                if gm < out.gain {
+                    out.gain = gm;
+                    out.gain_omega = omega[i] + t * (omega[i + 1] - omega[i]);
+                }
+            }
+        }
+    }
+    Ok(out)
+}
+
 /// Nyquist's verdict on the loop with one measured plant.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Nyquist {
@@ -677,6 +744,28 @@ mod tests {
         )
         .unwrap();
         assert!(!n[0].stable);
+    }
+
+    #[test]
+    fn data_margins_approach_the_exact_ones() {
+        // L = k / (s + 1)^3 sampled densely: GM 8/k at sqrt 3, PM and the crossover closed form
+        let k = 2.0;
+        let l = tf(&[k], &[1.0, 3.0, 3.0, 1.0]);
+        let w = logspace(-2.0, 2.0, 4001);
+        let h = sample(&l, &w);
+        let got = data_margins(&w, &h).unwrap();
+        let exact = crate::margins::margins(&l).unwrap();
+        assert!(
+            (got.gain - exact.gain).abs() <= 1e-5 * exact.gain,
+            "{got:?}"
+        );
+        assert!((got.gain_omega - exact.gain_omega).abs() <= 1e-3, "{got:?}");
+        assert!((got.phase - exact.phase).abs() <= 1e-3, "{got:?}");
+        assert!(
+            (got.delay - exact.delay).abs() <= 1e-4 * exact.delay,
+            "{got:?}"
+        );
+        assert!((got.modulus - exact.modulus).abs() <= 1e-5, "{got:?}");
     }
 
     #[test]

@@ -190,3 +190,24 @@ def test_analysis_pass_against_the_arrays_and_numpy():
     assert np.allclose(a.robust[:, 0], (delta * tn).max(axis=1), rtol=1e-9)
     assert np.allclose(a.envelope, delta.max(axis=0), rtol=1e-12)
     assert a.passed == bool(np.all((delta * tn).max(axis=1) < 1))
+
+
+def test_data_margins_of_a_measured_loop_against_the_exact_and_python_control():
+    s = dobkit.tf("s")
+    Pn = 1 / (1.1 * s**2)
+    C = (400 + 40 * s) / (0.002 * s + 1)
+    q = dobkit.design_q(Pn, cutoff=60.0, integrators=2)
+    P = 1 / (1.3 * s**2)
+    w = np.sort(np.concatenate([measured_grid(-1, 4, 20000), [1e-1, 1e4]]))
+    (got,) = dobkit.frd_margins((w, P.frequency_response(w)), q, C)
+    exact = dobkit.Loop(P, nominal=Pn, dob=q, controller=C).margins()
+    assert got.phase == pytest.approx(exact.phase, abs=0.05)
+    assert got.phase_omega == pytest.approx(exact.phase_omega, rel=1e-3)
+    assert got.delay == pytest.approx(exact.delay, rel=2e-3)
+    assert got.modulus == pytest.approx(exact.modulus, rel=1e-3)
+    # python-control's margins of the same loop gain, from its own algebra
+    L = dobkit.dob_loop(P, q, C)["L"].minreal()
+    gm, pm = ct.stability_margins(ct.tf(L.num, L.den))[:2]
+    assert got.phase == pytest.approx(pm, abs=0.05)
+    if np.isfinite(gm):
+        assert got.gain == pytest.approx(gm, rel=1e-3)

@@ -36,7 +36,7 @@ from dobkit.frd import (
     nyquist_stability,
 )
 from dobkit.interop import as_system, as_tf, ss, tf, to_control
-from dobkit.margins import Margins, margins, max_cutoff_for_delay
+from dobkit.margins import Margins, frd_margins, margins, max_cutoff_for_delay
 from dobkit.robust import (
     FastPolynomial,
     PlantFamily,
@@ -83,6 +83,7 @@ __all__ = [
     "Margins",
     "margins",
     "max_cutoff_for_delay",
+    "frd_margins",
     "PlantFamily",
     "RobustVerdict",
     "robust_stability",

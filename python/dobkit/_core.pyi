@@ -42,6 +42,7 @@ __all__ = [
     "UnstableError",
     "__version__",
     "_controller_from_bytes",
+    "_data_margins",
     "_design_q",
     "_dob_c",
     "_dob_estimate",
@@ -1669,4 +1670,11 @@ def _frd_summary(
     """Core of :func:`dobkit.frd_analysis`: per measurement the peaks of ``|S|``, ``|T|`` and
     ``|Delta T_n|`` on the data (``Delta = P / pn - 1``) with their frequencies, shape
     ``(n, 2)`` each, and the envelope ``max_k |Delta_k|``.
+    """
+
+def _data_margins(
+    omega: npt.NDArray[np.float64], l: npt.NDArray[np.complex128]
+) -> tuple[float, float, float, float, float, float, float, float]:
+    """Core of :func:`dobkit.margins` on data: the eight margin numbers of a loop gain sampled
+    as ``l`` on ``omega`` (crossovers interpolated between samples).
     """

@@ -12,9 +12,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from dobkit._core import _margins, _max_cutoff_for_delay
+import numpy as np
 
-__all__ = ["Margins", "margins", "max_cutoff_for_delay"]
+from dobkit._core import _data_margins, _margins, _max_cutoff_for_delay
+
+__all__ = ["Margins", "frd_margins", "margins", "max_cutoff_for_delay"]
 
 
 @dataclass(frozen=True)
@@ -48,18 +50,23 @@ class Margins:
     modulus_omega: float
 
 
-def margins(L: Any) -> Margins:
+def margins(L: Any) -> Any:
     """Stability margins of the loop gain ``L``, exact (no frequency grid).
 
     Parameters
     ----------
-    L : system
+    L : system or frequency data
         Proper loop gain, continuous or discrete. For the DOB loop use ``dob_loop(...)["L"]``
-        or :meth:`dobkit.Loop.margins` (broken at the plant input).
+        or :meth:`dobkit.Loop.margins` (broken at the plant input). Measured data of ``L``
+        (:class:`dobkit.FrequencyData`, ``(omega, L)``, ``control.FrequencyResponseData``)
+        give the data's margins: crossovers interpolated between samples, the modulus margin
+        the smallest sampled ``|1 + L|`` (not exact; :func:`frd_margins` for a DOB loop with a
+        measured plant).
 
     Returns
     -------
     Margins
+        One per measurement (a list) for data with several measurements.
 
     Examples
     --------
@@ -72,7 +79,35 @@ def margins(L: Any) -> Margins:
     >>> round(m.phase, 9), round(m.delay / tau, 12)
     (90.0, 1.570796326795)
     """
+    from dobkit.frd import as_frd, is_frd
+
+    if is_frd(L):
+        d = as_frd(L)
+        out = [Margins(*_data_margins(d.omega, row)) for row in d.H]
+        return out[0] if len(out) == 1 else out
     return Margins(*_margins(L))
+
+
+def frd_margins(P: Any, Q: Any, C: Any = None, *, nominal: Any = None) -> list[Margins]:
+    """Margins of the DOB loop with a measured plant, broken at the plant input, per measurement.
+
+    ``L = P (Q P_n^-1 + C) / (1 - Q)`` on the data (:func:`dobkit.frd_loop`), its crossovers
+    interpolated between samples (data margins, not exact).
+
+    Examples
+    --------
+    >>> import numpy as np, dobkit
+    >>> s = dobkit.tf("s")
+    >>> q = dobkit.design_q(1 / s, cutoff=10.0)
+    >>> w = np.logspace(-2, 4, 3000)
+    >>> (m,) = dobkit.frd_margins((w, 1 / (1j * w)), q)
+    >>> round(m.delay * 10.0, 3)  # pi / 2 / cutoff for P = P_n = 1/s
+    1.571
+    """
+    from dobkit.frd import frd_loop
+
+    loop = frd_loop(P, Q, C, nominal=nominal)
+    return [Margins(*_data_margins(loop.omega, np.ascontiguousarray(row))) for row in loop.L]
 
 
 def max_cutoff_for_delay(

@@ -131,7 +131,21 @@ pub(crate) fn feedback_form(
 }
 
 /// The eight numbers of [`crate::margins::Margins`], in its field order.
-type MarginTuple = (f64, f64, f64, f64, f64, f64, f64, f64);
+pub(crate) type MarginTuple = (f64, f64, f64, f64, f64, f64, f64, f64);
+
+/// The margins in their field order.
+pub(crate) fn margin_tuple(m: crate::margins::Margins) -> MarginTuple {
+    (
+        m.gain,
+        m.gain_omega,
+        m.phase,
+        m.phase_omega,
+        m.delay,
+        m.delay_omega,
+        m.modulus,
+        m.modulus_omega,
+    )
+}
 
 /// Stability margins of a loop gain ``L``, exact (from the crossing polynomials, no grid).
 ///
@@ -161,17 +175,7 @@ type MarginTuple = (f64, f64, f64, f64, f64, f64, f64, f64);
 #[pyo3(name = "_margins")]
 #[allow(non_snake_case)]
 fn margins(L: &Bound<'_, PyAny>) -> PyResult<MarginTuple> {
-    let m = crate::margins::margins(&system_tf(L)?)?;
-    Ok((
-        m.gain,
-        m.gain_omega,
-        m.phase,
-        m.phase_omega,
-        m.delay,
-        m.delay_omega,
-        m.modulus,
-        m.modulus_omega,
-    ))
+    Ok(margin_tuple(crate::margins::margins(&system_tf(L)?)?))
 }
 
 /// Positional core of :func:`dobkit.max_cutoff_for_delay`: the nominal ``plant``, the

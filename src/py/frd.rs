@@ -9,7 +9,7 @@ use numpy::{
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use super::def::with_dob;
+use super::def::{margin_tuple, with_dob, MarginTuple};
 use super::lti::{system_tf, PyTransferFunction};
 use crate::frd::{self, FrequencyData};
 
@@ -161,6 +161,20 @@ fn fit_weight(
     Ok((PyTransferFunction::wrap(w), n))
 }
 
+/// Core of :func:`dobkit.margins` on data: the eight margin numbers of a loop gain sampled
+/// as ``l`` on ``omega`` (crossovers interpolated between samples).
+#[pyfunction]
+#[pyo3(name = "_data_margins")]
+fn data_margins(
+    omega: PyReadonlyArray1<'_, f64>,
+    l: PyReadonlyArray1<'_, Complex64>,
+) -> PyResult<MarginTuple> {
+    Ok(margin_tuple(frd::data_margins(
+        omega.as_slice()?,
+        l.as_slice()?,
+    )?))
+}
+
 /// Checks frequency data as :class:`dobkit.FrequencyData` does: at least 2 positive, strictly
 /// increasing frequencies, finite values (errors name the index).
 #[pyfunction]
@@ -172,6 +186,7 @@ fn frd_check(omega: PyReadonlyArray1<'_, f64>, h: PyReadonlyArray2<'_, Complex64
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(frd_check, m)?)?;
+    m.add_function(wrap_pyfunction!(data_margins, m)?)?;
     m.add_function(wrap_pyfunction!(frd_loop, m)?)?;
     m.add_function(wrap_pyfunction!(frd_summary, m)?)?;
     m.add_function(wrap_pyfunction!(nyquist, m)?)?;
