@@ -211,3 +211,24 @@ def test_data_margins_of_a_measured_loop_against_the_exact_and_python_control():
     assert got.phase == pytest.approx(pm, abs=0.05)
     if np.isfinite(gm):
         assert got.gain == pytest.approx(gm, rel=1e-3)
+
+
+def test_an_exact_delay_on_data_matches_the_delay_margin():
+    # P = P_n = 1/s, Q = 1/(tau s + 1): delay margin pi tau / 2; Nyquist with the delay on the
+    # data flips exactly there
+    s = dobkit.tf("s")
+    tau = 0.01
+    q = dobkit.design_q(1 / s, cutoff=1 / tau)
+    w = np.logspace(-3, 5, 40000)
+    data = (w, 1 / (1j * w))
+    T = np.pi * tau / 2
+    (below,) = dobkit.nyquist_stability(data, q, delay=0.98 * T)
+    assert below.stable
+    with pytest.raises(InvalidValueError, match="extend past"):
+        # |L| = 1/(tau w) only falls below 0.5 above 2/tau: the data go far enough; the count
+        # above the margin is refused only if the data end too early
+        dobkit.nyquist_stability((w[w < 150], 1 / (1j * w[w < 150])), q, delay=1.02 * T)
+    (above,) = dobkit.nyquist_stability(data, q, delay=1.02 * T)
+    assert not above.stable
+    (m,) = dobkit.frd_margins(data, q)
+    assert m.delay == pytest.approx(T, rel=1e-4)

@@ -17,7 +17,7 @@ import numpy as np
 import numpy.typing as npt
 
 from dobkit import _core
-from dobkit._args import integer, real_array
+from dobkit._args import integer, real, real_array
 from dobkit._core import TransferFunction
 from dobkit.exceptions import DimensionError, InvalidValueError
 from dobkit.interop import as_tf
@@ -118,6 +118,16 @@ def as_frd(data: Any) -> FrequencyData:
     )
 
 
+def _with_delay(d: FrequencyData, delay: float) -> FrequencyData:
+    """The data of ``P e^(-s T)``: an exact delay, on data just a phase (no Pade)."""
+    T = real(delay, "delay")
+    if not (np.isfinite(T) and T >= 0):
+        raise InvalidValueError(f"delay must be finite and >= 0 seconds, got {T}")
+    if T == 0:
+        return d
+    return FrequencyData(d.omega, d.H * np.exp(-1j * d.omega * T)[None, :])
+
+
 def is_frd(obj: Any) -> bool:
     """True for what :func:`as_frd` reads as data rather than a system."""
     return (
@@ -163,7 +173,7 @@ class FrdLoop:
         return out
 
 
-def frd_loop(P: Any, Q: Any, C: Any = None, *, nominal: Any = None) -> FrdLoop:
+def frd_loop(P: Any, Q: Any, C: Any = None, *, nominal: Any = None, delay: float = 0.0) -> FrdLoop:
     """The DOB loop's S, T and L with measured data for the true plant (eqs. 13-17 on data).
 
     Parameters
@@ -174,6 +184,8 @@ def frd_loop(P: Any, Q: Any, C: Any = None, *, nominal: Any = None) -> FrdLoop:
         The DOB filter (a system needs ``nominal``); continuous.
     C : system, optional
         The feedback controller of Fig. 2.
+    delay : float
+        An extra plant-input delay ``e^(-s T)`` in seconds, exact (a phase on the data).
 
     Examples
     --------
@@ -185,7 +197,7 @@ def frd_loop(P: Any, Q: Any, C: Any = None, *, nominal: Any = None) -> FrdLoop:
     >>> round(loop.peaks()["T"][0], 2)
     1.12
     """
-    d = as_frd(P)
+    d = _with_delay(as_frd(P), delay)
     out = _core._frd_loop(d.omega, d.H, Q, C, nominal)
     return FrdLoop(d.omega, out["Q"], out["1 - Q"], out["S"], out["T"], out["L"])
 
@@ -220,7 +232,9 @@ class FrdAnalysis:
         return bool(np.all(self.robust[:, 0] < 1.0))
 
 
-def frd_analysis(P: Any, Q: Any, C: Any = None, *, nominal: Any = None) -> FrdAnalysis:
+def frd_analysis(
+    P: Any, Q: Any, C: Any = None, *, nominal: Any = None, delay: float = 0.0
+) -> FrdAnalysis:
     """Peaks on the data and the robust check ``|Delta T_n| < 1`` of section 2.4.
 
     Everything :func:`frd_loop` would give arrays for, reduced to what a design check reads,
@@ -234,6 +248,9 @@ def frd_analysis(P: Any, Q: Any, C: Any = None, *, nominal: Any = None) -> FrdAn
         The DOB filter; ``P_n`` is its nominal (a QFilter's design plant, or ``nominal``).
     C : system, optional
         The feedback controller.
+    delay : float
+        An extra plant-input delay ``e^(-s T)`` in seconds (exact): it enters the measured
+        plant, so ``Delta`` includes it.
 
     Examples
     --------
@@ -245,7 +262,7 @@ def frd_analysis(P: Any, Q: Any, C: Any = None, *, nominal: Any = None) -> FrdAn
     >>> a.passed, round(float(a.robust[0, 0]), 4)
     (True, 0.2525)
     """
-    d = as_frd(P)
+    d = _with_delay(as_frd(P), delay)
     pn = nominal if nominal is not None else getattr(Q, "nominal", None)
     if pn is None:
         raise InvalidValueError("frd_analysis needs P_n: pass a QFilter or nominal=")
@@ -286,6 +303,7 @@ def nyquist_stability(
     nominal: Any = None,
     unstable_poles: int = 0,
     integrators: int | None = None,
+    delay: float = 0.0,
 ) -> list[NyquistVerdict]:
     """Nyquist stability of the DOB loop with a measured plant, one verdict per measurement.
 
@@ -303,6 +321,8 @@ def nyquist_stability(
     integrators : int, optional
         The plant's poles at ``s = 0``; by default read off the slope of the lowest
         half-decade of data (least squares; an error when it is not near an integer).
+    delay : float
+        An extra plant-input delay ``e^(-s T)`` in seconds, exact (no Pade).
 
     Raises
     ------
@@ -311,7 +331,7 @@ def nyquist_stability(
         low-frequency asymptote and end where ``|L| < 0.5``. Two neighbouring points may not
         turn ``1 + L`` by more than 90 degrees. The message names the frequency.
     """
-    d = as_frd(P)
+    d = _with_delay(as_frd(P), delay)
     n_int = None if integrators is None else integer(integrators, "integrators")
     rows = _core._nyquist(
         d.omega, d.H, Q, C, nominal, integer(unstable_poles, "unstable_poles"), n_int

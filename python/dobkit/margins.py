@@ -88,7 +88,9 @@ def margins(L: Any) -> Any:
     return Margins(*_margins(L))
 
 
-def frd_margins(P: Any, Q: Any, C: Any = None, *, nominal: Any = None) -> list[Margins]:
+def frd_margins(
+    P: Any, Q: Any, C: Any = None, *, nominal: Any = None, delay: float = 0.0
+) -> list[Margins]:
     """Margins of the DOB loop with a measured plant, broken at the plant input, per measurement.
 
     ``L = P (Q P_n^-1 + C) / (1 - Q)`` on the data (:func:`dobkit.frd_loop`), its crossovers
@@ -106,7 +108,7 @@ def frd_margins(P: Any, Q: Any, C: Any = None, *, nominal: Any = None) -> list[M
     """
     from dobkit.frd import frd_loop
 
-    loop = frd_loop(P, Q, C, nominal=nominal)
+    loop = frd_loop(P, Q, C, nominal=nominal, delay=delay)
     return [Margins(*_data_margins(loop.omega, np.ascontiguousarray(row))) for row in loop.L]
 
 

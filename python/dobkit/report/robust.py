@@ -55,9 +55,39 @@ def _delay_margins() -> dict[str, Any]:
     return {"taus": taus, "delays": np.array(got), "err": err}
 
 
+def _measured() -> dict[str, Any]:
+    """A two-mass stage "measured": 5 noisy FRFs on a swept-sine grid, a rigid nominal."""
+    rng = np.random.default_rng(7)
+    s = dobkit.tf("s")
+    w = np.sort(10 ** rng.uniform(-1, 3.5, 4000))
+    m1, k, c = 0.8, 4e4, 2.0
+    data = []
+    for m2 in (0.24, 0.27, 0.3, 0.33, 0.36):
+        P = (m2 * s**2 + c * s + k) / (s**2 * (m1 * m2 * s**2 + (m1 + m2) * (c * s + k)))
+        h = P.frequency_response(w)
+        noise = (1 + 0.01 * rng.standard_normal(w.size)) * np.exp(
+            1j * np.deg2rad(0.5) * rng.standard_normal(w.size)
+        )
+        data.append((w, h * noise))
+    pn = 1 / (1.1 * s**2)
+    ctl = (40 + 12 * s) / (0.002 * s + 1)
+    W = dobkit.fit_weight(data, pn, order=2)
+    env = dobkit.multiplicative_uncertainty(data, pn).max(axis=0)
+    wmag = np.abs(W.frequency_response(w))
+    rows = []
+    for cutoff in (5.0, 20.0, 60.0, 200.0, 1000.0):
+        q = dobkit.design_q(pn, cutoff=cutoff, integrators=2)
+        a = dobkit.frd_analysis(data, q, ctl)
+        nyq = dobkit.nyquist_stability(data, q, ctl, integrators=2)
+        T = dobkit.DefDesign(pn, q, ctl).closed_loop()["T"]
+        wt = float(np.max(wmag * np.abs(T.frequency_response(w))))
+        rows.append((cutoff, float(a.robust[:, 0].max()), wt, all(v.stable for v in nyq)))
+    return {"w": w, "env": env, "W": W, "wmag": wmag, "rows": rows}
+
+
 def robust_section(out_dir: Path) -> Section:
     """Robust stability over plant families, Shim & Jo's limit and exact delay margins."""
-    dd, gm, dm = _do_dat(), _grid_miss(), _delay_margins()
+    dd, gm, dm, ms = _do_dat(), _grid_miss(), _delay_margins(), _measured()
     rows = [
         f"  | {tau:g} | {'stable' if v.stable else 'unstable'} | {v.margin:.4f} | "
         f"{v.critical['num[1]']:.4f} | {v.omega:.4g} |"
@@ -77,7 +107,29 @@ def robust_section(out_dir: Path) -> Section:
         ylabel="delay margin [s]",
         logy=True,
     )
+    _line_figure(
+        out_dir / "robust_weight.png",
+        figures,
+        [
+            (ms["w"], ms["env"], "max |P / P_n - 1| over 5 measurements"),
+            (ms["w"], ms["wmag"], "|W(j w)|, fitted (order 2)"),
+        ],
+        xlabel="omega [rad/s]",
+        ylabel="multiplicative uncertainty",
+        logy=True,
+    )
+    frd_rows = [
+        f"  | {c:g} | {r:.3g} | {wt:.3g} | {'stable' if n else 'unstable'} |"
+        for c, r, wt, n in ms["rows"]
+    ]
+    bounded = bool(np.all(ms["wmag"] >= ms["env"]))
+    consistent = all(n for _, r, _, n in ms["rows"] if r < 1)
+    small_gain = [c for c, r, _, _ in ms["rows"] if r < 1]
     ok = (
+        bounded
+        and consistent
+        and small_gain
+        and 
         [r[1].stable for r in dd["rows"]] == [False, True, True, False]
         and len(dd["intervals"]) == 1
         and gm["grid"] > 0 > gm["zero"]
@@ -121,11 +173,27 @@ reaches a member on the stability boundary.
   finite cutoff 1e4 rad/s the boundary is already at `J = {v.critical["den[0]"]:.4g}`
   (`gamma = {gm["jn"] / v.critical["den[0]"]:.4g}`): the fast polynomial is the limit, and the
   proof at the actual cutoff is what decides.
+- **A measured plant.** A two-mass stage (resonance near 430 rad/s) is measured five
+  times, as FRFs with 1 % / 0.5 degree noise on a non-uniform grid of 4000 points. The nominal
+  is rigid, `P_n = 1/(1.1 s^2)`, with a PD (`(40 + 12 s)/(0.002 s + 1)`) and a binomial Q
+  (`n_i = 2`). `fit_weight` gives a
+  stable, minimum-phase `W` of order 2 that bounds the measured `|P / P_n - 1|` at every point
+  ({"yes" if bounded else "NO"}; figure). Per cutoff, the worst `|Delta T|` on the data, the
+  same check with the fitted weight, and Nyquist on all five measurements:
+
+  | cutoff [rad/s] | max `|Delta T|` (data) | max `|W T|` | Nyquist |
+  | --- | --- | --- | --- |
+{chr(10).join(frd_rows)}
+
+  The small-gain check passes up to a cutoff of {max(small_gain, default=0):g} rad/s. It is
+  sufficient, not necessary: where it passes, Nyquist agrees, and Nyquist on the data is the
+  verdict beyond it.
 - **Delay margins.** `P = P_n = 1/s`, `Q = 1/(tau s + 1)`: `Loop.margins().delay` equals
   `pi tau / 2` to {dm["err"]:.1e} relative, for tau from 1e-4 to 1 s. The margins come from
   exact crossing polynomials.
 
-Checks: the verdicts over tau are as a dense grid gives them, there is one stable cutoff
+Checks: the fitted weight bounds the data, Nyquist agrees wherever the small-gain check
+passes, the verdicts over tau are as a dense grid gives them, there is one stable cutoff
 interval, the 9-point grid passes while `q2 = 0` fails, the proof says unstable, the limit
 ratio is 1/5, and the delay margins are exact.
 **{"pass" if ok else "FAIL"}**.
