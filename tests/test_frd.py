@@ -232,3 +232,18 @@ def test_an_exact_delay_on_data_matches_the_delay_margin():
     assert not above.stable
     (m,) = dobkit.frd_margins(data, q)
     assert m.delay == pytest.approx(T, rel=1e-4)
+
+
+def test_the_design_object_takes_measured_data():
+    s = dobkit.tf("s")
+    Pn = 1 / (1.1 * s**2)
+    C = (40 + 12 * s) / (0.002 * s + 1)
+    P = two_mass(0.8, 0.3, 4e4, 2.0)
+    w = measured_grid(-2, 4.5, 8000)
+    data = (w, P(1j * w))
+    for cutoff in (20.0, 3000.0):
+        D = dobkit.design_def(Pn, cutoff=cutoff, integrators=2, controller=C)
+        roots = np.roots(dobkit.dob_loop(dobkit.as_tf(P), D.Q, C)["char_poly"])
+        assert D.is_internally_stable(data) == bool(np.max(roots.real) < 0)
+        cl = D.closed_loop(data)
+        assert np.allclose(cl["S"][0] + cl["T"][0], 1.0, atol=1e-9)

@@ -288,3 +288,31 @@ def test_families_pickle():
     F = do_dat_family()
     G = pickle.loads(pickle.dumps(F._core))
     assert G.names == F._core.names and np.array_equal(G.bounds, F._core.bounds)
+
+
+def test_a_sampled_loop_over_a_discrete_family():
+    # the ZOH image of 1/(m s^2) is g (z + 1)/(z - 1)^2 with g = Ts^2/(2 m): a mass interval is
+    # an interval of g; a sampled DOB (discrete Q with its delta-form design) and a discrete PD
+    import control as ct
+
+    ts, m = 1e-3, 1.0
+    pn = dobkit.c2d(dobkit.tf([1.0], [m, 0.0, 0.0]), ts)
+    wc = 40.0
+    kp, kd = m * wc**2, 1.4 * m * wc
+    C = dobkit.tf([kp + kd / ts, -kd / ts], [1.0, 0.0], ts)
+    g = ts**2 / (2 * m)
+    verdicts = []
+    for cutoff in (100.0, 600.0, 1500.0):
+        q = dobkit.design_q(pn, cutoff=cutoff, integrators=2)
+        fam = dobkit.PlantFamily.affine(
+            lambda gain: ([gain, gain], [1.0, -2.0, 1.0]), dt=ts, gain=(0.3 * g, 3.0 * g)
+        )
+        v = dobkit.robust_stability(fam, q, C)
+        dense = []
+        for gain in np.linspace(0.3 * g, 3.0 * g, 301):
+            L = dobkit.dob_loop(dobkit.tf([gain, gain], [1.0, -2.0, 1.0], ts), q, C)["L"]
+            poles = ct.feedback(ct.tf(L.num, L.den, ts), 1).poles()
+            dense.append(np.max(np.abs(poles)) < 1)
+        assert v.stable == all(dense), (cutoff, v)
+        verdicts.append(v.stable)
+    assert True in verdicts and False in verdicts

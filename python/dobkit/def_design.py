@@ -82,8 +82,22 @@ class DefDesign:
 
         Eqs. (1)-(3) and (13)-(17) with ``y_m = y + xi`` (so ``H_xiy = -T``; the paper drops
         the sign). Default ``P = P_n`` (``P_n z^-d`` with a computation delay). Returns the
-        dict of :func:`dobkit._core.dob_loop` with every transfer function made minimal.
+        dict of :func:`dobkit._core.dob_loop` with every transfer function made minimal. For
+        measured data ``P`` (:func:`dobkit.frd_loop`): the arrays ``"S"``, ``"T"``, ``"L"``
+        per measurement on ``"omega"``, with the model's ``"Q"`` and ``"1 - Q"``.
         """
+        from dobkit.frd import frd_loop, is_frd
+
+        if P is not None and is_frd(P):
+            f = frd_loop(P, self.Q, self.controller)
+            return {
+                "omega": f.omega,
+                "S": f.S,
+                "T": f.T,
+                "L": f.L,
+                "Q": f.Q,
+                "1 - Q": f.one_minus_q,
+            }
         loop = _core.dob_loop(self._true(P), self.Q, self.controller)
         return {k: (v.minreal() if isinstance(v, TransferFunction) else v) for k, v in loop.items()}
 
@@ -92,8 +106,14 @@ class DefDesign:
 
         A sampled design (discrete Q) needs a discrete ``P``, e.g. ``c2d(P, Ts)``; with a
         computation delay in the design, an explicit ``P`` (and every plant given to
-        :meth:`robust_stability`) must include it, ``P z^-d``: only the default does.
+        :meth:`robust_stability`) must include it, ``P z^-d``: only the default does. Measured
+        data ``P`` get Nyquist's verdict on every measurement (:func:`dobkit.nyquist_stability`,
+        a stable plant with its integrators read off the data).
         """
+        from dobkit.frd import is_frd, nyquist_stability
+
+        if P is not None and is_frd(P):
+            return all(v.stable for v in nyquist_stability(P, self.Q, self.controller))
         return _char(_core.dob_loop(self._true(P), self.Q, self.controller)).is_stable()
 
     def feedback_form(self) -> tuple[TransferFunction, TransferFunction]:

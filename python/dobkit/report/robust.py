@@ -128,9 +128,8 @@ def robust_section(out_dir: Path) -> Section:
     ok = (
         bounded
         and consistent
-        and small_gain
-        and 
-        [r[1].stable for r in dd["rows"]] == [False, True, True, False]
+        and bool(small_gain)
+        and [r[1].stable for r in dd["rows"]] == [False, True, True, False]
         and len(dd["intervals"]) == 1
         and gm["grid"] > 0 > gm["zero"]
         and not v.stable
