@@ -115,7 +115,15 @@ fn model(omega: &[f64], dob: Dob<'_>, c: Option<&TransferFunction>) -> Result<Mo
         Some(c) => c.frequency_response(omega)?,
         None => vec![Complex64::new(0.0, 0.0); omega.len()],
     };
-    let k_plus_c = k.iter().zip(&cv).map(|(a, b)| a + b).collect();
+    let k_plus_c: Vec<Complex64> = k.iter().zip(&cv).map(|(a, b)| a + b).collect();
+    let bad = |v: &Complex64| !(v.re.is_finite() && v.im.is_finite());
+    if let Some(i) = (0..omega.len()).find(|&i| bad(&q[i]) || bad(&k_plus_c[i])) {
+        return Err(Error::InvalidValue(format!(
+            "the loop's model has a pole on the imaginary axis at omega = {} rad/s (a data \
+             frequency): Q P_n^-1 or C is infinite there",
+            omega[i]
+        )));
+    }
     let (f1, f2, _) = loop_char_factors(None, dob, c)?;
     Ok(Model {
         q,
@@ -199,13 +207,7 @@ pub fn frd_summary(
             "the nominal plant must be continuous for frequency data".into(),
         ));
     }
-    let pn = nominal.frequency_response(w)?;
-    if let Some(i) = pn.iter().position(|v| v.norm() == 0.0) {
-        return Err(Error::ZeroDivision(format!(
-            "the nominal plant is zero at omega = {} rad/s",
-            w[i]
-        )));
-    }
+    let pn = nominal_response(nominal, w)?;
     let inv_pn: Vec<Complex64> = pn.iter().map(|v| v.inv()).collect();
     // |T_n|^2 of the nominal loop, a model; squares throughout (a hypot per point would
     // cost more than the rest of the pass)
@@ -438,19 +440,31 @@ pub fn nyquist(
             let one = Complex64::new(1.0, 0.0);
             let f: Vec<Complex64> = l.iter().map(|l| one + l).collect();
             let half_pi = std::f64::consts::FRAC_PI_2;
-            // from 0+ to the first point: along the asymptote arg L = -k pi/2 + m pi
-            let a0 = f[0].arg();
+            // From 0+ to the first point. With integrators, 1 + L starts along L's asymptote
+            // arg L = -k pi/2 + m pi, which the data must reach: |L| > 2 (so 1 + L is within
+            // 30 degrees of L) and arg L within 30 degrees of it. Without, 1 + L(0) is real.
+            let pi = std::f64::consts::PI;
+            let reference = if ints > 0 { l[0] } else { f[0] };
+            if ints > 0 && l[0].norm() <= 2.0 {
+                return Err(Error::InvalidValue(format!(
+                    "measurement {k}: |L| = {:.3} at the lowest frequency {} rad/s, but the loop                      has {ints} integrator(s): the data must start where |L| > 2 (lower)",
+                    l[0].norm(),
+                    w[0]
+                )));
+            }
             let base = -(ints as f64) * half_pi;
-            let off = (a0 - base) / std::f64::consts::PI;
-            let start_off = (off - off.round()) * std::f64::consts::PI;
-            if start_off.abs() > 30f64.to_radians() {
+            let off = (reference.arg() - base) / pi;
+            let asymptote = base + off.round() * pi;
+            if ((off - off.round()) * pi).abs() > 30f64.to_radians() {
                 return Err(Error::InvalidValue(format!(
                     "measurement {k}: at the lowest frequency {} rad/s the loop is {:.1} degrees \
                      off its low-frequency asymptote; the data must start lower",
                     w[0],
-                    start_off.to_degrees()
+                    ((off - off.round()) * 180.0)
                 )));
             }
+            // the turn of 1 + L from the asymptote to the first point, in (-pi, pi]
+            let start_off = (f[0] * Complex64::from_polar(1.0, -asymptote)).arg();
             let mut total = start_off;
             for i in 1..f.len() {
                 let step = (f[i] / f[i - 1]).arg();
@@ -497,6 +511,28 @@ pub fn nyquist(
         .collect()
 }
 
+/// `P_n(j w)` on the data grid, finite and nonzero (`Delta = P / P_n - 1` divides by it).
+fn nominal_response(nominal: &TransferFunction, omega: &[f64]) -> Result<Vec<Complex64>> {
+    let pn = nominal.frequency_response(omega)?;
+    if let Some(i) = pn.iter().position(|v| v.norm() == 0.0) {
+        return Err(Error::ZeroDivision(format!(
+            "the nominal plant is zero at omega = {} rad/s",
+            omega[i]
+        )));
+    }
+    if let Some(i) = pn
+        .iter()
+        .position(|v| !(v.re.is_finite() && v.im.is_finite()))
+    {
+        return Err(Error::InvalidValue(format!(
+            "the nominal plant has a pole on the imaginary axis at omega = {} rad/s (a data \
+             frequency)",
+            omega[i]
+        )));
+    }
+    Ok(pn)
+}
+
 /// `|P / P_n - 1|` per measurement (the multiplicative uncertainty of the data), row-major
 /// into `out`.
 pub fn multiplicative_uncertainty_into(
@@ -515,13 +551,7 @@ pub fn multiplicative_uncertainty_into(
             data.h.len()
         )));
     }
-    let pn = nominal.frequency_response(data.omega)?;
-    if let Some(i) = pn.iter().position(|v| v.norm() == 0.0) {
-        return Err(Error::ZeroDivision(format!(
-            "the nominal plant is zero at omega = {} rad/s",
-            data.omega[i]
-        )));
-    }
+    let pn = nominal_response(nominal, data.omega)?;
     let inv: Vec<Complex64> = pn.iter().map(|v| v.inv()).collect();
     let n = data.omega.len();
     out.par_chunks_mut(n)
@@ -558,6 +588,13 @@ pub fn fit_weight(omega: &[f64], bound: &[f64], order: usize) -> Result<(Transfe
     if let Some(w) = omega.iter().find(|w| !(w.is_finite() && **w > 0.0)) {
         return Err(Error::InvalidValue(format!(
             "frequencies must be finite and > 0, got {w}"
+        )));
+    }
+    if let Some(i) = (1..omega.len()).find(|&i| omega[i] <= omega[i - 1]) {
+        return Err(Error::InvalidValue(format!(
+            "frequencies must be strictly increasing: omega[{i}] = {} after {}",
+            omega[i],
+            omega[i - 1]
         )));
     }
     crate::error::check_order("order", order as i64)?;

@@ -104,21 +104,25 @@ def test_coarse_or_short_data_cannot_decide():
 def test_uncertainty_and_the_robust_check_on_data():
     s = dobkit.tf("s")
     Pn = 1 / (1.1 * s**2)
-    C = (400 + 40 * s) / (0.002 * s + 1)
+    C = (40 + 12 * s) / (0.002 * s + 1)
     w = measured_grid(-1, 3.5, 4000)
     sets = [two_mass(0.8, m2, 4e4 * kf, 2.0) for m2, kf in ((0.3, 1.0), (0.25, 0.8), (0.35, 1.2))]
     data = [(w, noisy(P(1j * w))) for P in sets]
     delta = dobkit.multiplicative_uncertainty(data, Pn)
     want = np.abs(np.array([h for _, h in data]) / Pn.frequency_response(w) - 1)
     assert np.allclose(delta, want, rtol=1e-12)
-    for cutoff in (20.0, 400.0):
+    passed = []
+    for cutoff in (5.0, 400.0):
         D = dobkit.design_def(Pn, cutoff=cutoff, integrators=2, controller=C)
         nyq, small_gain = D.robust_stability(plants=data)
         T = np.abs(D.closed_loop()["T"].frequency_response(w))
-        assert small_gain.value == pytest.approx(np.max(delta * T), rel=1e-12)
-        # small gain is sufficient: when it passes, Nyquist must agree
+        assert small_gain.value == pytest.approx(np.max(delta * T), rel=1e-9)
+        assert small_gain.passed == (np.max(delta * T) < 1)
+        passed.append(small_gain.passed)
+        # small gain is sufficient: where it passes, Nyquist must agree
         if small_gain.passed:
             assert nyq.passed
+    assert passed == [True, False]
 
 
 def test_fitted_weight_bounds_every_measurement_and_is_minimum_phase():
@@ -247,3 +251,59 @@ def test_the_design_object_takes_measured_data():
         assert D.is_internally_stable(data) == bool(np.max(roots.real) < 0)
         cl = D.closed_loop(data)
         assert np.allclose(cl["S"][0] + cl["T"][0], 1.0, atol=1e-9)
+
+
+def test_data_starting_above_the_asymptote_are_refused_not_miscounted():
+    s = dobkit.tf("s")
+    Pn = 1 / (s + 1) ** 2
+    q = dobkit.design_q(Pn, cutoff=10.0, integrators=2)
+    P = 2 / (s + 1) ** 2
+    C = dobkit.tf([1.0], [1.0])
+    high = np.logspace(1.5, 4, 3000)
+    with pytest.raises(InvalidValueError, match="must start where"):
+        dobkit.nyquist_stability((high, P.frequency_response(high)), q, C)
+    low = np.logspace(-3, 4, 6000)
+    (v,) = dobkit.nyquist_stability((low, P.frequency_response(low)), q, C)
+    roots = np.roots(dobkit.dob_loop(P, q, C)["char_poly"])
+    assert v.stable == bool(np.max(roots.real) < 0)
+
+
+def test_the_design_object_counts_the_nominal_unstable_poles():
+    s = dobkit.tf("s")
+    D = dobkit.design_def(1 / (s - 1), cutoff=20.0, controller=dobkit.tf([2.0], [1.0]))
+    P = 1.2 / (s - 1)
+    w = np.logspace(-4, 4, 3000)
+    assert D.is_internally_stable(P) == D.is_internally_stable((w, P.frequency_response(w)))
+
+
+def test_coefficient_pairs_are_systems_not_data():
+    s = dobkit.tf("s")
+    D = dobkit.design_def(1 / (s + 1), cutoff=10.0, controller=2.0)
+    cl = D.closed_loop(([1.0], [1.0, 1.0]))
+    assert "H_ry" in cl
+    (check,) = D.robust_stability(plants=[([1.0], [1.0, 2.0])])
+    assert check.passed
+
+
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda d, q: dobkit.nyquist_stability(d, q, unstable_poles=-1),
+        lambda d, q: dobkit.nyquist_stability(d, q, integrators=-1),
+        lambda d, q: dobkit.fit_weight(d, dobkit.tf([1.0], [1.0, 0.0]), order=-1),
+    ],
+)
+def test_negative_counts_are_invalid_values(call):
+    s = dobkit.tf("s")
+    q = dobkit.design_q(1 / s, cutoff=10.0)
+    w = np.logspace(-2, 3, 100)
+    with pytest.raises(InvalidValueError, match=">= 0"):
+        call((w, 1 / (1j * w)), q)
+
+
+def test_a_nominal_pole_at_a_data_frequency_is_named():
+    w = np.array([0.5, 1.0, 2.0])
+    with pytest.raises(InvalidValueError, match="omega = 1"):
+        dobkit.multiplicative_uncertainty(
+            (w, np.ones(3, complex)), dobkit.tf([1.0], [1.0, 0.0, 1.0])
+        )

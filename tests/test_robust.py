@@ -170,8 +170,8 @@ def test_a_function_family_is_sampled_and_says_so():
         for q2 in np.linspace(-2.9, 3.1, 3001)
     )
     assert (dense < 0) == check.passed
-    if proof.passed:
-        assert dense < 0
+    # the interval [0.05, 5.05] is exactly the range of J(q2): the same verdict
+    assert proof.passed == (dense < 0)
 
 
 def test_an_affine_declaration_that_is_not_affine_is_refused():
@@ -316,3 +316,42 @@ def test_a_sampled_loop_over_a_discrete_family():
         assert v.stable == all(dense), (cutoff, v)
         verdicts.append(v.stable)
     assert True in verdicts and False in verdicts
+
+
+def test_generators_of_one_parity_reviewer_cases():
+    # uncertain s^2 and s^0 coefficients only: every generator is a real multiple of one
+    # direction at each frequency (a segment value set). Both verdicts against numpy roots.
+    s = dobkit.tf("s")
+    Pn = 1 / (s**2 + 0.4 * s + 1)
+    C = dobkit.tf([0.7, 2.0], [0.01, 1.0])
+    q = dobkit.design_q(Pn, cutoff=1.4, integrators=3)
+    F = dobkit.PlantFamily.interval(num=[1.0], den=[(0.25, 1.75), 0.4, (-0.3, 3.9)])
+    v = dobkit.robust_stability(F, q, C)
+    P = F.member(**{"den[0]": 1.75, "den[2]": -0.3})
+    assert np.max(np.roots(dobkit.dob_loop(P, q, C)["char_poly"]).real) > 0
+    assert not v.stable
+    worst = -math.inf
+    for a in np.linspace(0.25, 1.75, 31):
+        for c in np.linspace(-0.3, 3.9, 43):
+            p = char_poly([1.0], [a, 0.4, c], q.num, q.den, [1.0], [1.0, 0.4, 1.0], C.num, C.den)
+            worst = max(worst, max_re(p))
+    assert worst > 0
+    # a stable one of the same structure is proven stable, with a margin above 1
+    Pn = 1 / (s**2 + 0.2 * s + 1)
+    C = dobkit.tf([3.0, 1.0], [0.01, 1.0])
+    q = dobkit.design_q(Pn, cutoff=100.0, integrators=2)
+    F = dobkit.PlantFamily.interval(num=[1.0], den=[(0.1, 1.9), 0.2, (0.5, 3.0)])
+    v = dobkit.robust_stability(F, q, C)
+    dense = max(
+        max_re(char_poly([1.0], [a, 0.2, c], q.num, q.den, [1.0], [1.0, 0.2, 1.0], C.num, C.den))
+        for a in np.linspace(0.1, 1.9, 37)
+        for c in np.linspace(0.5, 3.0, 26)
+    )
+    assert v.stable == (dense < 0)
+    assert v.margin > 0
+
+
+def test_a_family_that_never_destabilises_has_an_infinite_margin():
+    F = dobkit.PlantFamily.affine(lambda a: ([1.0], [1.0, a]), a=(1.0, 1.0))
+    v = dobkit.robust_stability(F, None, dobkit.tf([1.0], [1.0]))
+    assert v.stable and math.isinf(v.margin) and v.critical == {}

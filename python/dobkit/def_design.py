@@ -113,8 +113,16 @@ class DefDesign:
         from dobkit.frd import is_frd, nyquist_stability
 
         if P is not None and is_frd(P):
-            return all(v.stable for v in nyquist_stability(P, self.Q, self.controller))
+            verdicts = nyquist_stability(
+                P, self.Q, self.controller, unstable_poles=self._rhp_poles()
+            )
+            return all(v.stable for v in verdicts)
         return _char(_core.dob_loop(self._true(P), self.Q, self.controller)).is_stable()
+
+    def _rhp_poles(self) -> int:
+        """The nominal plant's poles in the open right half plane (what data cannot tell)."""
+        poles = self.plant.poles()
+        return int(np.sum(poles.real > 0)) if self.plant.dt is None else 0
 
     def feedback_form(self) -> tuple[TransferFunction, TransferFunction]:
         """``(K, prefilter)`` of Fig. 4: eqs. (26) and (30) for the paper's examples."""
@@ -349,7 +357,9 @@ class DefDesign:
         from dobkit.frd import as_frd, frd_analysis, nyquist_stability
 
         data = as_frd(plants)
-        verdicts = nyquist_stability(data, self.Q, self.controller)
+        verdicts = nyquist_stability(
+            data, self.Q, self.controller, unstable_poles=self._rhp_poles()
+        )
         bad = [k for k, v in enumerate(verdicts) if not v.stable]
         out = [
             Check(

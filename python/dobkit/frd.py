@@ -104,7 +104,7 @@ def as_frd(data: Any) -> FrequencyData:
             fresp = fresp[0, 0]
         return FrequencyData(np.asarray(data.omega), fresp)
     if isinstance(data, tuple) and len(data) == 2:
-        return FrequencyData(*data)
+        return FrequencyData(*data)  # explicit data: the caller said so
     if isinstance(data, list) and data:
         parts = [as_frd(d) for d in data]
         w = parts[0].omega
@@ -129,12 +129,24 @@ def _with_delay(d: FrequencyData, delay: float) -> FrequencyData:
 
 
 def is_frd(obj: Any) -> bool:
-    """True for what :func:`as_frd` reads as data rather than a system."""
-    return (
-        isinstance(obj, FrequencyData)
-        or (hasattr(obj, "omega") and (hasattr(obj, "frdata") or hasattr(obj, "fresp")))
-        or (isinstance(obj, tuple) and len(obj) == 2 and np.ndim(obj[1]) >= 1)
-    )
+    """True for what :func:`as_frd` reads as data rather than a system.
+
+    A ``(omega, H)`` tuple counts as data only with complex ``H`` of ``omega``'s length: a
+    ``(num, den)`` pair of real coefficients is a system. Real-valued data need
+    :class:`FrequencyData`.
+    """
+    if isinstance(obj, FrequencyData):
+        return True
+    if hasattr(obj, "omega") and (hasattr(obj, "frdata") or hasattr(obj, "fresp")):
+        return True
+    if isinstance(obj, tuple) and len(obj) == 2:
+        try:
+            h = np.asarray(obj[1])
+            n = np.size(obj[0])
+        except (TypeError, ValueError):
+            return False
+        return bool(np.iscomplexobj(h) and h.ndim >= 1 and h.shape[-1] == n and n >= 2)
+    return False
 
 
 @dataclass(frozen=True)
@@ -332,11 +344,19 @@ def nyquist_stability(
         turn ``1 + L`` by more than 90 degrees. The message names the frequency.
     """
     d = _with_delay(as_frd(P), delay)
-    n_int = None if integrators is None else integer(integrators, "integrators")
+    n_int = None if integrators is None else _count(integrators, "integrators")
     rows = _core._nyquist(
-        d.omega, d.H, Q, C, nominal, integer(unstable_poles, "unstable_poles"), n_int
+        d.omega, d.H, Q, C, nominal, _count(unstable_poles, "unstable_poles"), n_int
     )
     return [NyquistVerdict(*r) for r in rows]
+
+
+def _count(value: Any, name: str) -> int:
+    """A count (>= 0) as an int: TypeError for non-integers, InvalidValueError below 0."""
+    n = integer(value, name)
+    if n < 0:
+        raise InvalidValueError(f"{name} must be >= 0, got {n}")
+    return n
 
 
 def multiplicative_uncertainty(P: Any, nominal: Any) -> npt.NDArray[np.float64]:
@@ -348,11 +368,12 @@ def multiplicative_uncertainty(P: Any, nominal: Any) -> npt.NDArray[np.float64]:
 def fit_weight(P: Any, nominal: Any = None, order: int = 2) -> TransferFunction:
     """A stable, minimum-phase upper bound ``W(s)`` on the measured multiplicative uncertainty.
 
-    ``|W(j w_i)| >= max_k |P_k / P_n - 1|`` at every measured frequency (verified). The fit
-    is a relative least-squares fit of ``|W|^2`` as a rational function of ``w^2``
-    (Sanathanan-Koerner iterations), spectrally factorised into a stable, minimum-phase
-    ``W``, then scaled until it bounds every point. Lower orders are tried when a fit is not
-    positive on the whole axis. ``P`` may also be ``(omega, bound)`` with ``nominal=None``.
+    ``|W(j w_i)| >= max_k |P_k / P_n - 1|`` at every measured frequency (verified).
+    ``W = K prod (s/z_k + 1) / prod (s/p_k + 1)`` with ``order`` real zeros and poles
+    ``z_k, p_k > 0`` (stable and minimum-phase by construction), fitted to the envelope in
+    log magnitude by Levenberg-Marquardt with points under the fit weighted 100 times (an
+    upper envelope), then ``K`` raised until ``W`` bounds every point. Order 0 is the constant
+    ``max bound``. ``P`` may also be ``(omega, bound)`` with ``nominal=None``.
 
     Examples
     --------
@@ -364,7 +385,7 @@ def fit_weight(P: Any, nominal: Any = None, order: int = 2) -> TransferFunction:
     >>> bool(np.all(np.abs(W.frequency_response(w)) >= np.abs(data[1] * 1j * w - 1)))
     True
     """
-    k = integer(order, "order")
+    k = _count(order, "order")
     if nominal is None:
         if not (isinstance(P, tuple) and len(P) == 2):
             raise TypeError("fit_weight: give measured data and the nominal, or (omega, bound)")

@@ -211,6 +211,8 @@ class PlantFamily:
 def _hf_gain(p: TransferFunction) -> float:
     num = np.trim_zeros(np.asarray(p.num, dtype=float), "f")
     den = np.trim_zeros(np.asarray(p.den, dtype=float), "f")
+    if num.size == 0:
+        raise InvalidValueError("a member plant is zero: it has no high-frequency gain")
     return float(num[0] / den[0])
 
 
@@ -385,8 +387,11 @@ def robust_stability(
     if plants._core is not None:
         d = _core._robust_stability(plants._core, Q, C, nominal, real(rtol, "rtol"))
         names = plants.names
-        worst = dict(zip(names, map(float, d["worst"]), strict=True))
-        critical = dict(zip(names, map(float, d["critical"]), strict=True))
+        # no critical member when no scaling destabilises (margin inf)
+        worst = dict(zip(names, map(float, d["worst"]), strict=True)) if d["worst"].size else {}
+        critical = (
+            dict(zip(names, map(float, d["critical"]), strict=True)) if d["critical"].size else {}
+        )
         member = plants._core.member(d["worst"]) if d["worst"].size else None
         if member is None:
             member = plants._core.member(plants._core.centre)

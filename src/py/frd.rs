@@ -18,6 +18,13 @@ fn view<'a>(
     omega: &'a PyReadonlyArray1<'_, f64>,
     h: &'a PyReadonlyArray2<'_, Complex64>,
 ) -> PyResult<FrequencyData<'a>> {
+    if h.shape()[1] != omega.len() {
+        return Err(super::errors::DimensionError::new_err(format!(
+            "h has {} values per measurement for {} frequencies",
+            h.shape()[1],
+            omega.len()
+        )));
+    }
     Ok(FrequencyData::new(omega.as_slice()?, h.as_slice()?)?)
 }
 

@@ -12,9 +12,10 @@
 //!
 //! Everything is exact frequency-free algebra: with `p(jw) = E(y) + j w O(y)` (`y = w^2`), the
 //! member `P_0 + u A + v B` of an edge (`A = sum_{j != i} s_j g_j`, `B = g_i`) vanishes at `jw`
-//! for the `(u, v)` of Cramer's rule, a point of the box scaled by `max(|u|, |v|)`. Such a
-//! point is a genuine zero, whatever `y` it was evaluated at, so candidate frequencies may be
-//! generous. The candidates: the real positive roots of the edges' crossing polynomials
+//! for the `(u, v)` of Cramer's rule, a point of the box scaled by `max(|u|, |v|)` (where `A` and
+//! `B` are parallel, e.g. generators of one parity, the 1-D gauge of a segment). Each such zero
+//! is verified (its residual at rounding level), so it is genuine whatever `y` it was evaluated
+//! at, and candidate frequencies may be generous. The candidates: the real positive roots of the edges' crossing polynomials
 //! `X_i + r Y_s` (where an edge of the box scaled by `r` passes through 0), the stationary
 //! points of `u(y) = -X_i / Y_s` along each edge, the vertex rays `sum s_j X_j = 0`, DC (a real
 //! interval) and `w -> inf` (the leading coefficient). The stability margin (the smallest
@@ -169,30 +170,46 @@ impl ValueSet {
             }
         }
         let (eb, ob) = (self.eg[i].eval(y), self.og[i].eval(y));
-        if self.m == 1 {
-            // one parameter: P_0 + v B = 0, which needs P_0 and B parallel at y
-            let nb = eb * eb + ob * ob;
-            if nb == 0.0 {
-                return None;
-            }
-            let v = -(e0 * eb + o0 * ob) / nb;
-            let residual = (e0 + v * eb).abs() + (o0 + v * ob).abs();
-            if !(v.is_finite() && residual <= 1e-9 * (e0.abs() + o0.abs())) {
-                return None;
-            }
-            return Some(Zero {
-                r: v.abs(),
-                y,
-                t: vec![v],
-            });
-        }
+        let (na, nb, n0) = (ea.hypot(oa), eb.hypot(ob), e0.hypot(o0));
         let det = ea * ob - oa * eb;
-        if det == 0.0 || !det.is_finite() {
+        let (u, v) = if det.abs() > 1e-9 * na * nb && det.is_finite() {
+            (-(e0 * ob - o0 * eb) / det, -(ea * o0 - oa * e0) / det)
+        } else {
+            // A and B parallel (one parameter, or generators of one parity: all real multiples
+            // of one direction at every frequency): the value set is a segment, and 0 is on
+            // it only where P_0 is parallel too; then the smallest scaling is the 1-D gauge
+            let (de, dq) = if nb >= na { (eb, ob) } else { (ea, oa) };
+            let nd = de.hypot(dq);
+            if nd == 0.0 || !nd.is_finite() {
+                return None;
+            }
+            let (de, dq) = (de / nd, dq / nd);
+            if (e0 * dq - o0 * de).abs() > 1e-9 * n0 {
+                return None;
+            }
+            let (p, alpha, beta) = (e0 * de + o0 * dq, ea * de + oa * dq, eb * de + ob * dq);
+            let spread = alpha.abs() + beta.abs();
+            if spread == 0.0 {
+                return None;
+            }
+            let r = p.abs() / spread;
+            let toward = |c: f64| -> f64 {
+                if c == 0.0 {
+                    0.0
+                } else {
+                    -p.signum() * c.signum() * r
+                }
+            };
+            (toward(alpha), toward(beta))
+        };
+        if !(u.is_finite() && v.is_finite()) {
             return None;
         }
-        let u = -(e0 * ob - o0 * eb) / det;
-        let v = -(ea * o0 - oa * e0) / det;
-        if !(u.is_finite() && v.is_finite()) {
+        // a zero only if it is one: the residual at rounding level of the terms
+        let residual = (e0 + u * ea + v * eb).abs() + (o0 + u * oa + v * ob).abs();
+        let scale =
+            e0.abs() + o0.abs() + u.abs() * (ea.abs() + oa.abs()) + v.abs() * (eb.abs() + ob.abs());
+        if residual > 1e-8 * scale {
             return None;
         }
         let t = (0..self.m)
@@ -698,6 +715,35 @@ mod tests {
         let v = robust_stability(&f, Dob::None, Some(&c), 1e-8).unwrap();
         assert!(v.stable && (v.margin - 2.0).abs() <= 1e-9, "{v:?}");
         assert_eq!(v.edges, 4);
+    }
+
+    #[test]
+    fn generators_of_one_parity_are_parallel_and_still_found() {
+        // P = 1/(s^3 + a s^2 + b s + c), C = 1: Delta = s^3 + a s^2 + b s + c + 1, Hurwitz iff
+        // a b > c + 1. a and c multiply even powers, so their generators are real multiples of
+        // one direction at every frequency (a degenerate, segment value set). With b = 1.5,
+        // a in [1, 3], c in [0, 2]: (2 - r) 1.5 = 2 + r at r = 0.4, where w^2 = b
+        let c = tf(&[1.0], &[1.0]);
+        let f = PlantFamily::interval(
+            &fixed(&[1.0]),
+            &[(1.0, 1.0), (1.0, 3.0), (1.5, 1.5), (0.0, 2.0)],
+            None,
+        )
+        .unwrap();
+        let v = robust_stability(&f, Dob::None, Some(&c), 1e-8).unwrap();
+        assert!(!v.stable, "{v:?}");
+        assert!((v.margin - 0.4).abs() <= 1e-7, "{v:?}");
+        assert!((v.omega - 1.5f64.sqrt()).abs() <= 1e-6, "{v:?}");
+        assert!((v.critical[0] - 1.6).abs() <= 1e-6 && (v.critical[1] - 1.4).abs() <= 1e-6);
+        // the same box shrunk below the margin is proven stable
+        let f = PlantFamily::interval(
+            &fixed(&[1.0]),
+            &[(1.0, 1.0), (1.7, 2.3), (1.5, 1.5), (0.7, 1.3)],
+            None,
+        )
+        .unwrap();
+        let v = robust_stability(&f, Dob::None, Some(&c), 1e-8).unwrap();
+        assert!(v.stable && (v.margin - 0.4 / 0.3).abs() <= 1e-6, "{v:?}");
     }
 
     /// The margin against a brute-force search: the box scaled by `r` is sampled densely
