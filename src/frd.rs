@@ -59,10 +59,16 @@ impl<'a> FrequencyData<'a> {
                 omega.len()
             )));
         }
-        if let Some(k) = h
+        // one branch-free (vectorised) pass says whether any value is bad; the search for
+        // which one runs only then
+        let finite = h
             .iter()
-            .position(|v| !(v.re.is_finite() && v.im.is_finite()))
-        {
+            .fold(true, |ok, v| ok & v.re.is_finite() & v.im.is_finite());
+        if !finite {
+            let k = h
+                .iter()
+                .position(|v| !(v.re.is_finite() && v.im.is_finite()))
+                .unwrap_or(0);
             let (m, i) = (k / omega.len(), k % omega.len());
             return Err(Error::InvalidValue(format!(
                 "measurement {m} has a non-finite value {} at omega[{i}] = {}",
