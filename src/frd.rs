@@ -25,33 +25,39 @@ pub struct FrequencyData<'a> {
     h: &'a [Complex64],
 }
 
+/// A measured frequency grid: at least 2 frequencies, finite, positive, strictly increasing.
+fn check_grid(omega: &[f64]) -> Result<()> {
+    if omega.len() < 2 {
+        return Err(Error::InvalidValue(format!(
+            "frequency data need at least 2 frequencies, got {}",
+            omega.len()
+        )));
+    }
+    if let Some((i, w)) = omega
+        .iter()
+        .enumerate()
+        .find(|(_, w)| !(w.is_finite() && **w > 0.0))
+    {
+        return Err(Error::InvalidValue(format!(
+            "frequencies must be finite and > 0, got omega[{i}] = {w}"
+        )));
+    }
+    if let Some(i) = (1..omega.len()).find(|&i| omega[i] <= omega[i - 1]) {
+        return Err(Error::InvalidValue(format!(
+            "frequencies must be strictly increasing: omega[{i}] = {} after omega[{}] = {}",
+            omega[i],
+            i - 1,
+            omega[i - 1]
+        )));
+    }
+    Ok(())
+}
+
 impl<'a> FrequencyData<'a> {
     /// Checks: at least 2 frequencies, finite, positive and strictly increasing; at least one
     /// measurement, every value finite; `h.len()` a multiple of `omega.len()`.
     pub fn new(omega: &'a [f64], h: &'a [Complex64]) -> Result<Self> {
-        if omega.len() < 2 {
-            return Err(Error::InvalidValue(format!(
-                "frequency data need at least 2 frequencies, got {}",
-                omega.len()
-            )));
-        }
-        if let Some((i, w)) = omega
-            .iter()
-            .enumerate()
-            .find(|(_, w)| !(w.is_finite() && **w > 0.0))
-        {
-            return Err(Error::InvalidValue(format!(
-                "frequencies must be finite and > 0, got omega[{i}] = {w}"
-            )));
-        }
-        if let Some(i) = (1..omega.len()).find(|&i| omega[i] <= omega[i - 1]) {
-            return Err(Error::InvalidValue(format!(
-                "frequencies must be strictly increasing: omega[{i}] = {} after omega[{}] = {}",
-                omega[i],
-                i - 1,
-                omega[i - 1]
-            )));
-        }
+        check_grid(omega)?;
         if h.is_empty() || h.len() % omega.len() != 0 {
             return Err(Error::Dimension(format!(
                 "{} values are not whole measurements of {} frequencies",
@@ -300,16 +306,7 @@ pub fn data_margins(omega: &[f64], l: &[Complex64]) -> Result<crate::margins::Ma
             omega.len()
         )));
     }
-    let mut out = crate::margins::Margins {
-        gain: f64::INFINITY,
-        gain_omega: f64::NAN,
-        phase: f64::INFINITY,
-        phase_omega: f64::NAN,
-        delay: f64::INFINITY,
-        delay_omega: f64::NAN,
-        modulus: f64::INFINITY,
-        modulus_omega: f64::NAN,
-    };
+    let mut out = crate::margins::Margins::none();
     for i in 0..l.len() {
         let m = (l[i] + 1.0).norm();
         if m < out.modulus {
@@ -591,18 +588,7 @@ pub fn fit_weight(omega: &[f64], bound: &[f64], order: usize) -> Result<(Transfe
             "uncertainty bounds must be finite and >= 0, got {b}"
         )));
     }
-    if let Some(w) = omega.iter().find(|w| !(w.is_finite() && **w > 0.0)) {
-        return Err(Error::InvalidValue(format!(
-            "frequencies must be finite and > 0, got {w}"
-        )));
-    }
-    if let Some(i) = (1..omega.len()).find(|&i| omega[i] <= omega[i - 1]) {
-        return Err(Error::InvalidValue(format!(
-            "frequencies must be strictly increasing: omega[{i}] = {} after {}",
-            omega[i],
-            omega[i - 1]
-        )));
-    }
+    check_grid(omega)?;
     crate::error::check_order("order", order as i64)?;
     let top = bound.iter().cloned().fold(0.0, f64::max);
     if top == 0.0 || order == 0 {

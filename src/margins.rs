@@ -40,6 +40,22 @@ pub struct Margins {
     pub modulus_omega: f64,
 }
 
+impl Margins {
+    /// No crossover of any kind yet: every margin infinite, every frequency NaN.
+    pub fn none() -> Self {
+        Self {
+            gain: f64::INFINITY,
+            gain_omega: f64::NAN,
+            phase: f64::INFINITY,
+            phase_omega: f64::NAN,
+            delay: f64::INFINITY,
+            delay_omega: f64::NAN,
+            modulus: f64::INFINITY,
+            modulus_omega: f64::NAN,
+        }
+    }
+}
+
 /// Positive frequencies (of the scaled image) where the polynomial in `y = w^2` vanishes.
 fn crossings(p: &Poly) -> Result<Vec<f64>> {
     if p.is_zero() || p.degree() == 0 {
@@ -73,16 +89,7 @@ pub fn margins(l: &TransferFunction) -> Result<Margins> {
         let w = to_physical(l, wn * w0);
         Ok((w, l.frequency_response(&[w])?[0]))
     };
-    let mut out = Margins {
-        gain: f64::INFINITY,
-        gain_omega: f64::NAN,
-        phase: f64::INFINITY,
-        phase_omega: f64::NAN,
-        delay: f64::INFINITY,
-        delay_omega: f64::NAN,
-        modulus: f64::INFINITY,
-        modulus_omega: f64::NAN,
-    };
+    let mut out = Margins::none();
     for wn in crossings(&imag)? {
         let (w, v) = at(wn)?;
         if v.re < 0.0 && v.norm().is_finite() {
