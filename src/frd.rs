@@ -119,14 +119,24 @@ fn model(omega: &[f64], dob: Dob<'_>, c: Option<&TransferFunction>) -> Result<Mo
         ));
     }
     let (g, a, b) = dob.polys()?;
-    let q = TransferFunction::new(b.clone(), g.clone(), None)?.frequency_response(omega)?;
-    let one_minus_q =
-        TransferFunction::new(g.try_sub(&b)?, g.clone(), None)?.frequency_response(omega)?;
-    let k = TransferFunction::new(a, g, None)?.frequency_response(omega)?;
-    let cv = match c {
-        Some(c) => c.frequency_response(omega)?,
-        None => vec![Complex64::new(0.0, 0.0); omega.len()],
-    };
+    let q_tf = TransferFunction::new(b.clone(), g.clone(), None)?;
+    let omq_tf = TransferFunction::new(g.try_sub(&b)?, g.clone(), None)?;
+    let k_tf = TransferFunction::new(a, g, None)?;
+    // four independent responses on the data grid, two at a time
+    let resp = |g: &TransferFunction| g.frequency_response(omega);
+    let ((q, one_minus_q), (k, cv)) = rayon::join(
+        || rayon::join(|| resp(&q_tf), || resp(&omq_tf)),
+        || {
+            rayon::join(
+                || resp(&k_tf),
+                || match c {
+                    Some(c) => resp(c),
+                    None => Ok(vec![Complex64::new(0.0, 0.0); omega.len()]),
+                },
+            )
+        },
+    );
+    let (q, one_minus_q, k, cv) = (q?, one_minus_q?, k?, cv?);
     let k_plus_c: Vec<Complex64> = k.iter().zip(&cv).map(|(a, b)| a + b).collect();
     let bad = |v: &Complex64| !(v.re.is_finite() && v.im.is_finite());
     if let Some(i) = (0..omega.len()).find(|&i| bad(&q[i]) || bad(&k_plus_c[i])) {
@@ -239,39 +249,52 @@ pub fn frd_summary(
     let (pr_, pi_) = split(&inv_pn);
     let omq2: Vec<f64> = m.one_minus_q.iter().map(|v| v.norm_sqr()).collect();
     type Row = ((f64, f64), (f64, f64), (f64, f64));
-    // the largest value by a branch-free (vectorised) reduction, then where it is
-    let argmax = |v: &[f64]| -> (f64, f64) {
-        let top = v.iter().fold(0.0, |a: f64, &b| if b > a { b } else { a });
-        match v.iter().position(|&x| x == top) {
-            Some(i) if top > 0.0 => (top, w[i]),
-            _ => (0.0, f64::NAN),
-        }
-    };
     let (rows, envelope2): (Vec<Row>, Vec<f64>) = data
         .h
         .par_chunks(n)
         .fold(
             || (Vec::new(), vec![0.0f64; n]),
             |(mut rows, mut env), p| {
-                let (mut s2, mut t2, mut r2) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-                // every slice cut to n: no bounds checks in the loop, so it vectorises
-                let (p, kr, ki, or, oi) = (&p[..n], &kr[..n], &ki[..n], &or[..n], &oi[..n]);
-                let (pr_, pi_, omq2, t_n2) = (&pr_[..n], &pi_[..n], &omq2[..n], &t_n2[..n]);
-                let (s2b, t2b, r2b, envb) =
-                    (&mut s2[..n], &mut t2[..n], &mut r2[..n], &mut env[..n]);
-                for i in 0..n {
-                    let (a, b) = (p[i].re, p[i].im);
-                    let (pkr, pki) = (a * kr[i] - b * ki[i], a * ki[i] + b * kr[i]);
-                    let (dr, di) = (or[i] + pkr, oi[i] + pki);
-                    let r = 1.0 / (dr * dr + di * di);
-                    s2b[i] = omq2[i] * r;
-                    t2b[i] = (pkr * pkr + pki * pki) * r;
-                    let (er, ei) = (a * pr_[i] - b * pi_[i] - 1.0, a * pi_[i] + b * pr_[i]);
-                    let d2 = er * er + ei * ei;
-                    r2b[i] = d2 * t_n2[i];
-                    envb[i] = if d2 > envb[i] { d2 } else { envb[i] };
+                // blocks of B points: the values go to stack arrays that stay in L1, the
+                // block's maxima are branch-free reductions, and a position is searched only
+                // in a block that beats the running maximum
+                const B: usize = 64;
+                let none = (0.0f64, f64::NAN);
+                let (mut sp, mut tp, mut rp) = (none, none, none);
+                let mut start = 0;
+                while start < n {
+                    let len = B.min(n - start);
+                    let (mut s2, mut t2, mut r2) = ([0.0f64; B], [0.0f64; B], [0.0f64; B]);
+                    let range = start..start + len;
+                    let (p, kr, ki) = (&p[range.clone()], &kr[range.clone()], &ki[range.clone()]);
+                    let (or, oi, omq2) =
+                        (&or[range.clone()], &oi[range.clone()], &omq2[range.clone()]);
+                    let (pr_, pi_) = (&pr_[range.clone()], &pi_[range.clone()]);
+                    let (t_n2, envb) = (&t_n2[range.clone()], &mut env[range]);
+                    for i in 0..len {
+                        let (a, b) = (p[i].re, p[i].im);
+                        let (pkr, pki) = (a * kr[i] - b * ki[i], a * ki[i] + b * kr[i]);
+                        let (dr, di) = (or[i] + pkr, oi[i] + pki);
+                        let r = 1.0 / (dr * dr + di * di);
+                        s2[i] = omq2[i] * r;
+                        t2[i] = (pkr * pkr + pki * pki) * r;
+                        let (er, ei) = (a * pr_[i] - b * pi_[i] - 1.0, a * pi_[i] + b * pr_[i]);
+                        let d2 = er * er + ei * ei;
+                        r2[i] = d2 * t_n2[i];
+                        envb[i] = if d2 > envb[i] { d2 } else { envb[i] };
+                    }
+                    for (best, vals) in [(&mut sp, &s2), (&mut tp, &t2), (&mut rp, &r2)] {
+                        let vals = &vals[..len];
+                        let top = vals.iter().fold(0.0f64, |a, &b| if b > a { b } else { a });
+                        if top > best.0 {
+                            if let Some(k) = vals.iter().position(|&x| x == top) {
+                                *best = (top, w[start + k]);
+                            }
+                        }
+                    }
+                    start += len;
                 }
-                rows.push((argmax(&s2), argmax(&t2), argmax(&r2)));
+                rows.push((sp, tp, rp));
                 (rows, env)
             },
         )
