@@ -389,15 +389,21 @@ pub struct Nyquist {
     pub integrators: usize,
     /// Counter-clockwise encirclements of `-1` by `L` over the whole contour.
     pub encirclements: i64,
+    /// A closed-loop pole at `s = 0` (the plant's integrator cancelled by a zero of the model
+    /// part), which the encirclement count cannot see; `stable` is then false.
+    pub pole_at_zero: bool,
 }
 
 /// Nyquist stability of the DOB loop with a measured plant.
 ///
 /// `plant_unstable`: the plant's poles in the open right half plane (the data cannot tell);
 /// `plant_integrators`: its poles at `s = 0`, or `None` to read them off the slope of the
-/// lowest half-decade of data (least squares). The data must start low enough that `L` is on its low-frequency
-/// asymptote (within 30 degrees) and end where `|L| < 0.5`; consecutive points may not turn
-/// `1 + L` by more than 90 degrees (the count would be ambiguous). Errors name which.
+/// lowest half-decade of data (least squares; then that half-decade must lie below every
+/// other pole and zero of the plant, which data cannot check). The data must start on the
+/// plant's low-frequency asymptote (slope within 0.15, phase within 20 degrees: this fixes
+/// the sign of its gain, and with the exact model part the direction of `L` as `w -> 0`), with
+/// `|L| > 2` when the loop has integrators, and end where `|L| < 0.5`; consecutive points may
+/// not turn `1 + L` by more than 90 degrees. Errors name which.
 pub fn nyquist(
     data: &FrequencyData<'_>,
     dob: Dob<'_>,
@@ -406,6 +412,11 @@ pub fn nyquist(
     plant_integrators: Option<usize>,
 ) -> Result<Vec<Nyquist>> {
     let m = model(data.omega, dob, c)?;
+    if m.f2.is_zero() {
+        return Err(Error::InvalidValue(
+            "the loop gain is identically zero (no DOB and no controller): nothing to count".into(),
+        ));
+    }
     // the model part M = F_2 / F_1: its RHP poles exact, its integrators from the valuations
     let v1 = m.f1.valuation();
     let v2 = m.f2.valuation();
@@ -423,26 +434,32 @@ pub fn nyquist(
         }
     }
     let model_int = v1 as i64 - v2 as i64;
+    // M ~ m0 / s^(v1 - v2) at low frequency, m0 exact: the model's share of L's asymptote
+    let m0 = m.f2.coeffs()[v2] / m.f1.coeffs()[v1];
+    let pi = std::f64::consts::PI;
+    let half_pi = std::f64::consts::FRAC_PI_2;
     let w = data.omega;
     data.rows()
         .enumerate()
         .map(|(k, p)| {
+            // the plant's low end: the slope (least squares over the lowest half-decade, at
+            // least two points) and the phase at the first point must both be those of its
+            // low-frequency asymptote p0 / s^n_p, which fixes the sign of p0 and so L's
+            // direction as w -> 0 without the ambiguity of a half turn
+            let top = w[0] * 10f64.sqrt();
+            let n_low = w.iter().take_while(|&&x| x <= top).count().max(2);
+            let (xs, ys): (Vec<f64>, Vec<f64>) =
+                (0..n_low).map(|i| (w[i].ln(), p[i].norm().ln())).unzip();
+            let (mx, my) = (
+                xs.iter().sum::<f64>() / n_low as f64,
+                ys.iter().sum::<f64>() / n_low as f64,
+            );
+            let sxy: f64 = xs.iter().zip(&ys).map(|(x, y)| (x - mx) * (y - my)).sum();
+            let sxx: f64 = xs.iter().map(|x| (x - mx).powi(2)).sum();
+            let slope = -sxy / sxx;
             let np = match plant_integrators {
                 Some(n) => n as i64,
                 None => {
-                    // least squares over the lowest half-decade (at least two points): one
-                    // noisy pair is no slope
-                    let top = w[0] * 10f64.sqrt();
-                    let n_low = w.iter().take_while(|&&x| x <= top).count().max(2);
-                    let (xs, ys): (Vec<f64>, Vec<f64>) =
-                        (0..n_low).map(|i| (w[i].ln(), p[i].norm().ln())).unzip();
-                    let (mx, my) = (
-                        xs.iter().sum::<f64>() / n_low as f64,
-                        ys.iter().sum::<f64>() / n_low as f64,
-                    );
-                    let sxy: f64 = xs.iter().zip(&ys).map(|(x, y)| (x - mx) * (y - my)).sum();
-                    let sxx: f64 = xs.iter().map(|x| (x - mx).powi(2)).sum();
-                    let slope = -sxy / sxx;
                     let n = slope.round();
                     if (slope - n).abs() > 0.25 || n < 0.0 {
                         return Err(Error::InvalidValue(format!(
@@ -453,6 +470,24 @@ pub fn nyquist(
                     n as i64
                 }
             };
+            if (slope - np as f64).abs() > 0.15 {
+                return Err(Error::InvalidValue(format!(
+                    "measurement {k}: over the lowest half-decade from {} rad/s the plant's \
+                     slope is {slope:.3}, not the -{np} of {np} integrator(s): the data must \
+                     start on the plant's low-frequency asymptote (lower)",
+                    w[0]
+                )));
+            }
+            let turns = (p[0].arg() + np as f64 * half_pi) / pi;
+            if (turns - turns.round()).abs() * 180.0 > 20.0 {
+                return Err(Error::InvalidValue(format!(
+                    "measurement {k}: at {} rad/s the plant's phase is {:.1} degrees off its \
+                     low-frequency asymptote: the data must start lower",
+                    w[0],
+                    (turns - turns.round()) * 180.0
+                )));
+            }
+            let p0_arg = turns.round() * pi; // 0 or pi (mod 2 pi): the sign of p0
             let ints = model_int + np;
             if ints < 0 {
                 return Err(Error::InvalidValue(format!(
@@ -465,32 +500,40 @@ pub fn nyquist(
                 .collect();
             let one = Complex64::new(1.0, 0.0);
             let f: Vec<Complex64> = l.iter().map(|l| one + l).collect();
-            let half_pi = std::f64::consts::FRAC_PI_2;
-            // From 0+ to the first point. With integrators, 1 + L starts along L's asymptote
-            // arg L = -k pi/2 + m pi, which the data must reach: |L| > 2 (so 1 + L is within
-            // 30 degrees of L) and arg L within 30 degrees of it. Without, 1 + L(0) is real.
-            let pi = std::f64::consts::PI;
-            let reference = if ints > 0 { l[0] } else { f[0] };
-            if ints > 0 && l[0].norm() <= 2.0 {
-                return Err(Error::InvalidValue(format!(
-                    "measurement {k}: |L| = {:.3} at the lowest frequency {} rad/s, but the loop                      has {ints} integrator(s): the data must start where |L| > 2 (lower)",
-                    l[0].norm(),
-                    w[0]
-                )));
-            }
-            let base = -(ints as f64) * half_pi;
-            let off = (reference.arg() - base) / pi;
-            let asymptote = base + off.round() * pi;
-            if ((off - off.round()) * pi).abs() > 30f64.to_radians() {
+            // L's direction as w -> 0, exact: arg m0 + arg p0 - k pi/2
+            let dir = (if m0 < 0.0 { pi } else { 0.0 }) + p0_arg - ints as f64 * half_pi;
+            let (reference, slack) = if ints > 0 {
+                // 1 + L -> L: within 30 degrees of it where |L| > 2
+                if l[0].norm() <= 2.0 {
+                    return Err(Error::InvalidValue(format!(
+                        "measurement {k}: |L| = {:.3} at the lowest frequency {} rad/s, but the \
+                         loop has {ints} integrator(s): the data must start where |L| > 2 (lower)",
+                        l[0].norm(),
+                        w[0]
+                    )));
+                }
+                (dir, 60f64.to_radians())
+            } else {
+                // L(0) = K real, of L's sign and |L(w_0)|: 1 + K must be clear of 0
+                let kdc = l[0].norm() * dir.cos().signum();
+                if (1.0 + kdc).abs() < 0.2 * kdc.abs().max(1.0) {
+                    return Err(Error::InvalidValue(format!(
+                        "measurement {k}: the loop is near -1 at DC (L(0) ~ {kdc:.3}): the count \
+                         is ambiguous"
+                    )));
+                }
+                (if 1.0 + kdc < 0.0 { pi } else { 0.0 }, 30f64.to_radians())
+            };
+            // the turn of 1 + L from its start at 0+ to the first point, in (-pi, pi]
+            let start_off = (f[0] * Complex64::from_polar(1.0, -reference)).arg();
+            if start_off.abs() > slack {
                 return Err(Error::InvalidValue(format!(
                     "measurement {k}: at the lowest frequency {} rad/s the loop is {:.1} degrees \
                      off its low-frequency asymptote; the data must start lower",
                     w[0],
-                    ((off - off.round()) * 180.0)
+                    start_off.to_degrees()
                 )));
             }
-            // the turn of 1 + L from the asymptote to the first point, in (-pi, pi]
-            let start_off = (f[0] * Complex64::from_polar(1.0, -asymptote)).arg();
             let mut total = start_off;
             for i in 1..f.len() {
                 let step = (f[i] / f[i - 1]).arg();
@@ -526,8 +569,13 @@ pub fn nyquist(
             }
             let open = plant_unstable + model_unstable;
             let z = open as i64 - n as i64;
+            // Delta(0) = F_1(0) D_p(0) + F_2(0) N_p(0): zero when the model's numerator vanishes
+            // at s = 0 and the plant or F_1 does too, a closed-loop pole at s = 0 that L's
+            // cancellation hides from the count
+            let pole_at_zero = v2 > 0 && (v1 > 0 || np > 0);
             Ok(Nyquist {
-                stable: z == 0,
+                stable: z == 0 && !pole_at_zero,
+                pole_at_zero,
                 closed_loop_unstable: z,
                 open_loop_unstable: open,
                 integrators: ints as usize,

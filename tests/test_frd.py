@@ -226,14 +226,16 @@ def test_an_exact_delay_on_data_matches_the_delay_margin():
     w = np.logspace(-3, 5, 40000)
     data = (w, 1 / (1j * w))
     T = np.pi * tau / 2
+    # (the loop keeps the plant's pole at s = 0: u_a -> y is P_n = 1/s; the count is of the
+    # right-half-plane poles)
     (below,) = dobkit.nyquist_stability(data, q, delay=0.98 * T)
-    assert below.stable
+    assert below.closed_loop_unstable == 0 and below.pole_at_zero
     with pytest.raises(InvalidValueError, match="extend past"):
         # |L| = 1/(tau w) only falls below 0.5 above 2/tau: the data go far enough; the count
         # above the margin is refused only if the data end too early
         dobkit.nyquist_stability((w[w < 150], 1 / (1j * w[w < 150])), q, delay=1.02 * T)
     (above,) = dobkit.nyquist_stability(data, q, delay=1.02 * T)
-    assert not above.stable
+    assert above.closed_loop_unstable == 2
     (m,) = dobkit.frd_margins(data, q)
     assert m.delay == pytest.approx(T, rel=1e-4)
 
@@ -307,3 +309,49 @@ def test_a_nominal_pole_at_a_data_frequency_is_named():
         dobkit.multiplicative_uncertainty(
             (w, np.ones(3, complex)), dobkit.tf([1.0], [1.0, 0.0, 1.0])
         )
+
+
+@pytest.mark.parametrize(
+    "case",
+    ["sign flip, no integrators", "PI above the plant poles", "DOB on an unstable plant"],
+)
+def test_data_starting_half_a_turn_past_the_asymptote_are_refused(case):
+    # the reviewer's cases: each start is within 30 degrees of arg L's asymptote mod pi, but a
+    # half turn away from its true direction; they must raise, never miscount
+    s = dobkit.tf("s")
+    if case == "sign flip, no integrators":
+        P, q, C, kw = -2 / (s + 1), None, dobkit.tf([1.0], [1.0]), {"integrators": 0}
+        w = np.logspace(1, 3, 500)
+    elif case == "PI above the plant poles":
+        P, q, C, kw = 40 / (s + 1) ** 4, None, (s + 0.1) / s, {"integrators": 0}
+        w = np.logspace(np.log10(1.787), 3, 800)
+    else:
+        Pn = 1 / (s - 1)
+        P, q, C = 1.2 / (s - 1), dobkit.design_q(Pn, cutoff=10.0), 2.0
+        kw = {"unstable_poles": 1, "integrators": 0}
+        w = np.logspace(np.log10(3.586), 4, 2000)
+    with pytest.raises(InvalidValueError, match="asymptote"):
+        dobkit.nyquist_stability((w, P.frequency_response(w)), q, C, **kw)
+    # from low enough, the count is the roots'
+    w = np.logspace(-4, 4, 8000)
+    (v,) = dobkit.nyquist_stability((w, P.frequency_response(w)), q, C, **kw)
+    roots = np.roots(
+        dobkit.dob_loop(P, q, C)["char_poly"]
+        if q
+        else np.polyadd(np.polymul(P.den, C.den), np.polymul(P.num, C.num))
+    )
+    assert v.closed_loop_unstable == int(np.sum(roots.real > 0))
+
+
+def test_a_pole_at_zero_hidden_by_a_cancellation_is_reported():
+    # DOB on an integrating nominal, no controller: P (Q P_n^-1) cancels the plant's pole at 0,
+    # so the closed loop keeps one there; the design object and Nyquist must both say so
+    Pn = dobkit.tf([1.0], [1.0, 1.0, 0.0])
+    q = dobkit.design_q(Pn, cutoff=10.0, integrators=2)
+    P = dobkit.tf([1.1], [1.0, 1.0, 0.0])
+    w = np.logspace(-4, 4, 6000)
+    (v,) = dobkit.nyquist_stability((w, P.frequency_response(w)), q, None, integrators=1)
+    assert v.pole_at_zero and not v.stable
+    D = dobkit.DefDesign(Pn, q)
+    assert not D.is_internally_stable(P)
+    assert not D.is_internally_stable((w, P.frequency_response(w)))

@@ -1644,9 +1644,9 @@ def _nyquist(
     nominal: SystemLike | None,
     plant_unstable: int,
     plant_integrators: int | None,
-) -> list[tuple[bool, int, int, int, int]]:
+) -> list[tuple[bool, int, int, int, int, bool]]:
     """Core of :func:`dobkit.nyquist_stability`: per measurement ``(stable, Z, P, integrators,
-    encirclements)``.
+    encirclements, pole_at_zero)``.
     """
 
 def _uncertainty(

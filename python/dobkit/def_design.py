@@ -114,7 +114,11 @@ class DefDesign:
 
         if P is not None and is_frd(P):
             verdicts = nyquist_stability(
-                P, self.Q, self.controller, unstable_poles=self._rhp_poles()
+                P,
+                self.Q,
+                self.controller,
+                unstable_poles=self._rhp_poles(),
+                integrators=self._integrators(),
             )
             return all(v.stable for v in verdicts)
         return _char(_core.dob_loop(self._true(P), self.Q, self.controller)).is_stable()
@@ -123,6 +127,11 @@ class DefDesign:
         """The nominal plant's poles in the open right half plane (what data cannot tell)."""
         poles = self.plant.poles()
         return int(np.sum(poles.real > 0)) if self.plant.dt is None else 0
+
+    def _integrators(self) -> int:
+        """The nominal plant's poles at ``s = 0``, taken as the measured plant's."""
+        den = np.trim_zeros(np.asarray(self.plant.den, dtype=float), "f")
+        return int(den.size - np.trim_zeros(den, "b").size)
 
     def feedback_form(self) -> tuple[TransferFunction, TransferFunction]:
         """``(K, prefilter)`` of Fig. 4: eqs. (26) and (30) for the paper's examples."""
@@ -358,7 +367,11 @@ class DefDesign:
 
         data = as_frd(plants)
         verdicts = nyquist_stability(
-            data, self.Q, self.controller, unstable_poles=self._rhp_poles()
+            data,
+            self.Q,
+            self.controller,
+            unstable_poles=self._rhp_poles(),
+            integrators=self._integrators(),
         )
         bad = [k for k, v in enumerate(verdicts) if not v.stable]
         out = [

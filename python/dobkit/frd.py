@@ -298,6 +298,10 @@ class NyquistVerdict:
         Poles of the loop gain at ``s = 0`` (the contour's indentation).
     encirclements : int
         ``N``: counter-clockwise encirclements of -1 by ``L``.
+    pole_at_zero : bool
+        A closed-loop pole at ``s = 0``: the plant's integrator cancelled by a zero of the model
+        part at ``s = 0`` (e.g. a DOB on an integrating nominal without a controller), which
+        no encirclement count can see; ``stable`` is then False.
     """
 
     stable: bool
@@ -305,6 +309,7 @@ class NyquistVerdict:
     open_loop_unstable: int
     integrators: int
     encirclements: int
+    pole_at_zero: bool
 
 
 def nyquist_stability(
@@ -332,16 +337,20 @@ def nyquist_stability(
         The plant's poles in the open right half plane (data cannot tell).
     integrators : int, optional
         The plant's poles at ``s = 0``; by default read off the slope of the lowest
-        half-decade of data (least squares; an error when it is not near an integer).
+        half-decade of data (least squares; an error when it is not near an integer). Then
+        that half-decade must lie below every other pole and zero of the plant, which data
+        cannot check: give it when it is known.
     delay : float
         An extra plant-input delay ``e^(-s T)`` in seconds, exact (no Pade).
 
     Raises
     ------
     InvalidValueError
-        Data that cannot decide. They must start low enough to be on the loop's
-        low-frequency asymptote and end where ``|L| < 0.5``. Two neighbouring points may not
-        turn ``1 + L`` by more than 90 degrees. The message names the frequency.
+        Data that cannot decide. They must start on the plant's low-frequency asymptote
+        (slope within 0.15 of ``-integrators``, phase within 20 degrees; this fixes the sign of
+        its gain), where ``|L| > 2`` if the loop has integrators, and end where ``|L| < 0.5``.
+        Two neighbouring points may not turn ``1 + L`` by more than 90 degrees. The message
+        names the frequency.
     """
     d = _with_delay(as_frd(P), delay)
     n_int = None if integrators is None else _count(integrators, "integrators")

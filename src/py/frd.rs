@@ -94,11 +94,11 @@ fn frd_summary<'py>(
     Ok(out)
 }
 
-/// `(stable, Z, P, integrators, encirclements)` of [`frd::Nyquist`].
-type NyquistTuple = (bool, i64, usize, usize, i64);
+/// `(stable, Z, P, integrators, encirclements, pole_at_zero)` of [`frd::Nyquist`].
+type NyquistTuple = (bool, i64, usize, usize, i64, bool);
 
 /// Core of :func:`dobkit.nyquist_stability`: per measurement ``(stable, Z, P, integrators,
-/// encirclements)``.
+/// encirclements, pole_at_zero)``.
 #[pyfunction]
 #[pyo3(name = "_nyquist", signature = (omega, h, Q, C, nominal, plant_unstable, plant_integrators))]
 #[allow(non_snake_case, clippy::too_many_arguments)]
@@ -130,6 +130,7 @@ fn nyquist<'py>(
                 n.open_loop_unstable,
                 n.integrators,
                 n.encirclements,
+                n.pole_at_zero,
             )
         })
         .collect())
