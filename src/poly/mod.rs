@@ -331,6 +331,17 @@ pub(crate) fn choose(k: usize, j: usize) -> f64 {
         .round()
 }
 
+/// The sign of `v` as -1, 0 or 1 (`f64::signum` gives 1 for 0).
+pub(crate) fn sign(v: f64) -> f64 {
+    if v > 0.0 {
+        1.0
+    } else if v < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
 /// `x = m 2^e` with `0.5 <= |m| < 1` (finite, nonzero `x`).
 pub(crate) fn frexp(x: f64) -> (f64, i64) {
     let e = x.abs().log2().floor() as i64 + 1;

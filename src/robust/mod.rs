@@ -247,15 +247,7 @@ impl ValueSet {
             return None;
         }
         let r = c0.abs() / spread;
-        let sign = |v: f64| {
-            if v > 0.0 {
-                1.0
-            } else if v < 0.0 {
-                -1.0
-            } else {
-                0.0
-            }
-        };
+        let sign = crate::poly::sign;
         let t = self.g.iter().map(|g| -sign(c0) * sign(at(g)) * r).collect();
         Some(Zero { r, y, t })
     }

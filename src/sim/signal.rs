@@ -275,15 +275,7 @@ impl Friction {
     pub fn force(&self, v: f64) -> f64 {
         let sgn = match self.smoothing {
             Some(vs) => (v / vs).tanh(),
-            None => {
-                if v > 0.0 {
-                    1.0
-                } else if v < 0.0 {
-                    -1.0
-                } else {
-                    0.0
-                }
-            }
+            None => crate::poly::sign(v),
         };
         self.coulomb * sgn + self.viscous * v
     }
