@@ -56,6 +56,15 @@ def _char(loop: dict[str, Any]) -> TransferFunction:
     return TransferFunction([1.0], loop["char_poly"], loop["dt"], var="delta")
 
 
+def _stability_degree(loop: dict[str, Any]) -> float:
+    """The loop's stability degree: ``-max Re`` of its characteristic roots (``1 - max |z|``).
+
+    The roots are dobkit's, in the plane of the loop (z for a sampled one).
+    """
+    cp = _char(loop)
+    return -_max_real(cp) if cp.dt is None else 1.0 - _max_real(cp)
+
+
 class DefDesign:
     """A Disturbance Estimating Filter design: nominal plant, Q and (optionally) a controller.
 
@@ -264,8 +273,7 @@ class DefDesign:
         ``-max Re`` of the roots of its characteristic polynomial, or for a sampled loop
         ``1 - max |z|`` (positive when internally stable).
         """
-        cp = _char(_core.dob_loop(self._true(P), self.Q, self.controller))
-        return -_max_real(cp) if cp.dt is None else 1.0 - _max_real(cp)
+        return _stability_degree(_core.dob_loop(self._true(P), self.Q, self.controller))
 
     def robust_stability(
         self,

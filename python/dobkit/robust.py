@@ -328,12 +328,10 @@ class RobustVerdict:
 
 
 def _loop_margin(P: Any, Q: Any, C: Any, nominal: Any) -> float:
-    loop = _core.dob_loop(P, Q, C, nominal=nominal)
-    poles = np.roots(loop["char_poly"])
-    if loop["dt"] is None:
-        return float(-np.max(poles.real)) if poles.size else math.inf
-    dt = loop["dt"]
-    return float(1.0 - np.max(np.abs(1.0 + dt * poles))) if poles.size else 1.0
+    """The loop's stability degree, as :meth:`dobkit.DefDesign.loop_margin` defines it."""
+    from dobkit.def_design import _stability_degree
+
+    return _stability_degree(_core.dob_loop(P, Q, C, nominal=nominal))
 
 
 def robust_stability(
