@@ -5,8 +5,8 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use super::errors::InvalidValueError;
-use super::lti::system_tf;
 use super::lti::PyTransferFunction;
+use super::lti::{optional_tf, system_tf};
 use super::qfilter::PyQFilter;
 use crate::def::{self, Dob};
 
@@ -67,7 +67,7 @@ pub(crate) fn dob_loop<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let py = P.py();
     let p = system_tf(P)?;
-    let c = C.filter(|c| !c.is_none()).map(system_tf).transpose()?;
+    let c = optional_tf(C)?;
     let l = with_dob(Q, nominal, |dob| {
         Ok(def::loop_tfs_delayed(&p, dob, c.as_ref(), delay)?)
     })?;
@@ -195,10 +195,7 @@ fn max_cutoff_for_delay(
     rtol: f64,
 ) -> PyResult<Option<f64>> {
     let p = system_tf(plant)?;
-    let c = controller
-        .filter(|c| !c.is_none())
-        .map(system_tf)
-        .transpose()?;
+    let c = optional_tf(controller)?;
     let prototype = match prototype {
         "binomial" => crate::qfilter::Prototype::Binomial,
         "butterworth" => crate::qfilter::Prototype::Butterworth,

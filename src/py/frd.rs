@@ -10,7 +10,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use super::def::{margin_tuple, with_dob, MarginTuple};
-use super::lti::{system_tf, PyTransferFunction};
+use super::lti::{optional_tf, system_tf, PyTransferFunction};
 use crate::frd::{self, FrequencyData};
 
 /// The C-contiguous memory of the numpy arrays as frequency data, checked.
@@ -43,7 +43,7 @@ fn frd_loop<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let py = omega.py();
     let d = view(&omega, &h)?;
-    let c = C.filter(|c| !c.is_none()).map(system_tf).transpose()?;
+    let c = optional_tf(C)?;
     let (rows, cols) = (h.shape()[0], h.shape()[1]);
     // numpy's zeros are calloc'd: the one write below is the first touch of the pages
     let arrays = [(); 3].map(|_| PyArray2::<Complex64>::zeros(py, [rows, cols], false));
@@ -77,7 +77,7 @@ fn frd_summary<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let py = omega.py();
     let d = view(&omega, &h)?;
-    let c = C.filter(|c| !c.is_none()).map(system_tf).transpose()?;
+    let c = optional_tf(C)?;
     let pn = system_tf(pn)?;
     let sum = with_dob(Q, nominal, |dob| {
         Ok(py.detach(|| frd::frd_summary(&d, dob, c.as_ref(), &pn))?)
@@ -112,7 +112,7 @@ fn nyquist<'py>(
     plant_integrators: Option<usize>,
 ) -> PyResult<Vec<NyquistTuple>> {
     let d = view(&omega, &h)?;
-    let c = C.filter(|c| !c.is_none()).map(system_tf).transpose()?;
+    let c = optional_tf(C)?;
     let v = with_dob(Q, nominal, |dob| {
         Ok(frd::nyquist(
             &d,

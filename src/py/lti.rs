@@ -271,6 +271,11 @@ pub(crate) fn system(obj: &Bound<'_, PyAny>, dt: Option<&Bound<'_, PyAny>>) -> P
     )))
 }
 
+/// An optional system argument (absent or None: no block) as a transfer function.
+pub(crate) fn optional_tf(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<TransferFunction>> {
+    obj.filter(|o| !o.is_none()).map(system_tf).transpose()
+}
+
 /// Any SISO system description as a transfer function (state space through the
 /// order-preserving `StateSpace.to_tf`, never slycot's).
 pub(crate) fn system_tf(obj: &Bound<'_, PyAny>) -> PyResult<TransferFunction> {

@@ -7,7 +7,7 @@ use pyo3::types::{PyDict, PyList};
 
 use super::convert::real_vec;
 use super::def::with_dob;
-use super::lti::{system_tf, PyTransferFunction};
+use super::lti::{optional_tf, system_tf, PyTransferFunction};
 use super::qfilter::spec_args;
 use crate::poly::Poly;
 use crate::robust::{self, PlantFamily, Plants};
@@ -154,10 +154,6 @@ impl PyAffineFamily {
     }
 }
 
-fn controller(c: Option<&Bound<'_, PyAny>>) -> PyResult<Option<TransferFunction>> {
-    c.filter(|c| !c.is_none()).map(system_tf).transpose()
-}
-
 /// Core of :func:`dobkit.robust_stability`: the edge-theorem verdict on ``family`` for the
 /// loop of ``Q`` (and ``nominal`` for a Q that is not a QFilter) and the controller ``C``;
 /// a dict with ``stable``, ``centre_stable``, ``margin``, ``omega``, ``critical``, ``worst``,
@@ -173,7 +169,7 @@ fn robust_stability<'py>(
     rtol: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let py = family.py();
-    let c = controller(C)?;
+    let c = optional_tf(C)?;
     let fam = family.get().inner();
     let v = with_dob(Q, nominal, |dob| {
         Ok(py.detach(|| robust::robust_stability(fam, dob, c.as_ref(), rtol))?)
@@ -211,7 +207,7 @@ fn stable_cutoffs<'py>(
 ) -> PyResult<Vec<(f64, f64)>> {
     let py = plant.py();
     let p = system_tf(plant)?;
-    let c = self::controller(controller)?;
+    let c = optional_tf(controller)?;
     let (spec, _) = spec_args(
         None,
         integrators,
