@@ -28,6 +28,10 @@ pub enum Error {
     /// verification that failed, an iteration that did not converge).
     #[error("{0}")]
     Numerical(String),
+    /// Design requirements that no design found meets (or that provably none can): the message
+    /// names the requirement and by how much it is missed.
+    #[error("{0}")]
+    Infeasible(String),
     /// Division by the zero polynomial or the zero transfer function.
     #[error("{0}")]
     ZeroDivision(String),
@@ -53,6 +57,7 @@ impl Error {
             Error::Unstable(m) => Error::Unstable(p(m)),
             Error::Observability(m) => Error::Observability(p(m)),
             Error::Numerical(m) => Error::Numerical(p(m)),
+            Error::Infeasible(m) => Error::Infeasible(p(m)),
             Error::ZeroDivision(m) => Error::ZeroDivision(p(m)),
             Error::Timebase(m) => Error::Timebase(p(m)),
             Error::OutOfMemory(m) => Error::OutOfMemory(p(m)),

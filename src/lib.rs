@@ -18,6 +18,7 @@ pub mod frd;
 pub mod margins;
 pub mod norm;
 pub mod ode;
+pub mod optimal;
 pub mod pid;
 pub mod poly;
 pub mod qfilter;

@@ -205,6 +205,23 @@ pub(crate) fn continuous_image(g: &TransferFunction) -> Result<(Poly, Poly)> {
 /// infinite), `Numerical` when a pole is so close to it that double precision cannot tell the
 /// peak (relative distance below ~1e-14), `Improper` for improper continuous systems.
 pub fn peak_gain(g: &TransferFunction) -> Result<Peak> {
+    peak_gain_from(g, 0.0)
+}
+
+/// `sup_{w >= from} |G(jw)|` (continuous) or `sup_{from <= theta/dt <= pi/dt}` (discrete): the
+/// [`peak_gain`] of the band above `from` rad/s, from the same candidate set restricted to the
+/// band with `from` itself as its lower end. Where the supremum is at `from`, `omega = from`.
+///
+/// Errors: those of [`peak_gain`]; `InvalidValue` when `from` is negative, not finite, or (for
+/// a discrete system) at or above the Nyquist frequency `pi/dt`.
+pub fn peak_gain_from(g: &TransferFunction, from: f64) -> Result<Peak> {
+    let nyquist = g.dt().map_or(f64::INFINITY, |dt| std::f64::consts::PI / dt);
+    if !(from.is_finite() && from >= 0.0 && from < nyquist) {
+        return Err(Error::InvalidValue(format!(
+            "the band's lower end must be finite, >= 0 and below the Nyquist frequency \
+             {nyquist:e} rad/s, got {from}"
+        )));
+    }
     if g.is_zero() {
         return Ok(Peak {
             gain: 0.0,
@@ -236,11 +253,16 @@ pub fn peak_gain(g: &TransferFunction) -> Result<Peak> {
     // One evaluator for every candidate, refinement step and grid point.
     let axis = ImagAxis::new(&n, &d);
     let mag = |wn: f64| -> f64 { axis.eval(wn).norm() };
+    // The band's lower end in the scaled image's frequency (the bilinear map is monotone).
+    let lo = match g.dt() {
+        None => from / w0,
+        Some(dt) => (0.5 * from * dt).tan() / w0,
+    };
 
-    // Candidates: DC, infinity, real positive stationary points.
+    // Candidates: the band's lower end (DC), infinity, real positive stationary points in it.
     let mut best = Peak {
-        gain: mag(0.0),
-        omega: 0.0,
+        gain: mag(lo),
+        omega: lo,
     };
     let at_inf = if n.degree() == d.degree() {
         (n.leading() / d.leading()).abs()
@@ -251,8 +273,11 @@ pub fn peak_gain(g: &TransferFunction) -> Result<Peak> {
         for x in candidate_points(&stationary)? {
             let wn = x.sqrt();
             check_axis_distance(g, &d, wn, w0)?;
+            if wn < lo {
+                continue;
+            }
             let (gain, w) = refine(&n, &d, wn, &mag);
-            if gain > best.gain {
+            if gain > best.gain && w >= lo {
                 best = Peak { gain, omega: w };
             }
         }
@@ -263,8 +288,10 @@ pub fn peak_gain(g: &TransferFunction) -> Result<Peak> {
             omega: f64::INFINITY,
         };
     }
-    verify_on_grid(&n, &d, &mag, &mut best);
-    let omega = if best.omega.is_finite() {
+    verify_on_grid(&n, &d, &mag, lo, &mut best);
+    let omega = if best.omega == lo {
+        from
+    } else if best.omega.is_finite() {
         to_physical(g, best.omega * w0)
     } else {
         to_physical(g, f64::INFINITY)
@@ -313,7 +340,7 @@ fn check_axis_distance(g: &TransferFunction, d: &Poly, wn: f64, w0: f64) -> Resu
 /// beyond each side, 16 points per decade) and, should a point exceed the candidate answer,
 /// refines the peak from there by golden-section search on `ln w`. With a complete
 /// candidate set this changes nothing; it makes the answer at least every evaluated value.
-fn verify_on_grid(n: &Poly, d: &Poly, mag: &dyn Fn(f64) -> f64, best: &mut Peak) {
+fn verify_on_grid(n: &Poly, d: &Poly, mag: &dyn Fn(f64) -> f64, from: f64, best: &mut Peak) {
     let spans: Vec<(f64, f64)> = [n, d].iter().filter_map(|p| root_scale_span(p)).collect();
     let (lo, hi) = spans
         .iter()
@@ -325,6 +352,7 @@ fn verify_on_grid(n: &Poly, d: &Poly, mag: &dyn Fn(f64) -> f64, best: &mut Peak)
     } else {
         (1e-2, 1e2)
     };
+    let (lo, hi) = (lo.max(from), hi.max(from * 100.0));
     let (llo, lhi) = (lo.ln(), hi.ln());
     let points = (((lhi - llo) / std::f64::consts::LN_10 * 16.0).ceil() as usize).clamp(32, 1600);
     let step = (lhi - llo) / (points - 1) as f64;
@@ -332,7 +360,12 @@ fn verify_on_grid(n: &Poly, d: &Poly, mag: &dyn Fn(f64) -> f64, best: &mut Peak)
     let grid = |k: usize| llo + step * k as f64;
     let above: Vec<usize> = (0..points).filter(|&k| mag(grid(k).exp()) > tol).collect();
     for k in above {
-        let (mut a, mut b) = (llo + step * (k as f64 - 1.0), llo + step * (k as f64 + 1.0));
+        let a0 = if from > 0.0 && k == 0 {
+            llo
+        } else {
+            llo + step * (k as f64 - 1.0)
+        };
+        let (mut a, mut b) = (a0, llo + step * (k as f64 + 1.0));
         let phi = 0.5 * (5f64.sqrt() - 1.0);
         for _ in 0..80 {
             let (c1, c2) = (b - phi * (b - a), a + phi * (b - a));

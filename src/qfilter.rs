@@ -665,6 +665,33 @@ impl QFilter {
         }
     }
 
+    /// The same design (plant, `n_i`, `rho_q`, `N_u`, delay) with the denominator `f` (in the
+    /// design variable, `f(0) = 1`, degree `n_q`) whose roots are `poles`: the numerator is
+    /// rebuilt by eq. (21), so the structure holds exactly whatever chose `f` (the optimiser).
+    /// `Unstable` when a pole is outside the stable region; not for Tustin images.
+    pub(crate) fn with_denominator(&self, f: Poly, poles: Vec<Complex64>) -> Result<QFilter> {
+        debug_assert!(self.block.is_none() && f.degree() == self.order);
+        if let Some(bad) = poles.iter().find(|&&v| !self.domain.is_stable(v)) {
+            return Err(Error::Unstable(format!(
+                "a pole of Q at {} is not in {}",
+                self.domain.describe(*bad),
+                self.domain.stable_region()
+            )));
+        }
+        let (r, qnum) = eq21_numerator(&f, &self.n_u, self.integrators, &[])?;
+        Ok(QFilter {
+            tf: self.domain.tf(qnum, f)?,
+            poles,
+            r,
+            ..self.clone()
+        })
+    }
+
+    /// Whether `v` (in the design variable) is strictly inside the stable region.
+    pub(crate) fn is_stable_pole(&self, v: Complex64) -> bool {
+        self.domain.is_stable(v)
+    }
+
     /// Q as a transfer function.
     pub fn tf(&self) -> &TransferFunction {
         &self.tf

@@ -52,6 +52,12 @@ create_exception!(
 );
 create_exception!(
     dobkit,
+    InfeasibleError,
+    DobkitError,
+    "Design requirements that no design found meets (or provably none can); the message names the requirement and by how much it is missed."
+);
+create_exception!(
+    dobkit,
     TimebaseError,
     DobkitError,
     "Mixing continuous and discrete systems, or two different sampling times."
@@ -100,6 +106,7 @@ impl From<Error> for PyErr {
                 Ok(t) => PyErr::from_type(t.clone(), msg),
                 Err(e) => e,
             }),
+            Error::Infeasible(_) => InfeasibleError::new_err(msg),
             Error::Timebase(_) => TimebaseError::new_err(msg),
             Error::OutOfMemory(_) => pyo3::exceptions::PyMemoryError::new_err(msg),
             Error::Interrupted(_) => pyo3::exceptions::PyKeyboardInterrupt::new_err(msg),
@@ -117,6 +124,7 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ObservabilityError", py.get_type::<ObservabilityError>())?;
     m.add("NumericalError", py.get_type::<NumericalError>())?;
     m.add("DivisionByZeroError", division_by_zero_type(py)?)?;
+    m.add("InfeasibleError", py.get_type::<InfeasibleError>())?;
     m.add("TimebaseError", py.get_type::<TimebaseError>())?;
     Ok(())
 }

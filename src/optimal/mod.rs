@@ -1,0 +1,1142 @@
+//! Optimal Q filters: the paper's open step 5 (section 2.4) answered by optimisation.
+//!
+//! The structure of eqs. (18)-(22) fixes `n_i`, `rho_q` and `N_u`; what is free is the
+//! denominator `F` (its `n_q` coefficients above `F(0) = 1`). The numerator `N_u R` then
+//! follows linearly (eq. 21: `R = F / N_u mod v^n_i`), so on a frequency grid every
+//! requirement reads `|A(x)| <= b |F(x)|` with `A`, `F` affine in the coefficients `x`:
+//!
+//! | requirement       | `A`                | bound           |
+//! |-------------------|--------------------|-----------------|
+//! | `|Q| <= b`        | `N_u R`            | `roll_off`, `q_peak` |
+//! | `|1 - Q| <= b`    | `F - N_u R`        | `rejection`, `one_minus_peak` |
+//! | `|W Q| < 1`       | `W N_u R`          | `weight` (section 2.4, robust stability) |
+//! | `|Q P_n^-1| <= b` | `R D / N_s`        | `noise` (above a frequency) |
+//!
+//! The objective is the same kind of row with `b = t` minimised: the peaks of `Q` and `1 - Q`
+//! (`min_peaks`, the paper's `||Q||` and `||1 - Q||`), or `|1 - Q|` at given frequencies
+//! (`max_rejection`). `|F|` makes the rows non-convex; [`socp`] replaces it by its tangent
+//! minorant at the current `F`, which gives a second-order cone program whose every solution
+//! meets the gridded requirements and improves the objective (the convex-concave procedure).
+//! Each step is solved by clarabel (an interior-point conic solver in Rust).
+//!
+//! The grid is only the means: the result is verified with the exact peak gains
+//! ([`crate::norm::peak_gain`], [`crate::norm::peak_gain_from`]), the frequencies where an
+//! exact peak exceeds the gridded one are added to the grid and the iteration resumed, and the
+//! report states the exact values and whether every requirement holds exactly. Stability of
+//! `F` is kept on the grid (`Re(F / F_k) > 0`, the winding) and checked exactly (roots) at
+//! every step. Continuous designs work in `s`, discrete ones in `delta = (z - 1)/dt`, with the
+//! same algebra as [`crate::qfilter`].
+
+mod socp;
+
+use num_complex::Complex64;
+
+use crate::error::{Error, Result};
+use crate::norm::{peak_gain, peak_gain_from, Peak};
+use crate::poly::Poly;
+use crate::qfilter::{design_q, Prototype, QFilter, QSpec, UnstableZeros};
+use crate::tf::TransferFunction;
+use socp::{Affine, Linear, Phase, Row};
+
+/// What the design minimises.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Objective {
+    /// `max(||Q||_inf, ||1 - Q||_inf)`.
+    MinPeaks,
+    /// `max_k |1 - Q(j w_k)|` over the given frequencies (rad/s).
+    MaxRejection(Vec<f64>),
+}
+
+/// The design's requirements; each is optional and they combine.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Requirements {
+    /// `|1 - Q(j omega)| <= bound` for each `(omega, bound)`.
+    pub rejection: Vec<(f64, f64)>,
+    /// `|Q(j omega)| <= bound` for each `(omega, bound)`.
+    pub roll_off: Vec<(f64, f64)>,
+    /// `||Q||_inf <= gamma_1`.
+    pub q_peak: Option<f64>,
+    /// `||1 - Q||_inf <= gamma_2`.
+    pub one_minus_peak: Option<f64>,
+    /// `||W Q||_inf < 1` (robust stability against `|Delta| <= |W|`, section 2.4).
+    pub weight: Option<TransferFunction>,
+    /// `sup_{w >= omega} |Q P_n^-1(j w)| <= bound` for each `(omega, bound)`.
+    pub noise: Vec<(f64, f64)>,
+}
+
+/// The design problem of [`optimal_q`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct OptimalSpec {
+    /// `n_i` (eq. 19), >= 1.
+    pub integrators: usize,
+    /// `rho_q`; `None` means `rho_p`.
+    pub rel_degree: Option<usize>,
+    /// `n_q`; `None` means eq. (22)'s `n_i + rho_q + n_u - 1` (the only order built).
+    pub order: Option<usize>,
+    /// The `N_u` selection.
+    pub unstable_zeros: UnstableZeros,
+    /// Computation delay in samples (discrete designs).
+    pub delay: usize,
+    /// What is minimised.
+    pub objective: Objective,
+    /// The requirements.
+    pub requirements: Requirements,
+    /// Grid points (log-spaced, before the requirement frequencies are added).
+    pub grid: usize,
+    /// Convex steps at most, over all phases and refinements.
+    pub max_iter: usize,
+}
+
+impl Default for OptimalSpec {
+    fn default() -> Self {
+        Self {
+            integrators: 1,
+            rel_degree: None,
+            order: None,
+            unstable_zeros: UnstableZeros::Auto,
+            delay: 0,
+            objective: Objective::MinPeaks,
+            requirements: Requirements::default(),
+            grid: 200,
+            max_iter: 300,
+        }
+    }
+}
+
+/// The kind of a requirement in the report.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    /// `|1 - Q(j omega)| <= bound`.
+    Rejection,
+    /// `|Q(j omega)| <= bound`.
+    RollOff,
+    /// `||Q|| <= bound`.
+    QPeak,
+    /// `||1 - Q|| <= bound`.
+    OneMinusPeak,
+    /// `||W Q|| < 1`.
+    Weight,
+    /// `sup_{w >= omega} |Q P_n^-1| <= bound`.
+    Noise,
+}
+
+impl Kind {
+    /// The requirement's keyword.
+    pub fn name(self) -> &'static str {
+        match self {
+            Kind::Rejection => "rejection",
+            Kind::RollOff => "roll_off",
+            Kind::QPeak => "q_peak",
+            Kind::OneMinusPeak => "one_minus_peak",
+            Kind::Weight => "weight",
+            Kind::Noise => "noise",
+        }
+    }
+
+    fn describe(self, omega: f64, bound: f64) -> String {
+        match self {
+            Kind::Rejection => format!("rejection |1 - Q(j {omega})| <= {bound}"),
+            Kind::RollOff => format!("roll_off |Q(j {omega})| <= {bound}"),
+            Kind::QPeak => format!("q_peak ||Q|| <= {bound}"),
+            Kind::OneMinusPeak => format!("one_minus_peak ||1 - Q|| <= {bound}"),
+            Kind::Weight => "weight ||W Q|| < 1".to_string(),
+            Kind::Noise => format!("noise |Q P_n^-1(j w)| <= {bound} for w >= {omega}"),
+        }
+    }
+}
+
+/// One requirement checked exactly on the result.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Check {
+    /// Which requirement.
+    pub kind: Kind,
+    /// Its frequency (rad/s): the given one, or where the exact peak is (`inf` at infinity).
+    pub omega: f64,
+    /// The bound (1 for the weight).
+    pub bound: f64,
+    /// The exact value on the result.
+    pub value: f64,
+    /// `value <= bound` (`< 1` for the weight).
+    pub holds: bool,
+    /// The requirement limits the design: `value >= bound (1 - 1e-4)`.
+    pub active: bool,
+}
+
+/// What [`optimal_q`] did and what the result is, exactly.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Report {
+    /// The objective on the result, exact (peak gains, or `|1 - Q|` at the frequencies).
+    pub objective: f64,
+    /// The objective on the final grid.
+    pub grid_objective: f64,
+    /// The exact objective of the prototype the iteration started from.
+    pub initial_objective: f64,
+    /// That prototype.
+    pub initial: Start,
+    /// `||Q||_inf` exactly, and where.
+    pub q_peak: Peak,
+    /// `||1 - Q||_inf` exactly, and where.
+    pub one_minus_peak: Peak,
+    /// Every requirement, checked exactly.
+    pub checks: Vec<Check>,
+    /// Convex steps taken (each one clarabel solve).
+    pub iterations: usize,
+    /// Times frequencies were added to the grid from the exact check.
+    pub refinements: usize,
+    /// Grid points at the end.
+    pub grid_points: usize,
+    /// The iteration stopped because a step no longer improved the objective (not the limit).
+    pub converged: bool,
+    /// Every requirement holds exactly and F is strictly stable: the certificate.
+    pub certified: bool,
+}
+
+/// The plant's numerator data the rows need, in the scaled design variable `sigma = v / w0`.
+struct Structure {
+    base: QFilter,
+    dt: Option<f64>,
+    w0: f64,
+    n: usize,
+    n_i: usize,
+    nu: Poly,
+    /// `R_k` for `k < n_i` as affine functions of `x` (`R_0 = 1`).
+    r: Vec<(f64, Vec<f64>)>,
+    d: Poly,
+    ns: Poly,
+    /// Q P_n^-1 tends to a nonzero constant at `w -> inf` (continuous, `rho_q = rho_p`).
+    noise_at_inf: Option<f64>,
+}
+
+impl Structure {
+    fn new(base: QFilter, w0: f64) -> Result<Self> {
+        let n = base.order();
+        let n_i = base.integrators();
+        let nu = base.nu_poly().scale_var(w0)?;
+        let (ns_v, d_v) = base.design_plant();
+        let (ns, d) = (ns_v.scale_var(w0)?, d_v.scale_var(w0)?);
+        let nuc = nu.coeffs();
+        let mut r: Vec<(f64, Vec<f64>)> = Vec::with_capacity(n_i);
+        for k in 0..n_i {
+            // R_k = phi_k - sum_{j=1..k} nu_j R_{k-j}, phi_0 = 1, phi_k = x_{k-1}
+            let (mut c, mut g) = if k == 0 {
+                (1.0, vec![0.0; n])
+            } else {
+                let mut g = vec![0.0; n];
+                g[k - 1] = 1.0;
+                (0.0, g)
+            };
+            for j in 1..=k.min(nu.degree()) {
+                let (rc, rg) = &r[k - j];
+                c -= nuc[j] * rc;
+                for (gi, ri) in g.iter_mut().zip(rg) {
+                    *gi -= nuc[j] * ri;
+                }
+            }
+            r.push((c, g));
+        }
+        let rho_p = d.degree() - nu.degree() - ns.degree();
+        let noise_at_inf =
+            (base.dt().is_none() && base.rel_degree() == rho_p).then(|| d.leading() / ns.leading());
+        Ok(Self {
+            dt: base.dt(),
+            base,
+            w0,
+            n,
+            n_i,
+            nu,
+            r,
+            d,
+            ns,
+            noise_at_inf,
+        })
+    }
+
+    /// `sigma` at `omega` rad/s.
+    fn sigma(&self, omega: f64) -> Complex64 {
+        match self.dt {
+            None => Complex64::new(0.0, omega / self.w0),
+            Some(dt) => crate::tf::delta_on_circle(omega * dt, dt) / self.w0,
+        }
+    }
+
+    /// `(F, R, N_u)` at `omega`: `F` and `R` affine in `x`, `N_u` a number.
+    fn at(&self, omega: f64) -> (Affine, Affine, Complex64) {
+        let s = self.sigma(omega);
+        let mut pw = Vec::with_capacity(self.n + 1);
+        let mut acc = Complex64::new(1.0, 0.0);
+        for _ in 0..=self.n {
+            pw.push(acc);
+            acc *= s;
+        }
+        let f = Affine {
+            c: Complex64::new(1.0, 0.0),
+            a: pw[1..].to_vec(),
+        };
+        let mut r = Affine {
+            c: Complex64::new(0.0, 0.0),
+            a: vec![Complex64::new(0.0, 0.0); self.n],
+        };
+        for (k, (c, g)) in self.r.iter().enumerate() {
+            r.c += pw[k] * c;
+            for (ai, gi) in r.a.iter_mut().zip(g) {
+                *ai += pw[k] * gi;
+            }
+        }
+        (f, r, self.nu.eval_complex(s))
+    }
+
+    /// `F(sigma)` from `x`.
+    fn f_poly(&self, x: &[f64]) -> Result<Poly> {
+        let mut c = vec![1.0];
+        c.extend_from_slice(x);
+        Poly::new(c)
+    }
+
+    /// The roots of `F` in the design variable `v = w0 sigma`, or `None` when one is not
+    /// strictly stable.
+    fn stable_poles(&self, x: &[f64]) -> Result<Option<Vec<Complex64>>> {
+        let roots = self.f_poly(x)?.roots()?;
+        let poles: Vec<Complex64> = roots.iter().map(|&r| r * self.w0).collect();
+        Ok(poles
+            .iter()
+            .all(|&p| p.is_finite() && self.base.is_stable_pole(p))
+            .then_some(poles))
+    }
+
+    /// The Q filter of `x`.
+    fn filter(&self, x: &[f64]) -> Result<QFilter> {
+        let poles = self.stable_poles(x)?.ok_or_else(|| {
+            Error::Numerical("optimal Q: the result's denominator is not stable".into())
+        })?;
+        let poles = crate::qfilter::conjugate_closed(&poles, 1e-9)?;
+        let f: Vec<f64> = std::iter::once(1.0)
+            .chain(
+                x.iter()
+                    .enumerate()
+                    .map(|(k, v)| v / self.w0.powi(k as i32 + 1)),
+            )
+            .collect();
+        self.base.with_denominator(Poly::new(f)?, poles)
+    }
+
+    /// `x` of a designed Q (its denominator in sigma).
+    fn x_of(&self, q: &QFilter) -> Vec<f64> {
+        q.tf().den().coeffs()[1..]
+            .iter()
+            .enumerate()
+            .map(|(k, v)| v * self.w0.powi(k as i32 + 1))
+            .collect()
+    }
+}
+
+/// What a row measures.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Measure {
+    Q,
+    OneMinusQ,
+    WeightedQ,
+    Noise,
+}
+
+/// A requirement as the iteration sees it.
+#[derive(Clone, Debug)]
+struct Group {
+    kind: Kind,
+    omega: f64,
+    bound: f64,
+}
+
+/// Grid data: the frequencies, and for each the affine `F`, `R` and the numbers the rows need.
+#[derive(Default)]
+struct Grid {
+    omega: Vec<f64>,
+    fs: Vec<Affine>,
+    rs: Vec<Affine>,
+    nus: Vec<Complex64>,
+}
+
+impl Grid {
+    fn push(&mut self, st: &Structure, omega: f64) {
+        let (f, r, nu) = st.at(omega);
+        self.omega.push(omega);
+        self.fs.push(f);
+        self.rs.push(r);
+        self.nus.push(nu);
+    }
+
+    /// The affine `A` of `measure` at point `p`.
+    fn a(&self, st: &Structure, w: Option<&TransferFunction>, p: usize, m: Measure) -> Affine {
+        let r = &self.rs[p];
+        let nu = self.nus[p];
+        match m {
+            Measure::Q => r.scaled(nu),
+            Measure::OneMinusQ => r.scaled(-nu).plus(&self.fs[p]),
+            Measure::WeightedQ => {
+                let wv = w
+                    .map(|w| w.frequency_response(&[self.omega[p]]).map(|v| v[0]))
+                    .and_then(|r| r.ok())
+                    .unwrap_or(Complex64::new(0.0, 0.0));
+                r.scaled(nu * wv)
+            }
+            Measure::Noise => {
+                let s = st.sigma(self.omega[p]);
+                r.scaled(st.d.eval_complex(s) / st.ns.eval_complex(s))
+            }
+        }
+    }
+}
+
+/// Largest `|A| / |F|` per row at `x`, and the objective / violation they give.
+fn evaluate(grid: &Grid, rows: &[Row], x: &[f64]) -> (f64, f64, Vec<f64>) {
+    let mut t: f64 = 0.0;
+    let mut e = f64::NEG_INFINITY;
+    let mut per_row = Vec::with_capacity(rows.len());
+    for r in rows {
+        let v = r.a.eval(x).norm() / grid.fs[r.point].eval(x).norm();
+        per_row.push(v);
+        match r.bound {
+            None => t = t.max(v),
+            Some(b) => e = e.max(v / b - 1.0),
+        }
+    }
+    (t, e, per_row)
+}
+
+/// The rows a step includes: every point requirement, and the peak-type rows within 80 % of
+/// their bound (or of the objective) at `x`; the rest cannot become the largest in one step
+/// without the full evaluation that follows every step noticing (then all rows are used).
+fn active_rows(rows: &[Row], per_row: &[f64], t: f64, groups: &[Group], all: bool) -> Vec<bool> {
+    rows.iter()
+        .zip(per_row)
+        .map(|(r, &v)| {
+            let point = r.group != OBJECTIVE
+                && matches!(groups[r.group].kind, Kind::Rejection | Kind::RollOff);
+            all || point
+                || match r.bound {
+                    None => v >= 0.8 * t,
+                    Some(b) => v >= 0.8 * b,
+                }
+        })
+        .collect()
+}
+
+fn check_pairs(what: &str, pairs: &[(f64, f64)], nyquist: f64) -> Result<()> {
+    for &(w, b) in pairs {
+        if !(w.is_finite() && w > 0.0 && w < nyquist) {
+            return Err(Error::InvalidValue(format!(
+                "{what}: the frequency must be finite, > 0 and below the Nyquist frequency \
+                 {nyquist:e} rad/s, got {w}"
+            )));
+        }
+        if !(b.is_finite() && b > 0.0) {
+            return Err(Error::InvalidValue(format!(
+                "{what}: the bound at omega = {w} must be finite and > 0, got {b}"
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Chooses Q's denominator for `plant` by [`OptimalSpec`]: see the module documentation.
+///
+/// Errors: the structural ones of [`design_q`]; `InvalidValue` for bad frequencies, bounds or
+/// a problem without an optimum (no frequency requirement at all, or a design that runs away:
+/// a pole leaving the frequency range because nothing bounds the roll-off); `Infeasible`
+/// naming the requirement and by how much it is missed, when it provably cannot hold (closed
+/// forms: `Q(0) = 1`, `Q(j inf) = 0`) or no design of this structure meeting it was found.
+pub fn optimal_q(plant: &TransferFunction, spec: &OptimalSpec) -> Result<(QFilter, Report)> {
+    let mut pb = Problem::new(plant, spec)?;
+    let (x, initial) = pb.start(plant, spec)?;
+    let initial_objective = exact_objective(&pb.st.filter(&x)?, &spec.objective)?;
+    let (x, converged) = pb.solve(x, initial)?;
+    pb.report(&x, initial, initial_objective, converged)
+}
+
+/// The gridded problem and the iteration's state.
+struct Problem<'a> {
+    st: Structure,
+    grid: Grid,
+    rows: Vec<Row>,
+    linear: Vec<Linear>,
+    groups: Vec<Group>,
+    objective: &'a Objective,
+    weight: Option<&'a TransferFunction>,
+    max_iter: usize,
+    iterations: usize,
+    refinements: usize,
+    /// Pole magnitudes (in sigma) beyond which the design is running away.
+    span: (f64, f64),
+}
+
+/// Refinements of the grid at most (each adds the frequencies of the exact peaks).
+const MAX_REFINEMENTS: usize = 12;
+
+impl<'a> Problem<'a> {
+    fn new(plant: &TransferFunction, spec: &'a OptimalSpec) -> Result<Self> {
+        let req = &spec.requirements;
+        let freqs = validate(plant, spec)?;
+        let w0 = if freqs.is_empty() {
+            weight_scale(req.weight.as_ref().expect("validated: a weight"))?
+        } else {
+            let lo = freqs.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = freqs.iter().copied().fold(0.0, f64::max);
+            (lo * hi).sqrt()
+        };
+        let base = design_q(plant, &prototype_spec(spec, w0, Prototype::Binomial))?;
+        if let Some(o) = spec.order {
+            if o != base.order() {
+                return Err(Error::InvalidValue(format!(
+                    "order = {o}: with n_i = {}, rho_q = {} and n_u = {} eq. (22) gives n_q = \
+                     {}; optimal_q chooses the poles of that structure (higher orders with free \
+                     numerator coefficients are not built)",
+                    base.integrators(),
+                    base.rel_degree(),
+                    base.n_u(),
+                    base.order()
+                )));
+            }
+        }
+        if plant.dt().is_none() && base.rel_degree() == 0 {
+            return Err(Error::InvalidValue(
+                "optimal_q needs rho_q >= 1 in continuous time (a biproper Q has |Q(j inf)| != \
+                 0, which would decide the peaks); pass rel_degree >= 1"
+                    .into(),
+            ));
+        }
+        infeasible_by_closed_form(req, plant.dt().is_some(), base.rel_degree())?;
+        let st = Structure::new(base, w0)?;
+
+        let mut groups = Vec::new();
+        let mut group = |kind, omega, bound| groups.push(Group { kind, omega, bound });
+        for &(w, b) in &req.rejection {
+            group(Kind::Rejection, w, b);
+        }
+        for &(w, b) in &req.roll_off {
+            group(Kind::RollOff, w, b);
+        }
+        if let Some(b) = req.q_peak {
+            group(Kind::QPeak, 0.0, b);
+        }
+        if let Some(b) = req.one_minus_peak {
+            group(Kind::OneMinusPeak, 0.0, b);
+        }
+        if req.weight.is_some() {
+            group(Kind::Weight, 0.0, 1.0);
+        }
+        for &(w, b) in &req.noise {
+            group(Kind::Noise, w, b);
+        }
+
+        // The log grid spans the requirement frequencies 30x beyond each side (to pi/dt), with
+        // the requirement frequencies themselves and a few points above each noise corner.
+        let nyquist = plant
+            .dt()
+            .map_or(f64::INFINITY, |dt| std::f64::consts::PI / dt);
+        let lo = freqs.iter().copied().fold(w0, f64::min) / 30.0;
+        let hi = (freqs.iter().copied().fold(w0, f64::max) * 30.0).min(nyquist);
+        let mut omegas: Vec<f64> = (0..spec.grid)
+            .map(|k| lo * (hi / lo).powf(k as f64 / (spec.grid - 1) as f64))
+            .collect();
+        omegas.extend(&freqs);
+        for &(wf, _) in &req.noise {
+            omegas.extend((0..8).map(|k| wf * (hi / wf).max(1.0).powf(k as f64 / 8.0)));
+        }
+        omegas.sort_by(f64::total_cmp);
+        omegas.dedup();
+
+        // noise at w -> inf (continuous, rho_q = rho_p): |R_top c_inf| <= b x_nq, linear
+        let mut linear = Vec::new();
+        if let Some(c_inf) = st.noise_at_inf {
+            let (rc, rg) = &st.r[st.n_i - 1];
+            for &(_, b) in &req.noise {
+                for sign in [1.0, -1.0] {
+                    let mut g: Vec<f64> = rg.iter().map(|v| -sign * c_inf * v / b).collect();
+                    g[st.n - 1] += 1.0 - socp::TIGHTEN;
+                    linear.push(Linear {
+                        g,
+                        h: -sign * c_inf * rc / b,
+                    });
+                }
+            }
+        }
+        let span = (lo / w0 / 10.0, hi / w0 * 10.0);
+        let mut pb = Problem {
+            st,
+            grid: Grid::default(),
+            rows: Vec::new(),
+            linear,
+            groups,
+            objective: &spec.objective,
+            weight: req.weight.as_ref(),
+            max_iter: spec.max_iter,
+            iterations: 0,
+            refinements: 0,
+            span,
+        };
+        pb.add_points(&omegas);
+        Ok(pb)
+    }
+
+    /// Adds grid points and their rows.
+    fn add_points(&mut self, omegas: &[f64]) {
+        for &w in omegas {
+            self.grid.push(&self.st, w);
+            let p = self.grid.omega.len() - 1;
+            let mut add = |m: Measure, bound: Option<f64>, group: usize| {
+                self.rows.push(Row {
+                    point: p,
+                    a: self.grid.a(&self.st, self.weight, p, m),
+                    bound,
+                    group,
+                })
+            };
+            match self.objective {
+                Objective::MinPeaks => {
+                    add(Measure::Q, None, OBJECTIVE);
+                    add(Measure::OneMinusQ, None, OBJECTIVE);
+                }
+                Objective::MaxRejection(at) if at.contains(&w) => {
+                    add(Measure::OneMinusQ, None, OBJECTIVE)
+                }
+                Objective::MaxRejection(_) => {}
+            }
+            for (g, grp) in self.groups.iter().enumerate() {
+                let b = Some(grp.bound);
+                match grp.kind {
+                    Kind::Rejection if grp.omega == w => add(Measure::OneMinusQ, b, g),
+                    Kind::RollOff if grp.omega == w => add(Measure::Q, b, g),
+                    Kind::QPeak => add(Measure::Q, b, g),
+                    Kind::OneMinusPeak => add(Measure::OneMinusQ, b, g),
+                    Kind::Weight => add(Measure::WeightedQ, b, g),
+                    Kind::Noise if w >= grp.omega => add(Measure::Noise, b, g),
+                    _ => {}
+                }
+            }
+        }
+    }
+
+    /// The start: the best binomial or Butterworth prototype over the grid's cutoffs, by
+    /// violation first and objective second.
+    fn start(&self, plant: &TransferFunction, spec: &OptimalSpec) -> Result<(Vec<f64>, Start)> {
+        let (lo, hi) = (
+            self.grid.omega[0] * 3.0,
+            self.grid.omega.last().copied().unwrap_or(1.0) / 3.0,
+        );
+        let cuts = 61;
+        let mut best: Option<(f64, f64, Vec<f64>, Start)> = None;
+        for k in 0..cuts {
+            let c = lo * (hi / lo).powf(k as f64 / (cuts - 1) as f64);
+            for (name, proto) in [
+                ("binomial", Prototype::Binomial),
+                ("butterworth", Prototype::Butterworth),
+            ] {
+                let Ok(q) = design_q(plant, &prototype_spec(spec, c, proto)) else {
+                    continue;
+                };
+                let x = self.st.x_of(&q);
+                if !x.iter().all(|v| v.is_finite()) {
+                    continue;
+                }
+                let (t, e, _) = evaluate(&self.grid, &self.rows, &x);
+                let e = e.max(-1e-3); // clearly feasible starts rank by objective
+                if best
+                    .as_ref()
+                    .map_or(true, |(be, bt, _, _)| e < *be || (e == *be && t < *bt))
+                {
+                    best = Some((
+                        e,
+                        t,
+                        x,
+                        Start {
+                            prototype: name,
+                            cutoff: c,
+                        },
+                    ));
+                }
+            }
+        }
+        best.map(|(_, _, x, s)| (x, s)).ok_or_else(|| {
+            Error::Numerical("optimal Q: no prototype could start the iteration".into())
+        })
+    }
+
+    /// Phases I and II with grid refinement until the exact peaks are on the grid.
+    fn solve(&mut self, mut x: Vec<f64>, initial: Start) -> Result<(Vec<f64>, bool)> {
+        loop {
+            let (_, e, _) = evaluate(&self.grid, &self.rows, &x);
+            if self.rows.iter().any(|r| r.bound.is_some()) && e > -socp::TIGHTEN {
+                x = self.iterate(x, Phase::Feasibility)?.0;
+                let (_, e, _) = evaluate(&self.grid, &self.rows, &x);
+                if e > -socp::TIGHTEN {
+                    return Err(self.infeasible(&x, e, initial));
+                }
+            }
+            let (xn, converged, resume) = self.iterate(x, Phase::Objective)?;
+            x = xn;
+            let refine = resume || !self.missing_points(&x)?.is_empty();
+            if !refine || self.refinements >= MAX_REFINEMENTS || self.iterations >= self.max_iter {
+                return Ok((x, converged));
+            }
+            self.refinements += 1;
+            let pts = self.missing_points(&x)?;
+            self.add_points(&pts);
+        }
+    }
+
+    /// Convex steps from `x` until the phase's measure stalls. Returns the point, whether it
+    /// stalled (rather than hit the step limit) and, in phase II, whether a refinement made a
+    /// bound violated on the grid (phase I is then needed again).
+    fn iterate(&mut self, mut x: Vec<f64>, phase: Phase) -> Result<(Vec<f64>, bool, bool)> {
+        let measure = |t: f64, e: f64| if phase == Phase::Objective { t } else { e };
+        let (t0, e0, _) = evaluate(&self.grid, &self.rows, &x);
+        let mut m = measure(t0, e0);
+        let (mut stall, mut all) = (0, false);
+        while self.iterations < self.max_iter {
+            if phase == Phase::Feasibility && m <= -socp::TIGHTEN {
+                return Ok((x, true, false));
+            }
+            self.iterations += 1;
+            let (t, _, per_row) = evaluate(&self.grid, &self.rows, &x);
+            let active = active_rows(&self.rows, &per_row, t, &self.groups, all);
+            let t_k = if phase == Phase::Objective { t } else { 1.0 };
+            let step = socp::step(
+                &self.grid.fs,
+                &self.rows,
+                &active,
+                &self.linear,
+                &x,
+                t_k,
+                self.st.n - 1,
+                phase,
+            )?;
+            let xn = match step {
+                Some(xn) => self.backtrack(&x, xn, measure)?,
+                None => None,
+            };
+            let Some(xn) = xn else {
+                if all {
+                    return Ok((x, true, false)); // no step improves: stationary on the grid
+                }
+                all = true; // retry with every row
+                continue;
+            };
+            let (tn, en, _) = evaluate(&self.grid, &self.rows, &xn);
+            let mn = measure(tn, en);
+            stall = if m - mn <= 1e-7 * (1.0 + m.abs()) {
+                stall + 1
+            } else {
+                0
+            };
+            x = xn;
+            m = mn;
+            check_span(&self.st, &x, self.span)?;
+            if phase == Phase::Objective {
+                // learn the exact peaks as the iteration goes, so that it converges once
+                let pts = self.missing_points(&x)?;
+                if !pts.is_empty() {
+                    self.add_points(&pts);
+                    let (tn, en, _) = evaluate(&self.grid, &self.rows, &x);
+                    m = tn;
+                    stall = 0;
+                    if en > -socp::TIGHTEN {
+                        return Ok((x, false, true));
+                    }
+                }
+            }
+            if stall >= 3 {
+                return Ok((x, true, false));
+            }
+        }
+        Ok((x, false, false))
+    }
+
+    /// Backtracks from `xn` towards `x` (the step's segment lies in the convex inner set)
+    /// until F is strictly stable and the measure is no worse than at `x`.
+    fn backtrack(
+        &self,
+        x: &[f64],
+        xn: Vec<f64>,
+        measure: impl Fn(f64, f64) -> f64,
+    ) -> Result<Option<Vec<f64>>> {
+        let (t0, e0, _) = evaluate(&self.grid, &self.rows, x);
+        let before = measure(t0, e0);
+        let mut theta = 1.0;
+        for _ in 0..20 {
+            let cand: Vec<f64> = x
+                .iter()
+                .zip(&xn)
+                .map(|(a, b)| a + theta * (b - a))
+                .collect();
+            if self.st.stable_poles(&cand)?.is_some() {
+                let (t, e, _) = evaluate(&self.grid, &self.rows, &cand);
+                if measure(t, e) <= before + 1e-12 * (1.0 + before.abs()) {
+                    return Ok(Some(cand));
+                }
+            }
+            theta *= 0.5;
+        }
+        Ok(None)
+    }
+
+    /// Frequencies where an exact peak of a peak-type row is above what the grid sees: for a
+    /// bound, within a tenth of [`socp::TIGHTEN`] of it; for the objective, above the grid's
+    /// by 1e-6.
+    fn missing_points(&self, x: &[f64]) -> Result<Vec<f64>> {
+        let q = self.st.filter(x)?;
+        let mut kinds: Vec<(Measure, usize)> = Vec::new();
+        if *self.objective == Objective::MinPeaks {
+            kinds.push((Measure::Q, OBJECTIVE));
+            kinds.push((Measure::OneMinusQ, OBJECTIVE));
+        }
+        for (g, grp) in self.groups.iter().enumerate() {
+            match grp.kind {
+                Kind::QPeak => kinds.push((Measure::Q, g)),
+                Kind::OneMinusPeak => kinds.push((Measure::OneMinusQ, g)),
+                Kind::Weight => kinds.push((Measure::WeightedQ, g)),
+                Kind::Noise => kinds.push((Measure::Noise, g)),
+                _ => {}
+            }
+        }
+        let (_, _, per_row) = evaluate(&self.grid, &self.rows, x);
+        let mut out = Vec::new();
+        for (m, g) in kinds {
+            let from = if g == OBJECTIVE {
+                0.0
+            } else {
+                self.groups[g].omega
+            };
+            let exact = measure_peak(&q, m, self.weight, from)?;
+            let on_grid = self
+                .rows
+                .iter()
+                .zip(&per_row)
+                .filter(|(r, _)| r.group == g)
+                .map(|(_, v)| *v)
+                .fold(0.0, f64::max);
+            let short = if g == OBJECTIVE {
+                exact.gain > on_grid * (1.0 + 1e-6)
+            } else {
+                exact.gain > self.groups[g].bound * (1.0 - socp::TIGHTEN / 10.0)
+            };
+            if exact.omega.is_finite() && short && !self.grid.omega.contains(&exact.omega) {
+                out.push(exact.omega);
+            }
+        }
+        out.sort_by(f64::total_cmp);
+        out.dedup();
+        Ok(out)
+    }
+
+    /// The `Infeasible` error after phase I stalled: the requirement missed by most.
+    fn infeasible(&self, x: &[f64], e: f64, initial: Start) -> Error {
+        let (_, _, per_row) = evaluate(&self.grid, &self.rows, x);
+        let mut worst: Option<(usize, f64, f64)> = None; // group, ratio, value
+        for (r, v) in self.rows.iter().zip(&per_row) {
+            if let Some(b) = r.bound {
+                if worst.map_or(true, |w| v / b > w.1) {
+                    worst = Some((r.group, v / b, *v));
+                }
+            }
+        }
+        let (g, ratio, value) = worst.unwrap_or((0, 1.0 + e, f64::NAN));
+        let grp = &self.groups[g];
+        Error::Infeasible(format!(
+            "{} is not met by any order-{} Q with n_i = {} found (from the {} prototype at \
+             {:.4} rad/s): the closest reaches {value:.6} against {} ({:.2} % over); relax it \
+             or the other requirements",
+            grp.kind.describe(grp.omega, grp.bound),
+            self.st.n,
+            self.st.n_i,
+            initial.prototype,
+            initial.cutoff,
+            grp.bound,
+            (ratio - 1.0) * 100.0
+        ))
+    }
+
+    /// The exact checks of the result.
+    fn report(
+        &self,
+        x: &[f64],
+        initial: Start,
+        initial_objective: f64,
+        converged: bool,
+    ) -> Result<(QFilter, Report)> {
+        let q = self.st.filter(x)?;
+        let (grid_objective, _, _) = evaluate(&self.grid, &self.rows, x);
+        let objective = exact_objective(&q, self.objective)?;
+        let q_peak = peak_gain(q.tf())?;
+        let one_minus_peak = peak_gain(&q.one_minus()?)?;
+        let mut checks = Vec::with_capacity(self.groups.len());
+        for grp in &self.groups {
+            let (value, omega) = match grp.kind {
+                Kind::Rejection => (point_value(&q, Measure::OneMinusQ, grp.omega)?, grp.omega),
+                Kind::RollOff => (point_value(&q, Measure::Q, grp.omega)?, grp.omega),
+                Kind::QPeak => (q_peak.gain, q_peak.omega),
+                Kind::OneMinusPeak => (one_minus_peak.gain, one_minus_peak.omega),
+                Kind::Weight | Kind::Noise => {
+                    let m = if grp.kind == Kind::Weight {
+                        Measure::WeightedQ
+                    } else {
+                        Measure::Noise
+                    };
+                    let p = measure_peak(&q, m, self.weight, grp.omega)?;
+                    (p.gain, p.omega)
+                }
+            };
+            let holds = if grp.kind == Kind::Weight {
+                value < 1.0
+            } else {
+                value <= grp.bound
+            };
+            checks.push(Check {
+                kind: grp.kind,
+                omega,
+                bound: grp.bound,
+                value,
+                holds,
+                active: value >= grp.bound * (1.0 - 1e-4),
+            });
+        }
+        let certified = checks.iter().all(|c| c.holds);
+        Ok((
+            q,
+            Report {
+                objective,
+                grid_objective,
+                initial_objective,
+                initial,
+                q_peak,
+                one_minus_peak,
+                checks,
+                iterations: self.iterations,
+                refinements: self.refinements,
+                grid_points: self.grid.omega.len(),
+                converged,
+                certified,
+            },
+        ))
+    }
+}
+
+/// The group index of objective rows.
+const OBJECTIVE: usize = usize::MAX;
+
+/// The prototype the iteration started from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Start {
+    /// `"binomial"` or `"butterworth"`.
+    pub prototype: &'static str,
+    /// Its cutoff, rad/s.
+    pub cutoff: f64,
+}
+
+fn prototype_spec(spec: &OptimalSpec, cutoff: f64, prototype: Prototype) -> QSpec {
+    QSpec {
+        cutoff: Some(cutoff),
+        integrators: spec.integrators,
+        rel_degree: spec.rel_degree,
+        prototype,
+        unstable_zeros: spec.unstable_zeros.clone(),
+        delay: spec.delay,
+    }
+}
+
+/// Checks the spec's numbers; returns every requirement frequency (the problem's scale).
+fn validate(plant: &TransferFunction, spec: &OptimalSpec) -> Result<Vec<f64>> {
+    let req = &spec.requirements;
+    let nyquist = plant
+        .dt()
+        .map_or(f64::INFINITY, |dt| std::f64::consts::PI / dt);
+    check_pairs("rejection", &req.rejection, nyquist)?;
+    check_pairs("roll_off", &req.roll_off, nyquist)?;
+    check_pairs("noise", &req.noise, nyquist)?;
+    let mut freqs = Vec::new();
+    if let Objective::MaxRejection(at) = &spec.objective {
+        if at.is_empty() {
+            return Err(Error::InvalidValue(
+                "max_rejection needs at least one frequency in `at`".into(),
+            ));
+        }
+        let pairs: Vec<(f64, f64)> = at.iter().map(|&w| (w, 1.0)).collect();
+        check_pairs("at", &pairs, nyquist)?;
+        freqs.extend(at);
+    }
+    for (what, v) in [
+        ("q_peak", req.q_peak),
+        ("one_minus_peak", req.one_minus_peak),
+    ] {
+        if let Some(g) = v {
+            if !(g.is_finite() && g > 0.0) {
+                return Err(Error::InvalidValue(format!(
+                    "{what} must be finite and > 0, got {g}"
+                )));
+            }
+        }
+    }
+    if !(16..=4000).contains(&spec.grid) {
+        return Err(Error::InvalidValue(format!(
+            "grid must be between 16 and 4000 points, got {}",
+            spec.grid
+        )));
+    }
+    if let Some(w) = &req.weight {
+        if w.dt() != plant.dt() {
+            return Err(Error::Timebase(format!(
+                "the weight W must be in the plant's timebase ({}), got {}",
+                timebase(plant.dt()),
+                timebase(w.dt())
+            )));
+        }
+        if !w.is_proper() || !w.is_stable()? {
+            return Err(Error::InvalidValue(
+                "the weight W must be a proper, stable transfer function".into(),
+            ));
+        }
+    }
+    freqs.extend(req.rejection.iter().map(|p| p.0));
+    freqs.extend(req.roll_off.iter().map(|p| p.0));
+    freqs.extend(req.noise.iter().map(|p| p.0));
+    if freqs.is_empty() && req.weight.is_none() {
+        // Every peak is invariant under s -> a s, and without a bound above the bandwidth
+        // max(||Q||, ||1 - Q||) falls towards 1 as a pole of Q goes to infinity (Q tends to a
+        // first-order filter; closed form for n_i = 1): no optimum exists, at any bandwidth.
+        return Err(Error::InvalidValue(
+            "the problem has no frequency scale and no optimum: the peaks are unchanged by \
+             s -> a s, and they fall towards 1 as a pole of Q goes to infinity (at any fixed \
+             bandwidth). Give rejection= bounds (low frequencies) and roll_off= or noise= \
+             bounds (high frequencies), or a weight"
+                .into(),
+        ));
+    }
+    Ok(freqs)
+}
+
+fn timebase(dt: Option<f64>) -> String {
+    dt.map_or("continuous".to_string(), |t| format!("dt={t}"))
+}
+
+/// The weight's own frequency scale: where `|W|` first reaches 1/2 of its peak, else its
+/// poles' geometric-mean magnitude.
+fn weight_scale(w: &TransferFunction) -> Result<f64> {
+    let p = peak_gain(w)?;
+    if p.omega.is_finite() && p.omega > 0.0 {
+        return Ok(p.omega);
+    }
+    let poles = w.poles()?;
+    let logs: Vec<f64> = poles
+        .iter()
+        .map(|p| p.norm())
+        .filter(|m| *m > 0.0 && m.is_finite())
+        .map(f64::ln)
+        .collect();
+    if logs.is_empty() {
+        return Err(Error::InvalidValue(
+            "a constant weight gives the problem no frequency scale: add rejection= or roll_off="
+                .into(),
+        ));
+    }
+    Ok((logs.iter().sum::<f64>() / logs.len() as f64).exp())
+}
+
+/// Requirements that no Q of the structure can meet, by closed forms: `Q(0) = 1` (DC, both
+/// timebases) and `Q(j inf) = 0` (continuous, `rho_q >= 1`).
+fn infeasible_by_closed_form(req: &Requirements, discrete: bool, rho_q: usize) -> Result<()> {
+    let fail = |what: String| Err(Error::Infeasible(what));
+    if let Some(g) = req.q_peak {
+        if g < 1.0 {
+            return fail(format!(
+                "q_peak ||Q|| <= {g} cannot hold: Q(0) = 1 for every Q with n_i >= 1 (eq. 19), \
+                 so ||Q|| >= 1 (missed by {:.3e})",
+                1.0 - g
+            ));
+        }
+    }
+    if let Some(g) = req.one_minus_peak {
+        if !discrete && rho_q >= 1 && g < 1.0 {
+            return fail(format!(
+                "one_minus_peak ||1 - Q|| <= {g} cannot hold: Q(j inf) = 0 for rho_q >= 1, so \
+                 ||1 - Q|| >= 1 (missed by {:.3e})",
+                1.0 - g
+            ));
+        }
+    }
+    if let Some(w) = &req.weight {
+        let w0 = w.dcgain().abs();
+        if w0 >= 1.0 {
+            return fail(format!(
+                "weight ||W Q|| < 1 cannot hold: Q(0) = 1, so |W(0) Q(0)| = |W(0)| = {w0} >= 1"
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// A pole far outside the grid means the requirements let the design run away (a degenerate
+/// optimum: e.g. `n_i = 1`, where `max(||Q||, ||1 - Q||) -> 1` as a pole goes to infinity).
+fn check_span(st: &Structure, x: &[f64], span: (f64, f64)) -> Result<()> {
+    let roots = st.f_poly(x)?.roots()?;
+    if let Some(r) = roots
+        .iter()
+        .find(|r| r.norm() < span.0 || r.norm() > span.1)
+    {
+        return Err(Error::InvalidValue(format!(
+            "the design runs away: a pole of Q reaches {:.3e} rad/s (its magnitude in s, or in \
+             delta = (z - 1)/dt), far outside the requirements' frequencies ({:.3e} to {:.3e} \
+             rad/s). The requirements do not bound the problem (the peaks fall towards 1 as a \
+             pole goes to infinity); add roll_off= or noise= bounds above the bandwidth, or \
+             rejection= below",
+            r.norm() * st.w0,
+            span.0 * st.w0 * 10.0,
+            span.1 * st.w0 / 10.0
+        )));
+    }
+    Ok(())
+}
+
+/// The objective evaluated exactly on a filter.
+fn exact_objective(q: &QFilter, objective: &Objective) -> Result<f64> {
+    match objective {
+        Objective::MinPeaks => Ok(peak_gain(q.tf())?
+            .gain
+            .max(peak_gain(&q.one_minus()?)?.gain)),
+        Objective::MaxRejection(at) => at.iter().try_fold(0.0f64, |acc, &w| {
+            Ok(acc.max(point_value(q, Measure::OneMinusQ, w)?))
+        }),
+    }
+}
+
+fn point_value(q: &QFilter, m: Measure, omega: f64) -> Result<f64> {
+    let g = match m {
+        Measure::Q => q.tf().clone(),
+        _ => q.one_minus()?,
+    };
+    Ok(g.frequency_response(&[omega])?[0].norm())
+}
+
+/// The exact supremum of a measure over `w >= from`.
+fn measure_peak(
+    q: &QFilter,
+    m: Measure,
+    weight: Option<&TransferFunction>,
+    from: f64,
+) -> Result<Peak> {
+    let g = match m {
+        Measure::Q => q.tf().clone(),
+        Measure::OneMinusQ => q.one_minus()?,
+        Measure::WeightedQ => {
+            let w = weight.expect("a weight row has a weight");
+            let w = if q.dt().is_some() {
+                w.to_delta()?
+            } else {
+                w.clone()
+            };
+            w.try_mul(q.tf())?
+        }
+        Measure::Noise => q.design_block()?,
+    };
+    peak_gain_from(&g, from)
+}
+
+#[cfg(test)]
+mod tests;
