@@ -37,6 +37,7 @@ from dobkit.frd import (
 )
 from dobkit.interop import as_system, as_tf, ss, tf, to_control
 from dobkit.margins import Margins, frd_margins, margins, max_cutoff_for_delay
+from dobkit.optimal import OptimalQ, OptimalReport, RequirementCheck, optimal_q
 from dobkit.robust import (
     FastPolynomial,
     PlantFamily,
@@ -98,6 +99,10 @@ __all__ = [
     "nyquist_stability",
     "multiplicative_uncertainty",
     "fit_weight",
+    "optimal_q",
+    "OptimalQ",
+    "OptimalReport",
+    "RequirementCheck",
     "robots",
     *exceptions.__all__,
 ]

@@ -22,6 +22,7 @@ __all__ = [
     "DobTrackingController",
     "DobkitError",
     "ImproperError",
+    "InfeasibleError",
     "InvalidValueError",
     "LoopSystem",
     "NumericalError",
@@ -57,6 +58,8 @@ __all__ = [
     "_max_cutoff_for_delay",
     "_merge_bodies",
     "_nyquist",
+    "_optimal_q",
+    "_q_with_denominator",
     "_robust_stability",
     "_serial_chain",
     "_stable_cutoffs",
@@ -105,6 +108,9 @@ class NumericalError(DobkitError):
 
 class DivisionByZeroError(DobkitError, ZeroDivisionError):
     """Division by the zero polynomial or the zero transfer function (also a ZeroDivisionError)."""
+
+class InfeasibleError(DobkitError):
+    """Design requirements that no design found meets (or provably none can); the message names the requirement and by how much it is missed."""
 
 class TimebaseError(DobkitError):
     """Mixing continuous and discrete systems, or two different sampling times."""
@@ -1677,4 +1683,39 @@ def _data_margins(
 ) -> tuple[float, float, float, float, float, float, float, float]:
     """Core of :func:`dobkit.margins` on data: the eight margin numbers of a loop gain sampled
     as ``l`` on ``omega`` (crossovers interpolated between samples).
+    """
+
+def _optimal_q(
+    plant: SystemLike,
+    integrators: int,
+    relative_degree: int | None,
+    order: int | None,
+    unstable_zeros: str | npt.ArrayLike,
+    delay: int,
+    objective: str,
+    at: list[float],
+    rejection: list[tuple[float, float]],
+    roll_off: list[tuple[float, float]],
+    q_peak: float | None,
+    one_minus_peak: float | None,
+    weight: SystemLike | None,
+    noise: list[tuple[float, float]],
+    grid: int,
+    max_iter: int,
+) -> tuple[QFilter, dict[str, Any]]:
+    """The optimal-Q design; :func:`dobkit.optimal_q` is the documented entry point.
+
+    Returns ``(QFilter, report dict)``.
+    """
+
+def _q_with_denominator(
+    plant: SystemLike,
+    integrators: int,
+    relative_degree: int | None,
+    unstable_zeros: str | npt.ArrayLike,
+    delay: int,
+    f: npt.ArrayLike,
+) -> QFilter:
+    """The Q of the given structure with the denominator ``f`` (ascending, in ``s`` or
+    ``delta = (z - 1)/dt``, ``f[0] = 1``): how an optimised Q is unpickled.
     """

@@ -11,6 +11,7 @@ Every error dobkit raises on bad input is a :class:`DobkitError`, itself a ``Val
     ├── NumericalError        overflow, or a verification that failed
     ├── DivisionByZeroError   division by the zero polynomial / transfer function
     │                         (also a ZeroDivisionError)
+    ├── InfeasibleError       design requirements no design meets (named, with the miss)
     └── TimebaseError         mixing continuous and discrete systems, or different dt
 
 Inputs of the wrong *type* (strings, arbitrary objects) raise ``TypeError``.
@@ -21,6 +22,7 @@ from dobkit._core import (
     DivisionByZeroError,
     DobkitError,
     ImproperError,
+    InfeasibleError,
     InvalidValueError,
     NumericalError,
     ObservabilityError,
@@ -33,6 +35,7 @@ __all__ = [
     "DivisionByZeroError",
     "DobkitError",
     "ImproperError",
+    "InfeasibleError",
     "InvalidValueError",
     "NumericalError",
     "ObservabilityError",

@@ -171,6 +171,8 @@ pub struct Report {
     pub grid_objective: f64,
     /// The exact objective of the prototype the iteration started from.
     pub initial_objective: f64,
+    /// Whether that prototype meets every requirement exactly.
+    pub initial_feasible: bool,
     /// That prototype.
     pub initial: Start,
     /// `||Q||_inf` exactly, and where.
@@ -305,10 +307,6 @@ impl Structure {
 
     /// The Q filter of `x`.
     fn filter(&self, x: &[f64]) -> Result<QFilter> {
-        let poles = self.stable_poles(x)?.ok_or_else(|| {
-            Error::Numerical("optimal Q: the result's denominator is not stable".into())
-        })?;
-        let poles = crate::qfilter::conjugate_closed(&poles, 1e-9)?;
         let f: Vec<f64> = std::iter::once(1.0)
             .chain(
                 x.iter()
@@ -316,7 +314,7 @@ impl Structure {
                     .map(|(k, v)| v / self.w0.powi(k as i32 + 1)),
             )
             .collect();
-        self.base.with_denominator(Poly::new(f)?, poles)
+        replace_denominator(&self.base, Poly::new(f)?)
     }
 
     /// `x` of a designed Q (its denominator in sigma).
@@ -423,9 +421,13 @@ fn active_rows(rows: &[Row], per_row: &[f64], t: f64, groups: &[Group], all: boo
 fn check_pairs(what: &str, pairs: &[(f64, f64)], nyquist: f64) -> Result<()> {
     for &(w, b) in pairs {
         if !(w.is_finite() && w > 0.0 && w < nyquist) {
+            let below = if nyquist.is_finite() {
+                format!(" and below the Nyquist frequency {nyquist:e} rad/s")
+            } else {
+                String::new()
+            };
             return Err(Error::InvalidValue(format!(
-                "{what}: the frequency must be finite, > 0 and below the Nyquist frequency \
-                 {nyquist:e} rad/s, got {w}"
+                "{what}: the frequency must be finite and > 0{below}, got {w}"
             )));
         }
         if !(b.is_finite() && b > 0.0) {
@@ -446,10 +448,41 @@ fn check_pairs(what: &str, pairs: &[(f64, f64)], nyquist: f64) -> Result<()> {
 /// forms: `Q(0) = 1`, `Q(j inf) = 0`) or no design of this structure meeting it was found.
 pub fn optimal_q(plant: &TransferFunction, spec: &OptimalSpec) -> Result<(QFilter, Report)> {
     let mut pb = Problem::new(plant, spec)?;
-    let (x, initial) = pb.start(plant, spec)?;
-    let initial_objective = exact_objective(&pb.st.filter(&x)?, &spec.objective)?;
-    let (x, converged) = pb.solve(x, initial)?;
-    pb.report(&x, initial, initial_objective, converged)
+    let (x0, initial) = pb.start(plant, spec)?;
+    let (x, converged) = pb.solve(x0.clone(), initial)?;
+    pb.report(&x, &x0, initial, converged)
+}
+
+/// The Q of `spec`'s structure for `plant` with the denominator `f` (in the design variable,
+/// `s` or `delta`, ascending, `f(0) = 1`, degree `n_q`): the numerator follows by eq. (21).
+/// This is how an optimised Q is rebuilt (its pickle), bit for bit.
+pub fn q_with_denominator(plant: &TransferFunction, spec: &QSpec, f: Poly) -> Result<QFilter> {
+    let base = design_q(
+        plant,
+        &QSpec {
+            cutoff: Some(1.0),
+            prototype: Prototype::Binomial,
+            ..spec.clone()
+        },
+    )?;
+    if f.degree() != base.order() || f.coeffs()[0] != 1.0 {
+        return Err(Error::InvalidValue(format!(
+            "the denominator must have degree n_q = {} and constant term 1, got degree {} and \
+             constant term {}",
+            base.order(),
+            f.degree(),
+            f.coeffs()[0]
+        )));
+    }
+    replace_denominator(&base, f)
+}
+
+/// `base` with the denominator `f`; its poles from `f`'s roots in `f`'s own frequency scale.
+fn replace_denominator(base: &QFilter, f: Poly) -> Result<QFilter> {
+    let w = crate::poly::freq_scale(&f);
+    let roots: Vec<Complex64> = f.scale_var(w)?.roots()?.iter().map(|r| r * w).collect();
+    let poles = crate::qfilter::conjugate_closed(&roots, 1e-9)?;
+    base.with_denominator(f, poles)
 }
 
 /// The gridded problem and the iteration's state.
@@ -469,15 +502,13 @@ struct Problem<'a> {
 }
 
 /// Refinements of the grid at most (each adds the frequencies of the exact peaks).
-const MAX_REFINEMENTS: usize = 12;
+const MAX_REFINEMENTS: usize = 24;
 
 impl<'a> Problem<'a> {
     fn new(plant: &TransferFunction, spec: &'a OptimalSpec) -> Result<Self> {
         let req = &spec.requirements;
         let freqs = validate(plant, spec)?;
-        let w0 = if freqs.is_empty() {
-            weight_scale(req.weight.as_ref().expect("validated: a weight"))?
-        } else {
+        let w0 = {
             let lo = freqs.iter().copied().fold(f64::INFINITY, f64::min);
             let hi = freqs.iter().copied().fold(0.0, f64::max);
             (lo * hi).sqrt()
@@ -819,7 +850,17 @@ impl<'a> Problem<'a> {
                 exact.gain > self.groups[g].bound * (1.0 - socp::TIGHTEN / 10.0)
             };
             if exact.omega.is_finite() && short && !self.grid.omega.contains(&exact.omega) {
-                out.push(exact.omega);
+                // a patch around the peak: the next steps move it, and a lightly damped peak
+                // would otherwise slip between single added points
+                let nyquist = self
+                    .st
+                    .dt
+                    .map_or(f64::INFINITY, |dt| std::f64::consts::PI / dt);
+                out.extend(
+                    (-4..=4)
+                        .map(|k| exact.omega * 10f64.powf(0.002 * k as f64))
+                        .filter(|&w| w < nyquist),
+                );
             }
         }
         out.sort_by(f64::total_cmp);
@@ -854,33 +895,21 @@ impl<'a> Problem<'a> {
         ))
     }
 
-    /// The exact checks of the result.
-    fn report(
-        &self,
-        x: &[f64],
-        initial: Start,
-        initial_objective: f64,
-        converged: bool,
-    ) -> Result<(QFilter, Report)> {
-        let q = self.st.filter(x)?;
-        let (grid_objective, _, _) = evaluate(&self.grid, &self.rows, x);
-        let objective = exact_objective(&q, self.objective)?;
-        let q_peak = peak_gain(q.tf())?;
-        let one_minus_peak = peak_gain(&q.one_minus()?)?;
+    /// Every requirement checked exactly on `q`.
+    fn checks(&self, q: &QFilter) -> Result<Vec<Check>> {
         let mut checks = Vec::with_capacity(self.groups.len());
         for grp in &self.groups {
             let (value, omega) = match grp.kind {
-                Kind::Rejection => (point_value(&q, Measure::OneMinusQ, grp.omega)?, grp.omega),
-                Kind::RollOff => (point_value(&q, Measure::Q, grp.omega)?, grp.omega),
-                Kind::QPeak => (q_peak.gain, q_peak.omega),
-                Kind::OneMinusPeak => (one_minus_peak.gain, one_minus_peak.omega),
-                Kind::Weight | Kind::Noise => {
-                    let m = if grp.kind == Kind::Weight {
-                        Measure::WeightedQ
-                    } else {
-                        Measure::Noise
+                Kind::Rejection => (point_value(q, Measure::OneMinusQ, grp.omega)?, grp.omega),
+                Kind::RollOff => (point_value(q, Measure::Q, grp.omega)?, grp.omega),
+                Kind::QPeak | Kind::OneMinusPeak | Kind::Weight | Kind::Noise => {
+                    let m = match grp.kind {
+                        Kind::QPeak => Measure::Q,
+                        Kind::OneMinusPeak => Measure::OneMinusQ,
+                        Kind::Weight => Measure::WeightedQ,
+                        _ => Measure::Noise,
                     };
-                    let p = measure_peak(&q, m, self.weight, grp.omega)?;
+                    let p = measure_peak(q, m, self.weight, grp.omega)?;
                     (p.gain, p.omega)
                 }
             };
@@ -898,24 +927,38 @@ impl<'a> Problem<'a> {
                 active: value >= grp.bound * (1.0 - 1e-4),
             });
         }
+        Ok(checks)
+    }
+
+    /// The exact checks of the result, and of the start for comparison.
+    fn report(
+        &self,
+        x: &[f64],
+        start: &[f64],
+        initial: Start,
+        converged: bool,
+    ) -> Result<(QFilter, Report)> {
+        let q = self.st.filter(x)?;
+        let q0 = self.st.filter(start)?;
+        let (grid_objective, _, _) = evaluate(&self.grid, &self.rows, x);
+        let checks = self.checks(&q)?;
         let certified = checks.iter().all(|c| c.holds);
-        Ok((
-            q,
-            Report {
-                objective,
-                grid_objective,
-                initial_objective,
-                initial,
-                q_peak,
-                one_minus_peak,
-                checks,
-                iterations: self.iterations,
-                refinements: self.refinements,
-                grid_points: self.grid.omega.len(),
-                converged,
-                certified,
-            },
-        ))
+        let report = Report {
+            objective: exact_objective(&q, self.objective)?,
+            grid_objective,
+            initial_objective: exact_objective(&q0, self.objective)?,
+            initial_feasible: self.checks(&q0)?.iter().all(|c| c.holds),
+            initial,
+            q_peak: peak_gain(q.tf())?,
+            one_minus_peak: peak_gain(&q.one_minus()?)?,
+            checks,
+            iterations: self.iterations,
+            refinements: self.refinements,
+            grid_points: self.grid.omega.len(),
+            converged,
+            certified,
+        };
+        Ok((q, report))
     }
 }
 
@@ -997,7 +1040,10 @@ fn validate(plant: &TransferFunction, spec: &OptimalSpec) -> Result<Vec<f64>> {
     freqs.extend(req.rejection.iter().map(|p| p.0));
     freqs.extend(req.roll_off.iter().map(|p| p.0));
     freqs.extend(req.noise.iter().map(|p| p.0));
-    if freqs.is_empty() && req.weight.is_none() {
+    if let Some(w) = &req.weight {
+        freqs.extend(weight_frequencies(w)?.into_iter().filter(|&f| f < nyquist));
+    }
+    if freqs.is_empty() {
         // Every peak is invariant under s -> a s, and without a bound above the bandwidth
         // max(||Q||, ||1 - Q||) falls towards 1 as a pole of Q goes to infinity (Q tends to a
         // first-order filter; closed form for n_i = 1): no optimum exists, at any bandwidth.
@@ -1005,7 +1051,7 @@ fn validate(plant: &TransferFunction, spec: &OptimalSpec) -> Result<Vec<f64>> {
             "the problem has no frequency scale and no optimum: the peaks are unchanged by \
              s -> a s, and they fall towards 1 as a pole of Q goes to infinity (at any fixed \
              bandwidth). Give rejection= bounds (low frequencies) and roll_off= or noise= \
-             bounds (high frequencies), or a weight"
+             bounds (high frequencies), or a weight that is not a constant"
                 .into(),
         ));
     }
@@ -1016,27 +1062,19 @@ fn timebase(dt: Option<f64>) -> String {
     dt.map_or("continuous".to_string(), |t| format!("dt={t}"))
 }
 
-/// The weight's own frequency scale: where `|W|` first reaches 1/2 of its peak, else its
-/// poles' geometric-mean magnitude.
-fn weight_scale(w: &TransferFunction) -> Result<f64> {
-    let p = peak_gain(w)?;
-    if p.omega.is_finite() && p.omega > 0.0 {
-        return Ok(p.omega);
-    }
-    let poles = w.poles()?;
-    let logs: Vec<f64> = poles
+/// The frequencies of a weight's poles and zeros (rad/s; `|ln z| / dt` in discrete time):
+/// where `|W|` changes, so where the grid must see `W Q`.
+fn weight_frequencies(w: &TransferFunction) -> Result<Vec<f64>> {
+    let mut roots = w.poles()?;
+    roots.extend(w.zeros()?);
+    Ok(roots
         .iter()
-        .map(|p| p.norm())
+        .map(|&r| match w.dt() {
+            None => r.norm(),
+            Some(dt) => r.ln().norm() / dt,
+        })
         .filter(|m| *m > 0.0 && m.is_finite())
-        .map(f64::ln)
-        .collect();
-    if logs.is_empty() {
-        return Err(Error::InvalidValue(
-            "a constant weight gives the problem no frequency scale: add rejection= or roll_off="
-                .into(),
-        ));
-    }
-    Ok((logs.iter().sum::<f64>() / logs.len() as f64).exp())
+        .collect())
 }
 
 /// Requirements that no Q of the structure can meet, by closed forms: `Q(0) = 1` (DC, both
@@ -1072,26 +1110,37 @@ fn infeasible_by_closed_form(req: &Requirements, discrete: bool, rho_q: usize) -
     Ok(())
 }
 
-/// A pole far outside the grid means the requirements let the design run away (a degenerate
-/// optimum: e.g. `n_i = 1`, where `max(||Q||, ||1 - Q||) -> 1` as a pole goes to infinity).
+/// A pole far outside the grid means the requirements let the design run away: fast, when
+/// nothing bounds the roll-off (the peaks fall towards 1 as Q tends to a lower relative
+/// degree: `n_i = 1`, `1/(tau^2 s^2 + 2 zeta tau s + 1)` as `zeta -> inf`); slow, when a
+/// slow pole-zero pair keeps lowering `|1 - Q|` (the estimate then converges ever slower).
 fn check_span(st: &Structure, x: &[f64], span: (f64, f64)) -> Result<()> {
     let roots = st.f_poly(x)?.roots()?;
-    if let Some(r) = roots
+    let Some(r) = roots
         .iter()
         .find(|r| r.norm() < span.0 || r.norm() > span.1)
-    {
-        return Err(Error::InvalidValue(format!(
-            "the design runs away: a pole of Q reaches {:.3e} rad/s (its magnitude in s, or in \
-             delta = (z - 1)/dt), far outside the requirements' frequencies ({:.3e} to {:.3e} \
-             rad/s). The requirements do not bound the problem (the peaks fall towards 1 as a \
-             pole goes to infinity); add roll_off= or noise= bounds above the bandwidth, or \
-             rejection= below",
-            r.norm() * st.w0,
-            span.0 * st.w0 * 10.0,
-            span.1 * st.w0 / 10.0
-        )));
-    }
-    Ok(())
+    else {
+        return Ok(());
+    };
+    let (why, fix) = if r.norm() > span.1 {
+        (
+            "the peaks fall towards 1 as a pole goes to infinity",
+            "add roll_off= or noise= bounds above the bandwidth",
+        )
+    } else {
+        (
+            "a slow pole-zero pair lowers |1 - Q| while the estimate converges ever slower",
+            "add q_peak= or one_minus_peak= bounds, or rejection= at a lower frequency",
+        )
+    };
+    Err(Error::InvalidValue(format!(
+        "the design runs away: a pole of Q reaches {:.3e} rad/s (its magnitude in s, or in \
+         delta = (z - 1)/dt), far outside the requirements' frequencies ({:.3e} to {:.3e} \
+         rad/s). The requirements do not bound the problem ({why}); {fix}",
+        r.norm() * st.w0,
+        span.0 * st.w0 * 10.0 * 30.0,
+        span.1 * st.w0 / 10.0 / 30.0
+    )))
 }
 
 /// The objective evaluated exactly on a filter.

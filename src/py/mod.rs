@@ -12,6 +12,7 @@ mod frd;
 mod interrupt;
 mod lti;
 mod norm;
+mod optimal;
 mod qfilter;
 mod robot;
 mod robust;
@@ -35,5 +36,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     codegen::register(m)?;
     robust::register(m)?;
     frd::register(m)?;
+    optimal::register(m)?;
     Ok(())
 }

@@ -315,7 +315,7 @@ pub(crate) fn wrap_design<'py>(
     wrap(py, q, cutoff, prototype_name, reduce)
 }
 
-fn wrap<'py>(
+pub(crate) fn wrap<'py>(
     py: Python<'py>,
     q: QFilter,
     cutoff: Option<f64>,
