@@ -1700,6 +1700,7 @@ def _optimal_q(
     one_minus_peak: float | None,
     weight: SystemLike | None,
     noise: list[tuple[float, float]],
+    slowest_pole: float | None,
     grid: int,
     max_iter: int,
 ) -> tuple[QFilter, dict[str, Any]]:

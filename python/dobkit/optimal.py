@@ -31,6 +31,7 @@ _DESCRIBE = {
     "one_minus_peak": "||1 - Q|| <= {b}",
     "weight": "||W Q|| < 1",
     "noise": "|Q/P_n| <= {b} above {w} rad/s",
+    "slowest_pole": "min |pole| >= {b} rad/s",
 }
 
 
@@ -41,8 +42,8 @@ class RequirementCheck:
     Attributes
     ----------
     kind : str
-        ``"rejection"``, ``"roll_off"``, ``"q_peak"``, ``"one_minus_peak"``, ``"weight"`` or
-        ``"noise"``.
+        ``"rejection"``, ``"roll_off"``, ``"q_peak"``, ``"one_minus_peak"``, ``"weight"``,
+        ``"noise"`` or ``"slowest_pole"``.
     omega : float
         The requirement's frequency (rad/s), or where the exact peak is (``inf`` at infinity).
     bound : float
@@ -51,7 +52,8 @@ class RequirementCheck:
         The exact value on the result: ``|1 - Q(j omega)|``, ``|Q(j omega)|``, or a peak gain
         by :func:`dobkit.peak_gain` (over ``w >= omega`` for the noise bound).
     holds : bool
-        ``value <= bound`` (``< 1`` for the weight).
+        ``value <= bound`` (``< 1`` for the weight; ``>=`` for the slowest pole, whose value
+        is the smallest pole magnitude).
     active : bool
         The requirement limits the design (``value`` within 1e-4 of the bound).
     """
@@ -199,6 +201,7 @@ def optimal_q(
     one_minus_peak: float | None = None,
     weight: Any = None,
     noise: Any = None,
+    slowest_pole: float | None = None,
     grid: int = 200,
     max_iter: int = 300,
 ) -> OptimalQ:
@@ -249,6 +252,11 @@ def optimal_q(
         ``|Q P_n^-1(j w)| <= bound`` for every ``w >= omega``: how much measurement noise
         above ``omega`` reaches the estimate (for ``P_n = 1/(m s^2)`` it grows as ``m w^2``
         until Q rolls off).
+    slowest_pole : float, optional
+        Every pole of Q at least this fast (rad/s; its magnitude in ``s``, or in ``delta``):
+        how quickly the disturbance estimate settles. ``"max_rejection"`` without it can run
+        into a slow pole-zero pair, which lowers ``|1 - Q|`` at every frequency above it while
+        the estimate settles ever slower.
     grid : int, default 200
         Log-spaced grid frequencies (the requirement frequencies are added); the result does
         not depend on the grid for its certificate.
@@ -278,7 +286,8 @@ def optimal_q(
         Bad frequencies or bounds (NaN, ``<= 0``, above ``pi/dt``); a problem without an
         optimum: no frequency requirement at all (every peak is invariant under
         ``s -> a s``), or one that lets a pole of Q run away (the peaks fall towards 1 as a
-        pole goes to infinity: bound the roll-off); ``order`` other than eq. (22)'s.
+        pole goes to infinity: bound the roll-off; or towards 0: bound ``slowest_pole``);
+        ``order`` other than eq. (22)'s.
     TimebaseError
         A weight in another timebase than the plant.
 
@@ -329,6 +338,7 @@ def optimal_q(
         _bound(one_minus_peak, "one_minus_peak"),
         weight,
         _pairs(noise, "noise"),
+        _bound(slowest_pole, "slowest_pole"),
         grid,
         max_iter,
     )

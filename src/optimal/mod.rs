@@ -62,6 +62,10 @@ pub struct Requirements {
     pub weight: Option<TransferFunction>,
     /// `sup_{w >= omega} |Q P_n^-1(j w)| <= bound` for each `(omega, bound)`.
     pub noise: Vec<(f64, f64)>,
+    /// Every pole of Q at least this fast, rad/s (its magnitude in `s`, or in `delta`): how
+    /// quickly the disturbance estimate settles. It rules out the slow pole-zero pairs that
+    /// lower `|1 - Q|` everywhere above them.
+    pub slowest_pole: Option<f64>,
 }
 
 /// The design problem of [`optimal_q`].
@@ -118,6 +122,8 @@ pub enum Kind {
     Weight,
     /// `sup_{w >= omega} |Q P_n^-1| <= bound`.
     Noise,
+    /// `min |pole| >= bound`.
+    SlowestPole,
 }
 
 impl Kind {
@@ -130,6 +136,7 @@ impl Kind {
             Kind::OneMinusPeak => "one_minus_peak",
             Kind::Weight => "weight",
             Kind::Noise => "noise",
+            Kind::SlowestPole => "slowest_pole",
         }
     }
 
@@ -141,6 +148,7 @@ impl Kind {
             Kind::OneMinusPeak => format!("one_minus_peak ||1 - Q|| <= {bound}"),
             Kind::Weight => "weight ||W Q|| < 1".to_string(),
             Kind::Noise => format!("noise |Q P_n^-1(j w)| <= {bound} for w >= {omega}"),
+            Kind::SlowestPole => format!("slowest_pole min |p| >= {bound}"),
         }
     }
 }
@@ -156,9 +164,9 @@ pub struct Check {
     pub bound: f64,
     /// The exact value on the result.
     pub value: f64,
-    /// `value <= bound` (`< 1` for the weight).
+    /// `value <= bound` (`< 1` for the weight, `value >= bound` for the slowest pole).
     pub holds: bool,
-    /// The requirement limits the design: `value >= bound (1 - 1e-4)`.
+    /// The requirement limits the design: `value` within 1e-4 of the bound.
     pub active: bool,
 }
 
@@ -263,7 +271,11 @@ impl Structure {
 
     /// `(F, R, N_u)` at `omega`: `F` and `R` affine in `x`, `N_u` a number.
     fn at(&self, omega: f64) -> (Affine, Affine, Complex64) {
-        let s = self.sigma(omega);
+        self.at_sigma(self.sigma(omega))
+    }
+
+    /// `(F, R, N_u)` at a point `s` of the scaled design variable.
+    fn at_sigma(&self, s: Complex64) -> (Affine, Affine, Complex64) {
         let mut pw = Vec::with_capacity(self.n + 1);
         let mut acc = Complex64::new(1.0, 0.0);
         for _ in 0..=self.n {
@@ -295,13 +307,13 @@ impl Structure {
     }
 
     /// The roots of `F` in the design variable `v = w0 sigma`, or `None` when one is not
-    /// strictly stable.
-    fn stable_poles(&self, x: &[f64]) -> Result<Option<Vec<Complex64>>> {
+    /// strictly stable or slower than `slowest` (rad/s).
+    fn stable_poles(&self, x: &[f64], slowest: f64) -> Result<Option<Vec<Complex64>>> {
         let roots = self.f_poly(x)?.roots()?;
         let poles: Vec<Complex64> = roots.iter().map(|&r| r * self.w0).collect();
         Ok(poles
             .iter()
-            .all(|&p| p.is_finite() && self.base.is_stable_pole(p))
+            .all(|&p| p.is_finite() && self.base.is_stable_pole(p) && p.norm() >= slowest)
             .then_some(poles))
     }
 
@@ -329,6 +341,7 @@ impl Structure {
 
 /// What a row measures.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(u8)]
 enum Measure {
     Q,
     OneMinusQ,
@@ -400,22 +413,51 @@ fn evaluate(grid: &Grid, rows: &[Row], x: &[f64]) -> (f64, f64, Vec<f64>) {
     (t, e, per_row)
 }
 
-/// The rows a step includes: every point requirement, and the peak-type rows within 80 % of
-/// their bound (or of the objective) at `x`; the rest cannot become the largest in one step
-/// without the full evaluation that follows every step noticing (then all rows are used).
-fn active_rows(rows: &[Row], per_row: &[f64], t: f64, groups: &[Group], all: bool) -> Vec<bool> {
-    rows.iter()
-        .zip(per_row)
-        .map(|(r, &v)| {
-            let point = r.group != OBJECTIVE
-                && matches!(groups[r.group].kind, Kind::Rejection | Kind::RollOff);
-            all || point
-                || match r.bound {
-                    None => v >= 0.8 * t,
-                    Some(b) => v >= 0.8 * b,
+/// The rows a step includes: every point requirement, and of each function of frequency the
+/// grid's local maxima within 80 % of their bound (or of the objective) with two neighbours
+/// on each side. The rest cannot become the largest without the full evaluation after the
+/// step noticing; then the step is redone with every row (`all`).
+fn active_rows(
+    rows: &[Row],
+    per_row: &[f64],
+    t: f64,
+    groups: &[Group],
+    omega: &[f64],
+    all: bool,
+) -> Vec<bool> {
+    if all {
+        return vec![true; rows.len()];
+    }
+    let mut active = vec![false; rows.len()];
+    let mut series: std::collections::BTreeMap<(usize, u8), Vec<usize>> = Default::default();
+    for (i, r) in rows.iter().enumerate() {
+        let point =
+            r.group != OBJECTIVE && matches!(groups[r.group].kind, Kind::Rejection | Kind::RollOff);
+        if point {
+            active[i] = true;
+        } else {
+            series.entry((r.group, r.series)).or_default().push(i);
+        }
+    }
+    for idx in series.values_mut() {
+        idx.sort_by(|&a, &b| omega[rows[a].point].total_cmp(&omega[rows[b].point]));
+        let v = |k: usize| per_row[idx[k]];
+        for k in 0..idx.len() {
+            let level = rows[idx[k]].bound.unwrap_or(t);
+            let left = if k > 0 { v(k - 1) } else { f64::NEG_INFINITY };
+            let right = if k + 1 < idx.len() {
+                v(k + 1)
+            } else {
+                f64::NEG_INFINITY
+            };
+            if v(k) >= 0.8 * level && v(k) >= left && v(k) >= right {
+                for j in k.saturating_sub(2)..(k + 3).min(idx.len()) {
+                    active[idx[j]] = true;
                 }
-        })
-        .collect()
+            }
+        }
+    }
+    active
 }
 
 fn check_pairs(what: &str, pairs: &[(f64, f64)], nyquist: f64) -> Result<()> {
@@ -499,6 +541,9 @@ struct Problem<'a> {
     refinements: usize,
     /// Pole magnitudes (in sigma) beyond which the design is running away.
     span: (f64, f64),
+    /// `slowest_pole` (rad/s; 0 without), and `F` on its circle for the winding rows.
+    slowest: f64,
+    circle: Vec<Affine>,
 }
 
 /// Refinements of the grid at most (each adds the frequencies of the exact peaks).
@@ -557,6 +602,9 @@ impl<'a> Problem<'a> {
         for &(w, b) in &req.noise {
             group(Kind::Noise, w, b);
         }
+        if let Some(b) = req.slowest_pole {
+            group(Kind::SlowestPole, 0.0, b);
+        }
 
         // The log grid spans the requirement frequencies 30x beyond each side (to pi/dt), with
         // the requirement frequencies themselves and a few points above each noise corner.
@@ -591,6 +639,15 @@ impl<'a> Problem<'a> {
             }
         }
         let span = (lo / w0 / 10.0, hi / w0 * 10.0);
+        let slowest = req.slowest_pole.unwrap_or(0.0);
+        // the upper half of the circle |v| = slowest (F is real: the lower half is its mirror)
+        let circle = (0..64)
+            .filter(|_| slowest > 0.0)
+            .map(|k| {
+                let th = std::f64::consts::PI * k as f64 / 63.0;
+                st.at_sigma(Complex64::from_polar(slowest / w0, th)).0
+            })
+            .collect();
         let mut pb = Problem {
             st,
             grid: Grid::default(),
@@ -603,6 +660,8 @@ impl<'a> Problem<'a> {
             iterations: 0,
             refinements: 0,
             span,
+            slowest,
+            circle,
         };
         pb.add_points(&omegas);
         Ok(pb)
@@ -619,6 +678,7 @@ impl<'a> Problem<'a> {
                     a: self.grid.a(&self.st, self.weight, p, m),
                     bound,
                     group,
+                    series: m as u8,
                 })
             };
             match self.objective {
@@ -665,7 +725,9 @@ impl<'a> Problem<'a> {
                     continue;
                 };
                 let x = self.st.x_of(&q);
-                if !x.iter().all(|v| v.is_finite()) {
+                if !x.iter().all(|v| v.is_finite())
+                    || (self.slowest > 0.0 && self.st.stable_poles(&x, self.slowest)?.is_none())
+                {
                     continue;
                 }
                 let (t, e, _) = evaluate(&self.grid, &self.rows, &x);
@@ -728,10 +790,11 @@ impl<'a> Problem<'a> {
             }
             self.iterations += 1;
             let (t, _, per_row) = evaluate(&self.grid, &self.rows, &x);
-            let active = active_rows(&self.rows, &per_row, t, &self.groups, all);
+            let active = active_rows(&self.rows, &per_row, t, &self.groups, &self.grid.omega, all);
             let t_k = if phase == Phase::Objective { t } else { 1.0 };
             let step = socp::step(
                 &self.grid.fs,
+                &self.circle,
                 &self.rows,
                 &active,
                 &self.linear,
@@ -741,7 +804,7 @@ impl<'a> Problem<'a> {
                 phase,
             )?;
             let xn = match step {
-                Some(xn) => self.backtrack(&x, xn, measure)?,
+                Some(xn) => self.backtrack(&x, xn, phase, measure)?,
                 None => None,
             };
             let Some(xn) = xn else {
@@ -760,7 +823,13 @@ impl<'a> Problem<'a> {
             };
             x = xn;
             m = mn;
-            check_span(&self.st, &x, self.span)?;
+            if let Err(e) = check_span(&self.st, &x, self.span) {
+                if phase == Phase::Feasibility {
+                    // lost while looking for a feasible point: the requirements' verdict
+                    return Ok((x, false, false));
+                }
+                return Err(e);
+            }
             if phase == Phase::Objective {
                 // learn the exact peaks as the iteration goes, so that it converges once
                 let pts = self.missing_points(&x)?;
@@ -781,16 +850,20 @@ impl<'a> Problem<'a> {
         Ok((x, false, false))
     }
 
-    /// Backtracks from `xn` towards `x` (the step's segment lies in the convex inner set)
-    /// until F is strictly stable and the measure is no worse than at `x`.
+    /// Backtracks from `xn` towards `x` (the step's segment lies in the convex inner set of
+    /// the rows it used) until F is strictly stable, the measure is no worse than at `x` and,
+    /// in phase II, every bounded row of the grid still holds (the step may have left some
+    /// out).
     fn backtrack(
         &self,
         x: &[f64],
         xn: Vec<f64>,
+        phase: Phase,
         measure: impl Fn(f64, f64) -> f64,
     ) -> Result<Option<Vec<f64>>> {
         let (t0, e0, _) = evaluate(&self.grid, &self.rows, x);
         let before = measure(t0, e0);
+        let e_max = e0.max(-socp::TIGHTEN / 2.0);
         let mut theta = 1.0;
         for _ in 0..20 {
             let cand: Vec<f64> = x
@@ -798,9 +871,10 @@ impl<'a> Problem<'a> {
                 .zip(&xn)
                 .map(|(a, b)| a + theta * (b - a))
                 .collect();
-            if self.st.stable_poles(&cand)?.is_some() {
+            if self.st.stable_poles(&cand, self.slowest)?.is_some() {
                 let (t, e, _) = evaluate(&self.grid, &self.rows, &cand);
-                if measure(t, e) <= before + 1e-12 * (1.0 + before.abs()) {
+                let held = phase == Phase::Feasibility || e <= e_max;
+                if held && measure(t, e) <= before + 1e-12 * (1.0 + before.abs()) {
                     return Ok(Some(cand));
                 }
             }
@@ -900,6 +974,23 @@ impl<'a> Problem<'a> {
         let mut checks = Vec::with_capacity(self.groups.len());
         for grp in &self.groups {
             let (value, omega) = match grp.kind {
+                Kind::SlowestPole => {
+                    let m = q
+                        .poles()
+                        .iter()
+                        .map(|p| p.norm())
+                        .fold(f64::INFINITY, f64::min);
+                    let holds = m >= grp.bound;
+                    checks.push(Check {
+                        kind: grp.kind,
+                        omega: m,
+                        bound: grp.bound,
+                        value: m,
+                        holds,
+                        active: m <= grp.bound * (1.0 + 1e-4),
+                    });
+                    continue;
+                }
                 Kind::Rejection => (point_value(q, Measure::OneMinusQ, grp.omega)?, grp.omega),
                 Kind::RollOff => (point_value(q, Measure::Q, grp.omega)?, grp.omega),
                 Kind::QPeak | Kind::OneMinusPeak | Kind::Weight | Kind::Noise => {
@@ -1043,6 +1134,14 @@ fn validate(plant: &TransferFunction, spec: &OptimalSpec) -> Result<Vec<f64>> {
     if let Some(w) = &req.weight {
         freqs.extend(weight_frequencies(w)?.into_iter().filter(|&f| f < nyquist));
     }
+    if let Some(r) = req.slowest_pole {
+        if !(r.is_finite() && r > 0.0) {
+            return Err(Error::InvalidValue(format!(
+                "slowest_pole must be finite and > 0 rad/s, got {r}"
+            )));
+        }
+        freqs.push(r.min(nyquist / 2.0));
+    }
     if freqs.is_empty() {
         // Every peak is invariant under s -> a s, and without a bound above the bandwidth
         // max(||Q||, ||1 - Q||) falls towards 1 as a pole of Q goes to infinity (Q tends to a
@@ -1129,8 +1228,9 @@ fn check_span(st: &Structure, x: &[f64], span: (f64, f64)) -> Result<()> {
         )
     } else {
         (
-            "a slow pole-zero pair lowers |1 - Q| while the estimate converges ever slower",
-            "add q_peak= or one_minus_peak= bounds, or rejection= at a lower frequency",
+            "a slow pole-zero pair lowers |1 - Q| at every frequency above it while the \
+             estimate settles ever slower",
+            "bound the settling with slowest_pole=",
         )
     };
     Err(Error::InvalidValue(format!(

@@ -61,6 +61,9 @@ pub(crate) struct Row {
     pub bound: Option<f64>,
     /// Which user requirement the row belongs to (for messages and the report).
     pub group: usize,
+    /// Rows of one group with the same `series` are one function of frequency (the objective
+    /// has two: `Q` and `1 - Q`).
+    pub series: u8,
 }
 
 /// A linear requirement `g . x + h >= 0` (the noise bound at `w -> inf`).
@@ -94,6 +97,7 @@ pub(crate) const TIGHTEN: f64 = 1e-6;
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn step(
     fs: &[Affine],
+    circle: &[Affine],
     rows: &[Row],
     active: &[bool],
     linear: &[Linear],
@@ -158,8 +162,17 @@ pub(crate) fn step(
     }
     row += 1;
     nonneg += 1;
-    for p in 0..fs.len() {
-        let (c, g) = lambda(p);
+    // Re(F / F_k) >= LAMBDA_MIN on the grid, and on the slowest-pole circle (the winding of F
+    // there, so no pole enters the disc)
+    let circle_lambda = circle.iter().map(|f| {
+        let fk = f.eval(x_k);
+        let w = fk.conj() / fk.norm_sqr();
+        (
+            (w * f.c).re,
+            f.a.iter().map(|a| (w * a).re).collect::<Vec<f64>>(),
+        )
+    });
+    for (c, g) in (0..fs.len()).map(&lambda).chain(circle_lambda) {
         for (i, &gi) in g.iter().enumerate() {
             put(&mut ti, &mut tj, &mut tv, row, i, gi);
         }

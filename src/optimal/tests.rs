@@ -143,28 +143,42 @@ fn results_keep_the_structure_and_the_certificate_is_exact() {
 
 #[test]
 fn optimum_is_not_beaten_by_the_best_prototype_or_nearby_designs() {
-    // n_i = 3: an order-4 Q. Every binomial and Butterworth Q meeting the two bounds, and
-    // every feasible random perturbation of the optimum's denominator, has larger peaks.
-    let sp = spec(3, (1.0, 0.03), (100.0, 0.01));
+    // n_i = 3: an order-4 Q, with bounds 5 % looser than the binomial's at 400 rad/s (so that
+    // prototypes are feasible). Every binomial and Butterworth Q meeting them, and every
+    // feasible random perturbation of the optimum's denominator, has larger peaks.
+    let b = design_q(
+        &mass(),
+        &QSpec {
+            cutoff: Some(400.0),
+            integrators: 3,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let rej = 1.05 * b.one_minus().unwrap().frequency_response(&[40.0]).unwrap()[0].norm();
+    let ro = 1.05 * b.tf().frequency_response(&[4000.0]).unwrap()[0].norm();
+    let sp = spec(3, (40.0, rej), (4000.0, ro));
     let (q, rep) = optimal_q(&mass(), &sp).unwrap();
     let objective = |q: &QFilter| -> Option<f64> {
         let one = q.one_minus().ok()?;
-        let rej = one.frequency_response(&[1.0]).ok()?[0].norm();
-        let roll = q.tf().frequency_response(&[100.0]).ok()?[0].norm();
-        (rej <= 0.03 && roll <= 0.01).then(|| {
+        let r = one.frequency_response(&[40.0]).ok()?[0].norm();
+        let roll = q.tf().frequency_response(&[4000.0]).ok()?[0].norm();
+        (r <= rej && roll <= ro).then(|| {
             peak_gain(q.tf())
                 .unwrap()
                 .gain
                 .max(peak_gain(&one).unwrap().gain)
         })
     };
+    let mut proto_feasible = 0;
     let mut proto_best = f64::INFINITY;
     for k in 0..400 {
-        let c = 0.5 * (200f64).powf(k as f64 / 399.0);
+        let c = 40.0 * (100f64).powf(k as f64 / 399.0);
         for p in [Prototype::Binomial, Prototype::Butterworth] {
             let qp = design_q(&mass(), &prototype_spec(&sp, c, p)).unwrap();
             if let Some(v) = objective(&qp) {
                 proto_best = proto_best.min(v);
+                proto_feasible += 1;
             }
         }
     }
@@ -342,4 +356,67 @@ fn peak_gain_from_is_the_supremum_of_the_band() {
     let v = gz.frequency_response(&[2.0]).unwrap()[0].norm();
     assert!((pz.gain - v).abs() < 1e-14 && pz.omega == 2.0);
     assert!(crate::norm::peak_gain_from(&gz, 400.0).is_err());
+}
+
+#[test]
+fn slowest_pole_bounds_every_pole() {
+    // max_rejection at 40 rad/s under roll-off and peak bounds: the free optimum's slowest
+    // pole is near 234 rad/s; slowest_pole = 300 must bind and hold
+    let base = design_q(
+        &mass(),
+        &QSpec {
+            cutoff: Some(400.0),
+            integrators: 3,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let ro = base.tf().frequency_response(&[4000.0]).unwrap()[0].norm();
+    let mut sp = OptimalSpec {
+        integrators: 3,
+        objective: Objective::MaxRejection(vec![40.0]),
+        requirements: Requirements {
+            roll_off: vec![(4000.0, ro)],
+            q_peak: Some(1.7),
+            one_minus_peak: Some(1.5),
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let (_, free) = optimal_q(&mass(), &sp).unwrap();
+    sp.requirements.slowest_pole = Some(300.0);
+    let (q, rep) = optimal_q(&mass(), &sp).unwrap();
+    assert!(rep.certified, "{rep:?}");
+    assert!(
+        rep.objective > free.objective,
+        "a binding bound costs rejection"
+    );
+    // the poles by an independent root finder: eigenvalues of F's companion matrix
+    let f = q.tf().den().coeffs();
+    let n = f.len() - 1;
+    let mut comp = nalgebra::DMatrix::<f64>::zeros(n, n);
+    for i in 0..n {
+        comp[(0, i)] = -f[n - 1 - i] / f[n];
+        if i + 1 < n {
+            comp[(i + 1, i)] = 1.0;
+        }
+    }
+    let slowest = comp
+        .complex_eigenvalues()
+        .iter()
+        .map(|z| z.norm())
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        (300.0 * (1.0 - 1e-9)..300.0 * 1.01).contains(&slowest),
+        "{slowest}"
+    );
+    let c = rep
+        .checks
+        .iter()
+        .find(|c| c.kind == Kind::SlowestPole)
+        .unwrap();
+    assert!(
+        c.holds && c.active && (c.value - slowest).abs() < 1e-8 * slowest,
+        "{c:?}"
+    );
 }

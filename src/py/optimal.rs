@@ -135,6 +135,7 @@ pub(crate) fn optimal_q<'py>(
     one_minus_peak: Option<f64>,
     weight: Option<&Bound<'py, PyAny>>,
     noise: Vec<(f64, f64)>,
+    slowest_pole: Option<f64>,
     grid: usize,
     max_iter: usize,
 ) -> PyResult<(Bound<'py, PyQFilter>, Bound<'py, PyDict>)> {
@@ -169,6 +170,7 @@ pub(crate) fn optimal_q<'py>(
             one_minus_peak,
             weight: optional_tf(weight)?,
             noise,
+            slowest_pole,
         },
         grid,
         max_iter,
