@@ -182,6 +182,7 @@ fn optimum_is_not_beaten_by_the_best_prototype_or_nearby_designs() {
             }
         }
     }
+    assert!(proto_feasible > 0);
     assert!(
         rep.objective < proto_best,
         "{} vs prototypes {proto_best}",
