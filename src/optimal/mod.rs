@@ -490,8 +490,15 @@ fn check_pairs(what: &str, pairs: &[(f64, f64)], nyquist: f64) -> Result<()> {
 /// forms: `Q(0) = 1`, `Q(j inf) = 0`) or no design of this structure meeting it was found.
 pub fn optimal_q(plant: &TransferFunction, spec: &OptimalSpec) -> Result<(QFilter, Report)> {
     let mut pb = Problem::new(plant, spec)?;
-    let (x0, initial) = pb.start(plant, spec)?;
-    let (x, converged) = pb.solve(x0.clone(), initial)?;
+    let starts = pb.starts(plant, spec)?;
+    let prototypes: Vec<(Vec<f64>, Start)> = starts.clone();
+    let (x1, initial) = pb.feasible_start(starts)?;
+    let x0 = prototypes
+        .iter()
+        .find(|(_, s)| *s == initial)
+        .map(|(x, _)| x.clone())
+        .expect("the start is one of the prototypes");
+    let (x, converged) = pb.solve(x1, initial)?;
     pb.report(&x, &x0, initial, converged)
 }
 
@@ -706,15 +713,20 @@ impl<'a> Problem<'a> {
         }
     }
 
-    /// The start: the best binomial or Butterworth prototype over the grid's cutoffs, by
-    /// violation first and objective second.
-    fn start(&self, plant: &TransferFunction, spec: &OptimalSpec) -> Result<(Vec<f64>, Start)> {
+    /// Candidate starts: binomial and Butterworth prototypes over the grid's cutoffs, ranked
+    /// by violation first and objective second; up to four, of different prototypes or
+    /// cutoffs at least a factor 2 apart.
+    fn starts(
+        &self,
+        plant: &TransferFunction,
+        spec: &OptimalSpec,
+    ) -> Result<Vec<(Vec<f64>, Start)>> {
         let (lo, hi) = (
             self.grid.omega[0] * 3.0,
             self.grid.omega.last().copied().unwrap_or(1.0) / 3.0,
         );
         let cuts = 61;
-        let mut best: Option<(f64, f64, Vec<f64>, Start)> = None;
+        let mut all: Vec<(f64, f64, Vec<f64>, Start)> = Vec::new();
         for k in 0..cuts {
             let c = lo * (hi / lo).powf(k as f64 / (cuts - 1) as f64);
             for (name, proto) in [
@@ -726,31 +738,62 @@ impl<'a> Problem<'a> {
                 };
                 let x = self.st.x_of(&q);
                 if !x.iter().all(|v| v.is_finite())
-                    || (self.slowest > 0.0 && self.st.stable_poles(&x, self.slowest)?.is_none())
+                    || self.st.stable_poles(&x, self.slowest)?.is_none()
                 {
                     continue;
                 }
                 let (t, e, _) = evaluate(&self.grid, &self.rows, &x);
                 let e = e.max(-1e-3); // clearly feasible starts rank by objective
-                if best
-                    .as_ref()
-                    .map_or(true, |(be, bt, _, _)| e < *be || (e == *be && t < *bt))
-                {
-                    best = Some((
-                        e,
-                        t,
-                        x,
-                        Start {
-                            prototype: name,
-                            cutoff: c,
-                        },
-                    ));
-                }
+                all.push((
+                    e,
+                    t,
+                    x,
+                    Start {
+                        prototype: name,
+                        cutoff: c,
+                    },
+                ));
             }
         }
-        best.map(|(_, _, x, s)| (x, s)).ok_or_else(|| {
-            Error::Numerical("optimal Q: no prototype could start the iteration".into())
-        })
+        all.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+        let mut out: Vec<(Vec<f64>, Start)> = Vec::new();
+        for (_, _, x, st) in all {
+            let distinct = out.iter().all(|(_, o)| {
+                o.prototype != st.prototype || (o.cutoff / st.cutoff).ln().abs() >= 2f64.ln()
+            });
+            if distinct && out.len() < 4 {
+                out.push((x, st));
+            }
+        }
+        if out.is_empty() {
+            return Err(Error::Numerical(
+                "optimal Q: no prototype could start the iteration".into(),
+            ));
+        }
+        Ok(out)
+    }
+
+    /// Phase I from each start in turn until one reaches the gridded requirements: the
+    /// feasible point and its start, or the `Infeasible` error of the closest attempt.
+    fn feasible_start(&mut self, starts: Vec<(Vec<f64>, Start)>) -> Result<(Vec<f64>, Start)> {
+        let mut closest: Option<(f64, Vec<f64>, Start)> = None;
+        for (x, start) in starts {
+            let (_, e, _) = evaluate(&self.grid, &self.rows, &x);
+            let bounded = self.rows.iter().any(|r| r.bound.is_some());
+            if !bounded || e <= -socp::TIGHTEN {
+                return Ok((x, start));
+            }
+            let xf = self.iterate(x, Phase::Feasibility)?.0;
+            let (_, e, _) = evaluate(&self.grid, &self.rows, &xf);
+            if e <= -socp::TIGHTEN {
+                return Ok((xf, start));
+            }
+            if closest.as_ref().map_or(true, |c| e < c.0) {
+                closest = Some((e, xf, start));
+            }
+        }
+        let (e, x, start) = closest.expect("at least one start");
+        Err(self.infeasible(&x, e, start))
     }
 
     /// Phases I and II with grid refinement until the exact peaks are on the grid.
@@ -955,17 +998,21 @@ impl<'a> Problem<'a> {
         }
         let (g, ratio, value) = worst.unwrap_or((0, 1.0 + e, f64::NAN));
         let grp = &self.groups[g];
+        let over = if ratio - 1.0 >= 1e-3 {
+            format!("{:.2} % over", (ratio - 1.0) * 100.0)
+        } else {
+            format!("{:.1e} relative over", ratio - 1.0)
+        };
         Error::Infeasible(format!(
             "{} is not met by any order-{} Q with n_i = {} found (from the {} prototype at \
-             {:.4} rad/s): the closest reaches {value:.6} against {} ({:.2} % over); relax it \
-             or the other requirements",
+             {:.4} rad/s): the closest reaches {value:.9} against {} ({over}); relax it or \
+             the other requirements",
             grp.kind.describe(grp.omega, grp.bound),
             self.st.n,
             self.st.n_i,
             initial.prototype,
             initial.cutoff,
             grp.bound,
-            (ratio - 1.0) * 100.0
         ))
     }
 
@@ -1233,13 +1280,17 @@ fn check_span(st: &Structure, x: &[f64], span: (f64, f64)) -> Result<()> {
             "bound the settling with slowest_pole=",
         )
     };
+    let (lo, hi) = (span.0 * st.w0 * 300.0, span.1 * st.w0 / 300.0);
+    let range = if hi <= lo * (1.0 + 1e-12) {
+        format!("{lo:.4e} rad/s")
+    } else {
+        format!("{lo:.4e} to {hi:.4e} rad/s")
+    };
     Err(Error::InvalidValue(format!(
         "the design runs away: a pole of Q reaches {:.3e} rad/s (its magnitude in s, or in \
-         delta = (z - 1)/dt), far outside the requirements' frequencies ({:.3e} to {:.3e} \
-         rad/s). The requirements do not bound the problem ({why}); {fix}",
+         delta = (z - 1)/dt), far from the requirements' frequencies ({range}). The \
+         requirements do not bound the problem ({why}); {fix}",
         r.norm() * st.w0,
-        span.0 * st.w0 * 10.0 * 30.0,
-        span.1 * st.w0 / 10.0 / 30.0
     )))
 }
 

@@ -16,6 +16,7 @@ from dobkit.report._common import MASS, TAUS, Section
 from dobkit.report.def_design import def_design_section
 from dobkit.report.digital import digital_section
 from dobkit.report.feedback_form import feedback_form_section
+from dobkit.report.optimal import optimal_section
 from dobkit.report.peak_gain import peak_gain_section
 from dobkit.report.robots import robot_section
 from dobkit.report.robust import robust_section
@@ -31,6 +32,7 @@ __all__ = [
     "def_design_section",
     "digital_section",
     "feedback_form_section",
+    "optimal_section",
     "peak_gain_section",
     "robot_section",
     "robust_section",
@@ -49,6 +51,7 @@ SECTIONS: list[Callable[[Path], Section]] = [
     time_domain_section,
     digital_section,
     robust_section,
+    optimal_section,
     uido_section,
     robot_section,
 ]

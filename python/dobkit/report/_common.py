@@ -80,6 +80,7 @@ def _line_figure(
     xlabel: str,
     ylabel: str,
     logy: bool = False,
+    logx: bool = False,
     legend_size: int = 8,
 ) -> None:
     """Write one axis of ``(x, y, label)`` lines to ``path`` (appended to ``figures``).
@@ -92,6 +93,8 @@ def _line_figure(
         return
     for x, y, label in lines:
         (ax.semilogy if logy else ax.plot)(x, y, label=label, lw=0.8)
+    if logx:
+        ax.set_xscale("log")
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.legend(fontsize=legend_size)
