@@ -14,7 +14,7 @@
 //!
 //! The objective is the same kind of row with `b = t` minimised: the peaks of `Q` and `1 - Q`
 //! (`min_peaks`, the paper's `||Q||` and `||1 - Q||`), or `|1 - Q|` at given frequencies
-//! (`max_rejection`). `|F|` makes the rows non-convex; [`socp`] replaces it by its tangent
+//! (`max_rejection`). `|F|` makes the rows non-convex; `socp.rs` replaces it by its tangent
 //! minorant at the current `F`, which gives a second-order cone program whose every solution
 //! meets the gridded requirements and improves the objective (the convex-concave procedure).
 //! Each step is solved by clarabel (an interior-point conic solver in Rust).
