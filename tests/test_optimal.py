@@ -260,3 +260,56 @@ def test_infeasible_and_bad_requirements_are_typed():
         dobkit.optimal_q(MASS, integrators=2, rejection="fast", roll_off=(100.0, 0.01))
     with pytest.raises(dobkit.TimebaseError):
         dobkit.optimal_q(MASS, integrators=2, weight=dobkit.c2d(s / (s + 50), 1e-3), **REQ)
+
+
+def test_bounds_the_steps_leave_out_still_hold():
+    # the steps include only rows near their bound: a step must not break the others
+    q, report = dobkit.optimal_q(
+        MASS, integrators=2, objective="max_rejection", at=1.0, noise=(100.0, 2e3), q_peak=1.5
+    )
+    assert report.certified and report.q_peak[0] <= 1.5
+    ref, _ = mp_sup(*coefficients(q)[:2], points=400)
+    assert ref <= 1.5
+
+
+def test_a_bound_at_its_structural_limit_is_met():
+    # q_peak = 1 is Q(0) = 1 with no amplification anywhere (a Butterworth-like Q meets it)
+    qb = dobkit.design_q(MASS, cutoff=7.0, integrators=1, prototype="butterworth")
+    assert dobkit.peak_gain(qb)[0] == 1.0
+    q, report = dobkit.optimal_q(
+        MASS, integrators=1, q_peak=1.0, rejection=(1.0, 0.3), roll_off=(100.0, 0.01)
+    )
+    assert report.certified
+    ref, _ = mp_sup(*coefficients(q)[:2], points=400)
+    assert ref <= 1.0 + 1e-15
+
+
+def test_sampled_design_with_delay_does_not_run_away():
+    # every stable pole of a discrete Q has |delta| < 2/dt: nothing can run fast
+    zoh = dobkit.c2d(MASS, 1e-4, "zoh")
+    q, report = dobkit.optimal_q(
+        zoh, integrators=2, delay=1, rejection=(1.0, 0.03), noise=(50.0, 5e3)
+    )
+    assert report.certified and q.delay == 1
+
+
+def test_budget_and_ill_posed_objectives_are_not_called_infeasible():
+    with pytest.raises(dobkit.InvalidValueError, match="max_iter must be >= 1"):
+        dobkit.optimal_q(MASS, integrators=2, max_iter=0, **REQ)
+    with pytest.warns(RuntimeWarning, match="before converging"):
+        _, report = dobkit.optimal_q(MASS, integrators=2, max_iter=2, **REQ)
+    assert report.certified and not report.converged
+    # max_rejection with nothing bounding |Q| everywhere: a resonance lowers |1 - Q| for free
+    with pytest.raises(dobkit.InvalidValueError, match="no optimum"):
+        dobkit.optimal_q(MASS, integrators=2, objective="max_rejection", at=1.0)
+    # both bounds at 10 rad/s are feasible (this hand-built Q meets them) but leave the
+    # high frequencies free: a run-away, not an infeasibility
+    qh = dobkit.design_q(MASS, integrators=2, prototype=dobkit.tf([1], [1e-4, 0.1, 1, 1]))
+    assert abs(qh(10j)) <= 0.9 and abs((1 - qh)(10j)) <= 0.9
+    with pytest.raises(dobkit.InvalidValueError, match="runs away"):
+        dobkit.optimal_q(MASS, integrators=2, rejection=(10.0, 0.9), roll_off=(10.0, 0.9))
+    # a 1-D array is one (omega, bound) pair
+    _, r2 = dobkit.optimal_q(
+        MASS, integrators=2, rejection=np.array([1.0, 0.03]), roll_off=np.array([100.0, 0.01])
+    )
+    assert r2.certified

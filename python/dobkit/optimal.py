@@ -154,8 +154,8 @@ def _pairs(value: Any, name: str) -> list[tuple[float, float]]:
     if value is None:
         return []
     arr = value
-    if isinstance(arr, np.ndarray) and arr.ndim == 2 and arr.shape[1] == 2:
-        arr = arr.tolist()
+    if isinstance(arr, np.ndarray) and arr.ndim in (1, 2) and arr.shape[-1] == 2:
+        arr = arr.reshape(-1, 2).tolist()
     if isinstance(arr, (tuple, list)) and len(arr) == 2 and not isinstance(arr[0], Iterable):
         arr = [arr]
     if not isinstance(arr, Iterable) or isinstance(arr, (str, bytes)):
@@ -321,8 +321,8 @@ def optimal_q(
     if order is not None:
         counts["order"] = order
     for name, v in counts.items():
-        if integer(v, name) < 0:
-            raise InvalidValueError(f"{name} must be >= 0, got {v}")
+        if integer(v, name) < 1:
+            raise InvalidValueError(f"{name} must be >= 1, got {v}")
     q, r = _core._optimal_q(
         plant,
         integer(integrators, "integrators"),
@@ -348,7 +348,14 @@ def optimal_q(
         failed = "; ".join(str(c) for c in report.checks if not c.holds)
         warnings.warn(
             f"optimal_q: the result is not certified, a requirement does not hold exactly: "
-            f"{failed}. Relax it, or refine with a larger grid",
+            f"{failed}. Relax it, or raise max_iter",
+            RuntimeWarning,
+            stacklevel=2,
+        )
+    elif not report.converged:
+        warnings.warn(
+            "optimal_q: the iteration stopped before converging (max_iter, or the solver gave "
+            "no step); the result is certified but may not be optimal",
             RuntimeWarning,
             stacklevel=2,
         )

@@ -645,7 +645,15 @@ impl<'a> Problem<'a> {
                 }
             }
         }
-        let span = (lo / w0 / 10.0, hi / w0 * 10.0);
+        // (a discrete Q's poles cannot run fast: every stable one has |delta| < 2/dt)
+        let span = (
+            lo / w0 / 10.0,
+            if plant.dt().is_some() {
+                f64::INFINITY
+            } else {
+                hi / w0 * 10.0
+            },
+        );
         let slowest = req.slowest_pole.unwrap_or(0.0);
         // the upper half of the circle |v| = slowest (F is real: the lower half is its mirror)
         let circle = (0..64)
@@ -713,9 +721,9 @@ impl<'a> Problem<'a> {
         }
     }
 
-    /// Candidate starts: binomial and Butterworth prototypes over the grid's cutoffs, ranked
-    /// by violation first and objective second; up to four, of different prototypes or
-    /// cutoffs at least a factor 2 apart.
+    /// Candidate starts: binomial, Butterworth and spread real-pole prototypes (poles a
+    /// decade apart) over the grid's cutoffs, ranked by violation first and objective second;
+    /// up to four, of different prototypes or cutoffs at least a factor 2 apart.
     fn starts(
         &self,
         plant: &TransferFunction,
@@ -729,9 +737,15 @@ impl<'a> Problem<'a> {
         let mut all: Vec<(f64, f64, Vec<f64>, Start)> = Vec::new();
         for k in 0..cuts {
             let c = lo * (hi / lo).powf(k as f64 / (cuts - 1) as f64);
+            // real poles a decade apart about the cutoff: starts far from the two classics
+            let n = self.st.n;
+            let spread = (0..n)
+                .map(|k| Complex64::new(-c * 10f64.powf(k as f64 - (n as f64 - 1.0) / 2.0), 0.0))
+                .collect();
             for (name, proto) in [
                 ("binomial", Prototype::Binomial),
                 ("butterworth", Prototype::Butterworth),
+                ("spread real-pole", Prototype::Poles(spread)),
             ] {
                 let Ok(q) = design_q(plant, &prototype_spec(spec, c, proto)) else {
                     continue;
@@ -777,41 +791,56 @@ impl<'a> Problem<'a> {
     /// feasible point and its start, or the `Infeasible` error of the closest attempt.
     fn feasible_start(&mut self, starts: Vec<(Vec<f64>, Start)>) -> Result<(Vec<f64>, Start)> {
         let mut closest: Option<(f64, Vec<f64>, Start)> = None;
+        let bounded = self.rows.iter().any(|r| r.bound.is_some());
         for (x, start) in starts {
             let (_, e, _) = evaluate(&self.grid, &self.rows, &x);
-            let bounded = self.rows.iter().any(|r| r.bound.is_some());
-            if !bounded || e <= -socp::TIGHTEN {
+            if !bounded || e <= 0.0 {
                 return Ok((x, start));
             }
-            let xf = self.iterate(x, Phase::Feasibility)?.0;
+            let (xf, stop) = self.iterate(x, Phase::Feasibility)?;
             let (_, e, _) = evaluate(&self.grid, &self.rows, &xf);
-            if e <= -socp::TIGHTEN {
+            if e <= 0.0 {
                 return Ok((xf, start));
             }
             if closest.as_ref().map_or(true, |c| e < c.0) {
                 closest = Some((e, xf, start));
             }
+            if stop == Stop::Budget {
+                break;
+            }
         }
         let (e, x, start) = closest.expect("at least one start");
+        if self.iterations >= self.max_iter {
+            return Err(Error::Numerical(format!(
+                "optimal Q: max_iter = {} convex steps ran out before the requirements were met \
+                 (the closest design so far misses them by {:.3e} relative); raise max_iter",
+                self.max_iter, e
+            )));
+        }
         Err(self.infeasible(&x, e, start))
     }
 
-    /// Phases I and II with grid refinement until the exact peaks are on the grid.
+    /// Phases I and II with grid refinement until the exact peaks are on the grid. Returns
+    /// the point and whether phase II ended at a stationary point.
     fn solve(&mut self, mut x: Vec<f64>, initial: Start) -> Result<(Vec<f64>, bool)> {
         loop {
             let (_, e, _) = evaluate(&self.grid, &self.rows, &x);
-            if self.rows.iter().any(|r| r.bound.is_some()) && e > -socp::TIGHTEN {
-                x = self.iterate(x, Phase::Feasibility)?.0;
+            if e > 0.0 {
+                let (xf, stop) = self.iterate(x, Phase::Feasibility)?;
+                x = xf;
                 let (_, e, _) = evaluate(&self.grid, &self.rows, &x);
-                if e > -socp::TIGHTEN {
+                if e > 0.0 {
+                    if stop == Stop::Budget {
+                        return Ok((x, false)); // reported uncertified
+                    }
                     return Err(self.infeasible(&x, e, initial));
                 }
             }
-            let (xn, converged, resume) = self.iterate(x, Phase::Objective)?;
+            let (xn, stop) = self.iterate(x, Phase::Objective)?;
             x = xn;
-            let refine = resume || !self.missing_points(&x)?.is_empty();
+            let refine = stop == Stop::Resume || !self.missing_points(&x)?.is_empty();
             if !refine || self.refinements >= MAX_REFINEMENTS || self.iterations >= self.max_iter {
-                return Ok((x, converged));
+                return Ok((x, stop == Stop::Stalled));
             }
             self.refinements += 1;
             let pts = self.missing_points(&x)?;
@@ -819,42 +848,57 @@ impl<'a> Problem<'a> {
         }
     }
 
-    /// Convex steps from `x` until the phase's measure stalls. Returns the point, whether it
-    /// stalled (rather than hit the step limit) and, in phase II, whether a refinement made a
-    /// bound violated on the grid (phase I is then needed again).
-    fn iterate(&mut self, mut x: Vec<f64>, phase: Phase) -> Result<(Vec<f64>, bool, bool)> {
+    /// Convex steps from `x` until the phase's measure stalls, phase I reaches the
+    /// requirements, the step budget runs out, the solver fails, or (phase II) a grid
+    /// refinement leaves a bound violated.
+    fn iterate(&mut self, mut x: Vec<f64>, phase: Phase) -> Result<(Vec<f64>, Stop)> {
         let measure = |t: f64, e: f64| if phase == Phase::Objective { t } else { e };
         let (t0, e0, _) = evaluate(&self.grid, &self.rows, &x);
         let mut m = measure(t0, e0);
         let (mut stall, mut all) = (0, false);
         while self.iterations < self.max_iter {
             if phase == Phase::Feasibility && m <= -socp::TIGHTEN {
-                return Ok((x, true, false));
+                return Ok((x, Stop::Stalled));
             }
             self.iterations += 1;
-            let (t, _, per_row) = evaluate(&self.grid, &self.rows, &x);
-            let active = active_rows(&self.rows, &per_row, t, &self.groups, &self.grid.omega, all);
-            let t_k = if phase == Phase::Objective { t } else { 1.0 };
+            let (t, e, per_row) = evaluate(&self.grid, &self.rows, &x);
+            let level = if phase == Phase::Objective {
+                t
+            } else {
+                1.0 + e
+            };
+            let active = active_rows(
+                &self.rows,
+                &per_row,
+                level,
+                &self.groups,
+                &self.grid.omega,
+                all,
+            );
             let step = socp::step(
                 &self.grid.fs,
                 &self.circle,
                 &self.rows,
                 &active,
+                &per_row,
                 &self.linear,
                 &x,
-                t_k,
+                level,
                 self.st.n - 1,
                 phase,
             )?;
-            let xn = match step {
-                Some(xn) => self.backtrack(&x, xn, phase, measure)?,
-                None => None,
-            };
-            let Some(xn) = xn else {
+            let Some(xn) = step else {
                 if all {
-                    return Ok((x, true, false)); // no step improves: stationary on the grid
+                    return Ok((x, Stop::Solver));
                 }
                 all = true; // retry with every row
+                continue;
+            };
+            let Some(xn) = self.backtrack(&x, xn, phase, measure)? else {
+                if all {
+                    return Ok((x, Stop::Stalled)); // no step improves: stationary on the grid
+                }
+                all = true;
                 continue;
             };
             let (tn, en, _) = evaluate(&self.grid, &self.rows, &xn);
@@ -866,10 +910,11 @@ impl<'a> Problem<'a> {
             };
             x = xn;
             m = mn;
+            all = false;
             if let Err(e) = check_span(&self.st, &x, self.span) {
                 if phase == Phase::Feasibility {
                     // lost while looking for a feasible point: the requirements' verdict
-                    return Ok((x, false, false));
+                    return Ok((x, Stop::Stalled));
                 }
                 return Err(e);
             }
@@ -881,16 +926,16 @@ impl<'a> Problem<'a> {
                     let (tn, en, _) = evaluate(&self.grid, &self.rows, &x);
                     m = tn;
                     stall = 0;
-                    if en > -socp::TIGHTEN {
-                        return Ok((x, false, true));
+                    if en > 0.0 {
+                        return Ok((x, Stop::Resume));
                     }
                 }
             }
             if stall >= 3 {
-                return Ok((x, true, false));
+                return Ok((x, Stop::Stalled));
             }
         }
-        Ok((x, false, false))
+        Ok((x, Stop::Budget))
     }
 
     /// Backtracks from `xn` towards `x` (the step's segment lies in the convex inner set of
@@ -906,7 +951,7 @@ impl<'a> Problem<'a> {
     ) -> Result<Option<Vec<f64>>> {
         let (t0, e0, _) = evaluate(&self.grid, &self.rows, x);
         let before = measure(t0, e0);
-        let e_max = e0.max(-socp::TIGHTEN / 2.0);
+        let e_max = e0.max(0.0);
         let mut theta = 1.0;
         for _ in 0..20 {
             let cand: Vec<f64> = x
@@ -966,7 +1011,10 @@ impl<'a> Problem<'a> {
             } else {
                 exact.gain > self.groups[g].bound * (1.0 - socp::TIGHTEN / 10.0)
             };
-            if exact.omega.is_finite() && short && !self.grid.omega.contains(&exact.omega) {
+            // (DC and infinity are fixed by the structure: Q(0) = 1, and the limits at w -> inf
+            // are the linear rows')
+            let inner = exact.omega.is_finite() && exact.omega > 0.0;
+            if inner && short && !self.grid.omega.contains(&exact.omega) {
                 // a patch around the peak: the next steps move it, and a lightly damped peak
                 // would otherwise slip between single added points
                 let nyquist = self
@@ -975,8 +1023,8 @@ impl<'a> Problem<'a> {
                     .map_or(f64::INFINITY, |dt| std::f64::consts::PI / dt);
                 out.extend(
                     (-4..=4)
-                        .map(|k| exact.omega * 10f64.powf(0.002 * k as f64))
-                        .filter(|&w| w < nyquist),
+                        .map(|k| (exact.omega * 10f64.powf(0.002 * k as f64)).min(nyquist))
+                        .filter(|w| !self.grid.omega.contains(w)),
                 );
             }
         }
@@ -1100,13 +1148,26 @@ impl<'a> Problem<'a> {
     }
 }
 
+/// Why an iteration stopped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Stop {
+    /// No step improves the measure (or phase I reached the requirements).
+    Stalled,
+    /// `max_iter` steps were taken.
+    Budget,
+    /// The solver returned no solution even with every row.
+    Solver,
+    /// A grid refinement left a bound violated: phase I is needed again.
+    Resume,
+}
+
 /// The group index of objective rows.
 const OBJECTIVE: usize = usize::MAX;
 
 /// The prototype the iteration started from.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Start {
-    /// `"binomial"` or `"butterworth"`.
+    /// `"binomial"`, `"butterworth"` or `"spread real-pole"` (poles a decade apart).
     pub prototype: &'static str,
     /// Its cutoff, rad/s.
     pub cutoff: f64,
@@ -1142,6 +1203,16 @@ fn validate(plant: &TransferFunction, spec: &OptimalSpec) -> Result<Vec<f64>> {
         let pairs: Vec<(f64, f64)> = at.iter().map(|&w| (w, 1.0)).collect();
         check_pairs("at", &pairs, nyquist)?;
         freqs.extend(at);
+        // Without a bound on |Q| everywhere a resonance (or a higher bandwidth) lowers
+        // |1 - Q(j w)| at no cost to the objective: there is no optimum.
+        if req.q_peak.is_none() && req.one_minus_peak.is_none() && req.weight.is_none() {
+            return Err(Error::InvalidValue(
+                "max_rejection has no optimum without a bound on |Q| at every frequency: a \
+                 resonance or a higher bandwidth lowers |1 - Q(j w)| for free. Give q_peak=, \
+                 one_minus_peak= or weight="
+                    .into(),
+            ));
+        }
     }
     for (what, v) in [
         ("q_peak", req.q_peak),
@@ -1271,7 +1342,7 @@ fn check_span(st: &Structure, x: &[f64], span: (f64, f64)) -> Result<()> {
     let (why, fix) = if r.norm() > span.1 {
         (
             "the peaks fall towards 1 as a pole goes to infinity",
-            "add roll_off= or noise= bounds above the bandwidth",
+            "bound the roll-off above the bandwidth (roll_off=, noise=), or bound it harder",
         )
     } else {
         (

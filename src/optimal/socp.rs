@@ -76,7 +76,7 @@ pub(crate) struct Linear {
 /// What one step minimises.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) enum Phase {
-    /// Phase I: the largest relative violation `e` of the bounded rows (objective rows unused).
+    /// Phase I: the largest ratio `|A| / (b |F|)` of the bounded rows (objective rows unused).
     Feasibility,
     /// Phase II: the objective bound `t`, every bounded row held.
     Objective,
@@ -85,21 +85,25 @@ pub(crate) enum Phase {
 /// Lower bound of `lambda` at every grid point: `Re(F / F_k) >= 0.1` keeps the winding of `F`
 /// on the grid (so its stability, checked exactly afterwards) and limits a step.
 const LAMBDA_MIN: f64 = 0.1;
-/// Phase I looks for no more margin than this: it only has to reach the inner approximation
-/// of phase II, and moving further would undo phase II's progress after a grid refinement.
-const E_FLOOR: f64 = -4.0 * TIGHTEN;
-/// The bounded rows are tightened by this relative amount, so that the solver's tolerance
-/// cannot leave the next iterate outside its own inner approximation.
+/// The bounded rows are tightened by this relative amount (never beyond the current point),
+/// so that the solver's tolerance cannot decide whether a bound holds.
 pub(crate) const TIGHTEN: f64 = 1e-6;
 
-/// The convex step at `x_k` (`t_k` the current objective on the grid) over the rows marked
-/// `active`: the new `x`, or `None` when the solver stopped without a solution.
+/// The convex step at `x_k` over the rows marked `active`: the new `x`, or `None` when the
+/// solver stopped without a solution.
+///
+/// `t_k` is the phase's current value on the grid: the objective (phase II) or the largest
+/// ratio `|A| / (b |F|)` of the bounded rows (phase I, where those rows play the objective's
+/// part with their `1 / b` as scale: the same minorant of `t lambda` holds for both). The
+/// variables are scaled by `|x_k|` (column scaling), so that coefficients spanning many
+/// decades do not reach the solver.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn step(
     fs: &[Affine],
     circle: &[Affine],
     rows: &[Row],
     active: &[bool],
+    per_row: &[f64],
     linear: &[Linear],
     x_k: &[f64],
     t_k: f64,
@@ -108,23 +112,24 @@ pub(crate) fn step(
 ) -> Result<Option<Vec<f64>>> {
     let n = x_k.len();
     let f_k: Vec<Complex64> = fs.iter().map(|f| f.eval(x_k)).collect();
-    let objective_rows: Vec<&Row> = match phase {
-        Phase::Objective => rows
-            .iter()
-            .zip(active)
-            .filter(|(r, &on)| on && r.bound.is_none())
-            .map(|(r, _)| r)
-            .collect(),
-        Phase::Feasibility => Vec::new(),
-    };
-    let bounded: Vec<&Row> = rows
-        .iter()
-        .zip(active)
-        .filter(|(r, &on)| on && r.bound.is_some())
-        .map(|(r, _)| r)
-        .collect();
+    // (row, b) for the minorant rows (b = 1 for the objective); (row, bound) for the held
+    let mut objective_rows: Vec<(&Row, f64)> = Vec::new();
+    let mut bounded: Vec<(&Row, f64)> = Vec::new();
+    for (i, r) in rows.iter().enumerate().filter(|(i, _)| active[*i]) {
+        match (phase, r.bound) {
+            (Phase::Objective, None) => objective_rows.push((r, 1.0)),
+            // tightened, but never below the current point's value
+            (Phase::Objective, Some(b)) => bounded.push((r, (b * (1.0 - TIGHTEN)).max(per_row[i]))),
+            (Phase::Feasibility, Some(b)) => objective_rows.push((r, b)),
+            (Phase::Feasibility, None) => {}
+        }
+    }
     let m_obj = objective_rows.len();
-    // variables: x (n), then t or e, then u_j (one per objective row)
+    // variables: z (n, x = c z), then t, then u_j (one per objective row)
+    let c: Vec<f64> = x_k
+        .iter()
+        .map(|v| if v.abs() > 0.0 { v.abs() } else { 1.0 })
+        .collect();
     let iv = n;
     let nvar = n + 1 + m_obj;
     let mut ti = Vec::new();
@@ -132,55 +137,45 @@ pub(crate) fn step(
     let mut tv = Vec::new();
     let mut b = Vec::new();
     let mut row = 0usize;
-    // s = b - A x; `put(row, col, coefficient of the variable in s)` stores -coefficient.
-    let put = |ti: &mut Vec<usize>, tj: &mut Vec<usize>, tv: &mut Vec<f64>, r, c, v: f64| {
-        if v != 0.0 {
-            ti.push(r);
-            tj.push(c);
-            tv.push(-v);
-        }
-    };
-    // lambda(x) at point p, as (constant, coefficients)
-    let lambda = |p: usize| -> (f64, Vec<f64>) {
-        let fk = f_k[p];
+    // s = b - A x; `put(row, col, coefficient of the variable in s)` stores -coefficient, and
+    // scales the columns of x.
+    let put =
+        |ti: &mut Vec<usize>, tj: &mut Vec<usize>, tv: &mut Vec<f64>, r, col: usize, v: f64| {
+            let v = if col < n { v * c[col] } else { v };
+            if v != 0.0 {
+                ti.push(r);
+                tj.push(col);
+                tv.push(-v);
+            }
+        };
+    // lambda(x) of an affine F at the value F_k, as (constant, coefficients)
+    let lambda_of = |f: &Affine, fk: Complex64| -> (f64, Vec<f64>) {
         let w = fk.conj() / fk.norm_sqr();
-        let f = &fs[p];
         ((w * f.c).re, f.a.iter().map(|a| (w * a).re).collect())
     };
 
-    // --- nonnegative block
+    // --- nonnegative block: t >= 0; lambda >= LAMBDA_MIN on the grid and on the
+    // slowest-pole circle (F's winding there, so no pole enters the disc); the leading
+    // coefficient keeps its sign and 1/20 of its size; the linear rows
     let mut nonneg = 0usize;
-    match phase {
-        Phase::Objective => {
-            put(&mut ti, &mut tj, &mut tv, row, iv, 1.0); // t >= 0
-            b.push(0.0);
-        }
-        Phase::Feasibility => {
-            put(&mut ti, &mut tj, &mut tv, row, iv, 1.0); // e - E_FLOOR >= 0
-            b.push(-E_FLOOR);
-        }
-    }
+    put(&mut ti, &mut tj, &mut tv, row, iv, 1.0);
+    b.push(0.0);
     row += 1;
     nonneg += 1;
-    // Re(F / F_k) >= LAMBDA_MIN on the grid, and on the slowest-pole circle (the winding of F
-    // there, so no pole enters the disc)
-    let circle_lambda = circle.iter().map(|f| {
-        let fk = f.eval(x_k);
-        let w = fk.conj() / fk.norm_sqr();
-        (
-            (w * f.c).re,
-            f.a.iter().map(|a| (w * a).re).collect::<Vec<f64>>(),
-        )
-    });
-    for (c, g) in (0..fs.len()).map(&lambda).chain(circle_lambda) {
+    let circle_lambda = circle.iter().map(|f| lambda_of(f, f.eval(x_k)));
+    for (cst, g) in fs
+        .iter()
+        .zip(&f_k)
+        .map(|(f, &fk)| lambda_of(f, fk))
+        .chain(circle_lambda)
+    {
         for (i, &gi) in g.iter().enumerate() {
             put(&mut ti, &mut tj, &mut tv, row, i, gi);
         }
-        b.push(c - LAMBDA_MIN);
+        b.push(cst - LAMBDA_MIN);
         row += 1;
         nonneg += 1;
     }
-    // the leading coefficient keeps its sign and at least 1/20 of its size per step
     put(&mut ti, &mut tj, &mut tv, row, lead, 1.0);
     b.push(-0.05 * x_k[lead]);
     row += 1;
@@ -195,18 +190,14 @@ pub(crate) fn step(
     }
     let mut cones = vec![SupportedConeT::NonnegativeConeT(nonneg)];
 
-    // --- bounded rows: [lambda (+ e); Re a; Im a] in the 3-cone, a = A / (b' |F_k|)
-    for r in &bounded {
-        let bound = r.bound.unwrap_or(1.0) * (1.0 - TIGHTEN);
+    // --- held rows: [lambda; Re a; Im a] in the 3-cone, a = A / (b' |F_k|)
+    for (r, bound) in &bounded {
         let scale = 1.0 / (bound * f_k[r.point].norm());
-        let (c, g) = lambda(r.point);
+        let (cst, g) = lambda_of(&fs[r.point], f_k[r.point]);
         for (i, &gi) in g.iter().enumerate() {
             put(&mut ti, &mut tj, &mut tv, row, i, gi);
         }
-        if phase == Phase::Feasibility {
-            put(&mut ti, &mut tj, &mut tv, row, iv, 1.0);
-        }
-        b.push(c);
+        b.push(cst);
         for part in [|z: Complex64| z.re, |z: Complex64| z.im] {
             for (i, a) in r.a.a.iter().enumerate() {
                 put(&mut ti, &mut tj, &mut tv, row + 1, i, part(*a) * scale);
@@ -218,12 +209,12 @@ pub(crate) fn step(
         cones.push(SupportedConeT::SecondOrderConeT(3));
     }
 
-    // --- objective rows: |a| <= u_j and u_j + q^2/4 <= t + t_k (lambda - 1)
+    // --- minorant rows: |a| <= u_j and u_j + q^2/4 <= t + t_k (lambda - 1), a = A / (b |F_k|)
     let t_k = t_k.max(1e-12);
     let rt = t_k.sqrt();
-    for (j, r) in objective_rows.iter().enumerate() {
+    for (j, (r, bscale)) in objective_rows.iter().enumerate() {
         let iu = n + 1 + j;
-        let scale = 1.0 / f_k[r.point].norm();
+        let scale = 1.0 / (bscale * f_k[r.point].norm());
         put(&mut ti, &mut tj, &mut tv, row, iu, 1.0);
         b.push(0.0);
         for part in [|z: Complex64| z.re, |z: Complex64| z.im] {
@@ -236,7 +227,7 @@ pub(crate) fn step(
         row += 1;
         cones.push(SupportedConeT::SecondOrderConeT(3));
         // c - u = t + t_k (lambda - 1) - u, in the cone [c - u + 1; q; c - u - 1]
-        let (lc, lg) = lambda(r.point);
+        let (lc, lg) = lambda_of(&fs[r.point], f_k[r.point]);
         let cmu = t_k * (lc - 1.0);
         for (k, shift) in [(0usize, 1.0), (2usize, -1.0)] {
             put(&mut ti, &mut tj, &mut tv, row + k, iv, 1.0);
@@ -244,16 +235,14 @@ pub(crate) fn step(
             for (i, &gi) in lg.iter().enumerate() {
                 put(&mut ti, &mut tj, &mut tv, row + k, i, t_k * gi);
             }
+            b.push(cmu + shift);
             if k == 0 {
-                b.push(cmu + shift);
                 // q = t / sqrt(t_k) - sqrt(t_k) lambda
                 put(&mut ti, &mut tj, &mut tv, row + 1, iv, 1.0 / rt);
                 for (i, &gi) in lg.iter().enumerate() {
                     put(&mut ti, &mut tj, &mut tv, row + 1, i, -rt * gi);
                 }
                 b.push(-rt * lc);
-            } else {
-                b.push(cmu + shift);
             }
         }
         row += 3;
@@ -263,18 +252,14 @@ pub(crate) fn step(
     let m = row;
     debug_assert_eq!(b.len(), m);
     let a_mat = CscMatrix::new_from_triplets(m, nvar, ti, tj, tv);
-    // A light proximal term keeps the step unique where the rows leave a direction free.
-    let rho = 1e-7 / (1.0 + x_k.iter().map(|v| v * v).sum::<f64>());
-    let mut pi = Vec::new();
-    let mut pv = Vec::new();
-    for i in 0..n {
-        pi.push(i);
-        pv.push(rho);
-    }
-    let p_mat = CscMatrix::new_from_triplets(nvar, nvar, pi.clone(), pi, pv);
+    // A light proximal term (in z, where x_k is +-1) keeps the step unique where the rows
+    // leave a direction free.
+    let rho = 1e-7 / n as f64;
+    let idx: Vec<usize> = (0..n).collect();
+    let p_mat = CscMatrix::new_from_triplets(nvar, nvar, idx.clone(), idx, vec![rho; n]);
     let mut q = vec![0.0; nvar];
     for i in 0..n {
-        q[i] = -rho * x_k[i];
+        q[i] = -rho * x_k[i] / c[i];
     }
     q[iv] = 1.0;
     let settings: DefaultSettings<f64> = DefaultSettingsBuilder::default()
@@ -288,12 +273,8 @@ pub(crate) fn step(
     let sol = &solver.solution;
     match sol.status {
         SolverStatus::Solved | SolverStatus::AlmostSolved => {
-            let x = sol.x[..n].to_vec();
-            if x.iter().all(|v| v.is_finite()) {
-                Ok(Some(x))
-            } else {
-                Ok(None)
-            }
+            let x: Vec<f64> = sol.x[..n].iter().zip(&c).map(|(z, c)| z * c).collect();
+            Ok(x.iter().all(|v| v.is_finite()).then_some(x))
         }
         _ => Ok(None),
     }
