@@ -33,15 +33,14 @@ P = 1 / (2 * S**2)
 N_I = 3
 
 
-def exact(num_asc: np.ndarray, den_asc: np.ndarray, rej: float, ro: float) -> tuple[float, bool]:
-    """Exact objective and whether both bounds hold, for a Q given by ascending coefficients."""
+def exact(num_asc: np.ndarray, den_asc: np.ndarray, rej: float, ro: float) -> tuple[float, float]:
+    """Exact objective and the larger of |1 - Q(j40)|/rej and |Q(j4000)|/ro (<= 1: holds)."""
     q = dobkit.tf(num_asc[::-1], den_asc[::-1])
     stable = bool(np.all(np.roots(den_asc[::-1]).real < 0))
     if not stable:
-        return float("inf"), False
+        return float("inf"), float("inf")
     obj = max(dobkit.peak_gain(q)[0], dobkit.peak_gain(1 - q)[0])
-    holds = abs((1 - q)(40j)) <= rej and abs(q(4000j)) <= ro
-    return obj, holds
+    return obj, max(abs((1 - q)(40j)) / rej, abs(q(4000j)) / ro)
 
 
 def main(repeats: int = 20) -> None:
@@ -110,17 +109,17 @@ def main(repeats: int = 20) -> None:
 
     peaks = max(dobkit.peak_gain(qb)[0], dobkit.peak_gain(qb.one_minus_q())[0])
     print(f"binomial at 400 rad/s: peaks {peaks:.6f}")
+    worst = max(c.value / c.bound for c in report.checks)
+    head = f"{'method':30s} | {'time [ms]':>9} | {'time / dobkit':>13} | {'exact objective':>15}"
+    print(f"{head} | max value / bound - 1 (exact)")
     print(
-        f"{'method':30s} | {'time [ms]':>9} | {'exact objective':>15} | {'bounds hold':>11} | ratio"
+        f"{'dobkit.optimal_q':30s} | {t_dobkit * 1e3:9.1f} | {1:13.2f} | "
+        f"{report.objective:15.6f} | {worst - 1:+.1e} (certified: {report.certified})"
     )
-    print(
-        f"{'dobkit.optimal_q':30s} | {t_dobkit * 1e3:9.1f} | {report.objective:15.6f} | "
-        f"{report.certified!s:>11} | 1"
-    )
-    for name, t, obj, holds, nfev in results:
+    for name, t, obj, ratio, nfev in results:
         print(
-            f"{name:30s} | {t * 1e3:9.1f} | {obj:15.6f} | {holds!s:>11} | "
-            f"{t / t_dobkit:.1f}x slower ({nfev} evaluations)"
+            f"{name:30s} | {t * 1e3:9.1f} | {t / t_dobkit:13.2f} | {obj:15.6f} | "
+            f"{ratio - 1:+.1e} ({nfev} evaluations)"
         )
 
 
