@@ -132,36 +132,23 @@ pub(crate) fn step(
         .collect();
     let iv = n;
     let nvar = n + 1 + m_obj;
-    let mut ti = Vec::new();
-    let mut tj = Vec::new();
-    let mut tv = Vec::new();
-    let mut b = Vec::new();
-    let mut row = 0usize;
-    // s = b - A x; `put(row, col, coefficient of the variable in s)` stores -coefficient, and
-    // scales the columns of x.
-    let put =
-        |ti: &mut Vec<usize>, tj: &mut Vec<usize>, tv: &mut Vec<f64>, r, col: usize, v: f64| {
-            let v = if col < n { v * c[col] } else { v };
-            if v != 0.0 {
-                ti.push(r);
-                tj.push(col);
-                tv.push(-v);
-            }
-        };
+    let mut rb = Rows::new(&c);
     // lambda(x) of an affine F at the value F_k, as (constant, coefficients)
     let lambda_of = |f: &Affine, fk: Complex64| -> (f64, Vec<f64>) {
         let w = fk.conj() / fk.norm_sqr();
         ((w * f.c).re, f.a.iter().map(|a| (w * a).re).collect())
     };
+    let terms = |g: &[f64], k: f64| {
+        g.iter()
+            .map(move |&gi| k * gi)
+            .enumerate()
+            .collect::<Vec<_>>()
+    };
 
     // --- nonnegative block: t >= 0; lambda >= LAMBDA_MIN on the grid and on the
     // slowest-pole circle (F's winding there, so no pole enters the disc); the leading
     // coefficient keeps its sign and 1/20 of its size; the linear rows
-    let mut nonneg = 0usize;
-    put(&mut ti, &mut tj, &mut tv, row, iv, 1.0);
-    b.push(0.0);
-    row += 1;
-    nonneg += 1;
+    rb.row(0.0, [(iv, 1.0)]);
     let circle_lambda = circle.iter().map(|f| lambda_of(f, f.eval(x_k)));
     for (cst, g) in fs
         .iter()
@@ -169,43 +156,19 @@ pub(crate) fn step(
         .map(|(f, &fk)| lambda_of(f, fk))
         .chain(circle_lambda)
     {
-        for (i, &gi) in g.iter().enumerate() {
-            put(&mut ti, &mut tj, &mut tv, row, i, gi);
-        }
-        b.push(cst - LAMBDA_MIN);
-        row += 1;
-        nonneg += 1;
+        rb.row(cst - LAMBDA_MIN, terms(&g, 1.0));
     }
-    put(&mut ti, &mut tj, &mut tv, row, lead, 1.0);
-    b.push(-0.05 * x_k[lead]);
-    row += 1;
-    nonneg += 1;
+    rb.row(-0.05 * x_k[lead], [(lead, 1.0)]);
     for l in linear {
-        for (i, &gi) in l.g.iter().enumerate() {
-            put(&mut ti, &mut tj, &mut tv, row, i, gi);
-        }
-        b.push(l.h);
-        row += 1;
-        nonneg += 1;
+        rb.row(l.h, terms(&l.g, 1.0));
     }
-    let mut cones = vec![SupportedConeT::NonnegativeConeT(nonneg)];
+    let mut cones = vec![SupportedConeT::NonnegativeConeT(rb.len())];
 
     // --- held rows: [lambda; Re a; Im a] in the 3-cone, a = A / (b' |F_k|)
     for (r, bound) in &bounded {
-        let scale = 1.0 / (bound * f_k[r.point].norm());
         let (cst, g) = lambda_of(&fs[r.point], f_k[r.point]);
-        for (i, &gi) in g.iter().enumerate() {
-            put(&mut ti, &mut tj, &mut tv, row, i, gi);
-        }
-        b.push(cst);
-        for part in [|z: Complex64| z.re, |z: Complex64| z.im] {
-            for (i, a) in r.a.a.iter().enumerate() {
-                put(&mut ti, &mut tj, &mut tv, row + 1, i, part(*a) * scale);
-            }
-            b.push(part(r.a.c) * scale);
-            row += 1;
-        }
-        row += 1;
+        rb.row(cst, terms(&g, 1.0));
+        rb.ratio(&r.a, 1.0 / (bound * f_k[r.point].norm()));
         cones.push(SupportedConeT::SecondOrderConeT(3));
     }
 
@@ -214,43 +177,24 @@ pub(crate) fn step(
     let rt = t_k.sqrt();
     for (j, (r, bscale)) in objective_rows.iter().enumerate() {
         let iu = n + 1 + j;
-        let scale = 1.0 / (bscale * f_k[r.point].norm());
-        put(&mut ti, &mut tj, &mut tv, row, iu, 1.0);
-        b.push(0.0);
-        for part in [|z: Complex64| z.re, |z: Complex64| z.im] {
-            for (i, a) in r.a.a.iter().enumerate() {
-                put(&mut ti, &mut tj, &mut tv, row + 1, i, part(*a) * scale);
-            }
-            b.push(part(r.a.c) * scale);
-            row += 1;
-        }
-        row += 1;
+        rb.row(0.0, [(iu, 1.0)]);
+        rb.ratio(&r.a, 1.0 / (bscale * f_k[r.point].norm()));
         cones.push(SupportedConeT::SecondOrderConeT(3));
-        // c - u = t + t_k (lambda - 1) - u, in the cone [c - u + 1; q; c - u - 1]
+        // c - u = t + t_k (lambda - 1) - u in the cone [c - u + 1; q; c - u - 1], with
+        // q = t / sqrt(t_k) - sqrt(t_k) lambda
         let (lc, lg) = lambda_of(&fs[r.point], f_k[r.point]);
         let cmu = t_k * (lc - 1.0);
-        for (k, shift) in [(0usize, 1.0), (2usize, -1.0)] {
-            put(&mut ti, &mut tj, &mut tv, row + k, iv, 1.0);
-            put(&mut ti, &mut tj, &mut tv, row + k, iu, -1.0);
-            for (i, &gi) in lg.iter().enumerate() {
-                put(&mut ti, &mut tj, &mut tv, row + k, i, t_k * gi);
-            }
-            b.push(cmu + shift);
-            if k == 0 {
-                // q = t / sqrt(t_k) - sqrt(t_k) lambda
-                put(&mut ti, &mut tj, &mut tv, row + 1, iv, 1.0 / rt);
-                for (i, &gi) in lg.iter().enumerate() {
-                    put(&mut ti, &mut tj, &mut tv, row + 1, i, -rt * gi);
-                }
-                b.push(-rt * lc);
-            }
-        }
-        row += 3;
+        let mut c_minus_u = terms(&lg, t_k);
+        c_minus_u.extend([(iv, 1.0), (iu, -1.0)]);
+        let mut q = terms(&lg, -rt);
+        q.push((iv, 1.0 / rt));
+        rb.row(cmu + 1.0, c_minus_u.clone());
+        rb.row(-rt * lc, q);
+        rb.row(cmu - 1.0, c_minus_u);
         cones.push(SupportedConeT::SecondOrderConeT(3));
     }
 
-    let m = row;
-    debug_assert_eq!(b.len(), m);
+    let (m, ti, tj, tv, b) = rb.finish();
     let a_mat = CscMatrix::new_from_triplets(m, nvar, ti, tj, tv);
     // A light proximal term (in z, where x_k is +-1) keeps the step unique where the rows
     // leave a direction free.
@@ -277,5 +221,58 @@ pub(crate) fn step(
             Ok(x.iter().all(|v| v.is_finite()).then_some(x))
         }
         _ => Ok(None),
+    }
+}
+
+/// The rows `s = b - A v` of one cone program, one at a time: `row(constant, terms)` is
+/// `s_row = constant + sum coef v_col`, with the columns of `x` (the first `c.len()`) scaled
+/// by `c` (`x = c z`).
+struct Rows<'a> {
+    c: &'a [f64],
+    ti: Vec<usize>,
+    tj: Vec<usize>,
+    tv: Vec<f64>,
+    b: Vec<f64>,
+}
+
+impl<'a> Rows<'a> {
+    fn new(c: &'a [f64]) -> Self {
+        Self {
+            c,
+            ti: Vec::new(),
+            tj: Vec::new(),
+            tv: Vec::new(),
+            b: Vec::new(),
+        }
+    }
+
+    fn len(&self) -> usize {
+        self.b.len()
+    }
+
+    fn row(&mut self, constant: f64, terms: impl IntoIterator<Item = (usize, f64)>) {
+        let r = self.b.len();
+        for (col, v) in terms {
+            let v = self.c.get(col).map_or(v, |c| v * c);
+            if v != 0.0 {
+                self.ti.push(r);
+                self.tj.push(col);
+                self.tv.push(-v);
+            }
+        }
+        self.b.push(constant);
+    }
+
+    /// The two rows `Re(scale A)`, `Im(scale A)` of an affine `A`.
+    fn ratio(&mut self, a: &Affine, scale: f64) {
+        for part in [|z: Complex64| z.re, |z: Complex64| z.im] {
+            let terms: Vec<(usize, f64)> =
+                a.a.iter().map(|v| part(*v) * scale).enumerate().collect();
+            self.row(part(a.c) * scale, terms);
+        }
+    }
+
+    fn finish(self) -> (usize, Vec<usize>, Vec<usize>, Vec<f64>, Vec<f64>) {
+        (self.b.len(), self.ti, self.tj, self.tv, self.b)
     }
 }

@@ -19,6 +19,16 @@ fn spec(n_i: usize, rejection: (f64, f64), roll_off: (f64, f64)) -> OptimalSpec 
     }
 }
 
+/// The binomial Q at 400 rad/s for the mass: the reference the bounds are taken from.
+fn binomial_400(n_i: usize) -> QFilter {
+    let spec = QSpec {
+        cutoff: Some(400.0),
+        integrators: n_i,
+        ..Default::default()
+    };
+    design_q(&mass(), &spec).unwrap()
+}
+
 /// Bisection for a sign change of `h` on `[lo, hi]`.
 fn bisect(h: impl Fn(f64) -> f64, mut lo: f64, mut hi: f64) -> f64 {
     let hl = h(lo);
@@ -146,15 +156,7 @@ fn optimum_is_not_beaten_by_the_best_prototype_or_nearby_designs() {
     // n_i = 3: an order-4 Q, with bounds 5 % looser than the binomial's at 400 rad/s (so that
     // prototypes are feasible). Every binomial and Butterworth Q meeting them, and every
     // feasible random perturbation of the optimum's denominator, has larger peaks.
-    let b = design_q(
-        &mass(),
-        &QSpec {
-            cutoff: Some(400.0),
-            integrators: 3,
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let b = binomial_400(3);
     let rej = 1.05 * b.one_minus().unwrap().frequency_response(&[40.0]).unwrap()[0].norm();
     let ro = 1.05 * b.tf().frequency_response(&[4000.0]).unwrap()[0].norm();
     let sp = spec(3, (40.0, rej), (4000.0, ro));
@@ -363,15 +365,7 @@ fn peak_gain_from_is_the_supremum_of_the_band() {
 fn slowest_pole_bounds_every_pole() {
     // max_rejection at 40 rad/s under roll-off and peak bounds: the free optimum's slowest
     // pole is near 234 rad/s; slowest_pole = 300 must bind and hold
-    let base = design_q(
-        &mass(),
-        &QSpec {
-            cutoff: Some(400.0),
-            integrators: 3,
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let base = binomial_400(3);
     let ro = base.tf().frequency_response(&[4000.0]).unwrap()[0].norm();
     let mut sp = OptimalSpec {
         integrators: 3,
