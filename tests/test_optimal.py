@@ -169,7 +169,9 @@ def _scipy_best(n_i: int, starts: int = 8) -> float:
 @pytest.mark.parametrize("n_i", [2, 3])
 def test_no_worse_than_scipy_over_the_poles(n_i):
     _, report = dobkit.optimal_q(MASS, integrators=n_i, **REQ)
-    assert report.objective <= _scipy_best(n_i) * (1 + 1e-6)
+    best = _scipy_best(n_i)
+    assert np.isfinite(best), "scipy found no feasible Q: nothing was compared"
+    assert report.objective <= best * (1 + 1e-6)
 
 
 def test_sampled_design_in_delta_keeps_the_structure():
@@ -313,3 +315,22 @@ def test_budget_and_ill_posed_objectives_are_not_called_infeasible():
         MASS, integrators=2, rejection=np.array([1.0, 0.03]), roll_off=np.array([100.0, 0.01])
     )
     assert r2.certified
+
+
+def test_phase_one_does_not_hide_resonances_between_grid_points():
+    # a second review's case: phase I used to park lightly damped poles between grid points
+    # and then call a feasible q_peak infeasible
+    zoh = dobkit.c2d(1 / (s * (s + 1)), 1e-3, "zoh")
+    kw = {"integrators": 2, "delay": 2, "rejection": (1.0, 0.02), "noise": (100.0, 2e4)}
+    for extra in ({"q_peak": 1.7}, {"one_minus_peak": 2.0}):
+        q, report = dobkit.optimal_q(zoh, **kw, **extra)
+        assert report.certified
+        ((name, bound),) = extra.items()
+        g = q if name == "q_peak" else q.one_minus_q()
+        ref, _ = mp_sup(*coefficients(g)[:2], dt=1e-3, points=400, delta=True)
+        assert ref <= bound
+    # ||1 - Q|| >= 1 for a strictly proper discrete Q too (Jensen): refused up front
+    with pytest.raises(dobkit.InfeasibleError, match="Jensen"):
+        dobkit.optimal_q(
+            zoh, integrators=1, one_minus_peak=0.99, rejection=(1.0, 0.5), roll_off=(100.0, 0.5)
+        )

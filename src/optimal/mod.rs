@@ -498,7 +498,7 @@ pub fn optimal_q(plant: &TransferFunction, spec: &OptimalSpec) -> Result<(QFilte
         .find(|(_, s)| *s == initial)
         .map(|(x, _)| x.clone())
         .expect("the start is one of the prototypes");
-    let (x, converged) = pb.solve(x1, initial)?;
+    let (x, converged) = pb.solve(x1)?;
     pb.report(&x, &x0, initial, converged)
 }
 
@@ -550,6 +550,8 @@ struct Problem<'a> {
     span: (f64, f64),
     /// `slowest_pole` (rad/s; 0 without), and `F` on its circle for the winding rows.
     slowest: f64,
+    /// The grid grows by refinement up to this many points.
+    max_points: usize,
     circle: Vec<Affine>,
 }
 
@@ -676,6 +678,7 @@ impl<'a> Problem<'a> {
             refinements: 0,
             span,
             slowest,
+            max_points: 20 * spec.grid,
             circle,
         };
         pb.add_points(&omegas);
@@ -822,28 +825,27 @@ impl<'a> Problem<'a> {
 
     /// Phases I and II with grid refinement until the exact peaks are on the grid. Returns
     /// the point and whether phase II ended at a stationary point.
-    fn solve(&mut self, mut x: Vec<f64>, initial: Start) -> Result<(Vec<f64>, bool)> {
+    fn solve(&mut self, mut x: Vec<f64>) -> Result<(Vec<f64>, bool)> {
         loop {
             let (_, e, _) = evaluate(&self.grid, &self.rows, &x);
             if e > 0.0 {
-                let (xf, stop) = self.iterate(x, Phase::Feasibility)?;
-                x = xf;
+                x = self.iterate(x, Phase::Feasibility)?.0;
                 let (_, e, _) = evaluate(&self.grid, &self.rows, &x);
                 if e > 0.0 {
-                    if stop == Stop::Budget {
-                        return Ok((x, false)); // reported uncertified
-                    }
-                    return Err(self.infeasible(&x, e, initial));
+                    // a feasible point was found before this refinement: the result is
+                    // reported uncertified (with its exact values), not infeasible
+                    return Ok((x, false));
                 }
             }
             let (xn, stop) = self.iterate(x, Phase::Objective)?;
             x = xn;
-            let refine = stop == Stop::Resume || !self.missing_points(&x)?.is_empty();
+            let refine =
+                stop == Stop::Resume || !self.missing_points(&x, Phase::Objective)?.is_empty();
             if !refine || self.refinements >= MAX_REFINEMENTS || self.iterations >= self.max_iter {
                 return Ok((x, stop == Stop::Stalled));
             }
             self.refinements += 1;
-            let pts = self.missing_points(&x)?;
+            let pts = self.missing_points(&x, Phase::Objective)?;
             self.add_points(&pts);
         }
     }
@@ -918,17 +920,16 @@ impl<'a> Problem<'a> {
                 }
                 return Err(e);
             }
-            if phase == Phase::Objective {
-                // learn the exact peaks as the iteration goes, so that it converges once
-                let pts = self.missing_points(&x)?;
-                if !pts.is_empty() {
-                    self.add_points(&pts);
-                    let (tn, en, _) = evaluate(&self.grid, &self.rows, &x);
-                    m = tn;
-                    stall = 0;
-                    if en > 0.0 {
-                        return Ok((x, Stop::Resume));
-                    }
+            // learn the exact peaks as the iteration goes: phase II converges once, and phase
+            // I cannot hide a resonance between grid points
+            let pts = self.missing_points(&x, phase)?;
+            if !pts.is_empty() {
+                self.add_points(&pts);
+                let (tn, en, _) = evaluate(&self.grid, &self.rows, &x);
+                m = measure(tn, en);
+                stall = 0;
+                if phase == Phase::Objective && en > 0.0 {
+                    return Ok((x, Stop::Resume));
                 }
             }
             if stall >= 3 {
@@ -974,10 +975,13 @@ impl<'a> Problem<'a> {
     /// Frequencies where an exact peak of a peak-type row is above what the grid sees: for a
     /// bound, within a tenth of [`socp::TIGHTEN`] of it; for the objective, above the grid's
     /// by 1e-6.
-    fn missing_points(&self, x: &[f64]) -> Result<Vec<f64>> {
+    fn missing_points(&self, x: &[f64], phase: Phase) -> Result<Vec<f64>> {
+        if self.grid.omega.len() > self.max_points {
+            return Ok(Vec::new());
+        }
         let q = self.st.filter(x)?;
         let mut kinds: Vec<(Measure, usize)> = Vec::new();
-        if *self.objective == Objective::MinPeaks {
+        if *self.objective == Objective::MinPeaks && phase == Phase::Objective {
             kinds.push((Measure::Q, OBJECTIVE));
             kinds.push((Measure::OneMinusQ, OBJECTIVE));
         }
@@ -1006,7 +1010,9 @@ impl<'a> Problem<'a> {
                 .filter(|(r, _)| r.group == g)
                 .map(|(_, v)| *v)
                 .fold(0.0, f64::max);
-            let short = if g == OBJECTIVE {
+            // phase II: a bound must hold exactly; the objective's (and in phase I, where the
+            // bounds are still violated, a bound's) grid value need only be close
+            let short = if g == OBJECTIVE || phase == Phase::Feasibility {
                 exact.gain > on_grid * (1.0 + 1e-6)
             } else {
                 exact.gain > self.groups[g].bound * (1.0 - socp::TIGHTEN / 10.0)
@@ -1035,15 +1041,30 @@ impl<'a> Problem<'a> {
 
     /// The `Infeasible` error after phase I stalled: the requirement missed by most.
     fn infeasible(&self, x: &[f64], e: f64, initial: Start) -> Error {
-        let (_, _, per_row) = evaluate(&self.grid, &self.rows, x);
-        let mut worst: Option<(usize, f64, f64)> = None; // group, ratio, value
-        for (r, v) in self.rows.iter().zip(&per_row) {
-            if let Some(b) = r.bound {
-                if worst.map_or(true, |w| v / b > w.1) {
-                    worst = Some((r.group, v / b, *v));
-                }
+        // the requirement missed by most, by its exact value (the grid's if that fails)
+        let exact = self.st.filter(x).and_then(|q| self.checks(&q)).ok();
+        let ratio_of = |c: &Check| {
+            if c.kind == Kind::SlowestPole {
+                c.bound / c.value
+            } else {
+                c.value / c.bound
             }
-        }
+        };
+        let worst = exact.as_ref().and_then(|checks| {
+            checks
+                .iter()
+                .enumerate()
+                .max_by(|a, b| ratio_of(a.1).total_cmp(&ratio_of(b.1)))
+                .map(|(g, c)| (g, ratio_of(c), c.value))
+        });
+        let worst = worst.or_else(|| {
+            let (_, _, per_row) = evaluate(&self.grid, &self.rows, x);
+            self.rows
+                .iter()
+                .zip(&per_row)
+                .filter_map(|(r, v)| r.bound.map(|b| (r.group, v / b, *v)))
+                .max_by(|a, b| a.1.total_cmp(&b.1))
+        });
         let (g, ratio, value) = worst.unwrap_or((0, 1.0 + e, f64::NAN));
         let grp = &self.groups[g];
         let over = if ratio - 1.0 >= 1e-3 {
@@ -1308,9 +1329,16 @@ fn infeasible_by_closed_form(req: &Requirements, discrete: bool, rho_q: usize) -
         }
     }
     if let Some(g) = req.one_minus_peak {
-        if !discrete && rho_q >= 1 && g < 1.0 {
+        if rho_q >= 1 && g < 1.0 {
+            // continuous: Q(j inf) = 0; discrete: Q(z = inf) = 0 and 1 - Q is analytic outside
+            // the unit disc, so the mean of ln|1 - Q| on the circle is >= ln 1 (Jensen)
+            let why = if discrete {
+                "1 - Q = 1 at z = inf and the mean of ln|1 - Q| on the unit circle is >= 0 (Jensen)"
+            } else {
+                "Q(j inf) = 0"
+            };
             return fail(format!(
-                "one_minus_peak ||1 - Q|| <= {g} cannot hold: Q(j inf) = 0 for rho_q >= 1, so \
+                "one_minus_peak ||1 - Q|| <= {g} cannot hold for rho_q >= 1: {why}, so \
                  ||1 - Q|| >= 1 (missed by {:.3e})",
                 1.0 - g
             ));
