@@ -335,7 +335,7 @@ fn auto_nu(zeros: &[Complex64], domain: Domain) -> Vec<Complex64> {
 }
 
 /// `"continuous"` or `"dt=T"`, for messages.
-fn timebase(dt: Option<f64>) -> String {
+pub(crate) fn timebase(dt: Option<f64>) -> String {
     dt.map_or("continuous".to_string(), |t| format!("dt={t}"))
 }
 

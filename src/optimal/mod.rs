@@ -34,7 +34,7 @@ use num_complex::Complex64;
 use crate::error::{Error, Result};
 use crate::norm::{peak_gain, peak_gain_from, Peak};
 use crate::poly::Poly;
-use crate::qfilter::{design_q, Prototype, QFilter, QSpec, UnstableZeros};
+use crate::qfilter::{design_q, timebase, Prototype, QFilter, QSpec, UnstableZeros};
 use crate::tf::TransferFunction;
 use socp::{Affine, Linear, Phase, Row};
 
@@ -1294,10 +1294,6 @@ fn validate(plant: &TransferFunction, spec: &OptimalSpec) -> Result<Vec<f64>> {
         ));
     }
     Ok(freqs)
-}
-
-fn timebase(dt: Option<f64>) -> String {
-    dt.map_or("continuous".to_string(), |t| format!("dt={t}"))
 }
 
 /// The frequencies of a weight's poles and zeros (rad/s; `|ln z| / dt` in discrete time):
