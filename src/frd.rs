@@ -644,8 +644,9 @@ pub fn multiplicative_uncertainty_into(
 /// `W = K prod (s/z_k + 1) / prod (s/p_k + 1)` with real `z_k, p_k > 0` (stable and
 /// minimum-phase by construction) is fitted to `log bound` by Levenberg-Marquardt in
 /// `log z`, `log p`, with points under the fit weighted 100 times those above (an upper
-/// envelope), from a few starting shapes; then `K` is raised until `W` bounds every point.
-/// Order 0 is the constant `max bound`. Returns `W` and the order.
+/// envelope), from a few starting shapes. The poles and zeros are kept within two decades of
+/// the data (beyond, they shape nothing on it but set `|W|` past it); then `K` is raised until
+/// `W` bounds every point. Order 0 is the constant `max bound`. Returns `W` and the order.
 pub fn fit_weight(omega: &[f64], bound: &[f64], order: usize) -> Result<(TransferFunction, usize)> {
     if omega.len() != bound.len() || omega.len() < 2 {
         return Err(Error::Dimension(format!(
@@ -693,7 +694,15 @@ pub fn fit_weight(omega: &[f64], bound: &[f64], order: usize) -> Result<(Transfe
             best = Some((cost, th));
         }
     }
-    let (_, th) = best.ok_or_else(|| Error::Numerical("fit_weight: no fit".into()))?;
+    let (_, mut th) = best.ok_or_else(|| Error::Numerical("fit_weight: no fit".into()))?;
+    // A pole or zero far outside the data shapes nothing on it, but sets |W| beyond it (an
+    // envelope growing like w^2 then w drove a pole to 1e59 rad/s: |W(j inf)| = 2.6e54).
+    // Two decades past either end its effect on the data is a constant factor (which K
+    // absorbs below) or below 5e-5.
+    let (lo_c, hi_c) = (lo - 100f64.ln(), hi + 100f64.ln());
+    for v in th.iter_mut().skip(1) {
+        *v = v.clamp(lo_c, hi_c);
+    }
     let mut num = Poly::constant(1.0);
     let mut den = Poly::constant(1.0);
     for k in 0..n {
@@ -904,5 +913,32 @@ mod tests {
         }
         assert!(fit.is_stable().unwrap());
         assert!(fit.zeros().unwrap().iter().all(|z| z.re < 0.0));
+    }
+
+    #[test]
+    fn fit_weight_keeps_its_poles_and_zeros_near_the_data() {
+        // |1 + 0.2 (s/80)^2 / (1 + 0.02 s/80) - 1| grows like w^2 and then like w: an order-2
+        // fit once drove a pole to 1e59 rad/s (|W(j inf)| = 2.6e54) although the data end at
+        // 1e3 rad/s
+        let w = logspace(-1.0, 3.0, 300);
+        let m: Vec<f64> = w
+            .iter()
+            .map(|&x| {
+                let s = Complex64::new(0.0, x / 80.0);
+                (0.2 * s * s / (1.0 + 0.02 * s)).norm()
+            })
+            .collect();
+        let (fit, _) = fit_weight(&w, &m, 2).unwrap();
+        let mut roots = fit.poles().unwrap();
+        roots.extend(fit.zeros().unwrap());
+        for r in &roots {
+            assert!((1e-3 * 0.999..=1e5 * 1.001).contains(&r.norm()), "{r}");
+        }
+        let r = fit.frequency_response(&w).unwrap();
+        assert!(r.iter().zip(&m).all(|(r, m)| r.norm() >= *m));
+        // and it stays a sane bound beyond the data: |W(j inf)| within 1e3 of the data's top
+        let top = m.iter().cloned().fold(0.0, f64::max);
+        let inf = (fit.num().leading() / fit.den().leading()).abs();
+        assert!(inf < 1e3 * top, "|W(j inf)| = {inf}, data top {top}");
     }
 }
