@@ -87,8 +87,9 @@ class OptimalReport:
     initial_feasible : bool
         Whether that prototype meets every requirement exactly.
     initial_prototype, initial_cutoff : str, float
-        That prototype (binomial or Butterworth) and its cutoff in rad/s: the best by the
-        gridded requirements first and the objective second, over 61 cutoffs.
+        That prototype (binomial, Butterworth, or real poles a decade apart) and its cutoff
+        in rad/s: the best by the gridded requirements first and the objective second, over
+        61 cutoffs.
     q_peak, one_minus_peak : tuple of float
         ``(||Q||, omega)`` and ``(||1 - Q||, omega)``, exact.
     checks : list of RequirementCheck
@@ -297,8 +298,9 @@ def optimal_q(
     bound the infimum of the peaks is 1, approached as a pole of Q goes to infinity (for
     ``n_i = 1``: ``Q = 1/(tau^2 s^2 + 2 zeta tau s + 1)`` has peaks falling to 1 as
     ``zeta -> inf``), and a ``-3 dB`` bandwidth does not prevent it. The design is a local
-    optimum of a non-convex problem, started from the best binomial or Butterworth prototype;
-    each step is convex and the objective never increases.
+    optimum of a non-convex problem, started from the best of up to four prototypes (binomial,
+    Butterworth, real poles a decade apart); each step is convex and the objective never
+    increases.
 
     Examples
     --------
