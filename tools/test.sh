@@ -46,8 +46,8 @@ cargo test --no-default-features
 RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --quiet
 
 step "Python: ruff (lint and format), mypy, stubs against the extension module"
-"$py" -m ruff check python tests bench tools
-"$py" -m ruff format --check python tests bench tools
+"$py" -m ruff check python tests bench tools docs
+"$py" -m ruff format --check python tests bench tools docs
 "$py" -m mypy
 "$py" -m mypy.stubtest dobkit._core
 # the stub's docstrings are the extension's (tools/stub_docs.py writes them)
@@ -58,6 +58,9 @@ step "the installed wheel is the one under test, not the source tree"
 G = dobkit.tf([1], [1e-3, 1]); assert G.dcgain() == 1.0; \
 assert dobkit.__file__.startswith('$venv'), dobkit.__file__; \
 print('venv import ok:', dobkit.__version__, dobkit.__file__)")
+
+step "docs: the Sphinx site, warnings (and broken references) as errors, notebooks executed"
+"$py" -m sphinx -W -n --keep-going -E -q -b html docs docs/_build/html
 
 step "pytest: unit, property, interop and notebook tests"
 "$py" -m pytest

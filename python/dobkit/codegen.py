@@ -54,7 +54,7 @@ class CCode:
 
 
 def to_c(dob: QFilter, *, name: str = "dob", real: Literal["double", "float"] = "double") -> CCode:
-    """C99 code of the discrete DOB built on ``dob`` (a discrete :class:`QFilter`).
+    """C99 code of the discrete DOB built on ``dob`` (a discrete :class:`~dobkit.QFilter`).
 
     The interface is::
 

@@ -50,7 +50,7 @@ def _bound(tf: TransferFunction) -> tuple[str, float]:
 
 
 def _char(loop: dict[str, Any]) -> TransferFunction:
-    """``1 / Delta`` of a loop from :func:`dobkit._core.dob_loop` (in delta when sampled)."""
+    """``1 / Delta`` of a loop from :func:`~dobkit.dob_loop` (in delta when sampled)."""
     if loop["dt"] is None:
         return TransferFunction([1.0], loop["char_poly"])
     return TransferFunction([1.0], loop["char_poly"], loop["dt"], var="delta")
@@ -91,7 +91,7 @@ class DefDesign:
 
         Eqs. (1)-(3) and (13)-(17) with ``y_m = y + xi`` (so ``H_xiy = -T``; the paper drops
         the sign). Default ``P = P_n`` (``P_n z^-d`` with a computation delay). Returns the
-        dict of :func:`dobkit._core.dob_loop` with every transfer function made minimal. For
+        dict of :func:`~dobkit.dob_loop` with every transfer function made minimal. For
         measured data ``P`` (:func:`dobkit.frd_loop`): the arrays ``"S"``, ``"T"``, ``"L"``
         per measurement on ``"omega"``, with the model's ``"Q"`` and ``"1 - Q"``.
         """

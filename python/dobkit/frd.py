@@ -129,7 +129,7 @@ def _with_delay(d: FrequencyData, delay: float) -> FrequencyData:
 
 
 def is_frd(obj: Any) -> bool:
-    """True for what :func:`as_frd` reads as data rather than a system.
+    """True for what :func:`~dobkit.frd.as_frd` reads as data rather than a system.
 
     A ``(omega, H)`` tuple counts as data only with complex ``H`` of ``omega``'s length: a
     ``(num, den)`` pair of real coefficients is a system. Real-valued data need
@@ -191,7 +191,7 @@ def frd_loop(P: Any, Q: Any, C: Any = None, *, nominal: Any = None, delay: float
     Parameters
     ----------
     P : frequency data
-        The measured plant (:func:`as_frd`).
+        The measured plant (:func:`~dobkit.frd.as_frd`).
     Q : QFilter or system
         The DOB filter (a system needs ``nominal``); continuous.
     C : system, optional

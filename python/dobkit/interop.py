@@ -32,15 +32,15 @@ def to_control(sys: TransferFunction | StateSpace) -> Any:
 def tf(*args: Any, dt: float | None = None, tol: float | None = None) -> TransferFunction:
     """Creates a transfer function, like ``control.tf``.
 
-    Forms
-    -----
+    It takes the forms of ``control.tf``:
+
     ``tf(num, den)``
         Descending coefficients, e.g. ``tf([1], [tau, 1])`` for Q of Eq. (24).
     ``tf(num, den, dt)``
         The same with the sampling time positional, as ``control.tf``.
     ``tf(sys)``
         Conversion of a dobkit or SISO python-control transfer function or a ``(num, den)``
-        pair. A :class:`QFilter` becomes a plain transfer function without its design data,
+        pair. A :class:`~dobkit.QFilter` becomes a plain transfer function without its design data,
         so that ``c2d(tf(q), Ts)`` discretises the block, where ``c2d(q, Ts)`` keeps the
         design's structure.
     ``tf("s")`` / ``tf("z", dt=Ts)``
@@ -99,8 +99,8 @@ def _tf(*args: Any, dt: float | None = None) -> TransferFunction:
 def ss(*args: Any, dt: float | None = None) -> StateSpace:
     """Creates a state-space system, like ``control.ss``.
 
-    Forms
-    -----
+    It takes the forms of ``control.ss``:
+
     ``ss(A, B, C, D)``
         Matrices (scalars and 1-D sequences as ``numpy.atleast_2d``).
     ``ss(sys)``

@@ -69,7 +69,7 @@ def to_mjcf(robot: TwoLinkArm | SerialChain, *, timestep: float = 1e-3) -> str:
     Explicit inertials, no contacts, damping, armature or friction loss, RK4 integration and
     one motor per joint with gear 1 and no control range, so that MuJoCo's ``qM`` and
     ``qfrc_bias`` are the robot's ``M(q)`` and ``C(q, qd) qd + G(q)`` (eq. 63). A
-    :class:`TwoLinkArm` is written as its :meth:`~TwoLinkArm.to_chain`: it moves in the x-y
+    :class:`~dobkit.robots.TwoLinkArm` is written as its :meth:`~dobkit.robots.TwoLinkArm.to_chain`: it moves in the x-y
     plane with gravity along -y.
     """
     timestep = real(timestep, "timestep")
@@ -97,7 +97,7 @@ def _require_model(model: Any, name: str = "model") -> Any:
 
 
 def from_mujoco(model: Any) -> SerialChain:
-    """The :class:`SerialChain` of a MuJoCo model whose joints are hinges in one serial chain.
+    """The :class:`~dobkit.robots.SerialChain` of a MuJoCo model whose joints are hinges in one serial chain.
 
     Reads ``body_pos``/``body_quat`` (link frames), ``jnt_axis``/``jnt_pos`` (joint axes),
     ``body_mass``, ``body_ipos`` and ``body_inertia`` rotated by ``body_iquat`` (inertia

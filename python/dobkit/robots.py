@@ -1,7 +1,7 @@
 """Rigid robots of section 4 and their DOB tracking control.
 
-Models with the dynamics of eq. (63) (the closed-form :class:`TwoLinkArm` and a
-:class:`SerialChain` of any length), desired trajectories, the DOB tracking controller and its
+Models with the dynamics of eq. (63) (the closed-form :class:`~dobkit.robots.TwoLinkArm` and a
+:class:`~dobkit.robots.SerialChain` of any length), desired trajectories, the DOB tracking controller and its
 passivity-based equivalent (section 4.4), computed-torque and PD baselines, and the
 closed-loop simulation in Rust (one run or a parallel batch).
 """

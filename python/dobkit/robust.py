@@ -361,7 +361,7 @@ def robust_stability(
     C : system, optional
         The feedback controller of Fig. 2.
     nominal : system, optional
-        ``P_n`` for a Q that is not a :class:`QFilter`.
+        ``P_n`` for a Q that is not a :class:`~dobkit.QFilter`.
     rtol : float
         Relative tolerance of the margin (>= 1e-8).
 

@@ -53,7 +53,7 @@ class SimResult:
     u_p: npt.NDArray[np.float64] | None
 
     def signal(self, name: str) -> npt.NDArray[np.float64]:
-        """The recorded signal ``name`` (one of :data:`SIGNALS`).
+        """The recorded signal ``name`` (one of :data:`~dobkit.simulation.SIGNALS`).
 
         Raises
         ------
@@ -70,7 +70,7 @@ class SimResult:
 
     @property
     def output_labels(self) -> tuple[str, ...]:
-        """The recorded signals, in the order of :data:`SIGNALS`."""
+        """The recorded signals, in the order of :data:`~dobkit.simulation.SIGNALS`."""
         return tuple(name for name in SIGNALS if getattr(self, name) is not None)
 
     @property
@@ -87,7 +87,7 @@ class SimResult:
         Parameters
         ----------
         signals : sequence of str, optional
-            Names among :data:`SIGNALS`. By default ``y``, ``u`` and ``d_hat`` as far as they
+            Names among :data:`~dobkit.simulation.SIGNALS`. By default ``y``, ``u`` and ``d_hat`` as far as they
             were recorded, else every recorded signal. Asking for one that was not recorded
             (``signals=`` of :meth:`Loop.simulate`) is an :class:`InvalidValueError`.
         ax : matplotlib axes or array of axes, optional
@@ -165,7 +165,7 @@ class Loop:
     plant : system
         The true plant P (a dobkit or python-control system, or ``(num, den)``).
     nominal : system, optional
-        ``P_n``. A :class:`QFilter`, :class:`DefDesign` or :class:`Uido` carries the nominal it
+        ``P_n``. A :class:`~dobkit.QFilter`, :class:`~dobkit.DefDesign` or :class:`~dobkit.Uido` carries the nominal it
         was designed for; a different one here is an error. For a plain transfer function Q
         the default is ``plant``.
     dob : QFilter, DefDesign, Uido, system or None
@@ -184,7 +184,7 @@ class Loop:
 
     Notes
     -----
-    A discrete DOB (a :class:`QFilter` designed on the ZOH nominal, or ``c2d(q, Ts)``) and a
+    A discrete DOB (a :class:`~dobkit.QFilter` designed on the ZOH nominal, or ``c2d(q, Ts)``) and a
     discrete controller run as designed, in the delta operator, and make the loop sampled at
     their ``dt``: this is the digital DOB on a drive (docs/digital.md). The plant stays
     continuous between samples.
@@ -307,7 +307,7 @@ class Loop:
         return margins(self.transfer_functions()["L"])
 
     def closed_loop(self) -> _core.StateSpace:
-        """The LTI loop as one state space, inputs ``(r, d, xi)``, outputs in :data:`SIGNALS`."""
+        """The LTI loop as one state space, inputs ``(r, d, xi)``, outputs in :data:`~dobkit.simulation.SIGNALS`."""
         return self._system.closed_loop()
 
     def _spec(self, t: npt.ArrayLike, r: Any, d: Any, xi: Any, **options: Any) -> _core.SimSpec:
@@ -383,7 +383,7 @@ class Loop:
             Initial plant output and its derivatives ``(y(0), y'(0), ...)``; controller and DOB
             start at rest.
         signals : sequence of str
-            Which of :data:`SIGNALS` to record (the others are None): long runs save memory.
+            Which of :data:`~dobkit.simulation.SIGNALS` to record (the others are None): long runs save memory.
 
         Returns
         -------
@@ -426,7 +426,7 @@ def simulate_batch(
         array with one row per run) for any of ``"r"``, ``"d"``, ``"xi"``; they replace the
         shared value of the same name.
     signals : sequence of str
-        Which of :data:`SIGNALS` to keep (memory: ``8 n_runs len(t)`` bytes each).
+        Which of :data:`~dobkit.simulation.SIGNALS` to keep (memory: ``8 n_runs len(t)`` bytes each).
     threads : int, optional
         Worker threads (default: all cores). The numbers do not depend on it: every run is
         sequential and independent, noise is seeded.
