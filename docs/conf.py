@@ -30,6 +30,10 @@ extensions = [
     "myst_nb",
 ]
 
+# autosummary writes a page per object into generated/; a renamed object must not leave its
+# old page behind (Sphinx would warn that it is in no toctree)
+shutil.rmtree(HERE / "generated", ignore_errors=True)
+
 # The notebooks stay where users find them (notebooks/); the site gets a fresh copy each build.
 _TUTORIALS = HERE / "tutorials"
 shutil.rmtree(_TUTORIALS, ignore_errors=True)
@@ -73,3 +77,22 @@ html_theme_options = {
     "secondary_sidebar_items": ["page-toc"],
 }
 html_static_path: list[str] = []
+
+
+def _is_public_base(cls):
+    """A base class worth showing: dobkit's public classes and the builtin exceptions."""
+    if cls.__name__ in {"ValueError", "ZeroDivisionError"}:
+        return True
+    module = getattr(cls, "__module__", "")
+    private = cls.__name__.startswith("_") or module.startswith("dobkit._response")
+    return module.startswith("dobkit") and not private
+
+
+def _public_bases(app, name, obj, options, bases):
+    """Show only the public base classes (not mixins, generics or ``object``)."""
+    bases[:] = [b for b in bases if _is_public_base(b)]
+
+
+def setup(app):
+    """Sphinx's hook: register the base-class filter."""
+    app.connect("autodoc-process-bases", _public_bases)

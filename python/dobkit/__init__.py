@@ -38,6 +38,7 @@ from dobkit.frd import (
 from dobkit.interop import as_system, as_tf, ss, tf, to_control
 from dobkit.margins import Margins, frd_margins, margins, max_cutoff_for_delay
 from dobkit.optimal import OptimalQ, OptimalReport, RequirementCheck, optimal_q
+from dobkit.plotting import bode_plot
 from dobkit.robust import (
     FastPolynomial,
     PlantFamily,
@@ -103,6 +104,7 @@ __all__ = [
     "OptimalQ",
     "OptimalReport",
     "RequirementCheck",
+    "bode_plot",
     "robots",
     *exceptions.__all__,
 ]

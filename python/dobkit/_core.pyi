@@ -86,34 +86,124 @@ __all__ = [
 ]
 
 class DobkitError(ValueError):
-    """Root of dobkit's errors (a ValueError)."""
+    """Root of dobkit's errors (a ValueError).
+
+    Examples
+    --------
+    Every dobkit error is one, and a ``ValueError``:
+
+    >>> try:
+    ...     dobkit.tf([1], [0.0])
+    ... except dobkit.DobkitError as e:
+    ...     print(type(e).__name__, isinstance(e, ValueError))
+    InvalidValueError True
+    """
 
 class InvalidValueError(DobkitError):
-    """A value outside its admissible set: NaN/inf, empty coefficients, zero denominator, dt <= 0, ..."""
+    """A value outside its admissible set: NaN/inf, empty coefficients, zero denominator, dt <= 0, ...
+
+    Examples
+    --------
+    >>> dobkit.tf([np.nan], [1.0, 1.0])
+    Traceback (most recent call last):
+        ...
+    dobkit.InvalidValueError: numerator must be finite, got NaN at index 0
+    """
 
 class DimensionError(DobkitError):
-    """Shapes or counts that do not fit: 2-D coefficients, MIMO systems where SISO is required, ..."""
+    """Shapes or counts that do not fit: 2-D coefficients, MIMO systems where SISO is required, ...
+
+    Examples
+    --------
+    >>> dobkit.tf([[1.0, 2.0]], [1.0, 1.0])
+    Traceback (most recent call last):
+        ...
+    dobkit.DimensionError: numerator: expected a 1-D array, got shape [1, 2] (SISO only: ...)
+    """
 
 class ImproperError(DobkitError):
-    """An improper transfer function where a proper one is required."""
+    """An improper transfer function where a proper one is required.
+
+    Examples
+    --------
+    >>> dobkit.design_q(dobkit.tf([1.0, 0.0, 0.0], [1.0, 1.0]))
+    Traceback (most recent call last):
+        ...
+    dobkit.ImproperError: the nominal plant must be proper (eq. 20), ...
+    """
 
 class UnstableError(DobkitError):
-    """An unstable system where a stable one is required."""
+    """An unstable system where a stable one is required.
+
+    Examples
+    --------
+    >>> dobkit.hinf_norm(dobkit.tf([1.0], [1.0, -1.0]))
+    Traceback (most recent call last):
+        ...
+    dobkit.UnstableError: the H-infinity norm needs a stable system; pole at 1+0i
+    """
 
 class ObservabilityError(DobkitError):
-    """An unobservable pair where an observer is requested."""
+    """An unobservable pair where an observer is requested.
+
+    Examples
+    --------
+    >>> dobkit.place_observer([[0.0, 1.0], [0.0, 0.0]], [[0.0, 1.0]], poles=[-1.0, -1.0])
+    Traceback (most recent call last):
+        ...
+    dobkit.ObservabilityError: the pair (A, C) is not observable: ...
+    """
 
 class NumericalError(DobkitError):
-    """A computation that could not be carried out to the stated accuracy (overflow, failed verification)."""
+    """A computation that could not be carried out to the stated accuracy (overflow, failed verification).
+
+    Examples
+    --------
+    >>> dobkit.tf([1.0], [1e-300, 1e300]) * dobkit.tf([1.0], [1e-300, 1e300])
+    Traceback (most recent call last):
+        ...
+    dobkit.NumericalError: ...
+    """
 
 class DivisionByZeroError(DobkitError, ZeroDivisionError):
-    """Division by the zero polynomial or the zero transfer function (also a ZeroDivisionError)."""
+    """Division by the zero polynomial or the zero transfer function (also a ZeroDivisionError).
+
+    Examples
+    --------
+    >>> try:
+    ...     dobkit.tf([1.0], [1.0, 1.0]) / dobkit.tf([0.0], [1.0])
+    ... except ZeroDivisionError as e:
+    ...     print(type(e).__name__, e)
+    DivisionByZeroError division by the zero transfer function
+    """
 
 class InfeasibleError(DobkitError):
-    """Design requirements that no design found meets (or provably none can); the message names the requirement and by how much it is missed."""
+    """Design requirements that no design found meets (or provably none can); the message names the requirement and by how much it is missed.
+
+    Examples
+    --------
+    ``|1 - Q(j)| <= 0.01`` and ``|Q(100 j)| <= 0.01`` need ``tau^2 <= 0.0099`` and
+    ``tau^2 >= 0.0101`` for an order-1 Q:
+
+    >>> s = dobkit.tf("s")
+    >>> dobkit.optimal_q(
+    ...     1 / s, integrators=1, rejection=(1.0, 0.01), roll_off=(100.0, 0.01)
+    ... )
+    Traceback (most recent call last):
+        ...
+    dobkit.InfeasibleError: roll_off |Q(j 100)| <= 0.01 is not met by any order-1 Q ...
+    """
 
 class TimebaseError(DobkitError):
-    """Mixing continuous and discrete systems, or two different sampling times."""
+    """Mixing continuous and discrete systems, or two different sampling times.
+
+    Examples
+    --------
+    >>> dobkit.tf([1.0], [1.0, 1.0]) * dobkit.tf([1.0], [1.0, 1.0], 0.1)
+    Traceback (most recent call last):
+        ...
+    dobkit.TimebaseError: cannot combine systems with different timebases: continuous and dt=0.1
+    """
 
 @disjoint_base
 class TransferFunction:
@@ -147,6 +237,19 @@ class TransferFunction:
         2-D coefficient arrays.
     TypeError
         Inputs that are not numbers.
+
+    Examples
+    --------
+    >>> G = dobkit.tf([1], [0.01, 1])  # Q = 1/(tau s + 1), tau = 10 ms (eq. 24)
+    >>> G
+    TransferFunction([1.0], [0.01, 1.0])
+    >>> G.poles(), G.dcgain()
+    (array([-100.+0.j]), 1.0)
+    >>> float(abs(G.frequency_response([100.0])[0]))  # -3 dB at 1/tau
+    0.7071067811865476
+    >>> s = dobkit.tf("s")
+    >>> (1 / (0.01 * s + 1)).allclose(G)
+    True
     """
 
     __array_ufunc__: None
@@ -240,9 +343,9 @@ class TransferFunction:
     def is_discrete(self) -> bool:
         """True for discrete-time systems."""
     @overload
-    def __call__(self, s: complex) -> complex: ...  # type: ignore[overload-overlap]
+    def __call__(self, s: complex, *rest: Any) -> complex: ...  # type: ignore[overload-overlap]
     @overload
-    def __call__(self, s: npt.ArrayLike) -> npt.NDArray[np.complex128]: ...
+    def __call__(self, s: npt.ArrayLike, *rest: Any) -> npt.NDArray[np.complex128]: ...
     def frequency_response(self, omega: npt.ArrayLike) -> npt.NDArray[np.complex128]:
         """Frequency response ``G(j omega)`` (discrete: ``G(exp(j omega dt))``) as ONE complex array.
 
@@ -326,8 +429,27 @@ class TransferFunction:
         ImproperError
             For an improper transfer function.
         """
-    def to_control(self) -> Any:
-        """A ``control.TransferFunction`` with the same coefficients and timebase."""
+    def to_control(
+        self, *, inputs: str | None = None, outputs: str | None = None, name: str | None = None
+    ) -> Any:
+        """A ``control.TransferFunction`` with the same coefficients and timebase.
+
+        Parameters
+        ----------
+        inputs, outputs : str, optional
+            python-control's signal names (its defaults ``u[0]``, ``y[0]``), e.g. the paper's
+            ``inputs="d", outputs="y"`` for ``H_dy``.
+        name : str, optional
+            The python-control system's name (for ``control.interconnect``).
+
+        Examples
+        --------
+        >>> import control
+        >>> Q = dobkit.design_q(dobkit.tf([1], [2.0, 0, 0]), integrators=2, cutoff=100.0)
+        >>> q = Q.to_control(inputs="d", outputs="d_hat", name="Q")
+        >>> isinstance(q, control.TransferFunction), q.input_labels, q.name
+        (True, ['d'], 'Q')
+        """
     def __add__(self, other: Operand, /) -> TransferFunction:
         """Return self+value."""
     def __radd__(self, other: Operand, /) -> TransferFunction:
@@ -378,6 +500,13 @@ def as_tf(sys: SystemLike, dt: float | None = None) -> TransferFunction:
         For MIMO systems ("SISO only").
     TypeError
         For anything else.
+
+    Examples
+    --------
+    >>> dobkit.as_tf(([1], [1, 1]))
+    TransferFunction([1.0], [1.0, 1.0])
+    >>> dobkit.as_tf(2.5)
+    TransferFunction([2.5], [1.0])
     """
 
 def as_system(sys: SystemLike, dt: float | None = None) -> TransferFunction | StateSpace:
@@ -386,6 +515,13 @@ def as_system(sys: SystemLike, dt: float | None = None) -> TransferFunction | St
     Returns
     -------
     StateSpace or TransferFunction
+
+    Examples
+    --------
+    >>> dobkit.as_system(dobkit.ss(-1.0, 1.0, 1.0, 0.0))
+    StateSpace([[-1.0]], [[1.0]], [[1.0]], [[0.0]])
+    >>> dobkit.as_system(([1], [1, 1]))
+    TransferFunction([1.0], [1.0, 1.0])
     """
 
 def peak_gain(sys: SystemLike) -> tuple[float, float]:
@@ -426,6 +562,18 @@ def peak_gain(sys: SystemLike) -> tuple[float, float]:
     (Tustin ``(z + 1)**k`` factors give exact zeros). No grid can miss a narrow peak, as
     python-control's ``linfnorm`` and log grids do. This is the check of section 2.4, step 5:
     ``||Q||inf`` and ``||1 - Q||inf``.
+
+    Examples
+    --------
+    A lightly damped resonance, ``1/(s^2 + 0.2 s + 1)``: its peak ``1/(2 zeta sqrt(1 - zeta^2))``
+    at ``omega = sqrt(1 - 2 zeta^2)``, with no frequency grid.
+
+    >>> zeta = 0.1
+    >>> gain, omega = dobkit.peak_gain(dobkit.tf([1], [1, 2 * zeta, 1]))
+    >>> bool(abs(gain - 1 / (2 * zeta * np.sqrt(1 - zeta**2))) < 1e-13)  # a few ulps
+    True
+    >>> bool(abs(omega - np.sqrt(1 - 2 * zeta**2)) < 1e-13)
+    True
     """
 
 def hinf_norm(sys: SystemLike) -> tuple[float, float]:
@@ -440,6 +588,16 @@ def hinf_norm(sys: SystemLike) -> tuple[float, float]:
     ------
     UnstableError
         For an unstable system, naming its rightmost pole.
+
+    Examples
+    --------
+    >>> gain, omega = dobkit.hinf_norm(dobkit.tf([1], [1, 0.2, 1]))
+    >>> round(gain, 12)
+    5.025189076296
+    >>> dobkit.hinf_norm(dobkit.tf([1], [1, -1]))  # not stable: no H-infinity norm
+    Traceback (most recent call last):
+        ...
+    dobkit.UnstableError: ...
     """
 
 @final
@@ -453,6 +611,10 @@ class StateSpace:
         ``numpy.atleast_2d``).
     dt : float or None, optional
         Sampling time; ``None`` or ``0`` for continuous time.
+    inputs, outputs : str or sequence of str, optional
+        Names of the inputs and outputs (python-control's ``inputs=``/``outputs=``), kept
+        for :meth:`to_control`; by default python-control's ``u[i]``, ``y[i]``. Operations
+        that make a new system drop them.
 
     Notes
     -----
@@ -468,6 +630,14 @@ class StateSpace:
         Non-square ``A`` or mismatched ``B``, ``C``, ``D``.
     InvalidValueError
         NaN/inf entries, ``dt < 0``.
+
+    Examples
+    --------
+    >>> S = dobkit.ss([[-1.0]], [[1.0]], [[2.0]], [[0.0]])
+    >>> S.to_tf()
+    TransferFunction([2.0], [1.0, 1.0])
+    >>> S.A.shape, S.is_stable()
+    ((1, 1), True)
     """
     def __new__(
         cls,
@@ -476,6 +646,9 @@ class StateSpace:
         C: npt.ArrayLike,
         D: npt.ArrayLike,
         dt: float | None = None,
+        *,
+        inputs: str | Sequence[str] | None = None,
+        outputs: str | Sequence[str] | None = None,
     ) -> StateSpace: ...
     @property
     def A(self) -> npt.NDArray[np.float64]: ...
@@ -531,8 +704,40 @@ class StateSpace:
         (not python-control's ``(mag, phase, omega)``), by Gaussian elimination per frequency
         with Smith division (no underflow at ``omega = 1e-100``); discrete: at ``exp(j omega dt)``.
         """
-    def to_control(self) -> Any:
-        """A ``control.StateSpace`` with the same matrices and timebase."""
+    @property
+    def input_labels(self) -> list[str]:
+        """The inputs' names (python-control's ``u[i]`` unless given)."""
+    @property
+    def output_labels(self) -> list[str]:
+        """The outputs' names (python-control's ``y[i]`` unless given)."""
+    def to_control(
+        self,
+        *,
+        inputs: str | Sequence[str] | None = None,
+        outputs: str | Sequence[str] | None = None,
+        states: str | Sequence[str] | None = None,
+        name: str | None = None,
+    ) -> Any:
+        """A ``control.StateSpace`` with the same matrices, timebase and signal names.
+
+        Parameters
+        ----------
+        inputs, outputs, states : str or sequence of str, optional
+            python-control's signal names; by default the system's own
+            (:attr:`input_labels`, :attr:`output_labels`: ``r, d, xi -> y, y_m, ...`` for
+            :meth:`dobkit.Loop.closed_loop`).
+        name : str, optional
+            The python-control system's name (for ``control.interconnect``).
+
+        Examples
+        --------
+        >>> P = dobkit.tf([1], [2.0, 0, 0])
+        >>> Q = dobkit.design_q(P, integrators=2, cutoff=100.0)
+        >>> loop = dobkit.Loop(P, dob=Q, controller=dobkit.pid(kp=1e3, kd=60.0, tau_f=1e-3))
+        >>> sys = loop.closed_loop().to_control(name="dob_loop")
+        >>> sys.input_labels, sys.output_labels[:3]
+        (['r', 'd', 'xi'], ['y', 'y_m', 'e'])
+        """
     def __reduce__(self) -> tuple[Any, ...]: ...
 
 def place_observer(
@@ -573,35 +778,50 @@ def place_observer(
         Wrong number of poles, or ``C`` with more than one row.
     InvalidValueError
         Complex poles without their conjugates, NaN/inf.
+
+    Examples
+    --------
+    A double integrator's observer with both poles at -10, ``det(sI - A + L C) = (s + 10)^2``:
+
+    >>> dobkit.place_observer([[0.0, 1.0], [0.0, 0.0]], [[1.0, 0.0]], poles=[-10, -10]).ravel()
+    array([ 20., 100.])
     """
 
 @overload
 def c2d(
     sys: QFilter,
     Ts: float,
-    method: Literal["zoh", "tustin"] = "zoh",
+    method: Literal["zoh", "tustin", "bilinear"] = "zoh",
     prewarp: float | None = None,
+    *,
+    prewarp_frequency: float | None = None,
 ) -> QFilter: ...
 @overload
 def c2d(
     sys: StateSpace,
     Ts: float,
-    method: Literal["zoh", "tustin"] = "zoh",
+    method: Literal["zoh", "tustin", "bilinear"] = "zoh",
     prewarp: float | None = None,
+    *,
+    prewarp_frequency: float | None = None,
 ) -> StateSpace: ...
 @overload
 def c2d(
     sys: TransferFunction,
     Ts: float,
-    method: Literal["zoh", "tustin"] = "zoh",
+    method: Literal["zoh", "tustin", "bilinear"] = "zoh",
     prewarp: float | None = None,
+    *,
+    prewarp_frequency: float | None = None,
 ) -> TransferFunction: ...
 @overload
 def c2d(
     sys: SystemLike,
     Ts: float,
-    method: Literal["zoh", "tustin"] = "zoh",
+    method: Literal["zoh", "tustin", "bilinear"] = "zoh",
     prewarp: float | None = None,
+    *,
+    prewarp_frequency: float | None = None,
 ) -> StateSpace | TransferFunction: ...
 
 @final
@@ -627,6 +847,16 @@ class QFilter(TransferFunction):
     cutoff : float or None
     prototype : str
         ``"binomial"``, ``"butterworth"``, ``"poles"`` or ``"denominator"``.
+
+    Examples
+    --------
+    >>> Q = dobkit.design_q(dobkit.tf([1], [2.0, 0, 0]), integrators=2, cutoff=100.0)
+    >>> Q.order, Q.relative_degree, Q.integrators, Q.n_u
+    (3, 2, 2, 0)
+    >>> Q.f  # f_1 .. f_3 of the binomial (s/100 + 1)^3
+    array([3.e-02, 3.e-04, 1.e-06])
+    >>> Q.num  # Q's numerator f_1 s + 1 gives 1 - Q two zeros at s = 0 (eq. 19)
+    array([0.03, 1.  ])
     """
     @property
     def nominal(self) -> TransferFunction:
@@ -751,6 +981,27 @@ def design_q(
         unobservable augmented plant of section 3.4.4).
     ImproperError
         An improper plant.
+
+    Examples
+    --------
+    The mass ``P_n = 1/(m s^2)`` has relative degree 2, so Q needs ``rho_q >= 2``; with
+    ``n_i = 2`` eq. (22) gives ``n_q = 3``:
+
+    >>> P_n = dobkit.tf([1], [2.0, 0, 0])
+    >>> Q = dobkit.design_q(P_n, integrators=2, cutoff=100.0)
+    >>> Q
+    QFilter(order=3, relative_degree=2, integrators=2, n_u=0, prototype="binomial", cutoff=100.0)
+    >>> (1 - Q).zeros_at_dc, (Q / P_n).is_proper()
+    (2, True)
+
+    A non-minimum-phase plant: the RHP zero goes into Q's numerator (``N_u``, eq. 20):
+
+    >>> P_n = dobkit.tf([-0.1, 1], [1, 1, 0])
+    >>> Q = dobkit.design_q(P_n, integrators=1, cutoff=50.0)
+    >>> Q.n_u, Q.zeros()
+    (1, array([10.+0.j]))
+    >>> (Q / P_n).minreal().is_stable()  # Q P_n^-1 cancels the zero exactly
+    True
     """
 
 def _design_q(
@@ -818,6 +1069,19 @@ def dob_loop(
     internal stability of the loop is ``Delta`` Hurwitz (a sampled loop: its roots, in
     delta, inside the image of the unit disc). The sampled loop is the same elimination at
     the sampling instants, every polynomial in delta (docs/digital.md).
+
+    Examples
+    --------
+    >>> P = dobkit.tf([1], [2.0, 0, 0])
+    >>> Q = dobkit.design_q(P, integrators=2, cutoff=100.0)
+    >>> C = dobkit.pid(kp=1e3, kd=60.0, tau_f=1e-3)
+    >>> loop = dobkit.dob_loop(P, Q, C)
+    >>> sorted(loop)
+    ['H_dy', 'H_ry', 'H_xiy', 'L', 'S', 'T', 'char_poly', 'dt']
+    >>> bool(np.all(np.roots(loop["char_poly"][::-1]).real < 0))  # internally stable
+    True
+    >>> (loop["S"] + loop["T"]).minreal().allclose(dobkit.tf([1], [1]))  # S + T = 1
+    True
     """
 
 def feedback_form(Q: QFilter) -> tuple[TransferFunction, TransferFunction]:
@@ -831,6 +1095,16 @@ def feedback_form(Q: QFilter) -> tuple[TransferFunction, TransferFunction]:
     ------
     InvalidValueError
         When ``rho_q != rho_p`` (the restructuring of Fig. 4 is then not possible).
+
+    Examples
+    --------
+    ``Q = 1/(tau s + 1)`` on a mass ``1/(m s^2)`` gives eq. (24)'s feedback form:
+
+    >>> P_n = dobkit.tf([1], [2.0, 0, 0])
+    >>> Q = dobkit.design_q(P_n, integrators=1, cutoff=100.0, relative_degree=2)
+    >>> F, H = dobkit.feedback_form(Q)
+    >>> F.is_proper(), H.is_proper()
+    (True, True)
     """
 
 @final
@@ -870,6 +1144,23 @@ class Uido:
         A generator eigenvalue equal to a plant zero (section 3.1.1).
     InvalidValueError, DimensionError, UnstableError
         Bad generator, bandwidth, pole count or unstable poles.
+
+    Examples
+    --------
+    The UIDO of a mass with a ``1/s^2`` disturbance generator and all observer poles at -100:
+
+    >>> P_n = dobkit.tf([1], [2.0, 0, 0])
+    >>> U = dobkit.Uido(P_n, integrators=2, cutoff=100.0)
+    >>> U
+    Uido(n_p=2, k=2, poles=4)
+    >>> U.L.ravel()
+    array([6.e+04, 4.e+02, 2.e+08, 8.e+06])
+
+    It is the DEF whose Q has ``rho_q = rho_p + 1`` (section 3.3):
+
+    >>> Q = dobkit.design_q(P_n, integrators=2, cutoff=100.0, relative_degree=3)
+    >>> U.Q.allclose(Q)
+    True
     """
     def __new__(
         cls,
@@ -954,6 +1245,23 @@ class Uido:
         ------
         InvalidValueError
             Naming the condition that fails (relative degree, ``N_u``, another plant).
+
+        Examples
+        --------
+        >>> P_n = dobkit.tf([1], [2.0, 0, 0])
+        >>> Q = dobkit.design_q(P_n, integrators=2, cutoff=100.0, relative_degree=3)
+        >>> U = dobkit.Uido.from_def(Q, P_n)
+        >>> U
+        Uido(n_p=2, k=2, poles=4)
+        >>> U.Q.allclose(Q)  # the UIDO's Q is the DEF's (eqs. 59-61)
+        True
+
+        A Q with ``rho_q = rho_p`` (eq. 22's smallest) has no UIDO:
+
+        >>> dobkit.Uido.from_def(dobkit.design_q(P_n, integrators=2, cutoff=100.0), P_n)
+        Traceback (most recent call last):
+            ...
+        dobkit.InvalidValueError: ...
         """
     def observer_ss(self) -> StateSpace:
         """The observer as a :class:`StateSpace` with inputs ``(u, y)`` and outputs
@@ -971,6 +1279,18 @@ class RobotModel:
     """A rigid robot with the dynamics of eq. (63), ``M(q) qdd + C(q, qd) qd + G(q) = tau``: the
     base class of :class:`TwoLinkArm` and :class:`SerialChain`, which share these methods.
     Joint vectors have one finite entry per joint.
+
+    Examples
+    --------
+    >>> from dobkit import robots
+    >>> arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+    >>> q, qd, qdd = np.array([0.3, -0.2]), np.array([1.0, 0.5]), np.array([0.0, 2.0])
+    >>> tau = arm.inverse_dynamics(q, qd, qdd)
+    >>> np.allclose(arm.forward_dynamics(q, qd, tau), qdd)  # eq. (63) both ways
+    True
+    >>> M = arm.mass_matrix(q)
+    >>> np.allclose(tau, M @ qdd + arm.coriolis_matrix(q, qd) @ qd + arm.gravity(q))
+    True
     """
     @property
     def n_joints(self) -> int:
@@ -1010,6 +1330,20 @@ class TwoLinkArm(RobotModel):
     ``q[0]`` is link 1's absolute angle from the x axis, ``q[1]`` link 2's angle relative to
     link 1. The Coriolis matrix is in the Christoffel form, so ``Mdot - 2 C`` is
     skew-symmetric (the property the passivity-based controller of section 4.4 relies on).
+
+    Examples
+    --------
+    >>> from dobkit import robots
+    >>> arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+    >>> q2 = -0.2
+    >>> M = arm.mass_matrix([0.3, q2])
+    >>> m1, m2, l1, c1, c2, I1, I2 = 1.0, 1.0, 0.5, 0.25, 0.25, 0.02, 0.02
+    >>> M11 = m1 * c1**2 + I1 + m2 * (l1**2 + c2**2 + 2 * l1 * c2 * np.cos(q2)) + I2
+    >>> bool(np.isclose(M[0, 0], M11, rtol=1e-15))
+    True
+    >>> chain = arm.to_chain()  # the same arm as a SerialChain (RNEA, CRBA)
+    >>> np.allclose(chain.mass_matrix([0.3, q2]), M, rtol=1e-14)
+    True
     """
     def __new__(
         cls,
@@ -1041,6 +1375,17 @@ class Trajectory:
     """A desired joint trajectory: ``traj(t) -> (q_d, qd_d, qdd_d)``.
 
     Build it with :meth:`sinusoid`, :meth:`quintic` or :meth:`sampled`.
+
+    Examples
+    --------
+    >>> from dobkit import robots
+    >>> traj = robots.Trajectory.sinusoid(c=[0.0, 0.0], a=[0.2, 0.1], w=[2.0, 3.0])
+    >>> q_d, qd_d, qdd_d = traj(0.0)
+    >>> qd_d  # a w
+    array([0.4, 0.3])
+    >>> move = robots.Trajectory.quintic(q0=[0.0], q1=[1.0], t0=0.0, t1=2.0)
+    >>> float(move(1.0)[0][0]), float(move(3.0)[0][0])  # half-way, then held
+    (0.5, 1.0)
     """
     @staticmethod
     def sinusoid(
@@ -1075,6 +1420,18 @@ class Trajectory:
 class TrackingController:
     """The interface shared by the tracking controllers: ``reset(q0, qd0)``, then
     ``step(t, q, qd) -> tau`` once per sample, the desired trajectory evaluated at ``t``.
+
+    Examples
+    --------
+    >>> from dobkit import robots
+    >>> traj = robots.Trajectory.sinusoid(c=[0.0, 0.0], a=[0.2, 0.1], w=[2.0, 3.0])
+    >>> dob = robots.DobTrackingController(
+    ...     mbar=[0.1, 0.05], tau=0.01, zeta=1.0, lam=20.0, trajectory=traj, dt=1e-3
+    ... )
+    >>> dob.reset([0.0, 0.0], [0.0, 0.0])
+    >>> tau = dob.step(0.0, [0.0, 0.0], [0.0, 0.0])  # one sample's torque
+    >>> tau.shape
+    (2,)
     """
     @property
     def n_joints(self) -> int:
@@ -1142,6 +1499,20 @@ class DobTrackingController(TrackingController):
         required (the filter must be sampled at least once per time constant). It is not
         enough for a stable sampled loop on a coupled robot: check
         :meth:`~TrackingController.fast_mode_gain` ``< 2`` along the motion.
+
+    Examples
+    --------
+    >>> from dobkit import robots
+    >>> arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+    >>> traj = robots.Trajectory.sinusoid(c=[0.0, 0.0], a=[0.2, 0.1], w=[2.0, 3.0])
+    >>> dob = robots.DobTrackingController(
+    ...     mbar=[0.1, 0.05], tau=0.01, zeta=1.0, lam=20.0, trajectory=traj, dt=1e-3
+    ... )
+    >>> run = robots.simulate(arm, dob, t_final=0.5, dt=1e-3)
+    >>> run["e"].shape  # (joints, samples)
+    (2, 500)
+    >>> bool(np.abs(run["e"]).max() < 0.03)
+    True
     """
     def __new__(
         cls,
@@ -1162,6 +1533,22 @@ class PassivityController(TrackingController):
 
     Build the one equal to a DOB controller with :func:`equivalent_passivity`; constructed
     directly, its integrator takes forward-Euler steps of ``dt``.
+
+    Examples
+    --------
+    The passivity controller equal to a DOB controller (section 4.4) tracks identically:
+
+    >>> from dobkit import robots
+    >>> arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+    >>> traj = robots.Trajectory.sinusoid(c=[0.0, 0.0], a=[0.2, 0.1], w=[2.0, 3.0])
+    >>> dob = robots.DobTrackingController(
+    ...     mbar=[0.1, 0.05], tau=0.01, zeta=1.0, lam=20.0, trajectory=traj, dt=1e-3
+    ... )
+    >>> passivity = robots.equivalent_passivity(dob)
+    >>> a = robots.simulate(arm, dob, t_final=0.5, dt=1e-3)
+    >>> b = robots.simulate(arm, passivity, t_final=0.5, dt=1e-3)
+    >>> bool(np.abs(a["q"] - b["q"]).max() < 1e-14)
+    True
     """
     def __new__(
         cls,
@@ -1179,6 +1566,18 @@ class PassivityController(TrackingController):
 class ComputedTorqueController(TrackingController):
     """Computed torque without a DOB: ``u = M_hat u_a + C_hat qd + G_hat`` with the tracking law
     of eq. (71) as ``u_a`` (the baseline the DOB is measured against).
+
+    Examples
+    --------
+    With the exact model, computed torque tracks to the sampling error:
+
+    >>> from dobkit import robots
+    >>> arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+    >>> traj = robots.Trajectory.sinusoid(c=[0.0, 0.0], a=[0.2, 0.1], w=[2.0, 3.0])
+    >>> ctc = robots.ComputedTorqueController(zeta=1.0, lam=20.0, trajectory=traj, model=arm)
+    >>> run = robots.simulate(arm, ctc, t_final=0.5, dt=1e-3)
+    >>> bool(np.abs(run["e"]).max() < 1e-5)
+    True
     """
     def __new__(
         cls,
@@ -1193,6 +1592,16 @@ class ComputedTorqueController(TrackingController):
 class PdController(TrackingController):
     """Independent-joint PD ``u = K_p (q_d - q) + K_d (qd_d - qd)``, plus ``G_hat(q)`` when a
     model is given.
+
+    Examples
+    --------
+    >>> from dobkit import robots
+    >>> arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+    >>> traj = robots.Trajectory.sinusoid(c=[0.0, 0.0], a=[0.2, 0.1], w=[2.0, 3.0])
+    >>> pd = robots.PdController(kp=[100.0, 50.0], kd=[20.0, 10.0], trajectory=traj, model=arm)
+    >>> run = robots.simulate(arm, pd, t_final=0.5, dt=1e-3)
+    >>> bool(np.abs(run["e"][:, -1]).max() < 0.01)
+    True
     """
     def __new__(
         cls,
@@ -1208,6 +1617,20 @@ def equivalent_passivity(dob: DobTrackingController) -> PassivityController:
     gain ``Mbar (1 - e^(-dt/tau)) / dt`` (eq. 69's ``Mbar/tau`` as ``dt -> 0``), a forward-Euler
     ``qd_r`` integrator, and the initial ``qd_r`` that makes
     the two produce the same torques from the current state on.
+
+    Examples
+    --------
+    >>> from dobkit import robots
+    >>> arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+    >>> traj = robots.Trajectory.sinusoid(c=[0.0, 0.0], a=[0.2, 0.1], w=[2.0, 3.0])
+    >>> dob = robots.DobTrackingController(
+    ...     mbar=[0.1, 0.05], tau=0.01, zeta=1.0, lam=20.0, trajectory=traj, dt=1e-3
+    ... )
+    >>> passivity = robots.equivalent_passivity(dob)
+    >>> a = robots.simulate(arm, dob, t_final=0.5, dt=1e-3)
+    >>> b = robots.simulate(arm, passivity, t_final=0.5, dt=1e-3)
+    >>> bool(np.abs(a["tau"] - b["tau"]).max() < 1e-12)
+    True
     """
 
 def simulate(
@@ -1250,11 +1673,26 @@ def simulate(
 
     Returns
     -------
-    dict
+    dobkit.robots.RobotResult
         ``t`` (N,), ``q``, ``qd``, ``tau``, ``e = q - q_d``, ``d_hat`` as ``(n_joints, N)``
-        (those of ``signals``).
+        (those of ``signals``). The extension's own function returns them as a dict, which
+        :func:`dobkit.robots.simulate` wraps.
         ``d_hat`` has Fig. 2's sign (the DOB's plant sees ``u + d_in``): a load ``d`` of eq.
         (63) is estimated as ``-d``.
+
+    Examples
+    --------
+    >>> from dobkit import robots
+    >>> arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+    >>> traj = robots.Trajectory.sinusoid(c=[0.0, 0.0], a=[0.2, 0.1], w=[2.0, 3.0])
+    >>> dob = robots.DobTrackingController(
+    ...     mbar=[0.1, 0.05], tau=0.01, zeta=1.0, lam=20.0, trajectory=traj, dt=1e-3
+    ... )
+    >>> run = robots.simulate(arm, dob, t_final=0.5, dt=1e-3, coulomb=[0.5, 0.2])
+    >>> sorted(run)
+    ['d_hat', 'e', 'q', 'qd', 't', 'tau']
+    >>> run["q"].shape, run["t"][:2]
+    ((2, 500), array([0.   , 0.001]))
     """
 
 def simulate_robots(
@@ -1384,6 +1822,14 @@ def pid(
     -------
     TransferFunction
         With the factors ``s`` / ``(tau_f s + 1)`` cancelled exactly where a gain is zero.
+
+    Examples
+    --------
+    >>> C = dobkit.pid(kp=2.0, ki=1.0)
+    >>> C
+    TransferFunction([2.0, 1.0], [1.0, 0.0])
+    >>> dobkit.pid(kp=1e3, kd=60.0, tau_f=1e-3).is_proper()
+    True
     """
 
 @final
@@ -1415,6 +1861,22 @@ class SerialChain(RobotModel):
     Recursive Newton-Euler for ``inverse_dynamics``, composite rigid bodies for ``M``, and the
     Christoffel-form ``C`` from the exact derivatives of ``M`` (``Mdot = C + C^T``: the
     skew-symmetry of ``Mdot - 2 C`` the passivity argument of section 4.4 needs).
+
+    Examples
+    --------
+    A pendulum: one link of 1 kg with its centre of mass 0.5 m below a y-axis joint.
+
+    >>> from dobkit import robots
+    >>> pendulum = robots.SerialChain(
+    ...     pos=[[0.0, 0.0, 0.0]], rot=[np.eye(3)], axis=[[0.0, 1.0, 0.0]],
+    ...     mass=[1.0], com=[[0.0, 0.0, -0.5]], inertia=[0.01 * np.eye(3)],
+    ... )
+    >>> pendulum
+    SerialChain(n_joints=1, mass=[1.0])
+    >>> float(pendulum.mass_matrix([0.3])[0, 0])  # I + m l^2
+    0.26
+    >>> bool(np.isclose(pendulum.gravity([0.3])[0], 1.0 * 9.81 * 0.5 * np.sin(0.3), rtol=1e-15))
+    True
     """
     def __new__(
         cls,

@@ -31,6 +31,14 @@ class CCode:
         The C prefix: ``NAME_state``, ``NAME_init``, ``NAME_step``.
     header, source : str
         The contents of ``NAME.h`` and ``NAME.c``.
+
+    Examples
+    --------
+    >>> P_d = dobkit.c2d(dobkit.tf([1], [2.0, 0, 0]), 1e-3)  # ZOH image of 1/(2 s^2)
+    >>> Q = dobkit.design_q(P_d, integrators=2, cutoff=100.0)
+    >>> code = dobkit.codegen.to_c(Q, name="servo_dob", real="float")
+    >>> code.name, "float servo_dob_step(" in code.header
+    ('servo_dob', True)
     """
 
     name: str
@@ -86,6 +94,14 @@ def to_c(dob: QFilter, *, name: str = "dob", real: Literal["double", "float"] = 
     InvalidValueError
         ``rho_q = 0`` in z (a Tustin image: ``d_hat[k]`` would need ``u[k]``), a name that is
         not a C identifier, or ``real`` not one of the two.
+
+    Examples
+    --------
+    >>> P_d = dobkit.c2d(dobkit.tf([1], [2.0, 0, 0]), 1e-3)  # ZOH image of 1/(2 s^2)
+    >>> Q = dobkit.design_q(P_d, integrators=2, cutoff=100.0)
+    >>> code = dobkit.codegen.to_c(Q, name="dob")
+    >>> "double dob_step(dob_state *s, double y, double u_prev);" in code.header
+    True
     """
     if not isinstance(dob, QFilter):
         raise TypeError(f"to_c: expected a discrete dobkit QFilter, got {type(dob).__name__}")
@@ -110,6 +126,14 @@ def to_rust(dob: QFilter) -> str:
     -------
     str
         The module's source.
+
+    Examples
+    --------
+    >>> P_d = dobkit.c2d(dobkit.tf([1], [2.0, 0, 0]), 1e-3)  # ZOH image of 1/(2 s^2)
+    >>> Q = dobkit.design_q(P_d, integrators=2, cutoff=100.0)
+    >>> source = dobkit.codegen.to_rust(Q)
+    >>> "#![no_std]" in source or "no_std" in source
+    True
     """
     if not isinstance(dob, QFilter):
         raise TypeError(f"to_rust: expected a discrete dobkit QFilter, got {type(dob).__name__}")
@@ -130,6 +154,18 @@ def estimate(dob: QFilter, y: npt.ArrayLike, u_prev: npt.ArrayLike) -> npt.NDArr
     -------
     numpy.ndarray
         ``d_hat``, one value per sample.
+
+    Examples
+    --------
+    A constant force of 1 N on the mass from rest, ``y = (k T)^2 / 4`` exactly under ZOH: the
+    estimate settles at the force.
+
+    >>> P_d = dobkit.c2d(dobkit.tf([1], [2.0, 0, 0]), 1e-3)  # ZOH image of 1/(2 s^2)
+    >>> Q = dobkit.design_q(P_d, integrators=2, cutoff=100.0)
+    >>> k = np.arange(2000)
+    >>> d_hat = dobkit.codegen.estimate(Q, (k * 1e-3) ** 2 / 4, np.zeros(k.size))
+    >>> bool(abs(d_hat[-1] - 1.0) < 1e-9)
+    True
     """
     if not isinstance(dob, QFilter):
         raise TypeError(f"estimate: expected a discrete dobkit QFilter, got {type(dob).__name__}")
@@ -166,6 +202,16 @@ def float_error_bound(dob: QFilter, y: npt.ArrayLike, u_prev: npt.ArrayLike) -> 
     NumericalError
         The impulse response does not decay within 5e7 samples (poles too close to ``z = 1``
         for this bound).
+
+    Examples
+    --------
+    >>> P_d = dobkit.c2d(dobkit.tf([1], [2.0, 0, 0]), 1e-3)  # ZOH image of 1/(2 s^2)
+    >>> Q = dobkit.design_q(P_d, integrators=2, cutoff=100.0)
+    >>> k = np.arange(2000)
+    >>> y, u = (k * 1e-3) ** 2 / 4, np.zeros(k.size)
+    >>> bound = dobkit.codegen.float_error_bound(Q, y, u)
+    >>> round(bound, 2)  # N: the float code may differ from the double code by this much
+    0.27
     """
     if not isinstance(dob, QFilter):
         raise TypeError(

@@ -6,6 +6,7 @@ this module assembles them into the design object and its named checks.
 
 from __future__ import annotations
 
+import html
 from dataclasses import dataclass
 from typing import Any
 
@@ -22,7 +23,16 @@ __all__ = ["Check", "DefDesign", "design_def", "stable_cutoffs"]
 
 @dataclass(frozen=True)
 class Check:
-    """One design check: ``passed`` is ``value`` compared with ``limit`` as ``rule`` says."""
+    """One design check: ``passed`` is ``value`` compared with ``limit`` as ``rule`` says.
+
+    Examples
+    --------
+    >>> P_n = dobkit.tf([1], [2.0, 0, 0])
+    >>> C = dobkit.pid(kp=1e3, kd=60.0, tau_f=1e-3)
+    >>> check = dobkit.design_def(P_n, cutoff=100.0, integrators=2, controller=C).checks()[0]
+    >>> check
+    Check(name='rho_q >= rho_p', value=2, limit=2, rule='>=', passed=True, note='')
+    """
 
     name: str
     value: float
@@ -70,6 +80,18 @@ class DefDesign:
 
     Built by :func:`design_def`. Attributes ``Q`` (a :class:`QFilter`), ``plant`` (P_n) and
     ``controller`` (C or None).
+
+    Examples
+    --------
+    >>> P_n = dobkit.tf([1], [2.0, 0, 0])
+    >>> C = dobkit.pid(kp=1e3, kd=60.0, tau_f=1e-3)
+    >>> design = dobkit.design_def(P_n, cutoff=100.0, integrators=2, controller=C)
+    >>> design.is_internally_stable()
+    True
+    >>> loop = design.closed_loop()
+    >>> gain, omega = dobkit.peak_gain(loop["S"])  # the overall sensitivity's peak
+    >>> bool(1.0 < gain < 2.0)
+    True
     """
 
     def __init__(self, plant: Any, Q: QFilter, controller: Any = None) -> None:
@@ -79,6 +101,20 @@ class DefDesign:
 
     def __repr__(self) -> str:
         return f"DefDesign(Q={self.Q!r}, controller={'None' if self.controller is None else 'C'})"
+
+    def _repr_html_(self) -> str:
+        """The design and its checks (section 2.4) as a table, for notebooks."""
+        rows = "".join(
+            f"<tr><td>{'pass' if c.passed else '<b>FAIL</b>'}</td><td>{html.escape(c.name)}</td>"
+            f"<td>{c.value:.6g}</td><td>{html.escape(c.rule)} {c.limit:.6g}</td>"
+            f"<td>{html.escape(c.note)}</td></tr>"
+            for c in self.checks()
+        )
+        return (
+            f"<p><b>DefDesign</b>: {html.escape(repr(self.Q))}</p>"
+            "<table><thead><tr><th></th><th>check</th><th>value</th><th>limit</th>"
+            f"<th>note</th></tr></thead><tbody>{rows}</tbody></table>"
+        )
 
     def _true(self, P: Any) -> Any:
         """The true plant of the loop: ``P``, or the nominal with Q's computation delay."""
@@ -443,6 +479,17 @@ def design_def(
     controller C of Fig. 2 (needed for the overall sensitivities and the separation checks).
     A discrete ``plant`` (the ZOH image) gives the sampled design, ``delay`` its computation
     delay in samples; the loop checks then run in z (docs/digital.md).
+
+    Examples
+    --------
+    >>> P_n = dobkit.tf([1], [2.0, 0, 0])
+    >>> C = dobkit.pid(kp=1e3, kd=60.0, tau_f=1e-3)
+    >>> design = dobkit.design_def(P_n, cutoff=100.0, integrators=2, controller=C)
+    >>> design.Q
+    QFilter(order=3, relative_degree=2, integrators=2, n_u=0, prototype="binomial", cutoff=100.0)
+    >>> failed = [c.name for c in design.checks() if not c.passed]
+    >>> failed
+    []
     """
     Q = design_q(
         plant,

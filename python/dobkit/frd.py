@@ -92,6 +92,12 @@ def as_frd(data: Any) -> FrequencyData:
 
     Accepts itself, a SISO ``control.FrequencyResponseData``, an ``(omega, H)`` pair, or a list
     of those on one grid.
+
+    Examples
+    --------
+    >>> w = np.logspace(-1, 2, 50)
+    >>> dobkit.frd.as_frd((w, 1 / (1j * w + 1)))
+    FrequencyData(1 measurement(s), 50 frequencies, 0.1..100 rad/s)
     """
     if isinstance(data, FrequencyData):
         return data
@@ -162,6 +168,15 @@ class FrdLoop:
     S, T, L : ndarray
         ``(n_measurements, n_omega)``: sensitivity, complementary sensitivity and the loop
         gain broken at the plant input, ``L = P (Q P_n^-1 + C) / (1 - Q)``.
+
+    Examples
+    --------
+    >>> s = dobkit.tf("s")
+    >>> q = dobkit.design_q(1 / s, cutoff=10.0)
+    >>> w = np.logspace(-2, 3, 400)
+    >>> loop = dobkit.frd_loop((w, 1 / (1.3j * w)), q, 2.0)
+    >>> loop.S.shape, bool(np.allclose(loop.S + loop.T, 1.0))
+    ((1, 400), True)
     """
 
     omega: npt.NDArray[np.float64]
@@ -230,6 +245,15 @@ class FrdAnalysis:
         check of section 2.4 on the data.
     envelope : ndarray
         ``max_k |Delta_k|`` at each frequency (what :func:`fit_weight` bounds).
+
+    Examples
+    --------
+    >>> s = dobkit.tf("s")
+    >>> q = dobkit.design_q(1 / s, cutoff=10.0)
+    >>> w = np.logspace(-2, 3, 400)
+    >>> a = dobkit.frd_analysis((w, 1 / (1.3j * w)), q, 2.0)
+    >>> a.S_peak.shape, a.passed
+    ((1, 2), True)
     """
 
     omega: npt.NDArray[np.float64]
@@ -302,6 +326,15 @@ class NyquistVerdict:
         A closed-loop pole at ``s = 0``: the plant's integrator cancelled by a zero of the model
         part at ``s = 0`` (e.g. a DOB on an integrating nominal without a controller), which
         no encirclement count can see; ``stable`` is then False.
+
+    Examples
+    --------
+    >>> s = dobkit.tf("s")
+    >>> q = dobkit.design_q(1 / s, cutoff=10.0)
+    >>> w = np.logspace(-2, 3, 400)
+    >>> (verdict,) = dobkit.nyquist_stability((w, 1 / (1.3j * w)), q, 2.0)
+    >>> verdict.stable, verdict.encirclements, verdict.integrators
+    (True, 0, 2)
     """
 
     stable: bool
@@ -351,6 +384,16 @@ def nyquist_stability(
         its gain), where ``|L| > 2`` if the loop has integrators, and end where ``|L| < 0.5``.
         Two neighbouring points may not turn ``1 + L`` by more than 90 degrees. The message
         names the frequency.
+
+    Examples
+    --------
+    A mass 30 % heavier than its nominal ``1/s``, measured on 400 frequencies:
+
+    >>> s = dobkit.tf("s")
+    >>> q = dobkit.design_q(1 / s, cutoff=10.0)
+    >>> w = np.logspace(-2, 3, 400)
+    >>> [v.stable for v in dobkit.nyquist_stability((w, 1 / (1.3j * w)), q, 2.0)]
+    [True]
     """
     d = _with_delay(as_frd(P), delay)
     n_int = None if integrators is None else _count(integrators, "integrators")
@@ -369,7 +412,15 @@ def _count(value: Any, name: str) -> int:
 
 
 def multiplicative_uncertainty(P: Any, nominal: Any) -> npt.NDArray[np.float64]:
-    """``|P / P_n - 1|`` on the data, one row per measurement (``P = P_n (1 + Delta)``)."""
+    """``|P / P_n - 1|`` on the data, one row per measurement (``P = P_n (1 + Delta)``).
+
+    Examples
+    --------
+    >>> w = np.logspace(-2, 3, 400)
+    >>> delta = dobkit.multiplicative_uncertainty((w, 1 / (1.3j * w)), dobkit.tf([1], [1, 0]))
+    >>> delta.shape, bool(np.allclose(delta, 1 - 1 / 1.3))  # |1/1.3 - 1| everywhere
+    ((1, 400), True)
+    """
     d = as_frd(P)
     return np.asarray(_core._uncertainty(d.omega, d.H, as_tf(nominal)))
 

@@ -8,6 +8,7 @@ it, and only ``to_control`` imports it.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 from dobkit._core import StateSpace, TransferFunction, as_system, as_tf
@@ -15,18 +16,42 @@ from dobkit._core import StateSpace, TransferFunction, as_system, as_tf
 __all__ = ["as_system", "as_tf", "ss", "tf", "to_control"]
 
 
-def to_control(sys: TransferFunction | StateSpace) -> Any:
+def to_control(sys: TransferFunction | StateSpace, **names: Any) -> Any:
     """The python-control system with the same coefficients (matrices) and timebase.
 
-    The same as ``sys.to_control()``; imports ``control`` (a dependency of the ``test``
-    extra, or install ``control``).
+    The same as ``sys.to_control(**names)``; imports ``control`` (a dependency of the
+    ``test`` extra, or install ``control``).
+
+    Parameters
+    ----------
+    sys : TransferFunction or StateSpace
+    **names
+        ``inputs=``, ``outputs=``, ``name=`` (and ``states=`` for a state space): the
+        python-control system's signal names, as :meth:`TransferFunction.to_control` and
+        :meth:`StateSpace.to_control` take them.
+
+    Returns
+    -------
+    control.TransferFunction or control.StateSpace
+
+    Examples
+    --------
+    >>> G = dobkit.tf([1], [0.01, 1])
+    >>> H = dobkit.to_control(G)
+    >>> type(H).__module__, H.dt
+    ('control.xferfcn', 0.0)
+    >>> back = dobkit.as_tf(H)
+    >>> bool(np.array_equal(back.num, G.num) and np.array_equal(back.den, G.den))  # exact
+    True
+    >>> dobkit.to_control(G, inputs="d", outputs="y").output_labels
+    ['y']
     """
     if not isinstance(sys, (TransferFunction, StateSpace)):
         raise TypeError(
             f"to_control: expected a dobkit TransferFunction or StateSpace, got "
             f"{type(sys).__name__}"
         )
-    return sys.to_control()
+    return sys.to_control(**names)
 
 
 def tf(*args: Any, dt: float | None = None, tol: float | None = None) -> TransferFunction:
@@ -61,6 +86,16 @@ def tf(*args: Any, dt: float | None = None, tol: float | None = None) -> Transfe
     Returns
     -------
     TransferFunction
+
+    Examples
+    --------
+    >>> dobkit.tf([1], [0.01, 1])
+    TransferFunction([1.0], [0.01, 1.0])
+    >>> dobkit.tf([1], [1, -0.5], 1e-3).dt  # positional dt, as control.tf
+    0.001
+    >>> s = dobkit.tf("s")
+    >>> (1 / (0.01 * s + 1)).den
+    array([0.01, 1.  ])
     """
     g = _tf(*args, dt=dt)
     return g if tol is None else g.strip_leading(tol)
@@ -96,21 +131,56 @@ def _tf(*args: Any, dt: float | None = None) -> TransferFunction:
     raise TypeError(f"tf() takes 1 to 3 positional arguments, got {len(args)}")
 
 
-def ss(*args: Any, dt: float | None = None) -> StateSpace:
+def ss(
+    *args: Any,
+    dt: float | None = None,
+    inputs: str | Sequence[str] | None = None,
+    outputs: str | Sequence[str] | None = None,
+) -> StateSpace:
     """Creates a state-space system, like ``control.ss``.
 
     It takes the forms of ``control.ss``:
 
-    ``ss(A, B, C, D)``
-        Matrices (scalars and 1-D sequences as ``numpy.atleast_2d``).
+    ``ss(A, B, C, D)``, ``ss(A, B, C, D, dt)``
+        Matrices (scalars and 1-D sequences as ``numpy.atleast_2d``), the sampling time
+        positional or ``dt=``.
     ``ss(sys)``
-        A dobkit or python-control state space, or a transfer function (realised in the
-        observer canonical form of eqs. 34-38).
+        A dobkit, python-control or scipy.signal state space, or a transfer function
+        (realised in the observer canonical form of eqs. 34-38).
+
+    Parameters
+    ----------
+    dt : float or None, optional
+        Sampling time; ``None`` (or 0) for continuous time.
+    inputs, outputs : str or sequence of str, optional
+        Signal names, kept for :meth:`StateSpace.to_control` (python-control's keywords).
+
+    Returns
+    -------
+    StateSpace
+
+    Examples
+    --------
+    >>> S = dobkit.ss([[0.0, 1.0], [0.0, 0.0]], [[0.0], [0.5]], [[1.0, 0.0]], [[0.0]])
+    >>> S.to_tf().allclose(dobkit.tf([1], [2.0, 0.0, 0.0]))  # 1/(2 s^2)
+    True
+    >>> dobkit.ss(dobkit.tf([1], [1, 1])).A
+    array([[-1.]])
+    >>> dobkit.ss(-1.0, 1.0, 1.0, 0.0, inputs="u", outputs="y").to_control().input_labels
+    ['u']
     """
-    if len(args) == 4:
-        return StateSpace(*args, dt=dt)
+    if len(args) in (4, 5):
+        if len(args) == 5:
+            if dt is not None:
+                raise TypeError("ss(A, B, C, D, dt): give dt positionally or by keyword, not both")
+            dt = args[4]
+        A, B, C, D = args[:4]
+        return StateSpace(A, B, C, D, dt=dt, inputs=inputs, outputs=outputs)
     if len(args) == 1:
         (arg,) = args
         converted = as_system(arg, dt=dt)
-        return converted if isinstance(converted, StateSpace) else converted.to_ss()
-    raise TypeError(f"ss() takes 1 or 4 positional arguments, got {len(args)}")
+        sys = converted if isinstance(converted, StateSpace) else converted.to_ss()
+        if inputs is None and outputs is None:
+            return sys
+        return StateSpace(sys.A, sys.B, sys.C, sys.D, sys.dt, inputs=inputs, outputs=outputs)
+    raise TypeError(f"ss() takes 1, 4 or 5 positional arguments, got {len(args)}")

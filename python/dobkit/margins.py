@@ -38,6 +38,12 @@ class Margins:
         ``min |1 + L|``, the distance of the Nyquist curve from -1.
     gain_omega, phase_omega, delay_omega, modulus_omega : float
         Where each occurs.
+
+    Examples
+    --------
+    >>> m = dobkit.margins(dobkit.tf([1.0], [1e-3, 0.0]))  # L = 1/(tau s)
+    >>> m.phase, m.gain  # no phase crossover: an infinite gain margin
+    (90.0, inf)
     """
 
     gain: float

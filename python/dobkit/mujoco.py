@@ -13,6 +13,7 @@ from dobkit import _core
 from dobkit._args import real, require
 from dobkit._core import SerialChain, TwoLinkArm
 from dobkit.exceptions import InvalidValueError
+from dobkit.robots import RobotResult
 
 __all__ = ["from_mujoco", "load", "run_controller", "to_mjcf"]
 
@@ -69,8 +70,17 @@ def to_mjcf(robot: TwoLinkArm | SerialChain, *, timestep: float = 1e-3) -> str:
     Explicit inertials, no contacts, damping, armature or friction loss, RK4 integration and
     one motor per joint with gear 1 and no control range, so that MuJoCo's ``qM`` and
     ``qfrc_bias`` are the robot's ``M(q)`` and ``C(q, qd) qd + G(q)`` (eq. 63). A
-    :class:`~dobkit.robots.TwoLinkArm` is written as its :meth:`~dobkit.robots.TwoLinkArm.to_chain`: it moves in the x-y
-    plane with gravity along -y.
+    :class:`~dobkit.robots.TwoLinkArm` is written as its
+    :meth:`~dobkit.robots.TwoLinkArm.to_chain`: it moves in the x-y plane with gravity along
+    -y.
+
+    Examples
+    --------
+    >>> from dobkit import mujoco, robots
+    >>> arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+    >>> xml = mujoco.to_mjcf(arm, timestep=1e-3)
+    >>> 'integrator="RK4"' in xml
+    True
     """
     timestep = real(timestep, "timestep")
     if timestep <= 0:
@@ -83,7 +93,16 @@ def to_mjcf(robot: TwoLinkArm | SerialChain, *, timestep: float = 1e-3) -> str:
 
 
 def load(robot: TwoLinkArm | SerialChain, **kwargs: Any) -> tuple[Any, Any]:
-    """``(model, data)`` of :func:`to_mjcf`'s model (imports mujoco)."""
+    """``(model, data)`` of :func:`to_mjcf`'s model (imports mujoco).
+
+    Examples
+    --------
+    >>> from dobkit import mujoco, robots
+    >>> arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+    >>> model, data = mujoco.load(arm)
+    >>> model.nv
+    2
+    """
     import mujoco
 
     model = mujoco.MjModel.from_xml_string(to_mjcf(robot, **kwargs))
@@ -97,7 +116,7 @@ def _require_model(model: Any, name: str = "model") -> Any:
 
 
 def from_mujoco(model: Any) -> SerialChain:
-    """The :class:`~dobkit.robots.SerialChain` of a MuJoCo model whose joints are hinges in one serial chain.
+    """The :class:`~dobkit.robots.SerialChain` of a MuJoCo model of hinges in one serial chain.
 
     Reads ``body_pos``/``body_quat`` (link frames), ``jnt_axis``/``jnt_pos`` (joint axes),
     ``body_mass``, ``body_ipos`` and ``body_inertia`` rotated by ``body_iquat`` (inertia
@@ -116,6 +135,16 @@ def from_mujoco(model: Any) -> SerialChain:
     InvalidValueError
         For a joint that is not a hinge (naming it and its type), a body with several joints,
         a tree that branches, armature, a nonzero ``ref``, or a model without hinges.
+
+    Examples
+    --------
+    >>> from dobkit import mujoco, robots
+    >>> arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+    >>> model, data = mujoco.load(arm)
+    >>> chain = mujoco.from_mujoco(model)
+    >>> q = np.array([0.3, -0.2])
+    >>> bool(np.allclose(chain.mass_matrix(q), arm.mass_matrix(q), rtol=1e-12))
+    True
     """
     import warnings
 
@@ -254,7 +283,7 @@ def run_controller(
     t_final: float,
     dt: float | None = None,
     disturbance: Any = None,
-) -> dict[str, np.ndarray]:
+) -> RobotResult:
     """Run a dobkit controller on a MuJoCo model.
 
     Per step ``mj_forward``, the torque from ``controller.step(k dt, qpos, qvel)``, then
@@ -271,8 +300,26 @@ def run_controller(
 
     Returns
     -------
-    dict
+    dobkit.robots.RobotResult
         ``t`` (N,), ``q``, ``qd``, ``tau`` as ``(n_joints, N)``.
+
+    Examples
+    --------
+    The DOB controller of section 4 on the arm in MuJoCo, against dobkit's own run from the same
+    state:
+
+    >>> from dobkit import mujoco, robots
+    >>> arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+    >>> traj = robots.Trajectory.sinusoid(c=[0.0, 0.0], a=[0.2, 0.1], w=[2.0, 3.0])
+    >>> dob = robots.DobTrackingController(
+    ...     mbar=[0.1, 0.05], tau=0.01, zeta=1.0, lam=20.0, trajectory=traj, dt=1e-3
+    ... )
+    >>> model, data = mujoco.load(arm)
+    >>> data.qvel[:] = traj(0.0)[1]  # start on the trajectory, as robots.simulate does
+    >>> run = mujoco.run_controller(model, data, dob, t_final=0.5)
+    >>> ours = robots.simulate(arm, dob, t_final=0.5, dt=1e-3)
+    >>> bool(np.abs(run["q"] - ours["q"]).max() < 1e-12)
+    True
     """
     import mujoco
 
@@ -312,4 +359,5 @@ def run_controller(
             applied -= np.asarray(disturbance(k * dt, q[:, k], qd[:, k]))
         data.qfrc_applied[:] = applied
         mujoco.mj_step(model, data)
-    return {"t": dt * np.arange(steps), "q": q, "qd": qd, "tau": tau}
+    t = np.asarray(dt * np.arange(steps), dtype=np.float64)
+    return RobotResult(t, {"q": q, "qd": qd, "tau": tau})

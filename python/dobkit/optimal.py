@@ -56,6 +56,18 @@ class RequirementCheck:
         is the smallest pole magnitude).
     active : bool
         The requirement limits the design (``value`` within 1e-4 of the bound).
+
+    Examples
+    --------
+    >>> s = dobkit.tf("s")
+    >>> q, report = dobkit.optimal_q(
+    ...     1 / (2 * s**2), integrators=2, rejection=(1.0, 0.03), roll_off=(100.0, 0.01)
+    ... )
+    >>> check = report.checks[0]
+    >>> check.kind, check.holds, check.active
+    ('rejection', True, True)
+    >>> bool(abs(abs(1 - q.frequency_response([1.0])[0]) - check.value) < 1e-15)
+    True
     """
 
     kind: str
@@ -104,6 +116,17 @@ class OptimalReport:
         The iteration stopped at a stationary point (not at ``max_iter``).
     certified : bool
         Every requirement holds exactly: the certificate of the result.
+
+    Examples
+    --------
+    >>> s = dobkit.tf("s")
+    >>> q, report = dobkit.optimal_q(
+    ...     1 / (2 * s**2), integrators=2, rejection=(1.0, 0.03), roll_off=(100.0, 0.01)
+    ... )
+    >>> report.converged, report.initial_prototype
+    (True, 'butterworth')
+    >>> abs(report.q_peak[0] - dobkit.peak_gain(q)[0]) < 1e-12  # exact, not the grid's
+    True
     """
 
     objective: float
@@ -144,7 +167,17 @@ class OptimalReport:
 
 
 class OptimalQ(NamedTuple):
-    """The result of :func:`optimal_q`: ``q, report = dobkit.optimal_q(...)``."""
+    """The result of :func:`optimal_q`: ``q, report = dobkit.optimal_q(...)``.
+
+    Examples
+    --------
+    >>> s = dobkit.tf("s")
+    >>> q, report = dobkit.optimal_q(
+    ...     1 / (2 * s**2), integrators=2, rejection=(1.0, 0.03), roll_off=(100.0, 0.01)
+    ... )
+    >>> q.order, report.certified
+    (3, True)
+    """
 
     q: QFilter
     report: OptimalReport

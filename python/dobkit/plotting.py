@@ -23,6 +23,13 @@ def default_omega(systems: Sequence[Any], points: int = 600) -> np.ndarray:
     The poles and zeros of a discrete system count at their continuous equivalents
     ``|ln z| / dt`` (``|z|`` is not a frequency); the grid of discrete systems ends at the
     smallest ``pi/dt``, where their responses end.
+
+    Examples
+    --------
+    >>> from dobkit import plotting
+    >>> w = plotting.default_omega([dobkit.tf([1], [0.01, 1])], points=5)
+    >>> w  # two decades either side of the pole at 100 rad/s
+    array([1.e+00, 1.e+01, 1.e+02, 1.e+03, 1.e+04])
     """
     if integer(points, "points") < 2:
         raise InvalidValueError(f"default_omega: points must be >= 2, got {points}")
@@ -47,39 +54,58 @@ def default_omega(systems: Sequence[Any], points: int = 600) -> np.ndarray:
 
 
 def bode_plot(
-    systems: Mapping[str, Any],
+    systems: Any,
     omega: Sequence[float] | np.ndarray | None = None,
     *,
     title: str | None = None,
     phase: bool = True,
     mark_peaks: bool = False,
+    hz: bool = False,
 ) -> Any:
-    """Bode magnitude (dB) and phase (deg) of labelled SISO systems on one figure.
+    """Bode magnitude (dB) and phase (deg) of SISO systems on one figure.
 
     Parameters
     ----------
-    systems : mapping of label -> system
-        Anything :func:`dobkit.as_tf` accepts.
+    systems : system, sequence of systems, or mapping of label -> system
+        Anything :func:`dobkit.as_tf` accepts; a mapping's keys label the curves, others are
+        labelled ``sys[i]``.
     omega : array_like, optional
-        Angular frequencies in rad/s; by default :func:`default_omega` of all systems.
+        Angular frequencies in rad/s (also with ``hz=True``); by default
+        :func:`~dobkit.plotting.default_omega` of all systems.
     title : str, optional
     phase : bool
         Draw the phase panel.
     mark_peaks : bool
         Mark each system's exact peak (:func:`dobkit.peak_gain`) when it is at a finite,
         nonzero frequency inside the plotted range.
+    hz : bool
+        Frequency axis in Hz (``omega / 2 pi``) instead of rad/s.
 
     Returns
     -------
     matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> import matplotlib
+    >>> matplotlib.use("Agg")
+    >>> Q = dobkit.design_q(dobkit.tf([1], [2.0, 0, 0]), integrators=2, cutoff=100.0)
+    >>> fig = dobkit.bode_plot({"Q": Q, "1 - Q": 1 - Q}, mark_peaks=True, hz=True)
+    >>> len(fig.axes), fig.axes[1].get_xlabel()
+    (2, 'frequency [Hz]')
+    >>> fig = dobkit.bode_plot(Q, phase=False)  # one system, labelled sys[0]
     """
     import matplotlib.pyplot as plt
 
-    if not isinstance(systems, Mapping):
-        raise TypeError(
-            f"bode_plot: systems must be a mapping of label -> system, got {type(systems).__name__}"
-        )
-    tfs = {label: as_tf(sys) for label, sys in systems.items()}
+    if isinstance(systems, Mapping):
+        tfs = {str(label): as_tf(sys) for label, sys in systems.items()}
+    elif isinstance(systems, list):
+        tfs = {f"sys[{i}]": as_tf(sys) for i, sys in enumerate(systems)}
+    else:  # one system (a (num, den) tuple included)
+        tfs = {"sys[0]": as_tf(systems)}
+    if not isinstance(hz, bool):
+        raise TypeError(f"bode_plot: hz must be True or False, got {hz!r}")
+    scale = 1 / (2 * np.pi) if hz else 1.0
     if not tfs:
         raise InvalidValueError("bode_plot: no systems to plot")
     w = default_omega(list(tfs.values())) if omega is None else real_array(omega, "omega")
@@ -92,7 +118,7 @@ def bode_plot(
     for label, g in tfs.items():
         resp = g.frequency_response(w)
         mag = 20 * np.log10(np.maximum(np.abs(resp), 1e-300))
-        (line,) = axes[0, 0].semilogx(w, mag, label=label)
+        (line,) = axes[0, 0].semilogx(w * scale, mag, label=label)
         if mark_peaks:
             from dobkit._core import peak_gain
 
@@ -101,16 +127,18 @@ def bode_plot(
             except ValueError:  # DobkitError: infinite peak (axis pole) or improper
                 peak, w_pk = np.inf, np.nan
             if np.isfinite(peak) and w[0] <= w_pk <= w[-1]:
-                axes[0, 0].plot(w_pk, 20 * np.log10(peak), "o", color=line.get_color(), ms=5)
+                axes[0, 0].plot(
+                    w_pk * scale, 20 * np.log10(peak), "o", color=line.get_color(), ms=5
+                )
         if phase:
-            axes[1, 0].semilogx(w, np.degrees(np.unwrap(np.angle(resp))), label=label)
+            axes[1, 0].semilogx(w * scale, np.degrees(np.unwrap(np.angle(resp))), label=label)
     axes[0, 0].set_ylabel("magnitude [dB]")
     axes[0, 0].grid(True, which="both", alpha=0.3)
     axes[0, 0].legend(fontsize=8)
     if phase:
         axes[1, 0].set_ylabel("phase [deg]")
         axes[1, 0].grid(True, which="both", alpha=0.3)
-    axes[-1, 0].set_xlabel("angular frequency [rad/s]")
+    axes[-1, 0].set_xlabel("frequency [Hz]" if hz else "angular frequency [rad/s]")
     if title:
         fig.suptitle(title)
     fig.tight_layout()

@@ -75,6 +75,14 @@ class PlantFamily:
         True when the coefficients are affine in the parameters (verdicts are proofs).
     proof : str
         How verdicts are reached: ``"edge theorem"`` or ``"sampled, not proven"``.
+
+    Examples
+    --------
+    A mass known within 20 %, ``1/(m s^2)`` with ``m`` in ``[1.6, 2.4]``:
+
+    >>> F = dobkit.PlantFamily.interval(num=[1.0], den=[(1.6, 2.4), 0.0, 0.0])
+    >>> F.names, F.certified
+    (['den[0]'], True)
     """
 
     def __init__(
@@ -305,6 +313,16 @@ class RobustVerdict:
         ``1 - max |z|``).
     method : str
         ``"edge theorem"`` or ``"sampled, not proven"`` with the number of plants.
+
+    Examples
+    --------
+    >>> Pn = dobkit.tf([1, 1, 5], [1, 3, 3, 1])
+    >>> F = dobkit.PlantFamily.interval(num=[1.0, (-0.2, 2.0), 5.0], den=[1, 3, 3, 1])
+    >>> v = dobkit.robust_stability(F, dobkit.tf([1], [0.5, 1]), dobkit.tf([1], [1, 1]), nominal=Pn)
+    >>> v.stable, v.certified, v.margin > 1
+    (True, True, True)
+    >>> v.method
+    'edge theorem (1 edges)'
     """
 
     stable: bool
@@ -484,6 +502,15 @@ class FastPolynomial:
         The family's range of ``gamma`` (exact for certified families).
     hurwitz : bool or None
         ``gamma`` inside ``limits``: the high-bandwidth condition holds for the family.
+
+    Examples
+    --------
+    >>> s = dobkit.tf("s")
+    >>> fp = dobkit.fast_polynomial(dobkit.design_q(1 / s**2, cutoff=1e3, integrators=3))
+    >>> fp.base, fp.nq  # (D_q - N_q) and N_q in sigma = s / w0, ascending
+    (array([1., 4., 0., 0., 0.]), array([6., 4., 1.]))
+    >>> fp.stable_ratios
+    [(0.2, inf)]
     """
 
     base: npt.NDArray[np.float64]

@@ -42,7 +42,15 @@ __all__ = [
 
 
 class Signal:
-    """A time signal evaluated in Rust; ``signal(t)`` gives its values on ``t``."""
+    """A time signal evaluated in Rust; ``signal(t)`` gives its values on ``t``.
+
+    Examples
+    --------
+    >>> from dobkit import signals
+    >>> d = signals.step(1.0, t0=0.1) + signals.sine(0.2, omega=10 * np.pi)
+    >>> bool(np.allclose(d(np.array([0.0, 0.1, 0.15])), [0.0, 1.0, 0.8]))
+    True
+    """
 
     def _spec(self) -> tuple[Any, ...]:
         raise NotImplementedError
@@ -142,17 +150,36 @@ class _Sum(Signal):
 
 
 def step(amplitude: float = 1.0, t0: float = 0.0) -> Signal:
-    """``amplitude`` for ``t >= t0``, 0 before."""
+    """``amplitude`` for ``t >= t0``, 0 before.
+
+    Examples
+    --------
+    >>> dobkit.signals.step(2.0, t0=0.5)(np.array([0.0, 0.5, 1.0]))
+    array([0., 2., 2.])
+    """
     return _Step(real(amplitude, "amplitude"), real(t0, "t0"))
 
 
 def ramp(slope: float = 1.0, t0: float = 0.0) -> Signal:
-    """``slope (t - t0)`` for ``t >= t0``, 0 before."""
+    """``slope (t - t0)`` for ``t >= t0``, 0 before.
+
+    Examples
+    --------
+    >>> dobkit.signals.ramp(2.0, t0=1.0)(np.array([0.0, 1.0, 2.5]))
+    array([0., 0., 3.])
+    """
     return _Ramp(real(slope, "slope"), real(t0, "t0"))
 
 
 def sine(amplitude: float = 1.0, omega: float = 1.0, phase: float = 0.0) -> Signal:
-    """``amplitude sin(omega t + phase)``, ``omega`` in rad/s."""
+    """``amplitude sin(omega t + phase)``, ``omega`` in rad/s.
+
+    Examples
+    --------
+    >>> x = dobkit.signals.sine(2.0, omega=np.pi)(np.array([0.0, 0.5]))
+    >>> bool(np.allclose(x, [0.0, 2.0]))
+    True
+    """
     return _Sine(real(amplitude, "amplitude"), real(omega, "omega"), real(phase, "phase"))
 
 
@@ -160,6 +187,13 @@ def chirp(amplitude: float = 1.0, *, omega0: float, omega1: float, t1: float) ->
     """Linear chirp: instantaneous frequency from ``omega0`` at ``t = 0`` to ``omega1`` at ``t1``.
 
     ``amplitude sin(omega0 t + (omega1 - omega0) t^2 / (2 t1))``, rad/s.
+
+    Examples
+    --------
+    >>> c = dobkit.signals.chirp(omega0=1.0, omega1=10.0, t1=1.0)
+    >>> t = np.array([0.0, 0.5])
+    >>> bool(np.allclose(c(t), np.sin(1.0 * t + 9.0 * t**2 / 2)))
+    True
     """
     return _Chirp(
         real(amplitude, "amplitude"), real(omega0, "omega0"), real(omega1, "omega1"), real(t1, "t1")
@@ -172,6 +206,16 @@ def noise(rms: float, *, bandwidth: float, seed: int = 0, components: int = 64) 
     A sum of ``components`` sinusoids with frequencies uniform in ``(0, bandwidth]`` rad/s and
     uniform phases, drawn from ``seed`` (SplitMix64), each of amplitude ``rms sqrt(2/k)``: mean
     square ``rms**2``, no power above ``bandwidth``, and a continuous function of ``t``.
+
+    Examples
+    --------
+    >>> n = dobkit.signals.noise(0.1, bandwidth=100.0, seed=7)
+    >>> t = np.linspace(0.0, 10.0, 100001)
+    >>> x = n(t)
+    >>> bool(np.array_equal(x, n(t)))  # reproducible
+    True
+    >>> bool(abs(np.sqrt(np.mean(x**2)) - 0.1) < 0.02)  # rms, from 64 components
+    True
     """
     return _Noise(
         real(rms, "rms"),
@@ -192,6 +236,21 @@ class Friction:
     a fine step or the smoothed law when the rest phases matter. The plant sees
     ``u_p = sat(u) + d - F(v) + cogging(y)``; the velocity is the plant state ``y'`` (relative
     degree >= 2, as for ``1/(m s^2)``).
+
+    Examples
+    --------
+    A 2 kg mass pushed by 1 N against 0.5 N of Coulomb friction (no controller, no DOB)
+    accelerates at 0.25 m/s^2, ``y = t^2 / 8``:
+
+    >>> from dobkit import signals
+    >>> signals.Friction(coulomb=0.5, viscous=0.1)
+    Friction(coulomb=0.5, viscous=0.1, smoothing=None)
+    >>> t = np.linspace(0.0, 1.0, 1001)
+    >>> run = dobkit.Loop(dobkit.tf([1], [2.0, 0, 0])).simulate(
+    ...     t, r=1.0, d=[signals.Friction(coulomb=0.5)]
+    ... )
+    >>> bool(abs(run.y[-1] - 1 / 8) < 1e-4)  # the first step starts at rest, where sgn(0) = 0
+    True
     """
 
     coulomb: float = 0.0
@@ -208,7 +267,13 @@ class Friction:
 
 @dataclass(frozen=True)
 class Cogging:
-    """Position-periodic cogging force ``amplitude sin(2 pi y / period + phase)`` on the plant."""
+    """Position-periodic cogging force ``amplitude sin(2 pi y / period + phase)`` on the plant.
+
+    Examples
+    --------
+    >>> dobkit.signals.Cogging(amplitude=0.2, period=0.01)
+    Cogging(amplitude=0.2, period=0.01, phase=0.0)
+    """
 
     amplitude: float
     period: float
@@ -231,6 +296,16 @@ class Saturation:
 
     The DOB is fed the applied (saturated) command, as a drive that knows its current limit
     does; fed the unsaturated one it would take the deficit for a disturbance and wind up.
+
+    Examples
+    --------
+    >>> P = dobkit.tf([1], [2.0, 0, 0])
+    >>> Q = dobkit.design_q(P, integrators=2, cutoff=100.0)
+    >>> loop = dobkit.Loop(P, dob=Q, controller=dobkit.pid(kp=1e3, kd=60.0, tau_f=1e-3))
+    >>> t = np.linspace(0.0, 0.5, 501)
+    >>> run = loop.simulate(t, r=1.0, saturation=dobkit.signals.Saturation(50.0))
+    >>> float(np.abs(run.u).max()) > 50.0, float(np.abs(run.u_p).max())
+    (True, 50.0)
     """
 
     limit: float
@@ -243,7 +318,14 @@ SignalLike = Signal | npt.ArrayLike | Callable[[npt.NDArray[np.float64]], Any] |
 
 
 def sample(signal: SignalLike, t: npt.NDArray[np.float64], what: str = "signal") -> Any:
-    """``signal`` on the grid ``t``: a Signal, a callable, a scalar or an array of len(t)."""
+    """``signal`` on the grid ``t``: a Signal, a callable, a scalar or an array of len(t).
+
+    Examples
+    --------
+    >>> t = np.array([0.0, 0.5, 1.0])
+    >>> dobkit.signals.sample(2.0, t), dobkit.signals.sample(lambda t: t**2, t)
+    (array([2., 2., 2.]), array([0.  , 0.25, 1.  ]))
+    """
     t = real_array(t, "t")
     if signal is None:
         return None

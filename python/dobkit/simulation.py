@@ -19,6 +19,7 @@ import numpy.typing as npt
 from dobkit import _core
 from dobkit._args import real, real_array, require
 from dobkit._core import QFilter, TransferFunction, Uido, c2d
+from dobkit._response import TimeResponse
 from dobkit.exceptions import DimensionError, InvalidValueError
 from dobkit.interop import as_tf
 from dobkit.margins import Margins
@@ -33,15 +34,38 @@ _SIM_OPTIONS = {"Ts", "method", "hold", "discretization", "prewarp", "substeps",
 SIGNALS: tuple[str, ...] = _core.LOOP_SIGNALS
 
 
-@dataclass(frozen=True)
-class SimResult:
+@dataclass(frozen=True, repr=False)
+class SimResult(TimeResponse):
     """One simulation of a :class:`Loop`: 1-D arrays on ``t``.
 
     Signals not recorded (``signals=`` of :meth:`Loop.simulate`) are None. ``y`` plant output,
     ``y_m = y + xi`` measurement, ``e = r - y_m``, ``u_a`` controller output
     (the reference itself without a controller), ``d_hat`` the DOB's estimate, ``u = u_a - d_hat``
     the command, ``u_p`` what reaches the plant (``sat(u) + d`` plus friction and cogging).
+    ``r``, ``d`` and ``xi`` are the inputs on ``t`` (``d`` its time-signal part: friction and
+    cogging depend on the state and are in ``u_p``).
+
+    Like python-control's ``TimeResponseData`` it has ``time``, ``inputs`` and ``outputs``
+    (``(n_signals, len(t))``, rows named by ``input_labels`` and ``output_labels``),
+    :meth:`to_pandas` and :meth:`to_control` (to a ``TimeResponseData``).
+
+    Examples
+    --------
+    >>> P = dobkit.tf([1], [2.0, 0, 0])
+    >>> Q = dobkit.design_q(P, integrators=2, cutoff=100.0)
+    >>> loop = dobkit.Loop(P, dob=Q, controller=dobkit.pid(kp=1e3, kd=60.0, tau_f=1e-3))
+    >>> run = loop.simulate(np.linspace(0.0, 0.5, 501), r=dobkit.signals.step(1.0))
+    >>> run.t.shape, run.y.shape
+    ((501,), (501,))
+    >>> run.signal("e") is run.e
+    True
+    >>> run.input_labels, run.inputs.shape
+    (('r', 'd', 'xi'), (3, 501))
+    >>> list(run.to_pandas().columns[:5])
+    ['time', 'r', 'd', 'xi', 'y']
     """
+
+    _title = "DOB loop (Fig. 2)"
 
     t: npt.NDArray[np.float64]
     y: npt.NDArray[np.float64] | None
@@ -51,6 +75,9 @@ class SimResult:
     d_hat: npt.NDArray[np.float64] | None
     u: npt.NDArray[np.float64] | None
     u_p: npt.NDArray[np.float64] | None
+    r: npt.NDArray[np.float64] | None = None
+    d: npt.NDArray[np.float64] | None = None
+    xi: npt.NDArray[np.float64] | None = None
 
     def signal(self, name: str) -> npt.NDArray[np.float64]:
         """The recorded signal ``name`` (one of :data:`~dobkit.simulation.SIGNALS`).
@@ -81,15 +108,27 @@ class SimResult:
         """
         return np.vstack([getattr(self, name) for name in self.output_labels])
 
+    @property
+    def input_labels(self) -> tuple[str, ...]:
+        """The inputs kept with the run: ``("r", "d", "xi")`` from :meth:`Loop.simulate`."""
+        return tuple(name for name in ("r", "d", "xi") if getattr(self, name) is not None)
+
+    @property
+    def inputs(self) -> npt.NDArray[np.float64]:
+        """The inputs as one ``(n_inputs, len(t))`` array, rows named by :attr:`input_labels`."""
+        rows = [getattr(self, name) for name in self.input_labels]
+        return np.vstack(rows) if rows else np.empty((0, self.t.size))
+
     def plot(self, signals: Sequence[str] | None = None, ax: Any = None) -> Any:
         """One axis per signal against time; returns the figure.
 
         Parameters
         ----------
         signals : sequence of str, optional
-            Names among :data:`~dobkit.simulation.SIGNALS`. By default ``y``, ``u`` and ``d_hat`` as far as they
-            were recorded, else every recorded signal. Asking for one that was not recorded
-            (``signals=`` of :meth:`Loop.simulate`) is an :class:`InvalidValueError`.
+            Names among :data:`~dobkit.simulation.SIGNALS`. By default ``y``, ``u`` and
+            ``d_hat`` as far as they were recorded, else every recorded signal. Asking for
+            one that was not recorded (``signals=`` of :meth:`Loop.simulate`) is an
+            :class:`InvalidValueError`.
         ax : matplotlib axes or array of axes, optional
             Axes to draw into, one per signal; by default a new figure.
         """
@@ -132,7 +171,18 @@ class SimResult:
 
 @dataclass(frozen=True)
 class BatchResult:
-    """Many simulations: ``t`` (N,) and each recorded signal as ``(n_runs, N)``."""
+    """Many simulations: ``t`` (N,) and each recorded signal as ``(n_runs, N)``.
+
+    Examples
+    --------
+    >>> P = dobkit.tf([1], [2.0, 0, 0])
+    >>> Q = dobkit.design_q(P, integrators=2, cutoff=100.0)
+    >>> loop = dobkit.Loop(P, dob=Q, controller=dobkit.pid(kp=1e3, kd=60.0, tau_f=1e-3))
+    >>> t = np.linspace(0.0, 0.5, 501)
+    >>> batch = dobkit.simulate_batch(loop, t, per_run={"d": [0.5, 1.0, 2.0]})
+    >>> batch.signals["y"].shape  # (runs, samples)
+    (3, 501)
+    """
 
     t: npt.NDArray[np.float64]
     signals: dict[str, npt.NDArray[np.float64]] = field(default_factory=dict)
@@ -165,9 +215,9 @@ class Loop:
     plant : system
         The true plant P (a dobkit or python-control system, or ``(num, den)``).
     nominal : system, optional
-        ``P_n``. A :class:`~dobkit.QFilter`, :class:`~dobkit.DefDesign` or :class:`~dobkit.Uido` carries the nominal it
-        was designed for; a different one here is an error. For a plain transfer function Q
-        the default is ``plant``.
+        ``P_n``. A :class:`~dobkit.QFilter`, :class:`~dobkit.DefDesign` or
+        :class:`~dobkit.Uido` carries the nominal it was designed for; a different one here
+        is an error. For a plain transfer function Q the default is ``plant``.
     dob : QFilter, DefDesign, Uido, system or None
         The DOB: a designed Q (eqs. 18, 21), a design of section 2.4 (its controller is used
         when ``controller`` is not given), Johnson's UIDO (run as its observer state space,
@@ -188,6 +238,19 @@ class Loop:
     discrete controller run as designed, in the delta operator, and make the loop sampled at
     their ``dt``: this is the digital DOB on a drive (docs/digital.md). The plant stays
     continuous between samples.
+
+    Examples
+    --------
+    A unit step of the load force on a 2 kg mass: the DOB rejects it (``n_i = 2``: no error
+    left at rest).
+
+    >>> P = dobkit.tf([1], [2.0, 0, 0])
+    >>> Q = dobkit.design_q(P, integrators=2, cutoff=100.0)
+    >>> loop = dobkit.Loop(P, dob=Q, controller=dobkit.pid(kp=1e3, kd=60.0, tau_f=1e-3))
+    >>> t = np.linspace(0.0, 1.0, 1001)
+    >>> run = loop.simulate(t, d=dobkit.signals.step(1.0))
+    >>> bool(abs(run.y[-1]) < 1e-4), bool(abs(run.d_hat[-1] - 1.0) < 1e-3)
+    (True, True)
     """
 
     def __init__(
@@ -307,11 +370,19 @@ class Loop:
         return margins(self.transfer_functions()["L"])
 
     def closed_loop(self) -> _core.StateSpace:
-        """The LTI loop as one state space, inputs ``(r, d, xi)``, outputs in :data:`~dobkit.simulation.SIGNALS`."""
+        """The LTI loop as one state space: inputs ``(r, d, xi)``, outputs the signals.
+
+        The outputs are :data:`~dobkit.simulation.SIGNALS`, in that order.
+        """
         return self._system.closed_loop()
 
-    def _spec(self, t: npt.ArrayLike, r: Any, d: Any, xi: Any, **options: Any) -> _core.SimSpec:
-        """The core's spec of a run; ``options`` are :meth:`simulate`'s other keywords."""
+    def _spec(
+        self, t: npt.ArrayLike, r: Any, d: Any, xi: Any, **options: Any
+    ) -> tuple[_core.SimSpec, tuple[npt.NDArray[np.float64], ...]]:
+        """The core's spec of a run and its inputs ``(r, d, xi)`` on ``t`` (zeros where absent).
+
+        ``options`` are :meth:`simulate`'s other keywords.
+        """
         saturation = options.pop("saturation", None)
         record = options.pop("record", None)
         unknown = sorted(set(options) - _SIM_OPTIONS)
@@ -324,11 +395,12 @@ class Loop:
         limit = saturation.limit if isinstance(saturation, Saturation) else saturation
         if limit is not None:
             Saturation(real(limit, "saturation"))  # validates, naming the value
-        return _core.SimSpec(
+        r, xi = sample(r, t, "r"), sample(xi, t, "xi")
+        spec = _core.SimSpec(
             t,
-            sample(r, t, "r"),
+            r,
             d_signal,
-            sample(xi, t, "xi"),
+            xi,
             friction=None if friction is None else friction._args(),
             cogging=[c._args() for c in cogging],
             saturation=None if limit is None else real(limit, "saturation"),
@@ -336,6 +408,11 @@ class Loop:
             delay=self.delay,
             **options,
         )
+        zeros = np.zeros(t.shape)
+        inputs = tuple(
+            zeros if v is None else np.asarray(v, dtype=float) for v in (r, d_signal, xi)
+        )
+        return spec, inputs
 
     def simulate(
         self,
@@ -383,19 +460,21 @@ class Loop:
             Initial plant output and its derivatives ``(y(0), y'(0), ...)``; controller and DOB
             start at rest.
         signals : sequence of str
-            Which of :data:`~dobkit.simulation.SIGNALS` to record (the others are None): long runs save memory.
+            Which of :data:`~dobkit.simulation.SIGNALS` to record (the others are None):
+            long runs save memory.
 
         Returns
         -------
         SimResult
         """
-        spec = self._spec(
+        spec, inputs = self._spec(
             t, r, d, xi, saturation=saturation, Ts=Ts, method=method, hold=hold,
             discretization=discretization, prewarp=prewarp, substeps=substeps, x0=x0,
             record=signals,
         )  # fmt: skip
         out = self._system.simulate(spec)
-        return SimResult(np.asarray(t, dtype=float), *(out.get(name) for name in SIGNALS))
+        t = np.asarray(t, dtype=float)
+        return SimResult(t, *(out.get(name) for name in SIGNALS), *inputs)
 
 
 def simulate_batch(
@@ -426,7 +505,8 @@ def simulate_batch(
         array with one row per run) for any of ``"r"``, ``"d"``, ``"xi"``; they replace the
         shared value of the same name.
     signals : sequence of str
-        Which of :data:`~dobkit.simulation.SIGNALS` to keep (memory: ``8 n_runs len(t)`` bytes each).
+        Which of :data:`~dobkit.simulation.SIGNALS` to keep (memory: ``8 n_runs len(t)``
+        bytes each).
     threads : int, optional
         Worker threads (default: all cores). The numbers do not depend on it: every run is
         sequential and independent, noise is seeded.
@@ -437,6 +517,20 @@ def simulate_batch(
     -------
     BatchResult
         ``t`` and each kept signal as an ``(n_runs, len(t))`` array.
+
+    Examples
+    --------
+    Three load steps, one per run, in one call (Rust threads, bit-identical to three
+    ``Loop.simulate`` runs):
+
+    >>> P = dobkit.tf([1], [2.0, 0, 0])
+    >>> Q = dobkit.design_q(P, integrators=2, cutoff=100.0)
+    >>> loop = dobkit.Loop(P, dob=Q, controller=dobkit.pid(kp=1e3, kd=60.0, tau_f=1e-3))
+    >>> t = np.linspace(0.0, 0.5, 501)
+    >>> batch = dobkit.simulate_batch(loop, t, per_run={"d": [0.5, 1.0, 2.0]})
+    >>> one = loop.simulate(t, d=2.0)
+    >>> bool(np.array_equal(batch.signals["y"][2], one.y))
+    True
     """
     t = real_array(t, "t")
     per_run = dict(per_run or {})
@@ -469,7 +563,7 @@ def simulate_batch(
         systems.append(lp._system)
         if spec is None or varying:
             inputs = {k: (varying[k][i] if k in varying else v) for k, v in shared.items()}
-            spec = lp._spec(t, inputs["r"], inputs["d"], inputs["xi"], record=signals, **options)
+            spec, _ = lp._spec(t, inputs["r"], inputs["d"], inputs["xi"], record=signals, **options)
         specs.append(spec)
     out = _core.simulate_batch(systems, specs, threads)
     return BatchResult(t, out)

@@ -314,6 +314,26 @@ pub(crate) fn to_numpy<'py>(
 }
 
 /// The canonical form of `to_ss(form=)`.
+/// A discretisation method by name: `"zoh"`, or `"tustin"` / python-control's alias
+/// `"bilinear"` with an optional prewarp frequency (`what` names the argument in errors).
+pub(crate) fn parse_method(
+    method: &str,
+    prewarp: Option<f64>,
+    what: &str,
+) -> PyResult<crate::discrete::Method> {
+    use crate::discrete::Method;
+    match (method, prewarp) {
+        ("zoh", None) => Ok(Method::Zoh),
+        ("zoh", Some(w)) => Err(InvalidValueError::new_err(format!(
+            "a prewarp frequency ({w}) applies to {what}='tustin' only, not 'zoh'"
+        ))),
+        ("tustin" | "bilinear", p) => Ok(Method::Tustin { prewarp: p }),
+        (other, _) => Err(InvalidValueError::new_err(format!(
+            "{what} must be 'zoh' or 'tustin' (alias 'bilinear'), got {other:?}"
+        ))),
+    }
+}
+
 pub(crate) fn parse_form(form: &str) -> PyResult<crate::ss::Form> {
     use crate::ss::Form;
     match form {

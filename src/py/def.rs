@@ -55,6 +55,19 @@ use crate::def::{self, Dob};
 /// internal stability of the loop is ``Delta`` Hurwitz (a sampled loop: its roots, in
 /// delta, inside the image of the unit disc). The sampled loop is the same elimination at
 /// the sampling instants, every polynomial in delta (docs/digital.md).
+///
+/// Examples
+/// --------
+/// >>> P = dobkit.tf([1], [2.0, 0, 0])
+/// >>> Q = dobkit.design_q(P, integrators=2, cutoff=100.0)
+/// >>> C = dobkit.pid(kp=1e3, kd=60.0, tau_f=1e-3)
+/// >>> loop = dobkit.dob_loop(P, Q, C)
+/// >>> sorted(loop)
+/// ['H_dy', 'H_ry', 'H_xiy', 'L', 'S', 'T', 'char_poly', 'dt']
+/// >>> bool(np.all(np.roots(loop["char_poly"][::-1]).real < 0))  # internally stable
+/// True
+/// >>> (loop["S"] + loop["T"]).minreal().allclose(dobkit.tf([1], [1]))  # S + T = 1
+/// True
 #[pyfunction]
 #[pyo3(name = "dob_loop", signature = (P, Q, C = None, *, nominal = None, delay = 0))]
 #[allow(non_snake_case)]
@@ -120,6 +133,16 @@ pub(crate) fn with_dob<R>(
 /// ------
 /// InvalidValueError
 ///     When ``rho_q != rho_p`` (the restructuring of Fig. 4 is then not possible).
+///
+/// Examples
+/// --------
+/// ``Q = 1/(tau s + 1)`` on a mass ``1/(m s^2)`` gives eq. (24)'s feedback form:
+///
+/// >>> P_n = dobkit.tf([1], [2.0, 0, 0])
+/// >>> Q = dobkit.design_q(P_n, integrators=1, cutoff=100.0, relative_degree=2)
+/// >>> F, H = dobkit.feedback_form(Q)
+/// >>> F.is_proper(), H.is_proper()
+/// (True, True)
 #[pyfunction]
 #[pyo3(signature = (Q))]
 #[allow(non_snake_case)]

@@ -12,55 +12,136 @@ create_exception!(
     dobkit,
     DobkitError,
     PyValueError,
-    "Root of dobkit's errors (a ValueError)."
+    "Root of dobkit's errors (a ValueError).
+
+Examples
+--------
+Every dobkit error is one, and a ``ValueError``:
+
+>>> try:
+...     dobkit.tf([1], [0.0])
+... except dobkit.DobkitError as e:
+...     print(type(e).__name__, isinstance(e, ValueError))
+InvalidValueError True
+"
 );
 create_exception!(
     dobkit,
     InvalidValueError,
     DobkitError,
-    "A value outside its admissible set: NaN/inf, empty coefficients, zero denominator, dt <= 0, ..."
+    "A value outside its admissible set: NaN/inf, empty coefficients, zero denominator, dt <= 0, ...
+
+Examples
+--------
+>>> dobkit.tf([np.nan], [1.0, 1.0])
+Traceback (most recent call last):
+    ...
+dobkit.InvalidValueError: numerator must be finite, got NaN at index 0
+"
 );
 create_exception!(
     dobkit,
     DimensionError,
     DobkitError,
-    "Shapes or counts that do not fit: 2-D coefficients, MIMO systems where SISO is required, ..."
+    "Shapes or counts that do not fit: 2-D coefficients, MIMO systems where SISO is required, ...
+
+Examples
+--------
+>>> dobkit.tf([[1.0, 2.0]], [1.0, 1.0])
+Traceback (most recent call last):
+    ...
+dobkit.DimensionError: numerator: expected a 1-D array, got shape [1, 2] (SISO only: ...)
+"
 );
 create_exception!(
     dobkit,
     ImproperError,
     DobkitError,
-    "An improper transfer function where a proper one is required."
+    "An improper transfer function where a proper one is required.
+
+Examples
+--------
+>>> dobkit.design_q(dobkit.tf([1.0, 0.0, 0.0], [1.0, 1.0]))
+Traceback (most recent call last):
+    ...
+dobkit.ImproperError: the nominal plant must be proper (eq. 20), ...
+"
 );
 create_exception!(
     dobkit,
     UnstableError,
     DobkitError,
-    "An unstable system where a stable one is required."
+    "An unstable system where a stable one is required.
+
+Examples
+--------
+>>> dobkit.hinf_norm(dobkit.tf([1.0], [1.0, -1.0]))
+Traceback (most recent call last):
+    ...
+dobkit.UnstableError: the H-infinity norm needs a stable system; pole at 1+0i
+"
 );
 create_exception!(
     dobkit,
     ObservabilityError,
     DobkitError,
-    "An unobservable pair where an observer is requested."
+    "An unobservable pair where an observer is requested.
+
+Examples
+--------
+>>> dobkit.place_observer([[0.0, 1.0], [0.0, 0.0]], [[0.0, 1.0]], poles=[-1.0, -1.0])
+Traceback (most recent call last):
+    ...
+dobkit.ObservabilityError: the pair (A, C) is not observable: ...
+"
 );
 create_exception!(
     dobkit,
     NumericalError,
     DobkitError,
-    "A computation that could not be carried out to the stated accuracy (overflow, failed verification)."
+    "A computation that could not be carried out to the stated accuracy (overflow, failed verification).
+
+Examples
+--------
+>>> dobkit.tf([1.0], [1e-300, 1e300]) * dobkit.tf([1.0], [1e-300, 1e300])
+Traceback (most recent call last):
+    ...
+dobkit.NumericalError: ...
+"
 );
 create_exception!(
     dobkit,
     InfeasibleError,
     DobkitError,
-    "Design requirements that no design found meets (or provably none can); the message names the requirement and by how much it is missed."
+    "Design requirements that no design found meets (or provably none can); the message names the requirement and by how much it is missed.
+
+Examples
+--------
+``|1 - Q(j)| <= 0.01`` and ``|Q(100 j)| <= 0.01`` need ``tau^2 <= 0.0099`` and
+``tau^2 >= 0.0101`` for an order-1 Q:
+
+>>> s = dobkit.tf(\"s\")
+>>> dobkit.optimal_q(
+...     1 / s, integrators=1, rejection=(1.0, 0.01), roll_off=(100.0, 0.01)
+... )
+Traceback (most recent call last):
+    ...
+dobkit.InfeasibleError: roll_off |Q(j 100)| <= 0.01 is not met by any order-1 Q ...
+"
 );
 create_exception!(
     dobkit,
     TimebaseError,
     DobkitError,
-    "Mixing continuous and discrete systems, or two different sampling times."
+    "Mixing continuous and discrete systems, or two different sampling times.
+
+Examples
+--------
+>>> dobkit.tf([1.0], [1.0, 1.0]) * dobkit.tf([1.0], [1.0, 1.0], 0.1)
+Traceback (most recent call last):
+    ...
+dobkit.TimebaseError: cannot combine systems with different timebases: continuous and dt=0.1
+"
 );
 
 static DIVISION_BY_ZERO: PyOnceLock<Py<PyType>> = PyOnceLock::new();
@@ -75,7 +156,16 @@ pub(crate) fn division_by_zero_type(py: Python<'_>) -> PyResult<&Bound<'_, PyTyp
             ns.set_item("__module__", "dobkit")?;
             ns.set_item(
                 "__doc__",
-                "Division by the zero polynomial or the zero transfer function (also a ZeroDivisionError).",
+                concat!(
+                    "Division by the zero polynomial or the zero transfer function ",
+                    "(also a ZeroDivisionError).\n\n",
+                    "Examples\n--------\n",
+                    ">>> try:\n",
+                    "...     dobkit.tf([1.0], [1.0, 1.0]) / dobkit.tf([0.0], [1.0])\n",
+                    "... except ZeroDivisionError as e:\n",
+                    "...     print(type(e).__name__, e)\n",
+                    "DivisionByZeroError division by the zero transfer function\n",
+                ),
             )?;
             let bases = PyTuple::new(
                 py,

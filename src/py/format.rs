@@ -45,10 +45,7 @@ pub(crate) fn poly(p: &Poly, var: &str, latex: bool) -> String {
             g(mag)
         };
         if latex {
-            if let Some((m, e)) = coef.clone().split_once('e') {
-                let e: i32 = e.parse().unwrap_or(0);
-                coef = format!("{m} \\times 10^{{{e}}}");
-            }
+            coef = latex_exponent(&coef);
         }
         let term = match (k, coef.is_empty()) {
             (0, _) => coef,
@@ -69,6 +66,42 @@ pub(crate) fn poly(p: &Poly, var: &str, latex: bool) -> String {
         }
     }
     out
+}
+
+/// `1.5e-7` as `1.5 \times 10^{-7}` (other numbers unchanged).
+fn latex_exponent(s: &str) -> String {
+    match s.split_once('e') {
+        Some((m, e)) => format!("{m} \\times 10^{{{}}}", e.parse::<i32>().unwrap_or(0)),
+        None => s.to_string(),
+    }
+}
+
+/// A matrix as a LaTeX `bmatrix` of `%g`-style entries (an empty matrix as `[\,]`).
+pub(crate) fn matrix_latex(m: &nalgebra::DMatrix<f64>) -> String {
+    if m.is_empty() {
+        return "[\\,]".into();
+    }
+    let rows: Vec<String> = (0..m.nrows())
+        .map(|i| {
+            let cells: Vec<String> = m
+                .row(i)
+                .iter()
+                .map(|&v| {
+                    let t = latex_exponent(&g(v.abs()));
+                    if v < 0.0 {
+                        format!("-{t}")
+                    } else {
+                        t
+                    }
+                })
+                .collect();
+            cells.join(" & ")
+        })
+        .collect();
+    format!(
+        "\\begin{{bmatrix}} {} \\end{{bmatrix}}",
+        rows.join(" \\\\ ")
+    )
 }
 
 /// A Python list literal of the descending coefficients, round-trippable.

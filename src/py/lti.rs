@@ -44,6 +44,19 @@ use crate::tf::TransferFunction;
 ///     2-D coefficient arrays.
 /// TypeError
 ///     Inputs that are not numbers.
+///
+/// Examples
+/// --------
+/// >>> G = dobkit.tf([1], [0.01, 1])  # Q = 1/(tau s + 1), tau = 10 ms (eq. 24)
+/// >>> G
+/// TransferFunction([1.0], [0.01, 1.0])
+/// >>> G.poles(), G.dcgain()
+/// (array([-100.+0.j]), 1.0)
+/// >>> float(abs(G.frequency_response([100.0])[0]))  # -3 dB at 1/tau
+/// 0.7071067811865476
+/// >>> s = dobkit.tf("s")
+/// >>> (1 / (0.01 * s + 1)).allclose(G)
+/// True
 #[pyclass(frozen, subclass, module = "dobkit._core", name = "TransferFunction")]
 #[derive(Clone)]
 pub struct PyTransferFunction {
@@ -65,6 +78,10 @@ impl PyTransferFunction {
 ///     ``numpy.atleast_2d``).
 /// dt : float or None, optional
 ///     Sampling time; ``None`` or ``0`` for continuous time.
+/// inputs, outputs : str or sequence of str, optional
+///     Names of the inputs and outputs (python-control's ``inputs=``/``outputs=``), kept
+///     for :meth:`to_control`; by default python-control's ``u[i]``, ``y[i]``. Operations
+///     that make a new system drop them.
 ///
 /// Notes
 /// -----
@@ -80,15 +97,129 @@ impl PyTransferFunction {
 ///     Non-square ``A`` or mismatched ``B``, ``C``, ``D``.
 /// InvalidValueError
 ///     NaN/inf entries, ``dt < 0``.
+///
+/// Examples
+/// --------
+/// >>> S = dobkit.ss([[-1.0]], [[1.0]], [[2.0]], [[0.0]])
+/// >>> S.to_tf()
+/// TransferFunction([2.0], [1.0, 1.0])
+/// >>> S.A.shape, S.is_stable()
+/// ((1, 1), True)
 #[pyclass(frozen, module = "dobkit._core", name = "StateSpace")]
 #[derive(Clone)]
 pub struct PyStateSpace {
     pub(crate) inner: StateSpace,
+    /// The signals' names, for python-control (`to_control`): Python-side data only, dropped
+    /// by every operation that makes a new system. `None`: python-control's `u[i]`, `y[i]`.
+    pub(crate) inputs: Option<Vec<String>>,
+    pub(crate) outputs: Option<Vec<String>>,
 }
 
 impl PyStateSpace {
     pub(crate) fn wrap(inner: StateSpace) -> Self {
-        Self { inner }
+        Self {
+            inner,
+            inputs: None,
+            outputs: None,
+        }
+    }
+
+    /// The system with names for its inputs and outputs (one per column of `B`, row of `C`).
+    pub(crate) fn labelled(
+        inner: StateSpace,
+        inputs: Option<Vec<String>>,
+        outputs: Option<Vec<String>>,
+    ) -> PyResult<Self> {
+        let check = |names: &Option<Vec<String>>, n: usize, what: &str| match names {
+            Some(v) if v.len() != n => Err(DimensionError::new_err(format!(
+                "{what}: {} names for {n} {what}",
+                v.len()
+            ))),
+            _ => Ok(()),
+        };
+        check(&inputs, inner.b().ncols(), "inputs")?;
+        check(&outputs, inner.c().nrows(), "outputs")?;
+        Ok(Self {
+            inner,
+            inputs,
+            outputs,
+        })
+    }
+}
+
+/// Signal names given as one string or a sequence of strings (python-control's forms).
+pub(crate) fn signal_names(
+    obj: Option<&Bound<'_, PyAny>>,
+    what: &str,
+) -> PyResult<Option<Vec<String>>> {
+    let Some(obj) = obj.filter(|o| !o.is_none()) else {
+        return Ok(None);
+    };
+    if let Ok(one) = obj.extract::<String>() {
+        return Ok(Some(vec![one]));
+    }
+    obj.extract::<Vec<String>>().map(Some).map_err(|_| {
+        PyTypeError::new_err(format!(
+            "{what}: expected a string or a sequence of strings, got {}",
+            obj.get_type()
+                .name()
+                .map_or_else(|_| "?".to_string(), |n| n.to_string())
+        ))
+    })
+}
+
+/// Names for python-control's `tf`/`ss` keywords (`None`: python-control's default).
+#[derive(Default)]
+pub(crate) struct ControlNames {
+    pub(crate) inputs: Option<Vec<String>>,
+    pub(crate) outputs: Option<Vec<String>>,
+    pub(crate) states: Option<Vec<String>>,
+    pub(crate) name: Option<String>,
+}
+
+/// The attributes python-control's functions read from their systems: a dobkit system
+/// meets them when passed to those functions, and its AttributeError then says what to do.
+const CONTROL_ATTRIBUTES: &[&str] = &[
+    "isctime",
+    "isdtime",
+    "issiso",
+    "input_labels",
+    "output_labels",
+    "state_labels",
+    "input_index",
+    "output_index",
+    "state_index",
+    "update_names",
+    "plot_phase",
+    "plot_magnitude",
+    "plot_type",
+    "sysname",
+    "name",
+    "magnitude",
+    "phase",
+    "omega",
+    "fresp",
+    "response",
+    "ntraces",
+    "params",
+    "nlsys",
+    "_isstatic",
+    "_generic_name_check",
+    "_rhs",
+    "_out",
+];
+
+/// The AttributeError of a missing attribute `name` on a dobkit system (`kind` its class).
+pub(crate) fn missing_attribute(kind: &str, name: &str) -> PyErr {
+    if CONTROL_ATTRIBUTES.contains(&name) {
+        pyo3::exceptions::PyAttributeError::new_err(format!(
+            "'{kind}' object has no attribute '{name}': a dobkit {kind} is not a python-control \
+             system; pass sys.to_control() to python-control's functions"
+        ))
+    } else {
+        pyo3::exceptions::PyAttributeError::new_err(format!(
+            "'{kind}' object has no attribute '{name}'"
+        ))
     }
 }
 
@@ -168,6 +299,71 @@ fn from_control_ss(obj: &Bound<'_, PyAny>) -> PyResult<Option<StateSpace>> {
     )?))
 }
 
+/// `scipy.signal.<name>` when the user has imported scipy.signal (`None` otherwise: then no
+/// object can be one of its systems).
+fn scipy_class<'py>(py: Python<'py>, name: &str) -> PyResult<Option<Bound<'py, PyAny>>> {
+    let modules = py.import("sys")?.getattr("modules")?;
+    match modules.cast::<PyDict>()?.get_item("scipy.signal")? {
+        Some(sig) => Ok(Some(sig.getattr(name)?)),
+        None => Ok(None),
+    }
+}
+
+fn is_scipy(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<bool> {
+    match scipy_class(obj.py(), name)? {
+        Some(cls) => obj.is_instance(&cls),
+        None => Ok(false),
+    }
+}
+
+/// A `scipy.signal` LTI system (`lti`/`dlti`: `TransferFunction`, `ZerosPolesGain` or
+/// `StateSpace`); `None` for other objects. scipy's `dt=True` (discrete, period unspecified)
+/// is refused, as python-control's.
+fn from_scipy(obj: &Bound<'_, PyAny>) -> PyResult<Option<System>> {
+    let dt = if is_scipy(obj, "dlti")? {
+        let dt = obj.getattr("dt")?;
+        if dt.is_instance_of::<PyBool>() {
+            return Err(PyTypeError::new_err(
+                "scipy.signal system with unspecified sampling time (dt=True); give dobkit the sampling time in seconds",
+            ));
+        }
+        Some(dt.extract::<f64>()?)
+    } else if is_scipy(obj, "lti")? {
+        None
+    } else {
+        return Ok(None);
+    };
+    if is_scipy(obj, "StateSpace")? {
+        let m = |name: &str| real_matrix(&obj.getattr(name)?, name);
+        let s = StateSpace::new(m("A")?, m("B")?, m("C")?, m("D")?, dt)?;
+        return Ok(Some(System::Ss(s)));
+    }
+    if is_scipy(obj, "ZerosPolesGain")? {
+        let roots = |name: &str| -> PyResult<Poly> {
+            let r: Vec<num_complex::Complex64> = obj
+                .py()
+                .import("numpy")?
+                .call_method1("asarray", (obj.getattr(name)?, "complex128"))?
+                .call_method0("tolist")?
+                .extract()?;
+            Ok(Poly::from_roots(&r)?)
+        };
+        let gain: f64 = obj.getattr("gain")?.call_method0("__float__")?.extract()?;
+        let g = TransferFunction::new(roots("zeros")?.scale(gain)?, roots("poles")?, dt)?;
+        return Ok(Some(System::Tf(g)));
+    }
+    // TransferFunction: SISO coefficients are 1-D (scipy squeezes a single row)
+    let num = obj.getattr("num")?;
+    if num.getattr("ndim")?.extract::<usize>()? != 1 {
+        return Err(DimensionError::new_err(format!(
+            "SISO only: got a scipy.signal transfer function with numerator shape {}",
+            num.getattr("shape")?.str()?
+        )));
+    }
+    let g = tf_from_coeffs(&num, &obj.getattr("den")?, dt)?;
+    Ok(Some(System::Tf(g)))
+}
+
 /// Descending coefficient arrays as a transfer function (what `TransferFunction(num, den,
 /// dt)` does).
 pub(crate) fn tf_from_coeffs(
@@ -237,6 +433,30 @@ pub(crate) fn operand(
     from_control_tf(obj)
 }
 
+/// `(num, den)` or `[num, den]`: two coefficient sequences (a list of two numbers is the
+/// coefficients of one polynomial, not a pair).
+fn coefficient_pair<'py>(
+    obj: &Bound<'py, PyAny>,
+) -> PyResult<Option<(Bound<'py, PyAny>, Bound<'py, PyAny>)>> {
+    let items = if let Ok(t) = obj.cast::<PyTuple>() {
+        (t.len() == 2).then(|| (t.get_item(0), t.get_item(1)))
+    } else if let Ok(l) = obj.cast::<pyo3::types::PyList>() {
+        (l.len() == 2).then(|| (l.get_item(0), l.get_item(1)))
+    } else {
+        None
+    };
+    let Some((num, den)) = items else {
+        return Ok(None);
+    };
+    let (num, den) = (num?, den?);
+    if obj.is_instance_of::<pyo3::types::PyList>()
+        && (real_number(&num)?.is_some() || real_number(&den)?.is_some())
+    {
+        return Ok(None);
+    }
+    Ok(Some((num, den)))
+}
+
 /// Any system description as a core value; `dt` is the timebase of pairs and numbers (and
 /// is read only for them).
 pub(crate) fn system(obj: &Bound<'_, PyAny>, dt: Option<&Bound<'_, PyAny>>) -> PyResult<System> {
@@ -252,21 +472,26 @@ pub(crate) fn system(obj: &Bound<'_, PyAny>, dt: Option<&Bound<'_, PyAny>>) -> P
     if let Some(g) = from_control_tf(obj)? {
         return Ok(System::Tf(g));
     }
-    if let Ok(pair) = obj.cast::<PyTuple>() {
-        if pair.len() == 2 {
-            return Ok(System::Tf(tf_from_coeffs(
-                &pair.get_item(0)?,
-                &pair.get_item(1)?,
-                super::convert::sampling_time(dt)?,
-            )?));
-        }
+    if let Some(sys) = from_scipy(obj)? {
+        return Ok(sys);
+    }
+    if let Some((num, den)) = coefficient_pair(obj)? {
+        let dt = super::convert::sampling_time(dt)?;
+        return Ok(System::Tf(tf_from_coeffs(&num, &den, dt)?));
     }
     if let Some(k) = real_number(obj)? {
         let dt = super::convert::sampling_time(dt)?;
         return Ok(System::Tf(gain_tf(obj.py(), k, dt)?));
     }
+    if is_control(obj, "FrequencyResponseData")? {
+        return Err(PyTypeError::new_err(
+            "a control.FrequencyResponseData is measured data, not a transfer function: \
+             dobkit.frd_loop, frd_analysis, nyquist_stability, frd_margins and margins take it",
+        ));
+    }
     Err(PyTypeError::new_err(format!(
-        "expected a dobkit.TransferFunction, a SISO control.TransferFunction, a (num, den) pair or a real number, got {}",
+        "expected a dobkit or python-control system (TransferFunction, StateSpace), a \
+         scipy.signal lti/dlti, a (num, den) pair or a real number, got {}",
         obj.get_type().name()?
     )))
 }
@@ -299,9 +524,25 @@ fn system_tf_dt(
 
 /// The python-control system with the same coefficients (matrices) and timebase (imports
 /// `control`).
-pub(crate) fn to_control<'py>(py: Python<'py>, sys: &System) -> PyResult<Bound<'py, PyAny>> {
+pub(crate) fn to_control<'py>(
+    py: Python<'py>,
+    sys: &System,
+    names: ControlNames,
+) -> PyResult<Bound<'py, PyAny>> {
     let ct = py.import("control")?;
     let kw = PyDict::new(py);
+    for (key, value) in [
+        ("inputs", names.inputs),
+        ("outputs", names.outputs),
+        ("states", names.states),
+    ] {
+        if let Some(v) = value {
+            kw.set_item(key, v)?;
+        }
+    }
+    if let Some(name) = names.name {
+        kw.set_item("name", name)?;
+    }
     match sys {
         System::Tf(g) => {
             kw.set_item("dt", g.dt().unwrap_or(0.0))?;
@@ -346,6 +587,13 @@ pub(crate) fn to_control<'py>(py: Python<'py>, sys: &System) -> PyResult<Bound<'
 ///     For MIMO systems ("SISO only").
 /// TypeError
 ///     For anything else.
+///
+/// Examples
+/// --------
+/// >>> dobkit.as_tf(([1], [1, 1]))
+/// TransferFunction([1.0], [1.0, 1.0])
+/// >>> dobkit.as_tf(2.5)
+/// TransferFunction([2.5], [1.0])
 #[pyfunction]
 #[pyo3(signature = (sys, dt = None))]
 pub(crate) fn as_tf<'py>(
@@ -366,6 +614,13 @@ pub(crate) fn as_tf<'py>(
 /// Returns
 /// -------
 /// StateSpace or TransferFunction
+///
+/// Examples
+/// --------
+/// >>> dobkit.as_system(dobkit.ss(-1.0, 1.0, 1.0, 0.0))
+/// StateSpace([[-1.0]], [[1.0]], [[1.0]], [[0.0]])
+/// >>> dobkit.as_system(([1], [1, 1]))
+/// TransferFunction([1.0], [1.0, 1.0])
 #[pyfunction]
 #[pyo3(signature = (sys, dt = None))]
 pub(crate) fn as_system<'py>(

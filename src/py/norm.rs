@@ -42,6 +42,18 @@ use crate::norm;
 /// (Tustin ``(z + 1)**k`` factors give exact zeros). No grid can miss a narrow peak, as
 /// python-control's ``linfnorm`` and log grids do. This is the check of section 2.4, step 5:
 /// ``||Q||inf`` and ``||1 - Q||inf``.
+///
+/// Examples
+/// --------
+/// A lightly damped resonance, ``1/(s^2 + 0.2 s + 1)``: its peak ``1/(2 zeta sqrt(1 - zeta^2))``
+/// at ``omega = sqrt(1 - 2 zeta^2)``, with no frequency grid.
+///
+/// >>> zeta = 0.1
+/// >>> gain, omega = dobkit.peak_gain(dobkit.tf([1], [1, 2 * zeta, 1]))
+/// >>> bool(abs(gain - 1 / (2 * zeta * np.sqrt(1 - zeta**2))) < 1e-13)  # a few ulps
+/// True
+/// >>> bool(abs(omega - np.sqrt(1 - 2 * zeta**2)) < 1e-13)
+/// True
 #[pyfunction]
 pub(crate) fn peak_gain(sys: &Bound<'_, PyAny>) -> PyResult<(f64, f64)> {
     let p = norm::peak_gain(&system_tf(sys)?)?;
@@ -59,6 +71,16 @@ pub(crate) fn peak_gain(sys: &Bound<'_, PyAny>) -> PyResult<(f64, f64)> {
 /// ------
 /// UnstableError
 ///     For an unstable system, naming its rightmost pole.
+///
+/// Examples
+/// --------
+/// >>> gain, omega = dobkit.hinf_norm(dobkit.tf([1], [1, 0.2, 1]))
+/// >>> round(gain, 12)
+/// 5.025189076296
+/// >>> dobkit.hinf_norm(dobkit.tf([1], [1, -1]))  # not stable: no H-infinity norm
+/// Traceback (most recent call last):
+///     ...
+/// dobkit.UnstableError: ...
 #[pyfunction]
 pub(crate) fn hinf_norm(sys: &Bound<'_, PyAny>) -> PyResult<(f64, f64)> {
     let p = norm::hinf_norm(&system_tf(sys)?)?;

@@ -33,6 +33,16 @@ use crate::tf::TransferFunction;
 /// cutoff : float or None
 /// prototype : str
 ///     ``"binomial"``, ``"butterworth"``, ``"poles"`` or ``"denominator"``.
+///
+/// Examples
+/// --------
+/// >>> Q = dobkit.design_q(dobkit.tf([1], [2.0, 0, 0]), integrators=2, cutoff=100.0)
+/// >>> Q.order, Q.relative_degree, Q.integrators, Q.n_u
+/// (3, 2, 2, 0)
+/// >>> Q.f  # f_1 .. f_3 of the binomial (s/100 + 1)^3
+/// array([3.e-02, 3.e-04, 1.e-06])
+/// >>> Q.num  # Q's numerator f_1 s + 1 gives 1 - Q two zeros at s = 0 (eq. 19)
+/// array([0.03, 1.  ])
 #[pyclass(frozen, extends = PyTransferFunction, module = "dobkit._core", name = "QFilter")]
 pub struct PyQFilter {
     inner: QFilter,
@@ -404,6 +414,27 @@ pub(crate) fn c2d_q<'py>(
 ///     unobservable augmented plant of section 3.4.4).
 /// ImproperError
 ///     An improper plant.
+///
+/// Examples
+/// --------
+/// The mass ``P_n = 1/(m s^2)`` has relative degree 2, so Q needs ``rho_q >= 2``; with
+/// ``n_i = 2`` eq. (22) gives ``n_q = 3``:
+///
+/// >>> P_n = dobkit.tf([1], [2.0, 0, 0])
+/// >>> Q = dobkit.design_q(P_n, integrators=2, cutoff=100.0)
+/// >>> Q
+/// QFilter(order=3, relative_degree=2, integrators=2, n_u=0, prototype="binomial", cutoff=100.0)
+/// >>> (1 - Q).zeros_at_dc, (Q / P_n).is_proper()
+/// (2, True)
+///
+/// A non-minimum-phase plant: the RHP zero goes into Q's numerator (``N_u``, eq. 20):
+///
+/// >>> P_n = dobkit.tf([-0.1, 1], [1, 1, 0])
+/// >>> Q = dobkit.design_q(P_n, integrators=1, cutoff=50.0)
+/// >>> Q.n_u, Q.zeros()
+/// (1, array([10.+0.j]))
+/// >>> (Q / P_n).minreal().is_stable()  # Q P_n^-1 cancels the zero exactly
+/// True
 #[pyfunction]
 #[pyo3(
     signature = (plant, *, cutoff = None, integrators = None, relative_degree = None, prototype = None, unstable_zeros = None, delay = None, z_poles = None),

@@ -15,7 +15,6 @@ use super::lti::PyTransferFunction;
 use super::qfilter::PyQFilter;
 use super::uido::PyUido;
 use crate::def::Dob;
-use crate::discrete::Method;
 use crate::sim::{
     self, Cogging, Friction, Hold, Integrator, LoopSystem, Nonlinear, Signal, SimSpec, OUTPUTS,
 };
@@ -81,7 +80,12 @@ impl PyLoopSystem {
     /// The LTI loop as one state space: inputs ``(r, d, xi)``, outputs
     /// ``(y, y_m, e, u_a, d_hat, u, u_p)``.
     fn closed_loop(&self) -> PyResult<PyStateSpace> {
-        Ok(PyStateSpace::wrap(self.inner.closed_loop()?))
+        let names = |v: &[&str]| Some(v.iter().map(|s| s.to_string()).collect());
+        PyStateSpace::labelled(
+            self.inner.closed_loop()?,
+            names(&["r", "d", "xi"]),
+            names(&sim::OUTPUTS),
+        )
     }
 
     /// Runs one simulation; returns a dict of the recorded signals (arrays on ``spec``'s ``t``).
@@ -200,15 +204,7 @@ impl PySimSpec {
                 )))
             }
         };
-        let disc = match discretization {
-            "zoh" => Method::Zoh,
-            "tustin" => Method::Tustin { prewarp },
-            other => {
-                return Err(InvalidValueError::new_err(format!(
-                    "discretization must be 'zoh' or 'tustin', got {other:?}"
-                )))
-            }
-        };
+        let disc = super::convert::parse_method(discretization, prewarp, "discretization")?;
         spec.sampling = Ts.map(|ts| (ts, disc));
         spec.delay = delay;
         if let Some(x0) = x0.filter(|o| !o.is_none()) {
@@ -435,6 +431,14 @@ pub(crate) fn thread_count(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
 /// -------
 /// TransferFunction
 ///     With the factors ``s`` / ``(tau_f s + 1)`` cancelled exactly where a gain is zero.
+///
+/// Examples
+/// --------
+/// >>> C = dobkit.pid(kp=2.0, ki=1.0)
+/// >>> C
+/// TransferFunction([2.0, 1.0], [1.0, 0.0])
+/// >>> dobkit.pid(kp=1e3, kd=60.0, tau_f=1e-3).is_proper()
+/// True
 #[pyfunction]
 #[pyo3(signature = (kp, ki = 0.0, kd = 0.0, *, tau_f = None))]
 pub(crate) fn pid(kp: f64, ki: f64, kd: f64, tau_f: Option<f64>) -> PyResult<PyTransferFunction> {

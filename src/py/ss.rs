@@ -9,8 +9,11 @@ use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
 use super::convert::{real_matrix, real_vec, response, sampling_time, to_numpy, Response};
-use super::errors::InvalidValueError;
-use super::lti::{system, to_control, PyStateSpace, PyTransferFunction, System};
+use super::errors::DimensionError;
+use super::lti::{
+    missing_attribute, signal_names, system, to_control, ControlNames, PyStateSpace,
+    PyTransferFunction, System,
+};
 use crate::discrete::{self, Method};
 use crate::poly::Poly;
 use crate::ss::{self, StateSpace};
@@ -18,7 +21,7 @@ use crate::ss::{self, StateSpace};
 #[pymethods]
 impl PyStateSpace {
     #[new]
-    #[pyo3(signature = (A, B, C, D, dt = None))]
+    #[pyo3(signature = (A, B, C, D, dt = None, *, inputs = None, outputs = None))]
     #[allow(non_snake_case)]
     fn new(
         A: &Bound<'_, PyAny>,
@@ -26,6 +29,8 @@ impl PyStateSpace {
         C: &Bound<'_, PyAny>,
         D: &Bound<'_, PyAny>,
         dt: Option<&Bound<'_, PyAny>>,
+        inputs: Option<&Bound<'_, PyAny>>,
+        outputs: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let a = real_matrix(A, "A")?;
         let mut b = real_matrix(B, "B")?;
@@ -38,7 +43,23 @@ impl PyStateSpace {
         if c.nrows() > 1 && c.ncols() == 1 && a.nrows() == 1 {
             c = c.transpose();
         }
-        Ok(Self::wrap(StateSpace::new(a, b, c, d, sampling_time(dt)?)?))
+        Self::labelled(
+            StateSpace::new(a, b, c, d, sampling_time(dt)?)?,
+            signal_names(inputs, "inputs")?,
+            signal_names(outputs, "outputs")?,
+        )
+    }
+
+    /// The inputs' names (python-control's ``u[i]`` unless given).
+    #[getter]
+    fn input_labels(&self) -> Vec<String> {
+        labels(&self.inputs, self.inner.b().ncols(), "u")
+    }
+
+    /// The outputs' names (python-control's ``y[i]`` unless given).
+    #[getter]
+    fn output_labels(&self) -> Vec<String> {
+        labels(&self.outputs, self.inner.c().nrows(), "y")
     }
 
     #[getter(A)]
@@ -150,9 +171,81 @@ impl PyStateSpace {
         response(py, omega, |w| self.inner.frequency_response(w))
     }
 
-    /// A ``control.StateSpace`` with the same matrices and timebase.
-    fn to_control<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        to_control(py, &System::Ss(self.inner.clone()))
+    /// A ``control.StateSpace`` with the same matrices, timebase and signal names.
+    ///
+    /// Parameters
+    /// ----------
+    /// inputs, outputs, states : str or sequence of str, optional
+    ///     python-control's signal names; by default the system's own
+    ///     (:attr:`input_labels`, :attr:`output_labels`: ``r, d, xi -> y, y_m, ...`` for
+    ///     :meth:`dobkit.Loop.closed_loop`).
+    /// name : str, optional
+    ///     The python-control system's name (for ``control.interconnect``).
+    ///
+    /// Examples
+    /// --------
+    /// >>> P = dobkit.tf([1], [2.0, 0, 0])
+    /// >>> Q = dobkit.design_q(P, integrators=2, cutoff=100.0)
+    /// >>> loop = dobkit.Loop(P, dob=Q, controller=dobkit.pid(kp=1e3, kd=60.0, tau_f=1e-3))
+    /// >>> sys = loop.closed_loop().to_control(name="dob_loop")
+    /// >>> sys.input_labels, sys.output_labels[:3]
+    /// (['r', 'd', 'xi'], ['y', 'y_m', 'e'])
+    #[pyo3(signature = (*, inputs = None, outputs = None, states = None, name = None))]
+    fn to_control<'py>(
+        &self,
+        py: Python<'py>,
+        inputs: Option<&Bound<'py, PyAny>>,
+        outputs: Option<&Bound<'py, PyAny>>,
+        states: Option<&Bound<'py, PyAny>>,
+        name: Option<String>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        // the names are checked against the dimensions here, as the constructor does
+        let named = Self::labelled(
+            self.inner.clone(),
+            signal_names(inputs, "inputs")?.or_else(|| self.inputs.clone()),
+            signal_names(outputs, "outputs")?.or_else(|| self.outputs.clone()),
+        )?;
+        let states = signal_names(states, "states")?;
+        if let Some(v) = &states {
+            if v.len() != self.inner.n_states() {
+                return Err(DimensionError::new_err(format!(
+                    "states: {} names for {} states",
+                    v.len(),
+                    self.inner.n_states()
+                )));
+            }
+        }
+        let names = ControlNames {
+            inputs: named.inputs,
+            outputs: named.outputs,
+            states,
+            name,
+        };
+        to_control(py, &System::Ss(self.inner.clone()), names)
+    }
+
+    fn __getattr__(&self, name: &str) -> PyResult<Py<PyAny>> {
+        Err(missing_attribute("StateSpace", name))
+    }
+
+    /// The four matrices in LaTeX, for notebooks.
+    fn _repr_latex_(&self) -> String {
+        let m = super::format::matrix_latex;
+        let s = &self.inner;
+        let (x, dot) = match s.dt() {
+            None => ("x", "\\dot x"),
+            Some(_) => ("x_k", "x_{k+1}"),
+        };
+        let dt = s
+            .dt()
+            .map_or(String::new(), |t| format!(",\\quad dt = {t}"));
+        format!(
+            "$${dot} = {} {x} + {} u,\\quad y = {} {x} + {} u{dt}$$",
+            m(s.a()),
+            m(s.b()),
+            m(s.c()),
+            m(s.d())
+        )
     }
 
     fn __repr__(&self) -> String {
@@ -191,8 +284,23 @@ impl PyStateSpace {
                 me.inner.dt().into_pyobject(py)?.into_any(),
             ],
         )?;
-        PyTuple::new(py, [py.get_type::<Self>().into_any(), args.into_any()])
+        let kwargs = pyo3::types::PyDict::new(py);
+        kwargs.set_item("inputs", me.inputs.clone())?;
+        kwargs.set_item("outputs", me.outputs.clone())?;
+        // (callable, args) with keywords: functools.partial pickles by reference
+        let make = py
+            .import("functools")?
+            .getattr("partial")?
+            .call((py.get_type::<Self>(),), Some(&kwargs))?;
+        PyTuple::new(py, [make, args.into_any()])
     }
+}
+
+/// The names of `n` signals: the given ones, or python-control's `prefix[i]`.
+fn labels(names: &Option<Vec<String>>, n: usize, prefix: &str) -> Vec<String> {
+    names
+        .clone()
+        .unwrap_or_else(|| (0..n).map(|i| format!("{prefix}[{i}]")).collect())
 }
 
 /// Observer gain ``L`` with ``det(sI - A + L C)`` equal to the requested polynomial.
@@ -226,6 +334,13 @@ impl PyStateSpace {
 ///     Wrong number of poles, or ``C`` with more than one row.
 /// InvalidValueError
 ///     Complex poles without their conjugates, NaN/inf.
+///
+/// Examples
+/// --------
+/// A double integrator's observer with both poles at -10, ``det(sI - A + L C) = (s + 10)^2``:
+///
+/// >>> dobkit.place_observer([[0.0, 1.0], [0.0, 0.0]], [[1.0, 0.0]], poles=[-10, -10]).ravel()
+/// array([ 20., 100.])
 #[pyfunction]
 #[pyo3(signature = (A, C, *, poles = None, char_poly = None))]
 #[allow(non_snake_case)]
@@ -269,12 +384,14 @@ pub(crate) fn place_observer<'py>(
 /// sys : StateSpace or TransferFunction (or anything ``dobkit.as_tf`` accepts)
 /// Ts : float
 ///     Sampling time in seconds, > 0.
-/// method : {"zoh", "tustin"}
+/// method : {"zoh", "tustin", "bilinear"}
 ///     ``"zoh"``: exact zero-order hold by the matrix exponential of ``[[A, B], [0, 0]] Ts``.
-///     ``"tustin"``: bilinear transform.
+///     ``"tustin"``: bilinear transform (``"bilinear"``, python-control's alias, is the same).
 /// prewarp : float, optional
 ///     Tustin only: the frequency (rad/s, below ``pi/Ts``) at which the discrete response
 ///     equals the continuous one.
+/// prewarp_frequency : float, optional
+///     python-control's name for ``prewarp`` (give one of them).
 ///
 /// Returns
 /// -------
@@ -298,29 +415,53 @@ pub(crate) fn place_observer<'py>(
 /// P_n^-1`` is then the causal, stable block for the sampled plant. With ``"tustin"`` every
 /// factor of eq. (21) is mapped, and ``Q P_n^-1`` is the Tustin image of the continuous
 /// block.
+///
+/// Examples
+/// --------
+/// Exact ZOH of an integrator, held in the delta operator ``delta = (z - 1)/Ts``:
+///
+/// >>> G = dobkit.c2d(dobkit.tf([1], [1, 0]), 0.5)
+/// >>> G.var, G.dt, G.num, G.den  # z coefficients: 0.5 / (z - 1)
+/// ('delta', 0.5, array([0.5]), array([ 1., -1.]))
+///
+/// Tustin (``method="tustin"``) of the same integrator, ``(Ts/2) (z + 1)/(z - 1)``:
+///
+/// >>> G = dobkit.c2d(dobkit.tf([1], [1, 0]), 0.5, "tustin")
+/// >>> G.num / G.den[0], G.den / G.den[0]
+/// (array([0.25, 0.25]), array([ 1., -1.]))
+///
+/// A designed Q keeps its structure: ``Q(1) = 1`` and ``n_i`` zeros of ``1 - Q`` at ``z = 1``.
+///
+/// >>> Q = dobkit.design_q(dobkit.tf([1], [2.0, 0, 0]), integrators=2, cutoff=100.0)
+/// >>> Qd = dobkit.c2d(Q, 1e-3)
+/// >>> Qd
+/// QFilter(order=3, relative_degree=1, integrators=2, n_u=1, prototype="binomial", cutoff=100.0)
+/// >>> Qd.dcgain(), (1 - Qd).zeros_at_dc
+/// (1.0, 2)
 #[pyfunction]
-#[pyo3(signature = (sys, Ts, method = "zoh", prewarp = None))]
+#[pyo3(signature = (sys, Ts, method = "zoh", prewarp = None, *, prewarp_frequency = None))]
 #[allow(non_snake_case)]
 pub(crate) fn c2d<'py>(
     sys: &Bound<'py, PyAny>,
     Ts: f64,
     method: &str,
     prewarp: Option<f64>,
+    prewarp_frequency: Option<f64>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let py = sys.py();
-    let m = match (method, prewarp) {
-        ("zoh", None) => Method::Zoh,
-        ("zoh", Some(_)) => {
-            return Err(InvalidValueError::new_err(
-                "prewarp applies to method='tustin' only",
+    let prewarp = match (prewarp, prewarp_frequency) {
+        (Some(_), Some(_)) => {
+            return Err(PyTypeError::new_err(
+                "c2d: give prewarp or its python-control name prewarp_frequency, not both",
             ))
         }
-        ("tustin", p) => Method::Tustin { prewarp: p },
-        (other, _) => {
-            return Err(InvalidValueError::new_err(format!(
-                "method must be 'zoh' or 'tustin', got {other:?}"
-            )))
-        }
+        (p, q) => p.or(q),
+    };
+    let m = super::convert::parse_method(method, prewarp, "method")?;
+    // the QFilter's design records the canonical name
+    let method = match m {
+        Method::Zoh => "zoh",
+        Method::Tustin { .. } => "tustin",
     };
     if let Ok(q) = sys.cast::<super::qfilter::PyQFilter>() {
         let call = PyTuple::new(

@@ -8,9 +8,12 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyComplex, PyFloat, PyInt, PyTuple};
 
 use super::convert::{complex_points, parse_form, response, sampling_time, Response};
-use super::errors::InvalidValueError;
+use super::errors::{DimensionError, InvalidValueError};
 use super::format;
-use super::lti::{to_control, PyStateSpace, PyTransferFunction, System};
+use super::lti::{
+    missing_attribute, signal_names, to_control, ControlNames, PyStateSpace, PyTransferFunction,
+    System,
+};
 use crate::tf::{TransferFunction, Var};
 
 impl PyTransferFunction {
@@ -218,7 +221,22 @@ impl PyTransferFunction {
     ///
     /// Scalars give a Python complex, arrays a complex array of the same shape. Evaluation is
     /// overflow-free for large ``|s|`` (reversed polynomials in ``1/s``).
-    fn __call__<'py>(&self, s: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    #[pyo3(signature = (s, *rest))]
+    fn __call__<'py>(
+        &self,
+        s: &Bound<'py, PyAny>,
+        rest: &Bound<'py, PyTuple>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        if !rest.is_empty() {
+            // control.ss(G) takes any callable for a nonlinear system's update function
+            // f(t, x, u, params) and calls it later: say so there.
+            return Err(PyTypeError::new_err(format!(
+                "a TransferFunction is evaluated at one point s (or z), got {} arguments; \
+                 python-control's ss(sys) reads a callable as a nonlinear update function: \
+                 pass sys.to_control() to python-control",
+                1 + rest.len()
+            )));
+        }
         let py = s.py();
         if s.is_instance_of::<PyFloat>()
             || s.is_instance_of::<PyInt>()
@@ -359,8 +377,49 @@ impl PyTransferFunction {
     }
 
     /// A ``control.TransferFunction`` with the same coefficients and timebase.
-    fn to_control<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        to_control(py, &System::Tf(self.inner.clone()))
+    ///
+    /// Parameters
+    /// ----------
+    /// inputs, outputs : str, optional
+    ///     python-control's signal names (its defaults ``u[0]``, ``y[0]``), e.g. the paper's
+    ///     ``inputs="d", outputs="y"`` for ``H_dy``.
+    /// name : str, optional
+    ///     The python-control system's name (for ``control.interconnect``).
+    ///
+    /// Examples
+    /// --------
+    /// >>> import control
+    /// >>> Q = dobkit.design_q(dobkit.tf([1], [2.0, 0, 0]), integrators=2, cutoff=100.0)
+    /// >>> q = Q.to_control(inputs="d", outputs="d_hat", name="Q")
+    /// >>> isinstance(q, control.TransferFunction), q.input_labels, q.name
+    /// (True, ['d'], 'Q')
+    #[pyo3(signature = (*, inputs = None, outputs = None, name = None))]
+    fn to_control<'py>(
+        &self,
+        py: Python<'py>,
+        inputs: Option<&Bound<'py, PyAny>>,
+        outputs: Option<&Bound<'py, PyAny>>,
+        name: Option<String>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let names = ControlNames {
+            inputs: signal_names(inputs, "inputs")?,
+            outputs: signal_names(outputs, "outputs")?,
+            states: None,
+            name,
+        };
+        for (what, v) in [("inputs", &names.inputs), ("outputs", &names.outputs)] {
+            if v.as_ref().is_some_and(|v| v.len() != 1) {
+                return Err(DimensionError::new_err(format!(
+                    "{what}: a transfer function has one, got {:?}",
+                    v.as_deref().unwrap_or_default()
+                )));
+            }
+        }
+        to_control(py, &System::Tf(self.inner.clone()), names)
+    }
+
+    fn __getattr__(slf: &Bound<'_, Self>, name: &str) -> PyResult<Py<PyAny>> {
+        Err(missing_attribute(&slf.get_type().name()?.to_string(), name))
     }
 
     fn __add__(&self, other: &Bound<'_, PyAny>) -> PyResult<Py<PyAny>> {

@@ -50,6 +50,23 @@ use crate::uido::{self, Def, Uido, UidoPoles};
 ///     A generator eigenvalue equal to a plant zero (section 3.1.1).
 /// InvalidValueError, DimensionError, UnstableError
 ///     Bad generator, bandwidth, pole count or unstable poles.
+///
+/// Examples
+/// --------
+/// The UIDO of a mass with a ``1/s^2`` disturbance generator and all observer poles at -100:
+///
+/// >>> P_n = dobkit.tf([1], [2.0, 0, 0])
+/// >>> U = dobkit.Uido(P_n, integrators=2, cutoff=100.0)
+/// >>> U
+/// Uido(n_p=2, k=2, poles=4)
+/// >>> U.L.ravel()
+/// array([6.e+04, 4.e+02, 2.e+08, 8.e+06])
+///
+/// It is the DEF whose Q has ``rho_q = rho_p + 1`` (section 3.3):
+///
+/// >>> Q = dobkit.design_q(P_n, integrators=2, cutoff=100.0, relative_degree=3)
+/// >>> U.Q.allclose(Q)
+/// True
 #[pyclass(frozen, module = "dobkit._core", name = "Uido")]
 pub struct PyUido {
     pub(crate) inner: Uido,
@@ -287,6 +304,23 @@ impl PyUido {
     /// ------
     /// InvalidValueError
     ///     Naming the condition that fails (relative degree, ``N_u``, another plant).
+    ///
+    /// Examples
+    /// --------
+    /// >>> P_n = dobkit.tf([1], [2.0, 0, 0])
+    /// >>> Q = dobkit.design_q(P_n, integrators=2, cutoff=100.0, relative_degree=3)
+    /// >>> U = dobkit.Uido.from_def(Q, P_n)
+    /// >>> U
+    /// Uido(n_p=2, k=2, poles=4)
+    /// >>> U.Q.allclose(Q)  # the UIDO's Q is the DEF's (eqs. 59-61)
+    /// True
+    ///
+    /// A Q with ``rho_q = rho_p`` (eq. 22's smallest) has no UIDO:
+    ///
+    /// >>> dobkit.Uido.from_def(dobkit.design_q(P_n, integrators=2, cutoff=100.0), P_n)
+    /// Traceback (most recent call last):
+    ///     ...
+    /// dobkit.InvalidValueError: ...
     #[staticmethod]
     fn from_def(py: Python<'_>, q: &Bound<'_, PyAny>, plant: &Bound<'_, PyAny>) -> PyResult<Self> {
         let q = q.cast::<PyQFilter>().map_err(|_| {
@@ -320,6 +354,21 @@ impl PyUido {
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
         let f = py.import("dobkit._core")?.getattr("_uido_from_args")?;
         PyTuple::new(py, [f, self.args.bind(py).clone().into_any()])
+    }
+
+    /// The gains and the equivalent Q (section 3.3) in LaTeX, for notebooks.
+    fn _repr_latex_(&self) -> PyResult<String> {
+        let l = &self.inner.l;
+        let l = DMatrix::from_column_slice(l.len(), 1, l.as_slice());
+        let q = self.inner.q()?;
+        let num = super::format::poly(q.num(), "s", true);
+        let den = super::format::poly(q.den(), "s", true);
+        Ok(format!(
+            "$$\\text{{UIDO}}\\ (n_p = {}, k = {}):\\quad L = {},\\quad Q = \\frac{{{num}}}{{{den}}}$$",
+            self.inner.plant.n_states(),
+            self.inner.polys().2.degree(),
+            super::format::matrix_latex(&l)
+        ))
     }
 
     fn __repr__(&self) -> String {

@@ -17,6 +17,18 @@ use crate::robot::{Robot, Trajectory};
 
 /// The interface shared by the tracking controllers: ``reset(q0, qd0)``, then
 /// ``step(t, q, qd) -> tau`` once per sample, the desired trajectory evaluated at ``t``.
+///
+/// Examples
+/// --------
+/// >>> from dobkit import robots
+/// >>> traj = robots.Trajectory.sinusoid(c=[0.0, 0.0], a=[0.2, 0.1], w=[2.0, 3.0])
+/// >>> dob = robots.DobTrackingController(
+/// ...     mbar=[0.1, 0.05], tau=0.01, zeta=1.0, lam=20.0, trajectory=traj, dt=1e-3
+/// ... )
+/// >>> dob.reset([0.0, 0.0], [0.0, 0.0])
+/// >>> tau = dob.step(0.0, [0.0, 0.0], [0.0, 0.0])  # one sample's torque
+/// >>> tau.shape
+/// (2,)
 #[pyclass(subclass, module = "dobkit._core", name = "TrackingController")]
 #[derive(Clone)]
 pub struct PyController {
@@ -235,6 +247,20 @@ fn model(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Robot>> {
 ///     required (the filter must be sampled at least once per time constant). It is not
 ///     enough for a stable sampled loop on a coupled robot: check
 ///     :meth:`~TrackingController.fast_mode_gain` ``< 2`` along the motion.
+///
+/// Examples
+/// --------
+/// >>> from dobkit import robots
+/// >>> arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+/// >>> traj = robots.Trajectory.sinusoid(c=[0.0, 0.0], a=[0.2, 0.1], w=[2.0, 3.0])
+/// >>> dob = robots.DobTrackingController(
+/// ...     mbar=[0.1, 0.05], tau=0.01, zeta=1.0, lam=20.0, trajectory=traj, dt=1e-3
+/// ... )
+/// >>> run = robots.simulate(arm, dob, t_final=0.5, dt=1e-3)
+/// >>> run["e"].shape  # (joints, samples)
+/// (2, 500)
+/// >>> bool(np.abs(run["e"]).max() < 0.03)
+/// True
 #[pyclass(extends = PyController, module = "dobkit._core", name = "DobTrackingController")]
 pub struct PyDobTracking;
 
@@ -271,6 +297,22 @@ impl PyDobTracking {
 ///
 /// Build the one equal to a DOB controller with :func:`equivalent_passivity`; constructed
 /// directly, its integrator takes forward-Euler steps of ``dt``.
+///
+/// Examples
+/// --------
+/// The passivity controller equal to a DOB controller (section 4.4) tracks identically:
+///
+/// >>> from dobkit import robots
+/// >>> arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+/// >>> traj = robots.Trajectory.sinusoid(c=[0.0, 0.0], a=[0.2, 0.1], w=[2.0, 3.0])
+/// >>> dob = robots.DobTrackingController(
+/// ...     mbar=[0.1, 0.05], tau=0.01, zeta=1.0, lam=20.0, trajectory=traj, dt=1e-3
+/// ... )
+/// >>> passivity = robots.equivalent_passivity(dob)
+/// >>> a = robots.simulate(arm, dob, t_final=0.5, dt=1e-3)
+/// >>> b = robots.simulate(arm, passivity, t_final=0.5, dt=1e-3)
+/// >>> bool(np.abs(a["q"] - b["q"]).max() < 1e-14)
+/// True
 #[pyclass(extends = PyController, module = "dobkit._core", name = "PassivityController")]
 pub struct PyPassivity;
 
@@ -305,6 +347,18 @@ impl PyPassivity {
 
 /// Computed torque without a DOB: ``u = M_hat u_a + C_hat qd + G_hat`` with the tracking law
 /// of eq. (71) as ``u_a`` (the baseline the DOB is measured against).
+///
+/// Examples
+/// --------
+/// With the exact model, computed torque tracks to the sampling error:
+///
+/// >>> from dobkit import robots
+/// >>> arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+/// >>> traj = robots.Trajectory.sinusoid(c=[0.0, 0.0], a=[0.2, 0.1], w=[2.0, 3.0])
+/// >>> ctc = robots.ComputedTorqueController(zeta=1.0, lam=20.0, trajectory=traj, model=arm)
+/// >>> run = robots.simulate(arm, ctc, t_final=0.5, dt=1e-3)
+/// >>> bool(np.abs(run["e"]).max() < 1e-5)
+/// True
 #[pyclass(extends = PyController, module = "dobkit._core", name = "ComputedTorqueController")]
 pub struct PyComputedTorque;
 
@@ -330,6 +384,16 @@ impl PyComputedTorque {
 
 /// Independent-joint PD ``u = K_p (q_d - q) + K_d (qd_d - qd)``, plus ``G_hat(q)`` when a
 /// model is given.
+///
+/// Examples
+/// --------
+/// >>> from dobkit import robots
+/// >>> arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+/// >>> traj = robots.Trajectory.sinusoid(c=[0.0, 0.0], a=[0.2, 0.1], w=[2.0, 3.0])
+/// >>> pd = robots.PdController(kp=[100.0, 50.0], kd=[20.0, 10.0], trajectory=traj, model=arm)
+/// >>> run = robots.simulate(arm, pd, t_final=0.5, dt=1e-3)
+/// >>> bool(np.abs(run["e"][:, -1]).max() < 0.01)
+/// True
 #[pyclass(extends = PyController, module = "dobkit._core", name = "PdController")]
 pub struct PyPd;
 
@@ -360,6 +424,20 @@ impl PyPd {
 /// gain ``Mbar (1 - e^(-dt/tau)) / dt`` (eq. 69's ``Mbar/tau`` as ``dt -> 0``), a forward-Euler
 /// ``qd_r`` integrator, and the initial ``qd_r`` that makes
 /// the two produce the same torques from the current state on.
+///
+/// Examples
+/// --------
+/// >>> from dobkit import robots
+/// >>> arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+/// >>> traj = robots.Trajectory.sinusoid(c=[0.0, 0.0], a=[0.2, 0.1], w=[2.0, 3.0])
+/// >>> dob = robots.DobTrackingController(
+/// ...     mbar=[0.1, 0.05], tau=0.01, zeta=1.0, lam=20.0, trajectory=traj, dt=1e-3
+/// ... )
+/// >>> passivity = robots.equivalent_passivity(dob)
+/// >>> a = robots.simulate(arm, dob, t_final=0.5, dt=1e-3)
+/// >>> b = robots.simulate(arm, passivity, t_final=0.5, dt=1e-3)
+/// >>> bool(np.abs(a["tau"] - b["tau"]).max() < 1e-12)
+/// True
 #[pyfunction]
 pub(crate) fn equivalent_passivity(
     py: Python<'_>,

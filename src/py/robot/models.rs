@@ -13,6 +13,18 @@ use crate::robot::{Link, Robot, SerialChain, TwoLinkArm};
 /// A rigid robot with the dynamics of eq. (63), ``M(q) qdd + C(q, qd) qd + G(q) = tau``: the
 /// base class of :class:`TwoLinkArm` and :class:`SerialChain`, which share these methods.
 /// Joint vectors have one finite entry per joint.
+///
+/// Examples
+/// --------
+/// >>> from dobkit import robots
+/// >>> arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+/// >>> q, qd, qdd = np.array([0.3, -0.2]), np.array([1.0, 0.5]), np.array([0.0, 2.0])
+/// >>> tau = arm.inverse_dynamics(q, qd, qdd)
+/// >>> np.allclose(arm.forward_dynamics(q, qd, tau), qdd)  # eq. (63) both ways
+/// True
+/// >>> M = arm.mass_matrix(q)
+/// >>> np.allclose(tau, M @ qdd + arm.coriolis_matrix(q, qd) @ qd + arm.gravity(q))
+/// True
 #[pyclass(frozen, subclass, module = "dobkit._core", name = "RobotModel")]
 pub struct PyRobot {
     pub(crate) inner: Robot,
@@ -142,6 +154,20 @@ fn pair(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<[f64; 2]> {
 /// ``q[0]`` is link 1's absolute angle from the x axis, ``q[1]`` link 2's angle relative to
 /// link 1. The Coriolis matrix is in the Christoffel form, so ``Mdot - 2 C`` is
 /// skew-symmetric (the property the passivity-based controller of section 4.4 relies on).
+///
+/// Examples
+/// --------
+/// >>> from dobkit import robots
+/// >>> arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+/// >>> q2 = -0.2
+/// >>> M = arm.mass_matrix([0.3, q2])
+/// >>> m1, m2, l1, c1, c2, I1, I2 = 1.0, 1.0, 0.5, 0.25, 0.25, 0.02, 0.02
+/// >>> M11 = m1 * c1**2 + I1 + m2 * (l1**2 + c2**2 + 2 * l1 * c2 * np.cos(q2)) + I2
+/// >>> bool(np.isclose(M[0, 0], M11, rtol=1e-15))
+/// True
+/// >>> chain = arm.to_chain()  # the same arm as a SerialChain (RNEA, CRBA)
+/// >>> np.allclose(chain.mass_matrix([0.3, q2]), M, rtol=1e-14)
+/// True
 #[pyclass(frozen, extends = PyRobot, module = "dobkit._core", name = "TwoLinkArm")]
 pub struct PyTwoLinkArm {
     inner: TwoLinkArm,
@@ -254,6 +280,22 @@ impl PyTwoLinkArm {
 /// Recursive Newton-Euler for ``inverse_dynamics``, composite rigid bodies for ``M``, and the
 /// Christoffel-form ``C`` from the exact derivatives of ``M`` (``Mdot = C + C^T``: the
 /// skew-symmetry of ``Mdot - 2 C`` the passivity argument of section 4.4 needs).
+///
+/// Examples
+/// --------
+/// A pendulum: one link of 1 kg with its centre of mass 0.5 m below a y-axis joint.
+///
+/// >>> from dobkit import robots
+/// >>> pendulum = robots.SerialChain(
+/// ...     pos=[[0.0, 0.0, 0.0]], rot=[np.eye(3)], axis=[[0.0, 1.0, 0.0]],
+/// ...     mass=[1.0], com=[[0.0, 0.0, -0.5]], inertia=[0.01 * np.eye(3)],
+/// ... )
+/// >>> pendulum
+/// SerialChain(n_joints=1, mass=[1.0])
+/// >>> float(pendulum.mass_matrix([0.3])[0, 0])  # I + m l^2
+/// 0.26
+/// >>> bool(np.isclose(pendulum.gravity([0.3])[0], 1.0 * 9.81 * 0.5 * np.sin(0.3), rtol=1e-15))
+/// True
 #[pyclass(frozen, extends = PyRobot, module = "dobkit._core", name = "SerialChain")]
 pub struct PySerialChain {
     inner: SerialChain,

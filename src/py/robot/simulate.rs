@@ -161,11 +161,26 @@ fn run_dict(
 ///
 /// Returns
 /// -------
-/// dict
+/// dobkit.robots.RobotResult
 ///     ``t`` (N,), ``q``, ``qd``, ``tau``, ``e = q - q_d``, ``d_hat`` as ``(n_joints, N)``
-///     (those of ``signals``).
+///     (those of ``signals``). The extension's own function returns them as a dict, which
+///     :func:`dobkit.robots.simulate` wraps.
 ///     ``d_hat`` has Fig. 2's sign (the DOB's plant sees ``u + d_in``): a load ``d`` of eq.
 ///     (63) is estimated as ``-d``.
+///
+/// Examples
+/// --------
+/// >>> from dobkit import robots
+/// >>> arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+/// >>> traj = robots.Trajectory.sinusoid(c=[0.0, 0.0], a=[0.2, 0.1], w=[2.0, 3.0])
+/// >>> dob = robots.DobTrackingController(
+/// ...     mbar=[0.1, 0.05], tau=0.01, zeta=1.0, lam=20.0, trajectory=traj, dt=1e-3
+/// ... )
+/// >>> run = robots.simulate(arm, dob, t_final=0.5, dt=1e-3, coulomb=[0.5, 0.2])
+/// >>> sorted(run)
+/// ['d_hat', 'e', 'q', 'qd', 't', 'tau']
+/// >>> run["q"].shape, run["t"][:2]
+/// ((2, 500), array([0.   , 0.001]))
 #[pyfunction]
 // A keyword API: each option is one Python argument (an options struct would be a dict).
 #[allow(clippy::too_many_arguments)]

@@ -19,6 +19,17 @@ type Desired<'py> = (
 /// A desired joint trajectory: ``traj(t) -> (q_d, qd_d, qdd_d)``.
 ///
 /// Build it with :meth:`sinusoid`, :meth:`quintic` or :meth:`sampled`.
+///
+/// Examples
+/// --------
+/// >>> from dobkit import robots
+/// >>> traj = robots.Trajectory.sinusoid(c=[0.0, 0.0], a=[0.2, 0.1], w=[2.0, 3.0])
+/// >>> q_d, qd_d, qdd_d = traj(0.0)
+/// >>> qd_d  # a w
+/// array([0.4, 0.3])
+/// >>> move = robots.Trajectory.quintic(q0=[0.0], q1=[1.0], t0=0.0, t1=2.0)
+/// >>> float(move(1.0)[0][0]), float(move(3.0)[0][0])  # half-way, then held
+/// (0.5, 1.0)
 #[pyclass(frozen, module = "dobkit._core", name = "Trajectory")]
 #[derive(Clone)]
 pub struct PyTrajectory {
