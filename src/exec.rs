@@ -41,6 +41,43 @@ impl Stop {
     }
 }
 
+/// What a batch does with a run that fails (an error of the run itself: a cancellation
+/// stops the whole batch either way).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum OnError {
+    /// The batch fails with the first failing run's error, naming it.
+    #[default]
+    Raise,
+    /// The failing runs' outputs are NaN; the others are kept, and the failures are listed.
+    Nan,
+}
+
+/// The failed runs of a batch with [`OnError::Nan`]: `(run index, its error)`, in run order.
+pub type Failures = Vec<(usize, Error)>;
+
+/// Applies `on_error` to a batch's per-run results: `Ok` with the failures (empty for
+/// [`OnError::Raise`], which returns the first error instead, with its run named).
+/// A cancelled run stops the batch under either policy.
+pub fn sort_failures<T>(
+    results: Vec<Result<T>>,
+    on_error: OnError,
+) -> Result<(Vec<Option<T>>, Failures)> {
+    let mut out = Vec::with_capacity(results.len());
+    let mut failures = Vec::new();
+    for (i, r) in results.into_iter().enumerate() {
+        match r {
+            Ok(v) => out.push(Some(v)),
+            Err(e @ Error::Interrupted(_)) => return Err(e),
+            Err(e) if on_error == OnError::Raise => return Err(e.context(&format!("run {i}"))),
+            Err(e) => {
+                failures.push((i, e));
+                out.push(None);
+            }
+        }
+    }
+    Ok((out, failures))
+}
+
 /// The pool of a batch (of loops or of robot runs): `threads` threads, all cores when `None`.
 pub(crate) fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
     let mut builder = rayon::ThreadPoolBuilder::new();

@@ -1711,13 +1711,15 @@ def simulate_robots(
     signals: str | Sequence[str] | None = None,
     threads: int | None = None,
     out: dict[str, npt.NDArray[np.float64]] | None = None,
-) -> dict[str, npt.NDArray[np.float64]]:
+    on_error: str = "raise",
+) -> dict[str, Any]:
     """Many closed-loop runs in parallel in Rust (rayon, GIL released): one per
     ``(robot, controller)`` pair, the same options for all. Returns the arrays of
     :func:`simulate` stacked as ``(n_runs, n_joints, N)``; the numbers do not depend on
     ``threads``. ``out``, a dict of C-contiguous float64 ``(n_runs, n_joints, N)`` arrays
     (one per recorded signal, e.g. the result of an earlier batch), is written in place and
-    returned: reused memory needs no fresh pages.
+    returned: reused memory needs no fresh pages. ``on_error="nan"`` keeps the other runs when
+    one fails: its arrays are NaN and ``status[i]`` names its error (``"ok"`` otherwise).
     """
 
 @final
@@ -1797,8 +1799,11 @@ def check_nonlinear(
     """
 
 def simulate_batch(
-    systems: list[LoopSystem], specs: list[SimSpec], threads: int | None = None
-) -> dict[str, npt.NDArray[np.float64]]:
+    systems: list[LoopSystem],
+    specs: list[SimSpec],
+    threads: int | None = None,
+    on_error: str = "raise",
+) -> dict[str, Any]:
     """Runs many simulations in parallel (rayon, GIL released). ``systems`` and ``specs`` have the
     same length; all specs the same number of time points. Returns a dict of 2-D arrays
     ``(n_runs, len(t))`` for each recorded signal. Deterministic: each run is

@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from dobkit import _batch
 from dobkit._core import (
     ComputedTorqueController,
     DobTrackingController,
@@ -206,6 +207,7 @@ class RobotBatchResult(Mapping[str, npt.NDArray[np.float64]]):
 
     t: npt.NDArray[np.float64]
     signals: dict[str, npt.NDArray[np.float64]] = field(default_factory=dict)
+    status: npt.NDArray[np.str_] = field(default_factory=lambda: np.empty(0, dtype=str))
 
     __getattr__ = RobotResult.__getattr__
     __getitem__ = RobotResult.__getitem__
@@ -217,6 +219,11 @@ class RobotBatchResult(Mapping[str, npt.NDArray[np.float64]]):
         """The number of runs (0 when no signal was recorded)."""
         first = next(iter(self.signals.values()), None)
         return 0 if first is None else int(first.shape[0])
+
+    @property
+    def failed(self) -> list[int]:
+        """The runs that failed (``on_error="nan"``), in order."""
+        return [i for i, s in enumerate(self.status) if s != "ok"]
 
     def run(self, i: int) -> RobotResult:
         """Run ``i`` of the batch."""
@@ -247,8 +254,18 @@ def simulate(*args: Any, **kwargs: Any) -> RobotResult:  # noqa: D103 - the exte
     return RobotResult._from(_simulate(*args, **kwargs))
 
 
-def simulate_batch(robots: Any, controllers: Any, **options: Any) -> RobotBatchResult:
-    """Many closed-loop runs in parallel in Rust (rayon, GIL released).
+def simulate_batch(
+    robots: Any,
+    controllers: Any,
+    *,
+    on_error: str = "raise",
+    client: Any = None,
+    chunk_size: int | None = None,
+    progress: Any = None,
+    gather: bool = True,
+    **options: Any,
+) -> RobotBatchResult:
+    """Many closed-loop runs in parallel in Rust (rayon, GIL released), or on Dask.
 
     ``robots`` and ``controllers`` are sequences of equal length, or one of them a single
     object used for every run; ``options`` as :func:`simulate` plus ``threads``. Returns a
@@ -256,6 +273,11 @@ def simulate_batch(robots: Any, controllers: Any, **options: Any) -> RobotBatchR
     ``(n_runs, n_joints, N)`` arrays, or those of ``signals=`` (``signals=("e",)`` for a
     Monte Carlo of tracking errors keeps a fifth of the memory). ``out=`` (an earlier result,
     or a dict of such arrays) is written in place: repeated batches then reuse their memory.
+
+    ``on_error="nan"`` keeps the other runs when one fails (its arrays NaN, ``status[i]`` its
+    error). ``client=`` (a ``dask.distributed.Client``), ``chunk_size``, ``progress`` and
+    ``gather`` are those of :func:`dobkit.simulate_batch`: chunks of consecutive runs, each a
+    Rust batch on a worker, gathered in run order and bit-identical to the local batch.
 
     Examples
     --------
@@ -282,9 +304,37 @@ def simulate_batch(robots: Any, controllers: Any, **options: Any) -> RobotBatchR
         robots = [robots] * len(controllers)
     elif single_c:
         controllers = [controllers] * len(robots)
-    out = options.get("out")
-    if isinstance(out, RobotBatchResult):  # an earlier result's memory, reused in place
-        options["out"] = {"t": out.t, **out.signals}
-    raw = _simulate_robots(list(robots), list(controllers), **options)
-    t = np.asarray(raw["t"], dtype=float)
-    return RobotBatchResult(t, {k: raw[k] for k in _ORDER if raw.get(k) is not None})
+    robots, controllers = list(robots), list(controllers)
+    _batch.check_on_error(on_error)
+    out = options.pop("out", None)
+    if out is not None:
+        if client is not None:
+            raise InvalidValueError("out= is this process's memory: it cannot take client=")
+        if isinstance(out, RobotBatchResult):  # an earlier result's memory, reused in place
+            out = {"t": out.t, **out.signals}
+        options["out"] = out
+    if len(robots) != len(controllers):
+        # the core names the mismatch; chunks must not hide it
+        _simulate_robots(robots, controllers, on_error=on_error, **options)
+
+    def chunk_args(c: _batch.Chunk) -> tuple[Any, ...]:
+        return (robots[c.start : c.stop], controllers[c.start : c.stop], on_error, options)
+
+    t, signals, status = _batch.run(
+        _run_chunk,
+        chunk_args,
+        len(robots),
+        client=client,
+        chunk_size=chunk_size,
+        progress=progress,
+        gather=gather,
+    )
+    return RobotBatchResult(t, signals, np.asarray(status))
+
+
+def _run_chunk(
+    robots: list[Any], controllers: list[Any], on_error: str, options: dict[str, Any]
+) -> dict[str, Any]:
+    """A chunk of a robot batch as one Rust batch (here or on a Dask worker)."""
+    out: dict[str, Any] = _simulate_robots(robots, controllers, on_error=on_error, **options)
+    return out

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from dobkit import _core
+from dobkit import _batch, _core
 from dobkit._args import real, real_array, require
 from dobkit._core import QFilter, TransferFunction, Uido, c2d
 from dobkit._response import TimeResponse
@@ -173,6 +173,9 @@ class SimResult(TimeResponse):
 class BatchResult:
     """Many simulations: ``t`` (N,) and each recorded signal as ``(n_runs, N)``.
 
+    ``status[i]`` is ``"ok"``, or with ``on_error="nan"`` the error of run ``i`` (whose
+    signals are then NaN); :attr:`failed` lists the failed runs.
+
     Examples
     --------
     >>> P = dobkit.tf([1], [2.0, 0, 0])
@@ -186,6 +189,17 @@ class BatchResult:
 
     t: npt.NDArray[np.float64]
     signals: dict[str, npt.NDArray[np.float64]] = field(default_factory=dict)
+    status: npt.NDArray[np.str_] = field(default_factory=lambda: np.empty(0, dtype=str))
+
+    @property
+    def time(self) -> npt.NDArray[np.float64]:
+        """The time points, s (python-control's name for ``t``)."""
+        return self.t
+
+    @property
+    def failed(self) -> list[int]:
+        """The runs that failed (``on_error="nan"``), in order."""
+        return [i for i, s in enumerate(self.status) if s != "ok"]
 
     def __getattr__(self, name: str) -> npt.NDArray[np.float64]:
         # Only recorded signal names; dunder and private lookups (copy, pickle, before
@@ -487,9 +501,14 @@ def simulate_batch(
     per_run: dict[str, Any] | None = None,
     signals: Sequence[str] = SIGNALS,
     threads: int | None = None,
+    on_error: str = "raise",
+    client: Any = None,
+    chunk_size: int | None = None,
+    progress: Any = None,
+    gather: bool = True,
     **options: Any,
 ) -> BatchResult:
-    """Runs many loop simulations in parallel in Rust (rayon, GIL released).
+    """Runs many loop simulations in parallel in Rust (rayon, GIL released), or on Dask.
 
     Parameters
     ----------
@@ -508,15 +527,30 @@ def simulate_batch(
         Which of :data:`~dobkit.simulation.SIGNALS` to keep (memory: ``8 n_runs len(t)``
         bytes each).
     threads : int, optional
-        Worker threads (default: all cores). The numbers do not depend on it: every run is
-        sequential and independent, noise is seeded.
+        Worker threads (default: all cores; on a cluster, each worker's). The numbers do not
+        depend on it: every run is sequential and independent, noise is seeded.
+    on_error : {"raise", "nan"}
+        ``"raise"``: a failing run fails the batch, naming it. ``"nan"``: the other runs are
+        kept, the failed run's signals are NaN and ``status[i]`` names its error.
+    client : dask.distributed.Client, optional
+        Run on a Dask cluster: the runs are cut into chunks of consecutive runs, each chunk
+        one Rust batch on a worker, and gathered in run order. The results are bit-identical
+        to the local batch.
+    chunk_size : int, optional
+        Runs per chunk (default: all runs locally, four chunks per worker on a cluster).
+    progress : bool or callable, optional
+        ``True`` shows a tqdm bar (tqdm must be installed); a callable is called as
+        ``progress(done, total)`` after each chunk.
+    gather : bool
+        With ``client``: False keeps the signals on the cluster as dask arrays (``status`` is
+        gathered).
     **options
         As :meth:`Loop.simulate` (``saturation``, ``Ts``, ``method``, ``substeps``, ...).
 
     Returns
     -------
     BatchResult
-        ``t`` and each kept signal as an ``(n_runs, len(t))`` array.
+        ``t``, each kept signal as an ``(n_runs, len(t))`` array and ``status``.
 
     Examples
     --------
@@ -555,15 +589,45 @@ def simulate_batch(
     n = next(iter(sizes.values()), 1)
     if n < 1:
         raise DimensionError("simulate_batch: no runs")
+    if not isinstance(loops, Loop):
+        for i, lp in enumerate(loops):
+            require(lp, Loop, f"loops[{i}]")
     shared = {"r": r, "d": d, "xi": xi}
+    _batch.check_on_error(on_error)  # here, not first on a worker
+
+    def chunk_args(c: _batch.Chunk) -> tuple[Any, ...]:
+        part = loops if isinstance(loops, Loop) else loops[c.start : c.stop]
+        rows = {k: v[c.start : c.stop] for k, v in varying.items()}
+        return (part, c.stop - c.start, t, shared, rows, list(signals), threads, on_error, options)
+
+    t_out, out, status = _batch.run(
+        _run_chunk, chunk_args, n, client=client, chunk_size=chunk_size, progress=progress,
+        gather=gather,
+    )  # fmt: skip
+    return BatchResult(t_out, out, np.asarray(status))
+
+
+def _run_chunk(
+    loops: Loop | list[Loop],
+    n: int,
+    t: npt.NDArray[np.float64],
+    shared: dict[str, Any],
+    varying: dict[str, list[Any]],
+    signals: list[str],
+    threads: int | None,
+    on_error: str,
+    options: dict[str, Any],
+) -> dict[str, Any]:
+    """``n`` runs of a batch as one Rust batch (here or on a Dask worker)."""
     systems, specs = [], []
     spec = None  # one spec serves every run when no input varies per run
     for i in range(n):
-        lp = require(loops if isinstance(loops, Loop) else loops[i], Loop, f"loops[{i}]")
+        lp = loops if isinstance(loops, Loop) else loops[i]
         systems.append(lp._system)
         if spec is None or varying:
             inputs = {k: (varying[k][i] if k in varying else v) for k, v in shared.items()}
             spec, _ = lp._spec(t, inputs["r"], inputs["d"], inputs["xi"], record=signals, **options)
         specs.append(spec)
-    out = _core.simulate_batch(systems, specs, threads)
-    return BatchResult(t, out)
+    out: dict[str, Any] = _core.simulate_batch(systems, specs, threads, on_error)
+    out["t"] = t
+    return out

@@ -334,6 +334,32 @@ pub(crate) fn parse_method(
     }
 }
 
+/// A batch's error policy by name: `"raise"` or `"nan"`.
+pub(crate) fn parse_on_error(on_error: &str) -> PyResult<crate::exec::OnError> {
+    match on_error {
+        "raise" => Ok(crate::exec::OnError::Raise),
+        "nan" => Ok(crate::exec::OnError::Nan),
+        other => Err(InvalidValueError::new_err(format!(
+            "on_error must be 'raise' or 'nan', got {other:?}"
+        ))),
+    }
+}
+
+/// A batch's per-run status for Python: `"ok"`, or the failed run's error as
+/// `"NumericalError: ..."` (the class the error raises as).
+pub(crate) fn run_status(
+    py: Python<'_>,
+    runs: usize,
+    failures: crate::exec::Failures,
+) -> PyResult<Vec<String>> {
+    let mut status = vec!["ok".to_string(); runs];
+    for (i, e) in failures {
+        let err: PyErr = e.into();
+        status[i] = format!("{}: {}", err.get_type(py).name()?, err.value(py));
+    }
+    Ok(status)
+}
+
 pub(crate) fn parse_form(form: &str) -> PyResult<crate::ss::Form> {
     use crate::ss::Form;
     match form {

@@ -346,13 +346,15 @@ fn parse_signal(spec: &Bound<'_, PyAny>) -> PyResult<Signal> {
 /// ``(n_runs, len(t))`` for each recorded signal. Deterministic: each run is
 /// sequential, so the numbers do not depend on ``threads``.
 #[pyfunction]
-#[pyo3(signature = (systems, specs, threads = None))]
+#[pyo3(signature = (systems, specs, threads = None, on_error = "raise"))]
 pub(crate) fn simulate_batch<'py>(
     py: Python<'py>,
     systems: Vec<PyRef<'py, PyLoopSystem>>,
     specs: Vec<PyRef<'py, PySimSpec>>,
     threads: Option<&Bound<'py, PyAny>>,
+    on_error: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let on_error = super::convert::parse_on_error(on_error)?;
     let threads = threads.map(thread_count).transpose()?;
     if systems.len() != specs.len() || systems.is_empty() {
         return Err(DimensionError::new_err(format!(
@@ -380,11 +382,7 @@ pub(crate) fn simulate_batch<'py>(
     let runs = interruptible(py, n.saturating_mul(jobs.len()), |stop| {
         sim::simulate_batch_until(&jobs, threads, stop)
     })??;
-    let outs = runs
-        .into_iter()
-        .enumerate()
-        .map(|(i, r)| r.map_err(|e| e.context(&format!("run {i}"))))
-        .collect::<Result<Vec<_>, _>>()?;
+    let (outs, failures) = crate::exec::sort_failures(runs, on_error)?;
     let d = PyDict::new(py);
     for (j, name) in OUTPUTS.iter().enumerate() {
         if !record[j] {
@@ -399,12 +397,19 @@ pub(crate) fn simulate_batch<'py>(
             ))
         })?;
         for o in &outs {
-            flat.extend_from_slice(&o.signals[j]);
+            match o {
+                Some(o) => flat.extend_from_slice(&o.signals[j]),
+                None => flat.resize(flat.len() + n, f64::NAN), // a failed run (on_error="nan")
+            }
         }
         let arr = PyArray1::from_vec(py, flat).reshape([outs.len(), n])?;
         let arr: Bound<'py, PyArray2<f64>> = arr;
         d.set_item(*name, arr)?;
     }
+    d.set_item(
+        "status",
+        super::convert::run_status(py, outs.len(), failures)?,
+    )?;
     Ok(d)
 }
 

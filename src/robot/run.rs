@@ -12,7 +12,7 @@
 use std::mem::MaybeUninit;
 
 use crate::error::{check_finite, Error, Result};
-use crate::exec::Stop;
+use crate::exec::{sort_failures, Failures, OnError, Stop};
 use crate::ode::{JointVec, Mechanical, Vector};
 use crate::robot::control::{check_dt, positive, Controller, Sample};
 use crate::robot::model::Robot;
@@ -340,20 +340,31 @@ pub fn run(
 
 /// Many runs in parallel (rayon), all with the same joint count and number of samples, their
 /// outputs stacked (`runs = jobs.len()`). Each run is sequential and writes its own block, so
-/// the results do not depend on the number of threads. The first failing run's error names it.
+/// the results do not depend on the number of threads. With [`OnError::Raise`] the first
+/// failing run's error names it; with [`OnError::Nan`] a failing run's block is NaN and the
+/// failures come back with the result.
 pub fn run_batch(
     jobs: &[(&Robot, &Controller, &Trajectory, f64, &RunSpec)],
     threads: Option<usize>,
     stop: &Stop,
-) -> Result<TrackingRun> {
+    on_error: OnError,
+) -> Result<(TrackingRun, Failures)> {
     let batch = prepare_batch(jobs)?;
     let (runs, n, steps, dt, record) = (jobs.len(), batch.n, batch.steps, batch.dt, batch.record);
     check_output_size(runs, n, steps, &record)?;
     let mut out = TrackingRun::alloc(runs, n, steps, dt, &record)?;
-    run_blocks(jobs, &batch.starts, out.blocks(&record), threads, stop)?;
-    // SAFETY: every run returned Ok, so each wrote its whole block
+    let failures = run_blocks(
+        jobs,
+        &batch.starts,
+        out.blocks(&record),
+        threads,
+        stop,
+        on_error,
+    )?;
+    // SAFETY: every run either returned Ok, and so wrote its whole block, or failed and had
+    // its block filled with NaN by run_blocks (OnError::Nan); with Raise a failure returned.
     unsafe { out.set_written(&record) };
-    Ok(out)
+    Ok((out, failures))
 }
 
 /// [`run_batch`] into caller-owned arrays (in the order of [`SIGNALS`]; each `(n_runs,
@@ -365,7 +376,8 @@ pub fn run_batch_into(
     threads: Option<usize>,
     out: [&mut [f64]; 5],
     stop: &Stop,
-) -> Result<Vec<f64>> {
+    on_error: OnError,
+) -> Result<(Vec<f64>, Failures)> {
     let batch = prepare_batch(jobs)?;
     let len = jobs.len() * batch.n * batch.steps;
     for (s, v) in out.iter().enumerate() {
@@ -386,14 +398,18 @@ pub fn run_batch_into(
     // initialised values through these views (`MaybeUninit::write`), so the caller's arrays
     // stay initialised.
     let fields = out.map(|v| unsafe { &mut *(v as *mut [f64] as *mut [MaybeUninit<f64>]) });
-    run_blocks(
+    let failures = run_blocks(
         jobs,
         &batch.starts,
         split_blocks(fields, jobs.len(), batch.n * batch.steps),
         threads,
         stop,
+        on_error,
     )?;
-    Ok((0..batch.steps).map(|k| k as f64 * batch.dt).collect())
+    Ok((
+        (0..batch.steps).map(|k| k as f64 * batch.dt).collect(),
+        failures,
+    ))
 }
 
 /// A checked batch: the runs' starts and what they share.
@@ -448,14 +464,15 @@ fn run_blocks(
     blocks: Vec<Block<'_>>,
     threads: Option<usize>,
     stop: &Stop,
-) -> Result<()> {
+    on_error: OnError,
+) -> Result<Failures> {
     use rayon::prelude::*;
     let pool = crate::exec::thread_pool(threads)?;
     let results: Vec<Result<()>> = pool.install(|| {
         blocks
             .into_par_iter()
             .zip(jobs.par_iter().zip(starts))
-            .map(|(block, (&(r, c, traj, dt, spec), start))| {
+            .map(|(mut block, (&(r, c, traj, dt, spec), start))| {
                 let input = RunInput {
                     traj,
                     dt,
@@ -463,14 +480,20 @@ fn run_blocks(
                     start,
                     stop,
                 };
-                run_into(r, c, input, block)
+                let result = run_into(r, c, input, block.each_mut().map(|s| &mut **s));
+                if result.is_err() && on_error == OnError::Nan {
+                    // the run's partial block is replaced whole: a failed run is all NaN
+                    for s in &mut block {
+                        for x in s.iter_mut() {
+                            x.write(f64::NAN);
+                        }
+                    }
+                }
+                result
             })
             .collect()
     });
-    for (i, r) in results.into_iter().enumerate() {
-        r.map_err(|e| e.context(&format!("run {i}")))?;
-    }
-    Ok(())
+    Ok(sort_failures(results, on_error)?.1)
 }
 
 /// One checked run into its block.

@@ -4,7 +4,7 @@
 use super::run::*;
 use super::{Robot, Trajectory, TwoLinkArm};
 use crate::error::Error;
-use crate::exec::Stop;
+use crate::exec::{OnError, Stop};
 use crate::robot::control::*;
 
 /// The two storage paths of [`run`]: the closed-form arm on fixed-size vectors and the same
@@ -89,7 +89,9 @@ fn batch_blocks_are_the_single_runs() {
     let tr = traj();
     let jobs: Vec<_> = ctls.iter().map(|c| (&robot, c, &tr, dt, &spec)).collect();
     for threads in [1, 2] {
-        let b = run_batch(&jobs, Some(threads), &Stop::default()).unwrap();
+        let b = run_batch(&jobs, Some(threads), &Stop::default(), OnError::Raise)
+            .unwrap()
+            .0;
         assert_eq!((b.runs, b.n, b.t.len()), (3, 2, 300));
         for (r, c) in ctls.iter().enumerate() {
             let one = run(&robot, c, &tr, dt, &spec, &Stop::default()).unwrap();
@@ -106,8 +108,12 @@ fn batch_blocks_are_the_single_runs() {
     };
     let jobs_e: Vec<_> = ctls.iter().map(|c| (&robot, c, &tr, dt, &e_only)).collect();
     let (all, e) = (
-        run_batch(&jobs, None, &Stop::default()).unwrap(),
-        run_batch(&jobs_e, None, &Stop::default()).unwrap(),
+        run_batch(&jobs, None, &Stop::default(), OnError::Raise)
+            .unwrap()
+            .0,
+        run_batch(&jobs_e, None, &Stop::default(), OnError::Raise)
+            .unwrap()
+            .0,
     );
     assert_eq!(e.e, all.e);
     assert!(e.q.is_empty() && e.qd.is_empty() && e.tau.is_empty() && e.d_hat.is_empty());
@@ -116,7 +122,15 @@ fn batch_blocks_are_the_single_runs() {
     let [q, qd, tau, e_, d_hat] = &mut bufs[..] else {
         unreachable!()
     };
-    let t = run_batch_into(&jobs, Some(2), [q, qd, tau, e_, d_hat], &Stop::default()).unwrap();
+    let t = run_batch_into(
+        &jobs,
+        Some(2),
+        [q, qd, tau, e_, d_hat],
+        &Stop::default(),
+        OnError::Raise,
+    )
+    .unwrap()
+    .0;
     assert_eq!(t, all.t);
     assert_eq!((&bufs[0], &bufs[3], &bufs[4]), (&all.q, &all.e, &all.d_hat));
     let mut short_buf = vec![0.0; 10];
@@ -128,11 +142,12 @@ fn batch_blocks_are_the_single_runs() {
         None,
         [q, qd, tau, &mut short_buf, d_hat],
         &Stop::default(),
+        OnError::Raise,
     );
     assert!(matches!(wrong, Err(Error::Dimension(m)) if m.contains("for e has 10 entries")));
     let mixed_record = [jobs[0], jobs_e[1]];
     assert!(
-        matches!(run_batch(&mixed_record, None, &Stop::default()), Err(Error::InvalidValue(m)) if m.starts_with("run 1:"))
+        matches!(run_batch(&mixed_record, None, &Stop::default(), OnError::Raise), Err(Error::InvalidValue(m)) if m.starts_with("run 1:"))
     );
     let short = RunSpec {
         t_final: 0.2,
@@ -140,10 +155,10 @@ fn batch_blocks_are_the_single_runs() {
     };
     let mixed = [jobs[0], (&robot, &ctls[1], &tr, dt, &short)];
     assert!(
-        matches!(run_batch(&mixed, None, &Stop::default()), Err(Error::Dimension(m)) if m.starts_with("run 1:"))
+        matches!(run_batch(&mixed, None, &Stop::default(), OnError::Raise), Err(Error::Dimension(m)) if m.starts_with("run 1:"))
     );
     assert!(matches!(
-        run_batch(&[], None, &Stop::default()),
+        run_batch(&[], None, &Stop::default(), OnError::Raise),
         Err(Error::Dimension(_))
     ));
 }
@@ -303,7 +318,7 @@ fn a_set_stop_flag_ends_robot_runs() {
     ));
     let jobs = [(&robot, &c, &tr, dt, &spec); 3];
     assert!(matches!(
-        run_batch(&jobs, Some(2), &stop),
+        run_batch(&jobs, Some(2), &stop, OnError::Raise),
         Err(Error::Interrupted(_))
     ));
     assert!(run(&robot, &c, &tr, dt, &spec, &Stop::default()).is_ok());

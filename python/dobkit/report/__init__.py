@@ -13,6 +13,7 @@ from pathlib import Path
 
 import dobkit
 from dobkit.report._common import MASS, TAUS, Section
+from dobkit.report.batches import batch_section
 from dobkit.report.def_design import def_design_section
 from dobkit.report.digital import digital_section
 from dobkit.report.feedback_form import feedback_form_section
@@ -29,6 +30,7 @@ __all__ = [
     "SECTIONS",
     "TAUS",
     "Section",
+    "batch_section",
     "def_design_section",
     "digital_section",
     "feedback_form_section",
@@ -49,6 +51,7 @@ SECTIONS: list[Callable[[Path], Section]] = [
     peak_gain_section,
     state_space_section,
     time_domain_section,
+    batch_section,
     digital_section,
     robust_section,
     optimal_section,

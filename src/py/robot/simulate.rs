@@ -8,7 +8,7 @@ use super::controllers::PyController;
 use super::models::robot;
 use super::per_joint;
 use super::trajectory::PyTrajectory;
-use crate::py::convert::signal_mask;
+use crate::py::convert::{run_status, signal_mask};
 use crate::py::errors::{DimensionError, InvalidValueError};
 use crate::py::interrupt::interruptible;
 use crate::robot::control::Controller;
@@ -233,13 +233,14 @@ pub(crate) fn simulate<'py>(
 /// :func:`simulate` stacked as ``(n_runs, n_joints, N)``; the numbers do not depend on
 /// ``threads``. ``out``, a dict of C-contiguous float64 ``(n_runs, n_joints, N)`` arrays
 /// (one per recorded signal, e.g. the result of an earlier batch), is written in place and
-/// returned: reused memory needs no fresh pages.
+/// returned: reused memory needs no fresh pages. ``on_error="nan"`` keeps the other runs when
+/// one fails: its arrays are NaN and ``status[i]`` names its error (``"ok"`` otherwise).
 #[pyfunction]
 // A keyword API: each option is one Python argument (an options struct would be a dict).
 #[allow(clippy::too_many_arguments)]
 #[pyo3(name = "simulate_robots", signature = (robots, controllers, *, t_final, dt, q0 = None, qd0 = None, constant = None,
                     coulomb = None, viscous = None, integrator = "rk4", torque_limit = None,
-                    signals = None, threads = None, out = None))]
+                    signals = None, threads = None, out = None, on_error = "raise"))]
 pub(crate) fn simulate_robots<'py>(
     py: Python<'py>,
     robots: Vec<Bound<'py, PyAny>>,
@@ -256,7 +257,9 @@ pub(crate) fn simulate_robots<'py>(
     signals: Option<&Bound<'py, PyAny>>,
     threads: Option<&Bound<'py, PyAny>>,
     out: Option<&Bound<'py, PyDict>>,
+    on_error: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let on_error = crate::py::convert::parse_on_error(on_error)?;
     let record = signal_mask(signals, &run::SIGNALS, "signals")?;
     let threads = threads.map(crate::py::sim::thread_count).transpose()?;
     if robots.len() != controllers.len() || robots.is_empty() {
@@ -296,10 +299,12 @@ pub(crate) fn simulate_robots<'py>(
     drop(controllers); // the runs work on copies: no borrow held while the GIL is released
     let steps = run_steps(t_final, dt).saturating_mul(rs.len());
     let Some(out) = out else {
-        let runs = interruptible(py, steps, |stop| {
-            run::run_batch(&batch_jobs(&rs, &ctls, &specs, dt), threads, stop)
+        let (runs, failures) = interruptible(py, steps, |stop| {
+            run::run_batch(&batch_jobs(&rs, &ctls, &specs, dt), threads, stop, on_error)
         })??;
-        return run_dict(py, runs, record, true);
+        let d = run_dict(py, runs, record, true)?;
+        d.set_item("status", run_status(py, rs.len(), failures)?)?;
+        return Ok(d);
     };
     // caller-owned (n_runs, n_joints, N) float64 arrays, one per recorded signal
     let mut arrays = Vec::new();
@@ -353,12 +358,19 @@ pub(crate) fn simulate_robots<'py>(
             }
         }
     }
-    let t = interruptible(py, steps, |stop| {
-        run::run_batch_into(&batch_jobs(&rs, &ctls, &specs, dt), threads, fields, stop)
+    let (t, failures) = interruptible(py, steps, |stop| {
+        run::run_batch_into(
+            &batch_jobs(&rs, &ctls, &specs, dt),
+            threads,
+            fields,
+            stop,
+            on_error,
+        )
     })??;
     drop(views);
     let d = PyDict::new(py);
     d.set_item("t", PyArray1::from_vec(py, t))?;
+    d.set_item("status", run_status(py, rs.len(), failures)?)?;
     for (name, a) in arrays {
         d.set_item(name, a)?;
     }
