@@ -6,7 +6,9 @@ tanh-smoothed Coulomb friction and a load step, 1 s at 1 kHz by RK4, recording t
 
 - local: ``dobkit.simulate_batch`` on 1 and on all threads (rayon) in this process;
 - dask: the same call with ``client=`` on a ``LocalCluster`` of 1 and of 2 worker processes
-  (1 thread each), default chunks (four per worker), results gathered to this process.
+  (1 thread each), default chunks (four per worker), the trajectories gathered to this
+  process, or (``gather=False``) kept on the workers with only ``max |e|`` per run gathered,
+  as a Monte Carlo study would.
 
 Every Dask result is checked bit for bit against the local batch. The figures are per-run
 times and the ratios between them. On a machine with more cores the cluster's share grows
@@ -14,7 +16,7 @@ with workers; the fixed cost of a cluster call (scheduling, pickling the loops, 
 is what the small batch shows.
 
     python -m pip install ".[bench]"
-    python bench/bench_dask.py [N]
+    python bench/bench_dask.py [N] [seconds per run]
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ from distributed import Client, LocalCluster
 import dobkit
 from dobkit import signals as sg
 
+#: The time grid (1 kHz); its length is the second argument, in seconds.
 T = np.linspace(0.0, 1.0, 1001)
 
 
@@ -67,7 +70,7 @@ def best(f, repeat=3):
 def main(n: int) -> None:
     batch = loops(n)
     cores = os.cpu_count() or 1
-    print(f"{n} loops, 1 s at 1 kHz (RK4, friction), {cores} cores\n")
+    print(f"{n} loops, {T[-1]:g} s at 1 kHz (RK4, friction), {cores} cores\n")
     t1, ref = best(lambda: run(batch, threads=1))
     tall, out = best(lambda: run(batch))
     assert np.array_equal(out.e, ref.e)
@@ -81,6 +84,18 @@ def main(n: int) -> None:
             td, out = best(lambda c=client: run(batch, client=c, threads=1))
             assert np.array_equal(out.e, ref.e), "Dask result differs from the local batch"
             rows.append((f"dask, {workers} worker{'s' * (workers > 1)} x 1 thread", td))
+            # a Monte Carlo keeps the trajectories on the workers and gathers a statistic
+            peak = np.abs(ref.e).max(axis=1)
+
+            def reduced(c=client):
+                kept = run(batch, client=c, threads=1, gather=False)
+                return np.abs(kept.e).max(axis=1).compute()
+
+            tr, out = best(reduced)
+            assert np.array_equal(out, peak)
+            rows.append(
+                (f"dask, {workers} worker{'s' * (workers > 1)}, max abs(e) on the workers", tr)
+            )
     print("| batch | time [s] | us per run-step | speed-up over local 1 thread |")
     print("| --- | --- | --- | --- |")
     for name, tt in rows:
@@ -90,4 +105,6 @@ def main(n: int) -> None:
 
 
 if __name__ == "__main__":
+    if len(sys.argv) > 2:
+        T = np.linspace(0.0, float(sys.argv[2]), round(float(sys.argv[2]) * 1000) + 1)
     main(int(sys.argv[1]) if len(sys.argv) > 1 else 2000)
