@@ -1,5 +1,6 @@
 """SerialChain (RNEA, composite rigid bodies, Christoffel C) against MuJoCo, and MJCF round
-trips. MuJoCo runs with explicit inertials, contacts, damping and armature off, RK4.
+trips. MuJoCo runs with explicit inertials, contacts off, RK4 (armature, damping and springs:
+tests/test_real_arms.py).
 """
 
 from __future__ import annotations
@@ -250,21 +251,20 @@ def test_from_mujoco_merges_welded_payloads_and_folds_massless_frames():
     assert from_mujoco(flagged).gravity_vector == (0.0, 0.0, 0.0)
 
 
-@pytest.mark.parametrize(
-    ("attr", "match"), [('armature="0.1"', "armature"), ('ref="0.4"', "has ref = ")]
-)
-def test_from_mujoco_refuses_what_changes_m_or_q(attr, match):
-    xml = f"""<mujoco><worldbody><body name="b"><joint name="jj" {attr}/>
+def test_from_mujoco_refuses_a_joint_reference():
+    xml = """<mujoco><worldbody><body name="b"><joint name="jj" ref="0.4"/>
       <inertial pos="0 0 0.1" mass="1" diaginertia="1 1 1"/></body></worldbody></mujoco>"""
-    with pytest.raises(dobkit.InvalidValueError, match=match):
+    with pytest.raises(dobkit.InvalidValueError, match="has ref = "):
         from_mujoco(mujoco.MjModel.from_xml_string(xml))
 
 
-def test_from_mujoco_warns_about_passive_forces():
-    xml = """<mujoco><worldbody><body name="b"><joint name="jj" damping="0.3"/>
+def test_from_mujoco_reads_armature_damping_and_springs():
+    xml = """<mujoco><compiler angle="radian"/><worldbody><body name="b">
+      <joint name="jj" armature="0.1" damping="0.3" stiffness="2" springref="0.2"/>
       <inertial pos="0 0 0.1" mass="1" diaginertia="1 1 1"/></body></worldbody></mujoco>"""
-    with pytest.warns(UserWarning, match="damping 0.3"):
-        from_mujoco(mujoco.MjModel.from_xml_string(xml))
+    chain = from_mujoco(mujoco.MjModel.from_xml_string(xml))
+    got = (chain.armature[0], chain.damping[0], chain.stiffness[0], chain.spring_ref[0])
+    assert got == (0.1, 0.3, 2.0, 0.2)
 
 
 def test_run_controller_checks_actuators_and_works_without_them():

@@ -1860,6 +1860,15 @@ class SerialChain(RobotModel):
         A point of each joint axis in its link frame (default the link origin).
     gravity : 3 floats, default (0, 0, -9.81)
         World gravity, MuJoCo's default.
+    armature : (n,) array, optional
+        Rotor inertia reflected to each joint, kg m^2, >= 0 (MuJoCo's ``armature``): added to
+        the diagonal of ``M``, exact for a rotor on the joint's axis.
+    damping, stiffness : (n,) array, optional
+        Joint damping (N m s/rad) and spring stiffness (N m/rad), >= 0: the passive torques
+        ``-damping qd - stiffness (q - spring_ref)`` (MuJoCo's ``qfrc_passive``), in the
+        robot's forward and inverse dynamics but not in ``M``, ``C``, ``G``.
+    spring_ref : (n,) array, optional
+        The springs' rest angles, rad (MuJoCo's ``springref``).
 
     Notes
     -----
@@ -1894,6 +1903,10 @@ class SerialChain(RobotModel):
         *,
         joint_pos: npt.ArrayLike | None = None,
         gravity: tuple[float, float, float] = ...,
+        armature: npt.ArrayLike | None = None,
+        damping: npt.ArrayLike | None = None,
+        stiffness: npt.ArrayLike | None = None,
+        spring_ref: npt.ArrayLike | None = None,
     ) -> SerialChain: ...
     @property
     def pos(self) -> npt.NDArray[np.float64]: ...
@@ -1909,6 +1922,23 @@ class SerialChain(RobotModel):
     def com(self) -> npt.NDArray[np.float64]: ...
     @property
     def inertia(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def armature(self) -> npt.NDArray[np.float64]:
+        """Rotor inertia per joint, kg m^2 (added to ``M``'s diagonal)."""
+    @property
+    def damping(self) -> npt.NDArray[np.float64]:
+        """Viscous damping per joint, N m s/rad (passive torque ``-damping qd``)."""
+    @property
+    def stiffness(self) -> npt.NDArray[np.float64]:
+        """Spring stiffness per joint, N m/rad (passive torque ``-stiffness (q - spring_ref)``)."""
+    @property
+    def spring_ref(self) -> npt.NDArray[np.float64]:
+        """The springs' rest angles, rad."""
+    def passive(self, q: JointValues, qd: JointValues) -> npt.NDArray[np.float64]:
+        """The joints' passive torques ``-damping qd - stiffness (q - spring_ref)``, MuJoCo's
+        ``qfrc_passive``: in :meth:`forward_dynamics` and :meth:`inverse_dynamics`, not in
+        ``M``, ``C`` or ``G`` (a controller's model leaves them to the DOB).
+        """
     @property
     def gravity_vector(self) -> tuple[float, float, float]: ...
     def mass_matrix_dot(self, q: JointValues, qd: JointValues) -> npt.NDArray[np.float64]:

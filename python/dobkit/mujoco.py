@@ -15,9 +15,9 @@ from dobkit._core import SerialChain, TwoLinkArm
 from dobkit.exceptions import InvalidValueError
 from dobkit.robots import RobotResult
 
-__all__ = ["from_mujoco", "load", "run_controller", "to_mjcf"]
+__all__ = ["from_mujoco", "load", "run_controller", "to_mjcf", "to_spec"]
 
-_JOINT = 'type="hinge" damping="0" armature="0" frictionloss="0" limited="false"'
+_JOINT = 'type="hinge" frictionloss="0" limited="false"'
 
 
 def _f(values: Any) -> str:
@@ -32,6 +32,7 @@ def _chain_mjcf(
     n = robot.n_joints
     pos, rot, axis, jpos = robot.pos, robot.rot, robot.axis, robot.joint_pos
     mass, com, inertia = robot.mass, robot.com, robot.inertia
+    arm, damp, stiff, ref = robot.armature, robot.damping, robot.stiffness, robot.spring_ref
     body, close = [], []
     for i in range(n):
         ind = "  " * (i + 2)
@@ -41,7 +42,9 @@ def _chain_mjcf(
         k = i + first
         body.append(
             f'{ind}<body name="link{k}" pos="{_f(pos[i])}" xyaxes="{_f(r[:, 0])} {_f(r[:, 1])}">\n'
-            f'{ind}  <joint name="j{k}" {_JOINT} pos="{_f(jpos[i])}" axis="{_f(axis[i])}"/>\n'
+            f'{ind}  <joint name="j{k}" {_JOINT} pos="{_f(jpos[i])}" axis="{_f(axis[i])}" '
+            f'armature="{_f(arm[i])}" damping="{_f(damp[i])}" stiffness="{_f(stiff[i])}" '
+            f'springref="{_f(ref[i])}"/>\n'
             f'{ind}  <inertial pos="{_f(com[i])}" mass="{_f(mass[i])}" fullinertia="{_f(full)}"/>'
         )
         close.append(f"{ind}</body>")
@@ -65,11 +68,15 @@ def _chain_mjcf(
 
 
 def to_mjcf(robot: TwoLinkArm | SerialChain, *, timestep: float = 1e-3) -> str:
-    """An MJCF model of ``robot`` with the same rigid-body dynamics.
+    """An MJCF model of ``robot`` with the same dynamics.
 
-    Explicit inertials, no contacts, damping, armature or friction loss, RK4 integration and
-    one motor per joint with gear 1 and no control range, so that MuJoCo's ``qM`` and
-    ``qfrc_bias`` are the robot's ``M(q)`` and ``C(q, qd) qd + G(q)`` (eq. 63). A
+    Explicit inertials, the chain's armature, damping and springs, no contacts, joint limits
+    or friction loss, RK4 integration and one motor per joint with gear 1 and no control
+    range, so that MuJoCo's ``qM``, ``qfrc_bias`` and ``qfrc_passive`` are the robot's
+    ``M(q)``, ``C(q, qd) qd + G(q)`` (eq. 63) and passive torques. Every number is written
+    in its shortest round-trip form, so the model holds the exact values: MuJoCo's own
+    writer (``MjSpec.to_xml``) keeps 6 significant digits, which is why this one writes the
+    text, and :func:`to_spec` builds the same model as an ``MjSpec``. A
     :class:`~dobkit.robots.TwoLinkArm` is written as its
     :meth:`~dobkit.robots.TwoLinkArm.to_chain`: it moves in the x-y plane with gravity along
     -y.
@@ -92,8 +99,68 @@ def to_mjcf(robot: TwoLinkArm | SerialChain, *, timestep: float = 1e-3) -> str:
     return _chain_mjcf(robot, timestep)
 
 
+def to_spec(robot: TwoLinkArm | SerialChain, *, timestep: float = 1e-3) -> Any:
+    """:func:`to_mjcf`'s model as a ``mujoco.MjSpec``, built element by element (imports mujoco).
+
+    The spec holds the exact values (its compiled model equals the MJCF's bit for bit), and
+    can be edited before ``spec.compile()``: a payload body, sensors, other actuators.
+
+    Examples
+    --------
+    >>> from dobkit import mujoco, robots
+    >>> arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+    >>> spec = mujoco.to_spec(arm)
+    >>> model = spec.compile()
+    >>> model.nv, model.opt.timestep
+    (2, 0.001)
+    """
+    import mujoco
+
+    timestep = real(timestep, "timestep")
+    if timestep <= 0:
+        raise InvalidValueError(f"timestep must be > 0 s, got {timestep}")
+    require(robot, (TwoLinkArm, SerialChain), "robot")
+    first = 1 if isinstance(robot, TwoLinkArm) else 0
+    chain = robot.to_chain() if isinstance(robot, TwoLinkArm) else robot
+    spec = mujoco.MjSpec()
+    spec.modelname = "dobkit_two_link" if first else "dobkit_serial_chain"
+    spec.compiler.degree = False
+    spec.compiler.autolimits = False
+    spec.option.timestep = timestep
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_RK4
+    spec.option.gravity = list(chain.gravity_vector)
+    spec.option.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+    parent = spec.worldbody
+    for i in range(chain.n_joints):
+        k = i + first
+        r = chain.rot[i]
+        body = parent.add_body(name=f"link{k}", pos=chain.pos[i])
+        # the frame as MJCF's xyaxes, which MuJoCo's compiler turns into the same quaternion
+        body.alt.type = mujoco.mjtOrientation.mjORIENTATION_XYAXES
+        body.alt.xyaxes = np.concatenate([r[:, 0], r[:, 1]])
+        body.explicitinertial = True
+        body.mass = float(chain.mass[i])
+        body.ipos = chain.com[i]
+        I = chain.inertia[i]  # noqa: E741 - the inertia tensor
+        body.fullinertia = [I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]]
+        body.add_joint(
+            name=f"j{k}", type=mujoco.mjtJoint.mjJNT_HINGE, pos=chain.joint_pos[i],
+            axis=chain.axis[i], armature=float(chain.armature[i]),
+            damping=float(chain.damping[i]), stiffness=float(chain.stiffness[i]),
+            springref=float(chain.spring_ref[i]), frictionloss=0.0,
+            limited=int(mujoco.mjtLimited.mjLIMITED_FALSE),
+        )  # fmt: skip
+        parent = body
+    for i in range(chain.n_joints):
+        spec.add_actuator(
+            target=f"j{i + first}", trntype=mujoco.mjtTrn.mjTRN_JOINT,
+            gear=[1.0, 0, 0, 0, 0, 0], ctrllimited=int(mujoco.mjtLimited.mjLIMITED_FALSE),
+        )  # fmt: skip
+    return spec
+
+
 def load(robot: TwoLinkArm | SerialChain, **kwargs: Any) -> tuple[Any, Any]:
-    """``(model, data)`` of :func:`to_mjcf`'s model (imports mujoco).
+    """``(model, data)`` of :func:`to_mjcf`'s model, compiled from :func:`to_spec`.
 
     Examples
     --------
@@ -105,7 +172,7 @@ def load(robot: TwoLinkArm | SerialChain, **kwargs: Any) -> tuple[Any, Any]:
     """
     import mujoco
 
-    model = mujoco.MjModel.from_xml_string(to_mjcf(robot, **kwargs))
+    model = to_spec(robot, **kwargs).compile()
     return model, mujoco.MjData(model)
 
 
@@ -115,7 +182,7 @@ def _require_model(model: Any, name: str = "model") -> Any:
     return require(model, mujoco.MjModel, name)
 
 
-def from_mujoco(model: Any) -> SerialChain:
+def from_mujoco(model: Any, *, limits: str = "refuse", frictionloss: str = "refuse") -> SerialChain:
     """The :class:`~dobkit.robots.SerialChain` of a MuJoCo model of hinges in one serial chain.
 
     Reads ``body_pos``/``body_quat`` (link frames), ``jnt_axis``/``jnt_pos`` (joint axes),
@@ -124,17 +191,32 @@ def from_mujoco(model: Any) -> SerialChain:
     are allowed: before the first joint they are welded to the world (their mass does not enter
     the joint dynamics); after it, a massless one folds its frame into the next link's and one
     with mass (a tool, a payload) is merged into the link it is welded to (masses added,
-    inertias by the parallel-axis theorem).
+    inertias by the parallel-axis theorem). Branches without mass or joints (a URDF's tool and
+    sensor frames) are left out.
 
-    Joint damping, stiffness and friction loss are passive forces, not rigid-body dynamics: they
-    are left out with a warning. Armature (rotor inertia) and a nonzero joint reference
-    (``ref``) change ``M`` and the meaning of ``q``; they are refused.
+    The joints' ``armature`` (added to ``M``'s diagonal), ``damping``, ``stiffness`` and
+    ``springref`` (the passive torques) are read into the chain. A nonzero joint reference
+    (``ref``) changes the meaning of ``q`` and is refused.
+
+    Parameters
+    ----------
+    model : mujoco.MjModel
+    limits : {"refuse", "ignore"}
+        MuJoCo enforces the ``range`` of a limited joint with a constraint force, which a
+        SerialChain does not model: runs that reach a limit differ. ``"refuse"`` names the
+        limited joints and their ranges; ``"ignore"`` reads the chain anyway (with a warning),
+        e.g. for a trajectory that stays inside the ranges.
+    frictionloss : {"refuse", "ignore"}
+        MuJoCo's friction loss is a dry-friction constraint, not part of the chain's
+        dynamics; ``"ignore"`` leaves it out (with a warning): pass it to
+        :func:`dobkit.robots.simulate` as ``coulomb=`` to model it as Coulomb friction.
 
     Raises
     ------
     InvalidValueError
         For a joint that is not a hinge (naming it and its type), a body with several joints,
-        a tree that branches, armature, a nonzero ``ref``, or a model without hinges.
+        a tree that branches, a nonzero ``ref``, limited joints or friction loss (unless
+        ignored), or a model without hinges.
 
     Examples
     --------
@@ -151,6 +233,11 @@ def from_mujoco(model: Any) -> SerialChain:
     import mujoco
 
     _require_model(model)
+    for name, value in (("limits", limits), ("frictionloss", frictionloss)):
+        if value not in ("refuse", "ignore"):
+            raise InvalidValueError(
+                f"from_mujoco: {name} must be 'refuse' or 'ignore', got {value!r}"
+            )
 
     def mat(quat: Any) -> np.ndarray:
         out = np.zeros(9)
@@ -162,33 +249,46 @@ def from_mujoco(model: Any) -> SerialChain:
 
     names = {int(v): k for k, v in vars(mujoco.mjtJoint).items() if k.startswith("mjJNT_")}
     rows: dict[str, list[Any]] = {k: [] for k in ("pos", "rot", "axis", "joint_pos", "mass",
-                                                   "com", "inertia")}  # fmt: skip
-    off_r, off_p = np.eye(3), np.zeros(3)
-    last, jointed = 0, False
+                                                   "com", "inertia", "armature", "damping",
+                                                   "stiffness", "spring_ref")}  # fmt: skip
+    limited: list[str] = []
+    friction: list[str] = []
+    # bodies whose subtree has neither mass nor a joint (a URDF's tool and sensor frames)
+    # shape nothing: they may branch off the chain (MuJoCo numbers children after parents)
+    relevant = [
+        bool(model.body_mass[b] > 0 or model.body_jntnum[b] > 0) for b in range(model.nbody)
+    ]
+    for b in range(model.nbody - 1, 0, -1):
+        if relevant[b]:
+            relevant[int(model.body_parentid[b])] = True
+    # each placed body: its link (-1 before the first joint) and its frame in that link's
+    frame: dict[int, tuple[int, np.ndarray, np.ndarray]] = {0: (-1, np.eye(3), np.zeros(3))}
     for b in range(1, model.nbody):
+        if not relevant[b]:
+            continue
         name = name_of(mujoco.mjtObj.mjOBJ_BODY, b, f"body {b}")
-        if int(model.body_parentid[b]) != last:
-            raise InvalidValueError(
-                f"from_mujoco: body {name!r} does not continue the chain (its parent is body "
-                f"{int(model.body_parentid[b])}, the chain ends at body {last}); trees are not "
-                "serial chains"
-            )
+        link_of, off_r, off_p = frame[int(model.body_parentid[b])]
         r_b, p_b = mat(model.body_quat[b]), np.asarray(model.body_pos[b], dtype=float)
         r, p = off_r @ r_b, off_p + off_r @ p_b
         nj = int(model.body_jntnum[b])
         mass_b = float(model.body_mass[b])
         if nj == 0:
-            if jointed and mass_b > 0:
-                # welded to the last link: merge it there (frames in that link's coordinates)
+            if link_of >= 0 and mass_b > 0:
+                # welded to a link (a tool, a payload, welded fingers): merged into it
                 ri = r @ mat(model.body_iquat[b])
                 c_b = p + r @ np.asarray(model.body_ipos[b], dtype=float)
                 i_b = ri @ np.diag(model.body_inertia[b]) @ ri.T
-                link = (rows["mass"][-1], rows["com"][-1], rows["inertia"][-1])
-                m, c, rows["inertia"][-1] = _core._merge_bodies(link, (mass_b, c_b, i_b))
-                rows["mass"][-1], rows["com"][-1] = m, c
-            off_r, off_p = r, p
-            last = b
+                link = (rows["mass"][link_of], rows["com"][link_of], rows["inertia"][link_of])
+                m, c, i = _core._merge_bodies(link, (mass_b, c_b, i_b))
+                rows["mass"][link_of], rows["com"][link_of], rows["inertia"][link_of] = m, c, i
+            frame[b] = (link_of, r, p)
             continue
+        if link_of != len(rows["mass"]) - 1:
+            raise InvalidValueError(
+                f"from_mujoco: body {name!r} does not continue the chain (its joint hangs off "
+                f"link {link_of}, the chain ends at link {len(rows['mass']) - 1}); trees are "
+                "not serial chains"
+            )
         if nj > 1:
             raise InvalidValueError(f"from_mujoco: body {name!r} has {nj} joints; one hinge each")
         j = int(model.body_jntadr[b])
@@ -199,27 +299,21 @@ def from_mujoco(model: Any) -> SerialChain:
                 f"from_mujoco: joint {jname!r} is a {names.get(jtype, jtype)}; only hinge "
                 "joints make a SerialChain"
             )
-        dof = int(model.jnt_dofadr[j])
-        if model.dof_armature[dof] != 0:
-            raise InvalidValueError(
-                f"from_mujoco: joint {jname!r} has armature {model.dof_armature[dof]}, which a "
-                "SerialChain does not model (it adds to M); set it to 0 or put the rotor "
-                "inertia into the link"
-            )
-        if model.qpos0[int(model.jnt_qposadr[j])] != 0:
+        dof, qadr = int(model.jnt_dofadr[j]), int(model.jnt_qposadr[j])
+        if model.jnt_limited[j]:
+            lo, hi = model.jnt_range[j]
+            limited.append(f"{jname!r} in [{lo:.4g}, {hi:.4g}] rad")
+        if model.dof_frictionloss[dof] != 0:
+            friction.append(f"{jname!r} {model.dof_frictionloss[dof]:.4g} N m")
+        if model.qpos0[qadr] != 0:
             raise InvalidValueError(
                 f"from_mujoco: joint {jname!r} has ref = {model.qpos0[int(model.jnt_qposadr[j])]}"
                 "; MuJoCo then measures q from it, a SerialChain from the MJCF pose: use ref=0"
             )
-        passive = {"damping": model.dof_damping[dof], "stiffness": model.jnt_stiffness[j],
-                   "frictionloss": model.dof_frictionloss[dof]}  # fmt: skip
-        if any(v != 0 for v in passive.values()):
-            warnings.warn(
-                f"from_mujoco: joint {jname!r} has "
-                + ", ".join(f"{k} {v}" for k, v in passive.items() if v != 0)
-                + "; passive forces are not part of the rigid-body dynamics and are left out",
-                stacklevel=2,
-            )
+        rows["armature"].append(float(model.dof_armature[dof]))
+        rows["damping"].append(float(model.dof_damping[dof]))
+        rows["stiffness"].append(float(model.jnt_stiffness[j]))
+        rows["spring_ref"].append(float(model.qpos_spring[qadr]))
         ri = mat(model.body_iquat[b])
         rows["pos"].append(p)
         rows["rot"].append(r)
@@ -228,10 +322,22 @@ def from_mujoco(model: Any) -> SerialChain:
         rows["mass"].append(mass_b)
         rows["com"].append(np.asarray(model.body_ipos[b], dtype=float))
         rows["inertia"].append(ri @ np.diag(model.body_inertia[b]) @ ri.T)
-        off_r, off_p = np.eye(3), np.zeros(3)
-        last, jointed = b, True
+        frame[b] = (len(rows["mass"]) - 1, np.eye(3), np.zeros(3))
     if not rows["mass"]:
         raise InvalidValueError("from_mujoco: the model has no hinge joints")
+    for what, found, policy, why in (
+        ("limited joints", limited, limits, "MuJoCo enforces their range, a SerialChain does "
+         "not: runs that reach a limit differ"),
+        ("friction loss", friction, frictionloss, "a dry-friction constraint, not part of "
+         "the chain (model it as simulate(..., coulomb=))"),
+    ):  # fmt: skip
+        if not found:
+            continue
+        message = f"from_mujoco: {what} {', '.join(found)}: {why}"
+        if policy == "refuse":
+            opt = "limits" if what == "limited joints" else "frictionloss"
+            raise InvalidValueError(f"{message}; pass {opt}='ignore' to read the chain anyway")
+        warnings.warn(message, stacklevel=2)
     if model.nv != len(rows["mass"]):
         raise InvalidValueError(
             f"from_mujoco: the model has {model.nv} degrees of freedom, "
@@ -243,6 +349,8 @@ def from_mujoco(model: Any) -> SerialChain:
         np.array(rows["pos"]), np.array(rows["rot"]), np.array(rows["axis"]),
         np.array(rows["mass"]), np.array(rows["com"]), np.array(rows["inertia"]),
         joint_pos=np.array(rows["joint_pos"]), gravity=gravity,
+        armature=np.array(rows["armature"]), damping=np.array(rows["damping"]),
+        stiffness=np.array(rows["stiffness"]), spring_ref=np.array(rows["spring_ref"]),
     )  # fmt: skip
 
 
@@ -343,6 +451,18 @@ def run_controller(
     cdt = getattr(controller, "dt", None)
     if cdt is not None and abs(cdt - dt) > 1e-12 * dt:
         raise InvalidValueError(f"the controller samples at dt = {cdt}, the model steps {dt}")
+    integrator = mujoco.mjtIntegrator(int(model.opt.integrator)).name
+    if integrator != "mjINT_RK4":
+        import warnings
+
+        # dobkit's runs use RK4 (or its own semi-implicit Euler, without MuJoCo's implicit
+        # damping): the same controller on the same robot then differs at O(dt)
+        warnings.warn(
+            f"run_controller: MuJoCo integrates this model with {integrator}; "
+            "dobkit.robots.simulate integrates with RK4 by default (integrator='rk4'): "
+            "expect O(dt) differences between the two, or set the model's integrator to RK4",
+            stacklevel=2,
+        )
     channel = _torque_channel(model)
     steps = round(t_final / dt)
     n = model.nv

@@ -20,7 +20,7 @@ pub(crate) fn check_joints(what: &str, v: &[f64], n: usize) -> crate::error::Res
     }
     crate::error::check_finite(what, v)
 }
-pub use serial::{merge_bodies, Link, SerialChain};
+pub use serial::{merge_bodies, Joint, Link, SerialChain};
 pub use trajectory::Trajectory;
 pub use two_link::TwoLinkArm;
 

@@ -47,11 +47,29 @@ pub struct Link {
 /// Joint vectors at successive time points.
 pub type Trajectory = Vec<Vec<f64>>;
 
+/// What acts at a joint besides the links' rigid-body dynamics: MuJoCo's joint attributes
+/// `armature`, `damping`, `stiffness` and `springref`. All zero by default.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Joint {
+    /// Rotor inertia reflected to the joint, kg m^2, >= 0: it adds to `M`'s diagonal (exact
+    /// for a rotor on the joint's axis; MuJoCo's `armature`).
+    pub armature: f64,
+    /// Viscous damping, N m s/rad, >= 0: the passive torque `-damping qd`.
+    pub damping: f64,
+    /// Spring stiffness, N m/rad, >= 0: the passive torque `-stiffness (q - spring_ref)`.
+    pub stiffness: f64,
+    /// The spring's rest angle, rad (MuJoCo's `springref`).
+    pub spring_ref: f64,
+}
+
 /// A serial chain of revolute joints.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SerialChain {
     links: Vec<Link>,
     gravity: Vector3<f64>,
+    /// One per link (empty: all zero, as a chain serialised before joints had them).
+    #[serde(default)]
+    joints: Vec<Joint>,
 }
 
 fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
@@ -193,7 +211,79 @@ impl SerialChain {
             }
             l.inertia = sym;
         }
-        Ok(Self { links, gravity })
+        Ok(Self {
+            links,
+            gravity,
+            joints: Vec::new(),
+        })
+    }
+
+    /// The chain with these joint attributes (one per link): armature, damping, stiffness
+    /// and spring rest angle, finite, the first three >= 0.
+    pub fn with_joints(mut self, joints: Vec<Joint>) -> Result<Self> {
+        if joints.len() != self.n_joints() {
+            return Err(Error::Dimension(format!(
+                "{} joint attribute sets for {} joints",
+                joints.len(),
+                self.n_joints()
+            )));
+        }
+        for (i, j) in joints.iter().enumerate() {
+            let fields = [
+                ("armature", j.armature),
+                ("damping", j.damping),
+                ("stiffness", j.stiffness),
+            ];
+            for (name, v) in fields {
+                if !(v.is_finite() && v >= 0.0) {
+                    return Err(Error::InvalidValue(format!(
+                        "joint {i}: {name} must be finite and >= 0, got {v}"
+                    )));
+                }
+            }
+            if !j.spring_ref.is_finite() {
+                return Err(Error::InvalidValue(format!(
+                    "joint {i}: spring_ref must be finite, got {}",
+                    j.spring_ref
+                )));
+            }
+        }
+        self.joints = if joints.iter().all(|j| *j == Joint::default()) {
+            Vec::new()
+        } else {
+            joints
+        };
+        Ok(self)
+    }
+
+    /// The joint attributes, one per link.
+    pub fn joints(&self) -> Vec<Joint> {
+        (0..self.n_joints()).map(|i| self.joint(i)).collect()
+    }
+
+    fn joint(&self, i: usize) -> Joint {
+        self.joints.get(i).copied().unwrap_or_default()
+    }
+
+    /// The passive joint torques `-damping qd - stiffness (q - spring_ref)`: MuJoCo's
+    /// `qfrc_passive` of the joints. Not part of `M`, `C` or `G`: the robot feels them, a
+    /// controller's model does not (a DOB estimates them with the other disturbances).
+    pub fn passive(&self, q: &[f64], qd: &[f64]) -> Result<Vec<f64>> {
+        self.check("q", q)?;
+        self.check("qd", qd)?;
+        Ok(self.passive_unchecked(q, qd))
+    }
+
+    fn passive_unchecked(&self, q: &[f64], qd: &[f64]) -> Vec<f64> {
+        if self.joints.is_empty() {
+            return vec![0.0; self.n_joints()];
+        }
+        (0..self.n_joints())
+            .map(|i| {
+                let j = self.joint(i);
+                -j.damping * qd[i] - j.stiffness * (q[i] - j.spring_ref)
+            })
+            .collect()
     }
 
     /// The links (axes normalised).
@@ -256,15 +346,19 @@ impl SerialChain {
         }
     }
 
-    /// Inverse dynamics `M qdd + C qd + G` by recursive Newton-Euler.
+    /// Inverse dynamics `M qdd + C qd + G - tau_passive` by recursive Newton-Euler, with the
+    /// armature's `a qdd` and the joints' passive torques ([`SerialChain::passive`]): the
+    /// joint torque that produces `qdd` (MuJoCo's `mj_inverse`).
     pub fn inverse_dynamics(&self, q: &[f64], qd: &[f64], qdd: &[f64]) -> Result<Vec<f64>> {
         self.check("q", q)?;
         self.check("qd", qd)?;
         self.check("qdd", qdd)?;
-        finite_out(
-            "inverse dynamics",
-            self.rnea(&self.kinematics(q), qd, qdd, true),
-        )
+        let mut tau = self.rnea(&self.kinematics(q), qd, qdd, true);
+        let passive = self.passive_unchecked(q, qd);
+        for (i, t) in tau.iter_mut().enumerate() {
+            *t += self.joint(i).armature * qdd[i] - passive[i];
+        }
+        finite_out("inverse dynamics", tau)
     }
 
     fn rnea(&self, k: &Kinematics, qd: &[f64], qdd: &[f64], gravity: bool) -> Vec<f64> {
@@ -290,15 +384,20 @@ impl SerialChain {
         tau
     }
 
-    /// The joint-space mass matrix `M(q)` (composite rigid bodies).
+    /// The joint-space mass matrix `M(q)` (composite rigid bodies), the armature on its
+    /// diagonal.
     pub fn mass_matrix(&self, q: &[f64]) -> Result<DMatrix<f64>> {
         self.check("q", q)?;
-        Ok(Self::crba(&self.kinematics(q)))
+        Ok(self.crba(&self.kinematics(q)))
     }
 
-    fn crba(k: &Kinematics) -> DMatrix<f64> {
+    fn crba(&self, k: &Kinematics) -> DMatrix<f64> {
         let n = k.s.len();
-        DMatrix::from_fn(n, n, |j, l| k.s[j].dot(&(k.composite[j.max(l)] * k.s[l])))
+        let mut m = DMatrix::from_fn(n, n, |j, l| k.s[j].dot(&(k.composite[j.max(l)] * k.s[l])));
+        for i in 0..self.joints.len() {
+            m[(i, i)] += self.joints[i].armature;
+        }
+        m
     }
 
     /// `G(q)`: the joint torques that hold the chain still against gravity.
@@ -372,7 +471,7 @@ impl SerialChain {
         finite_out("bias", self.rnea(&self.kinematics(q), qd, &z, true))
     }
 
-    /// Forward dynamics `qdd = M^-1 (tau - C qd - G)` (Cholesky of `M`).
+    /// Forward dynamics `qdd = M^-1 (tau - C qd - G + tau_passive)` (Cholesky of `M`).
     pub fn forward_dynamics(&self, q: &[f64], qd: &[f64], tau: &[f64]) -> Result<Vec<f64>> {
         self.check("q", q)?;
         self.check("qd", qd)?;
@@ -380,8 +479,12 @@ impl SerialChain {
         let k = self.kinematics(q);
         let z = vec![0.0; self.n_joints()];
         let bias = self.rnea(&k, qd, &z, true);
-        let rhs = DVector::from_iterator(tau.len(), tau.iter().zip(&bias).map(|(t, b)| t - b));
-        let chol = Self::crba(&k).cholesky().ok_or_else(|| {
+        let passive = self.passive_unchecked(q, qd);
+        let rhs = DVector::from_iterator(
+            tau.len(),
+            (0..tau.len()).map(|i| tau[i] - bias[i] + passive[i]),
+        );
+        let chol = self.crba(&k).cholesky().ok_or_else(|| {
             Error::Numerical("the mass matrix is not positive definite at this q".into())
         })?;
         finite_out(
@@ -496,6 +599,52 @@ mod tests {
             })
             .collect();
         SerialChain::new(links, Vector3::new(0.0, 0.0, -9.81)).unwrap()
+    }
+
+    #[test]
+    fn joint_attributes_enter_m_and_the_passive_torque() {
+        // a pendulum on a y-axis hinge, centre of mass 0.5 m below it: closed forms
+        let link = Link {
+            pos: Vector3::zeros(),
+            rot: Matrix3::identity(),
+            axis: Vector3::y(),
+            joint_pos: Vector3::zeros(),
+            mass: 1.0,
+            com: Vector3::new(0.0, 0.0, -0.5),
+            inertia: Matrix3::identity() * 0.01,
+        };
+        let joint = Joint {
+            armature: 0.04,
+            damping: 0.3,
+            stiffness: 2.0,
+            spring_ref: 0.1,
+        };
+        let chain = SerialChain::new(vec![link], Vector3::new(0.0, 0.0, -9.81))
+            .unwrap()
+            .with_joints(vec![joint])
+            .unwrap();
+        let (q, qd, qdd) = ([0.3], [0.7], [-1.2]);
+        let m = 0.01 + 0.25 + 0.04; // I + m l^2 + armature
+        assert!((chain.mass_matrix(&q).unwrap()[(0, 0)] - m).abs() < 1e-15);
+        let g = 9.81 * 0.5 * 0.3f64.sin();
+        let passive = -0.3 * 0.7 - 2.0 * (0.3 - 0.1);
+        assert!((chain.passive(&q, &qd).unwrap()[0] - passive).abs() < 1e-15);
+        let tau = chain.inverse_dynamics(&q, &qd, &qdd).unwrap()[0];
+        assert!((tau - (m * qdd[0] + g - passive)).abs() < 1e-14, "{tau}");
+        let back = chain.forward_dynamics(&q, &qd, &[tau]).unwrap()[0];
+        assert!((back - qdd[0]).abs() < 1e-13);
+        // C qd + G does not hold the passive part (MuJoCo's qfrc_bias neither)
+        assert!((chain.bias(&q, &qd).unwrap()[0] - g).abs() < 1e-15);
+        let bad = Joint {
+            damping: -1.0,
+            ..Joint::default()
+        };
+        let err = chain.clone().with_joints(vec![bad]).unwrap_err();
+        assert!(matches!(err, Error::InvalidValue(m) if m.contains("joint 0: damping")));
+        assert!(matches!(
+            chain.with_joints(vec![]),
+            Err(Error::Dimension(_))
+        ));
     }
 
     #[test]

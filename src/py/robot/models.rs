@@ -8,7 +8,7 @@ use pyo3::types::{PyDict, PyTuple};
 
 use crate::py::convert::{real_array, real_vec, to_numpy};
 use crate::py::errors::DimensionError;
-use crate::robot::{Link, Robot, SerialChain, TwoLinkArm};
+use crate::robot::{Joint, Link, Robot, SerialChain, TwoLinkArm};
 
 /// A rigid robot with the dynamics of eq. (63), ``M(q) qdd + C(q, qd) qd + G(q) = tau``: the
 /// base class of :class:`TwoLinkArm` and :class:`SerialChain`, which share these methods.
@@ -274,6 +274,15 @@ impl PyTwoLinkArm {
 ///     A point of each joint axis in its link frame (default the link origin).
 /// gravity : 3 floats, default (0, 0, -9.81)
 ///     World gravity, MuJoCo's default.
+/// armature : (n,) array, optional
+///     Rotor inertia reflected to each joint, kg m^2, >= 0 (MuJoCo's ``armature``): added to
+///     the diagonal of ``M``, exact for a rotor on the joint's axis.
+/// damping, stiffness : (n,) array, optional
+///     Joint damping (N m s/rad) and spring stiffness (N m/rad), >= 0: the passive torques
+///     ``-damping qd - stiffness (q - spring_ref)`` (MuJoCo's ``qfrc_passive``), in the
+///     robot's forward and inverse dynamics but not in ``M``, ``C``, ``G``.
+/// spring_ref : (n,) array, optional
+///     The springs' rest angles, rad (MuJoCo's ``springref``).
 ///
 /// Notes
 /// -----
@@ -335,7 +344,8 @@ impl PySerialChain {
     #[new]
     // The parameter table of the Python constructor, one array per column.
     #[allow(clippy::too_many_arguments)]
-    #[pyo3(signature = (pos, rot, axis, mass, com, inertia, *, joint_pos = None, gravity = (0.0, 0.0, -9.81)))]
+    #[pyo3(signature = (pos, rot, axis, mass, com, inertia, *, joint_pos = None, gravity = (0.0, 0.0, -9.81),
+                        armature = None, damping = None, stiffness = None, spring_ref = None))]
     fn new(
         pos: &Bound<'_, PyAny>,
         rot: &Bound<'_, PyAny>,
@@ -345,6 +355,10 @@ impl PySerialChain {
         inertia: &Bound<'_, PyAny>,
         joint_pos: Option<&Bound<'_, PyAny>>,
         gravity: (f64, f64, f64),
+        armature: Option<&Bound<'_, PyAny>>,
+        damping: Option<&Bound<'_, PyAny>>,
+        stiffness: Option<&Bound<'_, PyAny>>,
+        spring_ref: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<PyClassInitializer<Self>> {
         let mass = real_vec(mass, "mass")?;
         let n = mass.len();
@@ -369,7 +383,24 @@ impl PySerialChain {
             })
             .collect();
         let g = Vector3::new(gravity.0, gravity.1, gravity.2);
-        let chain = SerialChain::new(links, g)?;
+        let column = |v: Option<&Bound<'_, PyAny>>, what: &str| match v.filter(|v| !v.is_none()) {
+            Some(v) => real_array(v, what, &[n]),
+            None => Ok(vec![0.0; n]),
+        };
+        let (a, d) = (column(armature, "armature")?, column(damping, "damping")?);
+        let (k, r) = (
+            column(stiffness, "stiffness")?,
+            column(spring_ref, "spring_ref")?,
+        );
+        let joints = (0..n)
+            .map(|i| Joint {
+                armature: a[i],
+                damping: d[i],
+                stiffness: k[i],
+                spring_ref: r[i],
+            })
+            .collect();
+        let chain = SerialChain::new(links, g)?.with_joints(joints)?;
         Ok(PyClassInitializer::from(PyRobot {
             inner: Robot::Chain(chain.clone()),
         })
@@ -427,6 +458,49 @@ impl PySerialChain {
             &[self.inner.n_joints(), 3, 3],
         )
     }
+    /// Rotor inertia per joint, kg m^2 (added to ``M``'s diagonal).
+    #[getter]
+    fn armature<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_vec(py, self.inner.joints().iter().map(|j| j.armature).collect())
+    }
+    /// Viscous damping per joint, N m s/rad (passive torque ``-damping qd``).
+    #[getter]
+    fn damping<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_vec(py, self.inner.joints().iter().map(|j| j.damping).collect())
+    }
+    /// Spring stiffness per joint, N m/rad (passive torque ``-stiffness (q - spring_ref)``).
+    #[getter]
+    fn stiffness<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_vec(
+            py,
+            self.inner.joints().iter().map(|j| j.stiffness).collect(),
+        )
+    }
+    /// The springs' rest angles, rad.
+    #[getter]
+    fn spring_ref<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_vec(
+            py,
+            self.inner.joints().iter().map(|j| j.spring_ref).collect(),
+        )
+    }
+
+    /// The joints' passive torques ``-damping qd - stiffness (q - spring_ref)``, MuJoCo's
+    /// ``qfrc_passive``: in :meth:`forward_dynamics` and :meth:`inverse_dynamics`, not in
+    /// ``M``, ``C`` or ``G`` (a controller's model leaves them to the DOB).
+    fn passive<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        Ok(PyArray1::from_vec(
+            py,
+            self.inner
+                .passive(&self.joints(q, "q")?, &self.joints(qd, "qd")?)?,
+        ))
+    }
+
     #[getter]
     fn gravity_vector(&self) -> (f64, f64, f64) {
         let g = self.inner.gravity_vector();
@@ -502,6 +576,10 @@ impl PySerialChain {
         let kw = PyDict::new(py);
         kw.set_item("joint_pos", me.joint_pos(py)?)?;
         kw.set_item("gravity", me.gravity_vector())?;
+        kw.set_item("armature", me.armature(py))?;
+        kw.set_item("damping", me.damping(py))?;
+        kw.set_item("stiffness", me.stiffness(py))?;
+        kw.set_item("spring_ref", me.spring_ref(py))?;
         let args = (
             me.pos(py)?,
             me.rot(py)?,
