@@ -141,3 +141,59 @@ def test_dask_robot_batch_is_bit_identical(client):
         np.testing.assert_array_equal(remote.signals[name], local.signals[name])
     with pytest.raises(dobkit.InvalidValueError, match="out="):
         robots.simulate_batch(arms, _pd(), t_final=0.2, dt=1e-3, client=client, out=local)
+
+
+def test_loops_that_differ_in_delay_keep_their_delay():
+    good, _ = _loops()
+    P = dobkit.tf([1.0], [2.0, 0.0, 0.0])
+    Q = dobkit.design_q(P, integrators=2, cutoff=100.0)
+    C = dobkit.pid(kp=1e3, kd=60.0, tau_f=1e-3)
+    slow = dobkit.Loop(P, dob=Q, controller=C, delay=5e-3)
+    loops = [good, slow, slow, good]
+    whole = dobkit.simulate_batch(loops, T, r=1.0)
+    chunked = dobkit.simulate_batch(loops, T, r=1.0, chunk_size=1)
+    for i, lp in enumerate(loops):
+        one = lp.simulate(T, r=1.0)
+        np.testing.assert_array_equal(whole.y[i], one.y)
+        np.testing.assert_array_equal(chunked.y[i], one.y)
+
+
+def test_chunked_errors_name_the_run_of_the_batch():
+    good, stiff = _loops()
+    loops = [good] * 7 + [stiff] + [good] * 2
+    for size in (None, 3):
+        with pytest.raises(dobkit.NumericalError, match=r"^run 7: rk4"):
+            dobkit.simulate_batch(loops, T, r=1.0, method="rk4", chunk_size=size)
+    ctls = [_pd()] * 5 + [_pd(1e7)]
+    with pytest.raises(dobkit.NumericalError, match=r"^run 5: the simulation diverged"):
+        robots.simulate_batch(_arm(), ctls, t_final=0.1, dt=1e-3, chunk_size=2)
+    # an input that does not fit names its run too
+    d = [np.zeros(T.size)] * 4 + [np.zeros(3)]
+    with pytest.raises(dobkit.DimensionError, match=r"^run 4: "):
+        dobkit.simulate_batch(good, T, per_run={"d": d}, chunk_size=2)
+
+
+def test_robot_batch_out_is_written_in_place_chunk_by_chunk():
+    ctls = [_pd(), _pd(1e7), _pd(), _pd()]
+    plain = robots.simulate_batch(_arm(), ctls, t_final=0.1, dt=1e-3, on_error="nan")
+    out = {k: np.full_like(v, 7.0) for k, v in plain.signals.items()}
+    again = robots.simulate_batch(
+        _arm(), ctls, t_final=0.1, dt=1e-3, on_error="nan", out=out, chunk_size=3
+    )
+    assert again.failed == [1]
+    for k in plain.signals:
+        assert again.signals[k] is out[k]  # the caller's memory
+        np.testing.assert_array_equal(out[k], plain.signals[k])  # NaN where run 1 failed
+    with pytest.raises(dobkit.DimensionError):
+        robots.simulate_batch([], [], t_final=0.1, dt=1e-3)
+
+
+def test_robot_results_are_read_only_mappings():
+    run = robots.simulate(_arm(), _pd(), t_final=0.05, dt=1e-3)
+    copy = run.copy()
+    assert isinstance(copy, dict) and sorted(copy) == sorted(run)
+    copy["e_deg"] = np.degrees(run.e)  # derived signals go into the copy
+    with pytest.raises(TypeError, match="read-only"):
+        run["e_deg"] = np.degrees(run.e)
+    with pytest.raises(AttributeError, match="read-only and has no 'update'"):
+        run.update({})

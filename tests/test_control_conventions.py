@@ -300,3 +300,15 @@ def test_python_control_functions_that_call_the_systems_own_methods():
     np.testing.assert_array_equal(ct.zeros(g), g.zeros())
     with pytest.raises(ValueError):
         ct.impulse_response(g)
+
+
+def test_pairs_with_a_number_and_scipy_operands():
+    assert dobkit.as_tf([1.0, [1.0, 1.0]]).allclose(dobkit.tf([1.0], [1.0, 1.0]))
+    g = dobkit.tf([1.0], [1.0, 1.0])
+    product = g * sig.lti([2.0], [1.0, 3.0])
+    assert isinstance(product, dobkit.TransferFunction)
+    assert product.allclose(dobkit.tf([2.0], [1.0, 4.0, 3.0]))
+    fig = dobkit.bode_plot((g, 2 * g), np.logspace(-1, 1, 20))  # a tuple of systems
+    assert [line.get_label() for line in fig.axes[0].lines] == ["sys[0]", "sys[1]"]
+    fig = dobkit.bode_plot([[1.0], [1.0, 1.0]], np.logspace(-1, 1, 20))  # one [num, den]
+    assert len(fig.axes[0].lines) == 1

@@ -1,10 +1,10 @@
 """Every public object has a numpydoc docstring with an Examples section, and its examples run.
 
 The public objects are those of the API reference (docs/api.rst), which must list every name
-of the public modules' ``__all__``. The examples run here with :mod:`doctest` (the Rust
-extension's objects are not found by ``pytest --doctest-modules``, which reads ``.py`` files),
-in a namespace with ``dobkit`` and ``np`` only, and with ``NORMALIZE_WHITESPACE`` and
-``ELLIPSIS``.
+of the public modules' ``__all__``, and the public methods of its classes. The examples run
+here with :mod:`doctest`: ``pytest --doctest-modules`` reads ``.py`` files and does not find
+the Rust extension's objects. The namespace holds ``dobkit`` and ``np`` only; the flags are
+``NORMALIZE_WHITESPACE`` and ``ELLIPSIS``.
 """
 
 from __future__ import annotations
@@ -67,6 +67,29 @@ def _resolve(qualified: str) -> object:
 NAMES = _api_names()
 
 
+def _methods() -> list[str]:
+    """The public methods the documented classes define themselves.
+
+    Inherited ones are checked on the class that defines them; properties are attributes.
+    """
+    out = []
+    for name in NAMES:
+        cls = _resolve(name)
+        if not inspect.isclass(cls) or issubclass(cls, BaseException):
+            continue
+        for attr, raw in vars(cls).items():
+            if attr.startswith("_") or isinstance(raw, property):
+                continue
+            if type(raw).__name__ in ("getset_descriptor", "member_descriptor"):
+                continue
+            if callable(getattr(cls, attr)):
+                out.append(f"{name}.{attr}")
+    return out
+
+
+METHODS = _methods()
+
+
 def test_the_api_reference_lists_every_public_name():
     documented = {id(_resolve(n)) for n in NAMES}
     missing = []
@@ -81,7 +104,11 @@ def test_the_api_reference_lists_every_public_name():
     assert not missing, f"not in docs/api.rst: {missing}"
 
 
-@pytest.mark.parametrize("name", NAMES)
+def test_there_are_methods_to_check():
+    assert len(METHODS) > 60 and "dobkit.TransferFunction.minreal" in METHODS
+
+
+@pytest.mark.parametrize("name", NAMES + METHODS)
 def test_examples_run(name):
     obj = _resolve(name)
     doc = inspect.getdoc(obj) or ""

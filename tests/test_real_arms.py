@@ -190,3 +190,40 @@ def test_from_mujoco_names_friction_loss_and_its_policies():
         assert from_mujoco(model, frictionloss="ignore").n_joints == 1
     with pytest.raises(dobkit.InvalidValueError, match="limits must be 'refuse' or 'ignore'"):
         from_mujoco(model, limits="warn")
+
+
+_ONE_LINK = """<mujoco><compiler angle="radian"/>{option}<worldbody>
+  <body name="a" {body}><joint name="ja" damping="0.3" stiffness="2" {joint}/>
+  <inertial pos="0 0 -0.2" mass="1" diaginertia="0.01 0.01 0.01"/></body></worldbody>{extra}
+</mujoco>"""
+
+
+@pytest.mark.parametrize(
+    ("parts", "match"),
+    [
+        ({"body": 'gravcomp="1"'}, "gravity compensation"),
+        ({"option": '<option density="1.2"/>'}, "fluid forces"),
+        (
+            {"extra": '<tendon><fixed name="t" stiffness="1"><joint joint="ja" coef="1"/>'
+             "</fixed></tendon>"},
+            "tendon",
+        ),
+        ({"extra": '<equality><joint joint1="ja" polycoef="0.1 0 0 0 0"/></equality>'},
+         "equality constraint"),
+    ],
+)  # fmt: skip
+def test_from_mujoco_refuses_forces_a_chain_does_not_have(parts, match):
+    xml = _ONE_LINK.format(**{"option": "", "body": "", "joint": "", "extra": "", **parts})
+    with pytest.raises(dobkit.InvalidValueError, match=match):
+        from_mujoco(mujoco.MjModel.from_xml_string(xml))
+
+
+def test_from_mujoco_follows_the_models_flags():
+    flags = '<option><flag damper="disable" spring="disable" limit="disable"/></option>'
+    xml = _ONE_LINK.format(option=flags, body="", joint='range="-1 1" limited="true"', extra="")
+    model = mujoco.MjModel.from_xml_string(xml)
+    chain = from_mujoco(model)  # the limit does not act: not refused
+    assert (chain.damping[0], chain.stiffness[0]) == (0.0, 0.0)
+    q, qd = np.array([0.4]), np.array([1.5])
+    ref = _mujoco_terms(model, q, qd)
+    np.testing.assert_array_equal(chain.passive(q, qd), ref["passive"])  # both zero

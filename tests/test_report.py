@@ -7,7 +7,7 @@ import pytest
 import sympy as sp
 
 import dobkit
-from dobkit.report import TAUS, run
+from dobkit.report import SECTIONS, TAUS, run
 
 s, tau, m = sp.symbols("s tau m", positive=True)
 
@@ -59,3 +59,8 @@ def test_command_line(tmp_path):
         check=True,
     )
     assert "report written" in out.stdout and "pass" in out.stdout
+    # progress on stderr, one line per section, in order
+    lines = [line for line in out.stderr.splitlines() if line.startswith("[")]
+    n = len(SECTIONS)
+    assert [line.split("]")[0] for line in lines] == [f"[{i}/{n}" for i in range(1, n + 1)]
+    assert "Monte Carlo batches" in out.stderr

@@ -188,7 +188,8 @@ def test_semi_implicit_euler_matches_mujoco_euler():
     data = mujoco.MjData(model)
     q0, qd0, _ = traj(0.0)
     data.qpos[:], data.qvel[:] = q0, qd0
-    mj = run_controller(model, data, pd, t_final=1.0)
+    with pytest.warns(UserWarning, match=r"mjINT_EULER.*integrator='semi_implicit_euler'"):
+        mj = run_controller(model, data, pd, t_final=1.0)
     rust = simulate(arm, pd, t_final=1.0, dt=dt, integrator="semi_implicit_euler")
     assert np.max(np.abs(rust["q"] - mj["q"])) < 1e-10
 

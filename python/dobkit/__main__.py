@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
+from typing import Any
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -16,7 +18,14 @@ def main(argv: list[str] | None = None) -> int:
 
     from dobkit.report import run
 
-    sections = run(args.out)
+    started = time.perf_counter()
+
+    def progress(done: int, total: int, section: Any) -> None:
+        # one line per section on stderr, so that a long report shows where it is
+        took = time.perf_counter() - started
+        print(f"[{done}/{total}] {section.title} ({took:.1f} s)", file=sys.stderr, flush=True)
+
+    sections = run(args.out, progress=progress)
     print(f"dobkit report written to {args.out}/report.md")
     for sec in sections:
         print(f"- {sec.title}")

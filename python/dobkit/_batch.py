@@ -10,6 +10,7 @@ module-level function (what a worker can unpickle) of a chunk's slice of the inp
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -17,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from dobkit._args import integer
-from dobkit.exceptions import InvalidValueError
+from dobkit.exceptions import DobkitError, InvalidValueError
 
 
 @dataclass(frozen=True)
@@ -108,12 +109,12 @@ def run(
         results = []
         done = 0
         for c in parts:
-            results.append(run_chunk(*args(c)))
+            results.append(_renumbered(run_chunk, args(c), c.start))
             done += c.stop - c.start
             if report:
                 report(done)
         return _stack(results)
-    futures = [client.submit(run_chunk, *args(c), pure=False) for c in parts]
+    futures = [client.submit(_renumbered, run_chunk, args(c), c.start, pure=False) for c in parts]
     if report:
         from distributed import as_completed
 
@@ -125,6 +126,17 @@ def run(
     if gather:
         return _stack(client.gather(futures))
     return _distributed(client, futures, parts)
+
+
+def _renumbered(run_chunk: Callable[..., dict[str, Any]], args: tuple[Any, ...], start: int) -> Any:
+    """``run_chunk(*args)``, its errors' ``run i`` (the index in the chunk) made the batch's."""
+    try:
+        return run_chunk(*args)
+    except (DobkitError, TypeError) as e:
+        m = re.match(r"run (\d+): ", str(e))
+        if m is None or start == 0:
+            raise
+        raise type(e)(f"run {int(m.group(1)) + start}: {str(e)[m.end() :]}") from None
 
 
 def _stack(results: Sequence[dict[str, Any]]) -> tuple[np.ndarray, dict[str, Any], list[str]]:

@@ -293,10 +293,24 @@ class TransferFunction:
         ------
         TimebaseError
             For a continuous-time function.
+
+        Examples
+        --------
+        >>> Gz = dobkit.tf([0.1], [1.0, -0.9], 0.1)  # z coefficients
+        >>> Gd = Gz.to_delta()
+        >>> Gd.var, Gd.delta_den  # 0.1 / (z - 0.9) = 0.1 / (0.1 delta + 0.1)
+        ('delta', array([0.1, 0.1]))
         """
     def to_z(self) -> TransferFunction:
         """The same function held in z coefficients (continuous functions are returned as
         they are). Fast-sampled filters lose accuracy in this form.
+
+        Examples
+        --------
+        >>> Gd = dobkit.c2d(dobkit.tf([1.0], [1.0, 1.0]), 0.1)  # held in delta
+        >>> Gz = Gd.to_z()
+        >>> Gz.var, bool(np.isclose(Gz.den[1] / Gz.den[0], -np.exp(-0.1), rtol=1e-15))
+        ('z', True)
         """
     @property
     def dt(self) -> float | None:
@@ -325,23 +339,70 @@ class TransferFunction:
         Roots at ``s = 0`` are exact; others come from companion-matrix eigenvalues in
         frequency-normalised coordinates, Newton-polished. Repeated poles are intrinsically
         accurate to about ``eps**(1/multiplicity)``.
+
+        Examples
+        --------
+        >>> G = dobkit.tf([1.0, 2.0], [1.0, 3.0, 2.0])  # (s + 2) / ((s + 1)(s + 2))
+        >>> G.poles()
+        array([-2.+0.j, -1.+0.j])
         """
     def zeros(self) -> npt.NDArray[np.complex128]:
-        """Zeros (roots of the numerator) as a complex array; empty for the zero function."""
+        """Zeros (roots of the numerator) as a complex array; empty for the zero function.
+
+        Examples
+        --------
+        >>> G = dobkit.tf([1.0, 2.0], [1.0, 3.0, 2.0])  # (s + 2) / ((s + 1)(s + 2))
+        >>> G.zeros()
+        array([-2.+0.j])
+        """
     def dcgain(self) -> float:
         """DC gain as a limit (``s -> 0``, or ``z -> 1`` in discrete time).
 
         Common factors ``s**k`` cancel exactly first: ``s/s`` gives ``1.0`` where
         python-control gives ``nan``. Leftover integrators give ``+-inf``.
+
+        Examples
+        --------
+        >>> dobkit.tf([2.0], [4.0, 1.0]).dcgain()
+        2.0
+        >>> s = dobkit.tf("s")
+        >>> (s / s).dcgain()  # the common s cancels exactly (python-control gives nan)
+        1.0
         """
     def is_proper(self) -> bool:
-        """True when ``deg num <= deg den``."""
+        """True when ``deg num <= deg den``.
+
+        Examples
+        --------
+        >>> dobkit.tf([1.0, 0.0], [1.0, 1.0]).is_proper(), dobkit.tf([1.0, 0.0, 0.0], [1.0, 1.0]).is_proper()
+        (True, False)
+        """
     def is_strictly_proper(self) -> bool:
-        """True when ``deg num < deg den``."""
+        """True when ``deg num < deg den``.
+
+        Examples
+        --------
+        >>> dobkit.tf([1.0, 0.0], [1.0, 1.0]).is_strictly_proper()
+        False
+        """
     def is_stable(self) -> bool:
-        """True when every pole lies in the open left half plane (discrete: open unit disc)."""
+        """True when every pole lies in the open left half plane (discrete: open unit disc).
+
+        Examples
+        --------
+        >>> dobkit.tf([1.0], [1.0, 1.0]).is_stable(), dobkit.tf([1.0], [1.0, 0.0]).is_stable()
+        (True, False)
+        >>> dobkit.tf([1.0], [1.0, -0.5], 0.1).is_stable()  # |z| = 0.5 < 1
+        True
+        """
     def is_discrete(self) -> bool:
-        """True for discrete-time systems."""
+        """True for discrete-time systems.
+
+        Examples
+        --------
+        >>> dobkit.tf([1.0], [1.0, 1.0]).is_discrete(), dobkit.tf([1.0], [1.0, 1.0], 0.1).is_discrete()
+        (False, True)
+        """
     @overload
     def __call__(self, s: complex, *rest: Any) -> complex: ...  # type: ignore[overload-overlap]
     @overload
@@ -371,6 +432,15 @@ class TransferFunction:
         used, powers of ``s`` are applied with exact phase and a separate exponent, and complex
         division does not square the denominator, so nothing overflows or underflows unless the
         value itself does. The GIL is released for large inputs.
+
+        Examples
+        --------
+        >>> G = dobkit.tf([1.0], [0.01, 1.0])
+        >>> h = G.frequency_response([1.0, 100.0, 1e4])
+        >>> np.abs(h).round(6)
+        array([0.99995 , 0.707107, 0.01    ])
+        >>> float(np.degrees(np.angle(h[1])))  # -45 degrees at the cutoff
+        -45.0
         """
     def minreal(self, tol: float | None = None) -> TransferFunction:
         """Minimal realisation: cancels common factors of numerator and denominator.
@@ -380,6 +450,12 @@ class TransferFunction:
         remainder counts as zero when its largest coefficient is at most ``tol`` times the
         dividend's (default ``1e-8``); the factor is verified by division before it is
         cancelled. The result has a monic denominator.
+
+        Examples
+        --------
+        >>> G = dobkit.tf([1.0, 2.0], [1.0, 3.0, 2.0])  # (s + 2) / ((s + 1)(s + 2))
+        >>> G.minreal()
+        TransferFunction([1.0], [1.0, 1.0])
         """
     def strip_leading(self, tol: float) -> TransferFunction:
         """The same system with rounding-level leading numerator coefficients removed.
@@ -394,11 +470,25 @@ class TransferFunction:
         ----------
         tol : float
             In ``[0, 1e-6]``; ``1e-12`` is ample for double-precision round trips.
+
+        Examples
+        --------
+        What ``control.ss2tf`` leaves where an exact zero belongs, and dobkit never drops silently:
+
+        >>> G = dobkit.tf([3e-17, 0.0, 1.0], [1.0, 2.0, 1.0])
+        >>> G.relative_degree, G.strip_leading(1e-12).relative_degree
+        (0, 2)
         """
     def feedback(self, other: Operand | None = None, sign: float = -1.0) -> TransferFunction:
         """Closed loop ``G / (1 - sign G H)`` with ``H = other`` in the feedback path.
 
         ``sign = -1`` (default) is negative feedback, as ``control.feedback``.
+
+        Examples
+        --------
+        >>> G = dobkit.tf([1.0], [1.0, 0.0])  # an integrator
+        >>> G.feedback(2.0)  # G / (1 + 2 G)
+        TransferFunction([1.0], [1.0, 2.0])
         """
     def allclose(self, other: Operand, rtol: float = 1e-09, atol: float = 0.0) -> bool:
         """True when ``other`` has the same coefficients after normalisation.
@@ -406,12 +496,25 @@ class TransferFunction:
         Both are written in the frequency scale of ``self``'s denominator with monic
         denominators; numerator and denominator are then compared by
         ``max|a - b| <= atol + rtol * max(max|a|, max|b|)``. Degrees must agree.
+
+        Examples
+        --------
+        >>> a = dobkit.tf([1.0], [0.01, 1.0])
+        >>> b = dobkit.tf([100.0], [1.0, 100.0 + 1e-12])
+        >>> a.allclose(b), a.allclose(dobkit.tf([1.0], [0.02, 1.0]))
+        (True, False)
         """
     def coefficient_error(self, other: Operand) -> float:
         """Relative coefficient error to ``other`` after the normalisation of :meth:`allclose`.
 
         Returns the larger, over numerator and denominator, of
         ``max|a - b| / max(max|a|, max|b|)``; ``inf`` when the degrees differ.
+
+        Examples
+        --------
+        >>> a = dobkit.tf([1.0, 2.0], [1.0, 3.0, 2.0])
+        >>> a.coefficient_error(dobkit.tf([2.0, 4.0], [2.0, 6.0, 4.0]))  # the same, scaled
+        0.0
         """
     def to_ss(self, form: Literal["observer", "controller"] = "observer") -> StateSpace:
         """A state-space realisation with ``n = deg den`` states.
@@ -428,6 +531,16 @@ class TransferFunction:
         ------
         ImproperError
             For an improper transfer function.
+
+        Examples
+        --------
+        >>> G = dobkit.tf([1.0, 2.0], [1.0, 3.0, 2.0])  # (s + 2) / ((s + 1)(s + 2))
+        >>> S = G.to_ss()  # observer canonical form (eqs. 34-38)
+        >>> S.A, S.C
+        (array([[ 0., -2.],
+               [ 1., -3.]]), array([[0., 1.]]))
+        >>> S.to_tf().allclose(G)
+        True
         """
     def to_control(
         self, *, inputs: str | None = None, outputs: str | None = None, name: str | None = None
@@ -671,9 +784,23 @@ class StateSpace:
     def noutputs(self) -> int:
         """Number of outputs."""
     def poles(self) -> npt.NDArray[np.complex128]:
-        """Eigenvalues of ``A`` (balanced, bounded Schur iteration)."""
+        """Eigenvalues of ``A`` (balanced, bounded Schur iteration).
+
+        Examples
+        --------
+        >>> S = dobkit.ss([[0.0, 1.0], [-2.0, -3.0]], [[0.0], [1.0]], [[2.0, 1.0]], [[0.0]])
+        >>> np.sort_complex(S.poles())
+        array([-2.+0.j, -1.+0.j])
+        """
     def zeros(self) -> npt.NDArray[np.complex128]:
-        """Zeros of a SISO system: roots of the numerator of :meth:`to_tf`."""
+        """Zeros of a SISO system: roots of the numerator of :meth:`to_tf`.
+
+        Examples
+        --------
+        >>> S = dobkit.ss([[0.0, 1.0], [-2.0, -3.0]], [[0.0], [1.0]], [[2.0, 1.0]], [[0.0]])
+        >>> S.zeros()  # 2 + s
+        array([-2.+0.j])
+        """
     def invariant_zeros(self) -> npt.NDArray[np.complex128]:
         """Invariant zeros from the zero dynamics (no polynomial): the independent cross-check of
         :meth:`zeros`.
@@ -682,27 +809,91 @@ class StateSpace:
         eigenvalues of ``V^T P A V``, ``P = I - B (C A^(r-1) B)^-1 C A^(r-1)``, ``V`` an
         orthonormal basis of ``ker [C; ...; C A^(r-1)]`` — the finite spectrum of the Rosenbrock
         pencil (the zeros of eqs. 53-55) as a standard eigenproblem, time-scaled.
+
+        Examples
+        --------
+        >>> S = dobkit.ss([[0.0, 1.0], [-2.0, -3.0]], [[0.0], [1.0]], [[2.0, 1.0]], [[0.0]])
+        >>> S.invariant_zeros()  # the same zero without a polynomial
+        array([-2.+0.j])
         """
     def char_poly(self) -> npt.NDArray[np.float64]:
-        """``det(sI - A)`` as descending coefficients (monic)."""
+        """``det(sI - A)`` as descending coefficients (monic).
+
+        Examples
+        --------
+        >>> S = dobkit.ss([[0.0, 1.0], [-2.0, -3.0]], [[0.0], [1.0]], [[2.0, 1.0]], [[0.0]])
+        >>> S.char_poly()  # s^2 + 3 s + 2
+        array([1., 3., 2.])
+        """
     def to_tf(self) -> TransferFunction:
-        """The transfer function of a SISO system, of order ``nstates`` (see the class notes)."""
+        """The transfer function of a SISO system, of order ``nstates`` (see the class notes).
+
+        Examples
+        --------
+        >>> S = dobkit.ss([[0.0, 1.0], [-2.0, -3.0]], [[0.0], [1.0]], [[2.0, 1.0]], [[0.0]])
+        >>> S.to_tf()
+        TransferFunction([1.0, 2.0], [1.0, 3.0, 2.0])
+        """
     def dcgain(self) -> float:
         """DC gain: ``D - C A^-1 B`` (continuous) or ``D + C (I - A)^-1 B`` (discrete), solved on
         the realisation; a pole at DC gives the transfer-function limit.
+
+        Examples
+        --------
+        >>> S = dobkit.ss([[0.0, 1.0], [-2.0, -3.0]], [[0.0], [1.0]], [[2.0, 1.0]], [[0.0]])
+        >>> S.dcgain()  # 2 / 2
+        1.0
         """
     def is_stable(self) -> bool:
-        """True when every pole is in the open left half plane (discrete: open unit disc)."""
+        """True when every pole is in the open left half plane (discrete: open unit disc).
+
+        Examples
+        --------
+        >>> S = dobkit.ss([[0.0, 1.0], [-2.0, -3.0]], [[0.0], [1.0]], [[2.0, 1.0]], [[0.0]])
+        >>> S.is_stable()
+        True
+        """
     def obsv(self) -> npt.NDArray[np.float64]:
-        """Observability matrix ``[C; C A; ...; C A^(n-1)]``."""
+        """Observability matrix ``[C; C A; ...; C A^(n-1)]``.
+
+        Examples
+        --------
+        >>> S = dobkit.ss([[0.0, 1.0], [-2.0, -3.0]], [[0.0], [1.0]], [[2.0, 1.0]], [[0.0]])
+        >>> S.obsv()
+        array([[ 2.,  1.],
+               [-2., -1.]])
+        """
     def ctrb(self) -> npt.NDArray[np.float64]:
-        """Controllability matrix ``[B, A B, ..., A^(n-1) B]``."""
+        """Controllability matrix ``[B, A B, ..., A^(n-1) B]``.
+
+        Examples
+        --------
+        >>> S = dobkit.ss([[0.0, 1.0], [-2.0, -3.0]], [[0.0], [1.0]], [[2.0, 1.0]], [[0.0]])
+        >>> S.ctrb()
+        array([[ 0.,  1.],
+               [ 1., -3.]])
+        """
     def similarity(self, T: npt.ArrayLike) -> StateSpace:
-        """The system in coordinates ``x = T z``: ``(T^-1 A T, T^-1 B, C T, D)``."""
+        """The system in coordinates ``x = T z``: ``(T^-1 A T, T^-1 B, C T, D)``.
+
+        Examples
+        --------
+        >>> S = dobkit.ss([[0.0, 1.0], [-2.0, -3.0]], [[0.0], [1.0]], [[2.0, 1.0]], [[0.0]])
+        >>> T = np.array([[1.0, 1.0], [0.0, 1.0]])
+        >>> S.similarity(T).to_tf().allclose(S.to_tf())  # the same system
+        True
+        """
     def frequency_response(self, omega: npt.ArrayLike) -> npt.NDArray[np.complex128]:
         """Frequency response ``C (j omega I - A)^-1 B + D`` of a SISO system as one complex array
         (not python-control's ``(mag, phase, omega)``), by Gaussian elimination per frequency
         with Smith division (no underflow at ``omega = 1e-100``); discrete: at ``exp(j omega dt)``.
+
+        Examples
+        --------
+        >>> S = dobkit.ss([[0.0, 1.0], [-2.0, -3.0]], [[0.0], [1.0]], [[2.0, 1.0]], [[0.0]])
+        >>> h = S.frequency_response([0.0, 1.0])
+        >>> bool(np.allclose(h, S.to_tf().frequency_response([0.0, 1.0]), rtol=1e-15))
+        True
         """
     @property
     def input_labels(self) -> list[str]:
@@ -903,6 +1094,13 @@ class QFilter(TransferFunction):
     def one_minus_q(self) -> TransferFunction:
         """``1 - Q``: its numerator has exactly ``n_i`` zeros at ``s = 0`` (eq. 19), or the
         factor ``(z - 1)^n_i`` of a discrete Q (held exactly in the delta operator).
+
+        Examples
+        --------
+        >>> Q = dobkit.design_q(dobkit.tf([1.0], [2.0, 0.0, 0.0]), integrators=2, cutoff=100.0)
+        >>> S_dob = Q.one_minus_q()
+        >>> S_dob.zeros_at_dc  # n_i zeros at s = 0 (eq. 19), exactly
+        2
         """
     def QPn_inv(self, plant: SystemLike) -> TransferFunction:
         """``Q P_n^-1`` with ``N_u`` cancelled by construction: ``R D / (F N_s)`` where the
@@ -913,6 +1111,16 @@ class QFilter(TransferFunction):
         ----------
         plant : system
             The nominal plant Q was designed for.
+
+        Examples
+        --------
+        A non-minimum-phase plant: ``Q P_n^-1`` cancels its RHP zero by construction (eq. 21).
+
+        >>> P_n = dobkit.tf([-0.1, 1.0], [1.0, 1.0, 0.0])
+        >>> Q = dobkit.design_q(P_n, integrators=1, cutoff=50.0)
+        >>> K = Q.QPn_inv(P_n)
+        >>> K.is_proper(), K.is_stable()
+        (True, True)
         """
 
 def design_q(
@@ -1208,9 +1416,23 @@ class Uido:
         the design from.
         """
     def one_minus_q(self) -> TransferFunction:
-        """``1 - Q_UIDO = det(sI - A + L_p C) det(sI - A_d) / Delta``: contains the generator."""
+        """``1 - Q_UIDO = det(sI - A + L_p C) det(sI - A_d) / Delta``: contains the generator.
+
+        Examples
+        --------
+        >>> U = dobkit.Uido(dobkit.tf([1.0], [2.0, 0.0, 0.0]), integrators=2, cutoff=100.0)
+        >>> U.one_minus_q().zeros_at_dc  # the generator 1/s^2
+        2
+        """
     def char_poly(self) -> npt.NDArray[np.float64]:
-        """``det(sI - A_uido + L C_uido)`` (eq. 50), descending coefficients."""
+        """``det(sI - A_uido + L C_uido)`` (eq. 50), descending coefficients.
+
+        Examples
+        --------
+        >>> U = dobkit.Uido(dobkit.tf([1.0], [2.0, 0.0, 0.0]), integrators=1, cutoff=10.0)
+        >>> U.char_poly()  # (s + 10)^3: all observer poles at -10
+        array([   1.,   30.,  300., 1000.])
+        """
     def to_def(self) -> QFilter | TransferFunction:
         """The equivalent DEF (section 3.3, eqs. 60-61).
 
@@ -1219,6 +1441,14 @@ class Uido:
         UIDO's; it is the same filter as :attr:`Q`. For a general generator: ``Q_UIDO`` as a
         :class:`TransferFunction` of the eq. (62) structure (``1 - Q`` contains the generator
         polynomial, the numerator contains ``N``).
+
+        Examples
+        --------
+        >>> P_n = dobkit.tf([1.0], [2.0, 0.0, 0.0])
+        >>> U = dobkit.Uido(P_n, integrators=2, cutoff=100.0)
+        >>> Q = U.to_def()  # eqs. (60)-(61)
+        >>> Q.allclose(U.Q), Q.relative_degree  # rho_q = rho_p + 1
+        (True, 3)
         """
     @staticmethod
     def from_def(q: QFilter, plant: SystemLike) -> Uido:
@@ -1266,6 +1496,13 @@ class Uido:
     def observer_ss(self) -> StateSpace:
         """The observer as a :class:`StateSpace` with inputs ``(u, y)`` and outputs
         ``(d_hat, x_hat)`` (the plant-state estimate: the UIDO's second advantage, 3.1.1).
+
+        Examples
+        --------
+        >>> U = dobkit.Uido(dobkit.tf([1.0], [2.0, 0.0, 0.0]), integrators=1, cutoff=10.0)
+        >>> obs = U.observer_ss()
+        >>> obs.ninputs, obs.noutputs  # (u, y) -> (d_hat, x_hat)
+        (2, 3)
         """
     def __reduce__(self) -> tuple[Any, ...]: ...
 
@@ -1296,23 +1533,69 @@ class RobotModel:
     def n_joints(self) -> int:
         """Number of joints."""
     def mass_matrix(self, q: npt.ArrayLike) -> npt.NDArray[np.float64]:
-        """``M(q)`` (eq. 63; a serial chain's by composite rigid bodies)."""
+        """``M(q)`` (eq. 63; a serial chain's by composite rigid bodies).
+
+        Examples
+        --------
+        >>> from dobkit import robots
+        >>> arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+        >>> M = arm.mass_matrix([0.3, -0.2])
+        >>> bool(np.allclose(M, M.T)), bool(np.all(np.linalg.eigvalsh(M) > 0))
+        (True, True)
+        """
     def coriolis_matrix(self, q: npt.ArrayLike, qd: npt.ArrayLike) -> npt.NDArray[np.float64]:
         """``C(q, qd)`` in the Christoffel form (eq. 63): ``Mdot = C + C^T``, so ``Mdot - 2 C`` is
         skew-symmetric (the property the passivity-based controller of section 4.4 relies on).
+
+        Examples
+        --------
+        >>> from dobkit import robots
+        >>> arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+        >>> q, qd = [0.3, -0.2], [1.0, 0.5]
+        >>> C = arm.coriolis_matrix(q, qd)
+        >>> chain = arm.to_chain()
+        >>> N = chain.mass_matrix_dot(q, qd) - 2 * C  # skew-symmetric (section 4.4)
+        >>> bool(np.allclose(N, -N.T, atol=1e-15))
+        True
         """
     def gravity(self, q: npt.ArrayLike) -> npt.NDArray[np.float64]:
-        """``G(q)`` (eq. 63)."""
+        """``G(q)`` (eq. 63).
+
+        Examples
+        --------
+        >>> from dobkit import robots
+        >>> arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+        >>> arm.gravity([0.0, 0.0])  # both links horizontal: (m1 lc1 + m2 l1 + m2 lc2) g, m2 lc2 g
+        array([9.81  , 2.4525])
+        """
     def inverse_dynamics(
         self, q: npt.ArrayLike, qd: npt.ArrayLike, qdd: npt.ArrayLike
     ) -> npt.NDArray[np.float64]:
         """``M qdd + C qd + G``: the torque that produces ``qdd`` (eq. 63 with ``d = 0``; a serial
         chain's by recursive Newton-Euler).
+
+        Examples
+        --------
+        >>> from dobkit import robots
+        >>> arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+        >>> q, qd, qdd = [0.3, -0.2], [1.0, 0.5], [0.0, 2.0]
+        >>> tau = arm.inverse_dynamics(q, qd, qdd)
+        >>> bool(np.allclose(arm.forward_dynamics(q, qd, tau), qdd, rtol=1e-13))
+        True
         """
     def forward_dynamics(
         self, q: npt.ArrayLike, qd: npt.ArrayLike, tau: npt.ArrayLike
     ) -> npt.NDArray[np.float64]:
-        """``qdd = M^-1 (tau - C qd - G)``."""
+        """``qdd = M^-1 (tau - C qd - G)``.
+
+        Examples
+        --------
+        >>> from dobkit import robots
+        >>> arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+        >>> qdd = arm.forward_dynamics([0.0, 0.0], [0.0, 0.0], arm.gravity([0.0, 0.0]))
+        >>> bool(np.allclose(qdd, 0.0, atol=1e-15))  # gravity compensated: at rest
+        True
+        """
 
 @final
 class TwoLinkArm(RobotModel):
@@ -1367,6 +1650,14 @@ class TwoLinkArm(RobotModel):
         """The same arm as a :class:`SerialChain` (joints about z, links along x, gravity along
         -y; each link's inertia ``diag(I, I, I)``): equal dynamics, and how the arm is exported
         to MJCF.
+
+        Examples
+        --------
+        >>> from dobkit import robots
+        >>> arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+        >>> chain = arm.to_chain()
+        >>> chain.n_joints, bool(np.allclose(chain.gravity([0.3, 0.1]), arm.gravity([0.3, 0.1])))
+        (2, True)
         """
     def __reduce__(self) -> tuple[Any, ...]: ...
 
@@ -1391,11 +1682,27 @@ class Trajectory:
     def sinusoid(
         c: JointValues, a: JointValues, w: JointValues, phi: JointValues | None = None
     ) -> Trajectory:
-        """``q_d(t) = c + a sin(w t + phi)`` per joint (scalars apply to every joint)."""
+        """``q_d(t) = c + a sin(w t + phi)`` per joint (scalars apply to every joint).
+
+        Examples
+        --------
+        >>> from dobkit import robots
+        >>> traj = robots.Trajectory.sinusoid(c=[0.0, 0.0], a=[0.2, 0.1], w=[2.0, 3.0])
+        >>> q, qd, qdd = traj(np.pi / 4)
+        >>> bool(np.allclose(q, [0.2 * np.sin(np.pi / 2), 0.1 * np.sin(3 * np.pi / 4)]))
+        True
+        """
     @staticmethod
     def quintic(q0: JointValues, q1: JointValues, t0: float, t1: float) -> Trajectory:
         """A rest-to-rest quintic move from ``q0`` at ``t0`` to ``q1`` at ``t1`` (zero velocity
         and acceleration at both ends), held outside ``[t0, t1]``.
+
+        Examples
+        --------
+        >>> from dobkit import robots
+        >>> move = robots.Trajectory.quintic(q0=[0.0], q1=[1.0], t0=0.0, t1=2.0)
+        >>> [float(v[0]) for v in move(0.0)], float(move(1.0)[1][0])  # at rest, then 15/8 / T at mid
+        ([0.0, 0.0, 0.0], 0.9375)
         """
     @staticmethod
     def sampled(
@@ -1407,6 +1714,15 @@ class Trajectory:
     ) -> Trajectory:
         """Samples ``q`` of shape ``(n_joints, N)`` at ``t0 + k dt``, linearly interpolated;
         ``qd`` and ``qdd`` by second-order differences unless given (same shape).
+
+        Examples
+        --------
+        >>> from dobkit import robots
+        >>> t = np.arange(0.0, 1.0, 1e-3)
+        >>> traj = robots.Trajectory.sampled(np.vstack([np.sin(t), t**2]), dt=1e-3)
+        >>> q, qd, qdd = traj(0.5)
+        >>> bool(np.allclose(q, [np.sin(0.5), 0.25])), bool(np.allclose(qd, [np.cos(0.5), 1.0], atol=1e-6))
+        (True, True)
         """
     @property
     def n_joints(self) -> int:
@@ -1471,11 +1787,48 @@ class TrackingController:
         float or None
             ``mu``; None for controllers without a velocity feedback of their own (computed
             torque, PD).
+
+        Examples
+        --------
+        >>> from dobkit import robots
+        >>> arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+        >>> traj = robots.Trajectory.sinusoid(c=[0.0, 0.0], a=[0.2, 0.1], w=[2.0, 3.0])
+        >>> dob = robots.DobTrackingController(
+        ...     mbar=[0.1, 0.05], tau=0.01, zeta=1.0, lam=20.0, trajectory=traj, dt=1e-3
+        ... )
+        >>> mu = dob.fast_mode_gain(arm, [0.0, 0.0])
+        >>> bool(0.0 < mu < 2.0)  # the sampled velocity loop is stable
+        True
         """
     def reset(self, q0: JointValues, qd0: JointValues) -> None:
-        """Starts a run at ``(q0, qd0)`` (DOB: ``qd_r = qd0``, no disturbance estimate)."""
+        """Starts a run at ``(q0, qd0)`` (DOB: ``qd_r = qd0``, no disturbance estimate).
+
+        Examples
+        --------
+        >>> from dobkit import robots
+        >>> traj = robots.Trajectory.sinusoid(c=[0.0, 0.0], a=[0.2, 0.1], w=[2.0, 3.0])
+        >>> dob = robots.DobTrackingController(
+        ...     mbar=[0.1, 0.05], tau=0.01, zeta=1.0, lam=20.0, trajectory=traj, dt=1e-3
+        ... )
+        >>> dob.reset([0.0, 0.0], [0.4, 0.3])  # the state the run starts from
+        >>> dob.step(0.0, [0.0, 0.0], [0.4, 0.3]).shape
+        (2,)
+        """
     def step(self, t: float, q: JointValues, qd: JointValues) -> npt.NDArray[np.float64]:
-        """The torque for the sample at ``t`` (then the controller's state advances by ``dt``)."""
+        """The torque for the sample at ``t`` (then the controller's state advances by ``dt``).
+
+        Examples
+        --------
+        >>> from dobkit import robots
+        >>> traj = robots.Trajectory.sinusoid(c=[0.0, 0.0], a=[0.2, 0.1], w=[2.0, 3.0])
+        >>> dob = robots.DobTrackingController(
+        ...     mbar=[0.1, 0.05], tau=0.01, zeta=1.0, lam=20.0, trajectory=traj, dt=1e-3
+        ... )
+        >>> dob.reset([0.0, 0.0], [0.0, 0.0])
+        >>> taus = [dob.step(k * 1e-3, [0.0, 0.0], [0.0, 0.0]) for k in range(3)]
+        >>> len(taus), taus[0].shape
+        (3, (2,))
+        """
 
 @final
 class DobTrackingController(TrackingController):
@@ -1936,20 +2289,64 @@ class SerialChain(RobotModel):
         """The springs' rest angles, rad."""
     def passive(self, q: JointValues, qd: JointValues) -> npt.NDArray[np.float64]:
         """The joints' passive torques ``-damping qd - stiffness (q - spring_ref)``, MuJoCo's
-        ``qfrc_passive``: in :meth:`forward_dynamics` and :meth:`inverse_dynamics`, not in
+        ``qfrc_passive``: in :meth:`~RobotModel.forward_dynamics` and
+        :meth:`~RobotModel.inverse_dynamics`, not in
         ``M``, ``C`` or ``G`` (a controller's model leaves them to the DOB).
+
+        Examples
+        --------
+        >>> from dobkit import robots
+        >>> pendulum = robots.SerialChain(
+        ...     pos=[[0.0, 0.0, 0.0]], rot=[np.eye(3)], axis=[[0.0, 1.0, 0.0]],
+        ...     mass=[1.0], com=[[0.0, 0.0, -0.5]], inertia=[0.01 * np.eye(3)],
+        ...     damping=[0.3], stiffness=[2.0], spring_ref=[0.1],
+        ... )
+        >>> pendulum.passive([0.3], [0.7])  # -0.3 * 0.7 - 2 * (0.3 - 0.1)
+        array([-0.61])
         """
     @property
     def gravity_vector(self) -> tuple[float, float, float]: ...
     def mass_matrix_dot(self, q: JointValues, qd: JointValues) -> npt.NDArray[np.float64]:
-        """``Mdot(q, qd) = sum_k dM/dq_k qd_k``, from the exact derivatives of ``M``."""
+        """``Mdot(q, qd) = sum_k dM/dq_k qd_k``, from the exact derivatives of ``M``.
+
+        Examples
+        --------
+        >>> from dobkit import robots
+        >>> arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+        >>> chain = arm.to_chain()
+        >>> q, qd, h = np.array([0.3, -0.2]), np.array([1.0, 0.5]), 1e-6
+        >>> fd = (chain.mass_matrix(q + h * qd) - chain.mass_matrix(q - h * qd)) / (2 * h)
+        >>> bool(np.allclose(chain.mass_matrix_dot(q, qd), fd, atol=1e-9))
+        True
+        """
     def bias(self, q: JointValues, qd: JointValues) -> npt.NDArray[np.float64]:
-        """``C(q, qd) qd + G(q)``: MuJoCo's ``qfrc_bias``."""
+        """``C(q, qd) qd + G(q)``: MuJoCo's ``qfrc_bias``.
+
+        Examples
+        --------
+        >>> from dobkit import robots
+        >>> arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+        >>> chain = arm.to_chain()
+        >>> q, qd = [0.3, -0.2], [1.0, 0.5]
+        >>> bias = chain.bias(q, qd)
+        >>> bool(np.allclose(bias, chain.coriolis_matrix(q, qd) @ qd + chain.gravity(q), rtol=1e-13))
+        True
+        """
     def rollout(
         self, q0: JointValues, qd0: JointValues, tau: JointValues, dt: float
     ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
         """Open-loop RK4 rollout, the torque ``tau[:, k]`` held over step ``k`` (as MuJoCo's
         ``ctrl`` with gear 1): returns ``(q, qd)``, each ``(n_joints, N + 1)``.
+
+        Examples
+        --------
+        >>> from dobkit import robots
+        >>> arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+        >>> chain = arm.to_chain()
+        >>> tau = np.tile(chain.gravity([0.0, 0.0])[:, None], (1, 100))  # hold it still
+        >>> q, qd = chain.rollout([0.0, 0.0], [0.0, 0.0], tau, 1e-3)
+        >>> q.shape, bool(np.abs(q).max() < 1e-12)
+        ((2, 101), True)
         """
     def __reduce__(self) -> tuple[Any, ...]: ...
 

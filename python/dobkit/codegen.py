@@ -52,6 +52,15 @@ class CCode:
         -------
         (Path, Path)
             The header and source paths.
+
+        Examples
+        --------
+        >>> import tempfile
+        >>> P_d = dobkit.c2d(dobkit.tf([1], [2.0, 0, 0]), 1e-3)
+        >>> code = dobkit.codegen.to_c(dobkit.design_q(P_d, integrators=2, cutoff=100.0))
+        >>> header, source = code.write(tempfile.mkdtemp())
+        >>> header.name, source.name
+        ('dob.h', 'dob.c')
         """
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)

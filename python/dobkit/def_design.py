@@ -130,6 +130,18 @@ class DefDesign:
         dict of :func:`~dobkit.dob_loop` with every transfer function made minimal. For
         measured data ``P`` (:func:`dobkit.frd_loop`): the arrays ``"S"``, ``"T"``, ``"L"``
         per measurement on ``"omega"``, with the model's ``"Q"`` and ``"1 - Q"``.
+
+        Examples
+        --------
+        >>> P_n = dobkit.tf([1.0], [2.0, 0.0, 0.0])
+        >>> C = dobkit.pid(kp=1e3, kd=60.0, tau_f=1e-3)
+        >>> design = dobkit.design_def(P_n, cutoff=100.0, integrators=2, controller=C)
+        >>> loop = design.closed_loop()
+        >>> (loop["S"] + loop["T"]).minreal().allclose(dobkit.tf([1.0], [1.0]))  # S + T = 1
+        True
+        >>> heavier = design.closed_loop(dobkit.tf([1.0], [3.0, 0.0, 0.0]))  # a true plant
+        >>> bool(np.all(np.roots(heavier["char_poly"][::-1]).real < 0))
+        True
         """
         from dobkit.frd import frd_loop, is_frd
 
@@ -154,6 +166,16 @@ class DefDesign:
         :meth:`robust_stability`) must include it, ``P z^-d``: only the default does. Measured
         data ``P`` get Nyquist's verdict on every measurement (:func:`dobkit.nyquist_stability`,
         a stable plant with its integrators read off the data).
+
+        Examples
+        --------
+        >>> P_n = dobkit.tf([1.0], [2.0, 0.0, 0.0])
+        >>> C = dobkit.pid(kp=1e3, kd=60.0, tau_f=1e-3)
+        >>> design = dobkit.design_def(P_n, cutoff=100.0, integrators=2, controller=C)
+        >>> design.is_internally_stable()
+        True
+        >>> design.is_internally_stable(dobkit.tf([1.0], [20.0, 0.0, 0.0]))  # ten times the mass
+        False
         """
         from dobkit.frd import is_frd, nyquist_stability
 
@@ -179,7 +201,17 @@ class DefDesign:
         return int(den.size - np.trim_zeros(den, "b").size)
 
     def feedback_form(self) -> tuple[TransferFunction, TransferFunction]:
-        """``(K, prefilter)`` of Fig. 4: eqs. (26) and (30) for the paper's examples."""
+        """``(K, prefilter)`` of Fig. 4: eqs. (26) and (30) for the paper's examples.
+
+        Examples
+        --------
+        >>> P_n = dobkit.tf([1.0], [2.0, 0.0, 0.0])
+        >>> C = dobkit.pid(kp=1e3, kd=60.0, tau_f=1e-3)
+        >>> design = dobkit.design_def(P_n, cutoff=100.0, integrators=2, controller=C)
+        >>> K, prefilter = design.feedback_form()  # Fig. 4
+        >>> K.is_proper(), prefilter.is_proper()
+        (True, True)
+        """
         return _core.feedback_form(self.Q)
 
     def checks(
@@ -196,6 +228,16 @@ class DefDesign:
             With a controller, the factor by which the peak frequencies of ``1 - Q`` and
             ``S_c`` (and of ``Q`` and ``T_c``) must differ (section 2.2: they should not
             coincide).
+
+        Examples
+        --------
+        >>> P_n = dobkit.tf([1.0], [2.0, 0.0, 0.0])
+        >>> C = dobkit.pid(kp=1e3, kd=60.0, tau_f=1e-3)
+        >>> design = dobkit.design_def(P_n, cutoff=100.0, integrators=2, controller=C)
+        >>> [c.name for c in design.checks()][:3]
+        ['rho_q >= rho_p', 'Q stable (max Re pole)', 'Q P_n^-1 proper (relative degree)']
+        >>> all(c.passed for c in design.checks())
+        True
         """
         Q, P = self.Q, self.plant
         rho_p = P.relative_degree or 0
@@ -308,6 +350,15 @@ class DefDesign:
 
         ``-max Re`` of the roots of its characteristic polynomial, or for a sampled loop
         ``1 - max |z|`` (positive when internally stable).
+
+        Examples
+        --------
+        >>> P_n = dobkit.tf([1.0], [2.0, 0.0, 0.0])
+        >>> C = dobkit.pid(kp=1e3, kd=60.0, tau_f=1e-3)
+        >>> design = dobkit.design_def(P_n, cutoff=100.0, integrators=2, controller=C)
+        >>> margin = design.loop_margin()  # -max Re of the loop's roots
+        >>> bool(margin > 0), bool(design.loop_margin(dobkit.tf([1.0], [2.0, 0.1, 0.0])) > 0)
+        (True, True)
         """
         return _stability_degree(_core.dob_loop(self._true(P), self.Q, self.controller))
 
@@ -337,6 +388,15 @@ class DefDesign:
             is :meth:`dobkit.PlantFamily.function` with ``grid`` points per parameter.
         rtol : float
             Relative tolerance of the family margin.
+
+        Examples
+        --------
+        >>> P_n = dobkit.tf([1.0], [2.0, 0.0, 0.0])
+        >>> C = dobkit.pid(kp=1e3, kd=60.0, tau_f=1e-3)
+        >>> design = dobkit.design_def(P_n, cutoff=100.0, integrators=2, controller=C)
+        >>> (check,) = design.robust_stability(W=dobkit.tf([0.3], [1.0]))  # 30 % model error
+        >>> check.name, check.passed
+        ('small gain ||W T||inf', True)
         """
         from dobkit.robust import PlantFamily, robust_stability
 
@@ -444,13 +504,34 @@ class DefDesign:
         return out
 
     def report(self) -> str:
-        """The checks as a Markdown list."""
+        """The checks as a Markdown list.
+
+        Examples
+        --------
+        >>> P_n = dobkit.tf([1.0], [2.0, 0.0, 0.0])
+        >>> C = dobkit.pid(kp=1e3, kd=60.0, tau_f=1e-3)
+        >>> design = dobkit.design_def(P_n, cutoff=100.0, integrators=2, controller=C)
+        >>> print(design.report().splitlines()[2])
+        - [pass] rho_q >= rho_p: 2 (>= 2)
+        """
         lines = [f"DEF design: {self.Q!r}", ""]
         lines += [f"- {c}" for c in self.checks()]
         return "\n".join(lines)
 
     def plot(self, omega: Any = None) -> Any:
-        """Bode magnitude of Q, 1 - Q and, with a controller, the overall S and T."""
+        """Bode magnitude of Q, 1 - Q and, with a controller, the overall S and T.
+
+        Examples
+        --------
+        >>> import matplotlib
+        >>> matplotlib.use("Agg")
+        >>> P_n = dobkit.tf([1.0], [2.0, 0.0, 0.0])
+        >>> C = dobkit.pid(kp=1e3, kd=60.0, tau_f=1e-3)
+        >>> design = dobkit.design_def(P_n, cutoff=100.0, integrators=2, controller=C)
+        >>> fig = design.plot()
+        >>> fig.axes[0].get_legend_handles_labels()[1][:2]
+        ['Q', '1 - Q']
+        """
         from dobkit.plotting import bode_plot
 
         systems: dict[str, Any] = {"Q": self.Q, "1 - Q": self.Q.one_minus_q()}

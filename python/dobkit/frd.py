@@ -191,6 +191,15 @@ class FrdLoop:
 
         A peak on data is the largest sample: between the measured frequencies the data say
         nothing.
+
+        Examples
+        --------
+        >>> s = dobkit.tf("s")
+        >>> q = dobkit.design_q(1 / s, cutoff=10.0)
+        >>> w = np.logspace(-2, 3, 400)
+        >>> peaks = dobkit.frd_loop((w, 1 / (1.3j * w)), q, 2.0).peaks()
+        >>> sorted(peaks), round(peaks["T"][0], 3)
+        (['1 - Q', 'Q', 'S', 'T'], 1.118)
         """
         out = {}
         for name, v in (("S", self.S), ("T", self.T), ("Q", self.Q), ("1 - Q", self.one_minus_q)):

@@ -211,12 +211,18 @@ def from_mujoco(model: Any, *, limits: str = "refuse", frictionloss: str = "refu
         dynamics; ``"ignore"`` leaves it out (with a warning): pass it to
         :func:`dobkit.robots.simulate` as ``coulomb=`` to model it as Coulomb friction.
 
+    MuJoCo forces without a term in the chain are refused: gravity compensation, tendons,
+    equality constraints and fluid forces. What the model's flags disable (``limit``,
+    ``frictionloss``, ``spring``, ``damper``, ``constraint``) does not act and is not read.
+    Contacts are not modelled: a model with geoms and contacts enabled is read with a
+    warning.
+
     Raises
     ------
     InvalidValueError
         For a joint that is not a hinge (naming it and its type), a body with several joints,
         a tree that branches, a nonzero ``ref``, limited joints or friction loss (unless
-        ignored), or a model without hinges.
+        ignored), forces the chain does not model, or a model without hinges.
 
     Examples
     --------
@@ -253,6 +259,37 @@ def from_mujoco(model: Any, *, limits: str = "refuse", frictionloss: str = "refu
                                                    "stiffness", "spring_ref")}  # fmt: skip
     limited: list[str] = []
     friction: list[str] = []
+    # forces of MuJoCo's that a chain has no term for: refused by name
+    opt = model.opt
+    disabled = int(opt.disableflags)
+
+    def off(flag: str) -> bool:
+        return bool(disabled & int(getattr(mujoco.mjtDisableBit, flag)))
+
+    foreign = []
+    if np.any(model.body_gravcomp != 0):
+        foreign.append("gravity compensation (body gravcomp)")
+    if model.ntendon > 0:
+        foreign.append(f"{model.ntendon} tendon(s)")
+    if model.neq > 0 and not off("mjDSBL_EQUALITY") and not off("mjDSBL_CONSTRAINT"):
+        foreign.append(f"{model.neq} equality constraint(s)")
+    if opt.density != 0 or opt.viscosity != 0 or np.any(opt.wind != 0):
+        foreign.append("fluid forces (option density, viscosity or wind)")
+    if foreign:
+        raise InvalidValueError(
+            "from_mujoco: the model has " + ", ".join(foreign) + ", which a SerialChain "
+            "does not model"
+        )
+    # what MuJoCo's flags switch off does not act, and is neither read nor refused
+    no_limits = off("mjDSBL_LIMIT") or off("mjDSBL_CONSTRAINT")
+    no_friction = off("mjDSBL_FRICTIONLOSS") or off("mjDSBL_CONSTRAINT")
+    no_spring, no_damper = off("mjDSBL_SPRING"), off("mjDSBL_DAMPER")
+    if model.ngeom > 0 and not off("mjDSBL_CONTACT"):
+        warnings.warn(
+            f"from_mujoco: the model has {model.ngeom} geom(s) and contacts enabled; "
+            "a SerialChain has no contact forces (runs that touch anything differ)",
+            stacklevel=2,
+        )
     # bodies whose subtree has neither mass nor a joint (a URDF's tool and sensor frames)
     # shape nothing: they may branch off the chain (MuJoCo numbers children after parents)
     relevant = [
@@ -300,10 +337,10 @@ def from_mujoco(model: Any, *, limits: str = "refuse", frictionloss: str = "refu
                 "joints make a SerialChain"
             )
         dof, qadr = int(model.jnt_dofadr[j]), int(model.jnt_qposadr[j])
-        if model.jnt_limited[j]:
+        if model.jnt_limited[j] and not no_limits:
             lo, hi = model.jnt_range[j]
             limited.append(f"{jname!r} in [{lo:.4g}, {hi:.4g}] rad")
-        if model.dof_frictionloss[dof] != 0:
+        if model.dof_frictionloss[dof] != 0 and not no_friction:
             friction.append(f"{jname!r} {model.dof_frictionloss[dof]:.4g} N m")
         if model.qpos0[qadr] != 0:
             raise InvalidValueError(
@@ -311,8 +348,8 @@ def from_mujoco(model: Any, *, limits: str = "refuse", frictionloss: str = "refu
                 "; MuJoCo then measures q from it, a SerialChain from the MJCF pose: use ref=0"
             )
         rows["armature"].append(float(model.dof_armature[dof]))
-        rows["damping"].append(float(model.dof_damping[dof]))
-        rows["stiffness"].append(float(model.jnt_stiffness[j]))
+        rows["damping"].append(0.0 if no_damper else float(model.dof_damping[dof]))
+        rows["stiffness"].append(0.0 if no_spring else float(model.jnt_stiffness[j]))
         rows["spring_ref"].append(float(model.qpos_spring[qadr]))
         ri = mat(model.body_iquat[b])
         rows["pos"].append(p)
@@ -459,8 +496,9 @@ def run_controller(
         # damping): the same controller on the same robot then differs at O(dt)
         warnings.warn(
             f"run_controller: MuJoCo integrates this model with {integrator}; "
-            "dobkit.robots.simulate integrates with RK4 by default (integrator='rk4'): "
-            "expect O(dt) differences between the two, or set the model's integrator to RK4",
+            "dobkit.robots.simulate integrates with RK4 by default (integrator='rk4'), or "
+            "with semi-implicit Euler (integrator='semi_implicit_euler', damping explicit): "
+            "expect O(dt) differences, or set the model's integrator to RK4",
             stacklevel=2,
         )
     channel = _torque_channel(model)

@@ -66,9 +66,9 @@ def bode_plot(
 
     Parameters
     ----------
-    systems : system, sequence of systems, or mapping of label -> system
-        Anything :func:`dobkit.as_tf` accepts; a mapping's keys label the curves, others are
-        labelled ``sys[i]``.
+    systems : system, list or tuple of systems, or mapping of label -> system
+        Anything :func:`dobkit.as_tf` accepts (a ``(num, den)`` pair is one system); a
+        mapping's keys label the curves, others are labelled ``sys[i]``.
     omega : array_like, optional
         Angular frequencies in rad/s (also with ``hz=True``); by default
         :func:`~dobkit.plotting.default_omega` of all systems.
@@ -99,10 +99,13 @@ def bode_plot(
 
     if isinstance(systems, Mapping):
         tfs = {str(label): as_tf(sys) for label, sys in systems.items()}
-    elif isinstance(systems, list):
-        tfs = {f"sys[{i}]": as_tf(sys) for i, sys in enumerate(systems)}
-    else:  # one system (a (num, den) tuple included)
-        tfs = {"sys[0]": as_tf(systems)}
+    else:
+        try:  # one system: a (num, den) tuple or [num, den] list included
+            tfs = {"sys[0]": as_tf(systems)}
+        except TypeError:
+            if not isinstance(systems, (list, tuple)):
+                raise
+            tfs = {f"sys[{i}]": as_tf(sys) for i, sys in enumerate(systems)}
     if not isinstance(hz, bool):
         raise TypeError(f"bode_plot: hz must be True or False, got {hz!r}")
     scale = 1 / (2 * np.pi) if hz else 1.0

@@ -106,10 +106,39 @@ class RobotResult(TimeResponse, Mapping[str, npt.NDArray[np.float64]]):
         try:
             return self.__dict__["signals"][name]
         except KeyError:
+            if hasattr(dict, name):  # a dict method of the mapping these results replace
+                raise AttributeError(
+                    f"{type(self).__name__} is read-only and has no {name!r}: dict(result) "
+                    "is a dict of its arrays"
+                ) from None
             raise AttributeError(
                 f"{type(self).__name__} has no signal {name!r}; it recorded "
                 f"{list(self.__dict__.get('signals', {}))}"
             ) from None
+
+    def __setitem__(self, name: str, value: Any) -> None:
+        raise TypeError(
+            f"{type(self).__name__} is read-only: dict(result) is a dict of its arrays to add "
+            f"{name!r} to"
+        )
+
+    def copy(self) -> dict[str, npt.NDArray[np.float64]]:
+        """A dict of the arrays (``t`` and the signals), as the mapping this result replaces.
+
+        Examples
+        --------
+        >>> from dobkit import robots
+        >>> arm = robots.TwoLinkArm(
+        ...     m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02)
+        ... )
+        >>> traj = robots.Trajectory.sinusoid(c=[0.0, 0.0], a=[0.2, 0.1], w=[2.0, 3.0])
+        >>> pd = robots.PdController(kp=[100.0, 50.0], kd=[20.0, 10.0], trajectory=traj)
+        >>> run = robots.simulate(arm, pd, t_final=0.1, dt=1e-3).copy()
+        >>> run["e_deg"] = np.degrees(run["e"])  # a derived signal, in the dict
+        >>> sorted(run)
+        ['d_hat', 'e', 'e_deg', 'q', 'qd', 't', 'tau']
+        """
+        return dict(self)
 
     def __getitem__(self, name: str) -> npt.NDArray[np.float64]:
         if name == "t":
@@ -153,6 +182,22 @@ class RobotResult(TimeResponse, Mapping[str, npt.NDArray[np.float64]]):
             and ``tau`` as far as they were recorded.
         ax : matplotlib axes or array of axes, optional
             One per signal; by default a new figure.
+
+        Examples
+        --------
+        >>> import matplotlib
+        >>> matplotlib.use("Agg")
+        >>> from dobkit import robots
+        >>> arm = robots.TwoLinkArm(
+        ...     m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02)
+        ... )
+        >>> traj = robots.Trajectory.sinusoid(c=[0.0, 0.0], a=[0.2, 0.1], w=[2.0, 3.0])
+        >>> dob = robots.DobTrackingController(
+        ...     mbar=[0.1, 0.05], tau=0.01, zeta=1.0, lam=20.0, trajectory=traj, dt=1e-3
+        ... )
+        >>> fig = robots.simulate(arm, dob, t_final=0.2, dt=1e-3).plot()
+        >>> [a.get_ylabel() for a in fig.axes]
+        ['e [rad]', 'tau [N m]']
         """
         import matplotlib.pyplot as plt
 
@@ -210,6 +255,8 @@ class RobotBatchResult(Mapping[str, npt.NDArray[np.float64]]):
     status: npt.NDArray[np.str_] = field(default_factory=lambda: np.empty(0, dtype=str))
 
     __getattr__ = RobotResult.__getattr__
+    __setitem__ = RobotResult.__setitem__
+    copy = RobotResult.copy
     __getitem__ = RobotResult.__getitem__
     __iter__ = RobotResult.__iter__
     __len__ = RobotResult.__len__
@@ -226,7 +273,23 @@ class RobotBatchResult(Mapping[str, npt.NDArray[np.float64]]):
         return [i for i, s in enumerate(self.status) if s != "ok"]
 
     def run(self, i: int) -> RobotResult:
-        """Run ``i`` of the batch."""
+        """Run ``i`` of the batch.
+
+        Examples
+        --------
+        >>> from dobkit import robots
+        >>> arm = robots.TwoLinkArm(
+        ...     m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02)
+        ... )
+        >>> traj = robots.Trajectory.sinusoid(c=[0.0, 0.0], a=[0.2, 0.1], w=[2.0, 3.0])
+        >>> dob = robots.DobTrackingController(
+        ...     mbar=[0.1, 0.05], tau=0.01, zeta=1.0, lam=20.0, trajectory=traj, dt=1e-3
+        ... )
+        >>> batch = robots.simulate_batch([arm, arm], dob, t_final=0.1, dt=1e-3)
+        >>> one = batch.run(1)
+        >>> bool(np.array_equal(one.q, robots.simulate(arm, dob, t_final=0.1, dt=1e-3).q))
+        True
+        """
         return RobotResult(self.t, {k: v[i] for k, v in self.signals.items()})
 
     def __repr__(self) -> str:
@@ -275,7 +338,8 @@ def simulate_batch(
     or a dict of such arrays) is written in place: repeated batches then reuse their memory.
 
     ``on_error="nan"`` keeps the other runs when one fails (its arrays NaN, ``status[i]`` its
-    error). ``client=`` (a ``dask.distributed.Client``), ``chunk_size``, ``progress`` and
+    error). With ``on_error="raise"`` and ``out=``, a failed batch leaves ``out`` partly
+    written. ``client=`` (a ``dask.distributed.Client``), ``chunk_size``, ``progress`` and
     ``gather`` are those of :func:`dobkit.simulate_batch`: chunks of consecutive runs, each a
     Rust batch on a worker, gathered in run order and bit-identical to the local batch.
 
@@ -306,19 +370,22 @@ def simulate_batch(
         controllers = [controllers] * len(robots)
     robots, controllers = list(robots), list(controllers)
     _batch.check_on_error(on_error)
+    if len(robots) != len(controllers) or not robots:
+        # the core names the mismatch (or the empty batch); chunks must not hide it
+        _simulate_robots(robots, controllers, on_error=on_error, **options)
     out = options.pop("out", None)
     if out is not None:
         if client is not None:
             raise InvalidValueError("out= is this process's memory: it cannot take client=")
         if isinstance(out, RobotBatchResult):  # an earlier result's memory, reused in place
-            out = {"t": out.t, **out.signals}
-        options["out"] = out
-    if len(robots) != len(controllers):
-        # the core names the mismatch; chunks must not hide it
-        _simulate_robots(robots, controllers, on_error=on_error, **options)
+            out = dict(out.signals)
+        out = {k: v for k, v in out.items() if k != "t"}
 
     def chunk_args(c: _batch.Chunk) -> tuple[Any, ...]:
-        return (robots[c.start : c.stop], controllers[c.start : c.stop], on_error, options)
+        chunk_options = dict(options)
+        if out is not None:  # each chunk writes its rows of the caller's arrays (views)
+            chunk_options["out"] = {k: v[c.start : c.stop] for k, v in out.items()}
+        return (robots[c.start : c.stop], controllers[c.start : c.stop], on_error, chunk_options)
 
     t, signals, status = _batch.run(
         _run_chunk,
@@ -329,6 +396,8 @@ def simulate_batch(
         progress=progress,
         gather=gather,
     )
+    if out is not None:
+        signals = {k: out[k] for k in signals}  # the caller's arrays, written in place
     return RobotBatchResult(t, signals, np.asarray(status))
 
 

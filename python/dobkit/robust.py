@@ -167,6 +167,16 @@ class PlantFamily:
         :meth:`affine`. Otherwise verdicts sample ``grid`` points per parameter and refine the
         worst by a local search: ``certified`` is False and every verdict says
         "sampled, not proven".
+
+        Examples
+        --------
+        >>> F = dobkit.PlantFamily.function(lambda m: dobkit.tf([1.0], [m, 0.0, 0.0]), m=(1.6, 2.4))
+        >>> F.certified  # affine coefficients: the verdicts are proofs
+        True
+        >>> stiff = lambda k: dobkit.tf([1.0], [1.0, k * k, 1.0])  # noqa: E731
+        >>> G = dobkit.PlantFamily.function(stiff, k=(1.0, 2.0))
+        >>> G.certified  # not affine in k: sampled
+        False
         """
         if integer(grid, "grid") < 2:
             raise InvalidValueError(
@@ -178,7 +188,14 @@ class PlantFamily:
         return cls(core, box, proof="edge theorem (affine structure checked)")
 
     def member(self, **params: float) -> TransferFunction:
-        """The member plant at the given parameter values."""
+        """The member plant at the given parameter values.
+
+        Examples
+        --------
+        >>> F = dobkit.PlantFamily.interval(num=[1.0], den=[(1.6, 2.4), 0.0, 0.0])
+        >>> F.member(**{"den[0]": 2.0})
+        TransferFunction([1.0], [2.0, 0.0, 0.0])
+        """
         if set(params) != set(self.names):
             raise InvalidValueError(f"member needs exactly the parameters {self.names}")
         if self._core is not None:
@@ -187,7 +204,14 @@ class PlantFamily:
         return as_tf(self._function(**params))
 
     def samples(self, grid: int | None = None) -> list[tuple[dict[str, float], TransferFunction]]:
-        """Members on a grid of ``grid`` points per parameter (ends included)."""
+        """Members on a grid of ``grid`` points per parameter (ends included).
+
+        Examples
+        --------
+        >>> F = dobkit.PlantFamily.interval(num=[1.0], den=[(1.6, 2.4), 0.0, 0.0])
+        >>> [params["den[0]"] for params, _ in F.samples(3)]
+        [1.6, 2.0, 2.4]
+        """
         n = self.grid if grid is None else integer(grid, "grid")
         axes = [np.linspace(lo, hi, n) for lo, hi in self.bounds.values()]
         out = []
@@ -200,6 +224,12 @@ class PlantFamily:
         """``(min, max)`` of the members' high-frequency gain ``lead N / lead D``.
 
         Exact for certified families (at the vertices); over the samples otherwise.
+
+        Examples
+        --------
+        >>> F = dobkit.PlantFamily.interval(num=[1.0], den=[(1.6, 2.4), 0.0, 0.0])
+        >>> F.high_frequency_gain()  # 1/2.4 .. 1/1.6
+        (0.4166666666666667, 0.625)
         """
         if self._core is not None:
             return self._core.high_frequency_gain()
@@ -207,7 +237,13 @@ class PlantFamily:
         return min(gains), max(gains)
 
     def relative_degree(self) -> int:
-        """The members' relative degree (one for the whole box)."""
+        """The members' relative degree (one for the whole box).
+
+        Examples
+        --------
+        >>> dobkit.PlantFamily.interval(num=[1.0], den=[(1.6, 2.4), 0.0, 0.0]).relative_degree()
+        2
+        """
         if self._core is not None:
             return int(self._core.relative_degree)
         degs = {int(p.relative_degree or 0) for _, p in self.samples()}
@@ -522,7 +558,15 @@ class FastPolynomial:
     hurwitz: bool | None
 
     def coefficients(self, gamma: float) -> npt.NDArray[np.float64]:
-        """``p_f`` at ``gamma``, descending in ``sigma = s / w0``."""
+        """``p_f`` at ``gamma``, descending in ``sigma = s / w0``.
+
+        Examples
+        --------
+        >>> s = dobkit.tf("s")
+        >>> fp = dobkit.fast_polynomial(dobkit.design_q(1 / s**2, cutoff=1e3, integrators=3))
+        >>> fp.coefficients(1.0)  # the nominal gamma = 1: the binomial (sigma + 1)^4
+        array([1., 4., 6., 4., 1.])
+        """
         g = real(gamma, "gamma")
         n = max(self.base.size, self.nq.size)
         b = np.concatenate([np.zeros(n - self.base.size), self.base])

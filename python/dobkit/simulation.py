@@ -20,7 +20,7 @@ from dobkit import _batch, _core
 from dobkit._args import real, real_array, require
 from dobkit._core import QFilter, TransferFunction, Uido, c2d
 from dobkit._response import TimeResponse
-from dobkit.exceptions import DimensionError, InvalidValueError
+from dobkit.exceptions import DimensionError, DobkitError, InvalidValueError
 from dobkit.interop import as_tf
 from dobkit.margins import Margins
 from dobkit.signals import Saturation, sample, split_disturbance
@@ -86,6 +86,19 @@ class SimResult(TimeResponse):
         ------
         InvalidValueError
             For a name that is not a signal, or a signal that was not recorded.
+
+        Examples
+        --------
+        >>> P = dobkit.tf([1.0], [2.0, 0.0, 0.0])
+        >>> Q = dobkit.design_q(P, integrators=2, cutoff=100.0)
+        >>> loop = dobkit.Loop(P, dob=Q, controller=dobkit.pid(kp=1e3, kd=60.0, tau_f=1e-3))
+        >>> run = loop.simulate(np.linspace(0.0, 0.1, 101), r=1.0, signals=("y",))
+        >>> run.signal("y").shape
+        (101,)
+        >>> run.signal("u")
+        Traceback (most recent call last):
+            ...
+        dobkit.InvalidValueError: signal: 'u' was not recorded (signals= of simulate)
         """
         require(name, str, "signal name")
         if name not in SIGNALS:
@@ -131,6 +144,17 @@ class SimResult(TimeResponse):
             :class:`InvalidValueError`.
         ax : matplotlib axes or array of axes, optional
             Axes to draw into, one per signal; by default a new figure.
+
+        Examples
+        --------
+        >>> import matplotlib
+        >>> matplotlib.use("Agg")
+        >>> P = dobkit.tf([1.0], [2.0, 0.0, 0.0])
+        >>> Q = dobkit.design_q(P, integrators=2, cutoff=100.0)
+        >>> loop = dobkit.Loop(P, dob=Q, controller=dobkit.pid(kp=1e3, kd=60.0, tau_f=1e-3))
+        >>> fig = loop.simulate(np.linspace(0.0, 0.2, 201), r=1.0).plot()
+        >>> [a.get_ylabel() for a in fig.axes], fig.axes[-1].get_xlabel()
+        (['y', 'u', 'd_hat'], 't [s]')
         """
         import matplotlib.pyplot as plt
 
@@ -169,7 +193,7 @@ class SimResult(TimeResponse):
         return fig
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class BatchResult:
     """Many simulations: ``t`` (N,) and each recorded signal as ``(n_runs, N)``.
 
@@ -215,6 +239,13 @@ class BatchResult:
         """The number of runs (0 for a batch that recorded no signal)."""
         first = next(iter(self.signals.values()), None)
         return 0 if first is None else int(first.shape[0])
+
+    def __repr__(self) -> str:
+        failed = f", {len(self.failed)} failed" if self.failed else ""
+        return (
+            f"BatchResult({len(self)} runs, {self.t.size} samples{failed}; "
+            f"signals: {', '.join(self.signals) or 'none'})"
+        )
 
 
 class Loop:
@@ -350,6 +381,15 @@ class Loop:
         (``to_def()``, eqs. 60-62). A loop with discrete blocks gives the sampled loop in z at
         the sampling instants: the plant's ZOH image, with a whole-sample ``delay`` as
         ``z^-k`` on the command (``d`` enters after it).
+
+        Examples
+        --------
+        >>> P = dobkit.tf([1.0], [2.0, 0.0, 0.0])
+        >>> Q = dobkit.design_q(P, integrators=2, cutoff=100.0)
+        >>> loop = dobkit.Loop(P, dob=Q, controller=dobkit.pid(kp=1e3, kd=60.0, tau_f=1e-3))
+        >>> tfs = loop.transfer_functions()
+        >>> tfs["H_dy"].dcgain()  # n_i = 2: no static error under a constant load
+        0.0
         """
         dob: Any = self.dob
         if isinstance(dob, Uido):
@@ -378,6 +418,15 @@ class Loop:
         The loop gain is ``L = P (C + Q P_n^-1) / (1 - Q)`` (``"L"`` of
         :meth:`transfer_functions`; a sampled loop's in z with its delay), and the margins are
         exact (:func:`dobkit.margins`).
+
+        Examples
+        --------
+        >>> P = dobkit.tf([1.0], [2.0, 0.0, 0.0])
+        >>> Q = dobkit.design_q(P, integrators=2, cutoff=100.0)
+        >>> loop = dobkit.Loop(P, dob=Q, controller=dobkit.pid(kp=1e3, kd=60.0, tau_f=1e-3))
+        >>> m = loop.margins()
+        >>> round(m.phase, 2), round(m.delay * 1e3, 3)  # degrees, ms
+        (46.83, 6.864)
         """
         from dobkit.margins import margins
 
@@ -387,6 +436,15 @@ class Loop:
         """The LTI loop as one state space: inputs ``(r, d, xi)``, outputs the signals.
 
         The outputs are :data:`~dobkit.simulation.SIGNALS`, in that order.
+
+        Examples
+        --------
+        >>> P = dobkit.tf([1.0], [2.0, 0.0, 0.0])
+        >>> Q = dobkit.design_q(P, integrators=2, cutoff=100.0)
+        >>> loop = dobkit.Loop(P, dob=Q, controller=dobkit.pid(kp=1e3, kd=60.0, tau_f=1e-3))
+        >>> sys = loop.closed_loop()
+        >>> sys.input_labels, sys.output_labels[:2], sys.is_stable()
+        (['r', 'd', 'xi'], ['y', 'y_m'], True)
         """
         return self._system.closed_loop()
 
@@ -480,6 +538,16 @@ class Loop:
         Returns
         -------
         SimResult
+
+        Examples
+        --------
+        >>> P = dobkit.tf([1.0], [2.0, 0.0, 0.0])
+        >>> Q = dobkit.design_q(P, integrators=2, cutoff=100.0)
+        >>> loop = dobkit.Loop(P, dob=Q, controller=dobkit.pid(kp=1e3, kd=60.0, tau_f=1e-3))
+        >>> t = np.linspace(0.0, 1.0, 1001)
+        >>> run = loop.simulate(t, r=1e-3, d=dobkit.signals.step(0.5, t0=0.5))
+        >>> bool(abs(run.y[-1] - 1e-3) < 1e-6)  # the load is rejected
+        True
         """
         spec, inputs = self._spec(
             t, r, d, xi, saturation=saturation, Ts=Ts, method=method, hold=hold,
@@ -620,13 +688,22 @@ def _run_chunk(
 ) -> dict[str, Any]:
     """``n`` runs of a batch as one Rust batch (here or on a Dask worker)."""
     systems, specs = [], []
-    spec = None  # one spec serves every run when no input varies per run
+    # one spec serves consecutive runs when no input varies per run and the loops share the
+    # computation delay (the one loop property the spec holds)
+    spec, spec_delay = None, None
     for i in range(n):
         lp = loops if isinstance(loops, Loop) else loops[i]
         systems.append(lp._system)
-        if spec is None or varying:
+        if spec is None or varying or lp.delay != spec_delay:
             inputs = {k: (varying[k][i] if k in varying else v) for k, v in shared.items()}
-            spec, _ = lp._spec(t, inputs["r"], inputs["d"], inputs["xi"], record=signals, **options)
+            try:
+                spec, _ = lp._spec(
+                    t, inputs["r"], inputs["d"], inputs["xi"], record=signals, **options
+                )
+            except (DobkitError, TypeError) as e:
+                # name the run, as the core does (_batch renumbers it within the batch)
+                raise type(e)(f"run {i}: {e}") from e
+            spec_delay = lp.delay
         specs.append(spec)
     out: dict[str, Any] = _core.simulate_batch(systems, specs, threads, on_error)
     out["t"] = t

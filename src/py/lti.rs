@@ -421,8 +421,8 @@ fn gain_tf(py: Python<'_>, k: f64, dt: Option<f64>) -> PyResult<TransferFunction
 }
 
 /// The right-hand operand of `TransferFunction` arithmetic beyond `TransferFunction`, `int`
-/// and `float`: numpy reals and python-control transfer functions; `None` for anything else
-/// (the operator returns `NotImplemented`).
+/// and `float`: numpy reals, python-control transfer functions and scipy.signal systems;
+/// `None` for anything else (the operator returns `NotImplemented`).
 pub(crate) fn operand(
     obj: &Bound<'_, PyAny>,
     dt: Option<f64>,
@@ -430,11 +430,20 @@ pub(crate) fn operand(
     if let Some(k) = real_number(obj)? {
         return Ok(Some(gain_tf(obj.py(), k, dt)?));
     }
-    from_control_tf(obj)
+    if let Some(g) = from_control_tf(obj)? {
+        return Ok(Some(g));
+    }
+    // scipy.signal systems, as anywhere else a system is taken (a SISO state space by its
+    // order-preserving transfer function)
+    match from_scipy(obj)? {
+        Some(System::Tf(g)) => Ok(Some(g)),
+        Some(System::Ss(s)) => Ok(Some(s.to_tf()?)),
+        None => Ok(None),
+    }
 }
 
-/// `(num, den)` or `[num, den]`: two coefficient sequences (a list of two numbers is the
-/// coefficients of one polynomial, not a pair).
+/// `(num, den)` or `[num, den]`: two coefficient sequences or numbers (a list of two numbers
+/// is the coefficients of one polynomial, not a pair).
 fn coefficient_pair<'py>(
     obj: &Bound<'py, PyAny>,
 ) -> PyResult<Option<(Bound<'py, PyAny>, Bound<'py, PyAny>)>> {
@@ -450,7 +459,8 @@ fn coefficient_pair<'py>(
     };
     let (num, den) = (num?, den?);
     if obj.is_instance_of::<pyo3::types::PyList>()
-        && (real_number(&num)?.is_some() || real_number(&den)?.is_some())
+        && real_number(&num)?.is_some()
+        && real_number(&den)?.is_some()
     {
         return Ok(None);
     }

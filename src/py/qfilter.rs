@@ -124,6 +124,13 @@ impl PyQFilter {
 
     /// ``1 - Q``: its numerator has exactly ``n_i`` zeros at ``s = 0`` (eq. 19), or the
     /// factor ``(z - 1)^n_i`` of a discrete Q (held exactly in the delta operator).
+    ///
+    /// Examples
+    /// --------
+    /// >>> Q = dobkit.design_q(dobkit.tf([1.0], [2.0, 0.0, 0.0]), integrators=2, cutoff=100.0)
+    /// >>> S_dob = Q.one_minus_q()
+    /// >>> S_dob.zeros_at_dc  # n_i zeros at s = 0 (eq. 19), exactly
+    /// 2
     fn one_minus_q(&self) -> PyResult<PyTransferFunction> {
         Ok(PyTransferFunction::wrap(self.inner.one_minus()?))
     }
@@ -136,6 +143,16 @@ impl PyQFilter {
     /// ----------
     /// plant : system
     ///     The nominal plant Q was designed for.
+    ///
+    /// Examples
+    /// --------
+    /// A non-minimum-phase plant: ``Q P_n^-1`` cancels its RHP zero by construction (eq. 21).
+    ///
+    /// >>> P_n = dobkit.tf([-0.1, 1.0], [1.0, 1.0, 0.0])
+    /// >>> Q = dobkit.design_q(P_n, integrators=1, cutoff=50.0)
+    /// >>> K = Q.QPn_inv(P_n)
+    /// >>> K.is_proper(), K.is_stable()
+    /// (True, True)
     #[pyo3(name = "QPn_inv")]
     fn qpn_inv(&self, plant: &Bound<'_, PyAny>) -> PyResult<PyTransferFunction> {
         let p = super::lti::system_tf(plant)?;

@@ -100,11 +100,23 @@ impl PyStateSpace {
     }
 
     /// Eigenvalues of ``A`` (balanced, bounded Schur iteration).
+    ///
+    /// Examples
+    /// --------
+    /// >>> S = dobkit.ss([[0.0, 1.0], [-2.0, -3.0]], [[0.0], [1.0]], [[2.0, 1.0]], [[0.0]])
+    /// >>> np.sort_complex(S.poles())
+    /// array([-2.+0.j, -1.+0.j])
     fn poles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<Complex64>>> {
         Ok(PyArray1::from_vec(py, self.inner.poles()?))
     }
 
     /// Zeros of a SISO system: roots of the numerator of :meth:`to_tf`.
+    ///
+    /// Examples
+    /// --------
+    /// >>> S = dobkit.ss([[0.0, 1.0], [-2.0, -3.0]], [[0.0], [1.0]], [[2.0, 1.0]], [[0.0]])
+    /// >>> S.zeros()  # 2 + s
+    /// array([-2.+0.j])
     fn zeros<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<Complex64>>> {
         Ok(PyArray1::from_vec(py, self.inner.zeros()?))
     }
@@ -116,11 +128,23 @@ impl PyStateSpace {
     /// eigenvalues of ``V^T P A V``, ``P = I - B (C A^(r-1) B)^-1 C A^(r-1)``, ``V`` an
     /// orthonormal basis of ``ker [C; ...; C A^(r-1)]`` — the finite spectrum of the Rosenbrock
     /// pencil (the zeros of eqs. 53-55) as a standard eigenproblem, time-scaled.
+    ///
+    /// Examples
+    /// --------
+    /// >>> S = dobkit.ss([[0.0, 1.0], [-2.0, -3.0]], [[0.0], [1.0]], [[2.0, 1.0]], [[0.0]])
+    /// >>> S.invariant_zeros()  # the same zero without a polynomial
+    /// array([-2.+0.j])
     fn invariant_zeros<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<Complex64>>> {
         Ok(PyArray1::from_vec(py, self.inner.invariant_zeros()?))
     }
 
     /// ``det(sI - A)`` as descending coefficients (monic).
+    ///
+    /// Examples
+    /// --------
+    /// >>> S = dobkit.ss([[0.0, 1.0], [-2.0, -3.0]], [[0.0], [1.0]], [[2.0, 1.0]], [[0.0]])
+    /// >>> S.char_poly()  # s^2 + 3 s + 2
+    /// array([1., 3., 2.])
     fn char_poly<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         Ok(PyArray1::from_vec(
             py,
@@ -129,17 +153,35 @@ impl PyStateSpace {
     }
 
     /// The transfer function of a SISO system, of order ``nstates`` (see the class notes).
+    ///
+    /// Examples
+    /// --------
+    /// >>> S = dobkit.ss([[0.0, 1.0], [-2.0, -3.0]], [[0.0], [1.0]], [[2.0, 1.0]], [[0.0]])
+    /// >>> S.to_tf()
+    /// TransferFunction([1.0, 2.0], [1.0, 3.0, 2.0])
     fn to_tf(&self) -> PyResult<PyTransferFunction> {
         Ok(PyTransferFunction::wrap(self.inner.to_tf()?))
     }
 
     /// DC gain: ``D - C A^-1 B`` (continuous) or ``D + C (I - A)^-1 B`` (discrete), solved on
     /// the realisation; a pole at DC gives the transfer-function limit.
+    ///
+    /// Examples
+    /// --------
+    /// >>> S = dobkit.ss([[0.0, 1.0], [-2.0, -3.0]], [[0.0], [1.0]], [[2.0, 1.0]], [[0.0]])
+    /// >>> S.dcgain()  # 2 / 2
+    /// 1.0
     fn dcgain(&self) -> PyResult<f64> {
         Ok(self.inner.dcgain()?)
     }
 
     /// True when every pole is in the open left half plane (discrete: open unit disc).
+    ///
+    /// Examples
+    /// --------
+    /// >>> S = dobkit.ss([[0.0, 1.0], [-2.0, -3.0]], [[0.0], [1.0]], [[2.0, 1.0]], [[0.0]])
+    /// >>> S.is_stable()
+    /// True
     fn is_stable(&self) -> PyResult<bool> {
         let poles = self.inner.poles()?;
         Ok(match self.inner.dt() {
@@ -149,16 +191,37 @@ impl PyStateSpace {
     }
 
     /// Observability matrix ``[C; C A; ...; C A^(n-1)]``.
+    ///
+    /// Examples
+    /// --------
+    /// >>> S = dobkit.ss([[0.0, 1.0], [-2.0, -3.0]], [[0.0], [1.0]], [[2.0, 1.0]], [[0.0]])
+    /// >>> S.obsv()
+    /// array([[ 2.,  1.],
+    ///        [-2., -1.]])
     fn obsv<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         to_numpy(py, &self.inner.obsv())
     }
 
     /// Controllability matrix ``[B, A B, ..., A^(n-1) B]``.
+    ///
+    /// Examples
+    /// --------
+    /// >>> S = dobkit.ss([[0.0, 1.0], [-2.0, -3.0]], [[0.0], [1.0]], [[2.0, 1.0]], [[0.0]])
+    /// >>> S.ctrb()
+    /// array([[ 0.,  1.],
+    ///        [ 1., -3.]])
     fn ctrb<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         to_numpy(py, &self.inner.ctrb())
     }
 
     /// The system in coordinates ``x = T z``: ``(T^-1 A T, T^-1 B, C T, D)``.
+    ///
+    /// Examples
+    /// --------
+    /// >>> S = dobkit.ss([[0.0, 1.0], [-2.0, -3.0]], [[0.0], [1.0]], [[2.0, 1.0]], [[0.0]])
+    /// >>> T = np.array([[1.0, 1.0], [0.0, 1.0]])
+    /// >>> S.similarity(T).to_tf().allclose(S.to_tf())  # the same system
+    /// True
     #[allow(non_snake_case)]
     fn similarity(&self, T: &Bound<'_, PyAny>) -> PyResult<Self> {
         Ok(Self::wrap(self.inner.similarity(&real_matrix(T, "T")?)?))
@@ -167,6 +230,13 @@ impl PyStateSpace {
     /// Frequency response ``C (j omega I - A)^-1 B + D`` of a SISO system as one complex array
     /// (not python-control's ``(mag, phase, omega)``), by Gaussian elimination per frequency
     /// with Smith division (no underflow at ``omega = 1e-100``); discrete: at ``exp(j omega dt)``.
+    ///
+    /// Examples
+    /// --------
+    /// >>> S = dobkit.ss([[0.0, 1.0], [-2.0, -3.0]], [[0.0], [1.0]], [[2.0, 1.0]], [[0.0]])
+    /// >>> h = S.frequency_response([0.0, 1.0])
+    /// >>> bool(np.allclose(h, S.to_tf().frequency_response([0.0, 1.0]), rtol=1e-15))
+    /// True
     fn frequency_response<'py>(&self, py: Python<'py>, omega: &Bound<'py, PyAny>) -> Response<'py> {
         response(py, omega, |w| self.inner.frequency_response(w))
     }

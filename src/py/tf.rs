@@ -134,12 +134,26 @@ impl PyTransferFunction {
     /// ------
     /// TimebaseError
     ///     For a continuous-time function.
+    ///
+    /// Examples
+    /// --------
+    /// >>> Gz = dobkit.tf([0.1], [1.0, -0.9], 0.1)  # z coefficients
+    /// >>> Gd = Gz.to_delta()
+    /// >>> Gd.var, Gd.delta_den  # 0.1 / (z - 0.9) = 0.1 / (0.1 delta + 0.1)
+    /// ('delta', array([0.1, 0.1]))
     fn to_delta(&self) -> PyResult<Self> {
         Ok(Self::wrap(self.inner.to_delta()?))
     }
 
     /// The same function held in z coefficients (continuous functions are returned as
     /// they are). Fast-sampled filters lose accuracy in this form.
+    ///
+    /// Examples
+    /// --------
+    /// >>> Gd = dobkit.c2d(dobkit.tf([1.0], [1.0, 1.0]), 0.1)  # held in delta
+    /// >>> Gz = Gd.to_z()
+    /// >>> Gz.var, bool(np.isclose(Gz.den[1] / Gz.den[0], -np.exp(-0.1), rtol=1e-15))
+    /// ('z', True)
     fn to_z(&self) -> PyResult<Self> {
         Ok(Self::wrap(self.inner.to_z()?))
     }
@@ -180,11 +194,23 @@ impl PyTransferFunction {
     /// Roots at ``s = 0`` are exact; others come from companion-matrix eigenvalues in
     /// frequency-normalised coordinates, Newton-polished. Repeated poles are intrinsically
     /// accurate to about ``eps**(1/multiplicity)``.
+    ///
+    /// Examples
+    /// --------
+    /// >>> G = dobkit.tf([1.0, 2.0], [1.0, 3.0, 2.0])  # (s + 2) / ((s + 1)(s + 2))
+    /// >>> G.poles()
+    /// array([-2.+0.j, -1.+0.j])
     fn poles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<Complex64>>> {
         Ok(PyArray1::from_vec(py, self.inner.poles()?))
     }
 
     /// Zeros (roots of the numerator) as a complex array; empty for the zero function.
+    ///
+    /// Examples
+    /// --------
+    /// >>> G = dobkit.tf([1.0, 2.0], [1.0, 3.0, 2.0])  # (s + 2) / ((s + 1)(s + 2))
+    /// >>> G.zeros()
+    /// array([-2.+0.j])
     fn zeros<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<Complex64>>> {
         Ok(PyArray1::from_vec(py, self.inner.zeros()?))
     }
@@ -193,26 +219,56 @@ impl PyTransferFunction {
     ///
     /// Common factors ``s**k`` cancel exactly first: ``s/s`` gives ``1.0`` where
     /// python-control gives ``nan``. Leftover integrators give ``+-inf``.
+    ///
+    /// Examples
+    /// --------
+    /// >>> dobkit.tf([2.0], [4.0, 1.0]).dcgain()
+    /// 2.0
+    /// >>> s = dobkit.tf("s")
+    /// >>> (s / s).dcgain()  # the common s cancels exactly (python-control gives nan)
+    /// 1.0
     fn dcgain(&self) -> f64 {
         self.inner.dcgain()
     }
 
     /// True when ``deg num <= deg den``.
+    ///
+    /// Examples
+    /// --------
+    /// >>> dobkit.tf([1.0, 0.0], [1.0, 1.0]).is_proper(), dobkit.tf([1.0, 0.0, 0.0], [1.0, 1.0]).is_proper()
+    /// (True, False)
     fn is_proper(&self) -> bool {
         self.inner.is_proper()
     }
 
     /// True when ``deg num < deg den``.
+    ///
+    /// Examples
+    /// --------
+    /// >>> dobkit.tf([1.0, 0.0], [1.0, 1.0]).is_strictly_proper()
+    /// False
     fn is_strictly_proper(&self) -> bool {
         self.inner.is_strictly_proper()
     }
 
     /// True when every pole lies in the open left half plane (discrete: open unit disc).
+    ///
+    /// Examples
+    /// --------
+    /// >>> dobkit.tf([1.0], [1.0, 1.0]).is_stable(), dobkit.tf([1.0], [1.0, 0.0]).is_stable()
+    /// (True, False)
+    /// >>> dobkit.tf([1.0], [1.0, -0.5], 0.1).is_stable()  # |z| = 0.5 < 1
+    /// True
     fn is_stable(&self) -> PyResult<bool> {
         Ok(self.inner.is_stable()?)
     }
 
     /// True for discrete-time systems.
+    ///
+    /// Examples
+    /// --------
+    /// >>> dobkit.tf([1.0], [1.0, 1.0]).is_discrete(), dobkit.tf([1.0], [1.0, 1.0], 0.1).is_discrete()
+    /// (False, True)
     fn is_discrete(&self) -> bool {
         self.inner.is_discrete()
     }
@@ -286,6 +342,15 @@ impl PyTransferFunction {
     /// used, powers of ``s`` are applied with exact phase and a separate exponent, and complex
     /// division does not square the denominator, so nothing overflows or underflows unless the
     /// value itself does. The GIL is released for large inputs.
+    ///
+    /// Examples
+    /// --------
+    /// >>> G = dobkit.tf([1.0], [0.01, 1.0])
+    /// >>> h = G.frequency_response([1.0, 100.0, 1e4])
+    /// >>> np.abs(h).round(6)
+    /// array([0.99995 , 0.707107, 0.01    ])
+    /// >>> float(np.degrees(np.angle(h[1])))  # -45 degrees at the cutoff
+    /// -45.0
     fn frequency_response<'py>(&self, py: Python<'py>, omega: &Bound<'py, PyAny>) -> Response<'py> {
         response(py, omega, |w| self.inner.frequency_response(w))
     }
@@ -297,6 +362,12 @@ impl PyTransferFunction {
     /// remainder counts as zero when its largest coefficient is at most ``tol`` times the
     /// dividend's (default ``1e-8``); the factor is verified by division before it is
     /// cancelled. The result has a monic denominator.
+    ///
+    /// Examples
+    /// --------
+    /// >>> G = dobkit.tf([1.0, 2.0], [1.0, 3.0, 2.0])  # (s + 2) / ((s + 1)(s + 2))
+    /// >>> G.minreal()
+    /// TransferFunction([1.0], [1.0, 1.0])
     #[pyo3(signature = (tol = None))]
     fn minreal(&self, tol: Option<f64>) -> PyResult<Self> {
         Ok(Self::wrap(self.inner.minreal(tol)?))
@@ -314,6 +385,14 @@ impl PyTransferFunction {
     /// ----------
     /// tol : float
     ///     In ``[0, 1e-6]``; ``1e-12`` is ample for double-precision round trips.
+    ///
+    /// Examples
+    /// --------
+    /// What ``control.ss2tf`` leaves where an exact zero belongs, and dobkit never drops silently:
+    ///
+    /// >>> G = dobkit.tf([3e-17, 0.0, 1.0], [1.0, 2.0, 1.0])
+    /// >>> G.relative_degree, G.strip_leading(1e-12).relative_degree
+    /// (0, 2)
     fn strip_leading(&self, tol: f64) -> PyResult<Self> {
         Ok(Self::wrap(self.inner.strip_leading(tol)?))
     }
@@ -321,6 +400,12 @@ impl PyTransferFunction {
     /// Closed loop ``G / (1 - sign G H)`` with ``H = other`` in the feedback path.
     ///
     /// ``sign = -1`` (default) is negative feedback, as ``control.feedback``.
+    ///
+    /// Examples
+    /// --------
+    /// >>> G = dobkit.tf([1.0], [1.0, 0.0])  # an integrator
+    /// >>> G.feedback(2.0)  # G / (1 + 2 G)
+    /// TransferFunction([1.0], [1.0, 2.0])
     #[pyo3(signature = (other = None, sign = -1.0), text_signature = "(self, /, other=None, sign=-1.0)")]
     fn feedback(&self, other: Option<&Bound<'_, PyAny>>, sign: f64) -> PyResult<Self> {
         let h = match other {
@@ -337,6 +422,13 @@ impl PyTransferFunction {
     /// Both are written in the frequency scale of ``self``'s denominator with monic
     /// denominators; numerator and denominator are then compared by
     /// ``max|a - b| <= atol + rtol * max(max|a|, max|b|)``. Degrees must agree.
+    ///
+    /// Examples
+    /// --------
+    /// >>> a = dobkit.tf([1.0], [0.01, 1.0])
+    /// >>> b = dobkit.tf([100.0], [1.0, 100.0 + 1e-12])
+    /// >>> a.allclose(b), a.allclose(dobkit.tf([1.0], [0.02, 1.0]))
+    /// (True, False)
     #[pyo3(signature = (other, rtol = 1e-9, atol = 0.0))]
     fn allclose(&self, other: &Bound<'_, PyAny>, rtol: f64, atol: f64) -> PyResult<bool> {
         let o = self.operand(other)?.ok_or_else(|| {
@@ -349,6 +441,12 @@ impl PyTransferFunction {
     ///
     /// Returns the larger, over numerator and denominator, of
     /// ``max|a - b| / max(max|a|, max|b|)``; ``inf`` when the degrees differ.
+    ///
+    /// Examples
+    /// --------
+    /// >>> a = dobkit.tf([1.0, 2.0], [1.0, 3.0, 2.0])
+    /// >>> a.coefficient_error(dobkit.tf([2.0, 4.0], [2.0, 6.0, 4.0]))  # the same, scaled
+    /// 0.0
     fn coefficient_error(&self, other: &Bound<'_, PyAny>) -> PyResult<f64> {
         let o = self.operand(other)?.ok_or_else(|| {
             PyTypeError::new_err("coefficient_error: other must be a transfer function or a number")
@@ -370,6 +468,16 @@ impl PyTransferFunction {
     /// ------
     /// ImproperError
     ///     For an improper transfer function.
+    ///
+    /// Examples
+    /// --------
+    /// >>> G = dobkit.tf([1.0, 2.0], [1.0, 3.0, 2.0])  # (s + 2) / ((s + 1)(s + 2))
+    /// >>> S = G.to_ss()  # observer canonical form (eqs. 34-38)
+    /// >>> S.A, S.C
+    /// (array([[ 0., -2.],
+    ///        [ 1., -3.]]), array([[0., 1.]]))
+    /// >>> S.to_tf().allclose(G)
+    /// True
     #[pyo3(signature = (form = "observer"))]
     fn to_ss(&self, form: &str) -> PyResult<PyStateSpace> {
         let f = parse_form(form)?;

@@ -258,10 +258,22 @@ impl PyUido {
         Ok(PyTransferFunction::wrap(self.inner.q()?))
     }
     /// ``1 - Q_UIDO = det(sI - A + L_p C) det(sI - A_d) / Delta``: contains the generator.
+    ///
+    /// Examples
+    /// --------
+    /// >>> U = dobkit.Uido(dobkit.tf([1.0], [2.0, 0.0, 0.0]), integrators=2, cutoff=100.0)
+    /// >>> U.one_minus_q().zeros_at_dc  # the generator 1/s^2
+    /// 2
     fn one_minus_q(&self) -> PyResult<PyTransferFunction> {
         Ok(PyTransferFunction::wrap(self.inner.one_minus_q()?))
     }
     /// ``det(sI - A_uido + L C_uido)`` (eq. 50), descending coefficients.
+    ///
+    /// Examples
+    /// --------
+    /// >>> U = dobkit.Uido(dobkit.tf([1.0], [2.0, 0.0, 0.0]), integrators=1, cutoff=10.0)
+    /// >>> U.char_poly()  # (s + 10)^3: all observer poles at -10
+    /// array([   1.,   30.,  300., 1000.])
     fn char_poly<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         PyArray1::from_vec(py, self.inner.char_poly().to_descending())
     }
@@ -272,6 +284,14 @@ impl PyUido {
     /// UIDO's; it is the same filter as :attr:`Q`. For a general generator: ``Q_UIDO`` as a
     /// :class:`TransferFunction` of the eq. (62) structure (``1 - Q`` contains the generator
     /// polynomial, the numerator contains ``N``).
+    ///
+    /// Examples
+    /// --------
+    /// >>> P_n = dobkit.tf([1.0], [2.0, 0.0, 0.0])
+    /// >>> U = dobkit.Uido(P_n, integrators=2, cutoff=100.0)
+    /// >>> Q = U.to_def()  # eqs. (60)-(61)
+    /// >>> Q.allclose(U.Q), Q.relative_degree  # rho_q = rho_p + 1
+    /// (True, 3)
     fn to_def<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         Ok(match self.inner.to_def()? {
             Def::Q { plant, spec, q } => {
@@ -341,6 +361,13 @@ impl PyUido {
 
     /// The observer as a :class:`StateSpace` with inputs ``(u, y)`` and outputs
     /// ``(d_hat, x_hat)`` (the plant-state estimate: the UIDO's second advantage, 3.1.1).
+    ///
+    /// Examples
+    /// --------
+    /// >>> U = dobkit.Uido(dobkit.tf([1.0], [2.0, 0.0, 0.0]), integrators=1, cutoff=10.0)
+    /// >>> obs = U.observer_ss()
+    /// >>> obs.ninputs, obs.noutputs  # (u, y) -> (d_hat, x_hat)
+    /// (2, 3)
     fn observer_ss(&self) -> PyResult<PyStateSpace> {
         Ok(PyStateSpace::wrap(self.inner.observer_ss()?))
     }

@@ -481,8 +481,10 @@ fn run_blocks(
                     stop,
                 };
                 let result = run_into(r, c, input, block.each_mut().map(|s| &mut **s));
-                if result.is_err() && on_error == OnError::Nan {
-                    // the run's partial block is replaced whole: a failed run is all NaN
+                let failed = matches!(&result, Err(e) if !matches!(e, Error::Interrupted(_)));
+                if failed && on_error == OnError::Nan {
+                    // the run's partial block is replaced whole: a failed run is all NaN (not
+                    // on a cancellation, which fails the whole batch: no page is touched)
                     for s in &mut block {
                         for x in s.iter_mut() {
                             x.write(f64::NAN);

@@ -10,8 +10,10 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import dobkit
+from dobkit._batch import progress_callback
 from dobkit.report._common import MASS, TAUS, Section
 from dobkit.report.batches import batch_section
 from dobkit.report.def_design import def_design_section
@@ -60,12 +62,25 @@ SECTIONS: list[Callable[[Path], Section]] = [
 ]
 
 
-def run(out_dir: str | Path = "dobkit-report") -> list[Section]:
-    """Runs every section, writes ``out_dir/report.md`` and the figures, returns the sections."""
+def run(out_dir: str | Path = "dobkit-report", *, progress: Any = None) -> list[Section]:
+    """Runs every section, writes ``out_dir/report.md`` and the figures, returns the sections.
+
+    ``progress`` is called as ``progress(done, total, section)`` after each section (or is
+    True for a tqdm bar, as the batches take it).
+    """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    if callable(progress):
+        report = progress
+    else:
+        bar = progress_callback(progress, len(SECTIONS))
+        report = None if bar is None else (lambda done, total, sec: bar(done))
     t0 = time.perf_counter()
-    sections = [section(out) for section in SECTIONS]
+    sections = []
+    for section in SECTIONS:
+        sections.append(section(out))
+        if report:
+            report(len(sections), len(SECTIONS), sections[-1])
     elapsed = time.perf_counter() - t0
     lines = [
         "# dobkit report",

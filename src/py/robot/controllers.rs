@@ -93,6 +93,17 @@ impl PyController {
     }
 
     /// Starts a run at ``(q0, qd0)`` (DOB: ``qd_r = qd0``, no disturbance estimate).
+    ///
+    /// Examples
+    /// --------
+    /// >>> from dobkit import robots
+    /// >>> traj = robots.Trajectory.sinusoid(c=[0.0, 0.0], a=[0.2, 0.1], w=[2.0, 3.0])
+    /// >>> dob = robots.DobTrackingController(
+    /// ...     mbar=[0.1, 0.05], tau=0.01, zeta=1.0, lam=20.0, trajectory=traj, dt=1e-3
+    /// ... )
+    /// >>> dob.reset([0.0, 0.0], [0.4, 0.3])  # the state the run starts from
+    /// >>> dob.step(0.0, [0.0, 0.0], [0.4, 0.3]).shape
+    /// (2,)
     fn reset(slf: &Bound<'_, Self>, q0: &Bound<'_, PyAny>, qd0: &Bound<'_, PyAny>) -> PyResult<()> {
         let mut me = slf.try_borrow_mut().map_err(|_| in_use())?;
         let (q0, qd0) = (me.joints(q0, "q0")?, me.joints(qd0, "qd0")?);
@@ -101,6 +112,18 @@ impl PyController {
     }
 
     /// The torque for the sample at ``t`` (then the controller's state advances by ``dt``).
+    ///
+    /// Examples
+    /// --------
+    /// >>> from dobkit import robots
+    /// >>> traj = robots.Trajectory.sinusoid(c=[0.0, 0.0], a=[0.2, 0.1], w=[2.0, 3.0])
+    /// >>> dob = robots.DobTrackingController(
+    /// ...     mbar=[0.1, 0.05], tau=0.01, zeta=1.0, lam=20.0, trajectory=traj, dt=1e-3
+    /// ... )
+    /// >>> dob.reset([0.0, 0.0], [0.0, 0.0])
+    /// >>> taus = [dob.step(k * 1e-3, [0.0, 0.0], [0.0, 0.0]) for k in range(3)]
+    /// >>> len(taus), taus[0].shape
+    /// (3, (2,))
     fn step<'py>(
         slf: &Bound<'py, Self>,
         t: f64,
@@ -144,6 +167,18 @@ impl PyController {
     /// float or None
     ///     ``mu``; None for controllers without a velocity feedback of their own (computed
     ///     torque, PD).
+    ///
+    /// Examples
+    /// --------
+    /// >>> from dobkit import robots
+    /// >>> arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+    /// >>> traj = robots.Trajectory.sinusoid(c=[0.0, 0.0], a=[0.2, 0.1], w=[2.0, 3.0])
+    /// >>> dob = robots.DobTrackingController(
+    /// ...     mbar=[0.1, 0.05], tau=0.01, zeta=1.0, lam=20.0, trajectory=traj, dt=1e-3
+    /// ... )
+    /// >>> mu = dob.fast_mode_gain(arm, [0.0, 0.0])
+    /// >>> bool(0.0 < mu < 2.0)  # the sampled velocity loop is stable
+    /// True
     #[pyo3(signature = (robot, q = None))]
     fn fast_mode_gain(
         &self,

@@ -47,6 +47,14 @@ impl PyRobot {
     }
 
     /// ``M(q)`` (eq. 63; a serial chain's by composite rigid bodies).
+    ///
+    /// Examples
+    /// --------
+    /// >>> from dobkit import robots
+    /// >>> arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+    /// >>> M = arm.mass_matrix([0.3, -0.2])
+    /// >>> bool(np.allclose(M, M.T)), bool(np.all(np.linalg.eigvalsh(M) > 0))
+    /// (True, True)
     fn mass_matrix<'py>(
         &self,
         py: Python<'py>,
@@ -57,6 +65,17 @@ impl PyRobot {
 
     /// ``C(q, qd)`` in the Christoffel form (eq. 63): ``Mdot = C + C^T``, so ``Mdot - 2 C`` is
     /// skew-symmetric (the property the passivity-based controller of section 4.4 relies on).
+    ///
+    /// Examples
+    /// --------
+    /// >>> from dobkit import robots
+    /// >>> arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+    /// >>> q, qd = [0.3, -0.2], [1.0, 0.5]
+    /// >>> C = arm.coriolis_matrix(q, qd)
+    /// >>> chain = arm.to_chain()
+    /// >>> N = chain.mass_matrix_dot(q, qd) - 2 * C  # skew-symmetric (section 4.4)
+    /// >>> bool(np.allclose(N, -N.T, atol=1e-15))
+    /// True
     fn coriolis_matrix<'py>(
         &self,
         py: Python<'py>,
@@ -68,6 +87,13 @@ impl PyRobot {
     }
 
     /// ``G(q)`` (eq. 63).
+    ///
+    /// Examples
+    /// --------
+    /// >>> from dobkit import robots
+    /// >>> arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+    /// >>> arm.gravity([0.0, 0.0])  # both links horizontal: (m1 lc1 + m2 l1 + m2 lc2) g, m2 lc2 g
+    /// array([9.81  , 2.4525])
     fn gravity<'py>(
         &self,
         py: Python<'py>,
@@ -81,6 +107,15 @@ impl PyRobot {
 
     /// ``M qdd + C qd + G``: the torque that produces ``qdd`` (eq. 63 with ``d = 0``; a serial
     /// chain's by recursive Newton-Euler).
+    ///
+    /// Examples
+    /// --------
+    /// >>> from dobkit import robots
+    /// >>> arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+    /// >>> q, qd, qdd = [0.3, -0.2], [1.0, 0.5], [0.0, 2.0]
+    /// >>> tau = arm.inverse_dynamics(q, qd, qdd)
+    /// >>> bool(np.allclose(arm.forward_dynamics(q, qd, tau), qdd, rtol=1e-13))
+    /// True
     fn inverse_dynamics<'py>(
         &self,
         py: Python<'py>,
@@ -100,6 +135,14 @@ impl PyRobot {
     }
 
     /// ``qdd = M^-1 (tau - C qd - G)``.
+    ///
+    /// Examples
+    /// --------
+    /// >>> from dobkit import robots
+    /// >>> arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+    /// >>> qdd = arm.forward_dynamics([0.0, 0.0], [0.0, 0.0], arm.gravity([0.0, 0.0]))
+    /// >>> bool(np.allclose(qdd, 0.0, atol=1e-15))  # gravity compensated: at rest
+    /// True
     fn forward_dynamics<'py>(
         &self,
         py: Python<'py>,
@@ -220,6 +263,14 @@ impl PyTwoLinkArm {
     /// The same arm as a :class:`SerialChain` (joints about z, links along x, gravity along
     /// -y; each link's inertia ``diag(I, I, I)``): equal dynamics, and how the arm is exported
     /// to MJCF.
+    ///
+    /// Examples
+    /// --------
+    /// >>> from dobkit import robots
+    /// >>> arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+    /// >>> chain = arm.to_chain()
+    /// >>> chain.n_joints, bool(np.allclose(chain.gravity([0.3, 0.1]), arm.gravity([0.3, 0.1])))
+    /// (2, True)
     fn to_chain(&self, py: Python<'_>) -> PyResult<Py<PySerialChain>> {
         let chain = self.inner.to_chain()?;
         let init = PyClassInitializer::from(PyRobot {
@@ -486,8 +537,20 @@ impl PySerialChain {
     }
 
     /// The joints' passive torques ``-damping qd - stiffness (q - spring_ref)``, MuJoCo's
-    /// ``qfrc_passive``: in :meth:`forward_dynamics` and :meth:`inverse_dynamics`, not in
+    /// ``qfrc_passive``: in :meth:`~RobotModel.forward_dynamics` and
+    /// :meth:`~RobotModel.inverse_dynamics`, not in
     /// ``M``, ``C`` or ``G`` (a controller's model leaves them to the DOB).
+    ///
+    /// Examples
+    /// --------
+    /// >>> from dobkit import robots
+    /// >>> pendulum = robots.SerialChain(
+    /// ...     pos=[[0.0, 0.0, 0.0]], rot=[np.eye(3)], axis=[[0.0, 1.0, 0.0]],
+    /// ...     mass=[1.0], com=[[0.0, 0.0, -0.5]], inertia=[0.01 * np.eye(3)],
+    /// ...     damping=[0.3], stiffness=[2.0], spring_ref=[0.1],
+    /// ... )
+    /// >>> pendulum.passive([0.3], [0.7])  # -0.3 * 0.7 - 2 * (0.3 - 0.1)
+    /// array([-0.61])
     fn passive<'py>(
         &self,
         py: Python<'py>,
@@ -508,6 +571,16 @@ impl PySerialChain {
     }
 
     /// ``Mdot(q, qd) = sum_k dM/dq_k qd_k``, from the exact derivatives of ``M``.
+    ///
+    /// Examples
+    /// --------
+    /// >>> from dobkit import robots
+    /// >>> arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+    /// >>> chain = arm.to_chain()
+    /// >>> q, qd, h = np.array([0.3, -0.2]), np.array([1.0, 0.5]), 1e-6
+    /// >>> fd = (chain.mass_matrix(q + h * qd) - chain.mass_matrix(q - h * qd)) / (2 * h)
+    /// >>> bool(np.allclose(chain.mass_matrix_dot(q, qd), fd, atol=1e-9))
+    /// True
     fn mass_matrix_dot<'py>(
         &self,
         py: Python<'py>,
@@ -523,6 +596,16 @@ impl PySerialChain {
     }
 
     /// ``C(q, qd) qd + G(q)``: MuJoCo's ``qfrc_bias``.
+    ///
+    /// Examples
+    /// --------
+    /// >>> from dobkit import robots
+    /// >>> arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+    /// >>> chain = arm.to_chain()
+    /// >>> q, qd = [0.3, -0.2], [1.0, 0.5]
+    /// >>> bias = chain.bias(q, qd)
+    /// >>> bool(np.allclose(bias, chain.coriolis_matrix(q, qd) @ qd + chain.gravity(q), rtol=1e-13))
+    /// True
     fn bias<'py>(
         &self,
         py: Python<'py>,
@@ -538,6 +621,16 @@ impl PySerialChain {
 
     /// Open-loop RK4 rollout, the torque ``tau[:, k]`` held over step ``k`` (as MuJoCo's
     /// ``ctrl`` with gear 1): returns ``(q, qd)``, each ``(n_joints, N + 1)``.
+    ///
+    /// Examples
+    /// --------
+    /// >>> from dobkit import robots
+    /// >>> arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+    /// >>> chain = arm.to_chain()
+    /// >>> tau = np.tile(chain.gravity([0.0, 0.0])[:, None], (1, 100))  # hold it still
+    /// >>> q, qd = chain.rollout([0.0, 0.0], [0.0, 0.0], tau, 1e-3)
+    /// >>> q.shape, bool(np.abs(q).max() < 1e-12)
+    /// ((2, 101), True)
     fn rollout<'py>(
         &self,
         py: Python<'py>,

@@ -39,6 +39,14 @@ pub struct PyTrajectory {
 #[pymethods]
 impl PyTrajectory {
     /// ``q_d(t) = c + a sin(w t + phi)`` per joint (scalars apply to every joint).
+    ///
+    /// Examples
+    /// --------
+    /// >>> from dobkit import robots
+    /// >>> traj = robots.Trajectory.sinusoid(c=[0.0, 0.0], a=[0.2, 0.1], w=[2.0, 3.0])
+    /// >>> q, qd, qdd = traj(np.pi / 4)
+    /// >>> bool(np.allclose(q, [0.2 * np.sin(np.pi / 2), 0.1 * np.sin(3 * np.pi / 4)]))
+    /// True
     #[staticmethod]
     #[pyo3(signature = (c, a, w, phi = None))]
     fn sinusoid(
@@ -70,6 +78,13 @@ impl PyTrajectory {
 
     /// A rest-to-rest quintic move from ``q0`` at ``t0`` to ``q1`` at ``t1`` (zero velocity
     /// and acceleration at both ends), held outside ``[t0, t1]``.
+    ///
+    /// Examples
+    /// --------
+    /// >>> from dobkit import robots
+    /// >>> move = robots.Trajectory.quintic(q0=[0.0], q1=[1.0], t0=0.0, t1=2.0)
+    /// >>> [float(v[0]) for v in move(0.0)], float(move(1.0)[1][0])  # at rest, then 15/8 / T at mid
+    /// ([0.0, 0.0, 0.0], 0.9375)
     #[staticmethod]
     fn quintic(q0: &Bound<'_, PyAny>, q1: &Bound<'_, PyAny>, t0: f64, t1: f64) -> PyResult<Self> {
         Ok(Self {
@@ -79,6 +94,15 @@ impl PyTrajectory {
 
     /// Samples ``q`` of shape ``(n_joints, N)`` at ``t0 + k dt``, linearly interpolated;
     /// ``qd`` and ``qdd`` by second-order differences unless given (same shape).
+    ///
+    /// Examples
+    /// --------
+    /// >>> from dobkit import robots
+    /// >>> t = np.arange(0.0, 1.0, 1e-3)
+    /// >>> traj = robots.Trajectory.sampled(np.vstack([np.sin(t), t**2]), dt=1e-3)
+    /// >>> q, qd, qdd = traj(0.5)
+    /// >>> bool(np.allclose(q, [np.sin(0.5), 0.25])), bool(np.allclose(qd, [np.cos(0.5), 1.0], atol=1e-6))
+    /// (True, True)
     #[staticmethod]
     #[pyo3(signature = (q, dt, t0 = 0.0, qd = None, qdd = None))]
     fn sampled(
