@@ -74,12 +74,54 @@ def dcgain_common_s() -> str:
     return f"s/(s (s+3)): control dcgain {theirs}, dobkit {ours!r} (exact 1/3)"
 
 
+def mjspec_to_xml_digits() -> str:
+    """MuJoCo's MJCF writer: a spec-built model saved as XML and read back."""
+    import mujoco
+
+    from dobkit import mujoco as dm
+    from dobkit import robots
+
+    rng = np.random.default_rng(0)
+    n = 4
+    rot = [np.linalg.qr(rng.normal(size=(3, 3)))[0] for _ in range(n)]
+    chain = robots.SerialChain(
+        pos=rng.uniform(-0.2, 0.2, (n, 3)),
+        rot=[r * np.sign(np.linalg.det(r)) for r in rot],
+        axis=rng.normal(size=(n, 3)),
+        mass=rng.uniform(0.5, 2.0, n),
+        com=rng.uniform(-0.1, 0.1, (n, 3)),
+        inertia=[np.diag(rng.uniform(0.01, 0.02, 3)) for _ in range(n)],
+    )
+    spec = dm.to_spec(chain)
+    exact = spec.compile()
+    saved = mujoco.MjModel.from_xml_string(spec.to_xml())
+    ours = mujoco.MjModel.from_xml_string(dm.to_mjcf(chain))
+    q = rng.uniform(-1, 1, n)
+
+    def mass(model):
+        data = mujoco.MjData(model)
+        data.qpos[:] = q
+        mujoco.mj_forward(model, data)
+        m = np.zeros((n, n))
+        mujoco.mj_fullM(model, data, m)
+        return m
+
+    ref = mass(exact)
+    err_saved = np.abs(mass(saved) - ref).max() / np.abs(ref).max()
+    err_ours = np.abs(mass(ours) - ref).max() / np.abs(ref).max()
+    return (
+        f"mujoco {mujoco.__version__}: MjSpec.to_xml -> M(q) off by {err_saved:.1e} relative; "
+        f"dobkit.mujoco.to_mjcf {err_ours:.1e}"
+    )
+
+
 def main() -> None:
     print(versions())
     print("tf -> ss of (tau s)^4/(tau s+1)^4:", tf2ss_states())
     print("minreal of (s+1)^k/(s+1)^(k+1):", minreal_order())
     print("pole placement, all poles at -10:", place_repeated())
     print("DC gain with a common factor s:", dcgain_common_s())
+    print("MJCF written by MuJoCo (6 digits):", mjspec_to_xml_digits())
 
 
 if __name__ == "__main__":

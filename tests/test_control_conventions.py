@@ -312,3 +312,16 @@ def test_pairs_with_a_number_and_scipy_operands():
     assert [line.get_label() for line in fig.axes[0].lines] == ["sys[0]", "sys[1]"]
     fig = dobkit.bode_plot([[1.0], [1.0, 1.0]], np.logspace(-1, 1, 20))  # one [num, den]
     assert len(fig.axes[0].lines) == 1
+
+
+def test_names_survive_c2d_and_conversion_from_python_control():
+    s = dobkit.ss([[-1.0]], [[1.0]], [[1.0]], [[0.0]], inputs="u", outputs="y_m")
+    sd = dobkit.c2d(s, 0.01)
+    assert (sd.input_labels, sd.output_labels) == (["u"], ["y_m"])
+    theirs = ct.c2d(s.to_control(), 0.01)  # python-control keeps them too
+    assert theirs.input_labels == sd.input_labels
+    back = dobkit.as_system(ct.ss(-1.0, 1.0, 1.0, 0.0, inputs=["d"], outputs=["y"]))
+    assert (back.input_labels, back.output_labels) == (["d"], ["y"])
+    *_, loop = _fig2()
+    cl = dobkit.c2d(loop.closed_loop(), 1e-3)
+    assert cl.to_control().input_labels == ["r", "d", "xi"]

@@ -726,8 +726,9 @@ class StateSpace:
         Sampling time; ``None`` or ``0`` for continuous time.
     inputs, outputs : str or sequence of str, optional
         Names of the inputs and outputs (python-control's ``inputs=``/``outputs=``), kept
-        for :meth:`to_control`; by default python-control's ``u[i]``, ``y[i]``. Operations
-        that make a new system drop them.
+        for :meth:`to_control`; by default python-control's ``u[i]``, ``y[i]``. :func:`c2d`
+        and the conversion of a python-control state space keep them; operations that make
+        a new system (a similarity transform, ``to_tf``) drop them.
 
     Notes
     -----

@@ -80,8 +80,9 @@ impl PyTransferFunction {
 ///     Sampling time; ``None`` or ``0`` for continuous time.
 /// inputs, outputs : str or sequence of str, optional
 ///     Names of the inputs and outputs (python-control's ``inputs=``/``outputs=``), kept
-///     for :meth:`to_control`; by default python-control's ``u[i]``, ``y[i]``. Operations
-///     that make a new system drop them.
+///     for :meth:`to_control`; by default python-control's ``u[i]``, ``y[i]``. :func:`c2d`
+///     and the conversion of a python-control state space keep them; operations that make
+///     a new system (a similarity transform, ``to_tf``) drop them.
 ///
 /// Notes
 /// -----
@@ -109,8 +110,8 @@ impl PyTransferFunction {
 #[derive(Clone)]
 pub struct PyStateSpace {
     pub(crate) inner: StateSpace,
-    /// The signals' names, for python-control (`to_control`): Python-side data only, dropped
-    /// by every operation that makes a new system. `None`: python-control's `u[i]`, `y[i]`.
+    /// The signals' names, for python-control (`to_control`): Python-side data only, kept by
+    /// `c2d` and dropped by the other operations. `None`: python-control's `u[i]`, `y[i]`.
     pub(crate) inputs: Option<Vec<String>>,
     pub(crate) outputs: Option<Vec<String>>,
 }
@@ -645,9 +646,19 @@ pub(crate) fn as_system<'py>(
         System::Tf(g) => Py::new(py, PyTransferFunction::wrap(g))?
             .into_bound(py)
             .into_any(),
-        System::Ss(s) => Py::new(py, PyStateSpace::wrap(s))?
-            .into_bound(py)
-            .into_any(),
+        System::Ss(s) => {
+            // a python-control state space brings its signal names along
+            let names = |attr: &str| -> PyResult<Option<Vec<String>>> {
+                if !is_control(sys, "StateSpace")? {
+                    return Ok(None);
+                }
+                Ok(Some(sys.getattr(attr)?.extract()?))
+            };
+            let (inputs, outputs) = (names("input_labels")?, names("output_labels")?);
+            Py::new(py, PyStateSpace::labelled(s, inputs, outputs)?)?
+                .into_bound(py)
+                .into_any()
+        }
     })
 }
 

@@ -546,10 +546,11 @@ pub(crate) fn c2d<'py>(
         return Ok(super::qfilter::c2d_q(q, Ts, m, call)?.into_any());
     }
     if let Ok(s) = sys.cast::<PyStateSpace>() {
-        let out = discrete::c2d(&s.get().inner, Ts, m)?;
-        return Ok(Py::new(py, PyStateSpace::wrap(out))?
-            .into_bound(py)
-            .into_any());
+        let s = s.get();
+        let out = discrete::c2d(&s.inner, Ts, m)?;
+        // the same signals, sampled: the names stay (as python-control's c2d keeps them)
+        let out = PyStateSpace::labelled(out, s.inputs.clone(), s.outputs.clone())?;
+        return Ok(Py::new(py, out)?.into_bound(py).into_any());
     }
     let out = match system(sys, None)? {
         System::Ss(s) => Py::new(py, PyStateSpace::wrap(discrete::c2d(&s, Ts, m)?))?.into_any(),
