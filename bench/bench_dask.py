@@ -17,6 +17,7 @@ is what the small batch shows.
 
     python -m pip install ".[bench]"
     python bench/bench_dask.py [N] [seconds per run]
+    python bench/bench_dask.py robots [N]
 """
 
 from __future__ import annotations
@@ -104,7 +105,53 @@ def main(n: int) -> None:
     print("\nevery Dask result equals the local batch bit for bit")
 
 
+def robots_main(n: int) -> None:
+    """The same comparison for a robot Monte Carlo of n two-link arms.
+
+    Payloads in [0, 1] kg on link 2, the DOB controller of section 4, 2 s at 1 kHz, errors
+    only.
+    """
+    from dobkit import robots
+
+    rng = np.random.default_rng(2)
+    arms = [
+        robots.TwoLinkArm(m=(1.0, 1.0 + p), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+        for p in rng.uniform(0.0, 1.0, n)
+    ]
+    traj = robots.Trajectory.sinusoid(c=[0.0, 0.0], a=[0.5, 0.3], w=[2.0, 3.0])
+    dob = robots.DobTrackingController(
+        mbar=[0.2, 0.05], tau=0.01, zeta=1.0, lam=20.0, trajectory=traj, dt=1e-3
+    )
+
+    def go(**kw):
+        return robots.simulate_batch(arms, dob, t_final=2.0, dt=1e-3, signals=("e",), **kw)
+
+    steps = n * 2000
+    print(f"{n} two-link robot runs, 2 s at 1 kHz (RK4, DOB controller), errors only\n")
+    t1, ref = best(lambda: go(threads=1))
+    tall, out = best(lambda: go())
+    assert np.array_equal(out.e, ref.e)
+    rows = [("local, 1 thread", t1), ("local, all threads", tall)]
+    for workers in (1, 2):
+        with (
+            LocalCluster(n_workers=workers, threads_per_worker=1, dashboard_address=None) as cl,
+            Client(cl) as client,
+        ):
+            go(client=client, threads=1)  # warm the workers
+            td, out = best(lambda c=client: go(client=c, threads=1))
+            assert np.array_equal(out.e, ref.e), "Dask result differs from the local batch"
+            rows.append((f"dask, {workers} worker{'s' * (workers > 1)} x 1 thread", td))
+    print("| batch | time [s] | ns per run-step | speed-up over local 1 thread |")
+    print("| --- | --- | --- | --- |")
+    for name, tt in rows:
+        print(f"| {name} | {tt:.3f} | {tt / steps * 1e9:.0f} | {t1 / tt:.2f} |")
+    print("\nevery Dask result equals the local batch bit for bit")
+
+
 if __name__ == "__main__":
+    if len(sys.argv) > 1 and sys.argv[1] == "robots":
+        robots_main(int(sys.argv[2]) if len(sys.argv) > 2 else 2000)
+        sys.exit(0)
     if len(sys.argv) > 2:
         T = np.linspace(0.0, float(sys.argv[2]), round(float(sys.argv[2]) * 1000) + 1)
     main(int(sys.argv[1]) if len(sys.argv) > 1 else 2000)
