@@ -5,9 +5,10 @@
     `mj_step` loop running the same control law written in numpy, and against `mj_step` alone
     with a constant control (the simulator's own floor). The two runs are checked to agree.
 (b) Nanoseconds per step of (a) beside a flop-count floor.
-(c) RNEA and the mass matrix of a 7-DOF chain, one call at a time from Python: dobkit
-    `SerialChain.inverse_dynamics` / `.mass_matrix` against Pinocchio's `rnea` / `crba` (the
-    model built from the same table; results checked to agree).
+(c) RNEA, the mass matrix and the joint-torque regressor of a 7-DOF chain, one call at a time
+    from Python: dobkit `SerialChain.inverse_dynamics` / `.mass_matrix` / `.regressor`
+    against Pinocchio's `rnea` / `crba` / `computeJointTorqueRegressor` (the model built from
+    the same table; results and inertial parameters checked to agree).
 (d) 1000 closed-loop runs of the two-link arm (1 s each) by `dobkit.robots.simulate_batch` on
     1 and on 2 threads.
 
@@ -158,12 +159,19 @@ def dynamics(n=20000):
     q, v, a = (rng.uniform(-1, 1, 7) for _ in range(3))
     dev_m = np.max(np.abs(pin.crba(model, data, q) - chain.mass_matrix(q)))
     dev_t = np.max(np.abs(pin.rnea(model, data, q, v, a) - chain.inverse_dynamics(q, v, a)))
+    y_pin = pin.computeJointTorqueRegressor(model, data, q, v, a)
+    dev_y = np.max(np.abs(y_pin - chain.regressor(q, v, v, a))) / np.abs(y_pin).max()
+    theta_pin = np.concatenate([model.inertias[j].toDynamicParameters() for j in range(1, 8)])
+    dev_p = np.max(np.abs(theta_pin - chain.parameters()))
 
     calls = {
         "rnea": lambda: chain.inverse_dynamics(q, v, a),
         "pin_rnea": lambda: pin.rnea(model, data, q, v, a),
         "m": lambda: chain.mass_matrix(q),
         "pin_m": lambda: pin.crba(model, data, q),
+        "y": lambda: chain.regressor(q, v, v, a),
+        "pin_y": lambda: pin.computeJointTorqueRegressor(model, data, q, v, a),
+        "y_r": lambda: chain.regressor(q, v, 0.5 * v, a),
     }
     # each in turn, 8 rounds of n/4 calls, best round (a slow spell hits all four alike)
     per_call = {k: np.inf for k in calls}
@@ -173,13 +181,17 @@ def dynamics(n=20000):
             for _ in range(n // 4):
                 f()
             per_call[k] = min(per_call[k], (time.perf_counter() - t0) / (n // 4) * 1e6)
-    t_rnea, t_pin_rnea, t_m, t_pin_m = per_call.values()
+    t_rnea, t_pin_rnea, t_m, t_pin_m, t_y, t_pin_y, t_y_r = per_call.values()
     print("(c) 7-DOF chain, one call from Python (agreement: M "
-          f"{dev_m:.1e}, RNEA {dev_t:.1e})")  # fmt: skip
+          f"{dev_m:.1e}, RNEA {dev_t:.1e}, regressor {dev_y:.1e} relative, "
+          f"theta {dev_p:.1e})")  # fmt: skip
     print(f"  inverse dynamics: dobkit {t_rnea:.2f} us, Pinocchio rnea {t_pin_rnea:.2f} us "
           f"-> ratio {t_rnea / t_pin_rnea:.2f}")  # fmt: skip
     print(f"  mass matrix:      dobkit {t_m:.2f} us, Pinocchio crba {t_pin_m:.2f} us "
           f"-> ratio {t_m / t_pin_m:.2f}")  # fmt: skip
+    print(f"  regressor:        dobkit {t_y:.2f} us, Pinocchio computeJointTorqueRegressor "
+          f"{t_pin_y:.2f} us -> ratio {t_y / t_pin_y:.2f}; with qd_r != qd (polarised, "
+          f"Slotine-Li) {t_y_r:.2f} us")  # fmt: skip
 
 
 def batch(n=1000, dt=1e-3):
@@ -209,6 +221,8 @@ def batch(n=1000, dt=1e-3):
 
 
 if __name__ == "__main__":
-    closed_loop()
-    dynamics()
-    batch()
+    import sys
+
+    parts = {"loop": closed_loop, "dynamics": dynamics, "batch": batch}
+    for name in sys.argv[1:] or parts:
+        parts[name]()

@@ -10,57 +10,19 @@ run_controller say about joint limits, friction loss and integrators.
 
 from __future__ import annotations
 
-import importlib.metadata
-import xml.etree.ElementTree as ET
-
 import mujoco
 import numpy as np
 import pytest
+from arms import mujoco_terms, urdf_model
 
 import dobkit
 from dobkit import robots
 from dobkit.mujoco import from_mujoco, run_controller, to_mjcf, to_spec
 
-ROBOTS = importlib.metadata.distribution("example-robot-data")
-ARMS = {
-    "ur5": ("ur_description/urdf/ur5_robot.urdf", ()),
-    "panda": ("panda_description/urdf/panda.urdf", ("panda_finger_joint1", "panda_finger_joint2")),
-}
-
-
-def _urdf_model(arm: str) -> mujoco.MjModel:
-    rel, weld = ARMS[arm]
-    path = ROBOTS.locate_file(f"cmeel.prefix/share/example-robot-data/robots/{rel}")
-    root = ET.parse(str(path)).getroot()
-    for link in root.iter("link"):
-        for tag in ("visual", "collision"):
-            for e in link.findall(tag):
-                link.remove(e)
-    for joint in root.iter("joint"):
-        if joint.get("name") in weld:
-            joint.set("type", "fixed")
-    extra = ET.SubElement(root, "mujoco")
-    ET.SubElement(extra, "compiler", discardvisual="true", fusestatic="false")
-    return mujoco.MjModel.from_xml_string(ET.tostring(root, encoding="unicode"))
-
-
-def _mujoco_terms(model, q, qd, qdd=None):
-    data = mujoco.MjData(model)
-    data.qpos[:], data.qvel[:] = q, qd
-    mujoco.mj_forward(model, data)
-    m = np.zeros((model.nv, model.nv))
-    mujoco.mj_fullM(model, data, m)
-    out = {"M": m, "bias": data.qfrc_bias.copy(), "passive": data.qfrc_passive.copy()}
-    if qdd is not None:
-        data.qacc[:] = qdd
-        mujoco.mj_inverse(model, data)
-        out["inverse"] = data.qfrc_inverse.copy()
-    return out
-
 
 @pytest.mark.parametrize("arm", ["ur5", "panda"])
 def test_real_arm_dynamics_are_mujocos(arm):
-    model = _urdf_model(arm)
+    model = urdf_model(arm)
     assert model.jnt_limited.all()  # the shipped ranges: refused unless ignored, by name
     with pytest.raises(dobkit.InvalidValueError, match=r"limited joints .* limits='ignore'"):
         from_mujoco(model)
@@ -74,7 +36,7 @@ def test_real_arm_dynamics_are_mujocos(arm):
         # inside the ranges: at a limit mj_inverse adds the limit's constraint force
         q = lo + (hi - lo) * rng.uniform(0.1, 0.9, chain.n_joints)
         qd, qdd = (rng.uniform(-1.5, 1.5, chain.n_joints) for _ in range(2))
-        ref = _mujoco_terms(model, q, qd, qdd)
+        ref = mujoco_terms(model, q, qd, qdd)
         scale = np.abs(ref["M"]).max()
         assert np.abs(chain.mass_matrix(q) - ref["M"]).max() < 1e-12 * scale
         assert np.abs(chain.bias(q, qd) - ref["bias"]).max() < 1e-11 * (
@@ -87,7 +49,7 @@ def test_real_arm_dynamics_are_mujocos(arm):
 
 def test_panda_dob_run_in_mujoco_is_dobkits():
     """The DOB controller of section 4 on the Panda, in MuJoCo and in dobkit's engine."""
-    model = _urdf_model("panda")
+    model = urdf_model("panda")
     with pytest.warns(UserWarning):
         chain = from_mujoco(model, limits="ignore")
     lo, hi = model.jnt_range[:, 0], model.jnt_range[:, 1]
@@ -140,7 +102,7 @@ def test_armature_damping_and_springs_are_mujocos():
     rng = np.random.default_rng(3)
     for _ in range(10):
         q, qd, qdd = (rng.uniform(-1.0, 1.0, chain.n_joints) for _ in range(3))
-        ref = _mujoco_terms(model, q, qd, qdd)
+        ref = mujoco_terms(model, q, qd, qdd)
         assert np.abs(chain.mass_matrix(q) - ref["M"]).max() < 1e-13
         np.testing.assert_allclose(chain.passive(q, qd), ref["passive"], rtol=1e-13, atol=1e-14)
         np.testing.assert_allclose(chain.inverse_dynamics(q, qd, qdd), ref["inverse"], atol=1e-12)
@@ -225,5 +187,5 @@ def test_from_mujoco_follows_the_models_flags():
     chain = from_mujoco(model)  # the limit does not act: not refused
     assert (chain.damping[0], chain.stiffness[0]) == (0.0, 0.0)
     q, qd = np.array([0.4]), np.array([1.5])
-    ref = _mujoco_terms(model, q, qd)
+    ref = mujoco_terms(model, q, qd)
     np.testing.assert_array_equal(chain.passive(q, qd), ref["passive"])  # both zero

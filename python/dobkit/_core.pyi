@@ -2333,6 +2333,89 @@ class SerialChain(RobotModel):
         >>> bool(np.allclose(bias, chain.coriolis_matrix(q, qd) @ qd + chain.gravity(q), rtol=1e-13))
         True
         """
+    def regressor(
+        self, q: JointValues, qd: JointValues, qd_r: JointValues, qdd_r: JointValues
+    ) -> npt.NDArray[np.float64]:
+        """The joint-torque regressor ``Y(q, qd, qd_r, qdd_r)``, ``(n, 10 n)``: the dynamics of
+        eq. (63) are linear in the links' inertial parameters (:meth:`parameters`), ``Y theta =
+        M(q) qdd_r + C(q, qd) qd_r + G(q)`` with the Christoffel-form ``C`` of
+        :meth:`~RobotModel.coriolis_matrix`: the Slotine-Li regressor of
+        :class:`~dobkit.robots.AdaptivePassivityController`, and with ``qd_r = qd`` Pinocchio's
+        ``computeJointTorqueRegressor``.
+
+        Parameters
+        ----------
+        q, qd : (n,) array_like
+            Joint positions and velocities.
+        qd_r, qdd_r : (n,) array_like
+            The reference velocity and acceleration (``qd`` and ``qdd`` for the inverse
+            dynamics).
+
+        Returns
+        -------
+        (n, 10 n) ndarray
+            Column block ``i`` belongs to link ``i``'s ten parameters; it is zero in the rows
+            of the joints after ``i``.
+
+        Notes
+        -----
+        One Newton-Euler pass over the links, each link force ``f_i = I_i a_i + v_i x* I_i v_i``
+        written as a 6 x 10 matrix times ``theta_i``. For ``qd_r != qd`` the velocity products
+        are polarised, ``C(q, qd) qd_r = (h(qd + qd_r) - h(qd - qd_r)) / 4`` with ``h(x) =
+        C(q, x) x``, exact because the Christoffel symbols are symmetric. The joint attributes
+        (armature, damping, springs) are not link parameters and are not in ``Y``.
+
+        Examples
+        --------
+        >>> from dobkit import robots
+        >>> arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+        >>> chain = arm.to_chain()
+        >>> q, qd, qd_r, qdd_r = [0.3, -0.2], [1.0, 0.5], [0.4, -0.6], [0.0, 2.0]
+        >>> Y = chain.regressor(q, qd, qd_r, qdd_r)
+        >>> Y.shape
+        (2, 20)
+        >>> rhs = chain.mass_matrix(q) @ qdd_r + chain.coriolis_matrix(q, qd) @ qd_r + chain.gravity(q)
+        >>> bool(np.allclose(Y @ chain.parameters(), rhs, rtol=1e-13))
+        True
+        """
+
+    def parameters(self) -> npt.NDArray[np.float64]:
+        """The links' standard inertial parameters ``theta`` (length ``10 n``), in Pinocchio's
+        order and frames: per link ``[m, m c_x, m c_y, m c_z, I_xx, I_xy, I_yy, I_xz, I_yz,
+        I_zz]`` in its joint frame (the link frame moved to ``joint_pos``; the link frame itself
+        for URDF arms), ``c`` the centre of mass and ``I = I_c + m (|c|^2 1 - c c^T)`` the
+        inertia about the joint point.
+
+        Examples
+        --------
+        >>> from dobkit import robots
+        >>> arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+        >>> theta = arm.to_chain().parameters()
+        >>> theta.shape, float(theta[1]), float(theta[9])  # m lc, I + m lc^2 of link 0
+        ((20,), 0.25, 0.0825)
+        """
+
+    def from_parameters(self, theta: JointValues) -> SerialChain:
+        """The same chain (kinematics, gravity, joint attributes) with the inertial parameters
+        ``theta`` of :meth:`parameters`: the inverse of ``parameters()``, e.g. to build a
+        controller's model from estimated parameters.
+
+        Parameters
+        ----------
+        theta : (10 n,) array_like
+            Per link, a positive mass and a physically consistent inertia (positive definite
+            about the centre of mass, triangle inequality); the errors name the link.
+
+        Examples
+        --------
+        >>> from dobkit import robots
+        >>> arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+        >>> chain = arm.to_chain()
+        >>> heavier = robots.SerialChain.from_parameters(chain, 1.3 * chain.parameters())
+        >>> heavier.mass, bool(np.allclose(heavier.com, chain.com))  # 30 % heavier, same centres
+        (array([1.3, 1.3]), True)
+        """
+
     def rollout(
         self, q0: JointValues, qd0: JointValues, tau: JointValues, dt: float
     ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:

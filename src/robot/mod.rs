@@ -3,6 +3,7 @@
 
 pub mod control;
 pub mod model;
+pub mod regressor;
 pub mod run;
 pub mod serial;
 pub mod trajectory;

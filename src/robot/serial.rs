@@ -72,7 +72,7 @@ pub struct SerialChain {
     joints: Vec<Joint>,
 }
 
-fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
+pub(crate) fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
 }
 
@@ -135,6 +135,16 @@ pub fn merge_bodies(
     let shift =
         |mass: f64, d: Vector3<f64>| (Matrix3::identity() * d.dot(&d) - d * d.transpose()) * mass;
     Ok((m, c, a.2 + shift(a.0, a.1 - c) + b.2 + shift(b.0, b.1 - c)))
+}
+
+/// The joint twists and link frames at one configuration, in the world.
+pub(crate) struct Frames {
+    /// `S_i = [w_i; o_i x w_i]`.
+    pub s: Vec<Vector6<f64>>,
+    /// Orientation of link `i`'s frame.
+    pub r: Vec<Matrix3<f64>>,
+    /// Origin of link `i`'s frame.
+    pub p: Vec<Vector3<f64>>,
 }
 
 /// The world-frame quantities at one configuration.
@@ -306,11 +316,15 @@ impl SerialChain {
         crate::robot::check_joints(what, v, self.n_joints())
     }
 
-    fn kinematics(&self, q: &[f64]) -> Kinematics {
+    /// The joint twists `S_i` and the link frames `(R_i, p_i)` in the world at `q`.
+    pub(crate) fn frames(&self, q: &[f64]) -> Frames {
         let n = self.n_joints();
         let (mut r, mut p) = (Matrix3::identity(), Vector3::zeros());
-        let mut s = Vec::with_capacity(n);
-        let mut inertia = Vec::with_capacity(n);
+        let mut out = Frames {
+            s: Vec::with_capacity(n),
+            r: Vec::with_capacity(n),
+            p: Vec::with_capacity(n),
+        };
         for (l, &qi) in self.links.iter().zip(q) {
             // frame of link i at q_i = 0, then the turn about the axis through joint_pos
             let r0 = r * l.rot;
@@ -321,7 +335,19 @@ impl SerialChain {
             r = r0 * rq;
             p = p0 + r0 * (l.joint_pos - rq * l.joint_pos);
             let ow = o.cross(&w);
-            s.push(Vector6::new(w.x, w.y, w.z, ow.x, ow.y, ow.z));
+            out.s.push(Vector6::new(w.x, w.y, w.z, ow.x, ow.y, ow.z));
+            out.r.push(r);
+            out.p.push(p);
+        }
+        out
+    }
+
+    fn kinematics(&self, q: &[f64]) -> Kinematics {
+        let n = self.n_joints();
+        let Frames { s, r: rs, p: ps } = self.frames(q);
+        let mut inertia = Vec::with_capacity(n);
+        for ((l, r), p) in self.links.iter().zip(&rs).zip(&ps) {
+            let (r, p) = (*r, *p);
             let c = p + r * l.com;
             let cx = skew(&c);
             let ic = r * l.inertia * r.transpose();
@@ -496,7 +522,7 @@ impl SerialChain {
 
 /// `v`, or a `Numerical` error when an entry overflowed (e.g. `qd = 1e300`): never a silent
 /// inf or NaN.
-fn finite_out(what: &str, v: Vec<f64>) -> Result<Vec<f64>> {
+pub(crate) fn finite_out(what: &str, v: Vec<f64>) -> Result<Vec<f64>> {
     match v.iter().position(|x| !x.is_finite()) {
         None => Ok(v),
         Some(i) => Err(Error::Numerical(format!(
@@ -551,7 +577,7 @@ impl SerialChain {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::robot::TwoLinkArm;
 
@@ -575,7 +601,7 @@ mod tests {
         }
     }
 
-    fn seven_dof() -> SerialChain {
+    pub(crate) fn seven_dof() -> SerialChain {
         let axes = [
             Vector3::z(),
             Vector3::y(),

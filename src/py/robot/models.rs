@@ -272,12 +272,7 @@ impl PyTwoLinkArm {
     /// >>> chain.n_joints, bool(np.allclose(chain.gravity([0.3, 0.1]), arm.gravity([0.3, 0.1])))
     /// (2, True)
     fn to_chain(&self, py: Python<'_>) -> PyResult<Py<PySerialChain>> {
-        let chain = self.inner.to_chain()?;
-        let init = PyClassInitializer::from(PyRobot {
-            inner: Robot::Chain(chain.clone()),
-        })
-        .add_subclass(PySerialChain { inner: chain });
-        Py::new(py, init)
+        chain_object(py, self.inner.to_chain()?)
     }
 
     fn __repr__(&self) -> String {
@@ -363,6 +358,15 @@ pub struct PySerialChain {
 
 /// One ``(n_joints, N)`` array.
 type Rows<'py> = Bound<'py, PyArray2<f64>>;
+
+/// `chain` as a Python :class:`SerialChain`.
+fn chain_object(py: Python<'_>, chain: SerialChain) -> PyResult<Py<PySerialChain>> {
+    let init = PyClassInitializer::from(PyRobot {
+        inner: Robot::Chain(chain.clone()),
+    })
+    .add_subclass(PySerialChain { inner: chain });
+    Py::new(py, init)
+}
 
 fn vec3(v: &[f64], i: usize) -> Vector3<f64> {
     Vector3::new(v[3 * i], v[3 * i + 1], v[3 * i + 2])
@@ -653,6 +657,110 @@ impl PySerialChain {
         let (qs, qds) = py.detach(|| self.inner.rollout(&q0, &qd0, &tau, dt))?;
         let rows = |v: &[Vec<f64>]| to_numpy(py, &DMatrix::from_fn(n, v.len(), |i, k| v[k][i]));
         Ok((rows(&qs)?, rows(&qds)?))
+    }
+
+    /// The joint-torque regressor ``Y(q, qd, qd_r, qdd_r)``, ``(n, 10 n)``: the dynamics of
+    /// eq. (63) are linear in the links' inertial parameters (:meth:`parameters`), ``Y theta =
+    /// M(q) qdd_r + C(q, qd) qd_r + G(q)`` with the Christoffel-form ``C`` of
+    /// :meth:`~RobotModel.coriolis_matrix`: the Slotine-Li regressor of
+    /// :class:`~dobkit.robots.AdaptivePassivityController`, and with ``qd_r = qd`` Pinocchio's
+    /// ``computeJointTorqueRegressor``.
+    ///
+    /// Parameters
+    /// ----------
+    /// q, qd : (n,) array_like
+    ///     Joint positions and velocities.
+    /// qd_r, qdd_r : (n,) array_like
+    ///     The reference velocity and acceleration (``qd`` and ``qdd`` for the inverse
+    ///     dynamics).
+    ///
+    /// Returns
+    /// -------
+    /// (n, 10 n) ndarray
+    ///     Column block ``i`` belongs to link ``i``'s ten parameters; it is zero in the rows
+    ///     of the joints after ``i``.
+    ///
+    /// Notes
+    /// -----
+    /// One Newton-Euler pass over the links, each link force ``f_i = I_i a_i + v_i x* I_i v_i``
+    /// written as a 6 x 10 matrix times ``theta_i``. For ``qd_r != qd`` the velocity products
+    /// are polarised, ``C(q, qd) qd_r = (h(qd + qd_r) - h(qd - qd_r)) / 4`` with ``h(x) =
+    /// C(q, x) x``, exact because the Christoffel symbols are symmetric. The joint attributes
+    /// (armature, damping, springs) are not link parameters and are not in ``Y``.
+    ///
+    /// Examples
+    /// --------
+    /// >>> from dobkit import robots
+    /// >>> arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+    /// >>> chain = arm.to_chain()
+    /// >>> q, qd, qd_r, qdd_r = [0.3, -0.2], [1.0, 0.5], [0.4, -0.6], [0.0, 2.0]
+    /// >>> Y = chain.regressor(q, qd, qd_r, qdd_r)
+    /// >>> Y.shape
+    /// (2, 20)
+    /// >>> rhs = chain.mass_matrix(q) @ qdd_r + chain.coriolis_matrix(q, qd) @ qd_r + chain.gravity(q)
+    /// >>> bool(np.allclose(Y @ chain.parameters(), rhs, rtol=1e-13))
+    /// True
+    fn regressor<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        qd_r: &Bound<'py, PyAny>,
+        qdd_r: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let y = self.inner.regressor(
+            &real_vec(q, "q")?,
+            &real_vec(qd, "qd")?,
+            &real_vec(qd_r, "qd_r")?,
+            &real_vec(qdd_r, "qdd_r")?,
+        )?;
+        to_numpy(py, &y)
+    }
+
+    /// The links' standard inertial parameters ``theta`` (length ``10 n``), in Pinocchio's
+    /// order and frames: per link ``[m, m c_x, m c_y, m c_z, I_xx, I_xy, I_yy, I_xz, I_yz,
+    /// I_zz]`` in its joint frame (the link frame moved to ``joint_pos``; the link frame itself
+    /// for URDF arms), ``c`` the centre of mass and ``I = I_c + m (|c|^2 1 - c c^T)`` the
+    /// inertia about the joint point.
+    ///
+    /// Examples
+    /// --------
+    /// >>> from dobkit import robots
+    /// >>> arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+    /// >>> theta = arm.to_chain().parameters()
+    /// >>> theta.shape, float(theta[1]), float(theta[9])  # m lc, I + m lc^2 of link 0
+    /// ((20,), 0.25, 0.0825)
+    fn parameters<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_vec(py, self.inner.parameters())
+    }
+
+    /// The same chain (kinematics, gravity, joint attributes) with the inertial parameters
+    /// ``theta`` of :meth:`parameters`: the inverse of ``parameters()``, e.g. to build a
+    /// controller's model from estimated parameters.
+    ///
+    /// Parameters
+    /// ----------
+    /// theta : (10 n,) array_like
+    ///     Per link, a positive mass and a physically consistent inertia (positive definite
+    ///     about the centre of mass, triangle inequality); the errors name the link.
+    ///
+    /// Examples
+    /// --------
+    /// >>> from dobkit import robots
+    /// >>> arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+    /// >>> chain = arm.to_chain()
+    /// >>> heavier = robots.SerialChain.from_parameters(chain, 1.3 * chain.parameters())
+    /// >>> heavier.mass, bool(np.allclose(heavier.com, chain.com))  # 30 % heavier, same centres
+    /// (array([1.3, 1.3]), True)
+    // A method, so that both `SerialChain.from_parameters(chain, theta)` and
+    // `chain.from_parameters(theta)` read naturally.
+    #[allow(clippy::wrong_self_convention)]
+    fn from_parameters(
+        &self,
+        py: Python<'_>,
+        theta: &Bound<'_, PyAny>,
+    ) -> PyResult<Py<PySerialChain>> {
+        chain_object(py, self.inner.from_parameters(&real_vec(theta, "theta")?)?)
     }
 
     fn __repr__(&self) -> String {
