@@ -70,3 +70,28 @@ def dob_shadowed_by_passivity(robot, trajectory, dob, *, steps: int, dt: float):
         data.ctrl[:] = a
         mujoco.mj_step(model, data)
     return pas, worst
+
+
+def rotation(axis, angle):
+    k = np.asarray(axis, float) / np.linalg.norm(axis)
+    kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + np.sin(angle) * kx + (1 - np.cos(angle)) * kx @ kx
+
+
+def seven_dof(seed=0, gravity=(0.0, 0.0, -9.81)):
+    """A 7-DOF arm with tilted frames, offset joint axes and full inertia tensors."""
+    rng = np.random.default_rng(seed)
+    n = 7
+    axes = np.array([[0, 0, 1], [0, 1, 0]] * 3 + [[0, 0, 1]], float)
+    pos = np.column_stack([rng.uniform(-0.05, 0.05, n), rng.uniform(-0.05, 0.05, n),
+                           rng.uniform(0.1, 0.3, n)])  # fmt: skip
+    rot = np.array([rotation(rng.normal(size=3), rng.uniform(-0.5, 0.5)) for _ in range(n)])
+    inertia = []
+    for _ in range(n):
+        d = rng.uniform(0.03, 0.05, 3)  # principal moments: any two outweigh the third
+        r = rotation(rng.normal(size=3), rng.uniform(0, np.pi))
+        inertia.append(r @ np.diag(d) @ r.T)
+    return dobkit.robots.SerialChain(
+        pos, rot, axes, rng.uniform(0.5, 3.0, n), rng.uniform(-0.05, 0.1, (n, 3)),
+        np.array(inertia), joint_pos=rng.uniform(-0.02, 0.02, (n, 3)), gravity=gravity,
+    )  # fmt: skip

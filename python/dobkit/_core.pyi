@@ -15,6 +15,7 @@ ROBOT_SIGNALS: tuple[str, ...]
 __all__ = [
     "LOOP_SIGNALS",
     "ROBOT_SIGNALS",
+    "AdaptivePassivityController",
     "AffineFamily",
     "ComputedTorqueController",
     "DimensionError",
@@ -1966,6 +1967,84 @@ class PdController(TrackingController):
         model: TwoLinkArm | SerialChain | None = None,
     ) -> PdController: ...
 
+@final
+class AdaptivePassivityController(TrackingController):
+    """The adaptive passivity-based controller of Slotine and Li (ref. [8] of the paper): the
+    extension of section 4.4, the passivity controller of eq. (70) with a parameter update law
+    that estimates the inertial parameters of ``M(q)``, ``C(q, qd) qd`` and ``G(q)``.
+
+    ``tau = Y(q, qd, qd_r, qdd_r) theta_hat + A qdd_r - K_d s`` and
+    ``theta_hat' = -Gamma Y^T s``, with ``e = q - q_d``, ``qd_r = qd_d - Lambda e``,
+    ``qdd_r = qdd_d - Lambda e_dot``, ``s = qd - qd_r``, ``Y`` the regressor of
+    :meth:`SerialChain.regressor` and ``A`` the model's armature (known, not adapted).
+
+    Parameters
+    ----------
+    model : SerialChain or TwoLinkArm
+        The model: its kinematics, gravity and armature are taken as known, its inertial
+        parameters (:meth:`SerialChain.parameters`) are the initial estimate ``theta_hat(0)``.
+    lam : float or array
+        ``Lambda`` per joint, 1/s: the error ``e`` converges like ``e_dot = -Lambda e`` on
+        ``s = 0``.
+    K_d : float or array
+        The gain on ``s`` per joint, N m s/rad.
+    Gamma : float, (10 n,) array or (10 n, 10 n) array
+        The adaptation gain: a scalar times the identity, a diagonal, or a symmetric positive
+        definite matrix, in the units of ``theta`` squared per (N m s).
+    trajectory : Trajectory
+        The desired motion.
+    dt : float
+        Sampling time: the torque is held over each step and the update integrates the held
+        ``-Gamma Y^T s`` exactly, ``theta_hat += -dt Gamma Y^T s``.
+
+    Notes
+    -----
+    With ``V = (s^T M s + theta_tilde^T Gamma^-1 theta_tilde) / 2`` and the skew-symmetry of
+    ``Mdot - 2 C`` (the property the passivity argument of section 4.4 rests on),
+    ``V' = -s^T K_d s``: ``s`` and so ``e`` converge to zero. ``theta_hat`` converges to the
+    truth only in the directions the trajectory excites; ``Y theta_hat`` converges to the
+    torque along it. Disturbances outside the model (friction, loads) are not estimated: the
+    feedback fights them and they bend ``theta_hat``, where the DOB controller estimates them
+    (its tracking error does not change with a constant load; this one's grows).
+    The sampled velocity feedback ``-K_d qd`` has a fast mode
+    (:meth:`~TrackingController.fast_mode_gain`), which must stay below 2.
+
+    Examples
+    --------
+    The two-link arm with a model 30 % too light: the estimate learns the torque.
+
+    >>> from dobkit import robots
+    >>> arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+    >>> chain = arm.to_chain()
+    >>> guess = chain.from_parameters(0.7 * chain.parameters())
+    >>> traj = robots.Trajectory.sinusoid(c=[0.0, 0.0], a=[0.8, 0.6], w=[2.0, 3.1])
+    >>> ctl = robots.AdaptivePassivityController(
+    ...     model=guess, lam=10.0, K_d=5.0, Gamma=2.0, trajectory=traj, dt=1e-3
+    ... )
+    >>> run = robots.simulate(arm, ctl, t_final=20.0, dt=1e-3)
+    >>> bool(np.abs(run["e"][:, -2000:]).max() < 0.1 * np.abs(run["e"][:, :2000]).max())
+    True
+    """
+    def __new__(
+        cls,
+        model: TwoLinkArm | SerialChain,
+        lam: JointValues,
+        K_d: JointValues,
+        Gamma: float | npt.ArrayLike,
+        trajectory: Trajectory,
+        *,
+        dt: float,
+    ) -> AdaptivePassivityController: ...
+    @property
+    def theta_hat(self) -> npt.NDArray[np.float64]:
+        """The current parameter estimate ``theta_hat`` (``10 n``, the order of
+        :meth:`SerialChain.parameters`); the model's parameters after :meth:`reset`.
+        """
+
+    @property
+    def model(self) -> SerialChain:
+        """The model the controller started from (its parameters are ``theta_hat(0)``)."""
+
 def equivalent_passivity(dob: DobTrackingController) -> PassivityController:
     """The passivity controller equal to ``dob`` (section 4.4), sampled: ``K_v`` the DOB's velocity
     gain ``Mbar (1 - e^(-dt/tau)) / dt`` (eq. 69's ``Mbar/tau`` as ``dt -> 0``), a forward-Euler
@@ -2032,7 +2111,9 @@ def simulate(
         (those of ``signals``). The extension's own function returns them as a dict, which
         :func:`dobkit.robots.simulate` wraps.
         ``d_hat`` has Fig. 2's sign (the DOB's plant sees ``u + d_in``): a load ``d`` of eq.
-        (63) is estimated as ``-d``.
+        (63) is estimated as ``-d``. ``controller`` is a copy of the controller as the run left
+        it (an adaptive controller's ``theta_hat``, a DOB's filter state); the controller given
+        is not changed.
 
     Examples
     --------

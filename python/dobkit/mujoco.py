@@ -518,4 +518,4 @@ def run_controller(
         data.qfrc_applied[:] = applied
         mujoco.mj_step(model, data)
     t = np.asarray(dt * np.arange(steps), dtype=np.float64)
-    return RobotResult(t, {"q": q, "qd": qd, "tau": tau})
+    return RobotResult(t, {"q": q, "qd": qd, "tau": tau}, controller)

@@ -2,7 +2,8 @@
 
 Models with the dynamics of eq. (63) (the closed-form :class:`~dobkit.robots.TwoLinkArm`
 and a :class:`~dobkit.robots.SerialChain` of any length), desired trajectories, the DOB
-tracking controller and its passivity-based equivalent (section 4.4), computed-torque and PD
+tracking controller and its passivity-based equivalent (section 4.4), the adaptive
+passivity controller of Slotine and Li with the joint-torque regressor, computed-torque and PD
 baselines, and the closed-loop simulation in Rust (one run or a parallel batch).
 """
 
@@ -18,6 +19,7 @@ import numpy.typing as npt
 
 from dobkit import _batch
 from dobkit._core import (
+    AdaptivePassivityController,
     ComputedTorqueController,
     DobTrackingController,
     PassivityController,
@@ -35,6 +37,7 @@ from dobkit._response import TimeResponse
 from dobkit.exceptions import InvalidValueError
 
 __all__ = [
+    "AdaptivePassivityController",
     "ComputedTorqueController",
     "DobTrackingController",
     "PassivityController",
@@ -90,6 +93,10 @@ class RobotResult(TimeResponse, Mapping[str, npt.NDArray[np.float64]]):
 
     t: npt.NDArray[np.float64]
     signals: dict[str, npt.NDArray[np.float64]] = field(default_factory=dict)
+    #: The controller as the run left it (e.g. an adaptive controller's ``theta_hat``): a
+    #: copy for :func:`simulate`, the controller itself for
+    #: :func:`dobkit.mujoco.run_controller`.
+    controller: Any = None
 
     _title = "robot run"
 
@@ -97,11 +104,11 @@ class RobotResult(TimeResponse, Mapping[str, npt.NDArray[np.float64]]):
     def _from(cls, out: Mapping[str, Any]) -> RobotResult:
         """The result of the core's mapping ``{"t": ..., "q": ..., ...}``."""
         signals = {k: np.asarray(out[k]) for k in _ORDER if out.get(k) is not None}
-        return cls(np.asarray(out["t"], dtype=float), signals)
+        return cls(np.asarray(out["t"], dtype=float), signals, out.get("controller"))
 
     def __getattr__(self, name: str) -> npt.NDArray[np.float64]:
         # the recorded signals; private and dunder lookups (copy, pickle) fail normally
-        if name.startswith("_") or name == "signals":
+        if name.startswith("_") or name in ("signals", "controller"):
             raise AttributeError(name)
         try:
             return self.__dict__["signals"][name]

@@ -24,10 +24,7 @@ impl Robot {
     pub fn revalidated(self) -> Result<Self> {
         Ok(match self {
             Robot::TwoLink(a) => Robot::TwoLink(TwoLinkArm::new(a.m, a.l, a.lc, a.inertia, a.g)?),
-            Robot::Chain(c) => Robot::Chain(
-                SerialChain::new(c.links().to_vec(), c.gravity_vector())?
-                    .with_joints(c.joints())?,
-            ),
+            Robot::Chain(c) => Robot::Chain(c.revalidated()?),
         })
     }
 

@@ -320,6 +320,19 @@ pub fn run(
     spec: &RunSpec,
     stop: &Stop,
 ) -> Result<TrackingRun> {
+    run_final(robot, controller, traj, dt, spec, stop).map(|(out, _)| out)
+}
+
+/// [`run`], and the controller as the run left it (its state after the last sample: an
+/// adaptive controller's estimate, a DOB's filter state), e.g. to continue the run.
+pub fn run_final(
+    robot: &Robot,
+    controller: &Controller,
+    traj: &Trajectory,
+    dt: f64,
+    spec: &RunSpec,
+    stop: &Stop,
+) -> Result<(TrackingRun, Controller)> {
     let start = prepare(robot, controller, traj, dt, spec)?;
     let n = robot.n_joints();
     check_output_size(1, n, start.steps, &spec.record)?;
@@ -332,10 +345,10 @@ pub fn run(
         start: &start,
         stop,
     };
-    run_into(robot, controller, input, block)?;
+    let last = run_into(robot, controller, input, block)?;
     // SAFETY: the run returned Ok, so it wrote its whole block
     unsafe { out.set_written(&spec.record) };
-    Ok(out)
+    Ok((out, last))
 }
 
 /// Many runs in parallel (rayon), all with the same joint count and number of samples, their
@@ -480,7 +493,7 @@ fn run_blocks(
                     start,
                     stop,
                 };
-                let result = run_into(r, c, input, block.each_mut().map(|s| &mut **s));
+                let result = run_into(r, c, input, block.each_mut().map(|s| &mut **s)).map(|_| ());
                 let failed = matches!(&result, Err(e) if !matches!(e, Error::Interrupted(_)));
                 if failed && on_error == OnError::Nan {
                     // the run's partial block is replaced whole: a failed run is all NaN (not
@@ -498,17 +511,17 @@ fn run_blocks(
     Ok(sort_failures(results, on_error)?.1)
 }
 
-/// One checked run into its block.
+/// One checked run into its block; returns the controller as the run left it.
 fn run_into(
     robot: &Robot,
     controller: &Controller,
     input: RunInput<'_>,
     out: Block<'_>,
-) -> Result<()> {
+) -> Result<Controller> {
     let start = input.start;
     let mut ctl = controller.clone();
     ctl.reset(&start.q0, &start.qd0);
-    match robot {
+    let done = match robot {
         // fixed-size joint vectors: the step unrolls over the two joints (the inner loop)
         Robot::TwoLink(arm) => simulate_into::<[f64; 2], _>(
             input,
@@ -524,7 +537,8 @@ fn run_into(
         Robot::Chain(_) => simulate_into::<Vec<f64>, _>(input, &mut ctl, out, |q, qd, tau, a| {
             robot.forward_dynamics_into(q, qd, tau, a)
         }),
-    }
+    };
+    done.map(|()| ctl)
 }
 
 /// A checked run's inputs, for the stepping loop.

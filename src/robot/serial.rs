@@ -228,6 +228,12 @@ impl SerialChain {
         })
     }
 
+    /// The same chain through its validating constructors (for decoded values).
+    pub fn revalidated(self) -> Result<Self> {
+        let joints = self.joints();
+        SerialChain::new(self.links, self.gravity)?.with_joints(joints)
+    }
+
     /// The chain with these joint attributes (one per link): armature, damping, stiffness
     /// and spring rest angle, finite, the first three >= 0.
     pub fn with_joints(mut self, joints: Vec<Joint>) -> Result<Self> {

@@ -8,11 +8,13 @@ use pyo3::types::PyTuple;
 use super::models::robot;
 use super::trajectory::PyTrajectory;
 use super::{decode, encode, per_joint};
+use crate::py::convert::real_matrix;
 use crate::py::convert::real_vec;
 use crate::py::errors::{DimensionError, InvalidValueError, NumericalError};
 use crate::robot::control::{
-    self, ComputedTorque, Controller, DobTracking, Passivity, Pd, Tracking,
+    self, AdaptivePassivity, ComputedTorque, Controller, DobTracking, Passivity, Pd, Tracking,
 };
+use crate::robot::regressor::PER_LINK;
 use crate::robot::{Robot, Trajectory};
 
 /// The interface shared by the tracking controllers: ``reset(q0, qd0)``, then
@@ -236,18 +238,29 @@ fn _controller_from_bytes<'py>(py: Python<'py>, bytes: &[u8]) -> PyResult<Bound<
             "controller: the trajectory's joints differ from the controller's",
         ));
     }
+    controller_object(py, inner, traj)
+}
+
+/// `inner` with its trajectory as an object of its Python class.
+pub(super) fn controller_object(
+    py: Python<'_>,
+    inner: Controller,
+    traj: Trajectory,
+) -> PyResult<Bound<'_, PyAny>> {
     let kind = match &inner {
         Controller::Dob(_) => 0,
         Controller::Passivity(_) => 1,
         Controller::ComputedTorque(_) => 2,
         Controller::Pd(_) => 3,
+        Controller::Adaptive(_) => 4,
     };
     let base = PyClassInitializer::from(PyController { inner, traj });
     Ok(match kind {
         0 => Bound::new(py, base.add_subclass(PyDobTracking))?.into_any(),
         1 => Bound::new(py, base.add_subclass(PyPassivity))?.into_any(),
         2 => Bound::new(py, base.add_subclass(PyComputedTorque))?.into_any(),
-        _ => Bound::new(py, base.add_subclass(PyPd))?.into_any(),
+        3 => Bound::new(py, base.add_subclass(PyPd))?.into_any(),
+        _ => Bound::new(py, base.add_subclass(PyAdaptive))?.into_any(),
     })
 }
 
@@ -455,6 +468,132 @@ impl PyPd {
     }
 }
 
+/// The adaptive passivity-based controller of Slotine and Li (ref. [8] of the paper): the
+/// extension of section 4.4, the passivity controller of eq. (70) with a parameter update law
+/// that estimates the inertial parameters of ``M(q)``, ``C(q, qd) qd`` and ``G(q)``.
+///
+/// ``tau = Y(q, qd, qd_r, qdd_r) theta_hat + A qdd_r - K_d s`` and
+/// ``theta_hat' = -Gamma Y^T s``, with ``e = q - q_d``, ``qd_r = qd_d - Lambda e``,
+/// ``qdd_r = qdd_d - Lambda e_dot``, ``s = qd - qd_r``, ``Y`` the regressor of
+/// :meth:`SerialChain.regressor` and ``A`` the model's armature (known, not adapted).
+///
+/// Parameters
+/// ----------
+/// model : SerialChain or TwoLinkArm
+///     The model: its kinematics, gravity and armature are taken as known, its inertial
+///     parameters (:meth:`SerialChain.parameters`) are the initial estimate ``theta_hat(0)``.
+/// lam : float or array
+///     ``Lambda`` per joint, 1/s: the error ``e`` converges like ``e_dot = -Lambda e`` on
+///     ``s = 0``.
+/// K_d : float or array
+///     The gain on ``s`` per joint, N m s/rad.
+/// Gamma : float, (10 n,) array or (10 n, 10 n) array
+///     The adaptation gain: a scalar times the identity, a diagonal, or a symmetric positive
+///     definite matrix, in the units of ``theta`` squared per (N m s).
+/// trajectory : Trajectory
+///     The desired motion.
+/// dt : float
+///     Sampling time: the torque is held over each step and the update integrates the held
+///     ``-Gamma Y^T s`` exactly, ``theta_hat += -dt Gamma Y^T s``.
+///
+/// Notes
+/// -----
+/// With ``V = (s^T M s + theta_tilde^T Gamma^-1 theta_tilde) / 2`` and the skew-symmetry of
+/// ``Mdot - 2 C`` (the property the passivity argument of section 4.4 rests on),
+/// ``V' = -s^T K_d s``: ``s`` and so ``e`` converge to zero. ``theta_hat`` converges to the
+/// truth only in the directions the trajectory excites; ``Y theta_hat`` converges to the
+/// torque along it. Disturbances outside the model (friction, loads) are not estimated: the
+/// feedback fights them and they bend ``theta_hat``, where the DOB controller estimates them
+/// (its tracking error does not change with a constant load; this one's grows).
+/// The sampled velocity feedback ``-K_d qd`` has a fast mode
+/// (:meth:`~TrackingController.fast_mode_gain`), which must stay below 2.
+///
+/// Examples
+/// --------
+/// The two-link arm with a model 30 % too light: the estimate learns the torque.
+///
+/// >>> from dobkit import robots
+/// >>> arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+/// >>> chain = arm.to_chain()
+/// >>> guess = chain.from_parameters(0.7 * chain.parameters())
+/// >>> traj = robots.Trajectory.sinusoid(c=[0.0, 0.0], a=[0.8, 0.6], w=[2.0, 3.1])
+/// >>> ctl = robots.AdaptivePassivityController(
+/// ...     model=guess, lam=10.0, K_d=5.0, Gamma=2.0, trajectory=traj, dt=1e-3
+/// ... )
+/// >>> run = robots.simulate(arm, ctl, t_final=20.0, dt=1e-3)
+/// >>> bool(np.abs(run["e"][:, -2000:]).max() < 0.1 * np.abs(run["e"][:, :2000]).max())
+/// True
+#[pyclass(extends = PyController, module = "dobkit._core", name = "AdaptivePassivityController")]
+pub struct PyAdaptive;
+
+impl PyAdaptive {
+    fn inner(slf: &PyRef<'_, Self>) -> AdaptivePassivity {
+        match &slf.as_super().inner {
+            Controller::Adaptive(c) => c.clone(),
+            _ => unreachable!("an AdaptivePassivityController holds the adaptive controller"),
+        }
+    }
+}
+
+#[pymethods]
+impl PyAdaptive {
+    #[new]
+    #[pyo3(signature = (model, lam, K_d, Gamma, trajectory, *, dt))]
+    #[allow(non_snake_case)]
+    fn new(
+        model: &Bound<'_, PyAny>,
+        lam: &Bound<'_, PyAny>,
+        K_d: &Bound<'_, PyAny>,
+        Gamma: &Bound<'_, PyAny>,
+        trajectory: &PyTrajectory,
+        dt: f64,
+    ) -> PyResult<PyClassInitializer<Self>> {
+        let chain = match robot(model)? {
+            Robot::Chain(c) => c,
+            Robot::TwoLink(a) => a.to_chain()?,
+        };
+        let n = chain.n_joints();
+        let p = PER_LINK * n;
+        let g = real_matrix(Gamma, "Gamma")?;
+        let gamma: Vec<f64> = match g.shape() {
+            (1, 1) => (0..p * p).map(|k| if k % (p + 1) == 0 { g[(0, 0)] } else { 0.0 }).collect(),
+            (1, m) if m == p => (0..p * p).map(|k| if k % (p + 1) == 0 { g[(0, k / p)] } else { 0.0 }).collect(),
+            (r, c) if r == p && c == p => g.transpose().as_slice().to_vec(),
+            shape => {
+                return Err(DimensionError::new_err(format!(
+                    "Gamma: expected a scalar, {p} diagonal entries or a {p} x {p} matrix (10 parameters per link), got shape {shape:?}"
+                )))
+            }
+        };
+        let c = AdaptivePassivity::new(
+            chain,
+            per_joint(lam, n, "lam")?,
+            per_joint(K_d, n, "K_d")?,
+            gamma,
+            dt,
+        )?;
+        Ok(
+            PyClassInitializer::from(PyController::with(Controller::Adaptive(c), trajectory)?)
+                .add_subclass(Self),
+        )
+    }
+
+    /// The current parameter estimate ``theta_hat`` (``10 n``, the order of
+    /// :meth:`SerialChain.parameters`); the model's parameters after :meth:`reset`.
+    #[getter]
+    fn theta_hat<'py>(slf: PyRef<'py, Self>) -> Bound<'py, PyArray1<f64>> {
+        let v = Self::inner(&slf).theta_hat;
+        PyArray1::from_vec(slf.py(), v)
+    }
+
+    /// The model the controller started from (its parameters are ``theta_hat(0)``).
+    #[getter]
+    fn model(slf: PyRef<'_, Self>) -> PyResult<Py<PyAny>> {
+        let chain = Self::inner(&slf).model;
+        super::models::chain_object(slf.py(), chain).map(|c| c.into_any())
+    }
+}
+
 /// The passivity controller equal to ``dob`` (section 4.4), sampled: ``K_v`` the DOB's velocity
 /// gain ``Mbar (1 - e^(-dt/tau)) / dt`` (eq. 69's ``Mbar/tau`` as ``dt -> 0``), a forward-Euler
 /// ``qd_r`` integrator, and the initial ``qd_r`` that makes
@@ -499,6 +638,7 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyPassivity>()?;
     m.add_class::<PyComputedTorque>()?;
     m.add_class::<PyPd>()?;
+    m.add_class::<PyAdaptive>()?;
     m.add_function(wrap_pyfunction!(equivalent_passivity, m)?)?;
     Ok(())
 }

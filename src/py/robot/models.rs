@@ -360,7 +360,7 @@ pub struct PySerialChain {
 type Rows<'py> = Bound<'py, PyArray2<f64>>;
 
 /// `chain` as a Python :class:`SerialChain`.
-fn chain_object(py: Python<'_>, chain: SerialChain) -> PyResult<Py<PySerialChain>> {
+pub(super) fn chain_object(py: Python<'_>, chain: SerialChain) -> PyResult<Py<PySerialChain>> {
     let init = PyClassInitializer::from(PyRobot {
         inner: Robot::Chain(chain.clone()),
     })

@@ -4,7 +4,7 @@ use numpy::{PyArray1, PyArray3, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use super::controllers::PyController;
+use super::controllers::{controller_object, PyController};
 use super::models::robot;
 use super::per_joint;
 use super::trajectory::PyTrajectory;
@@ -166,7 +166,9 @@ fn run_dict(
 ///     (those of ``signals``). The extension's own function returns them as a dict, which
 ///     :func:`dobkit.robots.simulate` wraps.
 ///     ``d_hat`` has Fig. 2's sign (the DOB's plant sees ``u + d_in``): a load ``d`` of eq.
-///     (63) is estimated as ``-d``.
+///     (63) is estimated as ``-d``. ``controller`` is a copy of the controller as the run left
+///     it (an adaptive controller's ``theta_hat``, a DOB's filter state); the controller given
+///     is not changed.
 ///
 /// Examples
 /// --------
@@ -219,13 +221,17 @@ pub(crate) fn simulate<'py>(
         record,
     };
     let spec = run_spec(n, &traj, &options)?;
-    let ctl = controller.inner.clone();
+    let (ctl, ctl_traj) = (controller.inner.clone(), controller.traj.clone());
     // The run works on a copy: release the borrow, so that another thread may reset or step
     // the controller meanwhile (it used to raise "Already borrowed").
     drop(controller);
     let steps = run_steps(t_final, dt);
-    let run = interruptible(py, steps, |stop| run::run(&r, &ctl, &traj, dt, &spec, stop))??;
-    run_dict(py, run, record, false)
+    let (run, last) = interruptible(py, steps, |stop| {
+        run::run_final(&r, &ctl, &traj, dt, &spec, stop)
+    })??;
+    let d = run_dict(py, run, record, false)?;
+    d.set_item("controller", controller_object(py, last, ctl_traj)?)?;
+    Ok(d)
 }
 
 /// Many closed-loop runs in parallel in Rust (rayon, GIL released): one per

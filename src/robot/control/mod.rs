@@ -32,11 +32,13 @@
 // Index loops over joint vectors and row-major matrices read as the equations they implement.
 #![allow(clippy::needless_range_loop)]
 
+mod adaptive;
 mod baselines;
 mod dob;
 mod passivity;
 mod tracking;
 
+pub use adaptive::AdaptivePassivity;
 pub use baselines::{ComputedTorque, Pd};
 pub use dob::DobTracking;
 pub use passivity::{equivalent_passivity, Passivity};
@@ -138,6 +140,7 @@ impl Controller {
         let (k, dt) = match self {
             Controller::Dob(c) => (&c.kv, c.dt),
             Controller::Passivity(c) => (&c.kv, c.dt),
+            Controller::Adaptive(c) => (&c.kd, c.dt),
             Controller::ComputedTorque(_) | Controller::Pd(_) => return Ok(None),
         };
         if robot.n_joints() != k.len() {
@@ -162,6 +165,8 @@ pub enum Controller {
     ComputedTorque(ComputedTorque),
     /// PD.
     Pd(Pd),
+    /// The Slotine-Li adaptive passivity controller.
+    Adaptive(AdaptivePassivity),
 }
 
 impl Controller {
@@ -204,6 +209,7 @@ impl Controller {
                 c.model.revalidated()?,
             )?),
             Controller::Pd(c) => Controller::Pd(Pd::new(c.kp, c.kd, model(c.model)?)?),
+            Controller::Adaptive(c) => Controller::Adaptive(c.revalidated()?),
         })
     }
 
@@ -214,6 +220,7 @@ impl Controller {
             Controller::Passivity(c) => c.kv.len(),
             Controller::ComputedTorque(c) => c.gains.zeta.len(),
             Controller::Pd(c) => c.kp.len(),
+            Controller::Adaptive(c) => c.kd.len(),
         }
     }
 
@@ -222,6 +229,7 @@ impl Controller {
         match self {
             Controller::Dob(c) => c.reset(qd0),
             Controller::Passivity(c) => c.reset(qd0),
+            Controller::Adaptive(c) => c.reset(),
             Controller::ComputedTorque(_) | Controller::Pd(_) => {}
         }
     }
@@ -234,6 +242,7 @@ impl Controller {
             Controller::Passivity(c) => c.step_into(s, u),
             Controller::ComputedTorque(c) => c.step_into(s, u),
             Controller::Pd(c) => c.step_into(s, u),
+            Controller::Adaptive(c) => c.step_into(s, u),
         }
     }
 
@@ -260,6 +269,7 @@ impl Controller {
         match self {
             Controller::Dob(c) => Some(c.dt),
             Controller::Passivity(c) => Some(c.dt),
+            Controller::Adaptive(c) => Some(c.dt),
             Controller::ComputedTorque(_) | Controller::Pd(_) => None,
         }
     }
