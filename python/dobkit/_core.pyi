@@ -1854,6 +1854,24 @@ class DobTrackingController(TrackingController):
         required (the filter must be sampled at least once per time constant). It is not
         enough for a stable sampled loop on a coupled robot: check
         :meth:`~TrackingController.fast_mode_gain` ``< 2`` along the motion.
+    F1, F2 : transfer function or one per joint, optional
+        Instead of ``zeta``, ``lam``: the general linear law of eq. (73),
+        ``u_a = F1^-1(s) e + F2^-1(s) q_d`` (continuous time; ``F2`` defaults to ``1/s^2``,
+        the feedforward ``qdd_d``). See Notes.
+
+    Notes
+    -----
+    Eq. (73) as built (derived; the paper's "strictly proper and stable" is not met by eq.
+    (71) itself, whose ``F2 = 1/s^2``): with the DOB working, ``(s^2 - F1^-1) e = (F2^-1 -
+    s^2) q_d``, so with ``F1^-1 = n1/d1`` the roots of ``s^2 d1 - n1`` must be in the open
+    left half plane. The same condition makes the passivity form of eq. (70) (which holds for
+    any ``u_a``) give a bounded error, ``e = s d1/(s^2 d1 - n1) e_v + ...``; a law that fails
+    it (e.g. ``F1^-1 = -k``, poles ``+-j sqrt(k)``) is refused, naming the pole. ``F1^-1`` may
+    use ``e`` and ``e_dot`` (``F1`` of relative degree at most 1), ``F2^-1`` up to ``qdd_d``,
+    and the poles of ``F2^-1`` must be stable. Eq. (71) is ``F1 = -1/(2 zeta lam s +
+    lam^2)``, ``F2 = 1/s^2``. Sampled: the polynomial parts act on the sampled ``e``,
+    ``e_dot`` and the exact ``q_d``, ``qd_d``, ``qdd_d``; the strictly proper rest is a filter
+    stepped by zero-order hold, like the DOB filter.
 
     Examples
     --------
@@ -1868,17 +1886,29 @@ class DobTrackingController(TrackingController):
     (2, 500)
     >>> bool(np.abs(run["e"]).max() < 0.03)
     True
+
+    Eq. (71) written as eq. (73) gives the same run:
+
+    >>> F1 = dobkit.tf([-1.0], [2 * 1.0 * 20.0, 20.0**2])  # -1 / (2 zeta lam s + lam^2)
+    >>> general = robots.DobTrackingController(
+    ...     mbar=[0.1, 0.05], tau=0.01, F1=F1, trajectory=traj, dt=1e-3
+    ... )
+    >>> again = robots.simulate(arm, general, t_final=0.5, dt=1e-3)
+    >>> bool(np.abs(again["q"] - run["q"]).max() < 1e-12)
+    True
     """
     def __new__(
         cls,
         mbar: JointValues,
         tau: JointValues,
-        zeta: JointValues,
-        lam: JointValues,
-        trajectory: Trajectory,
+        zeta: JointValues | None = None,
+        lam: JointValues | None = None,
+        trajectory: Trajectory | None = None,
         *,
         model: TwoLinkArm | SerialChain | None = None,
         dt: float,
+        F1: SystemLike | list[SystemLike] | None = None,
+        F2: SystemLike | list[SystemLike] | None = None,
     ) -> DobTrackingController: ...
 
 @final
@@ -1887,7 +1917,9 @@ class PassivityController(TrackingController):
     ``u = M_hat qdd_r + C_hat qd_r + G_hat - K_v (qd - qd_r)``, ``qd_r' = qdd_r``.
 
     Build the one equal to a DOB controller with :func:`equivalent_passivity`; constructed
-    directly, its integrator takes forward-Euler steps of ``dt``.
+    directly, its integrator takes forward-Euler steps of ``dt``. ``qdd_r = u_a`` is the
+    tracking law of eq. (71) (``zeta``, ``lam``) or of eq. (73) (``F1``, ``F2``, as for
+    :class:`DobTrackingController`): the equivalence of section 4.4 holds for either.
 
     Examples
     --------
@@ -1908,19 +1940,23 @@ class PassivityController(TrackingController):
     def __new__(
         cls,
         Kv: JointValues,
-        zeta: JointValues,
-        lam: JointValues,
-        trajectory: Trajectory,
+        zeta: JointValues | None = None,
+        lam: JointValues | None = None,
+        trajectory: Trajectory | None = None,
         *,
         mbar: JointValues,
         model: TwoLinkArm | SerialChain | None = None,
         dt: float,
+        F1: SystemLike | list[SystemLike] | None = None,
+        F2: SystemLike | list[SystemLike] | None = None,
     ) -> PassivityController: ...
 
 @final
 class ComputedTorqueController(TrackingController):
     """Computed torque without a DOB: ``u = M_hat u_a + C_hat qd + G_hat`` with the tracking law
-    of eq. (71) as ``u_a`` (the baseline the DOB is measured against).
+    of eq. (71) (``zeta``, ``lam``) or eq. (73) (``F1``, ``F2`` and the sampling time ``dt``
+    of their filters, as for :class:`DobTrackingController`) as ``u_a``: the baseline the DOB
+    is measured against.
 
     Examples
     --------
@@ -1936,11 +1972,14 @@ class ComputedTorqueController(TrackingController):
     """
     def __new__(
         cls,
-        zeta: JointValues,
-        lam: JointValues,
-        trajectory: Trajectory,
+        zeta: JointValues | None = None,
+        lam: JointValues | None = None,
+        trajectory: Trajectory | None = None,
         *,
         model: TwoLinkArm | SerialChain,
+        F1: SystemLike | list[SystemLike] | None = None,
+        F2: SystemLike | list[SystemLike] | None = None,
+        dt: float | None = None,
     ) -> ComputedTorqueController: ...
 
 @final
@@ -2038,7 +2077,8 @@ class AdaptivePassivityController(TrackingController):
     @property
     def theta_hat(self) -> npt.NDArray[np.float64]:
         """The current parameter estimate ``theta_hat`` (``10 n``, the order of
-        :meth:`SerialChain.parameters`); the model's parameters after :meth:`reset`.
+        :meth:`SerialChain.parameters`); the model's parameters after
+        :meth:`~TrackingController.reset`.
         """
 
     @property

@@ -11,11 +11,14 @@ use super::{decode, encode, per_joint};
 use crate::py::convert::real_matrix;
 use crate::py::convert::real_vec;
 use crate::py::errors::{DimensionError, InvalidValueError, NumericalError};
+use crate::py::lti::system_tf;
 use crate::robot::control::{
     self, AdaptivePassivity, ComputedTorque, Controller, DobTracking, Passivity, Pd, Tracking,
 };
 use crate::robot::regressor::PER_LINK;
 use crate::robot::{Robot, Trajectory};
+use crate::tf::TransferFunction;
+use pyo3::exceptions::PyTypeError;
 
 /// The interface shared by the tracking controllers: ``reset(q0, qd0)``, then
 /// ``step(t, q, qd) -> tau`` once per sample, the desired trajectory evaluated at ``t``.
@@ -264,11 +267,92 @@ pub(super) fn controller_object(
     })
 }
 
-fn gains(zeta: &Bound<'_, PyAny>, lam: &Bound<'_, PyAny>, n: usize) -> PyResult<Tracking> {
-    Ok(Tracking::new(
-        per_joint(zeta, n, "zeta")?,
-        per_joint(lam, n, "lam")?,
-    )?)
+/// One transfer function for every joint, or one per joint, as descending `[num, den]`
+/// pairs; continuous time (dobkit samples the law at the controller's `dt`).
+fn per_joint_tf(obj: &Bound<'_, PyAny>, n: usize, what: &str) -> PyResult<Vec<[Vec<f64>; 2]>> {
+    let pair = |g: TransferFunction, name: String| -> PyResult<[Vec<f64>; 2]> {
+        if g.is_discrete() {
+            return Err(InvalidValueError::new_err(format!(
+                "{name} must be a continuous-time transfer function: dobkit samples eq. (73) at the controller's dt"
+            )));
+        }
+        Ok([g.num().to_descending(), g.den().to_descending()])
+    };
+    if let Ok(g) = system_tf(obj) {
+        let one = pair(g, what.to_string())?;
+        return Ok(vec![one; n]);
+    }
+    let items: Vec<Bound<'_, PyAny>> = match obj.try_iter() {
+        Ok(it) => it.collect::<PyResult<_>>()?,
+        Err(_) => {
+            return Err(PyTypeError::new_err(format!(
+                "{what}: expected a transfer function or one per joint, got {}",
+                obj.get_type().name()?
+            )))
+        }
+    };
+    if items.len() != n {
+        return Err(DimensionError::new_err(format!(
+            "{what}: expected one transfer function or {n} (one per joint), got {}",
+            items.len()
+        )));
+    }
+    items
+        .iter()
+        .enumerate()
+        .map(|(i, item)| pair(system_tf(item)?, format!("{what}[{i}]")))
+        .collect()
+}
+
+/// The tracking law: eq. (71) from `zeta`, `lam`, or eq. (73) from `F1` (and `F2`, by
+/// default `1/s^2`: the exact feedforward `qdd_d`), sampled at `dt`.
+fn tracking_law<'py>(
+    zeta: Option<&Bound<'py, PyAny>>,
+    lam: Option<&Bound<'py, PyAny>>,
+    f1: Option<&Bound<'py, PyAny>>,
+    f2: Option<&Bound<'py, PyAny>>,
+    n: usize,
+    dt: Option<f64>,
+) -> PyResult<Tracking> {
+    let some = |o: Option<&Bound<'py, PyAny>>| o.filter(|v| !v.is_none()).cloned();
+    match (some(zeta), some(lam), some(f1), some(f2)) {
+        (Some(z), Some(l), None, None) => Ok(Tracking::new(
+            per_joint(&z, n, "zeta")?,
+            per_joint(&l, n, "lam")?,
+        )?),
+        (None, None, Some(f1), f2) => {
+            let dt = dt.ok_or_else(|| {
+                InvalidValueError::new_err("eq. (73): F1's filters need the sampling time dt")
+            })?;
+            let f2 = match f2 {
+                Some(f) => per_joint_tf(&f, n, "F2")?,
+                None => vec![[vec![1.0], vec![1.0, 0.0, 0.0]]; n],
+            };
+            Ok(Tracking::linear(per_joint_tf(&f1, n, "F1")?, f2, dt)?)
+        }
+        (None, None, None, Some(_)) => Err(InvalidValueError::new_err(
+            "F2 without F1: eq. (73) needs F1 (F2 defaults to 1/s^2)",
+        )),
+        (z, l, None, None) => Err(InvalidValueError::new_err(format!(
+            "the tracking law needs zeta and lam (eq. 71) or F1 (eq. 73); missing {}",
+            if z.is_none() && l.is_none() {
+                "both zeta and lam"
+            } else if z.is_none() {
+                "zeta"
+            } else {
+                "lam"
+            }
+        ))),
+        _ => Err(InvalidValueError::new_err(
+            "give either zeta and lam (eq. 71) or F1 and F2 (eq. 73), not both",
+        )),
+    }
+}
+
+fn required<'a, 'py>(
+    trajectory: Option<&'a PyRef<'py, PyTrajectory>>,
+) -> PyResult<&'a PyRef<'py, PyTrajectory>> {
+    trajectory.ok_or_else(|| PyTypeError::new_err("missing required argument 'trajectory'"))
 }
 
 fn model(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Robot>> {
@@ -295,6 +379,24 @@ fn model(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Robot>> {
 ///     required (the filter must be sampled at least once per time constant). It is not
 ///     enough for a stable sampled loop on a coupled robot: check
 ///     :meth:`~TrackingController.fast_mode_gain` ``< 2`` along the motion.
+/// F1, F2 : transfer function or one per joint, optional
+///     Instead of ``zeta``, ``lam``: the general linear law of eq. (73),
+///     ``u_a = F1^-1(s) e + F2^-1(s) q_d`` (continuous time; ``F2`` defaults to ``1/s^2``,
+///     the feedforward ``qdd_d``). See Notes.
+///
+/// Notes
+/// -----
+/// Eq. (73) as built (derived; the paper's "strictly proper and stable" is not met by eq.
+/// (71) itself, whose ``F2 = 1/s^2``): with the DOB working, ``(s^2 - F1^-1) e = (F2^-1 -
+/// s^2) q_d``, so with ``F1^-1 = n1/d1`` the roots of ``s^2 d1 - n1`` must be in the open
+/// left half plane. The same condition makes the passivity form of eq. (70) (which holds for
+/// any ``u_a``) give a bounded error, ``e = s d1/(s^2 d1 - n1) e_v + ...``; a law that fails
+/// it (e.g. ``F1^-1 = -k``, poles ``+-j sqrt(k)``) is refused, naming the pole. ``F1^-1`` may
+/// use ``e`` and ``e_dot`` (``F1`` of relative degree at most 1), ``F2^-1`` up to ``qdd_d``,
+/// and the poles of ``F2^-1`` must be stable. Eq. (71) is ``F1 = -1/(2 zeta lam s +
+/// lam^2)``, ``F2 = 1/s^2``. Sampled: the polynomial parts act on the sampled ``e``,
+/// ``e_dot`` and the exact ``q_d``, ``qd_d``, ``qdd_d``; the strictly proper rest is a filter
+/// stepped by zero-order hold, like the DOB filter.
 ///
 /// Examples
 /// --------
@@ -309,27 +411,42 @@ fn model(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Robot>> {
 /// (2, 500)
 /// >>> bool(np.abs(run["e"]).max() < 0.03)
 /// True
+///
+/// Eq. (71) written as eq. (73) gives the same run:
+///
+/// >>> F1 = dobkit.tf([-1.0], [2 * 1.0 * 20.0, 20.0**2])  # -1 / (2 zeta lam s + lam^2)
+/// >>> general = robots.DobTrackingController(
+/// ...     mbar=[0.1, 0.05], tau=0.01, F1=F1, trajectory=traj, dt=1e-3
+/// ... )
+/// >>> again = robots.simulate(arm, general, t_final=0.5, dt=1e-3)
+/// >>> bool(np.abs(again["q"] - run["q"]).max() < 1e-12)
+/// True
 #[pyclass(extends = PyController, module = "dobkit._core", name = "DobTrackingController")]
 pub struct PyDobTracking;
 
 #[pymethods]
 impl PyDobTracking {
     #[new]
-    #[pyo3(signature = (mbar, tau, zeta, lam, trajectory, *, model = None, dt))]
+    #[pyo3(signature = (mbar, tau, zeta = None, lam = None, trajectory = None, *, model = None, dt,
+                        F1 = None, F2 = None))]
+    #[allow(non_snake_case, clippy::too_many_arguments)]
     fn new(
         mbar: &Bound<'_, PyAny>,
         tau: &Bound<'_, PyAny>,
-        zeta: &Bound<'_, PyAny>,
-        lam: &Bound<'_, PyAny>,
-        trajectory: &PyTrajectory,
+        zeta: Option<&Bound<'_, PyAny>>,
+        lam: Option<&Bound<'_, PyAny>>,
+        trajectory: Option<PyRef<'_, PyTrajectory>>,
         model: Option<&Bound<'_, PyAny>>,
         dt: f64,
+        F1: Option<&Bound<'_, PyAny>>,
+        F2: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<PyClassInitializer<Self>> {
+        let trajectory = required(trajectory.as_ref())?;
         let n = trajectory.inner.n_joints();
         let c = DobTracking::new(
             per_joint(mbar, n, "mbar")?,
             per_joint(tau, n, "tau")?,
-            gains(zeta, lam, n)?,
+            tracking_law(zeta, lam, F1, F2, n, Some(dt))?,
             self::model(model)?,
             dt,
         )?;
@@ -344,7 +461,9 @@ impl PyDobTracking {
 /// ``u = M_hat qdd_r + C_hat qd_r + G_hat - K_v (qd - qd_r)``, ``qd_r' = qdd_r``.
 ///
 /// Build the one equal to a DOB controller with :func:`equivalent_passivity`; constructed
-/// directly, its integrator takes forward-Euler steps of ``dt``.
+/// directly, its integrator takes forward-Euler steps of ``dt``. ``qdd_r = u_a`` is the
+/// tracking law of eq. (71) (``zeta``, ``lam``) or of eq. (73) (``F1``, ``F2``, as for
+/// :class:`DobTrackingController`): the equivalence of section 4.4 holds for either.
 ///
 /// Examples
 /// --------
@@ -367,21 +486,25 @@ pub struct PyPassivity;
 #[pymethods]
 impl PyPassivity {
     #[new]
-    #[pyo3(signature = (Kv, zeta, lam, trajectory, *, mbar, model = None, dt))]
+    #[pyo3(signature = (Kv, zeta = None, lam = None, trajectory = None, *, mbar, model = None, dt,
+                        F1 = None, F2 = None))]
     #[allow(non_snake_case, clippy::too_many_arguments)]
     fn new(
         Kv: &Bound<'_, PyAny>,
-        zeta: &Bound<'_, PyAny>,
-        lam: &Bound<'_, PyAny>,
-        trajectory: &PyTrajectory,
+        zeta: Option<&Bound<'_, PyAny>>,
+        lam: Option<&Bound<'_, PyAny>>,
+        trajectory: Option<PyRef<'_, PyTrajectory>>,
         mbar: &Bound<'_, PyAny>,
         model: Option<&Bound<'_, PyAny>>,
         dt: f64,
+        F1: Option<&Bound<'_, PyAny>>,
+        F2: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<PyClassInitializer<Self>> {
+        let trajectory = required(trajectory.as_ref())?;
         let n = trajectory.inner.n_joints();
         let c = Passivity::new(
             per_joint(Kv, n, "Kv")?,
-            gains(zeta, lam, n)?,
+            tracking_law(zeta, lam, F1, F2, n, Some(dt))?,
             self::model(model)?,
             per_joint(mbar, n, "mbar")?,
             dt,
@@ -394,7 +517,9 @@ impl PyPassivity {
 }
 
 /// Computed torque without a DOB: ``u = M_hat u_a + C_hat qd + G_hat`` with the tracking law
-/// of eq. (71) as ``u_a`` (the baseline the DOB is measured against).
+/// of eq. (71) (``zeta``, ``lam``) or eq. (73) (``F1``, ``F2`` and the sampling time ``dt``
+/// of their filters, as for :class:`DobTrackingController`) as ``u_a``: the baseline the DOB
+/// is measured against.
 ///
 /// Examples
 /// --------
@@ -413,15 +538,21 @@ pub struct PyComputedTorque;
 #[pymethods]
 impl PyComputedTorque {
     #[new]
-    #[pyo3(signature = (zeta, lam, trajectory, *, model))]
+    #[pyo3(signature = (zeta = None, lam = None, trajectory = None, *, model, F1 = None, F2 = None,
+                        dt = None))]
+    #[allow(non_snake_case)]
     fn new(
-        zeta: &Bound<'_, PyAny>,
-        lam: &Bound<'_, PyAny>,
-        trajectory: &PyTrajectory,
+        zeta: Option<&Bound<'_, PyAny>>,
+        lam: Option<&Bound<'_, PyAny>>,
+        trajectory: Option<PyRef<'_, PyTrajectory>>,
         model: &Bound<'_, PyAny>,
+        F1: Option<&Bound<'_, PyAny>>,
+        F2: Option<&Bound<'_, PyAny>>,
+        dt: Option<f64>,
     ) -> PyResult<PyClassInitializer<Self>> {
+        let trajectory = required(trajectory.as_ref())?;
         let n = trajectory.inner.n_joints();
-        let c = ComputedTorque::new(gains(zeta, lam, n)?, robot(model)?)?;
+        let c = ComputedTorque::new(tracking_law(zeta, lam, F1, F2, n, dt)?, robot(model)?)?;
         Ok(PyClassInitializer::from(PyController::with(
             Controller::ComputedTorque(c),
             trajectory,
@@ -579,7 +710,8 @@ impl PyAdaptive {
     }
 
     /// The current parameter estimate ``theta_hat`` (``10 n``, the order of
-    /// :meth:`SerialChain.parameters`); the model's parameters after :meth:`reset`.
+    /// :meth:`SerialChain.parameters`); the model's parameters after
+    /// :meth:`~TrackingController.reset`.
     #[getter]
     fn theta_hat<'py>(slf: PyRef<'py, Self>) -> Bound<'py, PyArray1<f64>> {
         let v = Self::inner(&slf).theta_hat;

@@ -9,7 +9,7 @@ use crate::error::{check_finite, Error, Result};
 use crate::robot::model::Robot;
 
 /// Computed torque without a DOB: `u = M_hat u_a + C_hat qd + G_hat` with the tracking law of
-/// eq. (71) as `u_a`.
+/// eq. (71) or (73) as `u_a`.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ComputedTorque {
     /// Tracking gains.
@@ -22,7 +22,7 @@ pub struct ComputedTorque {
 impl ComputedTorque {
     /// A computed-torque controller for `model`.
     pub fn new(gains: Tracking, model: Robot) -> Result<Self> {
-        let n = gains.zeta.len();
+        let n = gains.n_joints();
         check_model(Some(&model), n)?;
         Ok(Self {
             gains,

@@ -5,7 +5,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::tracking::{tracking_feedforward, Tracking, Work};
-use super::{check_dt, check_model, positive, same_len, Sample};
+use super::{check_dt, check_law, check_model, positive, same_len, Sample};
 use crate::error::{Error, Result};
 use crate::robot::model::Robot;
 
@@ -16,7 +16,7 @@ pub struct DobTracking {
     pub mbar: Vec<f64>,
     /// `tau` of eq. (67).
     pub tau: Vec<f64>,
-    /// Tracking gains of eq. (71).
+    /// The tracking law, eq. (71) or (73).
     pub gains: Tracking,
     /// Estimated model for the feedforward of eq. (66); `None` is the Remark of section 4.4.
     pub model: Option<Robot>,
@@ -48,10 +48,12 @@ impl DobTracking {
         dt: f64,
     ) -> Result<Self> {
         let n = mbar.len();
-        same_len(n, &[("tau", &tau), ("zeta", &gains.zeta)])?;
+        same_len(n, &[("tau", &tau)])?;
+        check_law(&gains, n)?;
         positive("mbar", &mbar)?;
         positive("tau", &tau)?;
         check_dt(dt)?;
+        gains.check_dt(dt)?;
         if let Some(i) = tau.iter().position(|t| dt > *t) {
             return Err(Error::InvalidValue(format!(
                 "dt = {dt} exceeds the DOB filter's tau[{i}] = {}: the filter must be sampled at least once per time constant (dt <= tau)",
@@ -80,6 +82,7 @@ impl DobTracking {
     /// Starts at rest relative to the measured velocity: `qd_r = qd0`, `x_f = c qd0`
     /// (no initial disturbance estimate: `d_hat(0) = 0`).
     pub fn reset(&mut self, qd0: &[f64]) {
+        self.gains.reset();
         self.qd_r = qd0.to_vec();
         self.x_f = (0..qd0.len()).map(|i| self.kv[i] * qd0[i]).collect();
         self.d_hat = vec![0.0; qd0.len()];
@@ -90,7 +93,7 @@ impl DobTracking {
     pub fn step_into(&mut self, s: Sample<'_>, u: &mut [f64]) -> Result<()> {
         let w = &mut self.work;
         let model = self.model.as_ref();
-        tracking_feedforward(&self.gains, model, &self.mbar, &self.qd_r, s, w, u)?;
+        tracking_feedforward(&mut self.gains, model, &self.mbar, &self.qd_r, s, w, u)?;
         let (q, qd) = (s.q, s.qd);
         for i in 0..q.len() {
             let d_hat = self.kv[i] * qd[i] - self.x_f[i];

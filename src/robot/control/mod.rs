@@ -35,6 +35,7 @@
 mod adaptive;
 mod baselines;
 mod dob;
+mod linear_law;
 mod passivity;
 mod tracking;
 
@@ -42,7 +43,7 @@ pub use adaptive::AdaptivePassivity;
 pub use baselines::{ComputedTorque, Pd};
 pub use dob::DobTracking;
 pub use passivity::{equivalent_passivity, Passivity};
-pub use tracking::Tracking;
+pub use tracking::{JointLaw, Tracking};
 
 use crate::error::{check_finite, Error, Result};
 use crate::robot::model::Robot;
@@ -81,6 +82,17 @@ pub struct Sample<'a> {
     pub qd: &'a [f64],
     /// Desired positions, velocities and accelerations.
     pub desired: (&'a [f64], &'a [f64], &'a [f64]),
+}
+
+/// A controller's tracking law must have its joint count.
+pub(super) fn check_law(law: &Tracking, n: usize) -> Result<()> {
+    if law.n_joints() != n {
+        return Err(Error::Dimension(format!(
+            "the tracking law has {} joints, the controller {n}",
+            law.n_joints()
+        )));
+    }
+    Ok(())
 }
 
 /// A controller's model must have its joint count.
@@ -185,7 +197,7 @@ impl Controller {
             check_finite(name, &v)?;
             Ok(v)
         };
-        let gains = |g: Tracking| Tracking::new(g.zeta, g.lam);
+        let gains = Tracking::revalidated;
         let model = |m: Option<Robot>| m.map(Robot::revalidated).transpose();
         Ok(match self {
             Controller::Dob(c) => {
@@ -218,7 +230,7 @@ impl Controller {
         match self {
             Controller::Dob(c) => c.mbar.len(),
             Controller::Passivity(c) => c.kv.len(),
-            Controller::ComputedTorque(c) => c.gains.zeta.len(),
+            Controller::ComputedTorque(c) => c.gains.n_joints(),
             Controller::Pd(c) => c.kp.len(),
             Controller::Adaptive(c) => c.kd.len(),
         }
@@ -230,7 +242,8 @@ impl Controller {
             Controller::Dob(c) => c.reset(qd0),
             Controller::Passivity(c) => c.reset(qd0),
             Controller::Adaptive(c) => c.reset(),
-            Controller::ComputedTorque(_) | Controller::Pd(_) => {}
+            Controller::ComputedTorque(c) => c.gains.reset(),
+            Controller::Pd(_) => {}
         }
     }
 
@@ -270,7 +283,8 @@ impl Controller {
             Controller::Dob(c) => Some(c.dt),
             Controller::Passivity(c) => Some(c.dt),
             Controller::Adaptive(c) => Some(c.dt),
-            Controller::ComputedTorque(_) | Controller::Pd(_) => None,
+            Controller::ComputedTorque(c) => c.gains.dt(),
+            Controller::Pd(_) => None,
         }
     }
 

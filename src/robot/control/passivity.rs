@@ -6,7 +6,7 @@
 
 use super::dob::DobTracking;
 use super::tracking::{tracking_feedforward, Tracking, Work};
-use super::{check_dt, check_model, positive, same_len, Sample};
+use super::{check_dt, check_law, check_model, positive, same_len, Sample};
 use crate::error::Result;
 use crate::robot::model::Robot;
 
@@ -15,7 +15,7 @@ use crate::robot::model::Robot;
 pub struct Passivity {
     /// `K_v` (diagonal).
     pub kv: Vec<f64>,
-    /// Tracking gains of eq. (71).
+    /// The tracking law, eq. (71) or (73).
     pub gains: Tracking,
     /// Estimated model (`M_hat`, `C_hat`, `G_hat`); `None` uses `M_hat = mbar`, no C, G.
     pub model: Option<Robot>,
@@ -38,10 +38,12 @@ impl Passivity {
         dt: f64,
     ) -> Result<Self> {
         let n = kv.len();
-        same_len(n, &[("mbar", &mbar), ("zeta", &gains.zeta)])?;
+        same_len(n, &[("mbar", &mbar)])?;
+        check_law(&gains, n)?;
         positive("Kv", &kv)?;
         positive("mbar", &mbar)?;
         check_dt(dt)?;
+        gains.check_dt(dt)?;
         check_model(model.as_ref(), n)?;
         Ok(Self {
             kv,
@@ -56,6 +58,7 @@ impl Passivity {
 
     /// Starts with `qd_r = qd0`.
     pub fn reset(&mut self, qd0: &[f64]) {
+        self.gains.reset();
         self.qd_r = qd0.to_vec();
     }
 
@@ -64,7 +67,7 @@ impl Passivity {
     pub fn step_into(&mut self, s: Sample<'_>, u: &mut [f64]) -> Result<()> {
         let w = &mut self.work;
         let model = self.model.as_ref();
-        tracking_feedforward(&self.gains, model, &self.mbar, &self.qd_r, s, w, u)?;
+        tracking_feedforward(&mut self.gains, model, &self.mbar, &self.qd_r, s, w, u)?;
         let (q, qd) = (s.q, s.qd);
         let qdd_r = &w.u_a;
         for i in 0..q.len() {

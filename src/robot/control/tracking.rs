@@ -1,39 +1,120 @@
-//! The tracking law of eq. (71) and the model feedforward of eq. (66), shared by the
+//! The tracking laws of eqs. (71) and (73) and the model feedforward of eq. (66), shared by the
 //! controllers of section 4.
 
 // Index loops over joint vectors and row-major matrices read as the equations they implement.
 #![allow(clippy::needless_range_loop)]
 
+pub use super::linear_law::JointLaw;
 use super::{positive, same_len, Sample};
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::robot::model::Robot;
 
-/// Gains of the tracking law of eq. (71): damping `Z` and bandwidth `Lambda` per joint.
+/// The tracking law that makes `u_a = qdd_r`: eq. (71) or the general linear law of eq. (73).
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct Tracking {
-    /// `Z` of eq. (71).
-    pub zeta: Vec<f64>,
-    /// `Lambda` of eq. (71), rad/s.
-    pub lam: Vec<f64>,
+pub enum Tracking {
+    /// Eq. (71): damping `Z` and bandwidth `Lambda` (rad/s) per joint.
+    Eq71 { zeta: Vec<f64>, lam: Vec<f64> },
+    /// Eq. (73): one linear law per joint, its filters sampled every `dt`.
+    Eq73 { joints: Vec<JointLaw>, dt: f64 },
 }
 
 impl Tracking {
-    /// Validated gains (positive, finite, equal lengths).
+    /// Eq. (71), validated (positive, finite, equal lengths).
     pub fn new(zeta: Vec<f64>, lam: Vec<f64>) -> Result<Self> {
         same_len(zeta.len(), &[("lam", &lam)])?;
         positive("zeta", &zeta)?;
         positive("lam", &lam)?;
-        Ok(Self { zeta, lam })
+        Ok(Self::Eq71 { zeta, lam })
     }
 
-    /// `qdd_d - 2 Z Lambda (qd - qd_d) - Lambda^2 (q - q_d)` (eq. 71) into `out`.
+    /// Eq. (73) with `F_1`, `F_2` per joint (descending `[num, den]` pairs), sampled every
+    /// `dt` ([`JointLaw`]).
+    pub fn linear(f1: Vec<[Vec<f64>; 2]>, f2: Vec<[Vec<f64>; 2]>, dt: f64) -> Result<Self> {
+        if f1.len() != f2.len() || f1.is_empty() {
+            return Err(Error::Dimension(format!(
+                "eq. (73): {} F1 and {} F2 (one each per joint, at least one joint)",
+                f1.len(),
+                f2.len()
+            )));
+        }
+        super::check_dt(dt)?;
+        let joints = f1
+            .into_iter()
+            .zip(f2)
+            .enumerate()
+            .map(|(i, (a, b))| JointLaw::new(a, b, dt, i))
+            .collect::<Result<_>>()?;
+        Ok(Self::Eq73 { joints, dt })
+    }
+
+    /// The same law through its constructor, filter states carried over (decoded values).
+    pub fn revalidated(self) -> Result<Self> {
+        match self {
+            Self::Eq71 { zeta, lam } => Self::new(zeta, lam),
+            Self::Eq73 { joints, dt } => {
+                super::check_dt(dt)?;
+                let joints = joints
+                    .into_iter()
+                    .enumerate()
+                    .map(|(i, j)| j.revalidated(dt, i))
+                    .collect::<Result<_>>()?;
+                Ok(Self::Eq73 { joints, dt })
+            }
+        }
+    }
+
+    /// Number of joints.
+    pub fn n_joints(&self) -> usize {
+        match self {
+            Self::Eq71 { zeta, .. } => zeta.len(),
+            Self::Eq73 { joints, .. } => joints.len(),
+        }
+    }
+
+    /// The sampling time of eq. (73)'s filters; `None` for eq. (71), which has no state.
+    pub fn dt(&self) -> Option<f64> {
+        match self {
+            Self::Eq71 { .. } => None,
+            Self::Eq73 { dt, .. } => Some(*dt),
+        }
+    }
+
+    /// A controller sampled every `dt` may use this law (its filters' `dt`).
+    pub(super) fn check_dt(&self, dt: f64) -> Result<()> {
+        match self.dt() {
+            Some(t) if (t - dt).abs() > 1e-12 * dt => Err(Error::InvalidValue(format!(
+                "the tracking law's filters are sampled at dt = {t}, the controller at dt = {dt}"
+            ))),
+            _ => Ok(()),
+        }
+    }
+
+    /// The filters' states to zero for a new run.
+    pub fn reset(&mut self) {
+        if let Self::Eq73 { joints, .. } = self {
+            joints.iter_mut().for_each(JointLaw::reset);
+        }
+    }
+
+    /// `u_a = qdd_r` into `out`: eq. (71) `qdd_d - 2 Z Lambda (qd - qd_d) - Lambda^2 (q - q_d)`
+    /// or eq. (73), whose filters then take their step.
     #[inline(always)]
-    pub(super) fn law_into(&self, s: Sample<'_>, out: &mut [f64]) {
+    pub(super) fn law_into(&mut self, s: Sample<'_>, out: &mut [f64]) {
         let (q, qd, (q_d, qd_d, qdd_d)) = (s.q, s.qd, s.desired);
-        for i in 0..q.len() {
-            out[i] = qdd_d[i]
-                - 2.0 * self.zeta[i] * self.lam[i] * (qd[i] - qd_d[i])
-                - self.lam[i] * self.lam[i] * (q[i] - q_d[i]);
+        match self {
+            Self::Eq71 { zeta, lam } => {
+                for i in 0..q.len() {
+                    out[i] = qdd_d[i]
+                        - 2.0 * zeta[i] * lam[i] * (qd[i] - qd_d[i])
+                        - lam[i] * lam[i] * (q[i] - q_d[i]);
+                }
+            }
+            Self::Eq73 { joints, .. } => {
+                for i in 0..q.len() {
+                    out[i] =
+                        joints[i].step(q[i] - q_d[i], qd[i] - qd_d[i], (q_d[i], qd_d[i], qdd_d[i]));
+                }
+            }
         }
     }
 }
@@ -94,7 +175,7 @@ fn add_feedforward(
 /// and `u` = the feedforward of eq. (66) (zero without a model).
 #[inline(always)]
 pub(super) fn tracking_feedforward(
-    gains: &Tracking,
+    gains: &mut Tracking,
     model: Option<&Robot>,
     mbar: &[f64],
     qd_r: &[f64],
