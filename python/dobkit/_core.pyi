@@ -2121,6 +2121,7 @@ def simulate(
     integrator: Literal["rk4", "semi_implicit_euler"] = "rk4",
     torque_limit: JointValues | None = None,
     signals: str | Sequence[str] | None = None,
+    control: Literal["sampled", "continuous"] = "sampled",
 ) -> dict[str, npt.NDArray[np.float64]]:
     """Closed-loop run in Rust: the torque held over each step, the robot integrated by RK4 (or
     semi-implicit Euler).
@@ -2143,6 +2144,13 @@ def simulate(
     signals : sequence of str, optional
         The signals to return, of ``("q", "qd", "tau", "e", "d_hat")`` (all by default); a
         large batch that needs only the tracking errors asks for ``("e",)``.
+    control : {"sampled", "continuous"}
+        ``"sampled"`` (default): the controller runs every ``dt``, its torque held over the
+        step, as on a drive. ``"continuous"``: the controller unsampled, as in the paper's
+        analysis: its state (DOB ``x_f`` with ``x_f' = (Mbar/tau) u_a``, ``qd_r``, an adaptive
+        ``theta_hat``, the filters of eq. 73) is integrated with the robot's by RK4 and the
+        torque is evaluated at every stage (the controller's own ``dt`` does not enter; no
+        ``torque_limit``). The sampled runs converge to it at O(dt).
 
     Returns
     -------
@@ -2187,6 +2195,7 @@ def simulate_robots(
     threads: int | None = None,
     out: dict[str, npt.NDArray[np.float64]] | None = None,
     on_error: str = "raise",
+    control: Literal["sampled", "continuous"] = "sampled",
 ) -> dict[str, Any]:
     """Many closed-loop runs in parallel in Rust (rayon, GIL released): one per
     ``(robot, controller)`` pair, the same options for all. Returns the arrays of

@@ -13,7 +13,7 @@ use std::mem::MaybeUninit;
 
 use crate::error::{check_finite, Error, Result};
 use crate::exec::{sort_failures, Failures, OnError, Stop};
-use crate::ode::{JointVec, Mechanical, Vector};
+use crate::ode::{JointVec, Mechanical, Rk4, Vector};
 use crate::robot::control::{check_dt, positive, Controller, Sample};
 use crate::robot::model::Robot;
 use crate::robot::trajectory::Trajectory;
@@ -91,6 +91,11 @@ pub struct RunSpec {
     /// Which of [`SIGNALS`] to record (the others come back empty): a large batch that needs
     /// only the tracking errors keeps a fifth of the memory.
     pub record: [bool; 5],
+    /// The controller in continuous time: its state integrated with the robot's by the same
+    /// integrator (RK4 only), the torque evaluated at every stage instead of held. For
+    /// comparison with the paper's continuous analysis; the sampled runs converge to it at
+    /// O(dt).
+    pub continuous: bool,
 }
 
 /// The recorded signals of a run, in the order of [`RunSpec::record`].
@@ -236,7 +241,8 @@ fn prepare(
             traj.n_joints()
         )));
     }
-    if let Some(cdt) = controller.dt() {
+    // a continuous-time controller is not sampled: its dt does not enter
+    if let Some(cdt) = controller.dt().filter(|_| !spec.continuous) {
         if (cdt - dt).abs() > 1e-12 * dt {
             return Err(Error::InvalidValue(format!(
                 "the controller samples at dt = {cdt}, the simulation at dt = {dt}"
@@ -267,6 +273,18 @@ fn prepare(
         return Err(Error::InvalidValue(
             "exact stepping needs an LTI system and a robot's dynamics are nonlinear: use rk4 or semi_implicit_euler".into(),
         ));
+    }
+    if spec.continuous {
+        if !matches!(spec.integrator, Integrator::Rk4 { .. }) {
+            return Err(Error::InvalidValue(
+                "a continuous-time controller is integrated with the robot by RK4: use integrator='rk4'".into(),
+            ));
+        }
+        if spec.torque_limit.is_some() {
+            return Err(Error::InvalidValue(
+                "a torque limit with a continuous-time controller is not modelled (the DOB's anti-windup is sampled): run it sampled".into(),
+            ));
+        }
     }
     if let Some(l) = &spec.torque_limit {
         if l.len() != n {
@@ -521,6 +539,9 @@ fn run_into(
     let start = input.start;
     let mut ctl = controller.clone();
     ctl.reset(&start.q0, &start.qd0);
+    if input.spec.continuous {
+        return continuous_into(robot, input, &mut ctl, out).map(|()| ctl);
+    }
     let done = match robot {
         // fixed-size joint vectors: the step unrolls over the two joints (the inner loop)
         Robot::TwoLink(arm) => simulate_into::<[f64; 2], _>(
@@ -652,5 +673,96 @@ where
             )));
         }
     }
+    Ok(())
+}
+
+/// The loop of [`run`] with the controller in continuous time ([`RunSpec::continuous`]): the
+/// state `(q, qd, z)`, `z` the controller's, integrated by RK4 with the torque evaluated at
+/// every stage. The records at `t_k` are the state and the controller's output there.
+fn continuous_into(
+    robot: &Robot,
+    input: RunInput<'_>,
+    ctl: &mut Controller,
+    mut out: Block<'_>,
+) -> Result<()> {
+    let RunInput {
+        traj,
+        dt,
+        spec,
+        start,
+        stop,
+    } = input;
+    let Integrator::Rk4 { substeps } = spec.integrator else {
+        unreachable!("prepare refuses other integrators for continuous-time controllers")
+    };
+    let (steps, n, m) = (start.steps, start.q0.len(), ctl.n_states());
+    let rec = out.each_ref().map(|b| !b.is_empty());
+    for b in &out {
+        assert!(
+            b.is_empty() || b.len() == n * steps,
+            "block of the wrong size"
+        );
+    }
+    let mut x = vec![0.0; 2 * n + m];
+    x[..n].copy_from_slice(&start.q0);
+    x[n..2 * n].copy_from_slice(&start.qd0);
+    ctl.init_state(&start.q0, &start.qd0, &mut x[2 * n..]);
+    let mut rk = Rk4::<Vec<f64>>::new(2 * n + m);
+    let (mut q_d, mut qd_d, mut qdd_d) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let (mut u, mut tr, mut dh, mut zdot) =
+        (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; m]);
+    let h = dt / substeps as f64;
+    for k in 0..steps {
+        stop.check(k)?;
+        let tk = k as f64 * dt;
+        traj.eval_into(tk, &mut q_d, &mut qd_d, &mut qdd_d);
+        let (q, rest) = x.split_at(n);
+        let (qd, z) = rest.split_at(n);
+        let desired = (&q_d[..], &qd_d[..], &qdd_d[..]);
+        ctl.rate_into(Sample { q, qd, desired }, z, &mut u, &mut zdot)?;
+        ctl.d_hat_into(&mut dh);
+        for i in 0..n {
+            let j = i * steps + k;
+            let [oq, oqd, otau, oe, odh] = &mut out;
+            if rec[0] {
+                oq[j].write(x[i]);
+            }
+            if rec[1] {
+                oqd[j].write(x[n + i]);
+            }
+            if rec[2] {
+                otau[j].write(u[i]);
+            }
+            if rec[3] {
+                oe[j].write(x[i] - q_d[i]);
+            }
+            if rec[4] {
+                odh[j].write(dh[i]);
+            }
+        }
+        for sub in 0..substeps {
+            let t0 = tk + sub as f64 * h;
+            rk.step(&mut x, h, |xs, frac, dx| {
+                traj.eval_into(t0 + frac * h, &mut q_d, &mut qd_d, &mut qdd_d);
+                let (q, rest) = xs.split_at(n);
+                let (qd, z) = rest.split_at(n);
+                let desired = (&q_d[..], &qd_d[..], &qdd_d[..]);
+                let (dq, rest) = dx.split_at_mut(n);
+                let (dqd, dz) = rest.split_at_mut(n);
+                ctl.rate_into(Sample { q, qd, desired }, z, &mut u, dz)?;
+                dq.copy_from_slice(qd);
+                spec.disturbance.apply(&u, qd, &mut tr);
+                robot.forward_dynamics_into(q, qd, &tr, dqd)
+            })?;
+        }
+        if x.iter().any(|v| !v.is_finite() || v.abs() > 1e12) {
+            return Err(Error::Numerical(format!(
+                "the simulation diverged at step {} (t = {:e} s): the state left 1e12 or is not finite",
+                k + 1,
+                (k + 1) as f64 * dt
+            )));
+        }
+    }
+    ctl.load_state(&x[2 * n..]);
     Ok(())
 }

@@ -32,6 +32,7 @@ fn fixed_size_and_chain_paths_agree() {
             integrator,
             torque_limit: Some(vec![4.0, 1.5]),
             record: [true; 5],
+            continuous: false,
         };
         let a = run(&arm, &c, &traj(), dt, &spec, &Stop::default()).unwrap();
         let b = run(&chain, &c, &traj(), dt, &spec, &Stop::default()).unwrap();
@@ -85,6 +86,7 @@ fn batch_blocks_are_the_single_runs() {
         integrator: Integrator::RK4,
         torque_limit: None,
         record: [true; 5],
+        continuous: false,
     };
     let tr = traj();
     let jobs: Vec<_> = ctls.iter().map(|c| (&robot, c, &tr, dt, &spec)).collect();
@@ -197,6 +199,7 @@ fn fast_mode_gain_closed_form_and_stability() {
             integrator: Integrator::RK4,
             torque_limit: None,
             record: [false, false, true, false, false],
+            continuous: false,
         };
         let tau_max = run(&robot, &c, &traj(), dt, &spec, &Stop::default())
             .unwrap()
@@ -237,6 +240,7 @@ fn friction_follows_the_stage_velocity() {
         integrator: Integrator::RK4,
         torque_limit: None,
         record: [true; 5],
+        continuous: false,
     };
     let out = run(
         &Robot::TwoLink(arm),
@@ -334,6 +338,67 @@ fn plain_spec(t_final: f64) -> RunSpec {
         integrator: Integrator::RK4,
         torque_limit: None,
         record: [true; 5],
+        continuous: false,
+    }
+}
+
+/// Section 4 in continuous time: with the exact model and a start off the trajectory
+/// (`e(0) = e0`, `e_dot(0) = 0`), the DOB keeps `e_v = qd - qd_r = 0` (from `M e_v' + (C +
+/// K) e_v = 0`, `e_v(0) = 0`), so `qdd = u_a` and `e'' + 2 zeta lam e' + lam^2 e = 0` holds
+/// exactly: the closed-form damped oscillation. The sampled controller converges to it at
+/// O(dt).
+#[test]
+fn continuous_controller_is_the_paper_analysis_and_the_sampled_converges_at_order_dt() {
+    let robot = arm([1.3, 0.8], [0.3, 0.2], [0.04, 0.02]);
+    let (zeta, lam) = (0.7, 20.0);
+    let gains = Tracking::new(vec![zeta; 2], vec![lam; 2]).unwrap();
+    let tr = traj();
+    let (qd0, vd0, _) = tr.eval(0.0);
+    let e0 = [0.05, -0.03];
+    let start = Some((vec![qd0[0] + e0[0], qd0[1] + e0[1]], vd0));
+    let wd = lam * (1.0f64 - zeta * zeta).sqrt();
+    let closed = |t: f64, i: usize| {
+        e0[i] * (-zeta * lam * t).exp() * ((wd * t).cos() + zeta * lam / wd * (wd * t).sin())
+    };
+    let worst = |dt: f64, continuous: bool| {
+        let c = Controller::Dob(
+            DobTracking::new(
+                vec![0.5, 0.1],
+                vec![0.01, 0.02],
+                gains.clone(),
+                Some(robot.clone()),
+                dt,
+            )
+            .unwrap(),
+        );
+        let spec = RunSpec {
+            t_final: 0.4,
+            start: start.clone(),
+            disturbance: Disturbance::default(),
+            integrator: Integrator::RK4,
+            torque_limit: None,
+            record: [false, false, false, true, false],
+            continuous,
+        };
+        let r = run(&robot, &c, &tr, dt, &spec, &Stop::default()).unwrap();
+        let steps = r.t.len();
+        (0..2)
+            .flat_map(|i| (0..steps).map(move |k| (i, k)))
+            .map(|(i, k)| (r.e[i * steps + k] - closed(r.t[k], i)).abs())
+            .fold(0.0f64, f64::max)
+    };
+    // continuous: the RK4 error only (O(dt^4))
+    let c = worst(1e-3, true);
+    assert!(c < 1e-9, "continuous {c:e}");
+    // sampled: first order in dt
+    let (a, b, d) = (worst(4e-3, false), worst(2e-3, false), worst(1e-3, false));
+    assert!(a > 1e-5, "{a:e}");
+    for (big, small) in [(a, b), (b, d)] {
+        let ratio = big / small;
+        assert!(
+            (1.8..2.2).contains(&ratio),
+            "ratio {ratio}: {a:e} {b:e} {d:e}"
+        );
     }
 }
 

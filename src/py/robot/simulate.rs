@@ -52,6 +52,7 @@ struct RunOptions<'a, 'py> {
     integrator: &'a str,
     torque_limit: Option<&'a Bound<'py, PyAny>>,
     record: [bool; 5],
+    control: &'a str,
 }
 
 /// The options of a run of `n` joints whose default start is `start`'s.
@@ -66,7 +67,17 @@ fn run_spec(n: usize, start: &Trajectory, o: &RunOptions<'_, '_>) -> PyResult<Ru
         integrator,
         torque_limit,
         record,
+        control,
     } = *o;
+    let continuous = match control {
+        "sampled" => false,
+        "continuous" => true,
+        other => {
+            return Err(InvalidValueError::new_err(format!(
+                "control must be 'sampled' or 'continuous', got {other:?}"
+            )))
+        }
+    };
     let opt = |o: Option<&Bound<'_, PyAny>>, what: &str| -> PyResult<Vec<f64>> {
         o.filter(|v| !v.is_none())
             .map(|v| per_joint(v, n, what))
@@ -108,6 +119,7 @@ fn run_spec(n: usize, start: &Trajectory, o: &RunOptions<'_, '_>) -> PyResult<Ru
             .map(|v| per_joint(v, n, "torque_limit"))
             .transpose()?,
         record,
+        continuous,
     })
 }
 
@@ -158,6 +170,13 @@ fn run_dict(
 /// signals : sequence of str, optional
 ///     The signals to return, of ``("q", "qd", "tau", "e", "d_hat")`` (all by default); a
 ///     large batch that needs only the tracking errors asks for ``("e",)``.
+/// control : {"sampled", "continuous"}
+///     ``"sampled"`` (default): the controller runs every ``dt``, its torque held over the
+///     step, as on a drive. ``"continuous"``: the controller unsampled, as in the paper's
+///     analysis: its state (DOB ``x_f`` with ``x_f' = (Mbar/tau) u_a``, ``qd_r``, an adaptive
+///     ``theta_hat``, the filters of eq. 73) is integrated with the robot's by RK4 and the
+///     torque is evaluated at every stage (the controller's own ``dt`` does not enter; no
+///     ``torque_limit``). The sampled runs converge to it at O(dt).
 ///
 /// Returns
 /// -------
@@ -188,7 +207,7 @@ fn run_dict(
 #[allow(clippy::too_many_arguments)]
 #[pyo3(signature = (robot, controller, trajectory = None, *, t_final, dt, q0 = None, qd0 = None,
                     constant = None, coulomb = None, viscous = None, integrator = "rk4",
-                    torque_limit = None, signals = None))]
+                    torque_limit = None, signals = None, control = "sampled"))]
 pub(crate) fn simulate<'py>(
     py: Python<'py>,
     robot: &Bound<'py, PyAny>,
@@ -204,6 +223,7 @@ pub(crate) fn simulate<'py>(
     integrator: &str,
     torque_limit: Option<&Bound<'py, PyAny>>,
     signals: Option<&Bound<'py, PyAny>>,
+    control: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
     let record = signal_mask(signals, &run::SIGNALS, "signals")?;
     let r = self::robot(robot)?;
@@ -219,6 +239,7 @@ pub(crate) fn simulate<'py>(
         integrator,
         torque_limit,
         record,
+        control,
     };
     let spec = run_spec(n, &traj, &options)?;
     let (ctl, ctl_traj) = (controller.inner.clone(), controller.traj.clone());
@@ -246,7 +267,8 @@ pub(crate) fn simulate<'py>(
 #[allow(clippy::too_many_arguments)]
 #[pyo3(name = "simulate_robots", signature = (robots, controllers, *, t_final, dt, q0 = None, qd0 = None, constant = None,
                     coulomb = None, viscous = None, integrator = "rk4", torque_limit = None,
-                    signals = None, threads = None, out = None, on_error = "raise"))]
+                    signals = None, threads = None, out = None, on_error = "raise",
+                    control = "sampled"))]
 pub(crate) fn simulate_robots<'py>(
     py: Python<'py>,
     robots: Vec<Bound<'py, PyAny>>,
@@ -264,6 +286,7 @@ pub(crate) fn simulate_robots<'py>(
     threads: Option<&Bound<'py, PyAny>>,
     out: Option<&Bound<'py, PyDict>>,
     on_error: &str,
+    control: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
     let on_error = crate::py::convert::parse_on_error(on_error)?;
     let record = signal_mask(signals, &run::SIGNALS, "signals")?;
@@ -293,6 +316,7 @@ pub(crate) fn simulate_robots<'py>(
         integrator,
         torque_limit,
         record,
+        control,
     };
     let specs = controllers
         .iter()

@@ -53,6 +53,8 @@ struct Work {
     qdd_r: Vec<f64>,
     s: Vec<f64>,
     yts: Vec<f64>,
+    /// `theta_hat'` of the sampled step.
+    rate: Vec<f64>,
     armature: Vec<f64>,
     /// `Gamma` is diagonal: the update costs `10 n`, not `(10 n)^2`.
     diagonal: bool,
@@ -68,6 +70,7 @@ impl Work {
             qdd_r: vec![0.0; n],
             s: vec![0.0; n],
             yts: vec![0.0; p],
+            rate: vec![0.0; p],
             armature: model.joints().iter().map(|j| j.armature).collect(),
             diagonal: (0..p).all(|i| (0..p).all(|j| i == j || gamma[i * p + j] == 0.0)),
         }
@@ -152,6 +155,42 @@ impl AdaptivePassivity {
     /// The torque for one sample into `u`, then the parameter update.
     #[inline]
     pub fn step_into(&mut self, smp: Sample<'_>, u: &mut [f64]) -> Result<()> {
+        let theta = std::mem::take(&mut self.theta_hat);
+        let mut rate = std::mem::take(&mut self.work.rate);
+        rate.resize(theta.len(), 0.0);
+        self.torque_and_rate(smp, &theta, u, &mut rate);
+        self.theta_hat = theta;
+        for (t, r) in self.theta_hat.iter_mut().zip(&rate) {
+            *t += self.dt * r;
+        }
+        self.work.rate = rate;
+        Ok(())
+    }
+
+    /// Continuous time: the state is `theta_hat`.
+    pub(super) fn n_states(&self) -> usize {
+        self.theta_hat.len()
+    }
+
+    /// The continuous state at the start of a run: the model's parameters.
+    pub(super) fn init(&self, z: &mut [f64]) {
+        z.copy_from_slice(&self.model.parameters());
+    }
+
+    /// The torque at `theta_hat = z` into `u` and `z' = -Gamma Y^T s` into `zdot`.
+    pub(super) fn rate_into(
+        &mut self,
+        smp: Sample<'_>,
+        z: &[f64],
+        u: &mut [f64],
+        zdot: &mut [f64],
+    ) {
+        self.torque_and_rate(smp, z, u, zdot);
+    }
+
+    /// `tau = Y theta + A qdd_r - K_d s` into `u` and `-Gamma Y^T s` into `rate`.
+    #[inline]
+    fn torque_and_rate(&mut self, smp: Sample<'_>, theta: &[f64], u: &mut [f64], rate: &mut [f64]) {
         let (q, qd, (q_d, qd_d, qdd_d)) = (smp.q, smp.qd, smp.desired);
         let n = q.len();
         let p = PER_LINK * n;
@@ -168,7 +207,7 @@ impl AdaptivePassivity {
         w.yts.fill(0.0);
         for i in 0..n {
             let row = &w.y[i * p..(i + 1) * p];
-            let ff: f64 = row.iter().zip(&self.theta_hat).map(|(a, b)| a * b).sum();
+            let ff: f64 = row.iter().zip(theta).map(|(a, b)| a * b).sum();
             u[i] = ff + w.armature[i] * w.qdd_r[i] - self.kd[i] * w.s[i];
             for (acc, y) in w.yts.iter_mut().zip(row) {
                 *acc += y * w.s[i];
@@ -176,15 +215,15 @@ impl AdaptivePassivity {
         }
         if w.diagonal {
             for c in 0..p {
-                self.theta_hat[c] -= self.dt * self.gamma[c * p + c] * w.yts[c];
+                rate[c] = -self.gamma[c * p + c] * w.yts[c];
             }
         } else {
             for r in 0..p {
-                let g: f64 = (0..p).map(|c| self.gamma[r * p + c] * w.yts[c]).sum();
-                self.theta_hat[r] -= self.dt * g;
+                rate[r] = -(0..p)
+                    .map(|c| self.gamma[r * p + c] * w.yts[c])
+                    .sum::<f64>();
             }
         }
-        Ok(())
     }
 }
 
@@ -278,6 +317,7 @@ mod tests {
             integrator: Integrator::RK4,
             torque_limit: None,
             record: [false, false, false, true, false],
+            continuous: false,
         };
         let robot = Robot::TwoLink(arm);
         let run = |gain: f64| {

@@ -34,9 +34,32 @@ impl ComputedTorque {
     /// The torque for one sample into `u`.
     #[inline]
     pub fn step_into(&mut self, s: Sample<'_>, u: &mut [f64]) -> Result<()> {
+        self.gains.law_into(s, &mut self.work.u_a);
+        self.torque(s, u)
+    }
+
+    /// Continuous time: the state is the law's filters.
+    pub(super) fn n_states(&self) -> usize {
+        self.gains.n_states()
+    }
+
+    /// The torque at the law's filter state `z` into `u`, `z'` into `zdot`.
+    pub(super) fn rate_into(
+        &mut self,
+        s: Sample<'_>,
+        z: &[f64],
+        u: &mut [f64],
+        zdot: &mut [f64],
+    ) -> Result<()> {
+        self.gains.rate_into(s, z, &mut self.work.u_a, zdot);
+        self.torque(s, u)
+    }
+
+    /// `u = M_hat u_a + C_hat qd + G_hat` for the `u_a` in the scratch.
+    #[inline]
+    fn torque(&mut self, s: Sample<'_>, u: &mut [f64]) -> Result<()> {
         let (q, qd, n) = (s.q, s.qd, s.q.len());
         let w = &mut self.work;
-        self.gains.law_into(s, &mut w.u_a);
         let t = &mut w.mcg;
         self.model.mcg_into(q, qd, &mut t.m, &mut t.c, &mut t.g)?;
         for i in 0..n {

@@ -4,7 +4,7 @@
 // Index loops over joint vectors and row-major matrices read as the equations they implement.
 #![allow(clippy::needless_range_loop)]
 
-use super::tracking::{tracking_feedforward, Tracking, Work};
+use super::tracking::{add_feedforward, tracking_feedforward, Tracking, Work};
 use super::{check_dt, check_law, check_model, positive, same_len, Sample};
 use crate::error::{Error, Result};
 use crate::robot::model::Robot;
@@ -101,6 +101,59 @@ impl DobTracking {
             u[i] += self.mbar[i] * w.u_a[i] - d_hat;
             self.x_f[i] += self.gain[i] * self.mbar[i] * w.u_a[i];
             self.qd_r[i] += self.dt * w.u_a[i];
+        }
+        Ok(())
+    }
+
+    /// Continuous time: the state `z = (x_f, qd_r, the law's filters)`.
+    pub(super) fn n_states(&self) -> usize {
+        2 * self.mbar.len() + self.gains.n_states()
+    }
+
+    /// The continuous state at the start of a run: `x_f = K qd0` (`d_hat(0) = 0`), `qd_r = qd0`.
+    pub(super) fn init(&self, qd0: &[f64], z: &mut [f64]) {
+        let n = qd0.len();
+        z.fill(0.0);
+        for i in 0..n {
+            z[i] = self.mbar[i] / self.tau[i] * qd0[i];
+            z[n + i] = qd0[i];
+        }
+    }
+
+    /// Continuous time (Fig. 3 unsampled): `d_hat = K qd - x_f` with `K = Mbar/tau` and, from
+    /// `tau x_f' = -x_f + K qd + u_dob`, `u_dob = Mbar u_a - d_hat`, the rate `x_f' = K u_a`;
+    /// `qd_r' = u_a`. The torque into `u`, `z'` into `zdot`.
+    pub(super) fn rate_into(
+        &mut self,
+        s: Sample<'_>,
+        z: &[f64],
+        u: &mut [f64],
+        zdot: &mut [f64],
+    ) -> Result<()> {
+        let n = s.q.len();
+        let (x_f, rest) = z.split_at(n);
+        let (qd_r, law) = rest.split_at(n);
+        let (dx_f, rest) = zdot.split_at_mut(n);
+        let (dqd_r, dlaw) = rest.split_at_mut(n);
+        let w = &mut self.work;
+        self.gains.rate_into(s, law, &mut w.u_a, dlaw);
+        u.fill(0.0);
+        add_feedforward(
+            self.model.as_ref(),
+            &self.mbar,
+            s,
+            qd_r,
+            &w.u_a,
+            &mut w.mcg,
+            u,
+        )?;
+        for i in 0..n {
+            let k = self.mbar[i] / self.tau[i];
+            let d_hat = k * s.qd[i] - x_f[i];
+            self.d_hat[i] = d_hat;
+            u[i] += self.mbar[i] * w.u_a[i] - d_hat;
+            dx_f[i] = k * w.u_a[i];
+            dqd_r[i] = w.u_a[i];
         }
         Ok(())
     }

@@ -44,12 +44,17 @@ struct Filter {
 }
 
 impl Filter {
-    fn zoh(num: &Poly, den: &Poly, dt: f64) -> Result<Self> {
+    /// The filter `num/den` (strictly proper) sampled by ZOH at `dt` (`dt = None`: the
+    /// continuous realisation itself, `phi = A`, `gamma = B`, for [`JointLaw::derivative`]).
+    fn realise(num: &Poly, den: &Poly, dt: Option<f64>) -> Result<Self> {
         if num.is_zero() {
             return Ok(Self::default());
         }
         let g = TransferFunction::new(num.clone(), den.clone(), None)?;
-        let d = c2d(&tf_to_ss(&g, Form::Controller)?, dt, Method::Zoh)?;
+        let mut d = tf_to_ss(&g, Form::Controller)?;
+        if let Some(dt) = dt {
+            d = c2d(&d, dt, Method::Zoh)?;
+        }
         let k = d.n_states();
         Ok(Self {
             phi: (0..k * k).map(|i| d.a()[(i / k, i % k)]).collect(),
@@ -58,6 +63,15 @@ impl Filter {
             x: vec![0.0; k],
             next: vec![0.0; k],
         })
+    }
+
+    /// `c x` and `x' = phi x + gamma w` at the state `x` (a continuous realisation).
+    fn rate(&self, x: &[f64], w: f64, xdot: &mut [f64]) -> f64 {
+        let k = x.len();
+        for i in 0..k {
+            xdot[i] = self.gamma[i] * w + (0..k).map(|j| self.phi[i * k + j] * x[j]).sum::<f64>();
+        }
+        self.c.iter().zip(x).map(|(c, x)| c * x).sum()
     }
 
     #[inline]
@@ -93,6 +107,11 @@ pub struct JointLaw {
     /// `F_2^-1`'s polynomial part on `(q_d, qd_d, qdd_d)`.
     d_poly: [f64; 3],
     d_filter: Filter,
+    /// The continuous realisations of the two filters (continuous-time runs).
+    #[serde(default)]
+    e_rate: Filter,
+    #[serde(default)]
+    d_rate: Filter,
 }
 
 fn tf_from(pair: &[Vec<f64>; 2]) -> Result<TransferFunction> {
@@ -165,9 +184,11 @@ impl JointLaw {
         let (dp, dr) = split(&b, 3)?;
         Ok(Self {
             e_poly: [ep[0], ep[1]],
-            e_filter: Filter::zoh(&er, a.den(), dt)?,
+            e_filter: Filter::realise(&er, a.den(), Some(dt))?,
             d_poly: [dp[0], dp[1], dp[2]],
-            d_filter: Filter::zoh(&dr, b.den(), dt)?,
+            d_filter: Filter::realise(&dr, b.den(), Some(dt))?,
+            e_rate: Filter::realise(&er, a.den(), None)?,
+            d_rate: Filter::realise(&dr, b.den(), None)?,
             f1,
             f2,
         })
@@ -197,6 +218,38 @@ impl JointLaw {
     pub fn reset(&mut self) {
         self.e_filter.x.fill(0.0);
         self.d_filter.x.fill(0.0);
+    }
+
+    /// The number of filter states of the continuous law (`e` filter first).
+    pub fn n_states(&self) -> usize {
+        self.e_rate.x.len() + self.d_rate.x.len()
+    }
+
+    /// The sampled filters take the continuous state `z` (the same coordinates: ZOH keeps them).
+    pub fn load_state(&mut self, z: &[f64]) {
+        let k = self.e_filter.x.len();
+        self.e_filter.x.copy_from_slice(&z[..k]);
+        self.d_filter.x.copy_from_slice(&z[k..]);
+    }
+
+    /// Continuous time: `u_a` at the filter state `z` ([`n_states`](Self::n_states)) and
+    /// `z'` into `zdot`.
+    #[inline]
+    pub fn derivative(
+        &self,
+        e: f64,
+        e_dot: f64,
+        desired: (f64, f64, f64),
+        z: &[f64],
+        zdot: &mut [f64],
+    ) -> f64 {
+        let (q_d, qd_d, qdd_d) = desired;
+        let k = self.e_rate.x.len();
+        let [a0, a1] = self.e_poly;
+        let [b0, b1, b2] = self.d_poly;
+        let ye = self.e_rate.rate(&z[..k], e, &mut zdot[..k]);
+        let yd = self.d_rate.rate(&z[k..], q_d, &mut zdot[k..]);
+        a0 * e + a1 * e_dot + ye + b0 * q_d + b1 * qd_d + b2 * qdd_d + yd
     }
 
     /// `u_a` at this sample, then the filters' step.

@@ -267,6 +267,73 @@ impl Controller {
         Ok(u)
     }
 
+    /// Continuous time (the controller unsampled, its state integrated with the robot's): the
+    /// length of its state (DOB `x_f, qd_r`, passivity `qd_r`, adaptive `theta_hat`, and the
+    /// filters of an eq. (73) law).
+    pub fn n_states(&self) -> usize {
+        match self {
+            Controller::Dob(c) => c.n_states(),
+            Controller::Passivity(c) => c.n_states(),
+            Controller::ComputedTorque(c) => c.n_states(),
+            Controller::Pd(_) => 0,
+            Controller::Adaptive(c) => c.n_states(),
+        }
+    }
+
+    /// Continuous time: the state at the start of a run from `(q0, qd0)`, as [`reset`] sets
+    /// the sampled one.
+    ///
+    /// [`reset`]: Controller::reset
+    pub fn init_state(&self, _q0: &[f64], qd0: &[f64], z: &mut [f64]) {
+        match self {
+            Controller::Dob(c) => c.init(qd0, z),
+            Controller::Passivity(c) => c.init(qd0, z),
+            Controller::Adaptive(c) => c.init(z),
+            Controller::ComputedTorque(_) | Controller::Pd(_) => z.fill(0.0),
+        }
+    }
+
+    /// The controller takes the continuous state `z` as its own (the end of a continuous run,
+    /// so that the run's controller holds its final state: `x_f`, `qd_r`, `theta_hat`).
+    pub fn load_state(&mut self, z: &[f64]) {
+        let n = self.n_joints();
+        match self {
+            Controller::Dob(c) => {
+                c.x_f.copy_from_slice(&z[..n]);
+                c.qd_r.copy_from_slice(&z[n..2 * n]);
+                c.gains.load_state(&z[2 * n..]);
+            }
+            Controller::Passivity(c) => {
+                c.qd_r.copy_from_slice(&z[..n]);
+                c.gains.load_state(&z[n..]);
+            }
+            Controller::ComputedTorque(c) => c.gains.load_state(z),
+            Controller::Pd(_) => {}
+            Controller::Adaptive(c) => c.theta_hat.copy_from_slice(z),
+        }
+    }
+
+    /// Continuous time: the torque at the state `z` into `u`, and `z'` into `zdot`.
+    #[inline]
+    pub fn rate_into(
+        &mut self,
+        s: Sample<'_>,
+        z: &[f64],
+        u: &mut [f64],
+        zdot: &mut [f64],
+    ) -> Result<()> {
+        match self {
+            Controller::Dob(c) => c.rate_into(s, z, u, zdot),
+            Controller::Passivity(c) => c.rate_into(s, z, u, zdot),
+            Controller::ComputedTorque(c) => c.rate_into(s, z, u, zdot),
+            Controller::Pd(c) => c.step_into(s, u),
+            Controller::Adaptive(c) => {
+                c.rate_into(s, z, u, zdot);
+                Ok(())
+            }
+        }
+    }
+
     /// Tells the controller the torque actually applied (after a limit): the DOB's anti-windup.
     pub fn applied(&mut self, computed: &[f64], applied: &[f64], scratch: &mut [f64]) {
         if let Controller::Dob(c) = self {

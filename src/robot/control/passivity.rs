@@ -5,7 +5,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::dob::DobTracking;
-use super::tracking::{tracking_feedforward, Tracking, Work};
+use super::tracking::{add_feedforward, tracking_feedforward, Tracking, Work};
 use super::{check_dt, check_law, check_model, positive, same_len, Sample};
 use crate::error::Result;
 use crate::robot::model::Robot;
@@ -74,6 +74,49 @@ impl Passivity {
             u[i] += self.mbar[i] * qdd_r[i] - self.kv[i] * (qd[i] - self.qd_r[i]);
             self.qd_r[i] += self.dt * qdd_r[i];
         }
+        Ok(())
+    }
+}
+
+impl Passivity {
+    /// Continuous time: the state `z = (qd_r, the law's filters)`.
+    pub(super) fn n_states(&self) -> usize {
+        self.kv.len() + self.gains.n_states()
+    }
+
+    /// The continuous state at the start of a run: `qd_r = qd0`.
+    pub(super) fn init(&self, qd0: &[f64], z: &mut [f64]) {
+        z.fill(0.0);
+        z[..qd0.len()].copy_from_slice(qd0);
+    }
+
+    /// Eq. (70) in continuous time, `qd_r' = u_a`: the torque into `u`, `z'` into `zdot`.
+    pub(super) fn rate_into(
+        &mut self,
+        s: Sample<'_>,
+        z: &[f64],
+        u: &mut [f64],
+        zdot: &mut [f64],
+    ) -> Result<()> {
+        let n = s.q.len();
+        let (qd_r, law) = z.split_at(n);
+        let (dqd_r, dlaw) = zdot.split_at_mut(n);
+        let w = &mut self.work;
+        self.gains.rate_into(s, law, &mut w.u_a, dlaw);
+        u.fill(0.0);
+        add_feedforward(
+            self.model.as_ref(),
+            &self.mbar,
+            s,
+            qd_r,
+            &w.u_a,
+            &mut w.mcg,
+            u,
+        )?;
+        for i in 0..n {
+            u[i] += self.mbar[i] * w.u_a[i] - self.kv[i] * (s.qd[i] - qd_r[i]);
+        }
+        dqd_r.copy_from_slice(&w.u_a);
         Ok(())
     }
 }

@@ -89,6 +89,50 @@ impl Tracking {
         }
     }
 
+    /// The number of filter states of the law in continuous time.
+    pub fn n_states(&self) -> usize {
+        match self {
+            Self::Eq71 { .. } => 0,
+            Self::Eq73 { joints, .. } => joints.iter().map(JointLaw::n_states).sum(),
+        }
+    }
+
+    /// Continuous time: `u_a` into `out` at the filter state `z` ([`n_states`](Self::n_states),
+    /// joint by joint) and `z'` into `zdot`.
+    #[inline]
+    pub(super) fn rate_into(&self, s: Sample<'_>, z: &[f64], out: &mut [f64], zdot: &mut [f64]) {
+        match self {
+            Self::Eq71 { zeta, lam } => eq71(zeta, lam, s, out),
+            Self::Eq73 { joints, .. } => {
+                let (q, qd, (q_d, qd_d, qdd_d)) = (s.q, s.qd, s.desired);
+                let mut at = 0;
+                for (i, j) in joints.iter().enumerate() {
+                    let k = j.n_states();
+                    out[i] = j.derivative(
+                        q[i] - q_d[i],
+                        qd[i] - qd_d[i],
+                        (q_d[i], qd_d[i], qdd_d[i]),
+                        &z[at..at + k],
+                        &mut zdot[at..at + k],
+                    );
+                    at += k;
+                }
+            }
+        }
+    }
+
+    /// The sampled filters take the continuous state `z` (at the end of a continuous run).
+    pub(super) fn load_state(&mut self, z: &[f64]) {
+        if let Self::Eq73 { joints, .. } = self {
+            let mut at = 0;
+            for j in joints.iter_mut() {
+                let k = j.n_states();
+                j.load_state(&z[at..at + k]);
+                at += k;
+            }
+        }
+    }
+
     /// The filters' states to zero for a new run.
     pub fn reset(&mut self) {
         if let Self::Eq73 { joints, .. } = self {
@@ -102,13 +146,7 @@ impl Tracking {
     pub(super) fn law_into(&mut self, s: Sample<'_>, out: &mut [f64]) {
         let (q, qd, (q_d, qd_d, qdd_d)) = (s.q, s.qd, s.desired);
         match self {
-            Self::Eq71 { zeta, lam } => {
-                for i in 0..q.len() {
-                    out[i] = qdd_d[i]
-                        - 2.0 * zeta[i] * lam[i] * (qd[i] - qd_d[i])
-                        - lam[i] * lam[i] * (q[i] - q_d[i]);
-                }
-            }
+            Self::Eq71 { zeta, lam } => eq71(zeta, lam, s, out),
             Self::Eq73 { joints, .. } => {
                 for i in 0..q.len() {
                     out[i] =
@@ -116,6 +154,17 @@ impl Tracking {
                 }
             }
         }
+    }
+}
+
+/// Eq. (71), `qdd_d - 2 Z Lambda (qd - qd_d) - Lambda^2 (q - q_d)`, into `out`.
+#[inline(always)]
+fn eq71(zeta: &[f64], lam: &[f64], s: Sample<'_>, out: &mut [f64]) {
+    let (q, qd, (q_d, qd_d, qdd_d)) = (s.q, s.qd, s.desired);
+    for i in 0..q.len() {
+        out[i] = qdd_d[i]
+            - 2.0 * zeta[i] * lam[i] * (qd[i] - qd_d[i])
+            - lam[i] * lam[i] * (q[i] - q_d[i]);
     }
 }
 
@@ -149,7 +198,7 @@ impl Work {
 
 /// `u += (M_hat - Mbar) qdd_r + C_hat qd_r + G_hat` (eq. 66); nothing without a model.
 #[inline]
-fn add_feedforward(
+pub(super) fn add_feedforward(
     model: Option<&Robot>,
     mbar: &[f64],
     s: Sample<'_>,
