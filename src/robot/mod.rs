@@ -2,6 +2,7 @@
 //! `M(q) qdd + C(q, qd) qd + G(q) + d = u`.
 
 pub mod control;
+pub(crate) mod lanes;
 pub mod model;
 pub mod regressor;
 pub mod run;

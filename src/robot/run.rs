@@ -15,6 +15,7 @@ use crate::error::{check_finite, Error, Result};
 use crate::exec::{sort_failures, Failures, OnError, Stop};
 use crate::ode::{JointVec, Mechanical, Rk4, Vector};
 use crate::robot::control::{check_dt, positive, Controller, Sample};
+use crate::robot::lanes;
 use crate::robot::model::Robot;
 use crate::robot::trajectory::Trajectory;
 use crate::sim::Friction;
@@ -363,10 +364,38 @@ pub fn run_final(
         start: &start,
         stop,
     };
-    let last = run_into(robot, controller, input, block)?;
+    let last = run_into(robot, controller, input, block, true)?;
     // SAFETY: the run returned Ok, so it wrote its whole block
     unsafe { out.set_written(&spec.record) };
     Ok((out, last))
+}
+
+/// [`run`] by the general engine only (never the [`lanes`] kernel): for the tests that
+/// compare the two.
+#[cfg(test)]
+pub(crate) fn run_general(
+    robot: &Robot,
+    controller: &Controller,
+    traj: &Trajectory,
+    dt: f64,
+    spec: &RunSpec,
+) -> Result<TrackingRun> {
+    let stop = Stop::default();
+    let start = prepare(robot, controller, traj, dt, spec)?;
+    let n = robot.n_joints();
+    let mut out = TrackingRun::alloc(1, n, start.steps, dt, &spec.record)?;
+    let block = out.blocks(&spec.record).pop().expect("one block");
+    let input = RunInput {
+        traj,
+        dt,
+        spec,
+        start: &start,
+        stop: &stop,
+    };
+    run_into(robot, controller, input, block, false)?;
+    // SAFETY: the run returned Ok, so it wrote its whole block
+    unsafe { out.set_written(&spec.record) };
+    Ok(out)
 }
 
 /// Many runs in parallel (rayon), all with the same joint count and number of samples, their
@@ -488,7 +517,8 @@ fn prepare_batch(jobs: &[(&Robot, &Controller, &Trajectory, f64, &RunSpec)]) -> 
     })
 }
 
-/// The runs of a checked batch into their blocks, in parallel.
+/// The runs of a checked batch into their blocks, in parallel: consecutive runs of one
+/// [`lanes`] shape eight at a time in SIMD lanes, the others one by one.
 fn run_blocks(
     jobs: &[(&Robot, &Controller, &Trajectory, f64, &RunSpec)],
     starts: &[Start],
@@ -499,48 +529,119 @@ fn run_blocks(
 ) -> Result<Failures> {
     use rayon::prelude::*;
     let pool = crate::exec::thread_pool(threads)?;
-    let results: Vec<Result<()>> = pool.install(|| {
-        blocks
+    let plans: Vec<Option<lanes::Plan>> = jobs
+        .iter()
+        .map(|&(r, c, traj, _, spec)| lanes::plan(r, c, traj, spec))
+        .collect();
+    // units of consecutive runs: up to eight of one shape, or one run the kernel does not take
+    let mut units: Vec<(usize, Vec<Block<'_>>)> = Vec::new();
+    for (i, block) in blocks.into_iter().enumerate() {
+        let joins = units.last().is_some_and(|(first, unit)| {
+            unit.len() < 8
+                && match (&plans[*first], &plans[i]) {
+                    (Some(a), Some(b)) => a.shape == b.shape,
+                    _ => false,
+                }
+        });
+        match units.last_mut() {
+            Some((_, unit)) if joins => unit.push(block),
+            _ => units.push((i, vec![block])),
+        }
+    }
+    let results: Vec<Vec<Result<()>>> = pool.install(|| {
+        units
             .into_par_iter()
-            .zip(jobs.par_iter().zip(starts))
-            .map(|(mut block, (&(r, c, traj, dt, spec), start))| {
-                let input = RunInput {
-                    traj,
-                    dt,
-                    spec,
-                    start,
-                    stop,
+            .map(|(first, mut unit)| {
+                let runs = first..first + unit.len();
+                let results: Vec<Result<()>> = match &plans[first] {
+                    Some(_) => {
+                        let group: Vec<&lanes::Plan> = runs
+                            .clone()
+                            .map(|i| plans[i].as_ref().expect("one shape"))
+                            .collect();
+                        let at: Vec<(&[f64], &[f64])> = runs
+                            .clone()
+                            .map(|i| (&starts[i].q0[..], &starts[i].qd0[..]))
+                            .collect();
+                        let mut outs: Vec<lanes::Out<'_>> = unit
+                            .iter_mut()
+                            .map(|b| b.each_mut().map(|s| &mut **s))
+                            .collect();
+                        let (steps, dt) = (starts[first].steps, jobs[first].3);
+                        let done = if group.len() == 1 {
+                            lanes::run_group_dispatched::<f64>(
+                                &group, &at, steps, dt, stop, &mut outs,
+                            )
+                        } else {
+                            lanes::run_group_dispatched::<lanes::X8>(
+                                &group, &at, steps, dt, stop, &mut outs,
+                            )
+                        };
+                        done.into_iter().map(|r| r.map(|_| ())).collect()
+                    }
+                    None => {
+                        let (r, c, traj, dt, spec) = jobs[first];
+                        let input = RunInput {
+                            traj,
+                            dt,
+                            spec,
+                            start: &starts[first],
+                            stop,
+                        };
+                        let block = unit[0].each_mut().map(|s| &mut **s);
+                        vec![run_into(r, c, input, block, true).map(|_| ())]
+                    }
                 };
-                let result = run_into(r, c, input, block.each_mut().map(|s| &mut **s)).map(|_| ());
-                let failed = matches!(&result, Err(e) if !matches!(e, Error::Interrupted(_)));
-                if failed && on_error == OnError::Nan {
-                    // the run's partial block is replaced whole: a failed run is all NaN (not
-                    // on a cancellation, which fails the whole batch: no page is touched)
-                    for s in &mut block {
-                        for x in s.iter_mut() {
-                            x.write(f64::NAN);
+                for (result, block) in results.iter().zip(&mut unit) {
+                    let failed = matches!(result, Err(e) if !matches!(e, Error::Interrupted(_)));
+                    if failed && on_error == OnError::Nan {
+                        // the run's partial block is replaced whole: a failed run is all NaN
+                        // (not on a cancellation, which fails the whole batch: no page is
+                        // touched)
+                        for s in block.iter_mut() {
+                            for x in s.iter_mut() {
+                                x.write(f64::NAN);
+                            }
                         }
                     }
                 }
-                result
+                results
             })
             .collect()
     });
-    Ok(sort_failures(results, on_error)?.1)
+    Ok(sort_failures(results.into_iter().flatten().collect(), on_error)?.1)
 }
 
-/// One checked run into its block; returns the controller as the run left it.
+/// One checked run into its block; returns the controller as the run left it. `lanes`: a run
+/// of the [`lanes`] kernel's form takes it (`false` only for the tests that compare the two).
 fn run_into(
     robot: &Robot,
     controller: &Controller,
     input: RunInput<'_>,
     out: Block<'_>,
+    lanes: bool,
 ) -> Result<Controller> {
     let start = input.start;
     let mut ctl = controller.clone();
     ctl.reset(&start.q0, &start.qd0);
     if input.spec.continuous {
         return continuous_into(robot, input, &mut ctl, out).map(|()| ctl);
+    }
+    if let Some(plan) = lanes::plan(robot, controller, input.traj, input.spec).filter(|_| lanes) {
+        // the kernel a batch runs in SIMD lanes, in one lane: a batch is its single runs
+        let mut outs = [out];
+        let starts = [(&start.q0[..], &start.qd0[..])];
+        let done = lanes::run_group_dispatched::<f64>(
+            &[&plan],
+            &starts,
+            start.steps,
+            input.dt,
+            input.stop,
+            &mut outs,
+        );
+        let last = done.into_iter().next().expect("one run")?;
+        last.apply(&mut ctl);
+        return Ok(ctl);
     }
     let done = match robot {
         // fixed-size joint vectors: the step unrolls over the two joints (the inner loop)
