@@ -13,7 +13,7 @@
     1 and on 2 threads.
 
     python -m pip install ".[bench]"
-    python bench/bench_robots.py
+    python bench/bench_robots.py [loop dynamics batch lanes adaptive]
 """
 
 from __future__ import annotations
@@ -26,6 +26,7 @@ import pinocchio as pin
 
 from dobkit.mujoco import load
 from dobkit.robots import (
+    AdaptivePassivityController,
     DobTrackingController,
     SerialChain,
     Trajectory,
@@ -220,9 +221,74 @@ def batch(n=1000, dt=1e-3):
               f"speed-up {t1 / t2:.2f}x, identical results: {same}")  # fmt: skip
 
 
+def lanes(n=10_000, singles=500, dt=1e-3):
+    """(e) The Monte Carlo batch in SIMD lanes against the single-run path, one thread."""
+    rng = np.random.default_rng(7)
+    ctls = [DobTrackingController(mbar=MBAR, tau=TAU * s, zeta=ZETA, lam=LAM, trajectory=TRAJ,
+                                  dt=dt) for s in rng.uniform(0.5, 2.0, n)]  # fmt: skip
+    arms = [TwoLinkArm(m=(1.3, 0.8 + p), l=(0.6, 0.45), lc=(0.3, 0.2), inertia=(0.04, 0.02))
+            for p in rng.uniform(0.0, 0.5, n)]  # fmt: skip
+    opts = dict(t_final=1.0, dt=dt, signals=("e",))
+    steps = 1000
+    batch = simulate_batch(arms, ctls, threads=1, **opts)  # untimed: its arrays for out=
+    times = {"batch": [], "out": [], "single": []}
+    for _ in range(5):
+        t0 = time.perf_counter()
+        fresh = simulate_batch(arms, ctls, threads=1, **opts)
+        times["batch"].append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        simulate_batch(arms, ctls, threads=1, out=batch, **opts)
+        times["out"].append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        pairs = zip(arms[:singles], ctls[:singles], strict=True)
+        singles_e = [simulate(a, c, **opts)["e"] for a, c in pairs]
+        times["single"].append(time.perf_counter() - t0)
+    same = all(np.array_equal(fresh["e"][i], e) for i, e in enumerate(singles_e))
+    ns = {k: min(v) / ((n if k != "single" else singles) * steps) * 1e9 for k, v in times.items()}
+    print(f"(e) {n} two-link runs of {steps} steps, tracking errors only, one thread "
+          f"(batch identical to the single runs: {same})")  # fmt: skip
+    print(f"  single-run path: {ns['single']:.1f} ns/step; batch: {ns['batch']:.1f} ns/run-step "
+          f"({ns['single'] / ns['batch']:.2f}x), into reused arrays (out=): {ns['out']:.1f} "
+          f"({ns['single'] / ns['out']:.2f}x)")  # fmt: skip
+
+
+def adaptive(seconds=2.0, dt=1e-3):
+    """(f) The adaptive controller's closed loop per step against the DOB controller's."""
+    chain = chain7()
+    theta = chain.parameters()
+    guess = chain.from_parameters(theta * np.repeat(np.where(np.arange(7) % 2, 0.7, 1.3), 10))
+    w = [0.9, 1.3, 1.7, 2.2, 2.7, 3.1, 3.6]
+    traj = Trajectory.sinusoid(np.zeros(7), 0.6 * np.ones(7), w, np.linspace(0, 2, 7))
+    two = TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+    rows = []
+    for name, robot, model, tr, mbar in (
+        ("7-DOF chain", chain, guess, traj, 0.2 * np.diag(chain.mass_matrix(np.zeros(7)))),
+        ("two-link arm", two, two.to_chain().from_parameters(0.7 * two.to_chain().parameters()),
+         TRAJ, MBAR),
+    ):  # fmt: skip
+        adapt = AdaptivePassivityController(model=model, lam=10.0, K_d=20.0, Gamma=5.0,
+                                            trajectory=tr, dt=dt)  # fmt: skip
+        dob = DobTrackingController(mbar=mbar, tau=0.01, zeta=0.9, lam=20.0, trajectory=tr,
+                                    model=model, dt=dt)  # fmt: skip
+        best = {"adaptive": np.inf, "dob": np.inf}
+        for _ in range(5):
+            for k, c in (("adaptive", adapt), ("dob", dob)):
+                t0 = time.perf_counter()
+                simulate(robot, c, t_final=seconds, dt=dt, signals=("e",))
+                best[k] = min(best[k], time.perf_counter() - t0)
+        steps = round(seconds / dt)
+        us = {k: v / steps * 1e6 for k, v in best.items()}
+        rows.append((name, us["adaptive"], us["dob"]))
+    print("(f) closed loop per step, RK4 at 1 kHz, the controller's model 30 % off")
+    for name, a, d in rows:
+        print(f"  {name}: adaptive {a:.2f} us/step, DOB (same model as feedforward) {d:.2f} "
+              f"us/step -> ratio {a / d:.2f}")  # fmt: skip
+
+
 if __name__ == "__main__":
     import sys
 
-    parts = {"loop": closed_loop, "dynamics": dynamics, "batch": batch}
+    parts = {"loop": closed_loop, "dynamics": dynamics, "batch": batch, "lanes": lanes,
+             "adaptive": adaptive}  # fmt: skip
     for name in sys.argv[1:] or parts:
         parts[name]()

@@ -289,6 +289,37 @@ mod tests {
     }
 
     #[test]
+    fn reference_torque_is_m_c_and_g_by_newton_euler() {
+        let chain = seven_dof()
+            .with_joints(vec![
+                Joint {
+                    armature: 0.02,
+                    ..Joint::default()
+                };
+                7
+            ])
+            .unwrap();
+        let q = [0.1, -0.4, 0.7, 1.2, -0.3, 0.5, 0.9];
+        let qd = [0.5, -1.0, 0.3, 0.8, -0.6, 1.5, -0.2];
+        let qd_r = [-0.3, 0.7, 1.1, -0.2, 0.4, -0.9, 0.6];
+        let qdd_r = [0.2, 0.1, -0.3, 0.4, 0.0, -1.0, 0.5];
+        let want = chain.mass_matrix(&q).unwrap() * DVector::from_column_slice(&qdd_r)
+            + chain.coriolis_matrix(&q, &qd).unwrap() * DVector::from_column_slice(&qd_r)
+            + DVector::from_vec(chain.gravity(&q).unwrap());
+        close(
+            &chain.reference_torque(&q, &qd, &qd_r, &qdd_r).unwrap(),
+            want.as_slice(),
+            1e-13,
+        );
+        // qd_r = qd: the inverse dynamics without the passive torques (none here)
+        close(
+            &chain.reference_torque(&q, &qd, &qd, &qdd_r).unwrap(),
+            &chain.inverse_dynamics(&q, &qd, &qdd_r).unwrap(),
+            1e-14,
+        );
+    }
+
+    #[test]
     fn joint_attributes_are_outside_theta() {
         let joints = (0..7)
             .map(|i| Joint {

@@ -416,6 +416,43 @@ impl SerialChain {
         tau
     }
 
+    /// `M(q) qdd_r + C(q, qd) qd_r + G(q)` with the Christoffel `C` in one Newton-Euler pass
+    /// (armature included, passive torques not): the model terms of the controllers'
+    /// feedforward (eqs. 66, 70) without forming `M` or `C`. The velocity products are
+    /// polarised as in [`SerialChain::regressor`], `C(q, qd) qd_r = (h(qd + qd_r) - h(qd -
+    /// qd_r)) / 4`; with `qd_r = qd` it is the plain inverse dynamics.
+    pub fn reference_torque(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        qd_r: &[f64],
+        qdd_r: &[f64],
+    ) -> Result<Vec<f64>> {
+        for (what, v) in [("q", q), ("qd", qd), ("qd_r", qd_r), ("qdd_r", qdd_r)] {
+            self.check(what, v)?;
+        }
+        let k = self.kinematics(q);
+        let mut tau = if qd == qd_r {
+            self.rnea(&k, qd, qdd_r, true)
+        } else {
+            // h(x) = C(q, x) x by two velocity-only passes; the acceleration part once
+            let n = self.n_joints();
+            let plus: Vec<f64> = (0..n).map(|i| qd[i] + qd_r[i]).collect();
+            let minus: Vec<f64> = (0..n).map(|i| qd[i] - qd_r[i]).collect();
+            let z = vec![0.0; n];
+            let (hp, hm) = (
+                self.rnea(&k, &plus, &z, false),
+                self.rnea(&k, &minus, &z, false),
+            );
+            let base = self.rnea(&k, &z, qdd_r, true);
+            (0..n).map(|i| base[i] + 0.25 * (hp[i] - hm[i])).collect()
+        };
+        for (i, t) in tau.iter_mut().enumerate() {
+            *t += self.joint(i).armature * qdd_r[i];
+        }
+        finite_out("reference torque", tau)
+    }
+
     /// The joint-space mass matrix `M(q)` (composite rigid bodies), the armature on its
     /// diagonal.
     pub fn mass_matrix(&self, q: &[f64]) -> Result<DMatrix<f64>> {

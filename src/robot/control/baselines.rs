@@ -60,6 +60,10 @@ impl ComputedTorque {
     fn torque(&mut self, s: Sample<'_>, u: &mut [f64]) -> Result<()> {
         let (q, qd, n) = (s.q, s.qd, s.q.len());
         let w = &mut self.work;
+        if let Robot::Chain(chain) = &self.model {
+            u.copy_from_slice(&chain.reference_torque(q, qd, qd, &w.u_a)?);
+            return Ok(());
+        }
         let t = &mut w.mcg;
         self.model.mcg_into(q, qd, &mut t.m, &mut t.c, &mut t.g)?;
         for i in 0..n {

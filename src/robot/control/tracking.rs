@@ -209,6 +209,14 @@ pub(super) fn add_feedforward(
 ) -> Result<()> {
     let Some(m) = model else { return Ok(()) };
     let n = s.q.len();
+    if let Robot::Chain(chain) = m {
+        // Newton-Euler passes, not M and C (C's exact derivatives cost O(n^4))
+        let t = chain.reference_torque(s.q, s.qd, qd_r, qdd_r)?;
+        for i in 0..n {
+            u[i] += t[i] - mbar[i] * qdd_r[i];
+        }
+        return Ok(());
+    }
     m.mcg_into(s.q, s.qd, &mut w.m, &mut w.c, &mut w.g)?;
     for i in 0..n {
         let mut acc = w.g[i] - mbar[i] * qdd_r[i];
