@@ -1907,8 +1907,8 @@ class DobTrackingController(TrackingController):
         *,
         model: TwoLinkArm | SerialChain | None = None,
         dt: float,
-        F1: SystemLike | list[SystemLike] | None = None,
-        F2: SystemLike | list[SystemLike] | None = None,
+        F1: SystemLike | Sequence[SystemLike] | None = None,
+        F2: SystemLike | Sequence[SystemLike] | None = None,
     ) -> DobTrackingController: ...
 
 @final
@@ -1947,8 +1947,8 @@ class PassivityController(TrackingController):
         mbar: JointValues,
         model: TwoLinkArm | SerialChain | None = None,
         dt: float,
-        F1: SystemLike | list[SystemLike] | None = None,
-        F2: SystemLike | list[SystemLike] | None = None,
+        F1: SystemLike | Sequence[SystemLike] | None = None,
+        F2: SystemLike | Sequence[SystemLike] | None = None,
     ) -> PassivityController: ...
 
 @final
@@ -1977,8 +1977,8 @@ class ComputedTorqueController(TrackingController):
         trajectory: Trajectory | None = None,
         *,
         model: TwoLinkArm | SerialChain,
-        F1: SystemLike | list[SystemLike] | None = None,
-        F2: SystemLike | list[SystemLike] | None = None,
+        F1: SystemLike | Sequence[SystemLike] | None = None,
+        F2: SystemLike | Sequence[SystemLike] | None = None,
         dt: float | None = None,
     ) -> ComputedTorqueController: ...
 
@@ -2043,8 +2043,9 @@ class AdaptivePassivityController(TrackingController):
     ``V' = -s^T K_d s``: ``s`` and so ``e`` converge to zero. ``theta_hat`` converges to the
     truth only in the directions the trajectory excites; ``Y theta_hat`` converges to the
     torque along it. Disturbances outside the model (friction, loads) are not estimated: the
-    feedback fights them and they bend ``theta_hat``, where the DOB controller estimates them
-    (its tracking error does not change with a constant load; this one's grows).
+    feedback fights them and they enter the parameter update, where the DOB controller
+    estimates them (its tracking error does not change with a constant load; this one's
+    does, by how much depends on how well the gravity terms can mimic the load).
     The sampled velocity feedback ``-K_d qd`` has a fast mode
     (:meth:`~TrackingController.fast_mode_gain`), which must stay below 2.
 

@@ -22,6 +22,7 @@ from dobkit.report.feedback_form import feedback_form_section
 from dobkit.report.optimal import optimal_section
 from dobkit.report.peak_gain import peak_gain_section
 from dobkit.report.robots import robot_section
+from dobkit.report.robots_extended import robots_extended_section
 from dobkit.report.robust import robust_section
 from dobkit.report.state_space import state_space_section
 from dobkit.report.time_domain import time_domain_section
@@ -39,6 +40,7 @@ __all__ = [
     "optimal_section",
     "peak_gain_section",
     "robot_section",
+    "robots_extended_section",
     "robust_section",
     "run",
     "state_space_section",
@@ -59,6 +61,7 @@ SECTIONS: list[Callable[[Path], Section]] = [
     optimal_section,
     uido_section,
     robot_section,
+    robots_extended_section,
 ]
 
 

@@ -634,8 +634,9 @@ impl PyPd {
 /// ``V' = -s^T K_d s``: ``s`` and so ``e`` converge to zero. ``theta_hat`` converges to the
 /// truth only in the directions the trajectory excites; ``Y theta_hat`` converges to the
 /// torque along it. Disturbances outside the model (friction, loads) are not estimated: the
-/// feedback fights them and they bend ``theta_hat``, where the DOB controller estimates them
-/// (its tracking error does not change with a constant load; this one's grows).
+/// feedback fights them and they enter the parameter update, where the DOB controller
+/// estimates them (its tracking error does not change with a constant load; this one's
+/// does, by how much depends on how well the gravity terms can mimic the load).
 /// The sampled velocity feedback ``-K_d qd`` has a fast mode
 /// (:meth:`~TrackingController.fast_mode_gain`), which must stay below 2.
 ///
