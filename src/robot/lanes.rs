@@ -32,7 +32,7 @@ use crate::ode::Integrator;
 use crate::robot::control::{Controller, Tracking};
 use crate::robot::model::Robot;
 use crate::robot::run::RunSpec;
-use crate::robot::trajectory::Trajectory;
+use crate::robot::trajectory::{quintic_profile, Trajectory};
 use crate::robot::TwoLinkArm;
 
 /// A number type the kernel steps: one run (`f64`) or a group ([`X8`]; [`X4`] holds a single
@@ -823,21 +823,7 @@ fn quintic_lanes<T: Lane>(
 ) -> ([T; 2], [T; 2], [T; 2]) {
     let mut out = [[[0.0f64; 8]; 2]; 3];
     for l in 0..T::WIDTH {
-        let (t0, t1, tl) = (times[0].get(l), times[1].get(l), t.get(l));
-        let tt = t1 - t0;
-        let s = ((tl - t0) / tt).clamp(0.0, 1.0);
-        let inside = s > 0.0 && s < 1.0;
-        let p = s * s * s * (10.0 + s * (-15.0 + 6.0 * s));
-        let dp = if inside {
-            30.0 * s * s * (1.0 - s) * (1.0 - s) / tt
-        } else {
-            0.0
-        };
-        let ddp = if inside {
-            60.0 * s * (1.0 - s) * (1.0 - 2.0 * s) / (tt * tt)
-        } else {
-            0.0
-        };
+        let (p, dp, ddp) = quintic_profile(times[0].get(l), times[1].get(l), t.get(l));
         for i in 0..2 {
             let (a, d) = (q0[i].get(l), q1[i].get(l) - q0[i].get(l));
             out[0][i][l] = a + d * p;
@@ -1160,12 +1146,12 @@ mod tests {
         let mut bufs: Vec<Vec<MaybeUninit<f64>>> = (0..8)
             .map(|_| vec![MaybeUninit::new(0.0); 2 * steps])
             .collect();
-        let widths: Vec<usize> = match std::env::var("LANES_WIDTH") {
-            Ok(w) => vec![w.parse().unwrap()],
-            Err(_) => vec![1, 4],
-        };
-        for width in widths {
-            let width = if width == 4 { 8 } else { width };
+        // (label, lanes, dispatched by pulp)
+        for (label, width, dispatched) in [
+            ("one run", 1, true),
+            ("X8", 8, true),
+            ("X8 baseline", 8, false),
+        ] {
             let reps = 2000 / width;
             let t0 = std::time::Instant::now();
             for _ in 0..reps {
@@ -1184,52 +1170,20 @@ mod tests {
                 let plans: Vec<&Plan> = (0..width).map(|_| &p).collect();
                 let starts: Vec<(&[f64], &[f64])> =
                     (0..width).map(|_| (&q0[..], &qd0[..])).collect();
-                let r = if width == 1 {
-                    run_group_dispatched::<f64>(
-                        &plans,
-                        &starts,
-                        steps,
-                        1e-3,
-                        &Stop::default(),
-                        &mut outs,
-                    )
-                } else {
-                    run_group_dispatched::<X8>(
-                        &plans,
-                        &starts,
-                        steps,
-                        1e-3,
-                        &Stop::default(),
-                        &mut outs,
-                    )
+                let stop = Stop::default();
+                let r = match (width, dispatched) {
+                    (1, _) => {
+                        run_group_dispatched::<f64>(&plans, &starts, steps, 1e-3, &stop, &mut outs)
+                    }
+                    (_, true) => {
+                        run_group_dispatched::<X8>(&plans, &starts, steps, 1e-3, &stop, &mut outs)
+                    }
+                    _ => run_group::<X8>(&plans, &starts, steps, 1e-3, &stop, &mut outs),
                 };
                 assert!(r.iter().all(|x| x.is_ok()));
             }
             let ns = t0.elapsed().as_secs_f64() / (reps * width * steps) as f64 * 1e9;
-            eprintln!("width {width}: {ns:.1} ns per run-step");
-            if width == 8 {
-                let t0 = std::time::Instant::now();
-                for _ in 0..reps {
-                    let mut outs: Vec<Out<'_>> = bufs[..width]
-                        .iter_mut()
-                        .map(|b| {
-                            [
-                                &mut [][..],
-                                &mut [][..],
-                                &mut [][..],
-                                &mut b[..],
-                                &mut [][..],
-                            ]
-                        })
-                        .collect();
-                    let plans: Vec<&Plan> = (0..width).map(|_| &p).collect();
-                    let starts: Vec<(&[f64], &[f64])> =
-                        (0..width).map(|_| (&q0[..], &qd0[..])).collect();
-                    run_group::<X8>(&plans, &starts, steps, 1e-3, &Stop::default(), &mut outs);
-                }
-                let ns = t0.elapsed().as_secs_f64() / (reps * width * steps) as f64 * 1e9;
-                eprintln!("width 4 baseline: {ns:.1} ns per run-step");
-            }
+            eprintln!("{label}: {ns:.1} ns per run-step");
         }
     }
 }

@@ -663,6 +663,42 @@ fn run_into(
     done.map(|()| ctl)
 }
 
+/// Sample `k` of the recorded signals (`rec`) into a run's block: `q`, `qd` from the state
+/// `x = (q, qd, ...)`, the torque `u`, `e = q - q_d` and `d_hat`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn record(
+    out: &mut Block<'_>,
+    rec: [bool; 5],
+    k: usize,
+    steps: usize,
+    x: &[f64],
+    u: &[f64],
+    q_d: &[f64],
+    d_hat: &[f64],
+) {
+    let n = u.len();
+    for i in 0..n {
+        let j = i * steps + k;
+        let [oq, oqd, otau, oe, odh] = out;
+        if rec[0] {
+            oq[j].write(x[i]);
+        }
+        if rec[1] {
+            oqd[j].write(x[n + i]);
+        }
+        if rec[2] {
+            otau[j].write(u[i]);
+        }
+        if rec[3] {
+            oe[j].write(x[i] - q_d[i]);
+        }
+        if rec[4] {
+            odh[j].write(d_hat[i]);
+        }
+    }
+}
+
 /// A checked run's inputs, for the stepping loop.
 #[derive(Clone, Copy)]
 struct RunInput<'a> {
@@ -737,25 +773,16 @@ where
             u.as_mut().copy_from_slice(u_lim.as_ref());
         }
         ctl.d_hat_into(dh.as_mut());
-        for i in 0..n {
-            let j = i * steps + k;
-            let [oq, oqd, otau, oe, odh] = &mut out;
-            if rec[0] {
-                oq[j].write(x[i]);
-            }
-            if rec[1] {
-                oqd[j].write(x[n + i]);
-            }
-            if rec[2] {
-                otau[j].write(u[i]);
-            }
-            if rec[3] {
-                oe[j].write(x[i] - q_d[i]);
-            }
-            if rec[4] {
-                odh[j].write(dh[i]);
-            }
-        }
+        record(
+            &mut out,
+            rec,
+            k,
+            steps,
+            x.as_ref(),
+            u.as_ref(),
+            q_d.as_ref(),
+            dh.as_ref(),
+        );
         // the command is held over the step; friction follows the stage velocity
         // (inlined at the four stages: the two-link arm's dynamics are a few dozen flops)
         #[rustfmt::skip]
@@ -822,25 +849,7 @@ fn continuous_into(
         let desired = (&q_d[..], &qd_d[..], &qdd_d[..]);
         ctl.rate_into(Sample { q, qd, desired }, z, &mut u, &mut zdot)?;
         ctl.d_hat_into(&mut dh);
-        for i in 0..n {
-            let j = i * steps + k;
-            let [oq, oqd, otau, oe, odh] = &mut out;
-            if rec[0] {
-                oq[j].write(x[i]);
-            }
-            if rec[1] {
-                oqd[j].write(x[n + i]);
-            }
-            if rec[2] {
-                otau[j].write(u[i]);
-            }
-            if rec[3] {
-                oe[j].write(x[i] - q_d[i]);
-            }
-            if rec[4] {
-                odh[j].write(dh[i]);
-            }
-        }
+        record(&mut out, rec, k, steps, &x, &u, &q_d, &dh);
         for sub in 0..substeps {
             let t0 = tk + sub as f64 * h;
             rk.step(&mut x, h, |xs, frac, dx| {

@@ -3,6 +3,27 @@
 
 use crate::error::{check_finite, Error, Result};
 
+/// The rest-to-rest quintic's profile `p(s) = 10 s^3 - 15 s^4 + 6 s^5` and its time
+/// derivatives at `t`, `s = (t - t0)/(t1 - t0)` clamped to `[0, 1]` (no motion outside).
+#[inline(always)]
+pub(crate) fn quintic_profile(t0: f64, t1: f64, t: f64) -> (f64, f64, f64) {
+    let tt = t1 - t0;
+    let s = ((t - t0) / tt).clamp(0.0, 1.0);
+    let inside = s > 0.0 && s < 1.0;
+    let p = s * s * s * (10.0 + s * (-15.0 + 6.0 * s));
+    let dp = if inside {
+        30.0 * s * s * (1.0 - s) * (1.0 - s) / tt
+    } else {
+        0.0
+    };
+    let ddp = if inside {
+        60.0 * s * (1.0 - s) * (1.0 - 2.0 * s) / (tt * tt)
+    } else {
+        0.0
+    };
+    (p, dp, ddp)
+}
+
 /// `(q_d, qd_d, qdd_d)` at one time.
 pub type Desired = (Vec<f64>, Vec<f64>, Vec<f64>);
 
@@ -164,20 +185,7 @@ impl Trajectory {
                 }
             }
             Trajectory::Quintic { q0, q1, t0, t1 } => {
-                let tt = t1 - t0;
-                let s = ((t - t0) / tt).clamp(0.0, 1.0);
-                let inside = s > 0.0 && s < 1.0;
-                let p = s * s * s * (10.0 + s * (-15.0 + 6.0 * s));
-                let dp = if inside {
-                    30.0 * s * s * (1.0 - s) * (1.0 - s) / tt
-                } else {
-                    0.0
-                };
-                let ddp = if inside {
-                    60.0 * s * (1.0 - s) * (1.0 - 2.0 * s) / (tt * tt)
-                } else {
-                    0.0
-                };
+                let (p, dp, ddp) = quintic_profile(*t0, *t1, t);
                 for i in 0..q0.len() {
                     let d = q1[i] - q0[i];
                     q[i] = q0[i] + d * p;
