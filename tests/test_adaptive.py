@@ -191,3 +191,30 @@ def test_bad_input_is_named():
         robots.AdaptivePassivityController(
             model="arm", lam=1.0, K_d=1.0, Gamma=1.0, trajectory=TRAJ, dt=DT
         )
+
+
+def test_fast_mode_counts_the_laws_own_velocity_gain_and_a_failed_step_changes_nothing():
+    """The held torque holds -K_d qd and -M_hat Lambda qd (inside Y theta_hat): with Lambda dt
+    above 2 the loop diverges however small K_d is, and fast_mode_gain says so.
+    """
+    arm = robots.TwoLinkArm(m=(1.0, 1.0), l=(0.5, 0.5), lc=(0.25, 0.25), inertia=(0.02, 0.02))
+    traj = robots.Trajectory.sinusoid(c=[0.0, 0.0], a=[0.2, 0.1], w=[2.0, 3.0])
+
+    def ctl(lam):
+        return robots.AdaptivePassivityController(
+            model=arm, lam=lam, K_d=1.0, Gamma=1e-9, trajectory=traj, dt=DT
+        )
+
+    slow, fast = ctl(1000.0), ctl(2500.0)
+    assert slow.fast_mode_gain(arm) < 2.0 < fast.fast_mode_gain(arm)
+    robots.simulate(arm, slow, t_final=0.2, dt=DT)
+    with pytest.raises(dobkit.NumericalError):
+        robots.simulate(arm, fast, t_final=0.2, dt=DT)
+    # an overflowing step raises and keeps theta_hat (it stays picklable)
+    c = ctl(10.0)
+    c.reset([0.0, 0.0], [0.0, 0.0])
+    before = c.theta_hat.copy()
+    with pytest.raises(dobkit.NumericalError, match="theta_hat is unchanged"):
+        c.step(0.0, [0.0, 0.0], [1e200, 1e200])
+    np.testing.assert_array_equal(c.theta_hat, before)
+    pickle.dumps(c)

@@ -118,3 +118,20 @@ def test_continuous_control_options_are_checked():
     # the controller's own dt does not enter a continuous run: a finer step is allowed
     fine = robots.simulate(ARM, c, t_final=0.1, dt=1e-4, control="continuous")
     assert fine.t.size == 1000
+
+
+def test_a_continuous_dob_run_hands_over_its_estimate_to_the_sampled_controller():
+    """After a continuous run of N steps the controller holds x_f in the sampled DOB's
+    coordinates (c qd - x_f_sampled = K qd - x_f_continuous at the final velocity): stepped at
+    the final state, its estimate is the continuous one there, which a run one step longer
+    records.
+    """
+    c = _dob(1e-3, zeta=0.9, lam=20.0)
+    opts = dict(dt=1e-3, coulomb=[0.5, 0.2], control="continuous")
+    short = robots.simulate(ARM, c, t_final=0.5, **opts)
+    longer = robots.simulate(ARM, c, t_final=0.501, **opts)
+    q_n, qd_n, d_hat_n = longer.q[:, -1], longer.qd[:, -1], longer.d_hat[:, -1]
+    last = short.controller
+    np.testing.assert_allclose(last.d_hat, d_hat_n, rtol=0, atol=1e-12)
+    last.step(0.5, q_n, qd_n)
+    np.testing.assert_allclose(last.d_hat, d_hat_n, rtol=0, atol=1e-12)

@@ -164,10 +164,28 @@ def test_a_law_without_a_stability_guarantee_is_refused():
         robots.ComputedTorqueController(F1=_f1(0), trajectory=TRAJ, model=ARM)
     with pytest.raises(TypeError, match="trajectory"):
         robots.DobTrackingController(MBAR, TAU, 1.0, 20.0, dt=DT)
-    # the filters' states travel with a pickle and are reset by a run
+    with pytest.raises(dobkit.InvalidValueError, match=r"dt is the sampling time of eq\. \(73\)"):
+        robots.ComputedTorqueController(1.0, 20.0, TRAJ, model=ARM, dt=DT)
+    with pytest.raises(TypeError, match="got a str"):
+        robots.DobTrackingController(MBAR, TAU, F1="abc", trajectory=TRAJ, dt=DT)
+
+
+def test_the_filter_states_travel_with_a_pickle():
+    """Stepped by hand (a run would reset them): a pickled copy goes on exactly, a fresh
+    controller does not (the integral state matters).
+    """
+    import copy
     import pickle
 
-    dob = robots.DobTrackingController(MBAR, TAU, F1=_f1(0), trajectory=TRAJ, dt=DT)
-    run = robots.simulate(ARM, dob, t_final=0.2, dt=DT)
-    again = robots.simulate(ARM, pickle.loads(pickle.dumps(run.controller)), t_final=0.2, dt=DT)
-    np.testing.assert_array_equal(run.q, again.q)
+    ctl = robots.ComputedTorqueController(F1=_f1(0), trajectory=TRAJ, model=ARM, dt=DT)
+    ctl.reset(*TRAJ(0.0)[:2])
+    q, qd = np.array([0.3, -0.2]), np.array([0.1, 0.0])
+    for k in range(50):
+        ctl.step(k * DT, q + 0.01 * k, qd)
+    clones = [pickle.loads(pickle.dumps(ctl)), copy.deepcopy(ctl)]
+    fresh = robots.ComputedTorqueController(F1=_f1(0), trajectory=TRAJ, model=ARM, dt=DT)
+    fresh.reset(*TRAJ(0.0)[:2])
+    want = ctl.step(50 * DT, q, qd)
+    for c in clones:
+        np.testing.assert_array_equal(c.step(50 * DT, q, qd), want)
+    assert np.abs(fresh.step(50 * DT, q, qd) - want).max() > 1e-3

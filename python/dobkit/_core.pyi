@@ -1764,7 +1764,8 @@ class TrackingController:
     def Kv(self) -> tuple[float, ...] | None:
         """``K_v`` of eq. (70); for the DOB its sampled velocity gain
         ``c = Mbar (1 - e^(-dt/tau)) / dt`` (``Mbar/tau`` of eq. 69 as ``dt -> 0``), the
-        ``K_v`` of :func:`equivalent_passivity`; None for controllers without one.
+        ``K_v`` of :func:`equivalent_passivity`; ``K_d`` for the adaptive controller; None for
+        controllers without one.
         """
     @property
     def dt(self) -> float | None:
@@ -2046,8 +2047,10 @@ class AdaptivePassivityController(TrackingController):
     feedback fights them and they enter the parameter update, where the DOB controller
     estimates them (its tracking error does not change with a constant load; this one's
     does, by how much depends on how well the gravity terms can mimic the load).
-    The sampled velocity feedback ``-K_d qd`` has a fast mode
-    (:meth:`~TrackingController.fast_mode_gain`), which must stay below 2.
+    The sampled velocity feedback, ``-K_d qd`` and the ``-M_hat Lambda qd`` inside ``Y
+    theta_hat``, has a fast mode (:meth:`~TrackingController.fast_mode_gain`: ``max |lambda_i|``
+    of ``dt M^-1 (K_d + M_hat Lambda)``, about ``dt (lambda_max(M^-1 K_d) + Lambda)``), which
+    must stay below 2.
 
     Examples
     --------

@@ -95,7 +95,8 @@ class RobotResult(TimeResponse, Mapping[str, npt.NDArray[np.float64]]):
     signals: dict[str, npt.NDArray[np.float64]] = field(default_factory=dict)
     #: The controller as the run left it (e.g. an adaptive controller's ``theta_hat``): a
     #: copy for :func:`simulate`, the controller itself for
-    #: :func:`dobkit.mujoco.run_controller`.
+    #: :func:`dobkit.mujoco.run_controller`. A run resets the controller it is given (an
+    #: adaptive one to its model's parameters); to go on from this state, ``step`` it.
     controller: Any = None
 
     _title = "robot run"

@@ -292,7 +292,8 @@ const COS: [f64; 8] = [
     1.0 / 20_922_789_888_000.0,
 ];
 
-/// `(sin x, cos x)` per lane, within 2 ulp (tested against `libm`): `x = k pi/2 + r` with
+/// `(sin x, cos x)` per lane, within 2 ulp, or 1.1e-16 absolute where `|sin|` or `|cos|` is
+/// below 1/4 (tested against `libm`): `x = k pi/2 + r` with
 /// `k = round(2 x / pi)` (three-part Cody-Waite reduction, exact for `|x| <= 1e6`), Taylor
 /// polynomials in `r`, and the quadrant `k mod 4` choosing and signing them; lanes beyond
 /// `1e6` (or NaN) take `libm`'s `sincos`.
@@ -633,7 +634,7 @@ pub(crate) fn run_group_dispatched<T: Lane>(
     })
 }
 
-/// Runs `plans` (at most `T::WIDTH`, one shape; lanes beyond them repeat the first) from their
+/// Runs `plans` (at most `T::WIDTH`, one shape; lanes beyond them repeat the last) from their
 /// starts, `steps` samples of `dt`, into `outs`. Returns each run's result and final state:
 /// `Err` for a run that diverged (its block is then partly written), the same for all on a
 /// cancellation.
@@ -874,7 +875,8 @@ mod tests {
         for &v in &values {
             let (s, c) = sincos(v);
             let (ls, lc) = libm::sincos(v);
-            // within 2 ulp of the value, or (near a zero of sin or cos) of one quarter
+            // within 2 ulp of the value, or below 1/4 of 2 ulp of 1/4 (1.1e-16): the absolute
+            // error is what a zero of sin or cos keeps small
             let err = |a: f64, b: f64| ulps(a, b).min(ulps(a - b + 0.25, 0.25));
             worst = worst.max(err(s, ls)).max(err(c, lc));
             let lane = X4([v, -v, v * 0.5, 1.0]);

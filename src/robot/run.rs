@@ -343,7 +343,8 @@ pub fn run(
 }
 
 /// [`run`], and the controller as the run left it (its state after the last sample: an
-/// adaptive controller's estimate, a DOB's filter state), e.g. to continue the run.
+/// adaptive controller's estimate, a DOB's filter state). A run resets the controller it is
+/// given first (an adaptive one to its model's parameters): to go on from this state, step it.
 pub fn run_final(
     robot: &Robot,
     controller: &Controller,
@@ -533,11 +534,14 @@ fn run_blocks(
         .iter()
         .map(|&(r, c, traj, _, spec)| lanes::plan(r, c, traj, spec))
         .collect();
-    // units of consecutive runs: up to eight of one shape, or one run the kernel does not take
+    // units of consecutive runs: up to eight of one shape, or one run the kernel does not take;
+    // fewer per group when eight would leave threads idle (lanes are independent: the numbers
+    // do not depend on the grouping)
+    let group = jobs.len().div_ceil(pool.current_num_threads()).clamp(1, 8);
     let mut units: Vec<(usize, Vec<Block<'_>>)> = Vec::new();
     for (i, block) in blocks.into_iter().enumerate() {
         let joins = units.last().is_some_and(|(first, unit)| {
-            unit.len() < 8
+            unit.len() < group
                 && match (&plans[*first], &plans[i]) {
                     (Some(a), Some(b)) => a.shape == b.shape,
                     _ => false,
@@ -873,6 +877,6 @@ fn continuous_into(
             )));
         }
     }
-    ctl.load_state(&x[2 * n..]);
+    ctl.load_state(&x[n..2 * n], &x[2 * n..]);
     Ok(())
 }

@@ -416,11 +416,11 @@ impl SerialChain {
         tau
     }
 
-    /// `M(q) qdd_r + C(q, qd) qd_r + G(q)` with the Christoffel `C` in one Newton-Euler pass
+    /// `M(q) qdd_r + C(q, qd) qd_r + G(q)` with the Christoffel `C` by Newton-Euler passes
     /// (armature included, passive torques not): the model terms of the controllers'
     /// feedforward (eqs. 66, 70) without forming `M` or `C`. The velocity products are
     /// polarised as in [`SerialChain::regressor`], `C(q, qd) qd_r = (h(qd + qd_r) - h(qd -
-    /// qd_r)) / 4`; with `qd_r = qd` it is the plain inverse dynamics.
+    /// qd_r)) / 4` (three passes); with `qd_r = qd` it is one pass, the plain inverse dynamics.
     pub fn reference_torque(
         &self,
         q: &[f64],

@@ -212,12 +212,14 @@ impl PyController {
 
     /// ``K_v`` of eq. (70); for the DOB its sampled velocity gain
     /// ``c = Mbar (1 - e^(-dt/tau)) / dt`` (``Mbar/tau`` of eq. 69 as ``dt -> 0``), the
-    /// ``K_v`` of :func:`equivalent_passivity`; None for controllers without one.
+    /// ``K_v`` of :func:`equivalent_passivity`; ``K_d`` for the adaptive controller; None for
+    /// controllers without one.
     #[getter(Kv)]
     fn kv<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyTuple>>> {
         let kv: Vec<f64> = match &self.inner {
             Controller::Dob(d) => d.kv.clone(),
             Controller::Passivity(p) => p.kv.clone(),
+            Controller::Adaptive(a) => a.kd.clone(),
             _ => return Ok(None),
         };
         Ok(Some(PyTuple::new(py, kv)?))
@@ -278,9 +280,19 @@ fn per_joint_tf(obj: &Bound<'_, PyAny>, n: usize, what: &str) -> PyResult<Vec<[V
         }
         Ok([g.num().to_descending(), g.den().to_descending()])
     };
-    if let Ok(g) = system_tf(obj) {
-        let one = pair(g, what.to_string())?;
-        return Ok(vec![one; n]);
+    if obj.is_instance_of::<pyo3::types::PyString>() {
+        return Err(PyTypeError::new_err(format!(
+            "{what}: expected a transfer function or one per joint, got a str"
+        )));
+    }
+    match system_tf(obj) {
+        Ok(g) => {
+            let one = pair(g, what.to_string())?;
+            return Ok(vec![one; n]);
+        }
+        // a system object that is not a SISO transfer function (e.g. MIMO): its own error
+        Err(e) if obj.hasattr("ninputs")? || obj.hasattr("num")? => return Err(e),
+        Err(_) => {}
     }
     let items: Vec<Bound<'_, PyAny>> = match obj.try_iter() {
         Ok(it) => it.collect::<PyResult<_>>()?,
@@ -313,13 +325,21 @@ fn tracking_law<'py>(
     f2: Option<&Bound<'py, PyAny>>,
     n: usize,
     dt: Option<f64>,
+    dt_only_for_73: bool,
 ) -> PyResult<Tracking> {
     let some = |o: Option<&Bound<'py, PyAny>>| o.filter(|v| !v.is_none()).cloned();
     match (some(zeta), some(lam), some(f1), some(f2)) {
-        (Some(z), Some(l), None, None) => Ok(Tracking::new(
-            per_joint(&z, n, "zeta")?,
-            per_joint(&l, n, "lam")?,
-        )?),
+        (Some(z), Some(l), None, None) => {
+            if dt_only_for_73 && dt.is_some() {
+                return Err(InvalidValueError::new_err(
+                    "dt is the sampling time of eq. (73)'s filters (F1=): eq. (71) has none",
+                ));
+            }
+            Ok(Tracking::new(
+                per_joint(&z, n, "zeta")?,
+                per_joint(&l, n, "lam")?,
+            )?)
+        }
         (None, None, Some(f1), f2) => {
             let dt = dt.ok_or_else(|| {
                 InvalidValueError::new_err("eq. (73): F1's filters need the sampling time dt")
@@ -446,7 +466,7 @@ impl PyDobTracking {
         let c = DobTracking::new(
             per_joint(mbar, n, "mbar")?,
             per_joint(tau, n, "tau")?,
-            tracking_law(zeta, lam, F1, F2, n, Some(dt))?,
+            tracking_law(zeta, lam, F1, F2, n, Some(dt), false)?,
             self::model(model)?,
             dt,
         )?;
@@ -504,7 +524,7 @@ impl PyPassivity {
         let n = trajectory.inner.n_joints();
         let c = Passivity::new(
             per_joint(Kv, n, "Kv")?,
-            tracking_law(zeta, lam, F1, F2, n, Some(dt))?,
+            tracking_law(zeta, lam, F1, F2, n, Some(dt), false)?,
             self::model(model)?,
             per_joint(mbar, n, "mbar")?,
             dt,
@@ -552,7 +572,7 @@ impl PyComputedTorque {
     ) -> PyResult<PyClassInitializer<Self>> {
         let trajectory = required(trajectory.as_ref())?;
         let n = trajectory.inner.n_joints();
-        let c = ComputedTorque::new(tracking_law(zeta, lam, F1, F2, n, dt)?, robot(model)?)?;
+        let c = ComputedTorque::new(tracking_law(zeta, lam, F1, F2, n, dt, true)?, robot(model)?)?;
         Ok(PyClassInitializer::from(PyController::with(
             Controller::ComputedTorque(c),
             trajectory,
@@ -637,8 +657,10 @@ impl PyPd {
 /// feedback fights them and they enter the parameter update, where the DOB controller
 /// estimates them (its tracking error does not change with a constant load; this one's
 /// does, by how much depends on how well the gravity terms can mimic the load).
-/// The sampled velocity feedback ``-K_d qd`` has a fast mode
-/// (:meth:`~TrackingController.fast_mode_gain`), which must stay below 2.
+/// The sampled velocity feedback, ``-K_d qd`` and the ``-M_hat Lambda qd`` inside ``Y
+/// theta_hat``, has a fast mode (:meth:`~TrackingController.fast_mode_gain`: ``max |lambda_i|``
+/// of ``dt M^-1 (K_d + M_hat Lambda)``, about ``dt (lambda_max(M^-1 K_d) + Lambda)``), which
+/// must stay below 2.
 ///
 /// Examples
 /// --------
@@ -659,9 +681,10 @@ impl PyPd {
 pub struct PyAdaptive;
 
 impl PyAdaptive {
-    fn inner(slf: &PyRef<'_, Self>) -> AdaptivePassivity {
+    /// The controller, borrowed (no copy of its Gamma).
+    fn with<R>(slf: &PyRef<'_, Self>, f: impl FnOnce(&AdaptivePassivity) -> R) -> R {
         match &slf.as_super().inner {
-            Controller::Adaptive(c) => c.clone(),
+            Controller::Adaptive(c) => f(c),
             _ => unreachable!("an AdaptivePassivityController holds the adaptive controller"),
         }
     }
@@ -715,14 +738,13 @@ impl PyAdaptive {
     /// :meth:`~TrackingController.reset`.
     #[getter]
     fn theta_hat<'py>(slf: PyRef<'py, Self>) -> Bound<'py, PyArray1<f64>> {
-        let v = Self::inner(&slf).theta_hat;
-        PyArray1::from_vec(slf.py(), v)
+        Self::with(&slf, |c| PyArray1::from_slice(slf.py(), &c.theta_hat))
     }
 
     /// The model the controller started from (its parameters are ``theta_hat(0)``).
     #[getter]
     fn model(slf: PyRef<'_, Self>) -> PyResult<Py<PyAny>> {
-        let chain = Self::inner(&slf).model;
+        let chain = Self::with(&slf, |c| c.model.clone());
         super::models::chain_object(slf.py(), chain).map(|c| c.into_any())
     }
 }

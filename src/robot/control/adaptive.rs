@@ -160,11 +160,20 @@ impl AdaptivePassivity {
         rate.resize(theta.len(), 0.0);
         self.torque_and_rate(smp, &theta, u, &mut rate);
         self.theta_hat = theta;
-        for (t, r) in self.theta_hat.iter_mut().zip(&rate) {
-            *t += self.dt * r;
+        // a step that overflows leaves the estimate as it was (the caller gets the error)
+        let bad = u.iter().chain(&rate).position(|v| !v.is_finite());
+        if bad.is_none() {
+            for (t, r) in self.theta_hat.iter_mut().zip(&rate) {
+                *t += self.dt * r;
+            }
         }
         self.work.rate = rate;
-        Ok(())
+        match bad {
+            None => Ok(()),
+            Some(_) => Err(Error::Numerical(
+                "adaptive step: the torque or the parameter update is not finite (the state or the gains overflow); theta_hat is unchanged".into(),
+            )),
+        }
     }
 
     /// Continuous time: the state is `theta_hat`.

@@ -145,6 +145,35 @@ pub fn fast_mode_gain(robot: &Robot, q: &[f64], k: &[f64], dt: f64) -> Result<f6
     Ok(sym.symmetric_eigenvalues().max())
 }
 
+/// The adaptive controller's fast mode: its held torque holds `-K_d qd` and, through `Y
+/// theta_hat`'s `M_hat qdd_r` with `qdd_r = qdd_d - Lambda (qd - qd_d)`, `-M_hat Lambda qd`,
+/// so over one sample the velocity error is multiplied by `I - B`, `B = dt M^-1 (K_d + M_hat
+/// Lambda)`. Returns `max |lambda_i(B)|` (`dt (lambda_max(M^-1 K_d) + Lambda)` when `M_hat =
+/// M`): stable only below 2.
+fn adaptive_fast_mode(c: &AdaptivePassivity, robot: &Robot, q: &[f64]) -> Result<f64> {
+    robot.check("q", q)?;
+    if robot.n_joints() != c.kd.len() {
+        return Err(Error::Dimension(format!(
+            "the robot has {} joints, the controller {}",
+            robot.n_joints(),
+            c.kd.len()
+        )));
+    }
+    let n = q.len();
+    let chol = robot.mass_matrix(q)?.cholesky().ok_or_else(|| {
+        Error::Numerical("the mass matrix is not positive definite at this q".into())
+    })?;
+    let m_hat = c.model.mass_matrix(q)?;
+    let gain = nalgebra::DMatrix::from_fn(n, n, |i, j| {
+        m_hat[(i, j)] * c.lam[j] + if i == j { c.kd[i] } else { 0.0 }
+    });
+    let b = chol.solve(&gain) * c.dt;
+    Ok(b.complex_eigenvalues()
+        .iter()
+        .map(|z| z.norm())
+        .fold(0.0, f64::max))
+}
+
 impl Controller {
     /// [`fast_mode_gain`] of the controller's sampled velocity feedback on `robot` at `q`:
     /// `None` for controllers without one (computed torque, PD).
@@ -152,7 +181,7 @@ impl Controller {
         let (k, dt) = match self {
             Controller::Dob(c) => (&c.kv, c.dt),
             Controller::Passivity(c) => (&c.kv, c.dt),
-            Controller::Adaptive(c) => (&c.kd, c.dt),
+            Controller::Adaptive(c) => return adaptive_fast_mode(c, robot, q).map(Some),
             Controller::ComputedTorque(_) | Controller::Pd(_) => return Ok(None),
         };
         if robot.n_joints() != k.len() {
@@ -293,13 +322,20 @@ impl Controller {
         }
     }
 
-    /// The controller takes the continuous state `z` as its own (the end of a continuous run,
-    /// so that the run's controller holds its final state: `x_f`, `qd_r`, `theta_hat`).
-    pub fn load_state(&mut self, z: &[f64]) {
+    /// The controller takes the continuous state `z` at the velocity `qd` as its own (the end
+    /// of a continuous run, so that the run's controller holds its final state: `x_f` moved to
+    /// the sampled DOB's coordinates so that `d_hat` is the same, `qd_r`, `theta_hat`).
+    pub fn load_state(&mut self, qd: &[f64], z: &[f64]) {
         let n = self.n_joints();
         match self {
             Controller::Dob(c) => {
-                c.x_f.copy_from_slice(&z[..n]);
+                // the same estimate in the sampled coordinates: continuous d_hat = K qd - x_f
+                // (K = Mbar/tau), sampled d_hat = c qd - x_f (c = Mbar (1 - e^(-dt/tau))/dt)
+                for i in 0..n {
+                    let k = c.mbar[i] / c.tau[i];
+                    c.d_hat[i] = k * qd[i] - z[i];
+                    c.x_f[i] = z[i] + (c.kv[i] - k) * qd[i];
+                }
                 c.qd_r.copy_from_slice(&z[n..2 * n]);
                 c.gains.load_state(&z[2 * n..]);
             }
