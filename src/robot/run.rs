@@ -353,6 +353,16 @@ pub fn run_final(
     spec: &RunSpec,
     stop: &Stop,
 ) -> Result<(TrackingRun, Controller)> {
+    run_single(robot, controller, (traj, dt, spec, stop), true)
+}
+
+/// One run into a fresh output; `lanes` as for [`run_into`].
+fn run_single(
+    robot: &Robot,
+    controller: &Controller,
+    (traj, dt, spec, stop): (&Trajectory, f64, &RunSpec, &Stop),
+    lanes: bool,
+) -> Result<(TrackingRun, Controller)> {
     let start = prepare(robot, controller, traj, dt, spec)?;
     let n = robot.n_joints();
     check_output_size(1, n, start.steps, &spec.record)?;
@@ -365,7 +375,7 @@ pub fn run_final(
         start: &start,
         stop,
     };
-    let last = run_into(robot, controller, input, block, true)?;
+    let last = run_into(robot, controller, input, block, lanes)?;
     // SAFETY: the run returned Ok, so it wrote its whole block
     unsafe { out.set_written(&spec.record) };
     Ok((out, last))
@@ -381,22 +391,7 @@ pub(crate) fn run_general(
     dt: f64,
     spec: &RunSpec,
 ) -> Result<TrackingRun> {
-    let stop = Stop::default();
-    let start = prepare(robot, controller, traj, dt, spec)?;
-    let n = robot.n_joints();
-    let mut out = TrackingRun::alloc(1, n, start.steps, dt, &spec.record)?;
-    let block = out.blocks(&spec.record).pop().expect("one block");
-    let input = RunInput {
-        traj,
-        dt,
-        spec,
-        start: &start,
-        stop: &stop,
-    };
-    run_into(robot, controller, input, block, false)?;
-    // SAFETY: the run returned Ok, so it wrote its whole block
-    unsafe { out.set_written(&spec.record) };
-    Ok(out)
+    run_single(robot, controller, (traj, dt, spec, &Stop::default()), false).map(|(out, _)| out)
 }
 
 /// Many runs in parallel (rayon), all with the same joint count and number of samples, their

@@ -682,10 +682,12 @@ pub struct PyAdaptive;
 
 impl PyAdaptive {
     /// The controller, borrowed (no copy of its Gamma).
-    fn with<R>(slf: &PyRef<'_, Self>, f: impl FnOnce(&AdaptivePassivity) -> R) -> R {
+    fn with<R>(slf: &PyRef<'_, Self>, f: impl FnOnce(&AdaptivePassivity) -> R) -> PyResult<R> {
         match &slf.as_super().inner {
-            Controller::Adaptive(c) => f(c),
-            _ => unreachable!("an AdaptivePassivityController holds the adaptive controller"),
+            Controller::Adaptive(c) => Ok(f(c)),
+            _ => Err(InvalidValueError::new_err(
+                "this AdaptivePassivityController holds another controller",
+            )),
         }
     }
 }
@@ -737,14 +739,14 @@ impl PyAdaptive {
     /// :meth:`SerialChain.parameters`); the model's parameters after
     /// :meth:`~TrackingController.reset`.
     #[getter]
-    fn theta_hat<'py>(slf: PyRef<'py, Self>) -> Bound<'py, PyArray1<f64>> {
+    fn theta_hat<'py>(slf: PyRef<'py, Self>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         Self::with(&slf, |c| PyArray1::from_slice(slf.py(), &c.theta_hat))
     }
 
     /// The model the controller started from (its parameters are ``theta_hat(0)``).
     #[getter]
     fn model(slf: PyRef<'_, Self>) -> PyResult<Py<PyAny>> {
-        let chain = Self::with(&slf, |c| c.model.clone());
+        let chain = Self::with(&slf, |c| c.model.clone())?;
         super::models::chain_object(slf.py(), chain).map(|c| c.into_any())
     }
 }
