@@ -423,7 +423,7 @@ pub(crate) fn plan(
             two_link(&c.model)?,
             pair(&c.mbar),
             pair(&c.kv),
-            [-(-c.dt / c.tau[0]).exp_m1(), -(-c.dt / c.tau[1]).exp_m1()],
+            pair(c.filter_gain()),
         ),
         Controller::Passivity(c) => (
             Kind::Passivity,

@@ -9,6 +9,11 @@ use super::{check_dt, check_law, check_model, positive, same_len, Sample};
 use crate::error::{Error, Result};
 use crate::robot::model::Robot;
 
+/// The continuous DOB's velocity gain `K = Mbar/tau` (Fig. 3, eq. 69).
+fn continuous_gain(mbar: f64, tau: f64) -> f64 {
+    mbar / tau
+}
+
 /// The DOB-based tracking controller of sections 4.1-4.3.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct DobTracking {
@@ -105,6 +110,16 @@ impl DobTracking {
         Ok(())
     }
 
+    /// `1 - e^(-dt/tau)` per joint: the sampled filter's step (`x_f += gain Mbar u_a`).
+    pub(crate) fn filter_gain(&self) -> &[f64] {
+        &self.gain
+    }
+
+    /// Continuous time's velocity gain `K = Mbar/tau` of joint `i` (the sampled one is `kv`).
+    pub(crate) fn continuous_gain(&self, i: usize) -> f64 {
+        continuous_gain(self.mbar[i], self.tau[i])
+    }
+
     /// Continuous time: the state `z = (x_f, qd_r, the law's filters)`.
     pub(super) fn n_states(&self) -> usize {
         2 * self.mbar.len() + self.gains.n_states()
@@ -115,7 +130,7 @@ impl DobTracking {
         let n = qd0.len();
         z.fill(0.0);
         for i in 0..n {
-            z[i] = self.mbar[i] / self.tau[i] * qd0[i];
+            z[i] = self.continuous_gain(i) * qd0[i];
             z[n + i] = qd0[i];
         }
     }
@@ -148,7 +163,7 @@ impl DobTracking {
             u,
         )?;
         for i in 0..n {
-            let k = self.mbar[i] / self.tau[i];
+            let k = continuous_gain(self.mbar[i], self.tau[i]);
             let d_hat = k * s.qd[i] - x_f[i];
             self.d_hat[i] = d_hat;
             u[i] += self.mbar[i] * w.u_a[i] - d_hat;

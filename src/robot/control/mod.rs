@@ -332,7 +332,7 @@ impl Controller {
                 // the same estimate in the sampled coordinates: continuous d_hat = K qd - x_f
                 // (K = Mbar/tau), sampled d_hat = c qd - x_f (c = Mbar (1 - e^(-dt/tau))/dt)
                 for i in 0..n {
-                    let k = c.mbar[i] / c.tau[i];
+                    let k = c.continuous_gain(i);
                     c.d_hat[i] = k * qd[i] - z[i];
                     c.x_f[i] = z[i] + (c.kv[i] - k) * qd[i];
                 }
