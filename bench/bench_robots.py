@@ -11,9 +11,11 @@
     the same table; results and inertial parameters checked to agree).
 (d) 1000 closed-loop runs of the two-link arm (1 s each) by `dobkit.robots.simulate_batch` on
     1 and on 2 threads.
+(e) A Monte Carlo batch of 10,000 two-link runs in SIMD lanes against the single-run path;
+    (e') the same for a 7-DOF chain. (f) The adaptive controller's step against the DOB's.
 
     python -m pip install ".[bench]"
-    python bench/bench_robots.py [loop dynamics batch lanes adaptive]
+    python bench/bench_robots.py [loop dynamics batch lanes lanes_chain adaptive]
 """
 
 from __future__ import annotations
@@ -252,6 +254,37 @@ def lanes(n=10_000, singles=500, dt=1e-3):
           f"({ns['single'] / ns['out']:.2f}x)")  # fmt: skip
 
 
+def lanes_chain(n=400, singles=40, dt=1e-3):
+    """(e') The same for the 7-DOF chain: a payload study, the DOB with the nominal model."""
+    chain = chain7()
+    theta = chain.parameters()
+    rng = np.random.default_rng(8)
+    arms = [chain.from_parameters(np.concatenate([theta[:60], s * theta[60:]]))
+            for s in rng.uniform(1.0, 2.0, n)]  # fmt: skip
+    w = [0.9, 1.3, 1.7, 2.2, 2.7, 3.1, 3.6]
+    traj = Trajectory.sinusoid(np.zeros(7), 0.3 * np.ones(7), w, np.linspace(0, 2, 7))
+    mbar = 0.2 * np.diag(chain.mass_matrix(np.zeros(7)))
+    dob = DobTrackingController(mbar=mbar, tau=0.01, zeta=0.9, lam=20.0, trajectory=traj,
+                                model=chain, dt=dt)  # fmt: skip
+    opts = dict(t_final=1.0, dt=dt, signals=("e",))
+    steps = 1000
+    times = {"batch": [], "single": []}
+    for _ in range(3):
+        t0 = time.perf_counter()
+        batch = simulate_batch(arms, dob, threads=1, **opts)
+        times["batch"].append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        singles_e = [simulate(a, dob, **opts)["e"] for a in arms[:singles]]
+        times["single"].append(time.perf_counter() - t0)
+    same = all(np.array_equal(batch["e"][i], e) for i, e in enumerate(singles_e))
+    us = {k: min(v) / ((n if k == "batch" else singles) * steps) * 1e6 for k, v in times.items()}
+    print(f"(e') {n} 7-DOF chain runs of {steps} steps (DOB with the nominal model, payload "
+          f"1-2x), tracking errors only, one thread (batch identical to the single runs: "
+          f"{same})")  # fmt: skip
+    print(f"  single-run path: {us['single']:.2f} us/step; batch: {us['batch']:.2f} "
+          f"us/run-step ({us['single'] / us['batch']:.2f}x)")  # fmt: skip
+
+
 def adaptive(seconds=2.0, dt=1e-3):
     """(f) The adaptive controller's closed loop per step against the DOB controller's."""
     chain = chain7()
@@ -289,6 +322,6 @@ if __name__ == "__main__":
     import sys
 
     parts = {"loop": closed_loop, "dynamics": dynamics, "batch": batch, "lanes": lanes,
-             "adaptive": adaptive}  # fmt: skip
+             "lanes_chain": lanes_chain, "adaptive": adaptive}  # fmt: skip
     for name in sys.argv[1:] or parts:
         parts[name]()

@@ -78,6 +78,39 @@ def test_panda_dob_run_in_mujoco_is_dobkits():
     assert np.abs(ours.e).max() < 1e-4  # and it tracks
 
 
+def test_panda_payload_batch_in_lanes_is_its_single_runs_and_mujocos():
+    """A Monte Carlo over the Panda's payload: the batch runs eight chains per group of SIMD
+    lanes, bit for bit its single runs; a heavy-payload run against MuJoCo's RK4."""
+    model = urdf_model("panda")
+    with pytest.warns(UserWarning):
+        chain = from_mujoco(model, limits="ignore")
+    lo, hi = model.jnt_range[:, 0], model.jnt_range[:, 1]
+    traj = robots.Trajectory.sinusoid(c=(lo + hi) / 2, a=0.1, w=np.linspace(1.0, 2.0, 7))
+    mbar = 0.2 * np.diag(chain.mass_matrix((lo + hi) / 2))
+    dob = robots.DobTrackingController(
+        mbar=mbar, tau=0.01, zeta=1.0, lam=20.0, trajectory=traj, dt=1e-3, model=chain
+    )
+    theta = chain.parameters()
+    # the hand's mass, first moment and inertia scaled together: a consistent heavier body
+    arms = [
+        chain.from_parameters(np.concatenate([theta[:60], s * theta[60:]]))
+        for s in np.linspace(1.0, 3.0, 11)
+    ]
+    batch = robots.simulate_batch(arms, dob, t_final=0.3, dt=1e-3)
+    for i in (0, 5, 10):
+        one = robots.simulate(arms[i], dob, t_final=0.3, dt=1e-3)
+        for k in ("q", "tau", "d_hat"):
+            np.testing.assert_array_equal(batch[k][i], one[k])
+    # the payload moves the runs apart (the lanes hold different arms)
+    assert np.abs(batch.e[10] - batch.e[0]).max() > 1e-3
+    heavy = mujoco.MjModel.from_xml_string(to_mjcf(arms[10]))
+    data = mujoco.MjData(heavy)
+    q0, qd0, _ = traj(0.0)
+    data.qpos[:], data.qvel[:] = q0, qd0
+    mj = run_controller(heavy, data, dob, t_final=0.3)
+    assert np.abs(mj.q - batch.q[10]).max() < 1e-9
+
+
 def _chain_with_joint_attributes():
     rng = np.random.default_rng(2)
     n = 5

@@ -159,6 +159,23 @@ def robots_extended_section(out_dir: Path) -> Section:
     t_single = (time.perf_counter() - t0) / (200 * 1000) * 1e9
     errors = batch.signals["e"]
     identical = all(np.array_equal(errors[i], e) for i, e in enumerate(singles))
+    # and the 7-DOF chain: 48 hand payloads (1-2x) under the DOB with the nominal model
+    chain7, _ = _seven_dof()
+    theta = chain7.parameters()
+    chains = [chain7.from_parameters(np.concatenate([theta[:60], s * theta[60:]]))
+              for s in np.linspace(1.0, 2.0, 48)]  # fmt: skip
+    traj7 = Trajectory.sinusoid(np.zeros(7), 0.3, np.linspace(0.9, 3.6, 7), np.linspace(0, 2, 7))
+    dob7 = DobTrackingController(0.2 * np.diag(chain7.mass_matrix(np.zeros(7))), 0.01, 0.9,
+                                 20.0, traj7, model=chain7, dt=dt)  # fmt: skip
+    t0 = time.perf_counter()
+    batch7 = simulate_batch(chains, dob7, t_final=1.0, dt=dt, threads=1, signals=("e",))
+    t_batch7 = (time.perf_counter() - t0) / (48 * 1000) * 1e6
+    t0 = time.perf_counter()
+    singles7 = [simulate(c, dob7, t_final=1.0, dt=dt, signals=("e",)).e for c in chains[:8]]
+    t_single7 = (time.perf_counter() - t0) / (8 * 1000) * 1e6
+    identical = identical and all(
+        np.array_equal(batch7.signals["e"][i], e) for i, e in enumerate(singles7)
+    )
 
     ratios = [order[i][1] / order[i + 1][1] for i in range(2)]
     ok = (
@@ -225,8 +242,10 @@ to {cont_err:.1e} rad. The sampled controller converges to it at O(dt):
 (ratios {ratios[0]:.2f}, {ratios[1]:.2f}.)
 
 **Monte Carlo batch in SIMD lanes**: {n} payloads, 1 s each, tracking errors only, one thread:
-{t_batch:.0f} ns per run-step against {t_single:.0f} ns per step one run at a time; the batch is
-its single runs bit for bit: {identical}.
+{t_batch:.0f} ns per run-step against {t_single:.0f} ns per step one run at a time. The 7-DOF
+chain, 48 hand payloads (1-2x) under the DOB with the nominal model: {t_batch7:.2f} us per
+run-step against {t_single7:.2f} us ({t_single7 / t_batch7:.1f}x; eight chains per group of
+lanes, each its own parameters). Every batch is its single runs bit for bit: {identical}.
 
 Checks: **{"pass" if ok else "FAIL"}**.
 """

@@ -33,7 +33,9 @@ use crate::robot::control::{Controller, Tracking};
 use crate::robot::model::Robot;
 use crate::robot::run::RunSpec;
 use crate::robot::trajectory::{quintic_profile, Trajectory};
-use crate::robot::TwoLinkArm;
+use crate::robot::{SerialChain, TwoLinkArm};
+
+pub(crate) mod chain;
 
 /// A number type the kernel steps: one run (`f64`) or a group ([`X8`]; [`X4`] holds a single
 /// run's pairs of sines).
@@ -55,6 +57,8 @@ pub(crate) trait Lane:
     /// Per lane: `if self == rhs { a } else { b }`.
     fn pick_eq(self, rhs: Self, a: Self, b: Self) -> Self;
     fn abs(self) -> Self;
+    /// The correctly rounded square root per lane.
+    fn sqrt(self) -> Self;
     /// Some lane's magnitude is above `limit` (or NaN).
     fn any_above(self, limit: f64) -> bool;
 
@@ -119,6 +123,10 @@ impl Lane for f64 {
     #[inline(always)]
     fn abs(self) -> Self {
         f64::abs(self)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        f64::sqrt(self)
     }
     #[inline(always)]
     fn any_above(self, limit: f64) -> bool {
@@ -242,6 +250,14 @@ macro_rules! lanes {
                 $name(out)
             }
             #[inline(always)]
+            fn sqrt(self) -> Self {
+                let mut out = self.0;
+                for i in 0..$n {
+                    out[i] = out[i].sqrt();
+                }
+                $name(out)
+            }
+            #[inline(always)]
             fn any_above(self, limit: f64) -> bool {
                 let mut any = false;
                 for i in 0..$n {
@@ -345,11 +361,15 @@ pub(crate) fn sincos<T: Lane>(x: T) -> (T, T) {
     (sn, cs)
 }
 
-/// `[f(0), f(1)]`, inlined (an array's `map` may not be, and then runs outside the kernel's
-/// instruction set).
+/// `[f(0), .., f(n - 1), 0, ..]`, inlined (an array's `map` or `from_fn` may not be, and then
+/// runs outside the kernel's instruction set).
 #[inline(always)]
-fn both<T>(f: impl Fn(usize) -> T) -> [T; 2] {
-    [f(0), f(1)]
+pub(crate) fn each<T: Lane, const N: usize>(n: usize, f: impl Fn(usize) -> T) -> [T; N] {
+    let mut out = [T::splat(0.0); N];
+    for i in 0..n {
+        out[i] = f(i);
+    }
+    out
 }
 
 /// The controller forms the kernel runs.
@@ -359,114 +379,156 @@ enum Kind {
     Passivity,
 }
 
+/// The robots the kernel steps: the two-link arm in closed form, or a serial chain of at
+/// most [`chain::MAX_JOINTS`] joints (its number of joints).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Body {
+    TwoLink,
+    Chain(usize),
+}
+
 /// What must be equal across the runs of a lane group (the per-run numbers may differ).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Shape {
     kind: Kind,
+    body: Body,
     model: bool,
     quintic: bool,
     integrator: Integrator,
     limited: bool,
 }
 
-/// One run's numbers for the kernel, from the general types.
-#[derive(Clone, Debug)]
-pub(crate) struct Plan {
-    pub(crate) shape: Shape,
-    arm: TwoLinkArm,
-    model: Option<TwoLinkArm>,
-    /// Per joint: `Mbar`, the velocity gain (`c` or `K_v`), the DOB's `1 - e^(-dt/tau)`
-    /// (passivity: 0), `zeta`, `lam`.
-    mbar: [f64; 2],
-    kv: [f64; 2],
-    gain: [f64; 2],
-    zeta: [f64; 2],
-    lam: [f64; 2],
-    /// Sinusoid `(c, a, w, phi)` or quintic `(q0, q1, (t0, t1), _)` per joint.
-    traj: [[f64; 2]; 4],
-    constant: [f64; 2],
-    coulomb: [f64; 2],
-    viscous: [f64; 2],
-    limit: [f64; 2],
+/// A run's robot and controller model, of one [`Body`] (the model `None` without one).
+#[derive(Clone, Copy, Debug)]
+enum Robots<'a> {
+    TwoLink(TwoLinkArm, Option<TwoLinkArm>),
+    Chain(&'a SerialChain, Option<&'a SerialChain>),
 }
 
-fn pair(v: &[f64]) -> [f64; 2] {
-    [
-        v.first().copied().unwrap_or(0.0),
-        v.get(1).copied().unwrap_or(0.0),
-    ]
+/// One run's numbers for the kernel, from the general types: per joint (`n` entries) unless
+/// said otherwise.
+#[derive(Clone, Debug)]
+pub(crate) struct Plan<'a> {
+    pub(crate) shape: Shape,
+    robots: Robots<'a>,
+    /// `Mbar`, the velocity gain (`c` or `K_v`), the DOB's `1 - e^(-dt/tau)` (passivity: 0),
+    /// `zeta`, `lam`.
+    mbar: Vec<f64>,
+    kv: Vec<f64>,
+    gain: Vec<f64>,
+    zeta: Vec<f64>,
+    lam: Vec<f64>,
+    /// Sinusoid `(c, a, w, phi)` or quintic `(q0, q1, _, _)`.
+    traj: [Vec<f64>; 4],
+    /// The quintic's `(t0, t1)`.
+    times: [f64; 2],
+    constant: Vec<f64>,
+    coulomb: Vec<f64>,
+    viscous: Vec<f64>,
+    limit: Vec<f64>,
+}
+
+/// `v`, or `n` zeros for an empty `v` (a disturbance not given).
+fn full(v: &[f64], n: usize) -> Vec<f64> {
+    if v.is_empty() {
+        vec![0.0; n]
+    } else {
+        v.to_vec()
+    }
 }
 
 /// The kernel's plan for a run, or `None` when the run is not of its form (the general
 /// engine runs it).
-pub(crate) fn plan(
-    robot: &Robot,
-    controller: &Controller,
+pub(crate) fn plan<'a>(
+    robot: &'a Robot,
+    controller: &'a Controller,
     traj: &Trajectory,
     spec: &RunSpec,
-) -> Option<Plan> {
-    let Robot::TwoLink(arm) = robot else {
-        return None;
-    };
+) -> Option<Plan<'a>> {
     if spec.continuous {
         return None;
     }
-    let two_link = |m: &Option<Robot>| match m {
-        None => Some(None),
-        Some(Robot::TwoLink(a)) => Some(Some(*a)),
-        Some(_) => None,
+    let model = match controller {
+        Controller::Dob(c) => c.model.as_ref(),
+        Controller::Passivity(c) => c.model.as_ref(),
+        _ => return None,
     };
-    let (kind, gains, model, mbar, kv, gain) = match controller {
+    let n = robot.n_joints();
+    let (body, robots) = match (robot, model) {
+        (Robot::TwoLink(arm), None) => (Body::TwoLink, Robots::TwoLink(*arm, None)),
+        (Robot::TwoLink(arm), Some(Robot::TwoLink(m))) => {
+            (Body::TwoLink, Robots::TwoLink(*arm, Some(*m)))
+        }
+        (Robot::Chain(c), None) if n <= chain::MAX_JOINTS => {
+            (Body::Chain(n), Robots::Chain(c, None))
+        }
+        (Robot::Chain(c), Some(Robot::Chain(m))) if n <= chain::MAX_JOINTS => {
+            (Body::Chain(n), Robots::Chain(c, Some(m)))
+        }
+        _ => return None,
+    };
+    let (kind, gains, mbar, kv, gain) = match controller {
         Controller::Dob(c) => (
             Kind::Dob,
             &c.gains,
-            two_link(&c.model)?,
-            pair(&c.mbar),
-            pair(&c.kv),
-            pair(c.filter_gain()),
+            &c.mbar,
+            &c.kv,
+            c.filter_gain().to_vec(),
         ),
-        Controller::Passivity(c) => (
-            Kind::Passivity,
-            &c.gains,
-            two_link(&c.model)?,
-            pair(&c.mbar),
-            pair(&c.kv),
-            [0.0; 2],
-        ),
+        Controller::Passivity(c) => (Kind::Passivity, &c.gains, &c.mbar, &c.kv, vec![0.0; n]),
         _ => return None,
     };
     let Tracking::Eq71 { zeta, lam } = gains else {
         return None;
     };
-    let (quintic, traj) = match traj {
-        Trajectory::Sinusoid { c, a, w, phi } => (false, [pair(c), pair(a), pair(w), pair(phi)]),
-        Trajectory::Quintic { q0, q1, t0, t1 } => {
-            (true, [pair(q0), pair(q1), [*t0, *t1], [0.0; 2]])
-        }
+    let (quintic, traj, times) = match traj {
+        Trajectory::Sinusoid { c, a, w, phi } => (
+            false,
+            [c.clone(), a.clone(), w.clone(), phi.clone()],
+            [0.0; 2],
+        ),
+        Trajectory::Quintic { q0, q1, t0, t1 } => (
+            true,
+            [q0.clone(), q1.clone(), vec![0.0; n], vec![0.0; n]],
+            [*t0, *t1],
+        ),
         Trajectory::Sampled { .. } => return None,
     };
     let d = &spec.disturbance;
     Some(Plan {
         shape: Shape {
             kind,
+            body,
             model: model.is_some(),
             quintic,
             integrator: spec.integrator,
             limited: spec.torque_limit.is_some(),
         },
-        arm: *arm,
-        model,
-        mbar,
-        kv,
+        robots,
+        mbar: mbar.clone(),
+        kv: kv.clone(),
         gain,
-        zeta: pair(zeta),
-        lam: pair(lam),
+        zeta: zeta.clone(),
+        lam: lam.clone(),
         traj,
-        constant: pair(&d.constant),
-        coulomb: pair(&d.coulomb),
-        viscous: pair(&d.viscous),
-        limit: spec.torque_limit.as_deref().map_or([0.0; 2], pair),
+        times,
+        constant: full(&d.constant, n),
+        coulomb: full(&d.coulomb, n),
+        viscous: full(&d.viscous, n),
+        limit: full(spec.torque_limit.as_deref().unwrap_or(&[]), n),
     })
+}
+
+/// A lane group's robots and their controller models, `N` joints at most.
+pub(crate) trait Plant<T: Lane, const N: usize> {
+    /// The robots and models of the runs in `plans` (one [`Body`]), a run per lane.
+    fn of(plans: &[&Plan<'_>]) -> Self;
+    /// Number of joints (`<= N`).
+    fn n(&self) -> usize;
+    /// The robot's `qdd = M^-1 (tau - C qd - G)` (with its joints' passive torques).
+    fn forward(&self, q: &[T; N], qd: &[T; N], tau: &[T; N]) -> [T; N];
+    /// The model's `M qdd_r + C(q, qd) qd_r + G` (eq. 66's terms, with `C` Christoffel's).
+    fn reference(&self, q: &[T; N], qd: &[T; N], qd_r: &[T; N], qdd_r: &[T; N]) -> [T; N];
 }
 
 /// The two-link arm's constants in lanes.
@@ -497,7 +559,7 @@ impl<T: Lane> Arm<T> {
 
     /// `M`, `C qd_c` and `G` at `q` (the Christoffel `C(q, qd)` of [`TwoLinkArm`]).
     #[inline(always)]
-    fn terms(&self, q: [T; 2], qd: [T; 2], qd_c: [T; 2]) -> ([T; 3], [T; 2], [T; 2]) {
+    fn terms(&self, q: &[T; 2], qd: &[T; 2], qd_c: &[T; 2]) -> ([T; 3], [T; 2], [T; 2]) {
         let ((s1, c1), (s2, c2)) = T::sincos_pair(q[0], q[1]);
         let c12 = c1 * c2 - s1 * s2;
         let two = T::splat(2.0);
@@ -510,11 +572,40 @@ impl<T: Lane> Arm<T> {
         let g2 = self.g2 * c12;
         (m, cq, [self.g1 * c1 + g2, g2])
     }
+}
 
-    /// `qdd = M^-1 (tau - C qd - G)`.
+/// The two-link arm and its model in lanes.
+struct TwoLink<T> {
+    arm: Arm<T>,
+    model: Arm<T>,
+}
+
+impl<T: Lane> Plant<T, 2> for TwoLink<T> {
+    fn of(plans: &[&Plan<'_>]) -> Self {
+        let pick = |model: bool| -> Vec<TwoLinkArm> {
+            plans
+                .iter()
+                .map(|p| match p.robots {
+                    Robots::TwoLink(arm, m) if model => m.unwrap_or(arm),
+                    Robots::TwoLink(arm, _) => arm,
+                    Robots::Chain(..) => unreachable!("a lane group has one body"),
+                })
+                .collect()
+        };
+        Self {
+            arm: Arm::of(&pick(false)),
+            model: Arm::of(&pick(true)),
+        }
+    }
+
     #[inline(always)]
-    fn forward(&self, q: [T; 2], qd: [T; 2], tau: [T; 2]) -> [T; 2] {
-        let (m, cq, g) = self.terms(q, qd, qd);
+    fn n(&self) -> usize {
+        2
+    }
+
+    #[inline(always)]
+    fn forward(&self, q: &[T; 2], qd: &[T; 2], tau: &[T; 2]) -> [T; 2] {
+        let (m, cq, g) = self.arm.terms(q, qd, qd);
         let r = [tau[0] - cq[0] - g[0], tau[1] - cq[1] - g[1]];
         let inv_det = T::splat(1.0) / (m[0] * m[2] - m[1] * m[1]);
         [
@@ -522,44 +613,53 @@ impl<T: Lane> Arm<T> {
             (m[0] * r[1] - m[1] * r[0]) * inv_det,
         ]
     }
+
+    #[inline(always)]
+    fn reference(&self, q: &[T; 2], qd: &[T; 2], qd_r: &[T; 2], qdd_r: &[T; 2]) -> [T; 2] {
+        let (m, cq, g) = self.model.terms(q, qd, qd_r);
+        [
+            g[0] + m[0] * qdd_r[0] + m[1] * qdd_r[1] + cq[0],
+            g[1] + m[1] * qdd_r[0] + m[2] * qdd_r[1] + cq[1],
+        ]
+    }
 }
 
 /// A group's per-joint numbers in lanes.
-struct Params<T> {
-    arm: Arm<T>,
-    model: Arm<T>,
-    mbar: [T; 2],
-    kv: [T; 2],
-    gain: [T; 2],
-    zeta2lam: [T; 2],
-    lam2: [T; 2],
-    traj: [[T; 2]; 4],
-    constant: [T; 2],
-    coulomb: [T; 2],
-    viscous: [T; 2],
-    limit: [T; 2],
+struct Params<T, const N: usize, P> {
+    plant: P,
+    mbar: [T; N],
+    kv: [T; N],
+    gain: [T; N],
+    zeta2lam: [T; N],
+    lam2: [T; N],
+    traj: [[T; N]; 4],
+    times: [T; 2],
+    constant: [T; N],
+    coulomb: [T; N],
+    viscous: [T; N],
+    limit: [T; N],
 }
 
-impl<T: Lane> Params<T> {
-    fn of(plans: &[&Plan]) -> Self {
-        let j = |f: &dyn Fn(&Plan) -> [f64; 2]| -> [T; 2] {
-            [T::gather(|l| f(plans[l])[0]), T::gather(|l| f(plans[l])[1])]
+impl<T: Lane, const N: usize, P: Plant<T, N>> Params<T, N, P> {
+    fn of(plans: &[&Plan<'_>]) -> Self {
+        let plant = P::of(plans);
+        let n = plant.n();
+        let j = |f: &dyn Fn(&Plan<'_>, usize) -> f64| -> [T; N] {
+            each(n, |i| T::gather(|l| f(plans[l], i)))
         };
-        let arms: Vec<TwoLinkArm> = plans.iter().map(|p| p.arm).collect();
-        let models: Vec<TwoLinkArm> = plans.iter().map(|p| p.model.unwrap_or(p.arm)).collect();
         Self {
-            arm: Arm::of(&arms),
-            model: Arm::of(&models),
-            mbar: j(&|p| p.mbar),
-            kv: j(&|p| p.kv),
-            gain: j(&|p| p.gain),
-            zeta2lam: j(&|p| [2.0 * p.zeta[0] * p.lam[0], 2.0 * p.zeta[1] * p.lam[1]]),
-            lam2: j(&|p| [p.lam[0] * p.lam[0], p.lam[1] * p.lam[1]]),
-            traj: [0, 1, 2, 3].map(|r| j(&|p| p.traj[r])),
-            constant: j(&|p| p.constant),
-            coulomb: j(&|p| p.coulomb),
-            viscous: j(&|p| p.viscous),
-            limit: j(&|p| p.limit),
+            mbar: j(&|p, i| p.mbar[i]),
+            kv: j(&|p, i| p.kv[i]),
+            gain: j(&|p, i| p.gain[i]),
+            zeta2lam: j(&|p, i| 2.0 * p.zeta[i] * p.lam[i]),
+            lam2: j(&|p, i| p.lam[i] * p.lam[i]),
+            traj: [0, 1, 2, 3].map(|r| j(&|p, i| p.traj[r][i])),
+            times: [0, 1].map(|k| T::gather(|l| plans[l].times[k])),
+            constant: j(&|p, i| p.constant[i]),
+            coulomb: j(&|p, i| p.coulomb[i]),
+            viscous: j(&|p, i| p.viscous[i]),
+            limit: j(&|p, i| p.limit[i]),
+            plant,
         }
     }
 }
@@ -568,23 +668,23 @@ impl<T: Lane> Params<T> {
 pub(crate) type Out<'a> = [&'a mut [MaybeUninit<f64>]; 5];
 
 /// A run's controller state at its end: the DOB's `x_f`, `qd_r` and last `d_hat`.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Debug, Default)]
 pub(crate) struct Last {
-    pub(crate) x_f: [f64; 2],
-    pub(crate) qd_r: [f64; 2],
-    pub(crate) d_hat: [f64; 2],
+    pub(crate) x_f: Vec<f64>,
+    pub(crate) qd_r: Vec<f64>,
+    pub(crate) d_hat: Vec<f64>,
 }
 
 impl Last {
     /// The controller `c` (the run's copy) takes this state.
-    pub(crate) fn apply(&self, c: &mut Controller) {
+    pub(crate) fn apply(self, c: &mut Controller) {
         match c {
             Controller::Dob(d) => {
-                d.x_f = self.x_f.to_vec();
-                d.qd_r = self.qd_r.to_vec();
-                d.d_hat = self.d_hat.to_vec();
+                d.x_f = self.x_f;
+                d.qd_r = self.qd_r;
+                d.d_hat = self.d_hat;
             }
-            Controller::Passivity(p) => p.qd_r = self.qd_r.to_vec(),
+            Controller::Passivity(p) => p.qd_r = self.qd_r,
             _ => unreachable!("the lanes run only the DOB and passivity controllers"),
         }
     }
@@ -593,15 +693,15 @@ impl Last {
 /// [`run_group`] for one run (`T = f64`) or up to eight ([`X8`] lanes), compiled for the CPU's
 /// instruction set (`pulp` dispatches at run time: AVX-512, AVX2 or the baseline).
 pub(crate) fn run_group_dispatched<T: Lane>(
-    plans: &[&Plan],
+    plans: &[&Plan<'_>],
     starts: &[(&[f64], &[f64])],
     steps: usize,
     dt: f64,
     stop: &Stop,
     outs: &mut [Out<'_>],
 ) -> Vec<Result<Last>> {
-    struct Group<'a, 'b, 'c, T> {
-        plans: &'a [&'a Plan],
+    struct Group<'a, 'b, 'c, 'd, T> {
+        plans: &'a [&'a Plan<'d>],
         starts: &'a [(&'a [f64], &'a [f64])],
         steps: usize,
         dt: f64,
@@ -609,18 +709,27 @@ pub(crate) fn run_group_dispatched<T: Lane>(
         outs: &'b mut [Out<'c>],
         lane: std::marker::PhantomData<T>,
     }
-    impl<T: Lane> pulp::WithSimd for Group<'_, '_, '_, T> {
+    impl<T: Lane> pulp::WithSimd for Group<'_, '_, '_, '_, T> {
         type Output = Vec<Result<Last>>;
         #[inline(always)]
         fn with_simd<S: pulp::Simd>(self, _: S) -> Self::Output {
-            run_group::<T>(
-                self.plans,
-                self.starts,
-                self.steps,
-                self.dt,
-                self.stop,
-                self.outs,
-            )
+            let Group {
+                plans,
+                starts,
+                steps,
+                dt,
+                stop,
+                outs,
+                ..
+            } = self;
+            match plans[0].shape.body {
+                Body::TwoLink => {
+                    run_group::<T, 2, TwoLink<T>>(plans, starts, steps, dt, stop, outs)
+                }
+                Body::Chain(_) => run_group::<T, { chain::MAX_JOINTS }, chain::Chain<T>>(
+                    plans, starts, steps, dt, stop, outs,
+                ),
+            }
         }
     }
     pulp::Arch::new().dispatch(Group::<T> {
@@ -639,8 +748,8 @@ pub(crate) fn run_group_dispatched<T: Lane>(
 /// `Err` for a run that diverged (its block is then partly written), the same for all on a
 /// cancellation.
 #[inline(always)]
-pub(crate) fn run_group<T: Lane>(
-    plans: &[&Plan],
+fn run_group<T: Lane, const N: usize, P: Plant<T, N>>(
+    plans: &[&Plan<'_>],
     starts: &[(&[f64], &[f64])],
     steps: usize,
     dt: f64,
@@ -651,17 +760,18 @@ pub(crate) fn run_group<T: Lane>(
     // the quintic's lane arrays hold eight
     assert!(T::WIDTH <= 8 && runs >= 1 && runs <= T::WIDTH);
     debug_assert!(starts.len() == runs && outs.len() == runs);
-    let lanes: Vec<&Plan> = (0..T::WIDTH).map(|l| plans[l.min(runs - 1)]).collect();
+    let lanes: Vec<&Plan<'_>> = (0..T::WIDTH).map(|l| plans[l.min(runs - 1)]).collect();
     let shape = lanes[0].shape;
-    let p = Params::<T>::of(&lanes);
+    let p = Params::<T, N, P>::of(&lanes);
+    let n = p.plant.n();
     let lane_start = |l: usize| starts[l.min(runs - 1)];
-    let mut q = both(|i: usize| T::gather(|l| lane_start(l).0[i]));
-    let mut qd = both(|i: usize| T::gather(|l| lane_start(l).1[i]));
+    let mut q: [T; N] = each(n, |i| T::gather(|l| lane_start(l).0[i]));
+    let mut qd: [T; N] = each(n, |i| T::gather(|l| lane_start(l).1[i]));
     // reset: qd_r = qd0, and the DOB's x_f = c qd0 (d_hat(0) = 0)
     let mut qd_r = qd;
-    let mut x_f = [p.kv[0] * qd[0], p.kv[1] * qd[1]];
+    let mut x_f: [T; N] = each(n, |i| p.kv[i] * qd[i]);
     let mut failed: Vec<Option<Error>> = (0..runs).map(|_| None).collect();
-    let mut last = vec![[0.0f64; 2]; runs];
+    let mut last = vec![vec![0.0f64; n]; runs];
     let rec: [bool; 5] = std::array::from_fn(|s| !outs[0][s].is_empty());
     let zero = T::splat(0.0);
     let dt_t = T::splat(dt);
@@ -670,19 +780,21 @@ pub(crate) fn run_group<T: Lane>(
             return (0..runs).map(|_| Err(e.clone())).collect();
         }
         let t = T::splat(k as f64 * dt);
-        let (q_d, qd_d, qdd_d) = desired(&p.traj, shape.quintic, t);
+        let (q_d, qd_d, qdd_d) = desired::<T, N>(n, &p.traj, &p.times, shape.quintic, t);
         // eq. (71)
-        let u_a =
-            both(|i| qdd_d[i] - p.zeta2lam[i] * (qd[i] - qd_d[i]) - p.lam2[i] * (q[i] - q_d[i]));
+        let u_a: [T; N] = each(n, |i| {
+            qdd_d[i] - p.zeta2lam[i] * (qd[i] - qd_d[i]) - p.lam2[i] * (q[i] - q_d[i])
+        });
         // eq. (66): (M_hat - Mbar) qdd_r + C_hat qd_r + G_hat
-        let mut u = [zero; 2];
+        let mut u = [zero; N];
         if shape.model {
-            let (m, cq, g) = p.model.terms(q, qd, qd_r);
-            u[0] = g[0] - p.mbar[0] * u_a[0] + m[0] * u_a[0] + m[1] * u_a[1] + cq[0];
-            u[1] = g[1] - p.mbar[1] * u_a[1] + m[1] * u_a[0] + m[2] * u_a[1] + cq[1];
+            let r = p.plant.reference(&q, &qd, &qd_r, &u_a);
+            for i in 0..n {
+                u[i] = r[i] - p.mbar[i] * u_a[i];
+            }
         }
-        let mut d_hat = [zero; 2];
-        for i in 0..2 {
+        let mut d_hat = [zero; N];
+        for i in 0..n {
             match shape.kind {
                 Kind::Dob => {
                     d_hat[i] = p.kv[i] * qd[i] - x_f[i];
@@ -696,10 +808,12 @@ pub(crate) fn run_group<T: Lane>(
             qd_r[i] = qd_r[i] + dt_t * u_a[i];
         }
         for r in 0..runs {
-            last[r] = [d_hat[0].get(r), d_hat[1].get(r)];
+            for i in 0..n {
+                last[r][i] = d_hat[i].get(r);
+            }
         }
         if shape.limited {
-            for i in 0..2 {
+            for i in 0..n {
                 let clipped = u[i].clamp_sym(p.limit[i]);
                 if shape.kind == Kind::Dob {
                     x_f[i] = x_f[i] + p.gain[i] * (clipped - u[i]);
@@ -707,22 +821,23 @@ pub(crate) fn run_group<T: Lane>(
                 u[i] = clipped;
             }
         }
-        let e = [q[0] - q_d[0], q[1] - q_d[1]];
-        for (s, v) in [q, qd, u, e, d_hat].iter().enumerate() {
+        let e: [T; N] = each(n, |i| q[i] - q_d[i]);
+        for (s, v) in [&q, &qd, &u, &e, &d_hat].iter().enumerate() {
             if rec[s] {
                 for (r, out) in outs.iter_mut().enumerate() {
                     let block = &mut out[s];
-                    block[k].write(v[0].get(r));
-                    block[steps + k].write(v[1].get(r));
+                    for i in 0..n {
+                        block[i * steps + k].write(v[i].get(r));
+                    }
                 }
             }
         }
-        let accel = |q: [T; 2], v: [T; 2]| {
-            let tau = both(|i: usize| {
+        let accel = |q: &[T; N], v: &[T; N]| {
+            let tau = each(n, |i: usize| {
                 let friction = p.coulomb[i] * v[i].sign() + p.viscous[i] * v[i];
                 u[i] - p.constant[i] - friction
             });
-            p.arm.forward(q, v, tau)
+            p.plant.forward(q, v, &tau)
         };
         match shape.integrator {
             Integrator::Rk4 { substeps } => {
@@ -731,43 +846,43 @@ pub(crate) fn run_group<T: Lane>(
                 let sixth = h / T::splat(6.0);
                 let two = T::splat(2.0);
                 for _ in 0..substeps {
-                    let a1 = accel(q, qd);
-                    let (q2, v2) = (
-                        both(|i: usize| q[i] + half * qd[i]),
-                        both(|i: usize| qd[i] + half * a1[i]),
+                    let a1 = accel(&q, &qd);
+                    let (q2, v2): ([T; N], [T; N]) = (
+                        each(n, |i: usize| q[i] + half * qd[i]),
+                        each(n, |i: usize| qd[i] + half * a1[i]),
                     );
-                    let a2 = accel(q2, v2);
-                    let (q3, v3) = (
-                        both(|i: usize| q[i] + half * v2[i]),
-                        both(|i: usize| qd[i] + half * a2[i]),
+                    let a2 = accel(&q2, &v2);
+                    let (q3, v3): ([T; N], [T; N]) = (
+                        each(n, |i: usize| q[i] + half * v2[i]),
+                        each(n, |i: usize| qd[i] + half * a2[i]),
                     );
-                    let a3 = accel(q3, v3);
-                    let (q4, v4) = (
-                        both(|i: usize| q[i] + h * v3[i]),
-                        both(|i: usize| qd[i] + h * a3[i]),
+                    let a3 = accel(&q3, &v3);
+                    let (q4, v4): ([T; N], [T; N]) = (
+                        each(n, |i: usize| q[i] + h * v3[i]),
+                        each(n, |i: usize| qd[i] + h * a3[i]),
                     );
-                    let a4 = accel(q4, v4);
-                    for i in 0..2 {
+                    let a4 = accel(&q4, &v4);
+                    for i in 0..n {
                         q[i] = q[i] + sixth * (qd[i] + two * v2[i] + two * v3[i] + v4[i]);
                         qd[i] = qd[i] + sixth * (a1[i] + two * a2[i] + two * a3[i] + a4[i]);
                     }
                 }
             }
             Integrator::SemiImplicitEuler => {
-                let a = accel(q, qd);
-                for i in 0..2 {
+                let a = accel(&q, &qd);
+                for i in 0..n {
                     qd[i] = qd[i] + dt_t * a[i];
                     q[i] = q[i] + dt_t * qd[i];
                 }
             }
             Integrator::Exact => unreachable!("prepare refuses exact stepping for robots"),
         }
-        let state = [q[0], q[1], qd[0], qd[1]];
-        if !state.iter().any(|x| x.any_above(1e12)) {
+        let state = q[..n].iter().chain(&qd[..n]);
+        if !state.clone().any(|x| x.any_above(1e12)) {
             continue;
         }
         for (r, f) in failed.iter_mut().enumerate() {
-            let bad = state.iter().any(|x| {
+            let bad = state.clone().any(|x| {
                 let x = x.get(r);
                 !x.is_finite() || x.abs() > 1e12
             });
@@ -783,15 +898,17 @@ pub(crate) fn run_group<T: Lane>(
             break;
         }
     }
+    let lane = |v: &[T; N], r: usize| -> Vec<f64> { (0..n).map(|i| v[i].get(r)).collect() };
     failed
         .into_iter()
+        .zip(last)
         .enumerate()
-        .map(|(r, f)| match f {
+        .map(|(r, (f, d_hat))| match f {
             Some(e) => Err(e),
             None => Ok(Last {
-                x_f: [x_f[0].get(r), x_f[1].get(r)],
-                qd_r: [qd_r[0].get(r), qd_r[1].get(r)],
-                d_hat: last[r],
+                x_f: lane(&x_f, r),
+                qd_r: lane(&qd_r, r),
+                d_hat,
             }),
         })
         .collect()
@@ -799,41 +916,53 @@ pub(crate) fn run_group<T: Lane>(
 
 /// `(q_d, qd_d, qdd_d)` of a sinusoid `c + a sin(w t + phi)` or a rest-to-rest quintic.
 #[inline(always)]
-fn desired<T: Lane>(traj: &[[T; 2]; 4], quintic: bool, t: T) -> ([T; 2], [T; 2], [T; 2]) {
+fn desired<T: Lane, const N: usize>(
+    n: usize,
+    traj: &[[T; N]; 4],
+    times: &[T; 2],
+    quintic: bool,
+    t: T,
+) -> ([T; N], [T; N], [T; N]) {
     let [c, a, w, phi] = traj;
-    if !quintic {
-        let (first, second) = T::sincos_pair(w[0] * t + phi[0], w[1] * t + phi[1]);
-        let mut out = ([t; 2], [t; 2], [t; 2]);
-        for (i, (s, co)) in [first, second].into_iter().enumerate() {
+    if quintic {
+        return quintic_lanes(n, c, a, times, t);
+    }
+    let zero = [T::splat(0.0); N];
+    let mut out = (zero, zero, zero);
+    // the sines in pairs (one call of four lanes for a single run)
+    for i in (0..n).step_by(2) {
+        let j = (i + 1).min(n - 1);
+        let (first, second) = T::sincos_pair(w[i] * t + phi[i], w[j] * t + phi[j]);
+        for (i, (s, co)) in [(i, first), (j, second)] {
             out.0[i] = c[i] + a[i] * s;
             out.1[i] = a[i] * w[i] * co;
             out.2[i] = -a[i] * w[i] * w[i] * s;
         }
-        return out;
     }
-    quintic_lanes(c, a, w, t)
+    out
 }
 
 /// The quintic of [`Trajectory::Quintic`] lane by lane (its clamp and branches are per run).
 #[inline]
-fn quintic_lanes<T: Lane>(
-    q0: &[T; 2],
-    q1: &[T; 2],
+fn quintic_lanes<T: Lane, const N: usize>(
+    n: usize,
+    q0: &[T; N],
+    q1: &[T; N],
     times: &[T; 2],
     t: T,
-) -> ([T; 2], [T; 2], [T; 2]) {
-    let mut out = [[[0.0f64; 8]; 2]; 3];
+) -> ([T; N], [T; N], [T; N]) {
+    let mut out = [[[0.0f64; 8]; N]; 3];
     for l in 0..T::WIDTH {
         let (p, dp, ddp) = quintic_profile(times[0].get(l), times[1].get(l), t.get(l));
-        for i in 0..2 {
+        for i in 0..n {
             let (a, d) = (q0[i].get(l), q1[i].get(l) - q0[i].get(l));
             out[0][i][l] = a + d * p;
             out[1][i][l] = d * dp;
             out[2][i][l] = d * ddp;
         }
     }
-    let lane = |v: [[f64; 8]; 2]| [T::gather(|l| v[0][l]), T::gather(|l| v[1][l])];
-    (lane(out[0]), lane(out[1]), lane(out[2]))
+    let lane = |v: &[[f64; 8]; N]| each(n, |i| T::gather(|l| v[i][l]));
+    (lane(&out[0]), lane(&out[1]), lane(&out[2]))
 }
 
 #[cfg(test)]
@@ -1180,7 +1309,9 @@ mod tests {
                     (_, true) => {
                         run_group_dispatched::<X8>(&plans, &starts, steps, 1e-3, &stop, &mut outs)
                     }
-                    _ => run_group::<X8>(&plans, &starts, steps, 1e-3, &stop, &mut outs),
+                    _ => run_group::<X8, 2, TwoLink<X8>>(
+                        &plans, &starts, steps, 1e-3, &stop, &mut outs,
+                    ),
                 };
                 assert!(r.iter().all(|x| x.is_ok()));
             }
