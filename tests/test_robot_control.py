@@ -232,15 +232,19 @@ def test_torque_limit_and_batches():
 
 
 def test_fast_mode_gain_against_numpy():
-    """lambda_max(M(q)^-1 K dt) of the sampled velocity feedback, against numpy's eigenvalues of
-    the unsymmetric M^-1 K dt; the equivalent passivity controller has the same; PD has none.
+    """max |lambda(dt M(q)^-1 (K + M_ff 2 Z Lambda))| of the sampled loop, against numpy's
+    eigenvalues (M_ff the model's M_hat, or Mbar without a model); the equivalent passivity
+    controller has the same; PD has none.
     """
     dob = dob7(tau=0.004)
     rng = np.random.default_rng(3)
-    for q in (TRAJ7(0.0)[0], rng.uniform(-1, 1, 7)):
-        kdt = np.diag(np.array(dob.Kv) * dob.dt)
-        expected = max(np.linalg.eigvals(np.linalg.solve(TRUE7.mass_matrix(q), kdt)).real)
-        assert dob.fast_mode_gain(TRUE7, q) == pytest.approx(expected, rel=1e-12)
+    g = 2 * GAINS["zeta"] * np.broadcast_to(GAINS["lam"], 7)
+    for ctl, m_ff in ((dob, MODEL7.mass_matrix), (dob7(model=None, tau=0.004), None)):
+        for q in (TRAJ7(0.0)[0], rng.uniform(-1, 1, 7)):
+            ff = 0.05 * np.eye(7) if m_ff is None else m_ff(q)  # dob7's Mbar = 0.05
+            d = np.diag(np.array(ctl.Kv)) + ff * g
+            lam = np.linalg.eigvals(np.linalg.solve(TRUE7.mass_matrix(q), d) * ctl.dt)
+            assert ctl.fast_mode_gain(TRUE7, q) == pytest.approx(max(abs(lam)), rel=1e-12)
     q0 = TRAJ7(0.0)[0]
     assert dob.fast_mode_gain(TRUE7) == dob.fast_mode_gain(TRUE7, q0)
     dob.reset(q0, TRAJ7(0.0)[1])

@@ -167,6 +167,7 @@ fn batch_blocks_are_the_single_runs() {
 
 /// The fast mode against the closed-form eigenvalue of the 2x2 `M^-1 D` (trace and
 /// determinant), and its meaning: above 2 the sampled loop chatters, below it is clean.
+/// With a model, `D = c + M_hat 2 zeta lam` against numpy-free 2x2 algebra as well.
 #[test]
 fn fast_mode_gain_closed_form_and_stability() {
     let robot = arm([1.3, 0.8], [0.3, 0.2], [0.04, 0.02]);
@@ -184,7 +185,9 @@ fn fast_mode_gain_closed_form_and_stability() {
         let Controller::Dob(dob) = &c else {
             unreachable!()
         };
-        let (d1, d2) = (dob.kv[0] * dt, dob.kv[1] * dt);
+        // D = c + Mbar 2 zeta lam per joint (no model): the DOB's and the law's velocity gains
+        let d = |i: usize| (dob.kv[i] + dob.mbar[i] * 2.0 * 0.9 * [20.0, 25.0][i]) * dt;
+        let (d1, d2) = (d(0), d(1));
         let (tr, det) = ((m22 * d1 + m11 * d2) / det_m, d1 * d2 / det_m);
         let expected = 0.5 * (tr + (tr * tr - 4.0 * det).sqrt());
         let mu = c.fast_mode_gain(&robot, &q).unwrap().unwrap();
@@ -211,6 +214,34 @@ fn fast_mode_gain_closed_form_and_stability() {
     // 2 ms: mu > 2, the torque chatters to 1e5 N m; 4 ms: mu < 2, about 11 N m
     assert!(rms[0].0 > 2.0 && rms[0].1 > 1e3, "{rms:?}");
     assert!(rms[1].0 < 2.0 && rms[1].1 < 20.0, "{rms:?}");
+    // with the exact model M_ff = M: dt M^-1 (K + M G) = dt (M^-1 K + G)
+    let c = Controller::Dob(
+        DobTracking::new(
+            vec![0.5, 0.1],
+            vec![4e-3; 2],
+            gains,
+            Some(robot.clone()),
+            dt,
+        )
+        .unwrap(),
+    );
+    let Controller::Dob(dob) = &c else {
+        unreachable!()
+    };
+    let (k1, k2, g1, g2) = (dob.kv[0], dob.kv[1], 2.0 * 0.9 * 20.0, 2.0 * 0.9 * 25.0);
+    let a = [
+        [dt * (m22 * k1 / det_m + g1), -dt * m12 * k2 / det_m],
+        [-dt * m12 * k1 / det_m, dt * (m11 * k2 / det_m + g2)],
+    ];
+    let (tr, det) = (a[0][0] + a[1][1], a[0][0] * a[1][1] - a[0][1] * a[1][0]);
+    let disc = tr * tr - 4.0 * det;
+    assert!(disc > 0.0);
+    let expected = 0.5 * (tr + disc.sqrt());
+    let mu = c.fast_mode_gain(&robot, &q).unwrap().unwrap();
+    assert!(
+        (mu - expected).abs() < 1e-12 * expected,
+        "{mu} vs {expected}"
+    );
     let pd = Controller::Pd(Pd::new(vec![1.0; 2], vec![1.0; 2], None).unwrap());
     assert_eq!(pd.fast_mode_gain(&robot, &q).unwrap(), None);
 }

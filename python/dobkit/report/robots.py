@@ -134,8 +134,9 @@ Section 4.4: the passivity controller of eq. (70) built by `equivalent_passivity
 forward-Euler qd_r; the DOB is designed on the ZOH-sampled nominal plant)
 gives the same torques along the run: worst relative difference {worst:.1e} (limit 1e-9).
 Sampling limit (derived here, not in the paper): over one sample the held torque's `-c qd`
-multiplies the velocity error by `I - M(q)^-1 K dt` (K = diag(c)), so the sampled loop needs
-`mu = lambda_max(M^-1 K dt) < 2` (`fast_mode_gain`). For the controller above mu <= {mu_used:.2f}
+and the law's `-M_ff 2 Z Lambda qd` (M_ff = M_hat with a model, Mbar without) multiply the
+velocity error by `I - dt M(q)^-1 D`, D = diag(c) + M_ff 2 Z Lambda, so the sampled loop needs
+`mu = max |lambda(dt M^-1 D)| < 2` (`fast_mode_gain`). For the controller above mu <= {mu_used:.2f}
 along the motion. With equal tau on both joints mu < 2 needs tau >= {tau_min * 1e3:.1f} ms
 (mbar = 0.1 exceeds M_22 = 0.052, and the joints are coupled) although `dt <= tau` allows 1 ms;
 mu freezes q, and in simulation the loop is clean only from about mu <= 1.75.

@@ -153,11 +153,15 @@ impl PyController {
         Ok(PyArray1::from_vec(slf.py(), u))
     }
 
-    /// The fast mode of the sampled velocity feedback on ``robot`` at ``q``.
+    /// The fast mode of the sampled loop on ``robot`` at ``q``.
     ///
-    /// ``mu = lambda_max(M(q)^-1 K dt)`` with ``K`` the velocity gains (:attr:`Kv`): over one
-    /// sample the velocity error is multiplied by ``I - M^-1 K dt``, so the sampled loop is
-    /// stable only for ``mu < 2`` (keep a margin: this freezes ``q``). ``dt <= tau`` does not
+    /// Over one sample the held torque holds ``-D qd``, so the velocity error is multiplied by
+    /// ``I - dt M(q)^-1 D``, and the sampled loop is stable only for ``mu = max |lambda_i(dt
+    /// M^-1 D)| < 2`` (keep a margin: this freezes ``q``). For the DOB and passivity
+    /// controllers ``D = K + M_ff G``: ``K`` the velocity gains (:attr:`Kv`), ``G`` the
+    /// tracking law's own gain on ``e_dot`` (``2 zeta lam`` of eq. 71, ``-a1`` of eq. 73's
+    /// ``a0 e + a1 e_dot``) and ``M_ff`` the model's ``M_hat(q)``, or ``Mbar`` without a
+    /// model; for the adaptive controller ``D = K_d + M_hat Lambda``. ``dt <= tau`` does not
     /// ensure it: strong coupling or ``Mbar`` above ``M``'s diagonal raise ``mu``.
     ///
     /// Parameters

@@ -214,6 +214,11 @@ impl JointLaw {
         Ok(fresh)
     }
 
+    /// The polynomial part of `F_1^-1` on `(e, e_dot)`: `(a0, a1)`.
+    pub fn e_poly(&self) -> [f64; 2] {
+        self.e_poly
+    }
+
     /// Zero filter states.
     pub fn reset(&mut self) {
         self.e_filter.x.fill(0.0);

@@ -115,7 +115,8 @@ pub(crate) fn check_dt(dt: f64) -> Result<()> {
     Ok(())
 }
 
-/// The sampled velocity feedback's fast mode on `robot` at `q`: `mu = lambda_max(M(q)^-1 D)`
+/// The fast mode of a sampled velocity feedback alone on `robot` at `q` (the controllers'
+/// [`Controller::fast_mode_gain`] adds their tracking law's own gain): `mu = lambda_max(M(q)^-1 D)`
 /// with `D = dt K` for the per-joint velocity gains `K` (the DOB's `c = Mbar (1 - e^(-dt/tau))
 /// / dt`, or eq. 70's `K_v`). The loop is stable only for `mu < 2`.
 ///
@@ -145,53 +146,62 @@ pub fn fast_mode_gain(robot: &Robot, q: &[f64], k: &[f64], dt: f64) -> Result<f6
     Ok(sym.symmetric_eigenvalues().max())
 }
 
-/// The adaptive controller's fast mode: its held torque holds `-K_d qd` and, through `Y
-/// theta_hat`'s `M_hat qdd_r` with `qdd_r = qdd_d - Lambda (qd - qd_d)`, `-M_hat Lambda qd`,
-/// so over one sample the velocity error is multiplied by `I - B`, `B = dt M^-1 (K_d + M_hat
-/// Lambda)`. Returns `max |lambda_i(B)|` (`dt (lambda_max(M^-1 K_d) + Lambda)` when `M_hat =
-/// M`): stable only below 2.
-fn adaptive_fast_mode(c: &AdaptivePassivity, robot: &Robot, q: &[f64]) -> Result<f64> {
-    robot.check("q", q)?;
-    if robot.n_joints() != c.kd.len() {
-        return Err(Error::Dimension(format!(
-            "the robot has {} joints, the controller {}",
-            robot.n_joints(),
-            c.kd.len()
-        )));
-    }
-    let n = q.len();
+/// `max |lambda_i(dt M(q)^-1 D)|`: the fast mode of a held torque whose velocity feedback is
+/// `-D qd` (`D` row-major, `n x n`), on `robot` at `q`.
+fn held_torque_mode(robot: &Robot, q: &[f64], d: nalgebra::DMatrix<f64>, dt: f64) -> Result<f64> {
     let chol = robot.mass_matrix(q)?.cholesky().ok_or_else(|| {
         Error::Numerical("the mass matrix is not positive definite at this q".into())
     })?;
-    let m_hat = c.model.mass_matrix(q)?;
-    let gain = nalgebra::DMatrix::from_fn(n, n, |i, j| {
-        m_hat[(i, j)] * c.lam[j] + if i == j { c.kd[i] } else { 0.0 }
-    });
-    let b = chol.solve(&gain) * c.dt;
-    Ok(b.complex_eigenvalues()
+    Ok((chol.solve(&d) * dt)
+        .complex_eigenvalues()
         .iter()
         .map(|z| z.norm())
         .fold(0.0, f64::max))
 }
 
 impl Controller {
-    /// [`fast_mode_gain`] of the controller's sampled velocity feedback on `robot` at `q`:
-    /// `None` for controllers without one (computed torque, PD).
+    /// The fast mode of the controller's sampled loop on `robot` at `q`: `None` for
+    /// controllers without a velocity feedback of their own (computed torque, PD).
+    ///
+    /// Over one sample the held torque holds `-D qd`, with the other terms frozen, so the
+    /// velocity is multiplied by `I - dt M^-1 D`; the loop is stable only for
+    /// `max |lambda_i(dt M^-1 D)| < 2` (frozen-`q` analysis: keep a margin).
+    /// - DOB and passivity (eqs. 66, 70): `D = K + M_ff G`, `K` the velocity gains (the DOB's
+    ///   `c`, eq. 70's `K_v`), `G` the law's own gain on `e_dot` (`2 Z Lambda` of eq. 71, `-a1`
+    ///   of eq. 73's polynomial part), and `M_ff` what multiplies `u_a`: `M_hat(q)` with a model
+    ///   (`(M_hat - Mbar) u_a + Mbar u_a`), `Mbar` without.
+    /// - Adaptive: `Y theta_hat` holds `M_hat qdd_r` with `qdd_r = qdd_d - Lambda (qd - qd_d)`,
+    ///   so `D = K_d + M_hat Lambda` (`dt (lambda_max(M^-1 K_d) + Lambda)` when `M_hat = M`).
     pub fn fast_mode_gain(&self, robot: &Robot, q: &[f64]) -> Result<Option<f64>> {
-        let (k, dt) = match self {
-            Controller::Dob(c) => (&c.kv, c.dt),
-            Controller::Passivity(c) => (&c.kv, c.dt),
-            Controller::Adaptive(c) => return adaptive_fast_mode(c, robot, q).map(Some),
-            Controller::ComputedTorque(_) | Controller::Pd(_) => return Ok(None),
-        };
-        if robot.n_joints() != k.len() {
+        robot.check("q", q)?;
+        let n = q.len();
+        if self.n_joints() != n {
             return Err(Error::Dimension(format!(
-                "the robot has {} joints, the controller {}",
-                robot.n_joints(),
-                k.len()
+                "the robot has {n} joints, the controller {}",
+                self.n_joints()
             )));
         }
-        fast_mode_gain(robot, q, k, dt).map(Some)
+        let (kv, gains, mbar, model, dt) = match self {
+            Controller::Dob(c) => (&c.kv, &c.gains, &c.mbar, c.model.as_ref(), c.dt),
+            Controller::Passivity(c) => (&c.kv, &c.gains, &c.mbar, c.model.as_ref(), c.dt),
+            Controller::Adaptive(c) => {
+                let m_hat = c.model.mass_matrix(q)?;
+                let d = nalgebra::DMatrix::from_fn(n, n, |i, j| {
+                    m_hat[(i, j)] * c.lam[j] + if i == j { c.kd[i] } else { 0.0 }
+                });
+                return held_torque_mode(robot, q, d, c.dt).map(Some);
+            }
+            Controller::ComputedTorque(_) | Controller::Pd(_) => return Ok(None),
+        };
+        let m_ff = match model {
+            Some(m) => m.mass_matrix(q)?,
+            None => nalgebra::DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(mbar)),
+        };
+        let g = gains.velocity_gain();
+        let d = nalgebra::DMatrix::from_fn(n, n, |i, j| {
+            m_ff[(i, j)] * g[j] + if i == j { kv[i] } else { 0.0 }
+        });
+        held_torque_mode(robot, q, d, dt).map(Some)
     }
 }
 

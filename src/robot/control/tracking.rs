@@ -64,6 +64,15 @@ impl Tracking {
     }
 
     /// Number of joints.
+    /// The law's gain on `e_dot` per joint: `u_a` holds `-g qd` (`2 zeta lam` of eq. 71, `-a1`
+    /// of eq. 73's polynomial part `a0 e + a1 e_dot`).
+    pub fn velocity_gain(&self) -> Vec<f64> {
+        match self {
+            Self::Eq71 { zeta, lam } => zeta.iter().zip(lam).map(|(z, l)| 2.0 * z * l).collect(),
+            Self::Eq73 { joints, .. } => joints.iter().map(|j| -j.e_poly()[1]).collect(),
+        }
+    }
+
     pub fn n_joints(&self) -> usize {
         match self {
             Self::Eq71 { zeta, .. } => zeta.len(),
