@@ -36,6 +36,7 @@ use crate::robot::trajectory::{quintic_profile, Trajectory};
 use crate::robot::{SerialChain, TwoLinkArm};
 
 pub(crate) mod chain;
+mod two_link;
 
 /// A number type the kernel steps: one run (`f64`) or a group ([`X8`]; [`X4`] holds a single
 /// run's pairs of sines).
@@ -531,99 +532,6 @@ pub(crate) trait Plant<T: Lane, const N: usize> {
     fn reference(&self, q: &[T; N], qd: &[T; N], qd_r: &[T; N], qdd_r: &[T; N]) -> [T; N];
 }
 
-/// The two-link arm's constants in lanes.
-#[derive(Clone, Copy)]
-struct Arm<T> {
-    a: T,
-    b: T,
-    h: T,
-    /// `g (m1 lc1 + m2 l1)` and `g m2 lc2`.
-    g1: T,
-    g2: T,
-}
-
-impl<T: Lane> Arm<T> {
-    fn of(arms: &[TwoLinkArm]) -> Self {
-        let at = |f: &dyn Fn(&TwoLinkArm) -> f64| T::gather(|l| f(&arms[l]));
-        Self {
-            a: at(&|r| {
-                let ([m1, m2], [l1, _], [lc1, lc2], [i1, i2]) = (r.m, r.l, r.lc, r.inertia);
-                i1 + i2 + m1 * lc1 * lc1 + m2 * (l1 * l1 + lc2 * lc2)
-            }),
-            b: at(&|r| r.inertia[1] + r.m[1] * r.lc[1] * r.lc[1]),
-            h: at(&|r| r.m[1] * r.l[0] * r.lc[1]),
-            g1: at(&|r| r.g * (r.m[0] * r.lc[0] + r.m[1] * r.l[0])),
-            g2: at(&|r| r.g * r.m[1] * r.lc[1]),
-        }
-    }
-
-    /// `M`, `C qd_c` and `G` at `q` (the Christoffel `C(q, qd)` of [`TwoLinkArm`]).
-    #[inline(always)]
-    fn terms(&self, q: &[T; 2], qd: &[T; 2], qd_c: &[T; 2]) -> ([T; 3], [T; 2], [T; 2]) {
-        let ((s1, c1), (s2, c2)) = T::sincos_pair(q[0], q[1]);
-        let c12 = c1 * c2 - s1 * s2;
-        let two = T::splat(2.0);
-        let m = [self.a + two * self.h * c2, self.b + self.h * c2, self.b];
-        let hs = self.h * s2;
-        let cq = [
-            -hs * qd[1] * qd_c[0] - hs * (qd[0] + qd[1]) * qd_c[1],
-            hs * qd[0] * qd_c[0],
-        ];
-        let g2 = self.g2 * c12;
-        (m, cq, [self.g1 * c1 + g2, g2])
-    }
-}
-
-/// The two-link arm and its model in lanes.
-struct TwoLink<T> {
-    arm: Arm<T>,
-    model: Arm<T>,
-}
-
-impl<T: Lane> Plant<T, 2> for TwoLink<T> {
-    fn of(plans: &[&Plan<'_>]) -> Self {
-        let pick = |model: bool| -> Vec<TwoLinkArm> {
-            plans
-                .iter()
-                .map(|p| match p.robots {
-                    Robots::TwoLink(arm, m) if model => m.unwrap_or(arm),
-                    Robots::TwoLink(arm, _) => arm,
-                    Robots::Chain(..) => unreachable!("a lane group has one body"),
-                })
-                .collect()
-        };
-        Self {
-            arm: Arm::of(&pick(false)),
-            model: Arm::of(&pick(true)),
-        }
-    }
-
-    #[inline(always)]
-    fn n(&self) -> usize {
-        2
-    }
-
-    #[inline(always)]
-    fn forward(&self, q: &[T; 2], qd: &[T; 2], tau: &[T; 2]) -> [T; 2] {
-        let (m, cq, g) = self.arm.terms(q, qd, qd);
-        let r = [tau[0] - cq[0] - g[0], tau[1] - cq[1] - g[1]];
-        let inv_det = T::splat(1.0) / (m[0] * m[2] - m[1] * m[1]);
-        [
-            (m[2] * r[0] - m[1] * r[1]) * inv_det,
-            (m[0] * r[1] - m[1] * r[0]) * inv_det,
-        ]
-    }
-
-    #[inline(always)]
-    fn reference(&self, q: &[T; 2], qd: &[T; 2], qd_r: &[T; 2], qdd_r: &[T; 2]) -> [T; 2] {
-        let (m, cq, g) = self.model.terms(q, qd, qd_r);
-        [
-            g[0] + m[0] * qdd_r[0] + m[1] * qdd_r[1] + cq[0],
-            g[1] + m[1] * qdd_r[0] + m[2] * qdd_r[1] + cq[1],
-        ]
-    }
-}
-
 /// A group's per-joint numbers in lanes.
 struct Params<T, const N: usize, P> {
     plant: P,
@@ -664,6 +572,20 @@ impl<T: Lane, const N: usize, P: Plant<T, N>> Params<T, N, P> {
     }
 }
 
+impl<T: Lane, const N: usize, P: Plant<T, N>> Params<T, N, P> {
+    /// The robot's `qdd` under the held torque `u` less the disturbance at velocity `v`: a
+    /// method, inlined (a closure may be left out of line, and then runs outside the kernel's
+    /// instruction set).
+    #[inline(always)]
+    fn accel(&self, u: &[T; N], q: &[T; N], v: &[T; N]) -> [T; N] {
+        let tau = each(self.plant.n(), |i: usize| {
+            let friction = self.coulomb[i] * v[i].sign() + self.viscous[i] * v[i];
+            u[i] - self.constant[i] - friction
+        });
+        self.plant.forward(q, v, &tau)
+    }
+}
+
 /// One run's output: its five signal blocks (empty when not recorded).
 pub(crate) type Out<'a> = [&'a mut [MaybeUninit<f64>]; 5];
 
@@ -700,7 +622,31 @@ pub(crate) fn run_group_dispatched<T: Lane>(
     stop: &Stop,
     outs: &mut [Out<'_>],
 ) -> Vec<Result<Last>> {
-    struct Group<'a, 'b, 'c, 'd, T> {
+    struct Group<'a, 'b, 'c, 'd, T, const N: usize, P> {
+        plans: &'a [&'a Plan<'d>],
+        starts: &'a [(&'a [f64], &'a [f64])],
+        steps: usize,
+        dt: f64,
+        stop: &'a Stop,
+        outs: &'b mut [Out<'c>],
+        kernel: std::marker::PhantomData<(T, P)>,
+    }
+    impl<T: Lane, const N: usize, P: Plant<T, N>> pulp::WithSimd for Group<'_, '_, '_, '_, T, N, P> {
+        type Output = Vec<Result<Last>>;
+        #[inline(always)]
+        fn with_simd<S: pulp::Simd>(self, _: S) -> Self::Output {
+            run_group::<T, N, P>(
+                self.plans,
+                self.starts,
+                self.steps,
+                self.dt,
+                self.stop,
+                self.outs,
+            )
+        }
+    }
+    /// The two-link arm's own loop ([`two_link`]'s docs).
+    struct TwoLinkGroup<'a, 'b, 'c, 'd, T> {
         plans: &'a [&'a Plan<'d>],
         starts: &'a [(&'a [f64], &'a [f64])],
         steps: usize,
@@ -709,38 +655,42 @@ pub(crate) fn run_group_dispatched<T: Lane>(
         outs: &'b mut [Out<'c>],
         lane: std::marker::PhantomData<T>,
     }
-    impl<T: Lane> pulp::WithSimd for Group<'_, '_, '_, '_, T> {
+    impl<T: Lane> pulp::WithSimd for TwoLinkGroup<'_, '_, '_, '_, T> {
         type Output = Vec<Result<Last>>;
         #[inline(always)]
         fn with_simd<S: pulp::Simd>(self, _: S) -> Self::Output {
-            let Group {
+            two_link::run_group::<T>(
+                self.plans,
+                self.starts,
+                self.steps,
+                self.dt,
+                self.stop,
+                self.outs,
+            )
+        }
+    }
+    match plans[0].shape.body {
+        Body::TwoLink => pulp::Arch::new().dispatch(TwoLinkGroup::<T> {
+            plans,
+            starts,
+            steps,
+            dt,
+            stop,
+            outs,
+            lane: std::marker::PhantomData,
+        }),
+        Body::Chain(_) => {
+            pulp::Arch::new().dispatch(Group::<T, { chain::MAX_JOINTS }, chain::Chain<T>> {
                 plans,
                 starts,
                 steps,
                 dt,
                 stop,
                 outs,
-                ..
-            } = self;
-            match plans[0].shape.body {
-                Body::TwoLink => {
-                    run_group::<T, 2, TwoLink<T>>(plans, starts, steps, dt, stop, outs)
-                }
-                Body::Chain(_) => run_group::<T, { chain::MAX_JOINTS }, chain::Chain<T>>(
-                    plans, starts, steps, dt, stop, outs,
-                ),
-            }
+                kernel: std::marker::PhantomData,
+            })
         }
     }
-    pulp::Arch::new().dispatch(Group::<T> {
-        plans,
-        starts,
-        steps,
-        dt,
-        stop,
-        outs,
-        lane: std::marker::PhantomData,
-    })
 }
 
 /// Runs `plans` (at most `T::WIDTH`, one shape; lanes beyond them repeat the last) from their
@@ -771,9 +721,10 @@ fn run_group<T: Lane, const N: usize, P: Plant<T, N>>(
     let mut qd_r = qd;
     let mut x_f: [T; N] = each(n, |i| p.kv[i] * qd[i]);
     let mut failed: Vec<Option<Error>> = (0..runs).map(|_| None).collect();
-    let mut last = vec![vec![0.0f64; n]; runs];
-    let rec: [bool; 5] = std::array::from_fn(|s| !outs[0][s].is_empty());
     let zero = T::splat(0.0);
+    // the DOB's last d_hat
+    let mut last = [zero; N];
+    let rec: [bool; 5] = std::array::from_fn(|s| !outs[0][s].is_empty());
     let dt_t = T::splat(dt);
     for k in 0..steps {
         if let Err(e) = stop.check(k) {
@@ -807,11 +758,7 @@ fn run_group<T: Lane, const N: usize, P: Plant<T, N>>(
             }
             qd_r[i] = qd_r[i] + dt_t * u_a[i];
         }
-        for r in 0..runs {
-            for i in 0..n {
-                last[r][i] = d_hat[i].get(r);
-            }
-        }
+        last = d_hat;
         if shape.limited {
             for i in 0..n {
                 let clipped = u[i].clamp_sym(p.limit[i]);
@@ -832,13 +779,6 @@ fn run_group<T: Lane, const N: usize, P: Plant<T, N>>(
                 }
             }
         }
-        let accel = |q: &[T; N], v: &[T; N]| {
-            let tau = each(n, |i: usize| {
-                let friction = p.coulomb[i] * v[i].sign() + p.viscous[i] * v[i];
-                u[i] - p.constant[i] - friction
-            });
-            p.plant.forward(q, v, &tau)
-        };
         match shape.integrator {
             Integrator::Rk4 { substeps } => {
                 let h = T::splat(dt / substeps as f64);
@@ -846,22 +786,22 @@ fn run_group<T: Lane, const N: usize, P: Plant<T, N>>(
                 let sixth = h / T::splat(6.0);
                 let two = T::splat(2.0);
                 for _ in 0..substeps {
-                    let a1 = accel(&q, &qd);
+                    let a1 = p.accel(&u, &q, &qd);
                     let (q2, v2): ([T; N], [T; N]) = (
                         each(n, |i: usize| q[i] + half * qd[i]),
                         each(n, |i: usize| qd[i] + half * a1[i]),
                     );
-                    let a2 = accel(&q2, &v2);
+                    let a2 = p.accel(&u, &q2, &v2);
                     let (q3, v3): ([T; N], [T; N]) = (
                         each(n, |i: usize| q[i] + half * v2[i]),
                         each(n, |i: usize| qd[i] + half * a2[i]),
                     );
-                    let a3 = accel(&q3, &v3);
+                    let a3 = p.accel(&u, &q3, &v3);
                     let (q4, v4): ([T; N], [T; N]) = (
                         each(n, |i: usize| q[i] + h * v3[i]),
                         each(n, |i: usize| qd[i] + h * a3[i]),
                     );
-                    let a4 = accel(&q4, &v4);
+                    let a4 = p.accel(&u, &q4, &v4);
                     for i in 0..n {
                         q[i] = q[i] + sixth * (qd[i] + two * v2[i] + two * v3[i] + v4[i]);
                         qd[i] = qd[i] + sixth * (a1[i] + two * a2[i] + two * a3[i] + a4[i]);
@@ -869,7 +809,7 @@ fn run_group<T: Lane, const N: usize, P: Plant<T, N>>(
                 }
             }
             Integrator::SemiImplicitEuler => {
-                let a = accel(&q, &qd);
+                let a = p.accel(&u, &q, &qd);
                 for i in 0..n {
                     qd[i] = qd[i] + dt_t * a[i];
                     q[i] = q[i] + dt_t * qd[i];
@@ -877,14 +817,17 @@ fn run_group<T: Lane, const N: usize, P: Plant<T, N>>(
             }
             Integrator::Exact => unreachable!("prepare refuses exact stepping for robots"),
         }
-        let state = q[..n].iter().chain(&qd[..n]);
-        if !state.clone().any(|x| x.any_above(1e12)) {
+        let mut above = false;
+        for i in 0..n {
+            above |= q[i].any_above(1e12) | qd[i].any_above(1e12);
+        }
+        if !above {
             continue;
         }
         for (r, f) in failed.iter_mut().enumerate() {
-            let bad = state.clone().any(|x| {
-                let x = x.get(r);
-                !x.is_finite() || x.abs() > 1e12
+            let bad = (0..n).any(|i| {
+                let (x, v) = (q[i].get(r), qd[i].get(r));
+                !(x.is_finite() && v.is_finite()) || x.abs() > 1e12 || v.abs() > 1e12
             });
             if bad && f.is_none() {
                 *f = Some(Error::Numerical(format!(
@@ -901,14 +844,13 @@ fn run_group<T: Lane, const N: usize, P: Plant<T, N>>(
     let lane = |v: &[T; N], r: usize| -> Vec<f64> { (0..n).map(|i| v[i].get(r)).collect() };
     failed
         .into_iter()
-        .zip(last)
         .enumerate()
-        .map(|(r, (f, d_hat))| match f {
+        .map(|(r, f)| match f {
             Some(e) => Err(e),
             None => Ok(Last {
                 x_f: lane(&x_f, r),
                 qd_r: lane(&qd_r, r),
-                d_hat,
+                d_hat: lane(&last, r),
             }),
         })
         .collect()
@@ -1309,9 +1251,7 @@ mod tests {
                     (_, true) => {
                         run_group_dispatched::<X8>(&plans, &starts, steps, 1e-3, &stop, &mut outs)
                     }
-                    _ => run_group::<X8, 2, TwoLink<X8>>(
-                        &plans, &starts, steps, 1e-3, &stop, &mut outs,
-                    ),
+                    _ => two_link::run_group::<X8>(&plans, &starts, steps, 1e-3, &stop, &mut outs),
                 };
                 assert!(r.iter().all(|x| x.is_ok()));
             }
