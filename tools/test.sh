@@ -42,7 +42,10 @@ step "Rust: format, lint (with and without the python feature), core tests"
 cargo fmt --all -- --check
 cargo clippy --all-targets -- -D warnings
 cargo clippy --all-targets --no-default-features -- -D warnings
-cargo test --no-default-features
+# Debug builds give every temporary of the inlined lane kernels its own stack slot: the
+# eight-lane serial-chain kernel then needs several MB of stack (a release frame is a few KB),
+# more than a test thread's default 2 MB.
+RUST_MIN_STACK=33554432 cargo test --no-default-features
 RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --quiet
 
 step "Python: ruff (lint and format), mypy, stubs against the extension module"
