@@ -80,7 +80,8 @@ def test_panda_dob_run_in_mujoco_is_dobkits():
 
 def test_panda_payload_batch_in_lanes_is_its_single_runs_and_mujocos():
     """A Monte Carlo over the Panda's payload: the batch runs eight chains per group of SIMD
-    lanes, bit for bit its single runs; a heavy-payload run against MuJoCo's RK4."""
+    lanes, bit for bit its single runs; a heavy-payload run against MuJoCo's RK4.
+    """
     model = urdf_model("panda")
     with pytest.warns(UserWarning):
         chain = from_mujoco(model, limits="ignore")

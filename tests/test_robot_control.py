@@ -232,9 +232,9 @@ def test_torque_limit_and_batches():
 
 
 def test_fast_mode_gain_against_numpy():
-    """max |lambda(dt M(q)^-1 (K + M_ff 2 Z Lambda))| of the sampled loop, against numpy's
-    eigenvalues (M_ff the model's M_hat, or Mbar without a model); the equivalent passivity
-    controller has the same; PD has none.
+    """The fast mode max |lambda(dt M(q)^-1 (K + M_ff 2 Z Lambda))| against numpy's eigenvalues
+    (M_ff the model's M_hat, or Mbar without a model); the equivalent passivity controller has
+    the same; PD has none.
     """
     dob = dob7(tau=0.004)
     rng = np.random.default_rng(3)
