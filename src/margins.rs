@@ -10,11 +10,9 @@
 //! [`crate::peak_gain`].
 
 use crate::error::{Error, Result};
-use crate::norm::{
-    candidate_points, continuous_image, even_odd, mag2_poly, peak_gain, to_physical,
-};
+use crate::norm::{continuous_image, even_odd, mag2_poly, peak_gain, polish_real, to_physical};
 use crate::poly::{freq_scale, Poly};
-use crate::tf::TransferFunction;
+use crate::tf::{ImagAxis, TransferFunction};
 
 /// Stability margins of a loop gain, each with the angular frequency (rad/s) where it occurs;
 /// `f64::INFINITY` (frequency NaN) when there is no crossover of that kind.
@@ -56,15 +54,92 @@ impl Margins {
     }
 }
 
-/// Positive frequencies (of the scaled image) where the polynomial in `y = w^2` vanishes.
-fn crossings(p: &Poly) -> Result<Vec<f64>> {
+/// Real positive roots of `f` on the image frequency axis, located by sign changes of `f`
+/// itself, never by a root finder's verdict on which roots are real.
+///
+/// The crossing polynomial's roots (in `y = w^2`, every one with `Re y > 0`, whatever its
+/// imaginary part) only say where to look: each becomes a mark, with the geometric midpoints
+/// between neighbours and a log grid of 4 points per decade over their span (and six decades
+/// either side of the image's unit scale). Between consecutive marks where the evaluated `f`
+/// changes sign a root is bisected to rounding; a mark where `|f| <= 1e-10` is a tangency (a
+/// double root) and counts too. A complex pair near the axis is therefore never a crossover,
+/// and a real root the root finder returned off the axis is still found.
+fn sign_roots(p: &Poly, f: &dyn Fn(f64) -> f64) -> Result<Vec<f64>> {
     if p.is_zero() || p.degree() == 0 {
         return Ok(Vec::new());
     }
-    Ok(candidate_points(p)?.into_iter().map(f64::sqrt).collect())
+    let mut cands: Vec<f64> = p
+        .roots()?
+        .into_iter()
+        .filter(|r| r.re > 0.0)
+        .map(|r| {
+            let y = if r.im.abs() <= 0.1 * r.norm() {
+                polish_real(p, r.re)
+            } else {
+                r.norm()
+            };
+            y.sqrt()
+        })
+        .filter(|c| c.is_finite() && *c > 0.0)
+        .collect();
+    cands.sort_by(f64::total_cmp);
+    let lo = cands.first().map_or(1e-6, |c| (c / 10.0).min(1e-6));
+    let hi = cands.last().map_or(1e6, |c| (c * 10.0).max(1e6));
+    let mut marks = cands.clone();
+    marks.extend(cands.windows(2).map(|w| (w[0] * w[1]).sqrt()));
+    let decades = (hi / lo).log10();
+    let points = (decades * 4.0).ceil() as usize;
+    marks.extend((0..=points).map(|i| lo * 10f64.powf(decades * i as f64 / points as f64)));
+    marks.sort_by(f64::total_cmp);
+    marks.dedup();
+    let values: Vec<f64> = marks.iter().map(|&w| f(w)).collect();
+    let mut roots = Vec::new();
+    for i in 0..marks.len().saturating_sub(1) {
+        let (fa, fb) = (values[i], values[i + 1]);
+        if fa.is_finite() && fb.is_finite() && fa * fb < 0.0 {
+            roots.push(bisect_log(f, (marks[i], fa), marks[i + 1]));
+        } else if fa == 0.0 {
+            roots.push(marks[i]);
+        }
+    }
+    for (&c, w) in cands.iter().zip(cands.iter().map(|&c| f(c))) {
+        let known = roots.iter().any(|r| (r / c - 1.0).abs() <= 1e-6);
+        if w.abs() <= 1e-10 && !known {
+            roots.push(c);
+        }
+    }
+    roots.sort_by(f64::total_cmp);
+    Ok(roots)
+}
+
+/// Bisection in `ln w` of a sign change of `f` between `a` (where `f = fa`) and `b`, to
+/// adjacent doubles (at most 2100 halvings: the exponent range).
+fn bisect_log(f: &dyn Fn(f64) -> f64, (mut a, mut fa): (f64, f64), mut b: f64) -> f64 {
+    for _ in 0..2100 {
+        let mid = (a * b).sqrt();
+        if !(mid > a && mid < b) {
+            break;
+        }
+        let fm = f(mid);
+        if fm == 0.0 || !fm.is_finite() {
+            return mid;
+        }
+        if (fm < 0.0) == (fa < 0.0) {
+            (a, fa) = (mid, fm);
+        } else {
+            b = mid;
+        }
+    }
+    (a * b).sqrt()
 }
 
 /// The margins of the loop gain `l` (continuous or discrete, proper).
+///
+/// Gain crossovers are the sign changes of `|L| - 1`, phase crossovers those of
+/// `Im L / |L|` where `Re L < 0` (a sign change through a pole or zero of `L` on the axis is
+/// not one), both evaluated on the exact image of `L` ([`sign_roots`]); a discrete loop's
+/// `L(-1)` and every loop's `L(0)`, when real negative and finite, are phase crossovers too
+/// (python-control's convention), at `pi / Ts` and 0.
 pub fn margins(l: &TransferFunction) -> Result<Margins> {
     if l.is_zero() {
         return Err(Error::InvalidValue(
@@ -85,23 +160,36 @@ pub fn margins(l: &TransferFunction) -> Result<Margins> {
     let (ed, od) = even_odd(&d)?;
     let mag = mag2_poly(&n)?.try_sub(&mag2_poly(&d)?)?;
     let imag = on.try_mul(&ed)?.try_sub(&en.try_mul(&od)?)?;
+    let image = ImagAxis::new(&n, &d);
     let at = |wn: f64| -> Result<(f64, num_complex::Complex64)> {
         let w = to_physical(l, wn * w0);
         Ok((w, l.frequency_response(&[w])?[0]))
     };
     let mut out = Margins::none();
-    for wn in crossings(&imag)? {
-        let (w, v) = at(wn)?;
-        if v.re < 0.0 && v.norm().is_finite() {
-            let gm = 1.0 / v.norm();
-            if gm < out.gain {
-                (out.gain, out.gain_omega) = (gm, w);
-            }
+    let mut phase_crossing = |w: f64, v: num_complex::Complex64| {
+        let r = v.norm();
+        if v.re < 0.0 && r.is_finite() && r > 0.0 && v.im.abs() <= 1e-6 * r && 1.0 / r < out.gain {
+            (out.gain, out.gain_omega) = (1.0 / r, w);
         }
-    }
-    for wn in crossings(&mag)? {
+    };
+    for wn in sign_roots(&imag, &|wn| {
+        let v = image.eval(wn);
+        v.im / v.norm()
+    })? {
         let (w, v) = at(wn)?;
-        if !(w.is_finite() && w > 0.0) {
+        phase_crossing(w, v);
+    }
+    let dc = l.dcgain();
+    if dc.is_finite() {
+        phase_crossing(0.0, num_complex::Complex64::new(dc, 0.0));
+    }
+    if let Some(dt) = l.dt() {
+        let w = std::f64::consts::PI / dt;
+        phase_crossing(w, l.frequency_response(&[w])?[0]);
+    }
+    for wn in sign_roots(&mag, &|wn| image.eval(wn).norm() - 1.0)? {
+        let (w, v) = at(wn)?;
+        if !(w.is_finite() && w > 0.0 && v.norm().is_finite()) {
             continue;
         }
         let pm = {
@@ -122,7 +210,13 @@ pub fn margins(l: &TransferFunction) -> Result<Margins> {
     }
     // 1/(1 + L): the same variable as L, by its own algebra
     let s_in = TransferFunction::gain(1.0, l.dt())?.feedback(l, -1.0)?;
-    match peak_gain(&s_in) {
+    // an uncancelled L (dob_loop's, with P_n^-1's factors) leaves 1/(1 + L) a pole-zero
+    // pair on the axis: removable, so it is cancelled before the peak, not read as 1 + L = 0
+    let peak = match peak_gain(&s_in) {
+        Err(Error::Unstable(_)) => peak_gain(&s_in.minreal(None)?),
+        other => other,
+    };
+    match peak {
         Ok(p) => (out.modulus, out.modulus_omega) = (1.0 / p.gain, p.omega),
         // a pole of 1/(1 + L) on the axis: 1 + L = 0 there, no margin at all
         Err(Error::Unstable(_)) => (out.modulus, out.modulus_omega) = (0.0, f64::NAN),
@@ -212,6 +306,7 @@ pub fn max_cutoff_for_delay(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::poly::Poly;
     use crate::test_util::tf;
 
     #[test]
@@ -260,6 +355,66 @@ mod tests {
         assert!(matches!(e, Err(Error::InvalidValue(_))));
         let e = max_cutoff_for_delay(&p, &spec, None, 1.0, (1e3, 1.0), 1e-6);
         assert!(matches!(e, Err(Error::InvalidValue(_))));
+    }
+
+    /// Trust round 3: a complex root pair of the crossing polynomial near the axis (here at
+    /// 178.7 rad/s, where |L| = 14.1) was taken for a crossover (PM -144.6 deg). The one true
+    /// crossover is at 3.0115e6 rad/s, PM 90.147 deg (python-control and mpmath agree).
+    #[test]
+    fn a_complex_pair_is_not_a_crossover() {
+        let l = tf(
+            &[
+                1.56553e17, 2.92226e16, 5.32056e14, 1.11215e12, 1.63371e10, 3.01148e6,
+            ],
+            &[0.0, 0.0, 2.40569e12, 4.98958e9, 4.23438e7, 13167.1, 1.0],
+        );
+        let m = margins(&l).unwrap();
+        assert!((m.phase - 90.147_300_8).abs() <= 1e-6, "{m:?}");
+        assert!(
+            (m.phase_omega / 3.011_470_039e6 - 1.0).abs() <= 1e-9,
+            "{m:?}"
+        );
+        let at = l.frequency_response(&[m.phase_omega]).unwrap()[0];
+        assert!((at.norm() - 1.0).abs() <= 1e-12, "{at}");
+        assert!(m.gain.is_infinite());
+        // L = 72.5 (s^3 + ...) / (s^2 (s^3 + ...)): L stays off the negative real axis (Im L < 0
+        // where Re L < 0), so no phase crossover, though the crossing polynomial has a near-real
+        // pair at 38.9 rad/s
+        let l = tf(
+            &[207102.7816, 132579.0738, 404.3580339, 72.46666547],
+            &[0.0, 0.0, 28096.46128, 2147.898733, 25.18646314, 1.0],
+        );
+        assert!(margins(&l).unwrap().gain.is_infinite());
+    }
+
+    /// A discrete loop's phase crossover at z = -1 (pi / Ts): GM = 1 / |L(-1)|.
+    #[test]
+    fn the_nyquist_frequency_is_a_phase_crossover() {
+        // L = 0.5 / (z + 0.5): L(-1) = -1, GM 1 at pi / Ts; L(1) = 1/3 > 0
+        let ts = 0.1;
+        let l = TransferFunction::new(
+            Poly::constant(0.5),
+            Poly::new(vec![0.5, 1.0]).unwrap(),
+            Some(ts),
+        )
+        .unwrap();
+        let m = margins(&l).unwrap();
+        assert!((m.gain - 1.0).abs() <= 1e-14, "{m:?}");
+        assert!(
+            (m.gain_omega - std::f64::consts::PI / ts).abs() <= 1e-12,
+            "{m:?}"
+        );
+        // and DC: L = -0.5 / (s + 1) is real negative at w = 0, GM 2 there
+        let m = margins(&tf(&[-0.5], &[1.0, 1.0])).unwrap();
+        assert_eq!((m.gain, m.gain_omega), (2.0, 0.0), "{m:?}");
+    }
+
+    /// The uncancelled loop gain `s / (0.1 s^2)` of `P = 1/s` with `Q = 1/(0.1 s + 1)`: its
+    /// `1/(1 + L) = 1 - Q` has a removable pole-zero pair at 0, and the modulus margin is 1.
+    #[test]
+    fn an_uncancelled_loop_gain_keeps_its_modulus_margin() {
+        let m = margins(&tf(&[0.0, 1.0], &[0.0, 0.0, 0.1])).unwrap();
+        assert!((m.modulus - 1.0).abs() <= 1e-12, "{m:?}");
     }
 
     #[test]

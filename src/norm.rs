@@ -510,7 +510,7 @@ fn refine(n: &Poly, d: &Poly, w_start: f64, mag: &dyn Fn(f64) -> f64) -> (f64, f
     best
 }
 
-fn polish_real(p: &Poly, mut x: f64) -> f64 {
+pub(crate) fn polish_real(p: &Poly, mut x: f64) -> f64 {
     let dp = p.deriv();
     for _ in 0..6 {
         let (v, d) = (p.eval(x), dp.eval(x));

@@ -171,3 +171,151 @@ def mp_response(g, x):
             num = [mp.mpf(float(v)) for v in g.num[::-1]]
             den = [mp.mpf(float(v)) for v in g.den[::-1]]
         return [float(v) for v in mp_lfilter(num, den, x)]
+
+
+def _mp_charpoly(a):
+    """``det(wI - a)``, descending, by Faddeev-LeVerrier (exact enough at high precision)."""
+    n = a.rows
+    coeffs = [mp.mpf(1)]
+    m = mp.zeros(n, n)
+    for k in range(1, n + 1):
+        m = a * m + coeffs[-1] * mp.eye(n)
+        coeffs.append(-sum((a * m)[i, i] for i in range(n)) / k)
+    return coeffs
+
+
+def mp_zoh_w(num, den, ts, dps):
+    """The exact ZOH image of ``num/den`` (descending, exact binary coefficients) in
+    ``w = z - 1``, as descending ``(num_w, den_w)`` with ``den_w`` monic, at ``dps`` digits.
+
+    Independent of dobkit's method: the observer form, ``exp([[A, B], [0, 0]] Ts)`` by
+    mpmath's ``expm``, ``A_w = Phi - I``, ``B_w = Gamma``; the denominator ``det(wI - A_w)`` and
+    the numerator ``det(wI - A_w + B_w C) - det(wI - A_w)`` (the determinant lemma) plus
+    ``D det(wI - A_w)``, both by Faddeev-LeVerrier. At ``dps`` digits the cancellation in
+    ``Phi - I`` and in the lemma costs nothing.
+    """
+    with mp.workdps(dps):
+        d = [mp.mpf(float(c)) for c in den]
+        nm = [mp.mpf(float(c)) for c in num]
+        nm = [mp.mpf(0)] * (len(d) - len(nm)) + nm
+        lead = d[0]
+        d = [c / lead for c in d]
+        nm = [c / lead for c in nm]
+        n = len(d) - 1
+        feed = nm[0]
+        strict = [nm[i] - feed * d[i] for i in range(1, n + 1)]  # descending, degree n-1
+        # observer form: x' = A x + B u, y = x_n... A with ones on the subdiagonal and
+        # the last column -d (ascending), B = strict numerator (ascending), C = e_n
+        a = mp.zeros(n, n)
+        for i in range(1, n):
+            a[i, i - 1] = 1
+        for i in range(n):
+            a[i, n - 1] = -d[n - i]
+        b = mp.matrix([strict[n - 1 - i] for i in range(n)])
+        aug = mp.zeros(n + 1, n + 1)
+        t = mp.mpf(ts)
+        for i in range(n):
+            for j in range(n):
+                aug[i, j] = a[i, j] * t
+            aug[i, n] = b[i] * t
+        e = mp.expm(aug)
+        a_w = mp.zeros(n, n)
+        b_w = mp.zeros(n, 1)
+        for i in range(n):
+            for j in range(n):
+                a_w[i, j] = e[i, j] - (1 if i == j else 0)
+            b_w[i, 0] = e[i, n]
+        c = mp.zeros(1, n)
+        c[0, n - 1] = 1
+        den_w = _mp_charpoly(a_w)
+        closed = _mp_charpoly(a_w - b_w * c)
+        num_w = [closed[i] - den_w[i] + feed * den_w[i] for i in range(n + 1)]
+        return num_w, den_w
+
+
+def mp_margins(num, den, dt=None, delta=False, per_decade=200):
+    """Stability margins of ``L = num/den`` (descending exact binary coefficients; in delta
+    when ``delta``), independent of dobkit: a dense log grid of ``per_decade`` points per
+    decade scanned for sign changes of ``|L| - 1`` and of ``Im L`` (``Re L < 0``), each
+    refined by bisection in 30-digit mpmath, plus ``L(0)`` and (discrete) ``L(-1)`` when real
+    negative. Smallest gain margin, smallest phase margin (degrees, in (-180, 180]) and
+    smallest delay margin, each with its frequency; ``inf``/``nan`` where there is none.
+    """
+    import numpy as np
+
+    nf, df = np.asarray(num, float), np.asarray(den, float)
+
+    def point_f(w):
+        if dt is None:
+            return 1j * w
+        z = np.exp(1j * w * dt)
+        return (z - 1) / dt if delta else z
+
+    with mp.workdps(DPS):
+        num_mp = [mp.mpf(float(c)) for c in num]
+        den_mp = [mp.mpf(float(c)) for c in den]
+
+        def lm(w):
+            w = mp.mpf(w)
+            if dt is None:
+                v = mp.mpc(0, w)
+            else:
+                z = mp.expj(w * mp.mpf(dt))
+                v = (z - 1) / mp.mpf(dt) if delta else z
+            return mp.polyval(num_mp, v) / mp.polyval(den_mp, v)
+
+        if dt is None:
+            mags = [abs(r) for r in np.concatenate([np.roots(nf), np.roots(df)]) if abs(r) > 0]
+            lo = min(mags, default=1.0) * 1e-3
+            hi = max(mags, default=1.0) * 1e3
+        else:
+            lo, hi = math.pi / dt * 1e-7, math.pi / dt
+        count = int(math.log10(hi / lo) * per_decade) + 2
+        w = np.geomspace(lo, hi, count)
+        if dt is not None:
+            w = w[:-1]  # z = -1 is taken on its own
+        v = np.polyval(nf, point_f(w)) / np.polyval(df, point_f(w))
+
+        def bisect(f, a, b):
+            fa = f(a)
+            for _ in range(90):
+                m = mp.sqrt(a * b)
+                fm = f(m)
+                if (fm < 0) == (fa < 0):
+                    a, fa = m, fm
+                else:
+                    b = m
+            return mp.sqrt(a * b)
+
+        out = {"gain": math.inf, "gain_omega": math.nan, "phase": math.inf}
+        out.update(phase_omega=math.nan, delay=math.inf, delay_omega=math.nan)
+
+        def phase_crossing(omega, value):
+            if value.real < 0 and abs(value.imag) <= 1e-9 * abs(value) and value != 0:
+                gm = float(1 / abs(value))
+                if gm < out["gain"]:
+                    out["gain"], out["gain_omega"] = gm, float(omega)
+
+        g = np.abs(v) - 1
+        for i in np.nonzero(np.sign(g[:-1]) * np.sign(g[1:]) < 0)[0]:
+            wc = bisect(lambda x: abs(lm(x)) - 1, mp.mpf(w[i]), mp.mpf(w[i + 1]))
+            val = lm(wc)
+            pm = float(180 + mp.degrees(mp.arg(val)))
+            pm = pm - 360 if pm > 180 else pm
+            if pm < out["phase"]:
+                out["phase"], out["phase_omega"] = pm, float(wc)
+            dm = float(mp.radians(pm) / wc) if pm > 0 else 0.0
+            if dm < out["delay"]:
+                out["delay"], out["delay_omega"] = dm, float(wc)
+        h = v.imag
+        for i in np.nonzero(np.sign(h[:-1]) * np.sign(h[1:]) < 0)[0]:
+            wp = bisect(lambda x: lm(x).imag, mp.mpf(w[i]), mp.mpf(w[i + 1]))
+            phase_crossing(wp, complex(lm(wp)))
+        dc = mp.polyval(den_mp, 1 if dt is not None and not delta else 0)
+        if dc != 0:
+            phase_crossing(
+                0.0, complex(mp.polyval(num_mp, 1 if dt is not None and not delta else 0) / dc)
+            )
+        if dt is not None:
+            phase_crossing(math.pi / dt, complex(lm(mp.pi / mp.mpf(dt))))
+        return out

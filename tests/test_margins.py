@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import math
+
 import control as ct
 import numpy as np
 import pytest
+from mp_reference import coefficients, mp_margins
 
 import dobkit
 from dobkit import ImproperError, InvalidValueError
@@ -122,3 +125,153 @@ def test_bad_input():
     for kwargs in bad:
         with pytest.raises(InvalidValueError):
             dobkit.max_cutoff_for_delay(p, **kwargs)
+
+
+# --- margins only at true crossovers (trust round 3) -----------------------------------------
+
+
+def random_dob_loop(rng, sampled):
+    """A random DOB servo loop gain: a mass with viscous damping (and, half the time, a
+    resonance), a detuned nominal mass, a binomial Q with 1-3 integrators, a PD outer loop;
+    sampled with a 0-2 sample computation delay when ``sampled``.
+    """
+    s = dobkit.tf("s")
+    J = 10.0 ** rng.uniform(-4, 0)
+    P = 1 / (J * s**2 + J * 10.0 ** rng.uniform(-1, 2) * rng.integers(0, 2) * s)
+    if rng.random() < 0.5:
+        wr, zr = 10.0 ** rng.uniform(2, 4), rng.uniform(0.02, 0.3)
+        wz = wr * rng.uniform(0.4, 0.9)
+        P = P * (s**2 / wz**2 + 2 * zr * s / wz + 1) / (s**2 / wr**2 + 2 * zr * s / wr + 1)
+    Jn = J * 10.0 ** rng.uniform(-0.3, 0.3)
+    Pn = dobkit.tf([1.0], [Jn, 0.0, 0.0])
+    cutoff = 10.0 ** rng.uniform(1, 4)
+    n_i = int(rng.integers(1, 4))
+    wc = 10.0 ** rng.uniform(0, 2.5)
+    C = dobkit.pid(kp=Jn * wc**2, kd=1.4 * Jn * wc, tau_f=1 / (20 * wc))
+    if not sampled:
+        return dobkit.dob_loop(P, dobkit.design_q(Pn, cutoff=cutoff, integrators=n_i), C)["L"]
+    ts = 10.0 ** rng.uniform(-4, -2.5)
+    k = int(rng.integers(0, 3))
+    q = dobkit.design_q(dobkit.c2d(Pn, ts), cutoff=min(cutoff, 0.5 / ts), integrators=n_i, delay=k)
+    Cd = dobkit.c2d(C, ts, "tustin")
+    return dobkit.dob_loop(dobkit.c2d(P, ts), q, Cd, delay=k)["L"]
+
+
+def assert_margins_match_truth(L, truth):
+    m = dobkit.margins(L)
+    for kind in ("gain", "phase", "delay"):
+        got, want = getattr(m, kind), truth[kind]
+        if math.isinf(want):
+            assert got == want, (kind, m, truth)
+            continue
+        assert got == pytest.approx(want, rel=1e-7, abs=1e-9 if kind == "phase" else 0), (
+            kind,
+            m,
+            truth,
+        )
+        w_got, w_want = getattr(m, kind + "_omega"), truth[kind + "_omega"]
+        assert w_got == pytest.approx(w_want, rel=1e-6, abs=1e-12), (kind, m, truth)
+
+
+@pytest.mark.parametrize("sampled", [False, True], ids=["continuous", "sampled"])
+def test_margins_against_a_refined_dense_grid(sampled):
+    """300 random DOB loops each (continuous; sampled with delay): every margin at a true
+    crossover, none missed, against mpmath bisection of a dense grid's sign changes.
+    """
+    rng = np.random.default_rng(2812 + sampled)
+    for _ in range(300):
+        L = random_dob_loop(rng, sampled)
+        num, den, delta = coefficients(L)
+        assert_margins_match_truth(L, mp_margins(num, den, L.dt, delta))
+
+
+@pytest.mark.parametrize(
+    "num, den, dt, want",
+    [
+        # a complex root pair of the crossing polynomial at 178.7 rad/s (|L| = 14.12 there)
+        # was reported as the crossover: PM -144.56 deg, delay margin 0
+        (
+            [3.01148e6, 1.63371e10, 1.11215e12, 5.32056e14, 2.92226e16, 1.56553e17],
+            [1, 13167.1, 4.23438e7, 4.98958e9, 2.40569e12, 0, 0],
+            None,
+            {"phase": 90.147, "phase_omega": 3.0115e6, "delay": 5.22e-7},
+        ),
+        # PM 42.12 deg at 91.28 rad/s where |L| = 0.509
+        (
+            [-2.45623e6, -2.25936e10, -2.20234e12, -2.91352e13],
+            [1, 8729.58, 79909.4, 7.31713e7, -6.14059e7, 0, 0, 0],
+            None,
+            {"phase": 81.83, "phase_omega": 32.53, "delay": 0.0439},
+        ),
+        # GM 41.16 at 38.90 rad/s where L = -0.02427 - 0.00099j: the phase never reaches -180
+        (
+            [72.46666547, 404.3580339, 132579.0738, 207102.7816],
+            [1, 25.18646314, 2147.898733, 28096.46128, 0, 0],
+            None,
+            {"gain": math.inf},
+        ),
+        # sampled: |L| crosses 1 at 1158.17 rad/s (PM -173.6 deg), reported as no crossover
+        (
+            [5.57699e8, 2.14741e12, 2.18637e15, 2.30733e17, 8.67215e18, 1.29579e20, 1.27096e20],
+            [
+                1,
+                4115.03,
+                5.99569e6,
+                4.13241e9,
+                1.68952e12,
+                4.80566e14,
+                4.16678e16,
+                1.36126e18,
+                0,
+                0,
+            ],
+            0.0010619200534540084,
+            {"phase": -173.6, "phase_omega": 1158.17, "delay": 0.0},
+        ),
+        # sampled: L(-1) = -0.0024671, GM = 405.33 at pi/Ts, reported as inf
+        (
+            [
+                11.38881818171797,
+                52127.31686123572,
+                19849830.040820625,
+                320023678.8349144,
+                43232856.81639382,
+            ],
+            [1, 4167.002204715051, 33749.17791223044, 13709595.200501937, 0, 0],
+            0.00048058493109481734,
+            {"gain": 405.33, "gain_omega": math.pi / 0.00048058493109481734},
+        ),
+    ],
+    ids=[
+        "complex-pair-pm",
+        "complex-pair-pm-2",
+        "no-phase-crossing",
+        "sampled-missed-pm",
+        "sampled-nyquist-gm",
+    ],
+)
+def test_audit_cases(num, den, dt, want):
+    """The audit's loops: against mpmath's refined grid, and the figures the audit quotes."""
+    L = dobkit.tf(num, den) if dt is None else dobkit.TransferFunction(num, den, dt, var="delta")
+    n, d, delta = coefficients(L)
+    truth = mp_margins(n, d, L.dt, delta)
+    assert_margins_match_truth(L, truth)
+    m = dobkit.margins(L)
+    for key, value in want.items():
+        got = getattr(m, key)
+        if math.isinf(value):
+            assert got == value
+        else:
+            assert got == pytest.approx(value, rel=2e-3, abs=2e-3), (key, m)
+
+
+def test_one_modulus_margin_for_one_loop():
+    """``margins(dob_loop(P, Q)["L"])`` (not cancelled: ``s / (0.1 s^2)``) and
+    ``Loop(P, dob=Q).margins()``: both 1, the closed form of ``1/(1 + L) = 1 - Q = s/(s + 10)``
+    (sup 1 as w -> inf).
+    """
+    s = dobkit.tf("s")
+    P = 1 / s
+    Q = dobkit.design_q(P, cutoff=10.0)
+    for m in (dobkit.margins(dobkit.dob_loop(P, Q)["L"]), dobkit.Loop(P, dob=Q).margins()):
+        assert m.modulus == pytest.approx(1.0, rel=1e-12)

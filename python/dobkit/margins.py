@@ -2,9 +2,12 @@
 
 The DOB loop of Fig. 2 broken at the plant input has the loop gain
 ``L = P (C + Q P_n^-1) / (1 - Q)`` (``"L"`` of :func:`dobkit.dob_loop`): ``1 + L`` has the loop's
-characteristic polynomial as numerator. Its margins come from the exact crossing polynomials
-(``|L| = 1`` and ``Im L = 0`` as polynomials in ``w^2``, roots at every scale) and the exact peak
-of ``1/(1 + L)``, never from a frequency grid.
+characteristic polynomial as numerator. Its crossovers are the sign changes of the evaluated
+``|L| - 1`` and ``Im L`` (with ``Re L < 0``), bisected to rounding between marks placed at the
+roots of the crossing polynomials (``|L| = 1`` and ``Im L = 0`` as polynomials in ``w^2``, roots
+at every scale): a complex root pair near the axis is never taken for a crossover, and a
+crossover is not missed for a root computed off the axis. The modulus margin is the exact peak
+of ``1/(1 + L)``.
 """
 
 from __future__ import annotations
@@ -28,7 +31,8 @@ class Margins:
     Attributes
     ----------
     gain : float
-        ``1 / |L|`` at the phase crossover (``L`` real negative) where it is smallest.
+        ``1 / |L|`` at the phase crossover (``L`` real negative) where it is smallest; ``L(0)``
+        and, in discrete time, ``L(-1)`` (at ``pi / Ts``) count when real negative.
     phase : float
         ``180 + arg L`` in degrees at the gain crossover (``|L| = 1``) where it is smallest.
     delay : float
