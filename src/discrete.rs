@@ -205,12 +205,24 @@ pub fn c2d_tf(g: &TransferFunction, ts: f64, method: Method) -> Result<TransferF
     }
 }
 
-/// The ZOH image of a continuous-time transfer function in the delta operator, computed without
-/// passing through z coefficients: with `Psi = int_0^Ts e^(A s) ds` (the top-right block of
-/// `exp([[A, I], [0, 0]] Ts)`), `Phi - I = A Psi` is formed without its cancellation, and
-/// `C (w I - A Psi)^-1 Psi B + D` with `w = z - 1 = Ts delta` is the exact ZOH image
-/// (`A_delta = A Psi / Ts`, `B_delta = Psi B / Ts`). A fast-sampled plant (poles
-/// within `1e-4` of `z = 1`) keeps every digit its z form would lose.
+/// The ZOH image of a continuous-time transfer function in the delta operator, exact to
+/// rounding at every relative degree and every `Ts |p|`.
+///
+/// In `w = z - 1 = Ts delta` the image of `(A, B, C, D)` is `C (w I - A Psi)^-1 Psi B + D` with
+/// `Psi = int_0^Ts e^(A s) ds` (`Phi - I = A Psi`, formed without its cancellation; the top-right
+/// block of `exp([[A, I], [0, 0]] Ts)`). Its denominator is the characteristic polynomial of
+/// `A Psi`, each integrator an exact zero coefficient.
+///
+/// Its numerator is where the digits go: the leading coefficient `C Psi B ~ Ts^r / r!` of a
+/// relative degree `r` plant is a sum of terms of size `Ts`, so a state-space `ss -> tf`
+/// leaves `eps / (Ts |p|)^(r-1)` relative error (and loses whole coefficients at `r >= 4`). With
+/// `Ts |p| <= 1` it is instead built from the Markov parameters of the step-normalised plant
+/// `G(sigma / Ts) = D + sum_j M_j sigma^(-j-1)`, which are exact recursions of the coefficients
+/// (exact zeros for `j < r - 1`): the image's own Markov parameters are
+/// `eta_k = C (A Psi)^k Psi B = sum_m c(k, m) M_(k+m)`, with `c(k, m)` the coefficient of
+/// `x^m` in `((e^x - 1)/x)^(k+1)` (positive, summed as a series), and the numerator is the
+/// polynomial part of `den(w) (D + sum_k eta_k w^(-k-1))`. Above `Ts |p| = 1` (the series
+/// would cancel) the state-space numerator is kept: there `C Psi B` is not small.
 pub fn zoh_delta(g: &TransferFunction, ts: f64) -> Result<TransferFunction> {
     check_ts(ts)?;
     if g.is_discrete() {
@@ -230,8 +242,8 @@ pub fn zoh_delta(g: &TransferFunction, ts: f64) -> Result<TransferFunction> {
     let e = expm_balanced(&aug)?;
     let psi = e.view((0, n), (n, n)).into_owned();
     // The transfer function in w = Ts delta = z - 1 (A_w = Phi - I = A Psi, B_w = Gamma):
-    // there a sampling zero near z = -1 sits at |w| ~ 1, not at 1/Ts, and ss -> tf keeps its
-    // coefficient; then w = Ts delta, one rounding per coefficient.
+    // there a sampling zero near z = -1 sits at |w| ~ 1, not at 1/Ts; then w = Ts delta,
+    // one rounding per coefficient.
     let a_w = sys.a() * &psi;
     let b_w = &psi * sys.b();
     let g_w = StateSpace::new(a_w, b_w, sys.c().clone(), sys.d().clone(), None)?.to_tf()?;
@@ -240,8 +252,161 @@ pub fn zoh_delta(g: &TransferFunction, ts: f64) -> Result<TransferFunction> {
     let mut den = g_w.den().coeffs().to_vec();
     let k = g.den().valuation().min(den.len().saturating_sub(1));
     den[..k].iter_mut().for_each(|c| *c = 0.0);
+    let lead = den[n];
+    den.iter_mut().for_each(|c| *c /= lead);
     let den = Poly::new(den)?;
-    TransferFunction::new_delta(g_w.num().scale_var(ts)?, den.scale_var(ts)?, ts)
+    let num = match zoh_markov_numerator(g, ts, &den)? {
+        Some(num) => num,
+        None => g_w.num().scale(1.0 / lead)?,
+    };
+    TransferFunction::new_delta(num.scale_var(ts)?, den.scale_var(ts)?, ts)
+}
+
+fn factorial(m: usize) -> f64 {
+    (1..=m).fold(1.0, |a, k| a * k as f64)
+}
+
+/// The largest `|p| Ts` for which [`zoh_markov_numerator`] is used: the series terms then
+/// stay within a few decades of their sum for every order a DOB loop has.
+const SERIES_RHO: f64 = 2.0;
+
+/// The ZOH numerator in `w = z - 1` over the monic `den_w`, from the Markov series of
+/// [`zoh_delta`]; `None` when `Ts max |p| > SERIES_RHO`.
+fn zoh_markov_numerator(g: &TransferFunction, ts: f64, den_w: &Poly) -> Result<Option<Poly>> {
+    let n = g.den().degree();
+    let lead = g.den().leading();
+    // step-normalised plant: sigma = s Ts, d(sigma) = Ts^n den(sigma / Ts) / lead, monic;
+    // Ts^(n-i) by repeated products so that no power under- or overflows on its own
+    let normalise = |p: &Poly| -> Vec<f64> {
+        (0..=n)
+            .map(|i| {
+                let c = p.coeffs().get(i).copied().unwrap_or(0.0) / lead;
+                (i..n).fold(c, |c, _| c * ts)
+            })
+            .collect()
+    };
+    let d = normalise(g.den());
+    let mut num = normalise(g.num());
+    let full_num = num.clone();
+    let feedthrough = num[n];
+    for (c, &di) in num.iter_mut().zip(&d) {
+        *c -= feedthrough * di;
+    }
+    if d.iter().chain(&num).any(|c| !c.is_finite()) {
+        return Ok(None);
+    }
+    let rho = Poly::new(d.clone())?
+        .roots()?
+        .iter()
+        .map(|r| r.norm())
+        .fold(0.0, f64::max);
+    if rho.is_nan() || rho > SERIES_RHO {
+        return Ok(None);
+    }
+    // The series is taken about the poles' mean x0 (exact from the coefficients): the
+    // shifted Markov parameters M'_j = C (A - x0 I)^j B of a cluster of poles (a binomial
+    // filter's repeated pole) vanish instead of alternating through large values.
+    let x0 = -d[n - 1] / n as f64;
+    let shifted = |c: &[f64]| -> Result<Vec<f64>> {
+        let mut v = Poly::new(c.to_vec())?.taylor_shift(x0).coeffs().to_vec();
+        v.resize(n + 1, 0.0);
+        Ok(v)
+    };
+    // unshifted data for the DC coefficient: the integrators' count and G1(0)
+    let (d0, num0) = (d.clone(), full_num.clone());
+    let (d, num) = (shifted(&d)?, shifted(&num)?);
+    let radius = Poly::new(d.clone())?
+        .roots()?
+        .iter()
+        .map(|r| r.norm())
+        .fold(0.0, f64::max);
+    // enough series terms that (n (|x0| + radius))^m / m! is below 1e-20 of the leading ones
+    let x = (n as f64 * (radius + x0.abs())).max(1.0);
+    let mut terms = 1;
+    let mut bound = 1.0;
+    while bound > 1e-20 && terms < 400 {
+        terms += 1;
+        bound *= x / terms as f64;
+    }
+    // shifted Markov parameters: sum_j M'_j t^(-j-1) d'(t) = num'(t)
+    let count = n + terms;
+    let mut markov = vec![0.0; count];
+    for j in 0..count {
+        let mut m = if j < n { num[n - 1 - j] } else { 0.0 };
+        for i in 1..=j.min(n) {
+            m -= d[n - i] * markov[j - i];
+        }
+        markov[j] = m;
+    }
+    if markov.iter().any(|m| !m.is_finite()) {
+        return Ok(None);
+    }
+    // eta_k = C F_k(A) B with F_k(x) = x^k phi(x)^(k+1), phi(x) = (e^x - 1)/x, so
+    // eta_k = sum_m [F_k]_m M'_m with [F_k]_m the Taylor coefficients of F_k at x0. Those of
+    // phi are beta_m = int_0^1 u^m e^(x0 u) du / m! = sum_j x0^j / (j! m! (m + j + 1)).
+    let beta: Vec<f64> = (0..terms)
+        .map(|m| {
+            let mut term = 1.0 / factorial(m);
+            let mut sum = 0.0;
+            for j in 0..terms + 40 {
+                let t = term / (m + j + 1) as f64;
+                sum += t;
+                if t.abs() <= 1e-18 * sum.abs() && j > 2 {
+                    break;
+                }
+                term *= x0 / (j + 1) as f64;
+            }
+            sum
+        })
+        .collect();
+    let mul = |a: &[f64], b: &[f64]| -> Vec<f64> {
+        (0..terms)
+            .map(|m| (0..=m).map(|i| a[i] * b[m - i]).sum())
+            .collect()
+    };
+    let mut x_pow = vec![0.0; terms]; // (x0 + t)^k
+    x_pow[0] = 1.0;
+    let linear = {
+        let mut v = vec![0.0; terms];
+        v[0] = x0;
+        if terms > 1 {
+            v[1] = 1.0;
+        }
+        v
+    };
+    let mut phi_pow = beta.clone(); // phi^(k+1)
+    let mut eta = vec![0.0; n];
+    for (k, e) in eta.iter_mut().enumerate() {
+        if k > 0 {
+            x_pow = mul(&x_pow, &linear);
+            phi_pow = mul(&phi_pow, &beta);
+        }
+        let f = mul(&x_pow, &phi_pow);
+        // smallest terms first
+        *e = (0..terms).rev().map(|m| f[m] * markov[m]).sum();
+    }
+    // numerator = polynomial part of den_w(w) sum_k eta_k w^(-k-1), plus D den_w
+    let a = den_w.coeffs();
+    let mut out = vec![0.0; n];
+    for (j, o) in out.iter_mut().enumerate() {
+        // coefficient of w^(n-1-j): sum_i a_(n-i) eta_(j-i)
+        *o = (0..=j).rev().map(|i| a[n - i] * eta[j - i]).sum();
+    }
+    out.reverse();
+    let mut full = Poly::new(out)?
+        .try_add(&den_w.scale(feedthrough)?)?
+        .coeffs()
+        .to_vec();
+    full.resize(n, 0.0);
+    // The constant coefficient is a sum that cancels to `den_w`'s own size; it is known
+    // exactly instead: ZOH keeps the DC behaviour, `G_w(w) ~ G1(0) w^-k` with `k`
+    // integrators and `G = G1 / sigma^k` (here in the step-normalised `sigma`, where
+    // `w ~ sigma` at DC), so `num_w(0) = den_w[k] G1(0)` (0 for a zero at DC).
+    let k = d0.iter().take_while(|&&c| c == 0.0).count();
+    if k < n {
+        full[0] = a[k] * num0[0] / d0[k];
+    }
+    Ok(Some(Poly::new(full)?))
 }
 
 #[cfg(test)]
@@ -316,6 +481,108 @@ mod tests {
         )
         .unwrap();
         assert!(d.coefficient_error(&want).unwrap() <= 1e-14, "{d:?}");
+    }
+
+    /// `1/s^r` is held exactly as `(Ts^r / r!) E_r(z) / (z - 1)^r` with the Eulerian
+    /// polynomial `E_r(z) = sum_k A(r, k) z^(r-1-k)`; in `w = z - 1` the numerator is
+    /// `E_r(w + 1)`, integers. The state-space numerator lost whole coefficients at `r >= 4`
+    /// and small `Ts` (trust round 3).
+    #[test]
+    fn zoh_of_pure_integrators_is_eulerian_at_every_ts() {
+        fn eulerian(r: usize) -> Vec<f64> {
+            // A(r, k) = (k + 1) A(r - 1, k) + (r - k) A(r - 1, k - 1), descending in z
+            let mut a = vec![1.0];
+            for m in 2..=r {
+                let mut next = vec![0.0; m];
+                for k in 0..m {
+                    let keep = if k < a.len() {
+                        (k + 1) as f64 * a[k]
+                    } else {
+                        0.0
+                    };
+                    let up = if k >= 1 {
+                        (m - k) as f64 * a[k - 1]
+                    } else {
+                        0.0
+                    };
+                    next[k] = keep + up;
+                }
+                a = next;
+            }
+            a
+        }
+        for r in 1..=8 {
+            // E_r(w + 1), ascending in w: Taylor shift of the ascending z coefficients
+            let mut z_asc = eulerian(r);
+            z_asc.reverse();
+            let w_asc = Poly::new(z_asc).unwrap().taylor_shift(1.0);
+            let fact: f64 = (1..=r).map(|k| k as f64).product();
+            for ts in [1e-7, 1e-3, 1.0] {
+                let g =
+                    TransferFunction::new(Poly::constant(1.0), Poly::monomial(r), None).unwrap();
+                let d = c2d_tf(&g, ts, Method::Zoh).unwrap();
+                let lead = d.den().leading();
+                assert_eq!(d.den().coeffs()[..r], vec![0.0; r][..], "r {r}: {d:?}");
+                // delta numerator: E_r(Ts delta + 1) / r!, coefficient j is c_j Ts^j / r!
+                assert_eq!(d.num().degree(), r - 1, "r {r} Ts {ts}: {d:?}");
+                for (j, (&got, &c)) in d.num().coeffs().iter().zip(w_asc.coeffs()).enumerate() {
+                    let want = c * ts.powi(j as i32) / fact;
+                    let got = got / lead;
+                    assert!(
+                        (got - want).abs() <= 4e-15 * want,
+                        "r {r} Ts {ts} j {j}: {got} {want}"
+                    );
+                }
+            }
+        }
+    }
+
+    /// `1/(s + a)^2`: `Gamma` and `Phi - I` in closed form give the delta numerator
+    /// `(b1 delta + b0)` with `b0 = k^2 / a^2`, `k = (1 - e^(-a Ts)) / Ts`, and
+    /// `b1 = (1 - e (1 + a Ts)) / a^2` over `Ts` scaled, at Ts |p| from 1e-7 to 1.
+    #[test]
+    fn zoh_of_a_double_pole_closed_form() {
+        for (a, ts) in [(1.0, 1e-7), (3.0, 1e-4), (2.0, 0.1), (1.0, 1.0)] {
+            let g = TransferFunction::new(
+                Poly::constant(1.0),
+                Poly::new(vec![a * a, 2.0 * a, 1.0]).unwrap(),
+                None,
+            )
+            .unwrap();
+            let d = c2d_tf(&g, ts, Method::Zoh).unwrap();
+            // z-domain: ZOH of 1/(s+a)^2 = (c1 z + c0) / (z - e)^2 with e = e^(-a T),
+            // c1 = (1 - e - a T e) / a^2, c0 = (e^2 - e + a T e) / a^2; in w = z - 1:
+            // numerator c1 w + (c1 + c0), c1 + c0 = (1 - e)^2 / a^2
+            let x = a * ts;
+            let e = (-x).exp();
+            let em1 = -(-x).exp_m1(); // 1 - e, exactly
+                                      // 1 - e - x e = em1 - x e, computed by its series for small x
+            let c1 = if x < 0.1 {
+                // x^2/2 - x^3/3 + x^4/8 - ... = sum (-1)^k x^(k+2) (k+1) / (k+2)!
+                let mut sum = 0.0;
+                let mut term = x * x / 2.0;
+                for k in 0..30 {
+                    sum += term * (k + 1) as f64;
+                    term *= -x / (k + 3) as f64;
+                }
+                sum / (a * a)
+            } else {
+                (em1 - x * e) / (a * a)
+            };
+            let c01 = em1 * em1 / (a * a);
+            // delta: numerator c1 Ts delta + c01 over (Ts delta + em1)^2: divide by Ts^2
+            let lead = d.den().leading();
+            let got = d.num().coeffs();
+            let want = [c01 / (ts * ts), c1 / ts];
+            for j in 0..2 {
+                let g = got[j] / lead;
+                assert!(
+                    (g - want[j]).abs() <= 1e-13 * want[j].abs(),
+                    "a {a} Ts {ts} j {j}: {g} {}",
+                    want[j]
+                );
+            }
+        }
     }
 
     #[test]

@@ -210,6 +210,20 @@ impl Poly {
             .collect();
         Self::checked(c, "frequency scaling")
     }
+    /// `p(t + x0)` as a polynomial in `t` (Taylor shift), by repeated synthetic division.
+    pub fn taylor_shift(&self, x0: f64) -> Self {
+        let mut a = self.c.clone();
+        let n = a.len();
+        let mut out = vec![0.0; n];
+        for (k, o) in out.iter_mut().enumerate() {
+            // Horner at x0 gives the remainder; the quotient replaces the leading part.
+            for i in (k..n - 1).rev() {
+                a[i] += x0 * a[i + 1];
+            }
+            *o = a[k];
+        }
+        Self::from_vec_unchecked(out)
+    }
 
     /// Derivative `dp/ds`.
     pub fn deriv(&self) -> Self {

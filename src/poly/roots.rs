@@ -156,18 +156,25 @@ pub(super) fn scale_groups(p: &Poly) -> Vec<(usize, usize)> {
     }
     let mut groups: Vec<(usize, usize)> = Vec::new();
     let mut group_mag = f64::NEG_INFINITY; // ln of the smallest root magnitude of the group
+    let mut prev_mag = f64::NEG_INFINITY; // ln of the previous edge's root magnitude
     for e in hull.windows(2) {
         let ((i, li), (j, lj)) = (e[0], e[1]);
         let mag = (li - lj) / (j - i) as f64; // ln of the roots' magnitude on this edge
-                                              // Measured from the group's first edge, so a chain of steps each below the gap does
-                                              // not make one group spanning many decades.
+                                              // A group ends where the next edge's roots are SCALE_GAP above the group's first, so
+                                              // a chain of steps does not make one group span many decades; but never between two
+                                              // edges closer than SPLIT_STEP: the truncation would start the roots on both sides of
+                                              // such a split far off (a factor 8 apart gives starts 1/8 off), and two of them can
+                                              // polish into the same root.
+        let split = mag - prev_mag >= SCALE_GAP.ln()
+            || (mag - group_mag > SCALE_GAP.ln() && mag - prev_mag >= SPLIT_STEP.ln());
         match groups.last_mut() {
-            Some(g) if mag - group_mag <= SCALE_GAP.ln() => g.1 = j,
+            Some(g) if !split => g.1 = j,
             _ => {
                 groups.push((i, j));
                 group_mag = mag;
             }
         }
+        prev_mag = mag;
     }
     if groups.is_empty() {
         groups.push((0, p.degree()));
@@ -180,6 +187,9 @@ pub(super) fn scale_groups(p: &Poly) -> Vec<(usize, usize)> {
 /// about `1/SCALE_GAP` relatively before polishing; a large gap keeps that small for repeated
 /// roots (whose Newton polishing converges only linearly).
 const SCALE_GAP: f64 = 1e6;
+
+/// The smallest ratio between neighbouring edges' root magnitudes at which a group may end.
+const SPLIT_STEP: f64 = 1e3;
 
 /// Newton-polishes an approximate root of `p`, keeping a step only while it lowers `|p|`.
 fn polish(p: &Poly, z: Complex64) -> Complex64 {
