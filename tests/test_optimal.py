@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import scipy.optimize as so
 import sympy as sp
-from mp_reference import coefficients, mp_sup
+from mp_reference import coefficients, mp_peak, mp_sup
 
 import dobkit
 
@@ -300,7 +300,8 @@ def test_budget_and_ill_posed_objectives_are_not_called_infeasible():
         dobkit.optimal_q(MASS, integrators=2, max_iter=0, **REQ)
     with pytest.warns(RuntimeWarning, match="before converging"):
         _, report = dobkit.optimal_q(MASS, integrators=2, max_iter=2, **REQ)
-    assert report.certified and not report.converged
+    # cut off by max_iter: every requirement may hold, but it is not certified
+    assert not report.certified and not report.converged
     # max_rejection with nothing bounding |Q| everywhere: a resonance lowers |1 - Q| for free
     with pytest.raises(dobkit.InvalidValueError, match="no optimum"):
         dobkit.optimal_q(MASS, integrators=2, objective="max_rejection", at=1.0)
@@ -334,3 +335,43 @@ def test_phase_one_does_not_hide_resonances_between_grid_points():
         dobkit.optimal_q(
             zoh, integrators=1, one_minus_peak=0.99, rejection=(1.0, 0.5), roll_off=(100.0, 0.5)
         )
+
+
+def test_an_infimum_no_q_attains_is_refused():
+    """Trust round 3: ``n_i = 2`` on ``1/s`` with a rejection bound and a weight. The iteration
+    let a slow pole-zero pair run towards 0 and called its max_iter result (peak 1.00212)
+    "certified", while ``prototype=[-0.0034, -150]`` meets both bounds with a peak of
+    1.0000225 (mpmath below): the infimum 1 is not attained. Refused, naming the fix.
+    """
+    s = dobkit.tf("s")
+    W = 0.3 * (s / 50 + 1) / (s / 3000 + 1)
+    with pytest.raises(dobkit.InvalidValueError, match=r"runs away.*slowest_pole="):
+        dobkit.optimal_q(1 / s, integrators=2, rejection=(1.0, 0.01), weight=W)
+    beat = dobkit.design_q(1 / s, integrators=2, prototype=[-0.0034, -150.0])
+    peak, _ = mp_peak(beat.num, beat.den)
+    assert 1 < float(peak) < 1.00003
+    assert abs(complex((1 - beat)(1j))) <= 0.01
+    weighted = W * beat
+    assert float(mp_peak(weighted.num, weighted.den)[0]) < 1
+    # bounded settling: a well-posed problem, which converges
+    _, report = dobkit.optimal_q(
+        1 / s, integrators=2, rejection=(1.0, 0.01), weight=W, slowest_pole=0.5
+    )
+    assert report.converged and report.certified
+
+
+def test_a_run_cut_off_by_max_iter_is_not_certified():
+    """Every requirement holds exactly after 3 steps, but a stationary point was not
+    reached: a warning, and ``certified`` False.
+    """
+    s = dobkit.tf("s")
+    with pytest.warns(RuntimeWarning, match="not certified as an optimum"):
+        _, report = dobkit.optimal_q(
+            1 / (2 * s**2),
+            integrators=2,
+            rejection=(1.0, 0.03),
+            roll_off=(100.0, 0.01),
+            max_iter=3,
+        )
+    assert not report.converged and not report.certified
+    assert all(c.holds for c in report.checks)

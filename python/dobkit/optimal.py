@@ -115,7 +115,8 @@ class OptimalReport:
     converged : bool
         The iteration stopped at a stationary point (not at ``max_iter``).
     certified : bool
-        Every requirement holds exactly: the certificate of the result.
+        Every requirement holds exactly and the iteration converged to a stationary point:
+        the certificate of the result (a run cut off by ``max_iter`` is not certified).
 
     Examples
     --------
@@ -161,7 +162,11 @@ class OptimalReport:
             f"{self.iterations} convex steps, {self.refinements} grid refinements, "
             f"{self.grid_points} frequencies; "
             + ("converged" if self.converged else "stopped at max_iter")
-            + ("; certified (every requirement holds exactly)" if self.certified else ""),
+            + (
+                "; certified (every requirement holds exactly, at a stationary point)"
+                if self.certified
+                else ""
+            ),
         ]
         return "\n".join(lines)
 
@@ -307,8 +312,8 @@ def optimal_q(
     Warns
     -----
     RuntimeWarning
-        When the result is not certified (a requirement fails its exact check after the grid
-        refinements); the report says which.
+        When the result is not certified: a requirement fails its exact check after the grid
+        refinements (the report says which), or the iteration stopped at ``max_iter``.
 
     Raises
     ------
@@ -320,7 +325,9 @@ def optimal_q(
         Bad frequencies or bounds (NaN, ``<= 0``, above ``pi/dt``); a problem without an
         optimum: no frequency requirement at all (every peak is invariant under
         ``s -> a s``), or one that lets a pole of Q run away (the peaks fall towards 1 as a
-        pole goes to infinity: bound the roll-off; or towards 0: bound ``slowest_pole``);
+        pole goes to infinity: bound the roll-off; or towards 0: bound ``slowest_pole``),
+        found when the pole leaves the requirements' range 300x, or when the iteration ends at
+        ``max_iter`` with it still moving steadily away;
         ``order`` other than eq. (22)'s.
     TimebaseError
         A weight in another timebase than the plant.
@@ -379,8 +386,8 @@ def optimal_q(
     )
     checks = [RequirementCheck(**c) for c in r.pop("checks")]
     report = OptimalReport(**r, checks=checks)
-    if not report.certified:
-        failed = "; ".join(str(c) for c in report.checks if not c.holds)
+    failed = "; ".join(str(c) for c in report.checks if not c.holds)
+    if failed:
         warnings.warn(
             f"optimal_q: the result is not certified, a requirement does not hold exactly: "
             f"{failed}. Relax it, or raise max_iter",
@@ -390,7 +397,8 @@ def optimal_q(
     elif not report.converged:
         warnings.warn(
             "optimal_q: the iteration stopped before converging (max_iter, or the solver gave "
-            "no step); the result is certified but may not be optimal",
+            "no step): every requirement holds exactly, but the result is not certified as "
+            "an optimum; raise max_iter",
             RuntimeWarning,
             stacklevel=2,
         )

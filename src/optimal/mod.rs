@@ -197,7 +197,8 @@ pub struct Report {
     pub grid_points: usize,
     /// The iteration stopped because a step no longer improved the objective (not the limit).
     pub converged: bool,
-    /// Every requirement holds exactly and F is strictly stable: the certificate.
+    /// Every requirement holds exactly, F is strictly stable and the iteration converged to a
+    /// stationary point: the certificate.
     pub certified: bool,
 }
 
@@ -499,7 +500,59 @@ pub fn optimal_q(plant: &TransferFunction, spec: &OptimalSpec) -> Result<(QFilte
         .map(|(x, _)| x.clone())
         .expect("the start is one of the prototypes");
     let (x, converged) = pb.solve(x1)?;
+    if !converged {
+        check_trend(&pb)?;
+    }
     pb.report(&x, &x0, initial, converged)
+}
+
+/// An iteration that ran out of steps with Q's slowest pole still falling (below the
+/// requirements' frequencies) or its fastest still rising (above them), steadily over the
+/// second half of phase II, is approaching an infimum no Q attains: the run-away of
+/// [`check_span`], caught before it leaves the window. (A slow pole-zero pair lowers
+/// `|1 - Q|` everywhere above it; a `slowest_pole` bound pins it and the trend stops.)
+fn check_trend(pb: &Problem) -> Result<()> {
+    let h = &pb.extremes;
+    if h.len() < 40 {
+        return Ok(());
+    }
+    let half = &h[h.len() / 2..];
+    let (first, last) = (half[0], half[half.len() - 1]);
+    let monotone =
+        |f: &dyn Fn((f64, f64)) -> f64| half.windows(2).all(|w| f(w[1]) <= f(w[0]) * (1.0 + 1e-9));
+    let (req_lo, req_hi) = (pb.span.0 * 10.0 * 30.0, pb.span.1 / 10.0 / 30.0);
+    let w0 = pb.st.w0;
+    let slow = last.0 < 0.7 * first.0 && last.0 < req_lo && monotone(&|e| e.0);
+    let fast = last.1 > first.1 / 0.7 && last.1 > req_hi && monotone(&|e| 1.0 / e.1);
+    if !(slow || fast) {
+        return Ok(());
+    }
+    let (what, from, to, why, fix) = if slow {
+        (
+            "slowest pole is still falling",
+            first.0,
+            last.0,
+            "a slow pole-zero pair lowers |1 - Q| at every frequency above it while the \
+             estimate settles ever slower",
+            "bound the settling with slowest_pole=",
+        )
+    } else {
+        (
+            "fastest pole is still rising",
+            first.1,
+            last.1,
+            "the peaks fall towards 1 as a pole goes to infinity",
+            "bound the roll-off above the bandwidth (roll_off=, noise=)",
+        )
+    };
+    Err(Error::InvalidValue(format!(
+        "the design runs away: after {} convex steps Q's {what} ({:.4e} rad/s, from {:.4e} \
+         {} steps earlier), so the requirements have an infimum no Q attains ({why}); {fix}",
+        h.len(),
+        to * w0,
+        from * w0,
+        half.len() - 1,
+    )))
 }
 
 /// The Q of `spec`'s structure for `plant` with the denominator `f` (in the design variable,
@@ -553,6 +606,9 @@ struct Problem<'a> {
     /// The grid grows by refinement up to this many points.
     max_points: usize,
     circle: Vec<Affine>,
+    /// `(min |pole|, max |pole|)` of F (in sigma) after each phase II step: a design that
+    /// stops at `max_iter` with a pole still running towards 0 or infinity is ill-posed.
+    extremes: Vec<(f64, f64)>,
 }
 
 /// Refinements of the grid at most (each adds the frequencies of the exact peaks).
@@ -680,6 +736,7 @@ impl<'a> Problem<'a> {
             slowest,
             max_points: 20 * spec.grid,
             circle,
+            extremes: Vec::new(),
         };
         pb.add_points(&omegas);
         Ok(pb)
@@ -913,6 +970,18 @@ impl<'a> Problem<'a> {
             x = xn;
             m = mn;
             all = false;
+            if phase == Phase::Objective {
+                let mags: Vec<f64> = self
+                    .st
+                    .f_poly(&x)?
+                    .roots()?
+                    .iter()
+                    .map(|r| r.norm())
+                    .collect();
+                let lo = mags.iter().copied().fold(f64::INFINITY, f64::min);
+                self.extremes
+                    .push((lo, mags.iter().copied().fold(0.0, f64::max)));
+            }
             if let Err(e) = check_span(&self.st, &x, self.span) {
                 if phase == Phase::Feasibility {
                     // lost while looking for a feasible point: the requirements' verdict
@@ -1149,7 +1218,9 @@ impl<'a> Problem<'a> {
         let q0 = self.st.filter(start)?;
         let (grid_objective, _, _) = evaluate(&self.grid, &self.rows, x);
         let checks = self.checks(&q)?;
-        let certified = checks.iter().all(|c| c.holds);
+        // a certificate of the result as an optimum: every requirement exactly, at a
+        // stationary point (an iteration cut off by max_iter has not shown it is one)
+        let certified = converged && checks.iter().all(|c| c.holds);
         let report = Report {
             objective: exact_objective(&q, self.objective)?,
             grid_objective,

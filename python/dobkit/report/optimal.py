@@ -208,8 +208,9 @@ peak gains, not with the grid (docs/optimal.md). Plant: `1/({MASS:g} s^2)`.
   sampling zero makes `n_u = 1`, order {qd.order}): peaks {rd.objective:.4f}, against
   {cont:.4f} in continuous time. Certified: {rd.certified}.
 
-Every result is certified: each requirement holds when it is evaluated exactly. Checks: the
-optimal peaks are at most the binomial's, and at least 5 % lower for `n_i = 3`; the rejection
+Every result is certified: each requirement holds when it is evaluated exactly, at a stationary
+point of the iteration. Checks: the optimal peaks are at most the binomial's, and at least 5 %
+lower for `n_i = 3`; the rejection
 is better than the binomial's at the same peaks, both without and with the weight; the
 sampled design is within 5 % of the continuous one. **{"pass" if ok else "FAIL"}**.
 """
