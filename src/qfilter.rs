@@ -772,13 +772,20 @@ impl QFilter {
         // The gain of P_n sits in N_s (N_u(0) = 1), so Q / P_n = N_u R / F * D / (N_u N_s).
         let plant = match self.domain {
             Domain::S if !plant.is_discrete() => plant.clone(),
+            // P_n itself, or P_n z^-d as `nominal()` returns it
             Domain::Delta(dt) if plant.dt() == Some(dt) => {
                 let p = plant.to_delta()?;
-                TransferFunction::new_delta(
+                let delayed = TransferFunction::new_delta(
                     p.num().clone(),
                     with_delay(p.den(), dt, self.delay)?,
                     dt,
-                )?
+                )?;
+                let nominal = self.nominal()?;
+                if self.delay > 0 && p.allclose(&nominal, 1e-9, 0.0).unwrap_or(false) {
+                    p
+                } else {
+                    delayed
+                }
             }
             _ => {
                 return Err(Error::Timebase(format!(

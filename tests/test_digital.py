@@ -535,3 +535,31 @@ def test_review_refusals():
     p1 = dobkit.c2d(dobkit.tf([1.0], [1.0, 0.0]), ts)
     with pytest.raises(TimebaseError, match="z_poles"):
         dobkit.design_q(p1, prototype=dobkit.c2d(dobkit.tf([1.0], [0.01, 1.0]), ts))
+
+
+@pytest.mark.parametrize("delay", [1, 2, 3])
+def test_qpn_inv_of_the_delayed_nominal(delay):
+    """Trust round 3: ``Q.QPn_inv(Q.nominal)`` was refused for every design with a
+    computation delay (``Q.nominal`` is ``P_n z^-d``). Both ``P_n`` and ``Q.nominal`` give
+    ``Q (P_n z^-d)^-1``: the block times ``P_n z^-d`` is Q, in 40-digit arithmetic on the
+    unit circle from the exact coefficients.
+    """
+    ts = 1e-3
+    P = dobkit.c2d(dobkit.tf([1.0], [2.0, 0.5, 0.0]), ts)
+    q = dobkit.design_q(P, cutoff=80.0, integrators=2, delay=delay)
+
+    def at(g, z):
+        d = (z - 1) / mp.mpf(ts)
+        num, den = (
+            mp.polyval([mp.mpf(float(c)) for c in p], d) for p in (g.delta_num, g.delta_den)
+        )
+        return num / den
+
+    for plant in (P, q.nominal):
+        block = q.QPn_inv(plant)
+        with mp.workdps(40):
+            for theta in (1e-3, 0.1, 1.0, 3.0):
+                z = mp.expj(theta)
+                want = at(q, z)
+                got = at(block, z) * at(P, z) * z**-delay
+                assert abs(got - want) <= 1e-9 * abs(want), (theta, got, want)

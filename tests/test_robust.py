@@ -185,11 +185,18 @@ def test_an_affine_declaration_that_is_not_affine_is_refused():
         (lambda: dobkit.PlantFamily.interval(num=[1.0], den=[(2.0, 1.0), 1.0]), "inverted"),
         (lambda: dobkit.PlantFamily.interval(num=[1.0], den=[(1.0,), 1.0]), "pair"),
         (lambda: dobkit.PlantFamily.interval(num=[], den=[1.0]), "at least one"),
-        (lambda: dobkit.PlantFamily.interval(num=[1.0], den=[(-1.0, 1.0), 1.0]), "den\\[0\\]"),
+        (
+            lambda: dobkit.PlantFamily.interval(
+                num=[1.0], den=[(-1.0, 1.0), 1.0]
+            ).relative_degree(),
+            "den\\[0\\]",
+        ),
         (lambda: dobkit.PlantFamily.interval(num=[(math.nan, 1.0)], den=[1.0, 1.0]), "num\\[0\\]"),
         (lambda: dobkit.PlantFamily.affine(lambda a: ([1.0], [a, 1.0])), "at least one"),
         (
-            lambda: dobkit.PlantFamily.affine(lambda a: ([a], [1.0, 1.0]), a=(-1.0, 1.0)),
+            lambda: dobkit.PlantFamily.affine(
+                lambda a: ([a], [1.0, 1.0]), a=(-1.0, 1.0)
+            ).high_frequency_gain(),
             "relative degree changes",
         ),
     ],
@@ -200,8 +207,9 @@ def test_bad_families_get_typed_errors(make, match):
 
 
 def test_the_relative_degree_error_names_where():
+    family = dobkit.PlantFamily.interval(num=[(-0.5, 1.0), 1.0], den=[1.0, 3.0, 1.0])
     with pytest.raises(InvalidValueError) as err:
-        dobkit.PlantFamily.interval(num=[(-0.5, 1.0), 1.0], den=[1.0, 3.0, 1.0])
+        family.relative_degree()
     msg = str(err.value)
     assert "num[0] = -0.5" in msg and "num[0] = 1" in msg
 
@@ -355,3 +363,25 @@ def test_a_family_that_never_destabilises_has_an_infinite_margin():
     F = dobkit.PlantFamily.affine(lambda a: ([1.0], [1.0, a]), a=(1.0, 1.0))
     v = dobkit.robust_stability(F, None, dobkit.tf([1.0], [1.0]))
     assert v.stable and math.isinf(v.margin) and v.critical == {}
+
+
+def test_a_box_through_zero_inertia_is_not_stable_with_its_margin():
+    """``J`` in ``[-0.01, 4.01]`` (trust round 3: it was refused, "relative degree changes"):
+    the loop is stable for every ``J > 0`` and not for ``J < 0`` (numpy's roots of each
+    member's characteristic polynomial), so the margin is where the scaled box first reaches
+    ``J = 0``: ``2 / 2.01``, a root through infinity.
+    """
+    Q = dobkit.design_q(dobkit.tf([1.0], [2.0, 0.0, 0.0]), cutoff=100.0, integrators=2)
+    C = dobkit.pid(kp=1e3, kd=60.0, tau_f=1e-3)
+
+    def worst_root(J):
+        cp = dobkit.dob_loop(dobkit.tf([1.0], [J, 0.0, 0.0]), Q, C)["char_poly"]
+        return np.max(np.roots(cp[::-1]).real)
+
+    assert all(worst_root(J) < 0 for J in np.geomspace(1e-6, 4.01, 60))
+    assert worst_root(-1e-6) > 0
+    family = dobkit.PlantFamily.interval(num=[1.0], den=[(-0.01, 4.01), 0.0, 0.0])
+    v = dobkit.robust_stability(family, Q, C)
+    assert not v.stable and v.certified
+    assert v.margin == pytest.approx(2 / 2.01, rel=1e-6)
+    assert v.omega == math.inf

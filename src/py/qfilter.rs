@@ -142,7 +142,9 @@ impl PyQFilter {
     /// Parameters
     /// ----------
     /// plant : system
-    ///     The nominal plant Q was designed for.
+    ///     The nominal plant Q was designed for: ``P_n`` as passed to :func:`design_q`, or
+    ///     (a design with a computation delay ``d``) ``Q.nominal``, which is ``P_n z^-d``.
+    ///     Either way the result is ``Q (P_n z^-d)^-1``.
     ///
     /// Examples
     /// --------

@@ -93,8 +93,14 @@ impl PlantFamily {
             names,
             dt,
         };
-        fam.check_degree(&fam.num, "numerator")?;
-        fam.check_degree(&fam.den, "denominator")?;
+        // the denominator cannot vanish identically; a box where a leading coefficient
+        // changes sign is a family (robust stability answers "not stable" for it: a root
+        // passes through infinity), only the relative degree is then not one number
+        if fam.den.iter().all(Poly::is_zero) {
+            return Err(Error::InvalidValue(
+                "the family's denominator is identically zero".into(),
+            ));
+        }
         Ok(fam)
     }
 
@@ -260,6 +266,8 @@ impl PlantFamily {
 
     /// Relative degree, the same for every member (checked on construction).
     pub fn relative_degree(&self) -> Result<i64> {
+        self.check_degree(&self.num, "numerator")?;
+        self.check_degree(&self.den, "denominator")?;
         let g = self.member(&self.centre())?;
         Ok(g.den().degree() as i64 - g.num().degree() as i64)
     }
@@ -269,6 +277,8 @@ impl PlantFamily {
     /// monotone in each parameter where the denominator keeps its sign, so both extremes are
     /// at vertices.
     pub fn high_frequency_gain(&self) -> Result<(f64, f64)> {
+        self.check_degree(&self.num, "numerator")?;
+        self.check_degree(&self.den, "denominator")?;
         let lead = |terms: &[Poly]| -> Vec<f64> {
             let deg = terms.iter().map(Poly::degree).max().unwrap_or(0);
             terms
@@ -324,7 +334,8 @@ mod tests {
         let one = [(1.0, 1.0)];
         let e = PlantFamily::interval(&one, &[(2.0, 1.0), (1.0, 1.0)], None).unwrap_err();
         assert!(e.to_string().contains("den[0] is inverted"), "{e}");
-        let e = PlantFamily::interval(&one, &[(-1.0, 1.0), (1.0, 1.0)], None).unwrap_err();
+        let f = PlantFamily::interval(&one, &[(-1.0, 1.0), (1.0, 1.0)], None).unwrap();
+        let e = f.relative_degree().unwrap_err();
         assert!(
             e.to_string().contains("relative degree changes")
                 && e.to_string().contains("den[0] = -1"),
