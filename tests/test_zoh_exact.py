@@ -17,7 +17,10 @@ import dobkit
 def monic_delta_reference(num, den, ts):
     """The exact ZOH (mpmath) in delta, descending, monic denominator: ``(num, den, zeros_w)``."""
     order = len(den) - 1
-    rho = max(1e-300, ts * max(abs(complex(r)) for r in np.roots(den)) if order else 1.0)
+    # the digits the cancellation in Phi - I and in the determinant lemma costs: the
+    # observer form's entries are of the poles' size, or 1 for integrators
+    poles = np.roots(den) if order else np.array([0.0])
+    rho = min(1.0, ts * max(1.0, float(np.max(np.abs(poles)))))
     dps = 40 + int(order * max(0.0, -math.log10(rho)))
     num_w, den_w = mp_zoh_w(num, den, ts, dps)
     with mp.workdps(dps):
