@@ -137,7 +137,7 @@ fn bisect_log(f: &dyn Fn(f64) -> f64, (mut a, mut fa): (f64, f64), mut b: f64) -
 ///
 /// Gain crossovers are the sign changes of `|L| - 1`, phase crossovers those of
 /// `Im L / |L|` where `Re L < 0` (a sign change through a pole or zero of `L` on the axis is
-/// not one), both evaluated on the exact image of `L` ([`sign_roots`]); a discrete loop's
+/// not one), both evaluated on the exact image of `L` (see `sign_roots`); a discrete loop's
 /// `L(-1)` and every loop's `L(0)`, when real negative and finite, are phase crossovers too
 /// (python-control's convention), at `pi / Ts` and 0.
 pub fn margins(l: &TransferFunction) -> Result<Margins> {

@@ -7,7 +7,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-step() { printf '\n=== %s\n' "$*"; }
+# each step says when it starts, in seconds since the command began (the log is the profile)
+step() { printf '\n=== [%4d s] %s\n' "$SECONDS" "$*"; }
 
 if [[ -n ${DOBKIT_TEST_VENV:-} ]]; then
     venv=$DOBKIT_TEST_VENV
@@ -66,4 +67,6 @@ step "docs: the Sphinx site, warnings (and broken references) as errors, noteboo
 "$py" -m sphinx -W -n --keep-going -E -q -b html docs docs/_build/html
 
 step "pytest: unit, property, interop and notebook tests"
-"$py" -m pytest
+"$py" -m pytest --durations=15
+
+step "done"
