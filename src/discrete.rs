@@ -216,13 +216,14 @@ pub fn c2d_tf(g: &TransferFunction, ts: f64, method: Method) -> Result<TransferF
 /// Its numerator is where the digits go: the leading coefficient `C Psi B ~ Ts^r / r!` of a
 /// relative degree `r` plant is a sum of terms of size `Ts`, so a state-space `ss -> tf`
 /// leaves `eps / (Ts |p|)^(r-1)` relative error (and loses whole coefficients at `r >= 4`). With
-/// `Ts |p| <= 1` it is instead built from the Markov parameters of the step-normalised plant
-/// `G(sigma / Ts) = D + sum_j M_j sigma^(-j-1)`, which are exact recursions of the coefficients
-/// (exact zeros for `j < r - 1`): the image's own Markov parameters are
-/// `eta_k = C (A Psi)^k Psi B = sum_m c(k, m) M_(k+m)`, with `c(k, m)` the coefficient of
-/// `x^m` in `((e^x - 1)/x)^(k+1)` (positive, summed as a series), and the numerator is the
-/// polynomial part of `den(w) (D + sum_k eta_k w^(-k-1))`. Above `Ts |p| = 1` (the series
-/// would cancel) the state-space numerator is kept: there `C Psi B` is not small.
+/// `Ts |p| <= SERIES_RHO` it is instead built from the Markov parameters of the
+/// step-normalised plant, shifted to the poles' mean `x0`, `M'_j = C (A - x0 I)^j B`: exact
+/// recursions of the coefficients. The image's own Markov parameters are
+/// `eta_k = C (A Psi)^k Psi B = sum_m c(k, m) M'_m`, with `c(k, m)` the Taylor coefficients at
+/// `x0` of `x^k ((e^x - 1)/x)^(k+1)`, and the numerator is the polynomial part of
+/// `den(w) (D + sum_k eta_k w^(-k-1))`, its constant coefficient from the DC gain. Above
+/// `SERIES_RHO` (the series would cancel) the state-space numerator is kept: there `C Psi B`
+/// is not small.
 pub fn zoh_delta(g: &TransferFunction, ts: f64) -> Result<TransferFunction> {
     check_ts(ts)?;
     if g.is_discrete() {
@@ -286,20 +287,20 @@ fn zoh_markov_numerator(g: &TransferFunction, ts: f64, den_w: &Poly) -> Result<O
             .collect()
     };
     let d = normalise(g.den());
-    let mut num = normalise(g.num());
-    let full_num = num.clone();
-    let feedthrough = num[n];
+    let full_num = normalise(g.num());
+    let feedthrough = full_num[n];
+    let mut num = full_num.clone();
     for (c, &di) in num.iter_mut().zip(&d) {
         *c -= feedthrough * di;
     }
     if d.iter().chain(&num).any(|c| !c.is_finite()) {
         return Ok(None);
     }
-    let rho = Poly::new(d.clone())?
-        .roots()?
-        .iter()
-        .map(|r| r.norm())
-        .fold(0.0, f64::max);
+    let largest_root = |c: &[f64]| -> Result<f64> {
+        let roots = Poly::new(c.to_vec())?.roots()?;
+        Ok(roots.iter().map(|r| r.norm()).fold(0.0, f64::max))
+    };
+    let rho = largest_root(&d)?;
     if rho.is_nan() || rho > SERIES_RHO {
         return Ok(None);
     }
@@ -312,14 +313,10 @@ fn zoh_markov_numerator(g: &TransferFunction, ts: f64, den_w: &Poly) -> Result<O
         v.resize(n + 1, 0.0);
         Ok(v)
     };
-    // unshifted data for the DC coefficient: the integrators' count and G1(0)
-    let (d0, num0) = (d.clone(), full_num.clone());
-    let (d, num) = (shifted(&d)?, shifted(&num)?);
-    let radius = Poly::new(d.clone())?
-        .roots()?
-        .iter()
-        .map(|r| r.norm())
-        .fold(0.0, f64::max);
+    // (the unshifted `d0` and `full_num` give the DC coefficient: integrators and G1(0))
+    let d0 = d;
+    let (d, num) = (shifted(&d0)?, shifted(&num)?);
+    let radius = largest_root(&d)?;
     // enough series terms that (n (|x0| + radius))^m / m! is below 1e-20 of the leading ones
     let x = (n as f64 * (radius + x0.abs())).max(1.0);
     let mut terms = 1;
@@ -404,7 +401,7 @@ fn zoh_markov_numerator(g: &TransferFunction, ts: f64, den_w: &Poly) -> Result<O
     // `w ~ sigma` at DC), so `num_w(0) = den_w[k] G1(0)` (0 for a zero at DC).
     let k = d0.iter().take_while(|&&c| c == 0.0).count();
     if k < n {
-        full[0] = a[k] * num0[0] / d0[k];
+        full[0] = a[k] * full_num[0] / d0[k];
     }
     Ok(Some(Poly::new(full)?))
 }

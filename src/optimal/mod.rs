@@ -27,6 +27,7 @@
 //! every step. Continuous designs work in `s`, discrete ones in `delta = (z - 1)/dt`, with the
 //! same algebra as [`crate::qfilter`].
 
+mod runaway;
 mod socp;
 
 use num_complex::Complex64;
@@ -501,58 +502,9 @@ pub fn optimal_q(plant: &TransferFunction, spec: &OptimalSpec) -> Result<(QFilte
         .expect("the start is one of the prototypes");
     let (x, converged) = pb.solve(x1)?;
     if !converged {
-        check_trend(&pb)?;
+        runaway::check_trend(&pb.extremes, pb.span, pb.st.w0)?;
     }
     pb.report(&x, &x0, initial, converged)
-}
-
-/// An iteration that ran out of steps with Q's slowest pole still falling (below the
-/// requirements' frequencies) or its fastest still rising (above them), steadily over the
-/// second half of phase II, is approaching an infimum no Q attains: the run-away of
-/// [`check_span`], caught before it leaves the window. (A slow pole-zero pair lowers
-/// `|1 - Q|` everywhere above it; a `slowest_pole` bound pins it and the trend stops.)
-fn check_trend(pb: &Problem) -> Result<()> {
-    let h = &pb.extremes;
-    if h.len() < 40 {
-        return Ok(());
-    }
-    let half = &h[h.len() / 2..];
-    let (first, last) = (half[0], half[half.len() - 1]);
-    let monotone =
-        |f: &dyn Fn((f64, f64)) -> f64| half.windows(2).all(|w| f(w[1]) <= f(w[0]) * (1.0 + 1e-9));
-    let (req_lo, req_hi) = (pb.span.0 * 10.0 * 30.0, pb.span.1 / 10.0 / 30.0);
-    let w0 = pb.st.w0;
-    let slow = last.0 < 0.7 * first.0 && last.0 < req_lo && monotone(&|e| e.0);
-    let fast = last.1 > first.1 / 0.7 && last.1 > req_hi && monotone(&|e| 1.0 / e.1);
-    if !(slow || fast) {
-        return Ok(());
-    }
-    let (what, from, to, why, fix) = if slow {
-        (
-            "slowest pole is still falling",
-            first.0,
-            last.0,
-            "a slow pole-zero pair lowers |1 - Q| at every frequency above it while the \
-             estimate settles ever slower",
-            "bound the settling with slowest_pole=",
-        )
-    } else {
-        (
-            "fastest pole is still rising",
-            first.1,
-            last.1,
-            "the peaks fall towards 1 as a pole goes to infinity",
-            "bound the roll-off above the bandwidth (roll_off=, noise=)",
-        )
-    };
-    Err(Error::InvalidValue(format!(
-        "the design runs away: after {} convex steps Q's {what} ({:.4e} rad/s, from {:.4e} \
-         {} steps earlier), so the requirements have an infimum no Q attains ({why}); {fix}",
-        h.len(),
-        to * w0,
-        from * w0,
-        half.len() - 1,
-    )))
 }
 
 /// The Q of `spec`'s structure for `plant` with the denominator `f` (in the design variable,
@@ -970,19 +922,11 @@ impl<'a> Problem<'a> {
             x = xn;
             m = mn;
             all = false;
+            let poles = self.st.f_poly(&x)?.roots()?;
             if phase == Phase::Objective {
-                let mags: Vec<f64> = self
-                    .st
-                    .f_poly(&x)?
-                    .roots()?
-                    .iter()
-                    .map(|r| r.norm())
-                    .collect();
-                let lo = mags.iter().copied().fold(f64::INFINITY, f64::min);
-                self.extremes
-                    .push((lo, mags.iter().copied().fold(0.0, f64::max)));
+                self.extremes.push(runaway::extremes(&poles));
             }
-            if let Err(e) = check_span(&self.st, &x, self.span) {
+            if let Err(e) = runaway::check_span(&poles, self.span, self.st.w0) {
                 if phase == Phase::Feasibility {
                     // lost while looking for a feasible point: the requirements' verdict
                     return Ok((x, Stop::Stalled));
@@ -1420,44 +1364,6 @@ fn infeasible_by_closed_form(req: &Requirements, discrete: bool, rho_q: usize) -
         }
     }
     Ok(())
-}
-
-/// A pole far outside the grid means the requirements let the design run away: fast, when
-/// nothing bounds the roll-off (the peaks fall towards 1 as Q tends to a lower relative
-/// degree: `n_i = 1`, `1/(tau^2 s^2 + 2 zeta tau s + 1)` as `zeta -> inf`); slow, when a
-/// slow pole-zero pair keeps lowering `|1 - Q|` (the estimate then converges ever slower).
-fn check_span(st: &Structure, x: &[f64], span: (f64, f64)) -> Result<()> {
-    let roots = st.f_poly(x)?.roots()?;
-    let Some(r) = roots
-        .iter()
-        .find(|r| r.norm() < span.0 || r.norm() > span.1)
-    else {
-        return Ok(());
-    };
-    let (why, fix) = if r.norm() > span.1 {
-        (
-            "the peaks fall towards 1 as a pole goes to infinity",
-            "bound the roll-off above the bandwidth (roll_off=, noise=), or bound it harder",
-        )
-    } else {
-        (
-            "a slow pole-zero pair lowers |1 - Q| at every frequency above it while the \
-             estimate settles ever slower",
-            "bound the settling with slowest_pole=",
-        )
-    };
-    let (lo, hi) = (span.0 * st.w0 * 300.0, span.1 * st.w0 / 300.0);
-    let range = if hi <= lo * (1.0 + 1e-12) {
-        format!("{lo:.4e} rad/s")
-    } else {
-        format!("{lo:.4e} to {hi:.4e} rad/s")
-    };
-    Err(Error::InvalidValue(format!(
-        "the design runs away: a pole of Q reaches {:.3e} rad/s (its magnitude in s, or in \
-         delta = (z - 1)/dt), far from the requirements' frequencies ({range}). The \
-         requirements do not bound the problem ({why}); {fix}",
-        r.norm() * st.w0,
-    )))
 }
 
 /// The objective evaluated exactly on a filter.

@@ -154,6 +154,13 @@ impl PlantFamily {
         Self::new(nums, dens, bounds, names, dt)
     }
 
+    /// The numerator's and the denominator's degrees are the same on the whole box (what a
+    /// relative degree and a high-frequency gain need).
+    fn check_degrees(&self) -> Result<()> {
+        self.check_degree(&self.num, "numerator")?;
+        self.check_degree(&self.den, "denominator")
+    }
+
     /// The relative degree is the same on the whole box: the coefficient of the highest power
     /// any term has must keep its sign.
     fn check_degree(&self, terms: &[Poly], what: &str) -> Result<()> {
@@ -266,8 +273,7 @@ impl PlantFamily {
 
     /// Relative degree, the same for every member (checked on construction).
     pub fn relative_degree(&self) -> Result<i64> {
-        self.check_degree(&self.num, "numerator")?;
-        self.check_degree(&self.den, "denominator")?;
+        self.check_degrees()?;
         let g = self.member(&self.centre())?;
         Ok(g.den().degree() as i64 - g.num().degree() as i64)
     }
@@ -277,8 +283,7 @@ impl PlantFamily {
     /// monotone in each parameter where the denominator keeps its sign, so both extremes are
     /// at vertices.
     pub fn high_frequency_gain(&self) -> Result<(f64, f64)> {
-        self.check_degree(&self.num, "numerator")?;
-        self.check_degree(&self.den, "denominator")?;
+        self.check_degrees()?;
         let lead = |terms: &[Poly]| -> Vec<f64> {
             let deg = terms.iter().map(Poly::degree).max().unwrap_or(0);
             terms
