@@ -2,12 +2,13 @@
 
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 import sympy as sp
 
 import dobkit
-from dobkit.report import SECTIONS, TAUS, run
+from dobkit.report import SECTIONS, TAUS
 
 s, tau, m = sp.symbols("s tau m", positive=True)
 
@@ -41,26 +42,38 @@ def test_dobkit_feedback_form_matches_closed_forms(tau_v):
     assert K2.coefficient_error(want) <= 1e-12
 
 
-def test_report_writes_markdown_and_figures(tmp_path):
-    sections = run(tmp_path)
-    assert all(sec.ok for sec in sections)
-    text = (tmp_path / "report.md").read_text()
-    assert "eq. 26" in text and "**pass**" in text
-    for sec in sections:
-        for fig in sec.figures:
-            assert (tmp_path / fig).stat().st_size > 10_000
-
-
-def test_command_line(tmp_path):
-    out = subprocess.run(
-        [sys.executable, "-m", "dobkit", "report", "--out", str(tmp_path / "r")],
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    """The main job, run once from the command line: its folder and the finished process."""
+    out = tmp_path_factory.mktemp("report") / "r"
+    proc = subprocess.run(
+        [sys.executable, "-m", "dobkit", "report", "--out", str(out)],
         capture_output=True,
         text=True,
-        check=True,
     )
-    assert "report written" in out.stdout and "pass" in out.stdout
+    return out, proc
+
+
+def test_report_writes_markdown_and_figures(report):
+    out, proc = report
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "FAILED" not in proc.stdout
+    text = (out / "report.md").read_text()
+    assert "eq. 26" in text and "**pass**" in text
+    figures = [
+        line.split("figure: ", 1)[1] for line in proc.stdout.splitlines() if "figure: " in line
+    ]
+    assert len(figures) >= len(SECTIONS) // 2
+    for fig in figures:
+        assert Path(fig).stat().st_size > 10_000
+        assert Path(fig).name in text
+
+
+def test_command_line(report):
+    _, proc = report
+    assert "report written" in proc.stdout and "pass" in proc.stdout
     # progress on stderr, one line per section, in order
-    lines = [line for line in out.stderr.splitlines() if line.startswith("[")]
+    lines = [line for line in proc.stderr.splitlines() if line.startswith("[")]
     n = len(SECTIONS)
     assert [line.split("]")[0] for line in lines] == [f"[{i}/{n}" for i in range(1, n + 1)]
-    assert "Monte Carlo batches" in out.stderr
+    assert "Monte Carlo batches" in proc.stderr

@@ -43,10 +43,7 @@ step "Rust: format, lint (with and without the python feature), core tests"
 cargo fmt --all -- --check
 cargo clippy --all-targets -- -D warnings
 cargo clippy --all-targets --no-default-features -- -D warnings
-# Debug builds give every temporary of the inlined lane kernels its own stack slot: the
-# eight-lane serial-chain kernel then needs several MB of stack (a release frame is a few KB),
-# more than a test thread's default 2 MB.
-RUST_MIN_STACK=33554432 cargo test --no-default-features
+cargo test --no-default-features
 RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --quiet
 
 step "Python: ruff (lint and format), mypy, stubs against the extension module"
@@ -63,8 +60,10 @@ G = dobkit.tf([1], [1e-3, 1]); assert G.dcgain() == 1.0; \
 assert dobkit.__file__.startswith('$venv'), dobkit.__file__; \
 print('venv import ok:', dobkit.__version__, dobkit.__file__)")
 
-step "docs: the Sphinx site, warnings (and broken references) as errors, notebooks executed"
-"$py" -m sphinx -W -n --keep-going -E -q -b html docs docs/_build/html
+# The notebooks run once, in pytest (tests/test_notebooks.py); the site is built without
+# executing them here (a published build does, docs/conf.py).
+step "docs: the Sphinx site, warnings (and broken references) as errors"
+"$py" -m sphinx -W -n --keep-going -E -q -b html -D nb_execution_mode=off docs docs/_build/html
 
 step "pytest: unit, property, interop and notebook tests"
 "$py" -m pytest --durations=15

@@ -35,20 +35,26 @@ pub(crate) struct Run<'a> {
 
 /// Steps `sys` through `run`; returns the seven signals (those not kept empty).
 pub(crate) fn run(sys: &Discrete<'_>, run: Run<'_>) -> Result<[Vec<f64>; 7]> {
-    macro_rules! dispatch {
-        ($($n:literal)*) => {
-            match sys.phi.nrows() {
-                $($n => kernel::<$n>(sys, run),)*
-                n if n <= 24 => kernel::<24>(sys, run),
-                n if n <= 32 => kernel::<32>(sys, run),
-                n if n <= 64 => kernel::<64>(sys, run),
-                n => Err(Error::InvalidValue(format!(
-                    "the exact stepper handles loops of up to 64 states, this one has {n}; use method='rk4'"
-                ))),
-            }
-        };
+    // The state size is a compile-time constant of the kernel (the update unrolls and stays
+    // in registers): one copy per size up to 8 (the DOB loops of the paper have 3 to 8
+    // states; padding a 6-state loop to 8 cost 12-20 %), zero-padded powers of two above.
+    match sys.phi.nrows() {
+        0 | 1 => kernel::<1>(sys, run),
+        2 => kernel::<2>(sys, run),
+        3 => kernel::<3>(sys, run),
+        4 => kernel::<4>(sys, run),
+        5 => kernel::<5>(sys, run),
+        6 => kernel::<6>(sys, run),
+        7 => kernel::<7>(sys, run),
+        8 => kernel::<8>(sys, run),
+        9..=16 => kernel::<16>(sys, run),
+        17..=32 => kernel::<32>(sys, run),
+        33..=64 => kernel::<64>(sys, run),
+        _ => Err(Error::InvalidValue(format!(
+            "the exact stepper handles loops of up to 64 states, this one has {}; use method='rk4'",
+            sys.phi.nrows()
+        ))),
     }
-    dispatch!(0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16)
 }
 
 fn kernel<const N: usize>(sys: &Discrete<'_>, run: Run<'_>) -> Result<[Vec<f64>; 7]> {

@@ -63,6 +63,13 @@ pub(crate) trait Lane:
     /// Some lane's magnitude is above `limit` (or NaN).
     fn any_above(self, limit: f64) -> bool;
 
+    /// Runs `op` compiled for the best instruction set of this CPU that pays for this lane
+    /// type: AVX-512, AVX2 or the baseline (`pulp` detects it at run time).
+    #[inline(always)]
+    fn dispatch<Op: pulp::WithSimd>(op: Op) -> Op::Output {
+        pulp::Arch::new().dispatch(op)
+    }
+
     /// [`sincos`] of two values (one call of four lanes for a single run).
     #[inline(always)]
     fn sincos_pair(a: Self, b: Self) -> ((Self, Self), (Self, Self)) {
@@ -93,6 +100,19 @@ pub(crate) trait Lane:
 
 impl Lane for f64 {
     const WIDTH: usize = 1;
+    /// AVX2 or the baseline: a single run gains nothing from AVX-512 (a 7-DOF chain step
+    /// 4.73 us with it, 4.76 without, 6.83 on the baseline; BENCHMARKS.md), so that copy of
+    /// the kernel is not compiled.
+    #[inline(always)]
+    fn dispatch<Op: pulp::WithSimd>(op: Op) -> Op::Output {
+        #[cfg(target_arch = "x86_64")]
+        return match pulp::x86::V3::try_new() {
+            Some(simd) => pulp::Simd::vectorize(simd, op),
+            None => pulp::Simd::vectorize(pulp::Scalar, op),
+        };
+        #[cfg(not(target_arch = "x86_64"))]
+        pulp::Arch::new().dispatch(op)
+    }
     #[inline(always)]
     fn splat(x: f64) -> Self {
         x
@@ -586,6 +606,71 @@ impl<T: Lane, const N: usize, P: Plant<T, N>> Params<T, N, P> {
     }
 }
 
+impl<T: Lane, const N: usize, P: Plant<T, N>> Params<T, N, P> {
+    /// One sample of `dt` of `(q, qd)` under the held torque `u`: classical RK4 (`substeps`
+    /// steps) or semi-implicit Euler (its one-stage case). The stages run in a loop around a
+    /// single [`Self::accel`], so the dynamics are inlined once, not once per stage: the
+    /// kernel is compiled for each lane type and instruction set, and four copies of a chain's
+    /// CRBA, Cholesky and RNEA in each were 40 % of the crate's build time (BENCHMARKS.md).
+    /// The sums keep the order of `q + h/6 (k1 + 2 k2 + 2 k3 + k4)` written out.
+    #[inline(always)]
+    fn integrate(
+        &self,
+        integrator: Integrator,
+        dt: f64,
+        u: &[T; N],
+        q: &mut [T; N],
+        qd: &mut [T; N],
+    ) {
+        let n = self.plant.n();
+        let (substeps, stages) = match integrator {
+            Integrator::Rk4 { substeps } => (substeps, 4),
+            Integrator::SemiImplicitEuler => (1, 1),
+            Integrator::Exact => unreachable!("prepare refuses exact stepping for robots"),
+        };
+        let h = T::splat(dt / substeps as f64);
+        let sixth = h / T::splat(6.0);
+        // RK4's stage points x + c_s h k_(s-1) and its weights 6 b_s
+        let half = T::splat(0.5) * h;
+        let c = [half, half, h];
+        let two = T::splat(2.0);
+        let b = [two, two, T::splat(1.0)];
+        let zero = T::splat(0.0);
+        for _ in 0..substeps {
+            let (mut q_s, mut v_s) = (*q, *qd);
+            let (mut dq, mut dv) = ([zero; N], [zero; N]);
+            for s in 0..stages {
+                let a = self.accel(u, &q_s, &v_s);
+                if stages == 1 {
+                    // semi-implicit Euler: qd += dt qdd, then q += dt qd
+                    for i in 0..n {
+                        qd[i] = qd[i] + h * a[i];
+                        q[i] = q[i] + h * qd[i];
+                    }
+                    return;
+                }
+                for i in 0..n {
+                    // 6 b_1 = 1: the sums start at k1 itself
+                    (dq[i], dv[i]) = match s {
+                        0 => (v_s[i], a[i]),
+                        _ => (dq[i] + b[s - 1] * v_s[i], dv[i] + b[s - 1] * a[i]),
+                    };
+                }
+                if s + 1 < stages {
+                    for i in 0..n {
+                        q_s[i] = q[i] + c[s] * v_s[i];
+                        v_s[i] = qd[i] + c[s] * a[i];
+                    }
+                }
+            }
+            for i in 0..n {
+                q[i] = q[i] + sixth * dq[i];
+                qd[i] = qd[i] + sixth * dv[i];
+            }
+        }
+    }
+}
+
 /// One run's output: its five signal blocks (empty when not recorded).
 pub(crate) type Out<'a> = [&'a mut [MaybeUninit<f64>]; 5];
 
@@ -670,7 +755,7 @@ pub(crate) fn run_group_dispatched<T: Lane>(
         }
     }
     match plans[0].shape.body {
-        Body::TwoLink => pulp::Arch::new().dispatch(TwoLinkGroup::<T> {
+        Body::TwoLink => T::dispatch(TwoLinkGroup::<T> {
             plans,
             starts,
             steps,
@@ -679,17 +764,15 @@ pub(crate) fn run_group_dispatched<T: Lane>(
             outs,
             lane: std::marker::PhantomData,
         }),
-        Body::Chain(_) => {
-            pulp::Arch::new().dispatch(Group::<T, { chain::MAX_JOINTS }, chain::Chain<T>> {
-                plans,
-                starts,
-                steps,
-                dt,
-                stop,
-                outs,
-                kernel: std::marker::PhantomData,
-            })
-        }
+        Body::Chain(_) => T::dispatch(Group::<T, { chain::MAX_JOINTS }, chain::Chain<T>> {
+            plans,
+            starts,
+            steps,
+            dt,
+            stop,
+            outs,
+            kernel: std::marker::PhantomData,
+        }),
     }
 }
 
@@ -779,44 +862,7 @@ fn run_group<T: Lane, const N: usize, P: Plant<T, N>>(
                 }
             }
         }
-        match shape.integrator {
-            Integrator::Rk4 { substeps } => {
-                let h = T::splat(dt / substeps as f64);
-                let half = T::splat(0.5) * h;
-                let sixth = h / T::splat(6.0);
-                let two = T::splat(2.0);
-                for _ in 0..substeps {
-                    let a1 = p.accel(&u, &q, &qd);
-                    let (q2, v2): ([T; N], [T; N]) = (
-                        each(n, |i: usize| q[i] + half * qd[i]),
-                        each(n, |i: usize| qd[i] + half * a1[i]),
-                    );
-                    let a2 = p.accel(&u, &q2, &v2);
-                    let (q3, v3): ([T; N], [T; N]) = (
-                        each(n, |i: usize| q[i] + half * v2[i]),
-                        each(n, |i: usize| qd[i] + half * a2[i]),
-                    );
-                    let a3 = p.accel(&u, &q3, &v3);
-                    let (q4, v4): ([T; N], [T; N]) = (
-                        each(n, |i: usize| q[i] + h * v3[i]),
-                        each(n, |i: usize| qd[i] + h * a3[i]),
-                    );
-                    let a4 = p.accel(&u, &q4, &v4);
-                    for i in 0..n {
-                        q[i] = q[i] + sixth * (qd[i] + two * v2[i] + two * v3[i] + v4[i]);
-                        qd[i] = qd[i] + sixth * (a1[i] + two * a2[i] + two * a3[i] + a4[i]);
-                    }
-                }
-            }
-            Integrator::SemiImplicitEuler => {
-                let a = p.accel(&u, &q, &qd);
-                for i in 0..n {
-                    qd[i] = qd[i] + dt_t * a[i];
-                    q[i] = q[i] + dt_t * qd[i];
-                }
-            }
-            Integrator::Exact => unreachable!("prepare refuses exact stepping for robots"),
-        }
+        p.integrate(shape.integrator, dt, &u, &mut q, &mut qd);
         let mut above = false;
         for i in 0..n {
             above |= q[i].any_above(1e12) | qd[i].any_above(1e12);
