@@ -3,7 +3,7 @@
 Built by the test command with warnings as errors (``python -m sphinx -W -E docs
 docs/_build/html``): a docstring numpydoc cannot parse, a broken cross-reference or a notebook
 that raises fails CI. The tutorials are the notebooks of ``notebooks/``, copied here and
-executed by myst-nb at every build.
+executed by myst-nb at every build (except with ``-t tutorials_executed_elsewhere``).
 """
 
 from __future__ import annotations
@@ -54,6 +54,10 @@ nb_execution_raise_on_error = True
 nb_execution_timeout = 600
 nb_execution_in_temp = True
 nb_kernel_rgx_aliases = {".*": "python3"}
+# `-t tutorials_executed_elsewhere` (the test command, whose pytest executes every notebook):
+# the tutorials are rendered without outputs; the pages' own code cells still run.
+if tags.has("tutorials_executed_elsewhere"):  # noqa: F821 (Sphinx's tags object)
+    nb_execution_excludepatterns = ["tutorials/*"]
 
 # API reference: one page per object, numpydoc sections
 autosummary_generate = True

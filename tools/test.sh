@@ -60,10 +60,10 @@ G = dobkit.tf([1], [1e-3, 1]); assert G.dcgain() == 1.0; \
 assert dobkit.__file__.startswith('$venv'), dobkit.__file__; \
 print('venv import ok:', dobkit.__version__, dobkit.__file__)")
 
-# The notebooks run once, in pytest (tests/test_notebooks.py); the site is built without
-# executing them here (a published build does, docs/conf.py).
+# The notebooks run once, in pytest (tests/test_notebooks.py): the site renders them without
+# executing them again (the pages' own code cells still run; docs/conf.py).
 step "docs: the Sphinx site, warnings (and broken references) as errors"
-"$py" -m sphinx -W -n --keep-going -E -q -b html -D nb_execution_mode=off docs docs/_build/html
+"$py" -m sphinx -W -n --keep-going -E -q -b html -t tutorials_executed_elsewhere docs docs/_build/html
 
 step "pytest: unit, property, interop and notebook tests"
 "$py" -m pytest --durations=15
