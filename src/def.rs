@@ -318,7 +318,7 @@ pub fn loop_tfs_delayed(
     crate::error::check_order("delay", k as i64)?;
     let p = p.to_delta()?;
     // z^k = (1 + dt delta)^k, the factor of the design's own P_n z^-k
-    let with_zk = |poly: &Poly| crate::qfilter::with_delay(poly, dt, k);
+    let with_zk = |poly: &Poly| crate::poly::maps::with_delay(poly, dt, k);
     let delayed = TransferFunction::new_delta(p.num().clone(), with_zk(p.den())?, dt)?;
     let mut l = loop_tfs(&delayed, dob, c)?;
     l.h_dy = TransferFunction::new_delta(with_zk(l.h_dy.num())?, l.h_dy.den().clone(), dt)?;

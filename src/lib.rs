@@ -9,29 +9,25 @@
 //! Python surface uses descending powers, converted in [`poly::Poly::from_descending`] /
 //! [`poly::Poly::to_descending`] only.
 
+// the LTI layer, at the paths the modules here use (`crate::tf`, ...)
+pub use dobkit_lti::{discrete, error, norm, pid, poly, ss, tf};
+
 pub mod codegen;
 pub mod def;
-pub mod discrete;
-pub mod error;
 pub mod exec;
 pub mod frd;
 pub mod margins;
-pub mod norm;
 pub mod ode;
 pub mod optimal;
-pub mod pid;
-pub mod poly;
 pub mod qfilter;
 pub mod robot;
 pub mod robust;
 pub mod sim;
-pub mod ss;
-pub mod tf;
 pub mod uido;
 
 pub use discrete::{c2d, c2d_tf, Method};
 #[cfg(test)]
-mod test_util;
+use dobkit_lti::test_util;
 
 pub use error::{Error, Result};
 pub use norm::{hinf_norm, peak_gain, Peak};

@@ -10,7 +10,8 @@
 //! [`crate::peak_gain`].
 
 use crate::error::{Error, Result};
-use crate::norm::{continuous_image, even_odd, mag2_poly, peak_gain, polish_real, to_physical};
+use crate::norm::{continuous_image, peak_gain, polish_real, to_physical};
+use crate::poly::maps::{even_odd, mag2_poly};
 use crate::poly::{freq_scale, Poly};
 use crate::tf::{ImagAxis, TransferFunction};
 

@@ -22,6 +22,7 @@
 use num_complex::Complex64;
 
 use crate::error::{Error, Result};
+use crate::poly::maps::{bilinear_sub, with_delay};
 use crate::poly::Poly;
 use crate::tf::TransferFunction;
 
@@ -277,13 +278,6 @@ pub(crate) fn rounding_leading_error(
     ))
 }
 
-/// `den (1 + dt delta)^d`: the denominator of `P_n z^-d` in delta (`z = 1 + dt delta`); the
-/// delay's poles at `z = 0` are stable.
-pub(crate) fn with_delay(den: &Poly, dt: f64, d: usize) -> Result<Poly> {
-    let shift = Poly::new(vec![1.0, dt])?;
-    (0..d).try_fold(den.clone(), |acc, _| acc.try_mul(&shift))
-}
-
 /// The numerator of eq. (21), `N_u R`, with its lowest `n_i` coefficients set to those of `F`
 /// exactly, so that `1 - Q = (F - N_u R)/F` has the factor `v^n_i` in its coefficients as
 /// stored. `R`'s lowest `n_i` coefficients are the power series `F / N_u mod v^n_i`
@@ -307,22 +301,6 @@ fn eq21_numerator(f: &Poly, n_u: &Poly, n_i: usize, r_high: &[f64]) -> Result<(P
         *c = fc.get(k).copied().unwrap_or(0.0);
     }
     Ok((r, Poly::new(numc)?))
-}
-
-/// `p(s)` of nominal degree `k` under `s = a v / (1 + b v)`, times `(1 + b v)^k`:
-/// `sum_j p_j a^j v^j (1 + b v)^(k - j)`. With `v = delta`, `a = c dt / 2`, `b = dt / 2` this is
-/// the Tustin map `s = c (z - 1)/(z + 1)` (`c = 2/dt`, or prewarped).
-pub(crate) fn bilinear_sub(p: &Poly, k: usize, a: f64, b: f64) -> Result<Poly> {
-    let mut out = vec![0.0; k + 1];
-    for (j, &pj) in p.coeffs().iter().enumerate() {
-        let head = pj * a.powi(j as i32);
-        let mut binom = 1.0;
-        for i in 0..=(k - j) {
-            out[j + i] += head * binom * b.powi(i as i32);
-            binom = binom * (k - j - i) as f64 / (i + 1) as f64;
-        }
-    }
-    Poly::new(out)
 }
 
 /// The plant zeros that go into `N_u` by default, in the design variable.

@@ -293,7 +293,9 @@ def test_bad_input():
 
 @pytest.mark.parametrize("delay", [0, 12])
 def test_sampled_loop_against_python_control(delay):
-    """Eqs. (1)-(17) in z, and internal stability, against python-control's interconnection."""
+    """Eqs. (1)-(17) in z against the block diagram solved exactly; internal stability against
+    python-control's interconnection.
+    """
     import control as ct
 
     ts = 1e-3  # Ts * cutoff = 0.1: z coefficients python-control can use
@@ -319,25 +321,32 @@ def test_sampled_loop_against_python_control(delay):
     )
     w = np.array([0.5, 5.0, 50.0, 500.0, 2500.0])
     got = loop["H_dy"].frequency_response(w)
-    # python-control's interconnection in z coefficients is good to ~2e-7 at low frequency
-    # here (its 1 - Q forms by cancellation); the 40-digit closed form below is the exact check
-    want = np.array([complex(ref(np.exp(1j * x * ts))) for x in w])
-    np.testing.assert_allclose(got, want, rtol=1e-6)
-    if delay == 0:
-        # P = P_n: H_dy = P (1 - Q) / (1 + P C), eqs. (2), (16), from the exact coefficients
-        def ev(g, z):
-            """G at the point z, from its exact coefficients in its own variable."""
-            num, den, delta = coefficients(g)
-            x = (z - 1) / mp.mpf(ts) if delta else z
-            n, d = ([mp.mpf(float(c)) for c in v] for v in (num, den))
-            return mp.polyval(n, x) / mp.polyval(d, x)
 
-        with mp.workdps(40):
-            for x, g in zip(w, got, strict=True):
-                z = mp.expj(mp.mpf(x) * mp.mpf(ts))
-                p, c, q = ev(P, z), ev(C, z), ev(Q, z)
-                exact = complex(p * (1 - q) / (1 + p * c))
-                assert abs(g - exact) <= 1e-12 * abs(exact), (x, g, exact)
+    # The truth: the block diagram above solved at each z in 40 digits, from each block's
+    # exact coefficients. With e = -y, u = C e - (QPn_inv y - Q u) and y = T (u + d), T = P z^-d:
+    # H_dy = T (1 - Q) / ((1 - Q) + T (C + QPn_inv)). Not python-control's interconnection:
+    # its z-coefficient realisation is good to 2e-7 here without slycot and to 2e-5 with it
+    # (slycot is not in the test extra), so it only checks internal stability below.
+    def ev(g, z):
+        """G at the point z, from its exact coefficients in its own variable."""
+        num, den, delta = coefficients(g)
+        x = (z - 1) / mp.mpf(ts) if delta else z
+        n, d = ([mp.mpf(float(c)) for c in v] for v in (num, den))
+        return mp.polyval(n, x) / mp.polyval(d, x)
+
+    # the loop with 12 samples of delay is of order 18, here evaluated at 0.8 Nyquist: 2.1e-11
+    # measured there, 1e-15 without the delay
+    tol = 1e-13 if delay == 0 else 1e-10
+    with mp.workdps(40):
+        for x, g in zip(w, got, strict=True):
+            z = mp.expj(mp.mpf(x) * mp.mpf(ts))
+            t, c, q, qp = ev(true, z), ev(C, z), ev(Q, z), ev(Q.QPn_inv(P), z)
+            exact = complex(t * (1 - q) / ((1 - q) + t * (c + qp)))
+            assert abs(g - exact) <= tol * abs(exact), (x, g, exact)
+            if delay == 0:
+                # P = P_n: QPn_inv P = Q, and H_dy = P (1 - Q) / (1 + P C), eqs. (2), (16)
+                p = ev(P, z)
+                assert abs(exact - complex(p * (1 - q) / (1 + p * c))) <= 1e-14 * abs(exact)
     # internal stability: the spectral radius of the interconnection's state matrix
     radius = float(np.max(np.abs(np.linalg.eigvals(ref.A))))
     char = dobkit.TransferFunction([1.0], loop["char_poly"], ts, var="delta")

@@ -41,10 +41,10 @@ step "install it with the test extra (and nothing else)"
 
 step "Rust: format, lint (with and without the python feature), core tests"
 cargo fmt --all -- --check
-cargo clippy --all-targets -- -D warnings
-cargo clippy --all-targets --no-default-features -- -D warnings
-cargo test --no-default-features
-RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --quiet
+cargo clippy --workspace --all-targets -- -D warnings
+cargo clippy --workspace --all-targets --no-default-features -- -D warnings
+cargo test --workspace --no-default-features
+RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
 
 step "Python: ruff (lint and format), mypy, stubs against the extension module"
 "$py" -m ruff check python tests bench tools docs

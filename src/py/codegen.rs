@@ -7,6 +7,7 @@ use super::convert::real_vec;
 use super::errors::InvalidValueError;
 use super::qfilter::PyQFilter;
 use crate::codegen::{DobFilter, Real};
+use crate::py::errors::to_py;
 
 /// ``d_hat[k] = (Q P_n^-1) y[k] - (Q z) u_prev[k]`` of a discrete Q from zero state: the
 /// estimator the generated C code runs, in the same arithmetic. See
@@ -18,9 +19,9 @@ fn dob_estimate<'py>(
     y: &Bound<'py, PyAny>,
     u_prev: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    let f = DobFilter::new(q.get().inner())?;
+    let f = DobFilter::new(q.get().inner()).map_err(to_py)?;
     let (y, u) = (real_vec(y, "y")?, real_vec(u_prev, "u_prev")?);
-    let out = q.py().detach(|| f.run(&y, &u))?;
+    let out = q.py().detach(|| f.run(&y, &u)).map_err(to_py)?;
     Ok(PyArray1::from_vec(q.py(), out))
 }
 
@@ -33,9 +34,9 @@ fn dob_float_bound(
     y: &Bound<'_, PyAny>,
     u_prev: &Bound<'_, PyAny>,
 ) -> PyResult<f64> {
-    let f = DobFilter::new(q.get().inner())?;
+    let f = DobFilter::new(q.get().inner()).map_err(to_py)?;
     let (y, u) = (real_vec(y, "y")?, real_vec(u_prev, "u_prev")?);
-    Ok(q.py().detach(|| f.float_error_bound(&y, &u))?)
+    q.py().detach(|| f.float_error_bound(&y, &u)).map_err(to_py)
 }
 
 /// ``(header, source)`` of the C99 estimator; see :func:`dobkit.codegen.to_c`.
@@ -51,14 +52,17 @@ fn dob_c(q: &Bound<'_, PyQFilter>, name: &str, real: &str) -> PyResult<(String, 
             )))
         }
     };
-    Ok(DobFilter::new(q.get().inner())?.to_c(name, real)?)
+    DobFilter::new(q.get().inner())
+        .map_err(to_py)?
+        .to_c(name, real)
+        .map_err(to_py)
 }
 
 /// The Rust ``no_std`` module of the estimator; see :func:`dobkit.codegen.to_rust`.
 #[pyfunction]
 #[pyo3(name = "_dob_rust")]
 fn dob_rust(q: &Bound<'_, PyQFilter>) -> PyResult<String> {
-    Ok(DobFilter::new(q.get().inner())?.to_rust())
+    Ok(DobFilter::new(q.get().inner()).map_err(to_py)?.to_rust())
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

@@ -11,6 +11,7 @@ use pyo3::types::{PyBool, PyFloat, PyInt};
 
 use super::errors::{DimensionError, InvalidValueError};
 use crate::error::check_finite;
+use crate::py::errors::to_py;
 
 /// An integer argument (a Python or numpy int, not a bool) as `i64`: `TypeError` for anything
 /// else, `InvalidValueError` naming `what` for integers beyond the `i64` range (pyo3 would
@@ -38,7 +39,7 @@ pub(crate) fn int_arg(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<i64> {
 
 /// An order (integrators, relative degree, generator order): an int in `0..=MAX_ORDER`.
 pub(crate) fn order_arg(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<usize> {
-    Ok(crate::error::check_order(what, int_arg(obj, what)?)?)
+    crate::error::check_order(what, int_arg(obj, what)?).map_err(to_py)
 }
 
 /// `numpy.asarray(obj)` with a failure reported as `TypeError` naming `what`.
@@ -118,7 +119,7 @@ pub(crate) fn real_vec(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<f64>>
             "{what} must not be empty"
         )));
     }
-    check_finite(what, &v)?;
+    check_finite(what, &v).map_err(to_py)?;
     Ok(v)
 }
 
@@ -259,7 +260,7 @@ pub(crate) fn real_array(
         .call_method1("reshape", (-1,))?;
     let ro: PyReadonlyArrayDyn<f64> = f.extract()?;
     let v: Vec<f64> = ro.as_array().iter().copied().collect();
-    check_finite(what, &v)?;
+    check_finite(what, &v).map_err(to_py)?;
     Ok(v)
 }
 
@@ -354,7 +355,7 @@ pub(crate) fn run_status(
 ) -> PyResult<Vec<String>> {
     let mut status = vec!["ok".to_string(); runs];
     for (i, e) in failures {
-        let err: PyErr = e.into();
+        let err = to_py(e);
         status[i] = format!("{}: {}", err.get_type(py).name()?, err.value(py));
     }
     Ok(status)
@@ -386,9 +387,9 @@ pub(crate) fn response<'py>(
 ) -> Response<'py> {
     let w = real_vec(omega, "omega")?;
     let out = if w.len() >= DETACH_POINTS {
-        py.detach(|| f(&w))?
+        py.detach(|| f(&w)).map_err(to_py)?
     } else {
-        f(&w)?
+        f(&w).map_err(to_py)?
     };
     Ok(numpy::PyArray1::from_vec(py, out))
 }

@@ -9,6 +9,7 @@ use super::lti::PyTransferFunction;
 use super::lti::{optional_tf, system_tf};
 use super::qfilter::PyQFilter;
 use crate::def::{self, Dob};
+use crate::py::errors::to_py;
 
 /// Closed-loop transfer functions of the DOB loop of Fig. 2 (Fig. 1 without a controller).
 ///
@@ -82,7 +83,7 @@ pub(crate) fn dob_loop<'py>(
     let p = system_tf(P)?;
     let c = optional_tf(C)?;
     let l = with_dob(Q, nominal, |dob| {
-        Ok(def::loop_tfs_delayed(&p, dob, c.as_ref(), delay)?)
+        def::loop_tfs_delayed(&p, dob, c.as_ref(), delay).map_err(to_py)
     })?;
     let d = PyDict::new(py);
     d.set_item("H_ry", PyTransferFunction::wrap(l.h_ry))?;
@@ -149,7 +150,7 @@ pub(crate) fn with_dob<R>(
 pub(crate) fn feedback_form(
     Q: &Bound<'_, PyQFilter>,
 ) -> PyResult<(PyTransferFunction, PyTransferFunction)> {
-    let (k, pre) = def::feedback_form(Q.get().inner())?;
+    let (k, pre) = def::feedback_form(Q.get().inner()).map_err(to_py)?;
     Ok((PyTransferFunction::wrap(k), PyTransferFunction::wrap(pre)))
 }
 
@@ -198,7 +199,9 @@ pub(crate) fn margin_tuple(m: crate::margins::Margins) -> MarginTuple {
 #[pyo3(name = "_margins")]
 #[allow(non_snake_case)]
 fn margins(L: &Bound<'_, PyAny>) -> PyResult<MarginTuple> {
-    Ok(margin_tuple(crate::margins::margins(&system_tf(L)?)?))
+    Ok(margin_tuple(
+        crate::margins::margins(&system_tf(L)?).map_err(to_py)?,
+    ))
 }
 
 /// Positional core of :func:`dobkit.max_cutoff_for_delay`: the nominal ``plant``, the
@@ -234,9 +237,10 @@ fn max_cutoff_for_delay(
         ..crate::qfilter::QSpec::default()
     };
     let range = (low, high);
-    Ok(plant.py().detach(|| {
-        crate::margins::max_cutoff_for_delay(&p, &spec, c.as_ref(), delay, range, rtol)
-    })?)
+    plant
+        .py()
+        .detach(|| crate::margins::max_cutoff_for_delay(&p, &spec, c.as_ref(), delay, range, rtol))
+        .map_err(to_py)
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

@@ -182,25 +182,26 @@ pub(crate) fn division_by_zero_type(py: Python<'_>) -> PyResult<&Bound<'_, PyTyp
         .map(|t| t.bind(py))
 }
 
-impl From<Error> for PyErr {
-    fn from(e: Error) -> PyErr {
-        let msg = e.to_string();
-        match e {
-            Error::InvalidValue(_) => InvalidValueError::new_err(msg),
-            Error::Dimension(_) => DimensionError::new_err(msg),
-            Error::Improper(_) => ImproperError::new_err(msg),
-            Error::Unstable(_) => UnstableError::new_err(msg),
-            Error::Observability(_) => ObservabilityError::new_err(msg),
-            Error::Numerical(_) => NumericalError::new_err(msg),
-            Error::ZeroDivision(_) => Python::attach(|py| match division_by_zero_type(py) {
-                Ok(t) => PyErr::from_type(t.clone(), msg),
-                Err(e) => e,
-            }),
-            Error::Infeasible(_) => InfeasibleError::new_err(msg),
-            Error::Timebase(_) => TimebaseError::new_err(msg),
-            Error::OutOfMemory(_) => pyo3::exceptions::PyMemoryError::new_err(msg),
-            Error::Interrupted(_) => pyo3::exceptions::PyKeyboardInterrupt::new_err(msg),
-        }
+/// The Python exception of a core error: one class per variant (the match is exhaustive, so
+/// a new variant must be mapped here). A function, not `From<Error> for PyErr`: both types are
+/// foreign to this crate, so calls convert with `.map_err(to_py)?`.
+pub(crate) fn to_py(e: Error) -> PyErr {
+    let msg = e.to_string();
+    match e {
+        Error::InvalidValue(_) => InvalidValueError::new_err(msg),
+        Error::Dimension(_) => DimensionError::new_err(msg),
+        Error::Improper(_) => ImproperError::new_err(msg),
+        Error::Unstable(_) => UnstableError::new_err(msg),
+        Error::Observability(_) => ObservabilityError::new_err(msg),
+        Error::Numerical(_) => NumericalError::new_err(msg),
+        Error::ZeroDivision(_) => Python::attach(|py| match division_by_zero_type(py) {
+            Ok(t) => PyErr::from_type(t.clone(), msg),
+            Err(e) => e,
+        }),
+        Error::Infeasible(_) => InfeasibleError::new_err(msg),
+        Error::Timebase(_) => TimebaseError::new_err(msg),
+        Error::OutOfMemory(_) => pyo3::exceptions::PyMemoryError::new_err(msg),
+        Error::Interrupted(_) => pyo3::exceptions::PyKeyboardInterrupt::new_err(msg),
     }
 }
 

@@ -12,6 +12,7 @@ use pyo3::types::PyDict;
 use super::def::{margin_tuple, with_dob, MarginTuple};
 use super::lti::{optional_tf, system_tf, PyTransferFunction};
 use crate::frd::{self, FrequencyData};
+use crate::py::errors::to_py;
 
 /// The C-contiguous memory of the numpy arrays as frequency data, checked.
 fn view<'a>(
@@ -25,7 +26,7 @@ fn view<'a>(
             omega.len()
         )));
     }
-    Ok(FrequencyData::new(omega.as_slice()?, h.as_slice()?)?)
+    FrequencyData::new(omega.as_slice()?, h.as_slice()?).map_err(to_py)
 }
 
 /// Core of :func:`dobkit.frd_loop`: ``Q``, ``1 - Q`` (models) and ``S``, ``T``, ``L`` per
@@ -50,7 +51,8 @@ fn frd_loop<'py>(
     let [mut s, mut t, mut l] = arrays.each_ref().map(|a| a.readwrite());
     let (s_buf, t_buf, l_buf) = (s.as_slice_mut()?, t.as_slice_mut()?, l.as_slice_mut()?);
     let (q, omq) = with_dob(Q, nominal, |dob| {
-        Ok(py.detach(|| frd::frd_loop_into(&d, dob, c.as_ref(), s_buf, t_buf, l_buf))?)
+        py.detach(|| frd::frd_loop_into(&d, dob, c.as_ref(), s_buf, t_buf, l_buf))
+            .map_err(to_py)
     })?;
     let out = PyDict::new(py);
     out.set_item("Q", PyArray1::from_vec(py, q))?;
@@ -80,7 +82,8 @@ fn frd_summary<'py>(
     let c = optional_tf(C)?;
     let pn = system_tf(pn)?;
     let sum = with_dob(Q, nominal, |dob| {
-        Ok(py.detach(|| frd::frd_summary(&d, dob, c.as_ref(), &pn))?)
+        py.detach(|| frd::frd_summary(&d, dob, c.as_ref(), &pn))
+            .map_err(to_py)
     })?;
     let pairs = |v: &[(f64, f64)]| -> PyResult<Bound<'py, PyArray2<f64>>> {
         let flat: Vec<f64> = v.iter().flat_map(|&(a, b)| [a, b]).collect();
@@ -114,13 +117,7 @@ fn nyquist<'py>(
     let d = view(&omega, &h)?;
     let c = optional_tf(C)?;
     let v = with_dob(Q, nominal, |dob| {
-        Ok(frd::nyquist(
-            &d,
-            dob,
-            c.as_ref(),
-            plant_unstable,
-            plant_integrators,
-        )?)
+        frd::nyquist(&d, dob, c.as_ref(), plant_unstable, plant_integrators).map_err(to_py)
     })?;
     Ok(v.into_iter()
         .map(|n| {
@@ -152,7 +149,8 @@ fn uncertainty<'py>(
     {
         let mut rw = u.readwrite();
         let buf = rw.as_slice_mut()?;
-        py.detach(|| frd::multiplicative_uncertainty_into(&d, &n, buf))?;
+        py.detach(|| frd::multiplicative_uncertainty_into(&d, &n, buf))
+            .map_err(to_py)?;
     }
     Ok(u)
 }
@@ -165,7 +163,7 @@ fn fit_weight(
     bound: PyReadonlyArray1<'_, f64>,
     order: usize,
 ) -> PyResult<(PyTransferFunction, usize)> {
-    let (w, n) = frd::fit_weight(omega.as_slice()?, bound.as_slice()?, order)?;
+    let (w, n) = frd::fit_weight(omega.as_slice()?, bound.as_slice()?, order).map_err(to_py)?;
     Ok((PyTransferFunction::wrap(w), n))
 }
 
@@ -177,10 +175,9 @@ fn data_margins(
     omega: PyReadonlyArray1<'_, f64>,
     l: PyReadonlyArray1<'_, Complex64>,
 ) -> PyResult<MarginTuple> {
-    Ok(margin_tuple(frd::data_margins(
-        omega.as_slice()?,
-        l.as_slice()?,
-    )?))
+    Ok(margin_tuple(
+        frd::data_margins(omega.as_slice()?, l.as_slice()?).map_err(to_py)?,
+    ))
 }
 
 /// Checks frequency data as :class:`dobkit.FrequencyData` does: at least 2 positive, strictly

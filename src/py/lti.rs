@@ -11,6 +11,7 @@ use pyo3::types::{PyBool, PyDict, PyTuple};
 use super::convert::{real_matrix, real_vec};
 use super::errors::DimensionError;
 use crate::poly::Poly;
+use crate::py::errors::to_py;
 use crate::ss::StateSpace;
 use crate::tf::TransferFunction;
 
@@ -291,13 +292,9 @@ fn from_control_ss(obj: &Bound<'_, PyAny>) -> PyResult<Option<StateSpace>> {
         return Ok(None);
     }
     let m = |name: &str| real_matrix(&obj.getattr(name)?, name);
-    Ok(Some(StateSpace::new(
-        m("A")?,
-        m("B")?,
-        m("C")?,
-        m("D")?,
-        control_dt(obj)?,
-    )?))
+    Ok(Some(
+        StateSpace::new(m("A")?, m("B")?, m("C")?, m("D")?, control_dt(obj)?).map_err(to_py)?,
+    ))
 }
 
 /// `scipy.signal.<name>` when the user has imported scipy.signal (`None` otherwise: then no
@@ -336,7 +333,7 @@ fn from_scipy(obj: &Bound<'_, PyAny>) -> PyResult<Option<System>> {
     };
     if is_scipy(obj, "StateSpace")? {
         let m = |name: &str| real_matrix(&obj.getattr(name)?, name);
-        let s = StateSpace::new(m("A")?, m("B")?, m("C")?, m("D")?, dt)?;
+        let s = StateSpace::new(m("A")?, m("B")?, m("C")?, m("D")?, dt).map_err(to_py)?;
         return Ok(Some(System::Ss(s)));
     }
     if is_scipy(obj, "ZerosPolesGain")? {
@@ -347,10 +344,15 @@ fn from_scipy(obj: &Bound<'_, PyAny>) -> PyResult<Option<System>> {
                 .call_method1("asarray", (obj.getattr(name)?, "complex128"))?
                 .call_method0("tolist")?
                 .extract()?;
-            Ok(Poly::from_roots(&r)?)
+            Poly::from_roots(&r).map_err(to_py)
         };
         let gain: f64 = obj.getattr("gain")?.call_method0("__float__")?.extract()?;
-        let g = TransferFunction::new(roots("zeros")?.scale(gain)?, roots("poles")?, dt)?;
+        let g = TransferFunction::new(
+            roots("zeros")?.scale(gain).map_err(to_py)?,
+            roots("poles")?,
+            dt,
+        )
+        .map_err(to_py)?;
         return Ok(Some(System::Tf(g)));
     }
     // TransferFunction: SISO coefficients are 1-D (scipy squeezes a single row)
@@ -382,16 +384,16 @@ pub(crate) fn tf_from_coeffs_in(
     dt: Option<f64>,
     var: &str,
 ) -> PyResult<TransferFunction> {
-    let n = Poly::from_descending(&real_vec(num, "numerator")?)?;
-    let d = Poly::from_descending(&real_vec(den, "denominator")?)?;
+    let n = Poly::from_descending(&real_vec(num, "numerator")?).map_err(to_py)?;
+    let d = Poly::from_descending(&real_vec(den, "denominator")?).map_err(to_py)?;
     if d.is_zero() {
         return Err(super::errors::InvalidValueError::new_err(
             "denominator: all coefficients are zero",
         ));
     }
     match (var, dt) {
-        ("z", _) | ("s", None) => Ok(TransferFunction::new(n, d, dt)?),
-        ("delta", Some(t)) => Ok(TransferFunction::new_delta(n, d, t)?),
+        ("z", _) | ("s", None) => Ok(TransferFunction::new(n, d, dt).map_err(to_py)?),
+        ("delta", Some(t)) => Ok(TransferFunction::new_delta(n, d, t).map_err(to_py)?),
         ("delta", None) => Err(super::errors::TimebaseError::new_err(
             "var='delta' is the delta operator (z - 1)/dt of a discrete system: give dt",
         )),
@@ -438,7 +440,7 @@ pub(crate) fn operand(
     // order-preserving transfer function)
     match from_scipy(obj)? {
         Some(System::Tf(g)) => Ok(Some(g)),
-        Some(System::Ss(s)) => Ok(Some(s.to_tf()?)),
+        Some(System::Ss(s)) => Ok(Some(s.to_tf().map_err(to_py)?)),
         None => Ok(None),
     }
 }
@@ -525,11 +527,11 @@ fn system_tf_dt(
     if let Some(s) = from_control_ss(obj)? {
         // the MIMO check names the python-control system
         require_siso(obj)?;
-        return Ok(s.to_tf()?);
+        return s.to_tf().map_err(to_py);
     }
     match system(obj, dt)? {
         System::Tf(g) => Ok(g),
-        System::Ss(s) => Ok(s.to_tf()?),
+        System::Ss(s) => Ok(s.to_tf().map_err(to_py)?),
     }
 }
 
@@ -557,7 +559,7 @@ pub(crate) fn to_control<'py>(
     match sys {
         System::Tf(g) => {
             kw.set_item("dt", g.dt().unwrap_or(0.0))?;
-            let g = g.to_z()?; // python-control holds z coefficients
+            let g = g.to_z().map_err(to_py)?; // python-control holds z coefficients
             ct.call_method(
                 "tf",
                 (g.num().to_descending(), g.den().to_descending()),

@@ -4,6 +4,7 @@ use pyo3::prelude::*;
 
 use super::lti::system_tf;
 use crate::norm;
+use crate::py::errors::to_py;
 
 /// Peak gain ``sup_omega |G(j omega)|`` of a SISO system, exactly to rounding.
 ///
@@ -56,7 +57,7 @@ use crate::norm;
 /// True
 #[pyfunction]
 pub(crate) fn peak_gain(sys: &Bound<'_, PyAny>) -> PyResult<(f64, f64)> {
-    let p = norm::peak_gain(&system_tf(sys)?)?;
+    let p = norm::peak_gain(&system_tf(sys)?).map_err(to_py)?;
     Ok((p.gain, p.omega))
 }
 
@@ -83,7 +84,7 @@ pub(crate) fn peak_gain(sys: &Bound<'_, PyAny>) -> PyResult<(f64, f64)> {
 /// dobkit.UnstableError: ...
 #[pyfunction]
 pub(crate) fn hinf_norm(sys: &Bound<'_, PyAny>) -> PyResult<(f64, f64)> {
-    let p = norm::hinf_norm(&system_tf(sys)?)?;
+    let p = norm::hinf_norm(&system_tf(sys)?).map_err(to_py)?;
     Ok((p.gain, p.omega))
 }
 

@@ -11,6 +11,7 @@ use super::lti::{optional_tf, system_tf, PyTransferFunction};
 use super::qfilter::{spec_args, wrap, PyQFilter};
 use crate::optimal::{self, Objective, OptimalSpec, Report, Requirements};
 use crate::poly::Poly;
+use crate::py::errors::to_py;
 use crate::qfilter::{QFilter, QSpec, UnstableZeros};
 use crate::tf::TransferFunction;
 
@@ -109,8 +110,8 @@ pub(crate) fn q_with_denominator<'py>(
     let py = plant.py();
     let p = system_tf(plant)?;
     let spec = structure_spec(integrators, relative_degree, unstable_zeros, delay)?;
-    let f = Poly::new(real_vec(f, "f")?)?;
-    let q = optimal::q_with_denominator(&p, &spec, f)?;
+    let f = Poly::new(real_vec(f, "f")?).map_err(to_py)?;
+    let q = optimal::q_with_denominator(&p, &spec, f).map_err(to_py)?;
     wrap_optimal(py, p, &spec, q)
 }
 
@@ -175,7 +176,7 @@ pub(crate) fn optimal_q<'py>(
         grid,
         max_iter,
     };
-    let (q, report) = py.detach(|| optimal::optimal_q(&p, &spec))?;
+    let (q, report) = py.detach(|| optimal::optimal_q(&p, &spec)).map_err(to_py)?;
     Ok((wrap_optimal(py, p, &qs, q)?, report_dict(py, &report)?))
 }
 

@@ -9,6 +9,7 @@ use super::convert::{complex_points, order_arg};
 use super::errors::InvalidValueError;
 use super::lti::PyTransferFunction;
 use crate::poly::Poly;
+use crate::py::errors::to_py;
 use crate::qfilter::{self, Prototype, QFilter, QSpec, UnstableZeros};
 use crate::tf::TransferFunction;
 
@@ -63,7 +64,9 @@ impl PyQFilter {
     /// The nominal plant ``P_n = N_u N_s / D`` this Q was designed for.
     #[getter]
     fn nominal(&self) -> PyResult<PyTransferFunction> {
-        Ok(PyTransferFunction::wrap(self.inner.nominal()?))
+        Ok(PyTransferFunction::wrap(
+            self.inner.nominal().map_err(to_py)?,
+        ))
     }
 
     /// ``n_q`` (eq. 22).
@@ -132,7 +135,9 @@ impl PyQFilter {
     /// >>> S_dob.zeros_at_dc  # n_i zeros at s = 0 (eq. 19), exactly
     /// 2
     fn one_minus_q(&self) -> PyResult<PyTransferFunction> {
-        Ok(PyTransferFunction::wrap(self.inner.one_minus()?))
+        Ok(PyTransferFunction::wrap(
+            self.inner.one_minus().map_err(to_py)?,
+        ))
     }
 
     /// ``Q P_n^-1`` with ``N_u`` cancelled by construction: ``R D / (F N_s)`` where the
@@ -158,7 +163,9 @@ impl PyQFilter {
     #[pyo3(name = "QPn_inv")]
     fn qpn_inv(&self, plant: &Bound<'_, PyAny>) -> PyResult<PyTransferFunction> {
         let p = super::lti::system_tf(plant)?;
-        Ok(PyTransferFunction::wrap(self.inner.q_pn_inv(&p)?))
+        Ok(PyTransferFunction::wrap(
+            self.inner.q_pn_inv(&p).map_err(to_py)?,
+        ))
     }
 
     fn __repr__(&self) -> String {
@@ -287,7 +294,7 @@ pub(crate) fn design_q_positional<'py>(
         delay,
         z_poles,
     )?;
-    let q = qfilter::design_q(&p, &spec)?;
+    let q = qfilter::design_q(&p, &spec).map_err(to_py)?;
     wrap_design(py, p, &spec, q, name)
 }
 
@@ -310,7 +317,9 @@ pub(crate) fn wrap_design<'py>(
         Prototype::ZPoles(_) => none.clone(),
         Prototype::Denominator(d) => Bound::new(
             py,
-            PyTransferFunction::wrap(TransferFunction::new(Poly::constant(1.0), d.clone(), None)?),
+            PyTransferFunction::wrap(
+                TransferFunction::new(Poly::constant(1.0), d.clone(), None).map_err(to_py)?,
+            ),
         )?
         .into_any(),
     };
@@ -372,7 +381,7 @@ pub(crate) fn c2d_q<'py>(
 ) -> PyResult<Bound<'py, PyQFilter>> {
     let py = q.py();
     let me = q.get();
-    let inner = me.inner.c2d(ts, method)?;
+    let inner = me.inner.c2d(ts, method).map_err(to_py)?;
     let f = py.import("dobkit._core")?.getattr("c2d")?;
     let reduce = PyTuple::new(py, [f, call.into_any()])?.unbind();
     wrap(py, inner, me.cutoff, me.prototype.clone(), reduce)

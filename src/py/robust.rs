@@ -10,6 +10,7 @@ use super::def::with_dob;
 use super::lti::{optional_tf, system_tf, PyTransferFunction};
 use super::qfilter::spec_args;
 use crate::poly::Poly;
+use crate::py::errors::to_py;
 use crate::robust::{self, PlantFamily, Plants};
 use crate::tf::TransferFunction;
 
@@ -34,7 +35,7 @@ fn polys(list: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<Poly>> {
     let mut out = Vec::new();
     for (k, item) in list.try_iter()?.enumerate() {
         let v = real_vec(&item?, &format!("{what}[{k}]"))?;
-        out.push(Poly::from_descending(&v)?);
+        out.push(Poly::from_descending(&v).map_err(to_py)?);
     }
     Ok(out)
 }
@@ -53,7 +54,8 @@ impl PyAffineFamily {
         names: Vec<String>,
         dt: Option<f64>,
     ) -> PyResult<Self> {
-        let inner = PlantFamily::new(polys(num, "num")?, polys(den, "den")?, bounds, names, dt)?;
+        let inner = PlantFamily::new(polys(num, "num")?, polys(den, "den")?, bounds, names, dt)
+            .map_err(to_py)?;
         Ok(Self { inner })
     }
 
@@ -63,7 +65,7 @@ impl PyAffineFamily {
     #[pyo3(signature = (num, den, dt = None))]
     fn interval(num: Vec<(f64, f64)>, den: Vec<(f64, f64)>, dt: Option<f64>) -> PyResult<Self> {
         Ok(Self {
-            inner: PlantFamily::interval(&num, &den, dt)?,
+            inner: PlantFamily::interval(&num, &den, dt).map_err(to_py)?,
         })
     }
 
@@ -100,7 +102,7 @@ impl PyAffineFamily {
     /// The relative degree, the same for every member.
     #[getter]
     fn relative_degree(&self) -> PyResult<i64> {
-        Ok(self.inner.relative_degree()?)
+        self.inner.relative_degree().map_err(to_py)
     }
 
     /// The affine terms: ``(num, den)``, each a list of ``m + 1`` descending arrays.
@@ -121,12 +123,14 @@ impl PyAffineFamily {
         } else {
             real_vec(theta, "theta")?
         };
-        Ok(PyTransferFunction::wrap(self.inner.member(&t)?))
+        Ok(PyTransferFunction::wrap(
+            self.inner.member(&t).map_err(to_py)?,
+        ))
     }
 
     /// ``(min, max)`` over the box of the high-frequency gain ``lead N / lead D``.
     fn high_frequency_gain(&self) -> PyResult<(f64, f64)> {
-        Ok(self.inner.high_frequency_gain()?)
+        self.inner.high_frequency_gain().map_err(to_py)
     }
 
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
@@ -172,7 +176,8 @@ fn robust_stability<'py>(
     let c = optional_tf(C)?;
     let fam = family.get().inner();
     let v = with_dob(Q, nominal, |dob| {
-        Ok(py.detach(|| robust::robust_stability(fam, dob, c.as_ref(), rtol))?)
+        py.detach(|| robust::robust_stability(fam, dob, c.as_ref(), rtol))
+            .map_err(to_py)
     })?;
     let d = PyDict::new(py);
     d.set_item("stable", v.stable)?;
@@ -233,7 +238,8 @@ fn stable_cutoffs<'py>(
             Plants::Members(&members)
         }
     };
-    Ok(py.detach(|| robust::stable_cutoffs(&p, &spec, &set, c.as_ref(), &grid, rtol))?)
+    py.detach(|| robust::stable_cutoffs(&p, &spec, &set, c.as_ref(), &grid, rtol))
+        .map_err(to_py)
 }
 
 /// Core of :func:`dobkit.fast_polynomial`: ``(base, N_q, w0, stable_ratios, limits)`` with
@@ -252,13 +258,13 @@ fn fast_polynomial<'py>(
 )> {
     let py = Q.py();
     let q = system_tf(Q)?;
-    let f = robust::fast::fast_polynomial(&q)?;
+    let f = robust::fast::fast_polynomial(&q).map_err(to_py)?;
     Ok((
         PyArray1::from_vec(py, f.base.to_descending()),
         PyArray1::from_vec(py, f.nq.to_descending()),
         f.w0,
-        f.stable_ratios()?,
-        f.limits()?,
+        f.stable_ratios().map_err(to_py)?,
+        f.limits().map_err(to_py)?,
     ))
 }
 

@@ -15,6 +15,7 @@ use super::lti::PyTransferFunction;
 use super::qfilter::PyQFilter;
 use super::uido::PyUido;
 use crate::def::Dob;
+use crate::py::errors::to_py;
 use crate::sim::{
     self, Cogging, Friction, Hold, Integrator, LoopSystem, Nonlinear, Signal, SimSpec, OUTPUTS,
 };
@@ -51,16 +52,16 @@ impl PyLoopSystem {
             .map(system_tf)
             .transpose()?;
         let inner = match dob.filter(|d| !d.is_none()) {
-            None => LoopSystem::new(&p, Dob::None, c.as_ref())?,
+            None => LoopSystem::new(&p, Dob::None, c.as_ref()).map_err(to_py)?,
             Some(d) => {
                 if let Ok(q) = d.cast::<PyQFilter>() {
-                    LoopSystem::new(&p, Dob::Def(q.get().inner()), c.as_ref())?
+                    LoopSystem::new(&p, Dob::Def(q.get().inner()), c.as_ref()).map_err(to_py)?
                 } else if let Ok(u) = d.cast::<PyUido>() {
-                    LoopSystem::new(&p, Dob::Uido(&u.get().inner), c.as_ref())?
+                    LoopSystem::new(&p, Dob::Uido(&u.get().inner), c.as_ref()).map_err(to_py)?
                 } else if let Ok((q, n)) = d.extract::<(Bound<'_, PyAny>, Bound<'_, PyAny>)>() {
                     let (q, n) = (system_tf(&q)?, system_tf(&n)?);
                     let dob = Dob::Filter { q: &q, nominal: &n };
-                    LoopSystem::new(&p, dob, c.as_ref())?
+                    LoopSystem::new(&p, dob, c.as_ref()).map_err(to_py)?
                 } else {
                     return Err(PyTypeError::new_err(
                         "dob must be a QFilter, a Uido, a (Q, nominal) pair or None",
@@ -82,7 +83,7 @@ impl PyLoopSystem {
     fn closed_loop(&self) -> PyResult<PyStateSpace> {
         let names = |v: &[&str]| Some(v.iter().map(|s| s.to_string()).collect());
         PyStateSpace::labelled(
-            self.inner.closed_loop()?,
+            self.inner.closed_loop().map_err(to_py)?,
             names(&["r", "d", "xi"]),
             names(&sim::OUTPUTS),
         )
@@ -97,7 +98,8 @@ impl PyLoopSystem {
         let steps = spec.inner.grid.len.saturating_mul(substeps);
         let out = interruptible(py, steps, |stop| {
             self.inner.simulate_until(&spec.inner, stop)
-        })??;
+        })?
+        .map_err(to_py)?;
         let d = PyDict::new(py);
         for (name, (v, keep)) in OUTPUTS
             .iter()
@@ -121,10 +123,10 @@ pub struct PySimSpec {
 fn times(t: &Bound<'_, PyAny>) -> PyResult<sim::Grid> {
     if let Ok(a) = t.extract::<numpy::PyReadonlyArray1<'_, f64>>() {
         if let Ok(s) = a.as_slice() {
-            return Ok(sim::Grid::from_times(s)?);
+            return sim::Grid::from_times(s).map_err(to_py);
         }
     }
-    Ok(sim::Grid::from_times(&real_vec(t, "t")?)?)
+    sim::Grid::from_times(&real_vec(t, "t")?).map_err(to_py)
 }
 
 /// A signal of `n` samples, or empty (zero) for None.
@@ -174,14 +176,14 @@ impl PySimSpec {
         let substeps = usize::try_from(substeps).map_err(|_| {
             InvalidValueError::new_err(format!("substeps must be in 1..=1000000, got {substeps}"))
         })?;
-        Integrator::Rk4 { substeps }.validate()?;
+        Integrator::Rk4 { substeps }.validate().map_err(to_py)?;
         let n = grid.len;
         let mut spec = SimSpec::new(grid);
         spec.r = signal_or_zeros(r, "r", n)?;
         spec.d = signal_or_zeros(d, "d", n)?;
         spec.xi = signal_or_zeros(xi, "xi", n)?;
         spec.nonlinear = nonlinear(friction, cogging, saturation);
-        spec.nonlinear.validate()?;
+        spec.nonlinear.validate().map_err(to_py)?;
         spec.integrator = match method {
             None => None,
             Some("exact") => Some(Integrator::Exact),
@@ -232,14 +234,14 @@ pub(crate) fn sample_signal<'py>(
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let sig = parse_signal(spec)?;
     let t = real_vec(t, "t")?;
-    let v = py.detach(|| sig.sample(&t))?;
+    let v = py.detach(|| sig.sample(&t)).map_err(to_py)?;
     Ok(PyArray1::from_vec(py, v))
 }
 
 /// Validates a signal spec without sampling it (raised at construction, before any work).
 #[pyfunction]
 pub(crate) fn check_signal(spec: &Bound<'_, PyAny>) -> PyResult<()> {
-    Ok(parse_signal(spec)?.validate()?)
+    parse_signal(spec)?.validate().map_err(to_py)
 }
 
 /// Validates friction ``(coulomb, viscous, smoothing)``, cogging ``(amplitude, period, phase)``
@@ -252,7 +254,7 @@ pub(crate) fn check_nonlinear(
     saturation: Option<f64>,
 ) -> PyResult<()> {
     let nl = nonlinear(friction, cogging.into_iter().collect(), saturation);
-    Ok(nl.validate()?)
+    nl.validate().map_err(to_py)
 }
 
 /// The plant-side elements from their tuple forms `(coulomb, viscous, smoothing)` and
@@ -381,8 +383,9 @@ pub(crate) fn simulate_batch<'py>(
         .collect();
     let runs = interruptible(py, n.saturating_mul(jobs.len()), |stop| {
         sim::simulate_batch_until(&jobs, threads, stop)
-    })??;
-    let (outs, failures) = crate::exec::sort_failures(runs, on_error)?;
+    })?
+    .map_err(to_py)?;
+    let (outs, failures) = crate::exec::sort_failures(runs, on_error).map_err(to_py)?;
     let d = PyDict::new(py);
     for (j, name) in OUTPUTS.iter().enumerate() {
         if !record[j] {
@@ -447,9 +450,9 @@ pub(crate) fn thread_count(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
 #[pyfunction]
 #[pyo3(signature = (kp, ki = 0.0, kd = 0.0, *, tau_f = None))]
 pub(crate) fn pid(kp: f64, ki: f64, kd: f64, tau_f: Option<f64>) -> PyResult<PyTransferFunction> {
-    Ok(PyTransferFunction::wrap(crate::pid::pid(
-        kp, ki, kd, tau_f,
-    )?))
+    Ok(PyTransferFunction::wrap(
+        crate::pid::pid(kp, ki, kd, tau_f).map_err(to_py)?,
+    ))
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

@@ -16,6 +16,7 @@ use super::lti::{
 };
 use crate::discrete::{self, Method};
 use crate::poly::Poly;
+use crate::py::errors::to_py;
 use crate::ss::{self, StateSpace};
 
 #[pymethods]
@@ -44,7 +45,7 @@ impl PyStateSpace {
             c = c.transpose();
         }
         Self::labelled(
-            StateSpace::new(a, b, c, d, sampling_time(dt)?)?,
+            StateSpace::new(a, b, c, d, sampling_time(dt)?).map_err(to_py)?,
             signal_names(inputs, "inputs")?,
             signal_names(outputs, "outputs")?,
         )
@@ -107,7 +108,7 @@ impl PyStateSpace {
     /// >>> np.sort_complex(S.poles())
     /// array([-2.+0.j, -1.+0.j])
     fn poles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<Complex64>>> {
-        Ok(PyArray1::from_vec(py, self.inner.poles()?))
+        Ok(PyArray1::from_vec(py, self.inner.poles().map_err(to_py)?))
     }
 
     /// Zeros of a SISO system: roots of the numerator of :meth:`to_tf`.
@@ -118,7 +119,7 @@ impl PyStateSpace {
     /// >>> S.zeros()  # 2 + s
     /// array([-2.+0.j])
     fn zeros<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<Complex64>>> {
-        Ok(PyArray1::from_vec(py, self.inner.zeros()?))
+        Ok(PyArray1::from_vec(py, self.inner.zeros().map_err(to_py)?))
     }
 
     /// Invariant zeros from the zero dynamics (no polynomial): the independent cross-check of
@@ -135,7 +136,10 @@ impl PyStateSpace {
     /// >>> S.invariant_zeros()  # the same zero without a polynomial
     /// array([-2.+0.j])
     fn invariant_zeros<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<Complex64>>> {
-        Ok(PyArray1::from_vec(py, self.inner.invariant_zeros()?))
+        Ok(PyArray1::from_vec(
+            py,
+            self.inner.invariant_zeros().map_err(to_py)?,
+        ))
     }
 
     /// ``det(sI - A)`` as descending coefficients (monic).
@@ -148,7 +152,7 @@ impl PyStateSpace {
     fn char_poly<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         Ok(PyArray1::from_vec(
             py,
-            self.inner.char_poly()?.to_descending(),
+            self.inner.char_poly().map_err(to_py)?.to_descending(),
         ))
     }
 
@@ -160,7 +164,7 @@ impl PyStateSpace {
     /// >>> S.to_tf()
     /// TransferFunction([1.0, 2.0], [1.0, 3.0, 2.0])
     fn to_tf(&self) -> PyResult<PyTransferFunction> {
-        Ok(PyTransferFunction::wrap(self.inner.to_tf()?))
+        Ok(PyTransferFunction::wrap(self.inner.to_tf().map_err(to_py)?))
     }
 
     /// DC gain: ``D - C A^-1 B`` (continuous) or ``D + C (I - A)^-1 B`` (discrete), solved on
@@ -172,7 +176,7 @@ impl PyStateSpace {
     /// >>> S.dcgain()  # 2 / 2
     /// 1.0
     fn dcgain(&self) -> PyResult<f64> {
-        Ok(self.inner.dcgain()?)
+        self.inner.dcgain().map_err(to_py)
     }
 
     /// True when every pole is in the open left half plane (discrete: open unit disc).
@@ -183,7 +187,7 @@ impl PyStateSpace {
     /// >>> S.is_stable()
     /// True
     fn is_stable(&self) -> PyResult<bool> {
-        let poles = self.inner.poles()?;
+        let poles = self.inner.poles().map_err(to_py)?;
         Ok(match self.inner.dt() {
             None => poles.iter().all(|p| p.re < 0.0),
             Some(_) => poles.iter().all(|p| p.norm() < 1.0),
@@ -224,7 +228,11 @@ impl PyStateSpace {
     /// True
     #[allow(non_snake_case)]
     fn similarity(&self, T: &Bound<'_, PyAny>) -> PyResult<Self> {
-        Ok(Self::wrap(self.inner.similarity(&real_matrix(T, "T")?)?))
+        Ok(Self::wrap(
+            self.inner
+                .similarity(&real_matrix(T, "T")?)
+                .map_err(to_py)?,
+        ))
     }
 
     /// Frequency response ``C (j omega I - A)^-1 B + D`` of a SISO system as one complex array
@@ -434,16 +442,16 @@ pub(crate) fn place_observer<'py>(
                     roots.len()
                 )));
             }
-            Poly::from_roots(&roots)?
+            Poly::from_roots(&roots).map_err(to_py)?
         }
-        (None, Some(cp)) => Poly::from_descending(&real_vec(cp, "char_poly")?)?,
+        (None, Some(cp)) => Poly::from_descending(&real_vec(cp, "char_poly")?).map_err(to_py)?,
         _ => {
             return Err(PyTypeError::new_err(
                 "place_observer: give exactly one of poles= or char_poly=",
             ))
         }
     };
-    let l = ss::place_observer(&a, &c, &target)?;
+    let l = ss::place_observer(&a, &c, &target).map_err(to_py)?;
     to_numpy(py, &DMatrix::from_column_slice(l.len(), 1, l.as_slice()))
 }
 
@@ -547,16 +555,22 @@ pub(crate) fn c2d<'py>(
     }
     if let Ok(s) = sys.cast::<PyStateSpace>() {
         let s = s.get();
-        let out = discrete::c2d(&s.inner, Ts, m)?;
+        let out = discrete::c2d(&s.inner, Ts, m).map_err(to_py)?;
         // the same signals, sampled: the names stay (as python-control's c2d keeps them)
         let out = PyStateSpace::labelled(out, s.inputs.clone(), s.outputs.clone())?;
         return Ok(Py::new(py, out)?.into_bound(py).into_any());
     }
     let out = match system(sys, None)? {
-        System::Ss(s) => Py::new(py, PyStateSpace::wrap(discrete::c2d(&s, Ts, m)?))?.into_any(),
-        System::Tf(g) => {
-            Py::new(py, PyTransferFunction::wrap(discrete::c2d_tf(&g, Ts, m)?))?.into_any()
-        }
+        System::Ss(s) => Py::new(
+            py,
+            PyStateSpace::wrap(discrete::c2d(&s, Ts, m).map_err(to_py)?),
+        )?
+        .into_any(),
+        System::Tf(g) => Py::new(
+            py,
+            PyTransferFunction::wrap(discrete::c2d_tf(&g, Ts, m).map_err(to_py)?),
+        )?
+        .into_any(),
     };
     Ok(out.into_bound(py))
 }

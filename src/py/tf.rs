@@ -14,6 +14,7 @@ use super::lti::{
     missing_attribute, signal_names, to_control, ControlNames, PyStateSpace, PyTransferFunction,
     System,
 };
+use crate::py::errors::to_py;
 use crate::tf::{TransferFunction, Var};
 
 impl PyTransferFunction {
@@ -28,7 +29,9 @@ impl PyTransferFunction {
         }
         if other.is_instance_of::<PyFloat>() || other.is_instance_of::<PyInt>() {
             let k: f64 = other.extract()?;
-            return Ok(Some(TransferFunction::gain(k, self.inner.dt())?));
+            return Ok(Some(
+                TransferFunction::gain(k, self.inner.dt()).map_err(to_py)?,
+            ));
         }
         // numpy reals, python-control transfer functions
         super::lti::operand(other, self.inner.dt())
@@ -42,7 +45,7 @@ impl PyTransferFunction {
         let py = other.py();
         match self.operand(other)? {
             None => Ok(py.NotImplemented()),
-            Some(o) => Ok(Py::new(py, Self::wrap(op(&self.inner, &o)?))?.into_any()),
+            Some(o) => Ok(Py::new(py, Self::wrap(op(&self.inner, &o).map_err(to_py)?))?.into_any()),
         }
     }
 
@@ -56,7 +59,7 @@ impl PyTransferFunction {
 
     /// Descending z coefficients `(num, den)`: python-control's form.
     fn z_coeffs(&self) -> PyResult<(Vec<f64>, Vec<f64>)> {
-        let g = self.inner.to_z()?;
+        let g = self.inner.to_z().map_err(to_py)?;
         Ok((g.num().to_descending(), g.den().to_descending()))
     }
 }
@@ -115,7 +118,7 @@ impl PyTransferFunction {
     fn delta_num<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         Ok(PyArray1::from_vec(
             py,
-            self.inner.to_delta()?.num().to_descending(),
+            self.inner.to_delta().map_err(to_py)?.num().to_descending(),
         ))
     }
 
@@ -124,7 +127,7 @@ impl PyTransferFunction {
     fn delta_den<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         Ok(PyArray1::from_vec(
             py,
-            self.inner.to_delta()?.den().to_descending(),
+            self.inner.to_delta().map_err(to_py)?.den().to_descending(),
         ))
     }
 
@@ -142,7 +145,7 @@ impl PyTransferFunction {
     /// >>> Gd.var, Gd.delta_den  # 0.1 / (z - 0.9) = 0.1 / (0.1 delta + 0.1)
     /// ('delta', array([0.1, 0.1]))
     fn to_delta(&self) -> PyResult<Self> {
-        Ok(Self::wrap(self.inner.to_delta()?))
+        Ok(Self::wrap(self.inner.to_delta().map_err(to_py)?))
     }
 
     /// The same function held in z coefficients (continuous functions are returned as
@@ -155,7 +158,7 @@ impl PyTransferFunction {
     /// >>> Gz.var, bool(np.isclose(Gz.den[1] / Gz.den[0], -np.exp(-0.1), rtol=1e-15))
     /// ('z', True)
     fn to_z(&self) -> PyResult<Self> {
-        Ok(Self::wrap(self.inner.to_z()?))
+        Ok(Self::wrap(self.inner.to_z().map_err(to_py)?))
     }
 
     /// Sampling time in seconds, or ``None`` for continuous time.
@@ -201,7 +204,7 @@ impl PyTransferFunction {
     /// >>> G.poles()
     /// array([-2.+0.j, -1.+0.j])
     fn poles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<Complex64>>> {
-        Ok(PyArray1::from_vec(py, self.inner.poles()?))
+        Ok(PyArray1::from_vec(py, self.inner.poles().map_err(to_py)?))
     }
 
     /// Zeros (roots of the numerator) as a complex array; empty for the zero function.
@@ -212,7 +215,7 @@ impl PyTransferFunction {
     /// >>> G.zeros()
     /// array([-2.+0.j])
     fn zeros<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<Complex64>>> {
-        Ok(PyArray1::from_vec(py, self.inner.zeros()?))
+        Ok(PyArray1::from_vec(py, self.inner.zeros().map_err(to_py)?))
     }
 
     /// DC gain as a limit (``s -> 0``, or ``z -> 1`` in discrete time).
@@ -260,7 +263,7 @@ impl PyTransferFunction {
     /// >>> dobkit.tf([1.0], [1.0, -0.5], 0.1).is_stable()  # |z| = 0.5 < 1
     /// True
     fn is_stable(&self) -> PyResult<bool> {
-        Ok(self.inner.is_stable()?)
+        self.inner.is_stable().map_err(to_py)
     }
 
     /// True for discrete-time systems.
@@ -370,7 +373,7 @@ impl PyTransferFunction {
     /// TransferFunction([1.0], [1.0, 1.0])
     #[pyo3(signature = (tol = None))]
     fn minreal(&self, tol: Option<f64>) -> PyResult<Self> {
-        Ok(Self::wrap(self.inner.minreal(tol)?))
+        Ok(Self::wrap(self.inner.minreal(tol).map_err(to_py)?))
     }
 
     /// The same system with rounding-level leading numerator coefficients removed.
@@ -394,7 +397,7 @@ impl PyTransferFunction {
     /// >>> G.relative_degree, G.strip_leading(1e-12).relative_degree
     /// (0, 2)
     fn strip_leading(&self, tol: f64) -> PyResult<Self> {
-        Ok(Self::wrap(self.inner.strip_leading(tol)?))
+        Ok(Self::wrap(self.inner.strip_leading(tol).map_err(to_py)?))
     }
 
     /// Closed loop ``G / (1 - sign G H)`` with ``H = other`` in the feedback path.
@@ -409,12 +412,12 @@ impl PyTransferFunction {
     #[pyo3(signature = (other = None, sign = -1.0), text_signature = "(self, /, other=None, sign=-1.0)")]
     fn feedback(&self, other: Option<&Bound<'_, PyAny>>, sign: f64) -> PyResult<Self> {
         let h = match other {
-            None => TransferFunction::gain(1.0, self.inner.dt())?,
+            None => TransferFunction::gain(1.0, self.inner.dt()).map_err(to_py)?,
             Some(o) => self.operand(o)?.ok_or_else(|| {
                 PyTypeError::new_err("feedback: other must be a transfer function or a number")
             })?,
         };
-        Ok(Self::wrap(self.inner.feedback(&h, sign)?))
+        Ok(Self::wrap(self.inner.feedback(&h, sign).map_err(to_py)?))
     }
 
     /// True when ``other`` has the same coefficients after normalisation.
@@ -434,7 +437,7 @@ impl PyTransferFunction {
         let o = self.operand(other)?.ok_or_else(|| {
             PyTypeError::new_err("allclose: other must be a transfer function or a number")
         })?;
-        Ok(self.inner.allclose(&o, rtol, atol)?)
+        self.inner.allclose(&o, rtol, atol).map_err(to_py)
     }
 
     /// Relative coefficient error to ``other`` after the normalisation of :meth:`allclose`.
@@ -451,7 +454,7 @@ impl PyTransferFunction {
         let o = self.operand(other)?.ok_or_else(|| {
             PyTypeError::new_err("coefficient_error: other must be a transfer function or a number")
         })?;
-        Ok(self.inner.coefficient_error(&o)?)
+        self.inner.coefficient_error(&o).map_err(to_py)
     }
 
     /// A state-space realisation with ``n = deg den`` states.
@@ -481,7 +484,9 @@ impl PyTransferFunction {
     #[pyo3(signature = (form = "observer"))]
     fn to_ss(&self, form: &str) -> PyResult<PyStateSpace> {
         let f = parse_form(form)?;
-        Ok(PyStateSpace::wrap(crate::ss::tf_to_ss(&self.inner, f)?))
+        Ok(PyStateSpace::wrap(
+            crate::ss::tf_to_ss(&self.inner, f).map_err(to_py)?,
+        ))
     }
 
     /// A ``control.TransferFunction`` with the same coefficients and timebase.
@@ -595,13 +600,13 @@ impl PyTransferFunction {
             )));
         }
         let base = if k < 0 {
-            self.inner.inv()?
+            self.inner.inv().map_err(to_py)?
         } else {
             self.inner.clone()
         };
-        let mut acc = TransferFunction::gain(1.0, self.inner.dt())?;
+        let mut acc = TransferFunction::gain(1.0, self.inner.dt()).map_err(to_py)?;
         for _ in 0..k.unsigned_abs() {
-            acc = acc.try_mul(&base)?;
+            acc = acc.try_mul(&base).map_err(to_py)?;
         }
         Ok(Self::wrap(acc))
     }

@@ -13,6 +13,7 @@ use super::lti::PyStateSpace;
 use super::lti::PyTransferFunction;
 use super::qfilter::{wrap_design, PyQFilter};
 use crate::poly::Poly;
+use crate::py::errors::to_py;
 use crate::uido::{self, Def, Uido, UidoPoles};
 
 /// Unknown Input Disturbance Observer (section 3, Johnson).
@@ -81,10 +82,9 @@ fn integrator_generator(obj: &Bound<'_, PyAny>) -> PyResult<Poly> {
             "integrators: the generator order k must be >= 1, got {k}"
         )));
     }
-    Ok(Poly::monomial(crate::error::check_order(
-        "integrators (the generator order k)",
-        k,
-    )?))
+    Ok(Poly::monomial(
+        crate::error::check_order("integrators (the generator order k)", k).map_err(to_py)?,
+    ))
 }
 
 /// A monic generator polynomial from descending coefficients.
@@ -95,7 +95,7 @@ fn generator_poly(obj: &Bound<'_, PyAny>) -> PyResult<Poly> {
             "generator: the polynomial must be monic of degree >= 1 (descending coefficients starting with 1), got {c:?}"
         )));
     }
-    Ok(Poly::from_descending(&c)?)
+    Poly::from_descending(&c).map_err(to_py)
 }
 
 impl PyUido {
@@ -107,7 +107,7 @@ impl PyUido {
         generator: Poly,
         poles: UidoPoles,
     ) -> PyResult<Self> {
-        let inner = uido::uido_with_poles(&plant, &generator, &poles)?;
+        let inner = uido::uido_with_poles(&plant, &generator, &poles).map_err(to_py)?;
         Self::with_args(py, inner, plant, &generator, &poles)
     }
 
@@ -183,7 +183,9 @@ impl PyUido {
     /// The nominal plant ``P_n = N / D`` the observer was designed for (eq. 33).
     #[getter]
     fn nominal(&self) -> PyResult<PyTransferFunction> {
-        Ok(PyTransferFunction::wrap(self.inner.nominal()?))
+        Ok(PyTransferFunction::wrap(
+            self.inner.nominal().map_err(to_py)?,
+        ))
     }
 
     #[new]
@@ -245,17 +247,17 @@ impl PyUido {
     /// ``y -> d_hat`` (eqs. 44, 56): ``det(sI - A) Xi / det(sI - A_uido + L C_uido)``.
     #[getter(H_yd)]
     fn h_yd(&self) -> PyResult<PyTransferFunction> {
-        Ok(PyTransferFunction::wrap(self.inner.h_yd()?))
+        Ok(PyTransferFunction::wrap(self.inner.h_yd().map_err(to_py)?))
     }
     /// ``u -> d_hat`` (eqs. 45, 57): ``-N Xi / det(sI - A_uido + L C_uido)``.
     #[getter(H_ud)]
     fn h_ud(&self) -> PyResult<PyTransferFunction> {
-        Ok(PyTransferFunction::wrap(self.inner.h_ud()?))
+        Ok(PyTransferFunction::wrap(self.inner.h_ud().map_err(to_py)?))
     }
     /// ``Q_UIDO = -H_ud`` (eq. 59), relative degree ``rho_p + 1``.
     #[getter(Q)]
     fn q(&self) -> PyResult<PyTransferFunction> {
-        Ok(PyTransferFunction::wrap(self.inner.q()?))
+        Ok(PyTransferFunction::wrap(self.inner.q().map_err(to_py)?))
     }
     /// ``1 - Q_UIDO = det(sI - A + L_p C) det(sI - A_d) / Delta``: contains the generator.
     ///
@@ -265,7 +267,9 @@ impl PyUido {
     /// >>> U.one_minus_q().zeros_at_dc  # the generator 1/s^2
     /// 2
     fn one_minus_q(&self) -> PyResult<PyTransferFunction> {
-        Ok(PyTransferFunction::wrap(self.inner.one_minus_q()?))
+        Ok(PyTransferFunction::wrap(
+            self.inner.one_minus_q().map_err(to_py)?,
+        ))
     }
     /// ``det(sI - A_uido + L C_uido)`` (eq. 50), descending coefficients.
     ///
@@ -293,7 +297,7 @@ impl PyUido {
     /// >>> Q.allclose(U.Q), Q.relative_degree  # rho_q = rho_p + 1
     /// (True, 3)
     fn to_def<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        Ok(match self.inner.to_def()? {
+        Ok(match self.inner.to_def().map_err(to_py)? {
             Def::Q { plant, spec, q } => {
                 wrap_design(py, plant, &spec, *q, "poles".into())?.into_any()
             }
@@ -353,9 +357,9 @@ impl PyUido {
             ))
         })?;
         let p = system_tf(plant)?;
-        let inner = Uido::from_def(q.get().inner(), &p)?;
+        let inner = Uido::from_def(q.get().inner(), &p).map_err(to_py)?;
         let generator = Poly::monomial(q.get().inner().integrators());
-        let poles = UidoPoles::Given(inner.poles()?);
+        let poles = UidoPoles::Given(inner.poles().map_err(to_py)?);
         Self::with_args(py, inner, p, &generator, &poles)
     }
 
@@ -369,7 +373,7 @@ impl PyUido {
     /// >>> obs.ninputs, obs.noutputs  # (u, y) -> (d_hat, x_hat)
     /// (2, 3)
     fn observer_ss(&self) -> PyResult<PyStateSpace> {
-        Ok(PyStateSpace::wrap(self.inner.observer_ss()?))
+        Ok(PyStateSpace::wrap(self.inner.observer_ss().map_err(to_py)?))
     }
     /// ``(plant, generator, cutoff, poles, prototype)`` as parsed: what the pickle rebuilds
     /// the design from.
@@ -387,7 +391,7 @@ impl PyUido {
     fn _repr_latex_(&self) -> PyResult<String> {
         let l = &self.inner.l;
         let l = DMatrix::from_column_slice(l.len(), 1, l.as_slice());
-        let q = self.inner.q()?;
+        let q = self.inner.q().map_err(to_py)?;
         let num = super::format::poly(q.num(), "s", true);
         let den = super::format::poly(q.den(), "s", true);
         Ok(format!(

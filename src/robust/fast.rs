@@ -15,7 +15,7 @@
 //! `p_f = s^4 + 4 s^3 + 6 gamma s^2 + 4 gamma s + gamma`, Hurwitz iff `gamma > 1/5` (Routh).
 
 use crate::error::{Error, Result};
-use crate::norm::even_odd;
+use crate::poly::maps::even_odd;
 use crate::poly::{freq_scale, Poly};
 use crate::tf::TransferFunction;
 

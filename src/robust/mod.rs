@@ -31,7 +31,8 @@ pub use family::{PlantFamily, MAX_PARAMETERS};
 
 use crate::def::{loop_char_factors, Dob};
 use crate::error::{Error, Result};
-use crate::norm::{bilinear_delta, candidate_points, even_odd};
+use crate::norm::candidate_points;
+use crate::poly::maps::{bilinear_delta, even_odd, z_to_delta};
 use crate::poly::{freq_scale, Poly};
 use crate::tf::TransferFunction;
 
@@ -366,7 +367,7 @@ pub fn robust_stability(
     let to_var = |p: &Poly| -> Result<Poly> {
         match dt {
             None => Ok(p.clone()),
-            Some(t) => crate::tf::z_to_delta(p, t),
+            Some(t) => z_to_delta(p, t),
         }
     };
     let delta = |n: &Poly, d: &Poly| -> Result<Poly> {

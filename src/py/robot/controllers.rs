@@ -10,6 +10,7 @@ use super::trajectory::PyTrajectory;
 use super::{decode, encode, per_joint};
 use crate::py::convert::real_matrix;
 use crate::py::convert::real_vec;
+use crate::py::errors::to_py;
 use crate::py::errors::{DimensionError, InvalidValueError, NumericalError};
 use crate::py::lti::system_tf;
 use crate::robot::control::{
@@ -143,7 +144,7 @@ impl PyController {
         }
         let (q, qd) = (me.joints(q, "q")?, me.joints(qd, "qd")?);
         let desired = me.traj.eval(t);
-        let u = me.inner.step(&q, &qd, &desired)?;
+        let u = me.inner.step(&q, &qd, &desired).map_err(to_py)?;
         if let Some(i) = u.iter().position(|v| !v.is_finite()) {
             return Err(NumericalError::new_err(format!(
                 "step: the torque of joint {i} is {} (the state or the gains overflow)",
@@ -199,7 +200,7 @@ impl PyController {
             Some(q) => self.joints(q, "q")?,
             None => self.traj.eval(0.0).0,
         };
-        Ok(self.inner.fast_mode_gain(&r, &q)?)
+        self.inner.fast_mode_gain(&r, &q).map_err(to_py)
     }
 
     /// The sampling time of a controller with state (DOB, passivity), else None.
@@ -241,7 +242,10 @@ pub(super) fn in_use() -> PyErr {
 #[pyfunction]
 fn _controller_from_bytes<'py>(py: Python<'py>, bytes: &[u8]) -> PyResult<Bound<'py, PyAny>> {
     let (inner, traj): (Controller, Trajectory) = decode(bytes, "controller")?;
-    let (inner, traj) = (inner.revalidated()?, traj.revalidated()?);
+    let (inner, traj) = (
+        inner.revalidated().map_err(to_py)?,
+        traj.revalidated().map_err(to_py)?,
+    );
     if traj.n_joints() != inner.n_joints() {
         return Err(DimensionError::new_err(
             "controller: the trajectory's joints differ from the controller's",
@@ -339,10 +343,10 @@ fn tracking_law<'py>(
                     "dt is the sampling time of eq. (73)'s filters (F1=): eq. (71) has none",
                 ));
             }
-            Ok(Tracking::new(
-                per_joint(&z, n, "zeta")?,
-                per_joint(&l, n, "lam")?,
-            )?)
+            Ok(
+                Tracking::new(per_joint(&z, n, "zeta")?, per_joint(&l, n, "lam")?)
+                    .map_err(to_py)?,
+            )
         }
         (None, None, Some(f1), f2) => {
             let dt = dt.ok_or_else(|| {
@@ -352,7 +356,7 @@ fn tracking_law<'py>(
                 Some(f) => per_joint_tf(&f, n, "F2")?,
                 None => vec![[vec![1.0], vec![1.0, 0.0, 0.0]]; n],
             };
-            Ok(Tracking::linear(per_joint_tf(&f1, n, "F1")?, f2, dt)?)
+            Ok(Tracking::linear(per_joint_tf(&f1, n, "F1")?, f2, dt).map_err(to_py)?)
         }
         (None, None, None, Some(_)) => Err(InvalidValueError::new_err(
             "F2 without F1: eq. (73) needs F1 (F2 defaults to 1/s^2)",
@@ -473,7 +477,8 @@ impl PyDobTracking {
             tracking_law(zeta, lam, F1, F2, n, Some(dt), false)?,
             self::model(model)?,
             dt,
-        )?;
+        )
+        .map_err(to_py)?;
         Ok(
             PyClassInitializer::from(PyController::with(Controller::Dob(c), trajectory)?)
                 .add_subclass(Self),
@@ -532,7 +537,8 @@ impl PyPassivity {
             self::model(model)?,
             per_joint(mbar, n, "mbar")?,
             dt,
-        )?;
+        )
+        .map_err(to_py)?;
         Ok(
             PyClassInitializer::from(PyController::with(Controller::Passivity(c), trajectory)?)
                 .add_subclass(Self),
@@ -576,7 +582,8 @@ impl PyComputedTorque {
     ) -> PyResult<PyClassInitializer<Self>> {
         let trajectory = required(trajectory.as_ref())?;
         let n = trajectory.inner.n_joints();
-        let c = ComputedTorque::new(tracking_law(zeta, lam, F1, F2, n, dt, true)?, robot(model)?)?;
+        let c = ComputedTorque::new(tracking_law(zeta, lam, F1, F2, n, dt, true)?, robot(model)?)
+            .map_err(to_py)?;
         Ok(PyClassInitializer::from(PyController::with(
             Controller::ComputedTorque(c),
             trajectory,
@@ -615,7 +622,8 @@ impl PyPd {
             per_joint(kp, n, "kp")?,
             per_joint(kd, n, "kd")?,
             self::model(model)?,
-        )?;
+        )
+        .map_err(to_py)?;
         Ok(
             PyClassInitializer::from(PyController::with(Controller::Pd(c), trajectory)?)
                 .add_subclass(Self),
@@ -711,7 +719,7 @@ impl PyAdaptive {
     ) -> PyResult<PyClassInitializer<Self>> {
         let chain = match robot(model)? {
             Robot::Chain(c) => c,
-            Robot::TwoLink(a) => a.to_chain()?,
+            Robot::TwoLink(a) => a.to_chain().map_err(to_py)?,
         };
         let n = chain.n_joints();
         let p = PER_LINK * n;
@@ -732,7 +740,8 @@ impl PyAdaptive {
             per_joint(K_d, n, "K_d")?,
             gamma,
             dt,
-        )?;
+        )
+        .map_err(to_py)?;
         Ok(
             PyClassInitializer::from(PyController::with(Controller::Adaptive(c), trajectory)?)
                 .add_subclass(Self),

@@ -7,6 +7,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
 use crate::py::convert::{real_array, real_vec, to_numpy};
+use crate::py::errors::to_py;
 use crate::py::errors::DimensionError;
 use crate::robot::{Joint, Link, Robot, SerialChain, TwoLinkArm};
 
@@ -33,7 +34,7 @@ pub struct PyRobot {
 impl PyRobot {
     fn joints(&self, obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<f64>> {
         let v = real_vec(obj, what)?;
-        self.inner.check(what, &v)?;
+        self.inner.check(what, &v).map_err(to_py)?;
         Ok(v)
     }
 }
@@ -60,7 +61,13 @@ impl PyRobot {
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        to_numpy(py, &self.inner.mass_matrix(&self.joints(q, "q")?)?)
+        to_numpy(
+            py,
+            &self
+                .inner
+                .mass_matrix(&self.joints(q, "q")?)
+                .map_err(to_py)?,
+        )
     }
 
     /// ``C(q, qd)`` in the Christoffel form (eq. 63): ``Mdot = C + C^T``, so ``Mdot - 2 C`` is
@@ -83,7 +90,7 @@ impl PyRobot {
         qd: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let (q, qd) = (self.joints(q, "q")?, self.joints(qd, "qd")?);
-        to_numpy(py, &self.inner.coriolis_matrix(&q, &qd)?)
+        to_numpy(py, &self.inner.coriolis_matrix(&q, &qd).map_err(to_py)?)
     }
 
     /// ``G(q)`` (eq. 63).
@@ -101,7 +108,7 @@ impl PyRobot {
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         Ok(PyArray1::from_vec(
             py,
-            self.inner.gravity(&self.joints(q, "q")?)?,
+            self.inner.gravity(&self.joints(q, "q")?).map_err(to_py)?,
         ))
     }
 
@@ -130,7 +137,7 @@ impl PyRobot {
         );
         Ok(PyArray1::from_vec(
             py,
-            self.inner.inverse_dynamics(&q, &qd, &qdd)?,
+            self.inner.inverse_dynamics(&q, &qd, &qdd).map_err(to_py)?,
         ))
     }
 
@@ -157,7 +164,7 @@ impl PyRobot {
         );
         Ok(PyArray1::from_vec(
             py,
-            self.inner.forward_dynamics(&q, &qd, &tau)?,
+            self.inner.forward_dynamics(&q, &qd, &tau).map_err(to_py)?,
         ))
     }
 }
@@ -233,7 +240,8 @@ impl PyTwoLinkArm {
             pair(lc, "lc")?,
             pair(inertia, "inertia")?,
             g,
-        )?;
+        )
+        .map_err(to_py)?;
         Ok(PyClassInitializer::from(PyRobot {
             inner: Robot::TwoLink(arm),
         })
@@ -272,7 +280,7 @@ impl PyTwoLinkArm {
     /// >>> chain.n_joints, bool(np.allclose(chain.gravity([0.3, 0.1]), arm.gravity([0.3, 0.1])))
     /// (2, True)
     fn to_chain(&self, py: Python<'_>) -> PyResult<Py<PySerialChain>> {
-        chain_object(py, self.inner.to_chain()?)
+        chain_object(py, self.inner.to_chain().map_err(to_py)?)
     }
 
     fn __repr__(&self) -> String {
@@ -379,7 +387,7 @@ fn mat3(v: &[f64], i: usize) -> Matrix3<f64> {
 impl PySerialChain {
     fn joints(&self, obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<f64>> {
         let v = real_vec(obj, what)?;
-        self.inner.check(what, &v)?;
+        self.inner.check(what, &v).map_err(to_py)?;
         Ok(v)
     }
 
@@ -455,7 +463,10 @@ impl PySerialChain {
                 spring_ref: r[i],
             })
             .collect();
-        let chain = SerialChain::new(links, g)?.with_joints(joints)?;
+        let chain = SerialChain::new(links, g)
+            .map_err(to_py)?
+            .with_joints(joints)
+            .map_err(to_py)?;
         Ok(PyClassInitializer::from(PyRobot {
             inner: Robot::Chain(chain.clone()),
         })
@@ -564,7 +575,8 @@ impl PySerialChain {
         Ok(PyArray1::from_vec(
             py,
             self.inner
-                .passive(&self.joints(q, "q")?, &self.joints(qd, "qd")?)?,
+                .passive(&self.joints(q, "q")?, &self.joints(qd, "qd")?)
+                .map_err(to_py)?,
         ))
     }
 
@@ -595,7 +607,8 @@ impl PySerialChain {
             py,
             &self
                 .inner
-                .mass_matrix_dot(&self.joints(q, "q")?, &self.joints(qd, "qd")?)?,
+                .mass_matrix_dot(&self.joints(q, "q")?, &self.joints(qd, "qd")?)
+                .map_err(to_py)?,
         )
     }
 
@@ -619,7 +632,8 @@ impl PySerialChain {
         Ok(PyArray1::from_vec(
             py,
             self.inner
-                .bias(&self.joints(q, "q")?, &self.joints(qd, "qd")?)?,
+                .bias(&self.joints(q, "q")?, &self.joints(qd, "qd")?)
+                .map_err(to_py)?,
         ))
     }
 
@@ -654,7 +668,9 @@ impl PySerialChain {
         let tau: Vec<Vec<f64>> = (0..steps)
             .map(|k| (0..n).map(|i| flat[i * steps + k]).collect())
             .collect();
-        let (qs, qds) = py.detach(|| self.inner.rollout(&q0, &qd0, &tau, dt))?;
+        let (qs, qds) = py
+            .detach(|| self.inner.rollout(&q0, &qd0, &tau, dt))
+            .map_err(to_py)?;
         let rows = |v: &[Vec<f64>]| to_numpy(py, &DMatrix::from_fn(n, v.len(), |i, k| v[k][i]));
         Ok((rows(&qs)?, rows(&qds)?))
     }
@@ -708,12 +724,15 @@ impl PySerialChain {
         qd_r: &Bound<'py, PyAny>,
         qdd_r: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let y = self.inner.regressor(
-            &real_vec(q, "q")?,
-            &real_vec(qd, "qd")?,
-            &real_vec(qd_r, "qd_r")?,
-            &real_vec(qdd_r, "qdd_r")?,
-        )?;
+        let y = self
+            .inner
+            .regressor(
+                &real_vec(q, "q")?,
+                &real_vec(qd, "qd")?,
+                &real_vec(qd_r, "qd_r")?,
+                &real_vec(qdd_r, "qdd_r")?,
+            )
+            .map_err(to_py)?;
         to_numpy(py, &y)
     }
 
@@ -760,7 +779,12 @@ impl PySerialChain {
         py: Python<'_>,
         theta: &Bound<'_, PyAny>,
     ) -> PyResult<Py<PySerialChain>> {
-        chain_object(py, self.inner.from_parameters(&real_vec(theta, "theta")?)?)
+        chain_object(
+            py,
+            self.inner
+                .from_parameters(&real_vec(theta, "theta")?)
+                .map_err(to_py)?,
+        )
     }
 
     fn __repr__(&self) -> String {
@@ -823,7 +847,7 @@ fn merge_bodies<'py>(
         let i = real_array(i, "inertia", &[3, 3])?;
         Ok((*m, vec3(&c, 0), mat3(&i, 0)))
     };
-    let (m, c, i) = crate::robot::merge_bodies(body(&a)?, body(&b)?)?;
+    let (m, c, i) = crate::robot::merge_bodies(body(&a)?, body(&b)?).map_err(to_py)?;
     let com = PyArray1::from_slice(py, c.as_slice()).into_any();
     Ok((
         m,

@@ -9,6 +9,7 @@ use super::models::robot;
 use super::per_joint;
 use super::trajectory::PyTrajectory;
 use crate::py::convert::{run_status, signal_mask};
+use crate::py::errors::to_py;
 use crate::py::errors::{DimensionError, InvalidValueError};
 use crate::py::interrupt::interruptible;
 use crate::robot::control::Controller;
@@ -249,7 +250,8 @@ pub(crate) fn simulate<'py>(
     let steps = run_steps(t_final, dt);
     let (run, last) = interruptible(py, steps, |stop| {
         run::run_final(&r, &ctl, &traj, dt, &spec, stop)
-    })??;
+    })?
+    .map_err(to_py)?;
     let d = run_dict(py, run, record, false)?;
     d.set_item("controller", controller_object(py, last, ctl_traj)?)?;
     Ok(d)
@@ -331,7 +333,8 @@ pub(crate) fn simulate_robots<'py>(
     let Some(out) = out else {
         let (runs, failures) = interruptible(py, steps, |stop| {
             run::run_batch(&batch_jobs(&rs, &ctls, &specs, dt), threads, stop, on_error)
-        })??;
+        })?
+        .map_err(to_py)?;
         let d = run_dict(py, runs, record, true)?;
         d.set_item("status", run_status(py, rs.len(), failures)?)?;
         return Ok(d);
@@ -396,7 +399,8 @@ pub(crate) fn simulate_robots<'py>(
             stop,
             on_error,
         )
-    })??;
+    })?
+    .map_err(to_py)?;
     drop(views);
     let d = PyDict::new(py);
     d.set_item("t", PyArray1::from_vec(py, t))?;

@@ -6,6 +6,7 @@ use pyo3::types::PyTuple;
 
 use super::{decode, encode, per_joint};
 use crate::py::convert::{real_array, real_vec};
+use crate::py::errors::to_py;
 use crate::py::errors::{DimensionError, InvalidValueError};
 use crate::robot::Trajectory;
 
@@ -72,7 +73,8 @@ impl PyTrajectory {
                 per_joint(a, n, "a")?,
                 per_joint(w, n, "w")?,
                 phi,
-            )?,
+            )
+            .map_err(to_py)?,
         })
     }
 
@@ -88,7 +90,8 @@ impl PyTrajectory {
     #[staticmethod]
     fn quintic(q0: &Bound<'_, PyAny>, q1: &Bound<'_, PyAny>, t0: f64, t1: f64) -> PyResult<Self> {
         Ok(Self {
-            inner: Trajectory::quintic(real_vec(q0, "q0")?, real_vec(q1, "q1")?, t0, t1)?,
+            inner: Trajectory::quintic(real_vec(q0, "q0")?, real_vec(q1, "q1")?, t0, t1)
+                .map_err(to_py)?,
         })
     }
 
@@ -135,7 +138,8 @@ impl PyTrajectory {
                 rows(q, "q")?,
                 qd.map(|v| rows(v, "qd")).transpose()?,
                 qdd.map(|v| rows(v, "qdd")).transpose()?,
-            )?,
+            )
+            .map_err(to_py)?,
         })
     }
 
@@ -175,7 +179,7 @@ impl PyTrajectory {
 fn _trajectory_from_bytes(bytes: &[u8]) -> PyResult<PyTrajectory> {
     let inner: Trajectory = decode(bytes, "trajectory")?;
     Ok(PyTrajectory {
-        inner: inner.revalidated()?,
+        inner: inner.revalidated().map_err(to_py)?,
     })
 }
 

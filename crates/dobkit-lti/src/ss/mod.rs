@@ -15,7 +15,7 @@ mod realise;
 mod to_tf;
 
 pub(crate) use balance::{balanced, balanced_with_scaling, char_poly_time_scale, time_scale};
-pub(crate) use place::char_poly_mismatch;
+pub use place::char_poly_mismatch;
 pub use place::place_observer;
 pub use realise::{row_observer_ss, tf_to_ss};
 pub(crate) use to_tf::{hessenberg_char_poly, unscale};
@@ -433,7 +433,7 @@ pub fn obsv(a: &DMatrix<f64>, c: &DMatrix<f64>) -> DMatrix<f64> {
 }
 
 /// Eigenvalues by a bounded Schur iteration (an error instead of a hang).
-pub(crate) fn eigenvalues(a: &DMatrix<f64>) -> Result<Vec<Complex64>> {
+pub fn eigenvalues(a: &DMatrix<f64>) -> Result<Vec<Complex64>> {
     let n = a.nrows();
     if n == 0 {
         return Ok(Vec::new());

@@ -39,7 +39,7 @@ impl EvenOdd {
 /// for `|w| > 1`, divided without squaring (Smith), and the power `(jw)^k` is applied last with
 /// exact phase and an exponent that cannot overflow before the product does. At a pole the
 /// value is the correctly signed infinity (`1/(2 s^2)` at `w = 0` is `-inf + 0j`).
-pub(crate) struct ImagAxis {
+pub struct ImagAxis {
     n: EvenOdd,
     d: EvenOdd,
     nr: EvenOdd,
@@ -49,7 +49,7 @@ pub(crate) struct ImagAxis {
 }
 
 impl ImagAxis {
-    pub(crate) fn new(num: &Poly, den: &Poly) -> Self {
+    pub fn new(num: &Poly, den: &Poly) -> Self {
         let (a, b) = (num.valuation(), den.valuation());
         let n1 = num.shift_down(a).unwrap_or_else(|_| num.clone());
         let d1 = den.shift_down(b).unwrap_or_else(|_| den.clone());
@@ -64,7 +64,7 @@ impl ImagAxis {
     }
 
     #[inline(always)]
-    pub(crate) fn eval(&self, w: f64) -> Complex64 {
+    pub fn eval(&self, w: f64) -> Complex64 {
         if w.abs() <= 1.0 {
             return times_jw_pow(cdiv(self.n.eval(w), self.d.eval(w)), w, self.low);
         }

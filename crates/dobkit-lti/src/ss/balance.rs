@@ -79,7 +79,7 @@ pub(crate) fn balanced_with_scaling(a: &DMatrix<f64>) -> (DMatrix<f64>, f64, DVe
 impl StateSpace {
     /// `(D^-1 A D, D^-1 B, C D)` for the power-of-two balancing `D` of `A`: the same system,
     /// exactly (no rounding), in better-scaled coordinates for LU solves.
-    pub(crate) fn balanced_matrices(&self) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
+    pub fn balanced_matrices(&self) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
         let (m, sigma, d) = balanced_with_scaling(&self.a);
         let a = m * sigma;
         let b = DMatrix::from_fn(self.b.nrows(), self.b.ncols(), |i, j| self.b[(i, j)] / d[i]);

@@ -19,6 +19,7 @@ use num_complex::Complex64;
 use crate::error::{check_finite, Error, Result};
 
 mod gcd;
+pub mod maps;
 mod roots;
 
 pub use gcd::gcd_cofactors;
@@ -346,7 +347,7 @@ pub(crate) fn choose(k: usize, j: usize) -> f64 {
 }
 
 /// The sign of `v` as -1, 0 or 1 (`f64::signum` gives 1 for 0).
-pub(crate) fn sign(v: f64) -> f64 {
+pub fn sign(v: f64) -> f64 {
     if v > 0.0 {
         1.0
     } else if v < 0.0 {
@@ -388,7 +389,7 @@ pub(crate) fn ldexp(mut x: f64, e: i64) -> f64 {
 
 /// Frequency scale `w` such that `p(w x)` has coefficients of comparable size: the geometric
 /// mean of the magnitudes of the nonzero roots, `|c_lo / c_hi|^(1 / (hi - lo))`.
-pub(crate) fn freq_scale(p: &Poly) -> f64 {
+pub fn freq_scale(p: &Poly) -> f64 {
     let lo = p.valuation();
     let hi = p.degree();
     if hi <= lo {

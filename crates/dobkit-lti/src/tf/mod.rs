@@ -17,12 +17,14 @@
 use num_complex::Complex64;
 
 use crate::error::{Error, Result};
-use crate::poly::{choose, gcd_cofactors, Poly};
+use crate::poly::maps::{delta_to_z, z_to_delta};
+use crate::poly::{gcd_cofactors, Poly};
 
 mod eval;
 
+pub(crate) use eval::cdiv;
 use eval::eval_ratio;
-pub(crate) use eval::{cdiv, ImagAxis};
+pub use eval::ImagAxis;
 
 /// Default relative tolerance of [`TransferFunction::minreal`]'s gcd.
 pub const MINREAL_TOL: f64 = 1e-8;
@@ -574,51 +576,9 @@ impl TransferFunction {
 
 /// `delta = (e^{j theta} - 1)/dt` on the unit circle, without the cancellation of `z - 1`:
 /// `e^{j theta} - 1 = -2 sin^2(theta/2) + j sin(theta)`.
-pub(crate) fn delta_on_circle(theta: f64, dt: f64) -> Complex64 {
+pub fn delta_on_circle(theta: f64, dt: f64) -> Complex64 {
     let h = (0.5 * theta).sin();
     Complex64::new(-2.0 * h * h, theta.sin()) / dt
-}
-
-/// `p(1 + dt delta)` as a polynomial in `delta`: `c_j = dt^j sum_k a_k C(k, j)`, the sum exact
-/// and rounded once ([`crate::norm::exact_dot`]), so the low-order coefficients that hold a
-/// fast-sampled filter's DC behaviour come out as accurately as the z coefficients define them.
-pub(crate) fn z_to_delta(p: &Poly, dt: f64) -> Result<Poly> {
-    let a = p.coeffs();
-    let mut out = Vec::with_capacity(a.len());
-    for j in 0..a.len() {
-        let s = crate::norm::exact_dot(
-            a.iter()
-                .enumerate()
-                .skip(j)
-                .map(|(k, &c)| (c, choose(k, j))),
-        )?;
-        out.push(s * dt.powi(j as i32));
-    }
-    Poly::new(out)
-}
-
-/// `p((z - 1)/dt)` as a polynomial in `z`: `a_k = sum_j c_j dt^-j C(j, k) (-1)^(j - k)`.
-fn delta_to_z(p: &Poly, dt: f64) -> Result<Poly> {
-    let c: Vec<f64> = p
-        .coeffs()
-        .iter()
-        .enumerate()
-        .map(|(j, &v)| v / dt.powi(j as i32))
-        .collect();
-    let mut out = Vec::with_capacity(c.len());
-    for k in 0..c.len() {
-        let terms = c.iter().enumerate().skip(k).map(|(j, &v)| {
-            let sign = if (j - k) % 2 == 1 { -1.0 } else { 1.0 };
-            (v, sign * choose(j, k))
-        });
-        out.push(crate::norm::exact_dot(terms)?);
-    }
-    if out.iter().any(|v| !v.is_finite()) {
-        return Err(Error::Numerical(format!(
-            "the z coefficients of this delta-form function overflow at dt = {dt:e}"
-        )));
-    }
-    Poly::new(out)
 }
 
 /// `p(1 + w)` as a polynomial in `w` (Taylor shift), for limits at `z = 1`.

@@ -5,7 +5,6 @@
 //! there. Messages name the offending value: they are what the user reads.
 
 /// Errors of the dobkit numerical core.
-#[non_exhaustive]
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum Error {
     /// A value outside its admissible set: NaN/inf, an empty coefficient list, an all-zero
@@ -41,7 +40,7 @@ pub enum Error {
     /// Outputs that do not fit in memory (raised as `MemoryError`), naming the size.
     #[error("{0}")]
     OutOfMemory(String),
-    /// A run stopped by its [`crate::exec::Stop`] flag (Ctrl-C in Python).
+    /// A run stopped by its stop flag (`exec::Stop` of the layers above; Ctrl-C in Python).
     #[error("{0}")]
     Interrupted(String),
 }
@@ -86,7 +85,7 @@ pub fn check_order(what: &str, value: i64) -> Result<usize> {
 }
 
 /// Checks that every entry of `values` is finite; the error names `what`, the index and the value.
-pub(crate) fn check_finite(what: &str, values: &[f64]) -> Result<()> {
+pub fn check_finite(what: &str, values: &[f64]) -> Result<()> {
     // Fast path for long signals: `x * 0` is NaN exactly for inf / NaN, and eight independent
     // lanes vectorise.
     let mut acc = [0.0f64; 8];

@@ -5,6 +5,7 @@
 use nalgebra::DMatrix;
 
 use crate::error::{Error, Result};
+use crate::poly::maps::bilinear_sub;
 use crate::poly::Poly;
 use crate::ss::{tf_to_ss, Form, StateSpace};
 use crate::tf::TransferFunction;
@@ -19,7 +20,7 @@ pub enum Method {
     Tustin { prewarp: Option<f64> },
 }
 
-pub(crate) fn check_ts(ts: f64) -> Result<()> {
+pub fn check_ts(ts: f64) -> Result<()> {
     if ts.is_finite() && ts > 0.0 {
         Ok(())
     } else {
@@ -29,7 +30,7 @@ pub(crate) fn check_ts(ts: f64) -> Result<()> {
     }
 }
 
-pub(crate) fn check_prewarp(w: f64, ts: f64) -> Result<()> {
+pub fn check_prewarp(w: f64, ts: f64) -> Result<()> {
     if w.is_finite() && w > 0.0 && w * ts < std::f64::consts::PI {
         Ok(())
     } else {
@@ -198,8 +199,8 @@ pub fn c2d_tf(g: &TransferFunction, ts: f64, method: Method) -> Result<TransferF
                 }
             };
             let n = g.den().degree();
-            let num = crate::qfilter::bilinear_sub(g.num(), n, a, ts / 2.0)?;
-            let den = crate::qfilter::bilinear_sub(g.den(), n, a, ts / 2.0)?;
+            let num = bilinear_sub(g.num(), n, a, ts / 2.0)?;
+            let den = bilinear_sub(g.den(), n, a, ts / 2.0)?;
             TransferFunction::new_delta(num, den, ts)
         }
     }

@@ -14,7 +14,7 @@ use super::{
 /// at `2 n + 2` points on the circle `|s| = w` (`w` the target's frequency scale), relative to
 /// the largest `|target|` there. Determinants by complex LU of the exactly balanced matrix, so
 /// the check does not depend on a polynomial computed from `M` (the quantity being verified).
-pub(crate) fn char_poly_mismatch(m: &DMatrix<f64>, target: &Poly) -> Result<f64> {
+pub fn char_poly_mismatch(m: &DMatrix<f64>, target: &Poly) -> Result<f64> {
     let n = m.nrows();
     let (mb, sigma, _) = balanced_with_scaling(m);
     let mb = mb * sigma;
