@@ -39,10 +39,11 @@ step "install it with the test extra (and nothing else)"
 "$py" -m pip install "${wheel}[test]"
 "$py" -m pip list --format=freeze | sed 's/^/    /'
 
-step "Rust: format, lint (with and without the python feature), core tests"
+step "Rust: format, lint (with and without the python feature)"
 cargo fmt --all -- --check
 cargo clippy --workspace --all-targets -- -D warnings
 cargo clippy --workspace --all-targets --no-default-features -- -D warnings
+step "Rust: the core's tests, the API docs"
 cargo test --workspace --no-default-features
 RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
 
@@ -66,6 +67,7 @@ step "docs: the Sphinx site, warnings (and broken references) as errors"
 "$py" -m sphinx -W -n --keep-going -E -q -b html -t tutorials_executed_elsewhere docs docs/_build/html
 
 step "pytest: unit, property, interop and notebook tests"
-"$py" -m pytest --durations=15
+# one worker per core (pytest-xdist); every test is independent of the others
+"$py" -m pytest -n auto --durations=15
 
 step "done"
