@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
+import textwrap
+
 import numpy as np
 import sympy as sp
 
@@ -95,3 +99,36 @@ def seven_dof(seed=0, gravity=(0.0, 0.0, -9.81)):
         pos, rot, axes, rng.uniform(0.5, 3.0, n), rng.uniform(-0.05, 0.1, (n, 3)),
         np.array(inertia), joint_pos=rng.uniform(-0.02, 0.02, (n, 3)), gravity=gravity,
     )  # fmt: skip
+
+
+def run_isolated(code: str, timeout: float = 60.0) -> subprocess.CompletedProcess:
+    """Runs `code` in a child Python, so that a hang or an abort fails a test, not the run."""
+    return subprocess.run(
+        [sys.executable, "-c", textwrap.dedent(code)],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
+
+
+def two_link():
+    """The two-link arm of the robot defect tests."""
+    return dobkit.robots.TwoLinkArm(
+        m=(1.0, 0.8), l=(0.5, 0.4), lc=(0.25, 0.2), inertia=(0.02, 0.01)
+    )
+
+
+def controllers(traj):
+    """One controller of each kind on `traj` (DOB, passivity, computed torque, PD)."""
+    R = dobkit.robots
+    arm = two_link()
+    return [
+        R.DobTrackingController(
+            mbar=(0.3, 0.1), tau=0.01, zeta=0.9, lam=20.0, trajectory=traj, model=arm, dt=1e-3
+        ),
+        R.PassivityController(
+            Kv=(5.0, 2.0), zeta=0.9, lam=20.0, trajectory=traj, mbar=(0.3, 0.1), dt=1e-3
+        ),
+        R.ComputedTorqueController(zeta=0.9, lam=20.0, trajectory=traj, model=arm),
+        R.PdController(kp=(50.0, 20.0), kd=(5.0, 2.0), trajectory=traj, model=arm),
+    ]

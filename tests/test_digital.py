@@ -20,6 +20,9 @@ from mp_reference import coefficients, mp_response
 
 import dobkit
 from dobkit import InvalidValueError, ObservabilityError, TimebaseError, UnstableError
+from dobkit import signals as sg
+
+from helpers import run_isolated
 
 Z = sp.symbols("z")
 
@@ -572,3 +575,52 @@ def test_qpn_inv_of_the_delayed_nominal(delay):
                 want = at(q, z)
                 got = at(block, z) * at(P, z) * z**-delay
                 assert abs(got - want) <= 1e-9 * abs(want), (theta, got, want)
+
+
+@pytest.mark.parametrize("method", ["zoh", "tustin"])
+def test_c2d_of_a_static_gain_is_the_gain(method):
+    # eq. (26): K = m / tau is a static gain; c2d used to panic on it with tustin
+    K = dobkit.tf([2e4], [1.0])
+    Kd = dobkit.c2d(K, 1e-3, method)
+    assert Kd.dt == 1e-3
+    assert list(Kd.num) == [2e4] and list(Kd.den) == [1.0]
+
+
+def test_sampled_loop_with_a_proportional_controller_and_tustin():
+    P = dobkit.tf([1.0], [1.0, 0.0])
+    loop = dobkit.Loop(P, dob=dobkit.design_q(P, cutoff=50.0), controller=dobkit.tf([20.0], [1.0]))
+    t = np.linspace(0.0, 0.5, 501)
+    res = loop.simulate(t, r=sg.step(1.0), Ts=1e-3, discretization="tustin")
+    # a type-1 loop with the DOB's integrator: the step is tracked
+    assert abs(res.y[-1] - 1.0) < 1e-3
+
+
+def test_discrete_bode_grid_ends_at_nyquist():
+    from dobkit.plotting import default_omega
+
+    Ts = 1e-3
+    q = dobkit.design_q(dobkit.tf([1.0], [1.0, 0.0]), cutoff=200.0)
+    qz = dobkit.c2d(dobkit.tf(q), Ts, "tustin")
+    for systems in ([qz], [qz, q]):
+        w = default_omega(systems)
+        assert w[-1] == pytest.approx(np.pi / Ts, rel=1e-12)
+        assert w[0] < 200.0 / 100
+
+
+@pytest.mark.parametrize("ts", [745.0, 5e-324])
+def test_c2d_with_a_subnormal_state_matrix_returns(ts):
+    # exp(-745) is subnormal: to_tf looped for ~1e19 iterations in ldexp; now it returns or
+    # raises a dobkit error, in a child process so that a hang is a failure, not a dead run
+    proc = run_isolated(
+        f"""
+        import dobkit
+        try:
+            g = dobkit.c2d(dobkit.tf([1], [1, 2, 1]), {ts!r})
+            print("ok", g.dt)
+        except dobkit.DobkitError as e:
+            print("error", type(e).__name__)
+    """,
+        timeout=30.0,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split()[0] in ("ok", "error")

@@ -5,9 +5,6 @@ import pickle
 import control as ct
 import numpy as np
 import pytest
-from hypothesis import given
-from hypothesis import strategies as st
-from hypothesis.extra import numpy as hnp
 
 import dobkit
 from dobkit import (
@@ -18,6 +15,9 @@ from dobkit import (
     NumericalError,
     TimebaseError,
 )
+from dobkit import signals as sg
+
+from helpers import controllers, two_link
 
 G = dobkit.tf([1.0], [1.0, 1.0])
 
@@ -126,161 +126,102 @@ def test_bad_evaluation_points_and_tolerances():
 
 # --- hypothesis: garbage in, only dobkit errors or TypeError out ---------------------------
 
-scalars = st.one_of(
-    st.none(),
-    st.booleans(),
-    st.integers(min_value=-(10**30), max_value=10**30),
-    st.floats(allow_nan=True, allow_infinity=True),
-    st.complex_numbers(allow_nan=True, allow_infinity=True),
-    st.text(max_size=5),
-    st.binary(max_size=5),
-)
-arrays = hnp.arrays(
-    dtype=st.sampled_from([np.float64, np.int64, np.complex128, np.bool_, np.float32, np.uint8]),
-    shape=hnp.array_shapes(min_dims=0, max_dims=3, min_side=0, max_side=4),
-)
-garbage = st.one_of(
-    scalars,
-    arrays,
-    st.lists(scalars, max_size=5),
-    st.lists(st.lists(st.floats(), max_size=3), max_size=3),
-    st.dictionaries(st.text(max_size=2), scalars, max_size=2),
-    st.tuples(scalars, scalars),
-    st.just(G),
-    st.just(ct.tf([1.0], [1.0, 2.0])),
-    st.just(object()),
-)
 
-ALLOWED = (DobkitError, TypeError)
+@pytest.mark.parametrize("bad", [10**12, 2**62, 2**64, 6 * 10**6, -1])
+def test_unbounded_orders_are_refused_before_any_allocation(bad):
+    P = dobkit.tf([1.0], [2.0, 0.0, 0.0])
+    with pytest.raises(dobkit.InvalidValueError, match="integrators"):
+        dobkit.design_q(P, cutoff=1.0, integrators=bad)
+    with pytest.raises(dobkit.InvalidValueError, match="relative_degree"):
+        dobkit.design_q(P, cutoff=1.0, relative_degree=bad)
+    with pytest.raises(dobkit.InvalidValueError, match="integrators"):
+        dobkit.Uido(P, integrators=bad, cutoff=1.0)
 
 
-def only_allowed(fn, *args, **kwargs):
-    try:
-        fn(*args, **kwargs)
-    except BaseException as e:
-        assert isinstance(e, ALLOWED), f"{type(e).__module__}.{type(e).__name__}: {e}"
+def test_orders_up_to_the_limit_work():
+    P = dobkit.tf([1.0], [1.0, 0.0])
+    q = dobkit.design_q(P, cutoff=1.0, integrators=30, relative_degree=30)
+    assert q.den.size - 1 == 59
+    with pytest.raises(dobkit.InvalidValueError, match="n_q"):
+        dobkit.design_q(P, cutoff=1.0, integrators=40, relative_degree=40)
 
 
-@given(garbage, garbage, garbage)
-def test_constructors_with_garbage(num, den, dt):
-    only_allowed(dobkit.TransferFunction, num, den, dt)
-    only_allowed(dobkit.TransferFunction, num, den)
-    only_allowed(dobkit.tf, num, den, dt=dt)
-    only_allowed(dobkit.tf, num)
-    only_allowed(dobkit.as_tf, num)
+def test_division_by_zero_is_also_a_zero_division_error():
+    assert issubclass(dobkit.DivisionByZeroError, ZeroDivisionError)
+    assert issubclass(dobkit.DivisionByZeroError, dobkit.DobkitError)
+    with pytest.raises(ZeroDivisionError):
+        dobkit.tf([1.0], [1.0, 1.0]) / dobkit.tf([0.0], [1.0])
+    assert pickle.loads(pickle.dumps(dobkit.DivisionByZeroError("x"))).args == ("x",)
 
 
-@given(garbage)
-def test_operators_and_methods_with_garbage(x):
-    for op in (
-        lambda: G + x,
-        lambda: x + G,
-        lambda: G - x,
-        lambda: x - G,
-        lambda: G * x,
-        lambda: x * G,
-        lambda: G / x,
-        lambda: x / G,
-        lambda: G**x,
-        lambda: G(x),
-        lambda: G.frequency_response(x),
-        lambda: G.minreal(x),
-        lambda: G.feedback(x),
-        lambda: G.feedback(G, x),
-        lambda: G.allclose(x),
-        lambda: G.coefficient_error(x),
-    ):
-        only_allowed(op)
+def _wrong_calls():
+    import math
+
+    import dobkit.mujoco as dm
+
+    P = dobkit.tf([1.0], [0.5, 0.0, 0.0])
+    loop = dobkit.Loop(
+        P, dob=dobkit.design_q(P, cutoff=200.0), controller=dobkit.pid(400.0, 0.0, 40.0, tau_f=1e-3)
+    )
+    t = np.linspace(0.0, 0.01, 11)
+    traj = dobkit.robots.Trajectory.sinusoid(c=(0.1, -0.2), a=0.3, w=(1.0, 2.0))
+    ctl = controllers(traj)[0]
+    D = dobkit.design_def(P, cutoff=100.0, controller=dobkit.pid(400.0, 0.0, 40.0, tau_f=1e-3))
+    family = {"plants": lambda k: dobkit.tf([1.0], [k, 0.0, 0.0]), "parameters": {"k": (0.4, 0.6)}}
+    return {
+        "saturation=''": (lambda: loop.simulate(t, saturation=""), TypeError),
+        "d=['a']": (lambda: loop.simulate(t, d=["a"]), TypeError),
+        "signals.step('s')": (lambda: sg.step("s"), TypeError),
+        "stable_cutoffs(cutoffs='x')": (lambda: dobkit.stable_cutoffs(P, [P], "x"), TypeError),
+        "equivalent_uido([1.0], P)": (lambda: dobkit.equivalent_uido([1.0], P), TypeError),
+        "from_mujoco(42)": (lambda: dm.from_mujoco(42), TypeError),
+        "run_controller(controller=None)": (
+            lambda: dm.run_controller(*dm.load(two_link()), None, t_final=1.0),
+            TypeError,
+        ),
+        "simulate_batch([None], t)": (lambda: dobkit.simulate_batch([None], t), TypeError),
+        "run_controller(t_final=nan)": (
+            lambda: dm.run_controller(*dm.load(two_link()), ctl, t_final=math.nan),
+            dobkit.InvalidValueError,
+        ),
+        "run_controller(t_final=inf)": (
+            lambda: dm.run_controller(*dm.load(two_link()), ctl, t_final=math.inf),
+            dobkit.InvalidValueError,
+        ),
+        "run_controller(t_final=-1)": (
+            lambda: dm.run_controller(*dm.load(two_link()), ctl, t_final=-1.0),
+            dobkit.InvalidValueError,
+        ),
+        "robust_stability(grid=0)": (
+            lambda: D.robust_stability(**family, grid=0),
+            dobkit.InvalidValueError,
+        ),
+        "mujoco.load(timestep=-1)": (
+            lambda: dm.load(two_link(), timestep=-1),
+            dobkit.InvalidValueError,
+        ),
+        "threads=2**64": (
+            lambda: dobkit.simulate_batch([loop], t, threads=2**64),
+            dobkit.InvalidValueError,
+        ),
+        "relative_degree=2**63": (
+            lambda: dobkit.design_q(P, cutoff=1.0, relative_degree=2**63),
+            dobkit.InvalidValueError,
+        ),
+        "allclose(rtol=nan)": (lambda: P.allclose(P, rtol=math.nan), dobkit.InvalidValueError),
+        "poles of 1/(1e-320 s + 1)": (
+            lambda: dobkit.tf([1.0], [1e-320, 1.0]).poles(),
+            dobkit.NumericalError,
+        ),
+    }
 
 
-@given(
-    st.lists(st.floats(min_value=-1e300, max_value=1e300), min_size=1, max_size=8),
-    st.lists(st.floats(min_value=-1e300, max_value=1e300), min_size=1, max_size=8),
-    st.integers(-4, 4),
-)
-def test_extreme_but_finite_coefficients(num, den, k):
-    # Finite input must never give a panic, a hang or a non-finite coefficient.
-    try:
-        H = dobkit.tf(num, den)
-    except DobkitError:
-        return
-    for op in (
-        lambda: H * H,
-        lambda: H + H,
-        lambda: H**k,
-        lambda: H.minreal(),
-        lambda: H.poles(),
-        lambda: H.zeros(),
-        lambda: H.feedback(H),
-        lambda: H.frequency_response([0.0, 1.0, 1e10]),
-        lambda: H.dcgain(),
-        lambda: H.is_stable(),
-        lambda: pickle.loads(pickle.dumps(H)),
-    ):
-        try:
-            out = op()
-        except BaseException as e:
-            assert isinstance(e, ALLOWED), f"{type(e).__name__}: {e}"
-            continue
-        if isinstance(out, dobkit.TransferFunction):
-            assert np.all(np.isfinite(out.num)) and np.all(np.isfinite(out.den))
+WRONG = _wrong_calls()
 
 
-S = dobkit.tf([1.0, 2.0], [1.0, 3.0, 5.0]).to_ss()
-
-
-@given(garbage, garbage, garbage, garbage)
-def test_state_space_constructors_with_garbage(a, b, c, d):
-    only_allowed(dobkit.StateSpace, a, b, c, d)
-    only_allowed(dobkit.ss, a, b, c, d)
-    only_allowed(dobkit.ss, a)
-    only_allowed(dobkit.place_observer, a, b, poles=c)
-    only_allowed(dobkit.place_observer, a, b, char_poly=d)
-
-
-@given(garbage, garbage)
-def test_state_space_functions_with_garbage(x, y):
-    for op in (
-        lambda: S.similarity(x),
-        lambda: S.frequency_response(x),
-        lambda: dobkit.c2d(x, 0.1),
-        lambda: dobkit.c2d(S, x),
-        lambda: dobkit.c2d(S, 0.1, method=x),
-        lambda: dobkit.c2d(S, 0.1, "tustin", prewarp=x),
-        lambda: dobkit.peak_gain(x),
-        lambda: dobkit.hinf_norm(x),
-        lambda: dobkit.tf([1.0], [1.0, 1.0]).to_ss(x),
-        lambda: dobkit.place_observer(S.A, S.C, poles=x),
-        lambda: dobkit.place_observer(S.A, x, char_poly=y),
-    ):
-        only_allowed(op)
-
-
-@given(
-    hnp.arrays(
-        np.float64,
-        st.tuples(st.integers(1, 5), st.integers(1, 5)),
-        elements=st.floats(-1e200, 1e200),
-    ),
-    st.floats(1e-9, 1e3),
-)
-def test_extreme_state_space_never_panics(a, ts):
-    n = a.shape[0]
-    A = a[:, :n] if a.shape[1] >= n else np.pad(a, ((0, 0), (0, n - a.shape[1])))
-    try:
-        sys = dobkit.ss(A, np.ones((n, 1)), np.ones((1, n)), 0.0)
-    except DobkitError:
-        return
-    for op in (
-        sys.to_tf,
-        sys.poles,
-        sys.zeros,
-        sys.char_poly,
-        sys.dcgain,
-        lambda: sys.frequency_response([0.0, 1.0, 1e6]),
-        lambda: dobkit.c2d(sys, ts),
-        lambda: dobkit.c2d(sys, ts, "tustin"),
-        lambda: dobkit.peak_gain(sys),
-        lambda: dobkit.place_observer(A, np.ones((1, n)), poles=[-1.0] * n),
-    ):
-        only_allowed(op)
+@pytest.mark.parametrize("name", WRONG)
+def test_wrong_input_gets_the_right_error(name):
+    call, exc = WRONG[name]
+    with pytest.raises(exc) as info:
+        call()
+    assert type(info.value) is not ValueError  # a dobkit error or TypeError, never bare

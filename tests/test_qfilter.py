@@ -174,3 +174,22 @@ def test_explicit_denominator_prototype():
             integrators=2,
             prototype=dobkit.tf([1.0], [1.0, -1.0, 2.0, 1.0]),
         )
+
+
+def test_rounding_level_leading_coefficient_is_refused_naming_it():
+    # 1/(2 s^2) after a state-space round trip with slycot: (5.6e-17 s + 0.5)/s^2
+    P = dobkit.tf([5.6e-17, 0.5], [1.0, 0.0, 0.0])
+    with pytest.raises(dobkit.InvalidValueError, match=r"5\.6e-17.*tol="):
+        dobkit.design_q(P, cutoff=1e3, integrators=2)
+    with pytest.raises(dobkit.InvalidValueError, match=r"5\.6e-17"):
+        dobkit.Uido(P, cutoff=1e3)
+    stripped = dobkit.tf(P, tol=1e-12)
+    assert list(stripped.num) == [0.5] and stripped.relative_degree == 2
+    q = dobkit.design_q(stripped, cutoff=1e3, integrators=2)
+    assert q.relative_degree == 2
+    # a genuine small coefficient is not rounding: a zero at 1e5 rad/s stays
+    g = dobkit.tf([1e-5, 1.0], [1.0, 0.0, 0.0])
+    assert dobkit.tf(g, tol=1e-12).num.size == 2
+    assert dobkit.design_q(g, cutoff=10.0).relative_degree == 1
+    with pytest.raises(dobkit.InvalidValueError, match="tol"):
+        dobkit.tf(P, tol=0.5)

@@ -10,6 +10,8 @@ import sympy as sp
 import dobkit
 from dobkit.report import SECTIONS, TAUS
 
+from helpers import run_isolated
+
 s, tau, m = sp.symbols("s tau m", positive=True)
 
 
@@ -77,3 +79,23 @@ def test_command_line(report):
     n = len(SECTIONS)
     assert [line.split("]")[0] for line in lines] == [f"[{i}/{n}" for i in range(1, n + 1)]
     assert "Monte Carlo batches" in proc.stderr
+
+
+def test_report_leaves_the_callers_backend_and_figures_alone(tmp_path):
+    proc = run_isolated(
+        f"""
+        import matplotlib
+        matplotlib.use("svg")
+        import matplotlib.pyplot as plt
+        mine = plt.figure()
+        from dobkit import report
+        report.feedback_form_section(__import__("pathlib").Path({str(tmp_path)!r}))
+        report.time_domain_section(__import__("pathlib").Path({str(tmp_path)!r}))
+        assert matplotlib.get_backend().lower() == "svg", matplotlib.get_backend()
+        assert plt.fignum_exists(mine.number)
+        assert plt.get_fignums() == [mine.number], plt.get_fignums()
+        print("ok")
+    """,
+        timeout=300.0,
+    )
+    assert proc.returncode == 0 and "ok" in proc.stdout, proc.stderr[-2000:]

@@ -12,7 +12,7 @@ import dobkit
 from dobkit.mujoco import load, to_mjcf
 from dobkit.robots import TwoLinkArm
 
-from helpers import dob_shadowed_by_passivity
+from helpers import controllers, dob_shadowed_by_passivity, planar_chain
 
 ARM = TwoLinkArm(m=(1.3, 0.8), l=(0.6, 0.45), lc=(0.3, 0.2), inertia=(0.04, 0.02))
 
@@ -152,3 +152,18 @@ def test_two_link_mjcf_keeps_its_names():
     mj_model, _ = load(TRUE, timestep=1e-3)
     assert [mj_model.joint(i).name for i in range(2)] == ["j1", "j2"]
     assert [mj_model.body(i).name for i in (1, 2)] == ["link1", "link2"]
+
+
+def test_nonfinite_robot_inputs_and_results_are_refused():
+    R = dobkit.robots
+    with pytest.raises(dobkit.InvalidValueError, match="overflow"):
+        R.Trajectory.sinusoid(c=0.0, a=1.0, w=1e200)
+    traj = R.Trajectory.sinusoid(c=(0.1, -0.2), a=0.3, w=(1.0, 2.0))
+    ctl = controllers(traj)[0]
+    with pytest.raises(dobkit.InvalidValueError):
+        ctl.step(np.inf, [0.0, 0.0], [0.0, 0.0])
+    with pytest.raises(dobkit.InvalidValueError):
+        ctl.step(0.0, [np.nan, 0.0], [0.0, 0.0])
+    chain = planar_chain()
+    with pytest.raises(dobkit.NumericalError, match="overflow"):
+        chain.bias([0.0, 0.0], [1e300, 0.0])

@@ -509,8 +509,9 @@ def test_simulate_with_garbage(h, n, level, ts, sat, coulomb, smoothing, method,
         res = loop.simulate(t, r=level, d=d, Ts=ts, saturation=sat, method=method,
                             substeps=substeps)  # fmt: skip
     except (dobkit.DobkitError, TypeError):
-        return
-    assert np.all(np.isfinite(res.y))
+        pass  # refused with a typed error: the answer to this input
+    else:
+        assert np.all(np.isfinite(res.y))
 
 
 def test_signal_returns_recorded_and_refuses_the_rest():
@@ -529,3 +530,25 @@ def test_internal_spec_keywords_are_refused():
         dobkit.Loop(P, dob=q_filter(), controller=C).simulate(
             np.linspace(0.0, 0.01, 11), friction=(1.0, 0.0, None)
         )
+
+
+def test_signal_and_arrays_do_not_mix_silently():
+    sig = sg.step(1.0)
+    with pytest.raises(TypeError):
+        sig + np.zeros(3)
+    with pytest.raises(TypeError):
+        np.zeros(3) + sig
+    assert sum([sig, sg.ramp(1.0)])(np.array([1.0]))[0] == 2.0
+
+
+def test_plot_draws_what_was_recorded():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    P = dobkit.tf([1.0], [1.0, 0.0])
+    loop = dobkit.Loop(P, dob=dobkit.design_q(P, cutoff=50.0), controller=dobkit.tf([20.0], [1.0]))
+    res = loop.simulate(np.linspace(0, 0.1, 101), r=1.0, signals=("e",))
+    fig = res.plot()
+    assert [a.get_ylabel() for a in fig.axes] == ["e"]
+    with pytest.raises(dobkit.InvalidValueError, match="not recorded"):
+        res.plot(signals=("y",))

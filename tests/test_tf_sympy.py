@@ -1,7 +1,7 @@
 """Transfer-function algebra against sympy, exactly, on small-integer polynomials."""
 
 import sympy as sp
-from hypothesis import given
+from hypothesis import assume, given
 from hypothesis import strategies as st
 
 import dobkit
@@ -45,8 +45,8 @@ def test_feedback_matches_sympy(a, b, sign):
     sa = sympy_poly(a[0]) / sympy_poly(a[1])
     sb = sympy_poly(b[0]) / sympy_poly(b[1])
     expected = sa / (1 - sp.Integer(int(sign)) * sa * sb)
-    if same(1 - sp.Integer(int(sign)) * sa * sb, sp.Integer(0)):
-        return  # algebraic loop: covered by the error tests
+    # an algebraic loop is the error tests' case
+    assume(not same(1 - sp.Integer(int(sign)) * sa * sb, sp.Integer(0)))
     assert same(to_sympy(A.feedback(B, sign=sign)), expected)
 
 
@@ -54,8 +54,7 @@ def test_feedback_matches_sympy(a, b, sign):
 def test_integer_powers_match_sympy(a, k):
     A = dobkit.tf(*a)
     sa = sympy_poly(a[0]) / sympy_poly(a[1])
-    if k < 0 and not any(a[0]):
-        return
+    assume(k >= 0 or any(a[0]))  # 1/0: the error tests
     assert same(to_sympy(A**k), sa**k)
 
 
@@ -68,8 +67,7 @@ def test_integer_powers_match_sympy(a, k):
 def test_minreal_cancels_the_common_factor_exactly(f, n, d, k):
     # N F s^k / (D F s^k): minreal must return N/D (up to normalisation) when N, D coprime.
     N, D, F = sympy_poly(n), sympy_poly(d), sympy_poly(f)
-    if sp.degree(sp.gcd(N, D), s_sym) > 0 or sp.degree(F, s_sym) == 0:
-        return
+    assume(sp.degree(sp.gcd(N, D), s_sym) == 0 and sp.degree(F, s_sym) > 0)
     num = sp.Poly(sp.expand(N * F * s_sym**k), s_sym).all_coeffs()
     den = sp.Poly(sp.expand(D * F * s_sym**k), s_sym).all_coeffs()
     G = dobkit.tf([float(c) for c in num], [float(c) for c in den]).minreal()

@@ -251,3 +251,11 @@ def test_zeros_of_h_yd_and_pickling():
     np.testing.assert_array_equal(V.L, U.L)
     W = pickle.loads(pickle.dumps(dobkit.Uido(P, integrators=1, poles=[-3.0, -4.0, -5.0])))
     assert W.Q.coefficient_error(dobkit.Uido(P, integrators=1, poles=[-3.0, -4.0, -5.0]).Q) == 0
+
+
+def test_equivalent_uido_of_a_binomial_uido_round_trips():
+    P = dobkit.tf([1.0], [2.0, 0.0, 0.0])
+    for k in (1, 2, 3):
+        U = dobkit.Uido(P, integrators=k, cutoff=300.0)
+        back = dobkit.equivalent_uido(U.to_def(), P)
+        np.testing.assert_allclose(back.L, U.L, rtol=1e-9)

@@ -10,7 +10,8 @@ or two arguments of a valid call (so the garbage reaches deep into the function)
 every argument.
 
 Bounded in CI: ``DOBKIT_GARBAGE_EXAMPLES`` examples per target (default 25); a long campaign
-is ``DOBKIT_GARBAGE_EXAMPLES=2000 DOBKIT_GARBAGE_SEED=1 pytest tests/test_garbage.py``.
+is ``DOBKIT_GARBAGE_EXAMPLES=2000 DOBKIT_GARBAGE_SEED=1 pytest tests/test_bad_input.py``. The
+last part drives transfer functions and state space with hypothesis junk in-process.
 """
 
 from __future__ import annotations
@@ -22,17 +23,19 @@ import resource
 import signal
 import sys
 
-import control  # noqa: F401 - imported once here, not in every forked child
+import control as ct  # imported once here, not in every forked child
 import matplotlib
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, seed, settings
 from hypothesis import strategies as st
+from hypothesis.extra import numpy as hnp
 
 import dobkit
 import dobkit.mujoco as dm
 from dobkit import robots as R
 from dobkit import signals as sg
+from dobkit.exceptions import DobkitError
 
 from helpers import planar_chain
 
@@ -409,3 +412,176 @@ def test_garbage_never_escapes_as_anything_but_a_dobkit_error_or_type_error(name
     sys.stdout.flush()
     run()
     assert not failures, "\n".join(failures[:5])
+
+
+# --- in-process: transfer functions and state space with hypothesis junk --------------------
+# Faster than the campaign's children, so many more examples per run; a panic here would end
+# the run (the campaign above is the net for those).
+
+G1 = dobkit.tf([1.0], [1.0, 1.0])
+
+scalars = st.one_of(
+    st.none(),
+    st.booleans(),
+    st.integers(min_value=-(10**30), max_value=10**30),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.complex_numbers(allow_nan=True, allow_infinity=True),
+    st.text(max_size=5),
+    st.binary(max_size=5),
+)
+
+
+arrays = hnp.arrays(
+    dtype=st.sampled_from([np.float64, np.int64, np.complex128, np.bool_, np.float32, np.uint8]),
+    shape=hnp.array_shapes(min_dims=0, max_dims=3, min_side=0, max_side=4),
+)
+
+
+junk = st.one_of(
+    scalars,
+    arrays,
+    st.lists(scalars, max_size=5),
+    st.lists(st.lists(st.floats(), max_size=3), max_size=3),
+    st.dictionaries(st.text(max_size=2), scalars, max_size=2),
+    st.tuples(scalars, scalars),
+    st.just(G1),
+    st.just(ct.tf([1.0], [1.0, 2.0])),
+    st.just(object()),
+)
+
+
+ALLOWED = (DobkitError, TypeError)
+
+
+def only_allowed(fn, *args, **kwargs):
+    try:
+        fn(*args, **kwargs)
+    except BaseException as e:
+        assert isinstance(e, ALLOWED), f"{type(e).__module__}.{type(e).__name__}: {e}"
+
+
+@given(junk, junk, junk)
+def test_constructors_with_garbage(num, den, dt):
+    only_allowed(dobkit.TransferFunction, num, den, dt)
+    only_allowed(dobkit.TransferFunction, num, den)
+    only_allowed(dobkit.tf, num, den, dt=dt)
+    only_allowed(dobkit.tf, num)
+    only_allowed(dobkit.as_tf, num)
+
+
+@given(junk)
+def test_operators_and_methods_with_garbage(x):
+    for op in (
+        lambda: G1 + x,
+        lambda: x + G1,
+        lambda: G1 - x,
+        lambda: x - G1,
+        lambda: G1 * x,
+        lambda: x * G1,
+        lambda: G1 / x,
+        lambda: x / G1,
+        lambda: G1**x,
+        lambda: G1(x),
+        lambda: G1.frequency_response(x),
+        lambda: G1.minreal(x),
+        lambda: G1.feedback(x),
+        lambda: G1.feedback(G1, x),
+        lambda: G1.allclose(x),
+        lambda: G1.coefficient_error(x),
+    ):
+        only_allowed(op)
+
+
+@given(
+    st.lists(st.floats(min_value=-1e300, max_value=1e300), min_size=1, max_size=8),
+    st.lists(st.floats(min_value=-1e300, max_value=1e300), min_size=1, max_size=8),
+    st.integers(-4, 4),
+)
+def test_extreme_but_finite_coefficients(num, den, k):
+    # Finite input must never give a panic, a hang or a non-finite coefficient.
+    try:
+        H = dobkit.tf(num, den)
+    except DobkitError:
+        pass  # refused with a typed error: the answer to this input
+    else:
+        for op in (
+            lambda: H * H,
+            lambda: H + H,
+            lambda: H**k,
+            lambda: H.minreal(),
+            lambda: H.poles(),
+            lambda: H.zeros(),
+            lambda: H.feedback(H),
+            lambda: H.frequency_response([0.0, 1.0, 1e10]),
+            lambda: H.dcgain(),
+            lambda: H.is_stable(),
+            lambda: pickle.loads(pickle.dumps(H)),
+        ):
+            try:
+                out = op()
+            except BaseException as e:
+                assert isinstance(e, ALLOWED), f"{type(e).__name__}: {e}"
+                continue
+            if isinstance(out, dobkit.TransferFunction):
+                assert np.all(np.isfinite(out.num)) and np.all(np.isfinite(out.den))
+
+
+S = dobkit.tf([1.0, 2.0], [1.0, 3.0, 5.0]).to_ss()
+
+
+@given(junk, junk, junk, junk)
+def test_state_space_constructors_with_garbage(a, b, c, d):
+    only_allowed(dobkit.StateSpace, a, b, c, d)
+    only_allowed(dobkit.ss, a, b, c, d)
+    only_allowed(dobkit.ss, a)
+    only_allowed(dobkit.place_observer, a, b, poles=c)
+    only_allowed(dobkit.place_observer, a, b, char_poly=d)
+
+
+@given(junk, junk)
+def test_state_space_functions_with_garbage(x, y):
+    for op in (
+        lambda: S.similarity(x),
+        lambda: S.frequency_response(x),
+        lambda: dobkit.c2d(x, 0.1),
+        lambda: dobkit.c2d(S, x),
+        lambda: dobkit.c2d(S, 0.1, method=x),
+        lambda: dobkit.c2d(S, 0.1, "tustin", prewarp=x),
+        lambda: dobkit.peak_gain(x),
+        lambda: dobkit.hinf_norm(x),
+        lambda: dobkit.tf([1.0], [1.0, 1.0]).to_ss(x),
+        lambda: dobkit.place_observer(S.A, S.C, poles=x),
+        lambda: dobkit.place_observer(S.A, x, char_poly=y),
+    ):
+        only_allowed(op)
+
+
+@given(
+    hnp.arrays(
+        np.float64,
+        st.tuples(st.integers(1, 5), st.integers(1, 5)),
+        elements=st.floats(-1e200, 1e200),
+    ),
+    st.floats(1e-9, 1e3),
+)
+def test_extreme_state_space_never_panics(a, ts):
+    n = a.shape[0]
+    A = a[:, :n] if a.shape[1] >= n else np.pad(a, ((0, 0), (0, n - a.shape[1])))
+    try:
+        sys = dobkit.ss(A, np.ones((n, 1)), np.ones((1, n)), 0.0)
+    except DobkitError:
+        pass  # refused with a typed error: the answer to this input
+    else:
+        for op in (
+            sys.to_tf,
+            sys.poles,
+            sys.zeros,
+            sys.char_poly,
+            sys.dcgain,
+            lambda: sys.frequency_response([0.0, 1.0, 1e6]),
+            lambda: dobkit.c2d(sys, ts),
+            lambda: dobkit.c2d(sys, ts, "tustin"),
+            lambda: dobkit.peak_gain(sys),
+            lambda: dobkit.place_observer(A, np.ones((1, n)), poles=[-1.0] * n),
+        ):
+            only_allowed(op)
