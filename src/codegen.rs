@@ -161,10 +161,10 @@ impl DobFilter {
                 "code for the drive needs a discrete Q: design_q on a discrete nominal, or c2d(q, Ts)".into(),
             ));
         };
-        if q.rel_degree() < 1 {
+        if q.relative_degree() < 1 {
             return Err(Error::InvalidValue(format!(
                 "rho_q = {} in z: Q has a direct feedthrough, so d_hat[k] would need u[k], which the drive computes from d_hat[k]; design with rho_q >= 1 (c2d(q, Ts, 'zoh'), or design_q on the ZOH nominal)",
-                q.rel_degree()
+                q.relative_degree()
             )));
         }
         // Q (P_n z^-d)^-1: with a computation delay the design nominal includes z^-d, and

@@ -342,10 +342,10 @@ pub fn is_internally_stable(l: &LoopTfs) -> Result<bool> {
 pub fn feedback_form(q: &QFilter) -> Result<(TransferFunction, TransferFunction)> {
     let (ns, dn) = q.design_plant();
     let rho_p = dn.degree() - ns.degree() - q.nu_poly().degree();
-    if q.rel_degree() != rho_p {
+    if q.relative_degree() != rho_p {
         return Err(Error::InvalidValue(format!(
             "the feedback form of Fig. 4 needs rho_q = rho_p (section 2.5); this Q has rho_q = {} and the plant rho_p = {rho_p}",
-            q.rel_degree()
+            q.relative_degree()
         )));
     }
     // K = (1 - Q)^-1 Q P_n^-1 = (A / G) / ((G - B) / G) = A / (G - B): R D_n / ((F - N_u R) N_s)
@@ -372,7 +372,7 @@ mod tests {
         QSpec {
             cutoff: Some(w),
             integrators: n_i,
-            rel_degree: None,
+            relative_degree: None,
             prototype: proto,
             unstable_zeros: UnstableZeros::Auto,
             delay: 0,
@@ -431,7 +431,7 @@ mod tests {
     #[test]
     fn rho_mismatch_for_feedback_form() {
         let mut s = spec(10.0, 1, Prototype::Binomial);
-        s.rel_degree = Some(2);
+        s.relative_degree = Some(2);
         let q = design_q(&tf(&[1.0], &[0.0, 1.0]), &s).unwrap();
         assert!(matches!(feedback_form(&q), Err(Error::InvalidValue(_))));
     }

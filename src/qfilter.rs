@@ -62,7 +62,7 @@ pub struct QSpec {
     /// Number of integrators `n_i` of `1/(1 - Q)` (eq. 19), >= 1.
     pub integrators: usize,
     /// Relative degree `rho_q`; `None` means `rho_p`.
-    pub rel_degree: Option<usize>,
+    pub relative_degree: Option<usize>,
     /// Pole prototype.
     pub prototype: Prototype,
     /// The `N_u` selection.
@@ -76,7 +76,7 @@ impl Default for QSpec {
         Self {
             cutoff: None,
             integrators: 1,
-            rel_degree: None,
+            relative_degree: None,
             prototype: Prototype::Binomial,
             unstable_zeros: UnstableZeros::Auto,
             delay: 0,
@@ -166,7 +166,7 @@ impl Domain {
 pub struct QFilter {
     tf: TransferFunction,
     order: usize,
-    rel_degree: usize,
+    relative_degree: usize,
     integrators: usize,
     // In the design variable (s or delta), as designed.
     poles: Vec<Complex64>,
@@ -355,8 +355,8 @@ pub fn design_q(plant: &TransferFunction, spec: &QSpec) -> Result<QFilter> {
         Domain::S => plant.den().clone(),
     };
     let rho_p = plant_den.degree() - plant.num().degree();
-    let rho_q = spec.rel_degree.unwrap_or(rho_p);
-    crate::error::check_order("rel_degree", rho_q as i64)?;
+    let rho_q = spec.relative_degree.unwrap_or(rho_p);
+    crate::error::check_order("relative_degree", rho_q as i64)?;
     crate::error::check_order("integrators", spec.integrators as i64)?;
     if rho_q < rho_p {
         let why = if domain == Domain::S {
@@ -524,7 +524,7 @@ pub fn design_q(plant: &TransferFunction, spec: &QSpec) -> Result<QFilter> {
     Ok(QFilter {
         tf,
         order: n_q,
-        rel_degree: rho_q,
+        relative_degree: rho_q,
         integrators: n_i,
         poles,
         n_u: n_u_poly,
@@ -582,7 +582,7 @@ impl QFilter {
                     &QSpec {
                         cutoff: None,
                         integrators: self.integrators,
-                        rel_degree: Some(rho_q),
+                        relative_degree: Some(rho_q),
                         prototype: Prototype::Poles(self.poles.clone()),
                         unstable_zeros: UnstableZeros::Auto,
                         delay: 0,
@@ -600,7 +600,7 @@ impl QFilter {
                 let (a, b) = (c * ts / 2.0, ts / 2.0);
                 let map = |p: &Poly, k: usize| bilinear_sub(p, k, a, b);
                 let (n_q, n_i, n_u) = (self.order, self.integrators, self.n_u.degree());
-                let rho_q = self.rel_degree;
+                let rho_q = self.relative_degree;
                 let f = map(self.tf.den(), n_q)?;
                 let n_u_poly = map(&self.n_u, n_u)?;
                 // R (1 + b delta)^rho_q: its coefficients above n_i - 1 complete eq. (21)'s R
@@ -628,7 +628,7 @@ impl QFilter {
                 Ok(QFilter {
                     tf: domain.tf(qnum, f)?,
                     order: n_q,
-                    rel_degree: 0,
+                    relative_degree: 0,
                     integrators: n_i,
                     poles: self.poles.iter().map(|&p| p / (a - b * p)).collect(),
                     n_u: n_u_poly,
@@ -679,8 +679,8 @@ impl QFilter {
         self.order
     }
     /// `rho_q`.
-    pub fn rel_degree(&self) -> usize {
-        self.rel_degree
+    pub fn relative_degree(&self) -> usize {
+        self.relative_degree
     }
     /// `n_i`.
     pub fn integrators(&self) -> usize {
@@ -843,7 +843,7 @@ mod tests {
         QSpec {
             cutoff: Some(cutoff),
             integrators: n_i,
-            rel_degree: None,
+            relative_degree: None,
             prototype: Prototype::Binomial,
             unstable_zeros: UnstableZeros::Auto,
             delay: 0,
@@ -896,7 +896,7 @@ mod tests {
     fn bad_designs() {
         let p = tf(&[1.0], &[0.0, 0.0, 1.0]);
         let mut s = spec(10.0, 1);
-        s.rel_degree = Some(1);
+        s.relative_degree = Some(1);
         assert!(matches!(design_q(&p, &s), Err(Error::InvalidValue(_))));
         for w in [0.0, -1.0, f64::NAN] {
             assert!(design_q(&p, &spec(w, 1)).is_err());
@@ -969,7 +969,7 @@ mod tests {
                 for w in [1e1, 1e3, 1e5] {
                     let q = design_q(p, &spec(w, n_i)).unwrap();
                     assert_eq!(q.n_u(), n_u);
-                    assert_eq!(q.rel_degree(), 1, "rho_q in z is the ZOH nominal's");
+                    assert_eq!(q.relative_degree(), 1, "rho_q in z is the ZOH nominal's");
                     assert_eq!(q.order(), n_i + 1 + n_u - 1);
                     assert_eq!(q.tf().dcgain(), 1.0);
                     assert_eq!(q.one_minus().unwrap().zeros_at_dc(), n_i as i64);
@@ -1000,13 +1000,13 @@ mod tests {
         let mut s = spec(100.0, 2);
         s.delay = 2;
         let q = design_q(&p, &s).unwrap();
-        assert_eq!(q.rel_degree(), 3);
+        assert_eq!(q.relative_degree(), 3);
         assert_eq!(q.order(), 2 + 3 - 1);
         let qp = q.q_pn_inv(&p).unwrap();
         assert!(qp.is_proper() && qp.is_stable().unwrap());
         assert_eq!(q.nominal().unwrap().relative_degree(), Some(3));
         // rho_q below the delayed nominal's
-        s.rel_degree = Some(2);
+        s.relative_degree = Some(2);
         assert!(matches!(design_q(&p, &s), Err(Error::InvalidValue(_))));
         // delay on a continuous plant
         let mut c = spec(1.0, 1);

@@ -323,7 +323,7 @@ impl Uido {
         let spec = QSpec {
             cutoff: None,
             integrators: k,
-            rel_degree: Some(self.d.degree() - self.n.degree() + 1),
+            relative_degree: Some(self.d.degree() - self.n.degree() + 1),
             prototype: Prototype::Poles(self.poles()?),
             unstable_zeros: UnstableZeros::Given(zeros),
             delay: 0,
@@ -348,10 +348,10 @@ impl Uido {
         }
         let (n_n, n_p) = (plant.num().degree(), plant.den().degree());
         let rho_p = n_p.saturating_sub(n_n);
-        if q.rel_degree() != rho_p + 1 {
+        if q.relative_degree() != rho_p + 1 {
             return Err(Error::InvalidValue(format!(
                 "no equivalent UIDO: rho_q = {}, but a UIDO always has rho_q = rho_p + 1 = {} (section 3.4.1)",
-                q.rel_degree(),
+                q.relative_degree(),
                 rho_p + 1
             )));
         }
@@ -482,7 +482,7 @@ mod tests {
                 panic!("1/s is a DEF with an eq. (21) filter")
             };
             assert_eq!(
-                (q.n_u(), q.rel_degree(), q.order(), q.integrators()),
+                (q.n_u(), q.relative_degree(), q.order(), q.integrators()),
                 (1, 3, 4, 1)
             );
             assert!(q.tf().coefficient_error(&u.q().unwrap()).unwrap() < 1e-12);
@@ -513,10 +513,10 @@ mod tests {
         };
         let u = uido_with_poles(&p, &sin, &poles).unwrap();
         assert!(matches!(u.to_def().unwrap(), Def::Filter(_)));
-        let spec = |rel_degree, unstable_zeros| QSpec {
+        let spec = |relative_degree, unstable_zeros| QSpec {
             cutoff: Some(40.0),
             integrators: 1,
-            rel_degree,
+            relative_degree,
             prototype: Prototype::Binomial,
             unstable_zeros,
             delay: 0,

@@ -22,10 +22,10 @@ def butterworth_den(tau: float, n: int) -> np.ndarray:
     return asc * tau ** np.arange(n + 1)
 
 
-def eq18(den_asc: np.ndarray, rel_degree: int) -> tuple[np.ndarray, np.ndarray]:
+def eq18(den_asc: np.ndarray, relative_degree: int) -> tuple[np.ndarray, np.ndarray]:
     """(num, den) descending of eq. (18): numerator = the lowest n_q - rho_q + 1 terms of den."""
     n = den_asc.size - 1
-    num_asc = den_asc[: n - rel_degree + 1]
+    num_asc = den_asc[: n - relative_degree + 1]
     return num_asc[::-1].copy(), den_asc[::-1].copy()
 
 

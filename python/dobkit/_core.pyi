@@ -1220,7 +1220,7 @@ def _design_q(
     plant: SystemLike,
     cutoff: float | None,
     integrators: int,
-    rel_degree: int | None,
+    relative_degree: int | None,
     prototype: Any,
     unstable_zeros: Any,
     delay: int,
@@ -1364,7 +1364,7 @@ class Uido:
     >>> P_n = dobkit.tf([1], [2.0, 0, 0])
     >>> U = dobkit.Uido(P_n, integrators=2, cutoff=100.0)
     >>> U
-    Uido(n_p=2, k=2, poles=4)
+    Uido(n_p=2, integrators=2, order=4)
     >>> U.L.ravel()
     array([6.e+04, 4.e+02, 2.e+08, 8.e+06])
 
@@ -1486,7 +1486,7 @@ class Uido:
         >>> Q = dobkit.design_q(P_n, integrators=2, cutoff=100.0, relative_degree=3)
         >>> U = dobkit.Uido.from_def(Q, P_n)
         >>> U
-        Uido(n_p=2, k=2, poles=4)
+        Uido(n_p=2, integrators=2, order=4)
         >>> U.Q.allclose(Q)  # the UIDO's Q is the DEF's (eqs. 59-61)
         True
 

@@ -75,7 +75,7 @@ pub struct OptimalSpec {
     /// `n_i` (eq. 19), >= 1.
     pub integrators: usize,
     /// `rho_q`; `None` means `rho_p`.
-    pub rel_degree: Option<usize>,
+    pub relative_degree: Option<usize>,
     /// `n_q`; `None` means eq. (22)'s `n_i + rho_q + n_u - 1` (the only order built).
     pub order: Option<usize>,
     /// The `N_u` selection.
@@ -96,7 +96,7 @@ impl Default for OptimalSpec {
     fn default() -> Self {
         Self {
             integrators: 1,
-            rel_degree: None,
+            relative_degree: None,
             order: None,
             unstable_zeros: UnstableZeros::Auto,
             delay: 0,
@@ -248,7 +248,7 @@ impl Structure {
         }
         let rho_p = d.degree() - nu.degree() - ns.degree();
         let noise_at_inf =
-            (base.dt().is_none() && base.rel_degree() == rho_p).then(|| d.leading() / ns.leading());
+            (base.dt().is_none() && base.relative_degree() == rho_p).then(|| d.leading() / ns.leading());
         Ok(Self {
             dt: base.dt(),
             base,
@@ -583,20 +583,20 @@ impl<'a> Problem<'a> {
                      {}; optimal_q chooses the poles of that structure (higher orders with free \
                      numerator coefficients are not built)",
                     base.integrators(),
-                    base.rel_degree(),
+                    base.relative_degree(),
                     base.n_u(),
                     base.order()
                 )));
             }
         }
-        if plant.dt().is_none() && base.rel_degree() == 0 {
+        if plant.dt().is_none() && base.relative_degree() == 0 {
             return Err(Error::InvalidValue(
                 "optimal_q needs rho_q >= 1 in continuous time (a biproper Q has |Q(j inf)| != \
-                 0, which would decide the peaks); pass rel_degree >= 1"
+                 0, which would decide the peaks); pass relative_degree >= 1"
                     .into(),
             ));
         }
-        infeasible_by_closed_form(req, plant.dt().is_some(), base.rel_degree())?;
+        infeasible_by_closed_form(req, plant.dt().is_some(), base.relative_degree())?;
         let st = Structure::new(base, w0)?;
 
         let mut groups = Vec::new();
@@ -1213,7 +1213,7 @@ fn prototype_spec(spec: &OptimalSpec, cutoff: f64, prototype: Prototype) -> QSpe
     QSpec {
         cutoff: Some(cutoff),
         integrators: spec.integrators,
-        rel_degree: spec.rel_degree,
+        relative_degree: spec.relative_degree,
         prototype,
         unstable_zeros: spec.unstable_zeros.clone(),
         delay: spec.delay,

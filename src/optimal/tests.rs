@@ -123,7 +123,7 @@ fn results_keep_the_structure_and_the_certificate_is_exact() {
         let om = q.one_minus().unwrap();
         assert!(om.num().coeffs()[..n_i].iter().all(|&c| c == 0.0));
         assert_eq!(q.integrators(), n_i);
-        assert_eq!(q.order(), n_i + q.rel_degree() + q.n_u() - 1); // eq. (22)
+        assert_eq!(q.order(), n_i + q.relative_degree() + q.n_u() - 1); // eq. (22)
                                                                    // the design block Q P_n^-1 is proper and stable
         let block = q.design_block().unwrap();
         assert!(block.is_proper() && block.is_stable().unwrap());

@@ -65,7 +65,7 @@ fn wrap_optimal<'py>(
         [
             Bound::new(py, PyTransferFunction::wrap(plant))?.into_any(),
             spec.integrators.into_pyobject(py)?.into_any(),
-            spec.rel_degree.into_pyobject(py)?.into_any(),
+            spec.relative_degree.into_pyobject(py)?.into_any(),
             unstable_zeros,
             spec.delay.into_pyobject(py)?.into_any(),
             PyArray1::from_vec(py, q.tf().den().coeffs().to_vec()).into_any(),
@@ -159,7 +159,7 @@ pub(crate) fn optimal_q<'py>(
     };
     let spec = OptimalSpec {
         integrators: qs.integrators,
-        rel_degree: qs.rel_degree,
+        relative_degree: qs.relative_degree,
         order,
         unstable_zeros: qs.unstable_zeros.clone(),
         delay: qs.delay,

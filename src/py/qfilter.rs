@@ -173,7 +173,7 @@ impl PyQFilter {
         format!(
             "QFilter(order={}, relative_degree={}, integrators={}, n_u={}, prototype={:?}, cutoff={cutoff})",
             self.inner.order(),
-            self.inner.rel_degree(),
+            self.inner.relative_degree(),
             self.inner.integrators(),
             self.inner.n_u(),
             self.prototype,
@@ -232,14 +232,14 @@ fn parse_unstable(obj: &Bound<'_, PyAny>) -> PyResult<UnstableZeros> {
 pub(crate) fn spec_args(
     cutoff: Option<f64>,
     integrators: &Bound<'_, PyAny>,
-    rel_degree: Option<&Bound<'_, PyAny>>,
+    relative_degree: Option<&Bound<'_, PyAny>>,
     prototype: &Bound<'_, PyAny>,
     unstable_zeros: &Bound<'_, PyAny>,
     delay: &Bound<'_, PyAny>,
     z_poles: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<(QSpec, String)> {
     let integrators = order_arg(integrators, "integrators")?;
-    let rel_degree = rel_degree
+    let relative_degree = relative_degree
         .map(|r| order_arg(r, "relative_degree"))
         .transpose()?;
     let (proto, name) = match z_poles {
@@ -261,7 +261,7 @@ pub(crate) fn spec_args(
     let spec = QSpec {
         cutoff,
         integrators,
-        rel_degree,
+        relative_degree,
         prototype: proto,
         unstable_zeros: parse_unstable(unstable_zeros)?,
         delay: order_arg(delay, "delay")?,
@@ -277,7 +277,7 @@ pub(crate) fn design_q_positional<'py>(
     plant: &Bound<'py, PyAny>,
     cutoff: Option<f64>,
     integrators: &Bound<'py, PyAny>,
-    rel_degree: Option<&Bound<'py, PyAny>>,
+    relative_degree: Option<&Bound<'py, PyAny>>,
     prototype: &Bound<'py, PyAny>,
     unstable_zeros: &Bound<'py, PyAny>,
     delay: &Bound<'py, PyAny>,
@@ -288,7 +288,7 @@ pub(crate) fn design_q_positional<'py>(
     let (spec, name) = spec_args(
         cutoff,
         integrators,
-        rel_degree,
+        relative_degree,
         prototype,
         unstable_zeros,
         delay,
@@ -333,7 +333,7 @@ pub(crate) fn wrap_design<'py>(
             Bound::new(py, PyTransferFunction::wrap(plant))?.into_any(),
             spec.cutoff.into_pyobject(py)?.into_any(),
             spec.integrators.into_pyobject(py)?.into_any(),
-            spec.rel_degree.into_pyobject(py)?.into_any(),
+            spec.relative_degree.into_pyobject(py)?.into_any(),
             prototype,
             unstable_zeros,
             spec.delay.into_pyobject(py)?.into_any(),

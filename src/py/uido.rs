@@ -59,7 +59,7 @@ use crate::uido::{self, Def, Uido, UidoPoles};
 /// >>> P_n = dobkit.tf([1], [2.0, 0, 0])
 /// >>> U = dobkit.Uido(P_n, integrators=2, cutoff=100.0)
 /// >>> U
-/// Uido(n_p=2, k=2, poles=4)
+/// Uido(n_p=2, integrators=2, order=4)
 /// >>> U.L.ravel()
 /// array([6.e+04, 4.e+02, 2.e+08, 8.e+06])
 ///
@@ -335,7 +335,7 @@ impl PyUido {
     /// >>> Q = dobkit.design_q(P_n, integrators=2, cutoff=100.0, relative_degree=3)
     /// >>> U = dobkit.Uido.from_def(Q, P_n)
     /// >>> U
-    /// Uido(n_p=2, k=2, poles=4)
+    /// Uido(n_p=2, integrators=2, order=4)
     /// >>> U.Q.allclose(Q)  # the UIDO's Q is the DEF's (eqs. 59-61)
     /// True
     ///
@@ -402,11 +402,19 @@ impl PyUido {
         ))
     }
 
+    /// The arguments' names: `integrators=k` for the generator `1/s^k`, any other generator
+    /// by its coefficients; `order` is the observer's (`n_p + k`), a count, not its poles.
     fn __repr__(&self) -> String {
+        let g = self.inner.polys().2;
+        let k = g.degree();
+        let generator = if g.coeffs()[..k].iter().all(|c| *c == 0.0) {
+            format!("integrators={k}")
+        } else {
+            format!("generator={:?}", g.to_descending())
+        };
         format!(
-            "Uido(n_p={}, k={}, poles={})",
+            "Uido(n_p={}, {generator}, order={})",
             self.inner.plant.n_states(),
-            self.inner.polys().2.degree(),
             self.inner.a.nrows()
         )
     }

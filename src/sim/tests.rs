@@ -31,7 +31,7 @@ fn q_for(p: &TransferFunction, w: f64, n_i: usize) -> crate::qfilter::QFilter {
     let spec = QSpec {
         cutoff: Some(w),
         integrators: n_i,
-        rel_degree: None,
+        relative_degree: None,
         prototype: Prototype::Binomial,
         unstable_zeros: UnstableZeros::Auto,
         delay: 0,
