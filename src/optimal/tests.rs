@@ -1,5 +1,6 @@
 use super::*;
 use crate::discrete::{c2d_tf, Method};
+use crate::norm::peak_gain;
 use crate::test_util::tf;
 
 /// `1/(2 s^2)`: the mass of the paper's examples (`rho_p = 2`).
@@ -124,7 +125,7 @@ fn results_keep_the_structure_and_the_certificate_is_exact() {
         assert!(om.num().coeffs()[..n_i].iter().all(|&c| c == 0.0));
         assert_eq!(q.integrators(), n_i);
         assert_eq!(q.order(), n_i + q.relative_degree() + q.n_u() - 1); // eq. (22)
-                                                                   // the design block Q P_n^-1 is proper and stable
+                                                                        // the design block Q P_n^-1 is proper and stable
         let block = q.design_block().unwrap();
         assert!(block.is_proper() && block.is_stable().unwrap());
         // the exact peaks bound a dense evaluation from the z or s coefficients, and are
