@@ -8,7 +8,11 @@
 //! records, the trajectory, by-value or by-reference arrays, nor a constant joint count.
 //! Until it is, the two-link arm keeps this loop, which meets the batch target, and chains take
 //! the generic one. A change to the control law goes into both (the tests compare each with
-//! the general engine).
+//! the general engine). Re-measured on 2026-12-22 after the generic kernel's RK4 became a loop
+//! of stages (`bench_robots.py lanes`, the arm as a two-joint `Plant` of the generic kernel,
+//! one build, chosen at run time): 40.5 ns per run-step (out=) against this loop's 36.2, and
+//! 136.6 ns against 125 for a single run, 12 % and 9 % slower. Unrolling the four stages for
+//! `N <= 2` through a closure made both kernels 2x slower (the closure left out of line).
 
 // Index loops over the two joints and the lanes read as the equations they implement.
 #![allow(clippy::needless_range_loop)]
