@@ -11,19 +11,13 @@
 
 // the LTI layer, at the paths the modules here use (`crate::tf`, ...)
 pub use dobkit_lti::{discrete, error, norm, pid, poly, ss, tf};
+// the DOB layer, likewise
+pub use dobkit_dob::{codegen, def, frd, margins, optimal, qfilter, robust, uido};
 
-pub mod codegen;
-pub mod def;
 pub mod exec;
-pub mod frd;
-pub mod margins;
 pub mod ode;
-pub mod optimal;
-pub mod qfilter;
 pub mod robot;
-pub mod robust;
 pub mod sim;
-pub mod uido;
 
 pub use discrete::{c2d, c2d_tf, Method};
 #[cfg(test)]

@@ -7,7 +7,7 @@
 //! `Im L = 0` those of `O_n E_d - E_n O_d` (the imaginary part of `N conj(D)` over `w`). Each
 //! root is found at every scale ([`crate::poly::Poly::roots`]), polished on the real axis, and
 //! `L` is then evaluated there. The modulus margin is `1 / ||1/(1 + L)||_inf` by the exact
-//! [`crate::peak_gain`].
+//! [`crate::norm::peak_gain`].
 
 use crate::error::{Error, Result};
 use crate::norm::{continuous_image, peak_gain, polish_real, to_physical};
