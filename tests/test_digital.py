@@ -419,12 +419,12 @@ def test_delay_is_a_delay_line_on_the_grid():
         dobkit.Loop(pc, dob=q, controller=c, delay=ts / 3).simulate(t, r=1.0)
     with pytest.raises(InvalidValueError, match="whole number of samples"):
         dobkit.Loop(pc, dob=q, controller=c, delay=ts / 2).transfer_functions()
-    # a continuous loop takes the same delay line; with Ts= it is a sampled loop
+    # a continuous loop takes the same delay line; with dt= it is a sampled loop
     qc = dobkit.design_q(pc, cutoff=100.0, integrators=2)
     cont = dobkit.Loop(pc, dob=qc, controller=dobkit.pid(20.0, 0.0, 8.0, tau_f=1e-3), delay=ts)
     res = cont.simulate(t, r=1.0)
     np.testing.assert_array_equal(res.u_p[10:], res.u[:-10])
-    assert cont.simulate(t, r=1.0, Ts=ts).u_p[9] == 0.0
+    assert cont.simulate(t, r=1.0, dt=ts).u_p[9] == 0.0
     with pytest.raises(InvalidValueError, match="delay"):
         dobkit.Loop(pc, dob=q, controller=c, delay=-1.0)
 
@@ -442,7 +442,7 @@ def test_discrete_blocks_refuse_a_mixed_timebase():
     loop = dobkit.Loop(pc, dob=q, controller=c)
     t = np.arange(0, 0.01, ts / 10)
     with pytest.raises(TimebaseError, match="differs"):
-        loop.simulate(t, Ts=2 * ts)
+        loop.simulate(t, dt=2 * ts)
     with pytest.raises(TimebaseError, match="sampled-data"):
         loop.closed_loop()
 
@@ -590,7 +590,7 @@ def test_sampled_loop_with_a_proportional_controller_and_tustin():
     P = dobkit.tf([1.0], [1.0, 0.0])
     loop = dobkit.Loop(P, dob=dobkit.design_q(P, cutoff=50.0), controller=dobkit.tf([20.0], [1.0]))
     t = np.linspace(0.0, 0.5, 501)
-    res = loop.simulate(t, r=sg.step(1.0), Ts=1e-3, discretization="tustin")
+    res = loop.simulate(t, r=sg.step(1.0), dt=1e-3, discretization="tustin")
     # a type-1 loop with the DOB's integrator: the step is tracked
     assert abs(res.y[-1] - 1.0) < 1e-3
 

@@ -181,7 +181,7 @@ def test_uido_loop_equals_its_def_loop():
     ya, yb = a.simulate(t, r, d).y, b.simulate(t, r, d).y
     assert np.max(np.abs(ya - yb)) < 1e-9 * np.max(np.abs(ya))
     # and sampled, where the UIDO runs its discretised observer state space
-    ya, yb = a.simulate(t, r, d, Ts=1e-3).y, b.simulate(t, r, d, Ts=1e-3).y
+    ya, yb = a.simulate(t, r, d, dt=1e-3).y, b.simulate(t, r, d, dt=1e-3).y
     assert np.max(np.abs(ya - yb)) < 1e-7 * np.max(np.abs(ya))
 
 
@@ -190,10 +190,10 @@ def test_sampled_converges_to_continuous():
     t = np.linspace(0.0, 0.2, 20001)
     r, d = sg.sine(1.0, omega=5.0), sg.step(1.0)
     exact = loop.simulate(t, r, d).y
-    errs = [np.max(np.abs(loop.simulate(t, r, d, Ts=ts).y - exact)) for ts in (1e-3, 1e-4, 1e-5)]
-    # zero-order hold of controller and DOB: first order in Ts
+    errs = [np.max(np.abs(loop.simulate(t, r, d, dt=ts).y - exact)) for ts in (1e-3, 1e-4, 1e-5)]
+    # zero-order hold of controller and DOB: first order in dt
     assert 7 < errs[0] / errs[1] < 13 and 7 < errs[1] / errs[2] < 13, errs
-    tustin = np.max(np.abs(loop.simulate(t, r, d, Ts=1e-4, discretization="tustin").y - exact))
+    tustin = np.max(np.abs(loop.simulate(t, r, d, dt=1e-4, discretization="tustin").y - exact))
     assert tustin < errs[1]
 
 
@@ -315,7 +315,7 @@ def test_initial_position_with_a_dob_does_not_kick():
     loop = dobkit.Loop(P, dob=q_filter(), controller=C)
     t = np.linspace(0.0, 0.5, 501)
     for ts in (None, 1e-3):
-        res = loop.simulate(t, r=0.3, x0=[0.3], Ts=ts)
+        res = loop.simulate(t, r=0.3, x0=[0.3], dt=ts)
         assert np.max(np.abs(res.y - 0.3)) < 1e-12 and np.max(np.abs(res.d_hat)) < 1e-9
 
 
@@ -410,7 +410,7 @@ def test_pid_against_its_definition():
             "index 2",
         ),
         (
-            lambda lp: lp.simulate(np.linspace(0, 1, 101), Ts=0.015),
+            lambda lp: lp.simulate(np.linspace(0, 1, 101), dt=0.015),
             dobkit.InvalidValueError,
             "multiple",
         ),
@@ -506,7 +506,7 @@ def test_simulate_with_garbage(h, n, level, ts, sat, coulomb, smoothing, method,
             if coulomb is None
             else [sg.Friction(coulomb=coulomb, smoothing=smoothing), level]
         )
-        res = loop.simulate(t, r=level, d=d, Ts=ts, saturation=sat, method=method,
+        res = loop.simulate(t, r=level, d=d, dt=ts, saturation=sat, method=method,
                             substeps=substeps)  # fmt: skip
     except (dobkit.DobkitError, TypeError):
         pass  # refused with a typed error: the answer to this input
@@ -552,3 +552,19 @@ def test_plot_draws_what_was_recorded():
     assert [a.get_ylabel() for a in fig.axes] == ["e"]
     with pytest.raises(dobkit.InvalidValueError, match="not recorded"):
         res.plot(signals=("y",))
+
+
+def test_ts_is_the_deprecated_name_of_dt():
+    loop = dobkit.Loop(P, dob=q_filter(), controller=C)
+    t = np.linspace(0.0, 0.05, 501)
+    want = loop.simulate(t, r=1.0, dt=1e-3).y
+    with pytest.warns(DeprecationWarning, match=r"simulate\(dt=\)"):
+        got = loop.simulate(t, r=1.0, Ts=1e-3).y
+    assert np.array_equal(got, want)
+    # a sampled run differs from the continuous one: dt= is not ignored
+    assert not np.array_equal(want, loop.simulate(t, r=1.0).y)
+    with pytest.raises(TypeError, match="both dt= and"):
+        loop.simulate(t, dt=1e-3, Ts=1e-3)
+    with pytest.warns(DeprecationWarning):
+        batch = dobkit.simulate_batch([loop], t, r=1.0, Ts=1e-3)
+    assert np.array_equal(batch.signals["y"][0], want)

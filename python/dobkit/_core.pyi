@@ -2263,7 +2263,7 @@ class SimSpec:
         method: Literal["exact", "rk4"] | None = None,
         substeps: int = 1,
         hold: Literal["zoh", "foh"] = "zoh",
-        Ts: float | None = None,
+        dt: float | None = None,
         discretization: Literal["zoh", "tustin"] = "zoh",
         prewarp: float | None = None,
         x0: npt.ArrayLike | None = None,

@@ -9,6 +9,7 @@ with plots.
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -28,7 +29,7 @@ from dobkit.signals import Saturation, sample, split_disturbance
 __all__ = ["SIGNALS", "BatchResult", "Loop", "SimResult", "simulate_batch"]
 
 #: The keywords of :meth:`Loop.simulate` the core's spec takes as they are.
-_SIM_OPTIONS = {"Ts", "method", "hold", "discretization", "prewarp", "substeps", "x0"}
+_SIM_OPTIONS = {"dt", "Ts", "method", "hold", "discretization", "prewarp", "substeps", "x0"}
 
 #: The recorded signals, in the order of ``SimResult.outputs``.
 SIGNALS: tuple[str, ...] = _core.LOOP_SIGNALS
@@ -248,6 +249,21 @@ class BatchResult:
         )
 
 
+def _sampling_time(dt: float | None, Ts: float | None) -> float | None:
+    """``dt``, or the deprecated ``Ts`` (with a warning); both at once is a TypeError."""
+    if Ts is None:
+        return dt
+    if dt is not None:
+        raise TypeError("simulate() got both dt= and its former name Ts=; give dt= only")
+    warnings.warn(
+        "simulate(Ts=) is now simulate(dt=), the sampling time's name everywhere in dobkit "
+        "and python-control; Ts= will be removed",
+        DeprecationWarning,
+        stacklevel=4,
+    )
+    return Ts
+
+
 class Loop:
     """The DOB loop of Fig. 2: true plant ``P``, nominal ``P_n``, DOB and controller ``C``.
 
@@ -457,6 +473,7 @@ class Loop:
         """
         saturation = options.pop("saturation", None)
         record = options.pop("record", None)
+        options["dt"] = _sampling_time(options.pop("dt", None), options.pop("Ts", None))
         unknown = sorted(set(options) - _SIM_OPTIONS)
         if unknown:
             raise TypeError(f"simulate() got an unexpected keyword argument {unknown[0]!r}")
@@ -494,7 +511,7 @@ class Loop:
         xi: Any = None,
         *,
         saturation: Any = None,
-        Ts: float | None = None,
+        dt: float | None = None,
         method: str | None = None,
         hold: str = "zoh",
         discretization: str = "zoh",
@@ -502,6 +519,7 @@ class Loop:
         substeps: int = 1,
         x0: npt.ArrayLike | None = None,
         signals: Sequence[str] = SIGNALS,
+        Ts: float | None = None,
     ) -> SimResult:
         """Simulates the loop on the uniform grid ``t``.
 
@@ -516,10 +534,11 @@ class Loop:
             list with time signals): forces on the plant that depend on its velocity / position.
         saturation : float or Saturation, optional
             Limit on the command ``u``; the DOB is fed the applied (saturated) command.
-        Ts : float, optional
+        dt : float, optional
             Sampled data: controller and DOB discretised (``discretization`` = ``"zoh"`` or
-            ``"tustin"``, with ``prewarp`` in rad/s) and updated every ``Ts`` (a multiple of the
-            step of ``t``), outputs held; the plant stays continuous.
+            ``"tustin"``, with ``prewarp`` in rad/s) and updated every ``dt`` seconds (a
+            multiple of the step of ``t``), outputs held; the plant stays continuous. The
+            sampling time's name everywhere in dobkit and python-control.
         method : {"exact", "rk4"}, optional
             ``"exact"`` (default for LTI loops): the exact discretisation of the whole loop for
             the held inputs. ``"rk4"`` (default with friction, cogging or saturation): fixed-step
@@ -534,6 +553,8 @@ class Loop:
         signals : sequence of str
             Which of :data:`~dobkit.simulation.SIGNALS` to record (the others are None):
             long runs save memory.
+        Ts : float, optional
+            Deprecated: the former name of ``dt`` (a ``DeprecationWarning``).
 
         Returns
         -------
@@ -550,7 +571,7 @@ class Loop:
         True
         """
         spec, inputs = self._spec(
-            t, r, d, xi, saturation=saturation, Ts=Ts, method=method, hold=hold,
+            t, r, d, xi, saturation=saturation, dt=dt, Ts=Ts, method=method, hold=hold,
             discretization=discretization, prewarp=prewarp, substeps=substeps, x0=x0,
             record=signals,
         )  # fmt: skip
@@ -613,7 +634,7 @@ def simulate_batch(
         With ``client``: False keeps the signals on the cluster as dask arrays (``status`` is
         gathered).
     **options
-        As :meth:`Loop.simulate` (``saturation``, ``Ts``, ``method``, ``substeps``, ...).
+        As :meth:`Loop.simulate` (``saturation``, ``dt``, ``method``, ``substeps``, ...).
 
     Returns
     -------

@@ -150,10 +150,10 @@ fn signal_or_zeros(obj: Option<&Bound<'_, PyAny>>, what: &str, n: usize) -> PyRe
 impl PySimSpec {
     #[new]
     #[pyo3(signature = (t, r = None, d = None, xi = None, *, friction = None, cogging = Vec::new(),
-                        saturation = None, method = None, substeps = 1, hold = "zoh", Ts = None,
+                        saturation = None, method = None, substeps = 1, hold = "zoh", dt = None,
                         discretization = "zoh", prewarp = None, x0 = None, record = None,
                         delay = 0.0))]
-    #[allow(clippy::too_many_arguments, non_snake_case)]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         t: &Bound<'_, PyAny>,
         r: Option<&Bound<'_, PyAny>>,
@@ -165,7 +165,7 @@ impl PySimSpec {
         method: Option<&str>,
         substeps: i64,
         hold: &str,
-        Ts: Option<f64>,
+        dt: Option<f64>,
         discretization: &str,
         prewarp: Option<f64>,
         x0: Option<&Bound<'_, PyAny>>,
@@ -207,7 +207,7 @@ impl PySimSpec {
             }
         };
         let disc = super::convert::parse_method(discretization, prewarp, "discretization")?;
-        spec.sampling = Ts.map(|ts| (ts, disc));
+        spec.sampling = dt.map(|ts| (ts, disc));
         spec.delay = delay;
         if let Some(x0) = x0.filter(|o| !o.is_none()) {
             spec.y0 = real_vec(x0, "x0")?;

@@ -225,7 +225,7 @@ pub struct LoopSystem {
 fn continuous_proper(what: &str, g: &TransferFunction) -> Result<StateSpace> {
     if g.is_discrete() {
         return Err(Error::Timebase(format!(
-            "{what} must be continuous time; the loop discretises it itself when Ts is given"
+            "{what} must be continuous time; the loop discretises it itself when simulate gets dt="
         )));
     }
     if !g.is_proper() {
@@ -270,7 +270,7 @@ impl LoopSystem {
                 let f =
                     |d: Option<f64>| d.map_or("continuous".to_string(), |t| format!("dt = {t}"));
                 return Err(Error::Timebase(format!(
-                    "the DOB is {} and the controller {}: give both in discrete time with one dt (c2d(C, Ts)), or both continuous with Ts= in simulate",
+                    "the DOB is {} and the controller {}: give both in discrete time with one dt (c2d(C, Ts)), or both continuous with dt= in simulate",
                     f(a),
                     f(b)
                 )));
@@ -645,7 +645,7 @@ impl LoopSystem {
         let sampled_exact_ok = (spec.sampling.is_some() || self.dt.is_some()) && !forces;
         if integrator == Integrator::Exact && !nl.is_linear() && !sampled_exact_ok {
             return Err(Error::InvalidValue(
-                "method='exact' needs an LTI loop (or, with Ts, an LTI plant); friction, cogging or continuous-time saturation need method='rk4'"
+                "method='exact' needs an LTI loop (or, with dt, an LTI plant); friction, cogging or continuous-time saturation need method='rk4'"
                     .into(),
             ));
         }
@@ -655,7 +655,7 @@ impl LoopSystem {
             (Some(t), Some((ts, m))) if ts == t => Some((ts, m)),
             (Some(t), Some((ts, _))) => {
                 return Err(Error::Timebase(format!(
-                    "Ts = {ts} differs from the dt = {t} of the loop's discrete blocks"
+                    "simulate's dt = {ts} differs from the dt = {t} of the loop's discrete blocks"
                 )))
             }
         };

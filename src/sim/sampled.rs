@@ -26,14 +26,14 @@ impl LoopSystem {
     ) -> Result<SimOutput> {
         if !(ts.is_finite() && ts > 0.0) {
             return Err(Error::InvalidValue(format!(
-                "Ts must be finite and > 0, got {ts}"
+                "dt must be finite and > 0, got {ts}"
             )));
         }
         let ratio = ts / h;
         let every = ratio.round();
         if every < 1.0 || (ratio - every).abs() > 1e-6 * every {
             return Err(Error::InvalidValue(format!(
-                "Ts = {ts:e} is not a multiple of the time step {h:e} (ratio {ratio}); choose t with a step that divides Ts"
+                "dt = {ts:e} is not a multiple of the step of t, {h:e} (ratio {ratio}); choose t with a step that divides dt"
             )));
         }
         let every = every as usize;

@@ -63,7 +63,7 @@ def _time_domain_runs() -> dict[str, Any]:
     peak = float(np.max(np.abs(yc)))
     out["sampled"] = {
         (ts, how): float(
-            np.max(np.abs(dob.simulate(tu, d=du, Ts=ts, discretization=how).signal("y") - yc))
+            np.max(np.abs(dob.simulate(tu, d=du, dt=ts, discretization=how).signal("y") - yc))
         )
         / peak
         for ts in (1e-3, 1e-4, 1e-5)
