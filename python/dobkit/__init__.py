@@ -22,6 +22,7 @@ from dobkit._core import (
     pid,
     place_observer,
 )
+from dobkit._margins import Margins, frd_margins, margins, max_cutoff_for_delay
 from dobkit.def_design import Check, DefDesign, design_def, stable_cutoffs
 from dobkit.exceptions import *  # noqa: F403 - the hierarchy, listed once in exceptions.__all__
 from dobkit.frd import (
@@ -36,7 +37,6 @@ from dobkit.frd import (
     nyquist_stability,
 )
 from dobkit.interop import as_system, as_tf, ss, tf, to_control
-from dobkit.margins import Margins, frd_margins, margins, max_cutoff_for_delay
 from dobkit.optimal import OptimalQ, OptimalReport, RequirementCheck, optimal_q
 from dobkit.plotting import bode_plot
 from dobkit.robust import (

@@ -15,8 +15,12 @@ import numpy as np
 from dobkit import _core
 from dobkit._args import real, real_array
 from dobkit._core import QFilter, TransferFunction, design_q, peak_gain
+from dobkit._loop_stability import _char, _max_real, _stability_degree
 from dobkit.exceptions import InvalidValueError
+from dobkit.frd import as_frd, frd_analysis, frd_loop, is_frd, nyquist_stability
 from dobkit.interop import as_tf
+from dobkit.plotting import bode_plot
+from dobkit.robust import PlantFamily, robust_stability
 
 __all__ = ["Check", "DefDesign", "design_def", "stable_cutoffs"]
 
@@ -46,33 +50,9 @@ class Check:
         return f"[{mark}] {self.name}: {self.value:.6g} ({self.rule} {self.limit:.6g}) {self.note}"
 
 
-def _max_real(tf: TransferFunction) -> float:
-    """The stability figure of ``tf``'s poles: max Re (continuous) or max |z| (discrete)."""
-    poles = tf.poles()
-    if tf.dt is not None:
-        return float(np.max(np.abs(poles))) if poles.size else 0.0
-    return float(np.max(poles.real)) if poles.size else -np.inf
-
-
 def _bound(tf: TransferFunction) -> tuple[str, float]:
     """How ``_max_real`` is named and where stability ends: Re < 0, or |z| < 1."""
     return ("max |pole|", 1.0) if tf.dt is not None else ("max Re pole", 0.0)
-
-
-def _char(loop: dict[str, Any]) -> TransferFunction:
-    """``1 / Delta`` of a loop from :func:`~dobkit.dob_loop` (in delta when sampled)."""
-    if loop["dt"] is None:
-        return TransferFunction([1.0], loop["char_poly"])
-    return TransferFunction([1.0], loop["char_poly"], loop["dt"], var="delta")
-
-
-def _stability_degree(loop: dict[str, Any]) -> float:
-    """The loop's stability degree: ``-max Re`` of its characteristic roots (``1 - max |z|``).
-
-    The roots are dobkit's, in the plane of the loop (z for a sampled one).
-    """
-    cp = _char(loop)
-    return -_max_real(cp) if cp.dt is None else 1.0 - _max_real(cp)
 
 
 class DefDesign:
@@ -143,8 +123,6 @@ class DefDesign:
         >>> bool(np.all(np.roots(heavier["char_poly"][::-1]).real < 0))
         True
         """
-        from dobkit.frd import frd_loop, is_frd
-
         if P is not None and is_frd(P):
             f = frd_loop(P, self.Q, self.controller)
             return {
@@ -177,8 +155,6 @@ class DefDesign:
         >>> design.is_internally_stable(dobkit.tf([1.0], [20.0, 0.0, 0.0]))  # ten times the mass
         False
         """
-        from dobkit.frd import is_frd, nyquist_stability
-
         if P is not None and is_frd(P):
             verdicts = nyquist_stability(
                 P,
@@ -398,8 +374,6 @@ class DefDesign:
         >>> check.name, check.passed
         ('small gain ||W T||inf', True)
         """
-        from dobkit.robust import PlantFamily, robust_stability
-
         out: list[Check] = []
         if W is not None:
             T = self.closed_loop()["T"] if self.controller is not None else self.Q
@@ -411,7 +385,6 @@ class DefDesign:
             )
         if plants is None:
             return out
-        from dobkit.frd import is_frd
 
         if is_frd(plants) or (
             isinstance(plants, list) and plants and all(is_frd(p) for p in plants)
@@ -467,8 +440,6 @@ class DefDesign:
 
     def _frd_checks(self, plants: Any) -> list[Check]:
         """Section 2.4 on measured data: Nyquist per measurement and ``|Delta T| < 1``."""
-        from dobkit.frd import as_frd, frd_analysis, nyquist_stability
-
         data = as_frd(plants)
         verdicts = nyquist_stability(
             data,
@@ -532,8 +503,6 @@ class DefDesign:
         >>> fig.axes[0].get_legend_handles_labels()[1][:2]
         ['Q', '1 - Q']
         """
-        from dobkit.plotting import bode_plot
-
         systems: dict[str, Any] = {"Q": self.Q, "1 - Q": self.Q.one_minus_q()}
         if self.controller is not None:
             loop = self.closed_loop()
@@ -621,8 +590,6 @@ def stable_cutoffs(
     >>> [(round(a, 4), round(b, 4)) for a, b in out]
     [(1.5956, 4.8577)]
     """
-    from dobkit.robust import PlantFamily
-
     grid = np.sort(real_array(cutoffs, "cutoffs").ravel())
     if grid.size == 0:
         raise InvalidValueError("stable_cutoffs: cutoffs is empty")

@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 
 from dobkit._args import integer, real_array
+from dobkit._core import peak_gain
 from dobkit.exceptions import InvalidValueError
 from dobkit.interop import as_tf
 
@@ -123,8 +124,6 @@ def bode_plot(
         mag = 20 * np.log10(np.maximum(np.abs(resp), 1e-300))
         (line,) = axes[0, 0].semilogx(w * scale, mag, label=label)
         if mark_peaks:
-            from dobkit._core import peak_gain
-
             try:
                 peak, w_pk = peak_gain(g)
             except ValueError:  # DobkitError: infinite peak (axis pole) or improper

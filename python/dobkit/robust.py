@@ -21,6 +21,7 @@ import numpy.typing as npt
 from dobkit import _core
 from dobkit._args import integer, real
 from dobkit._core import AffineFamily, TransferFunction
+from dobkit._loop_stability import _stability_degree
 from dobkit.exceptions import InvalidValueError
 from dobkit.interop import as_tf
 
@@ -383,8 +384,6 @@ class RobustVerdict:
 
 def _loop_margin(P: Any, Q: Any, C: Any, nominal: Any) -> float:
     """The loop's stability degree, as :meth:`dobkit.DefDesign.loop_margin` defines it."""
-    from dobkit.def_design import _stability_degree
-
     return _stability_degree(_core.dob_loop(P, Q, C, nominal=nominal))
 
 

@@ -20,10 +20,11 @@ import numpy.typing as npt
 from dobkit import _batch, _core
 from dobkit._args import real, real_array, require
 from dobkit._core import QFilter, TransferFunction, Uido, c2d
+from dobkit._margins import Margins, margins
 from dobkit._response import TimeResponse
+from dobkit.def_design import DefDesign
 from dobkit.exceptions import DimensionError, DobkitError, InvalidValueError
 from dobkit.interop import as_tf
-from dobkit.margins import Margins
 from dobkit.signals import Saturation, sample, split_disturbance
 
 __all__ = ["SIGNALS", "BatchResult", "Loop", "SimResult", "simulate_batch"]
@@ -323,7 +324,6 @@ class Loop:
         controller: Any = None,
         delay: float = 0.0,
     ) -> None:
-        from dobkit.def_design import DefDesign
 
         self.delay = real(delay, "delay")
         if not (np.isfinite(self.delay) and self.delay >= 0):
@@ -444,8 +444,6 @@ class Loop:
         >>> round(m.phase, 2), round(m.delay * 1e3, 3)  # degrees, ms
         (46.83, 6.864)
         """
-        from dobkit.margins import margins
-
         return margins(self.transfer_functions()["L"])
 
     def closed_loop(self) -> _core.StateSpace:

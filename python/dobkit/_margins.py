@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from dobkit._core import _data_margins, _margins, _max_cutoff_for_delay
+from dobkit.frd import as_frd, frd_loop, is_frd
 
 __all__ = ["Margins", "frd_margins", "margins", "max_cutoff_for_delay"]
 
@@ -89,8 +90,6 @@ def margins(L: Any) -> Any:
     >>> round(m.phase, 9), round(m.delay / tau, 12)
     (90.0, 1.570796326795)
     """
-    from dobkit.frd import as_frd, is_frd
-
     if is_frd(L):
         d = as_frd(L)
         out = [Margins(*_data_margins(d.omega, row)) for row in d.H]
@@ -116,8 +115,6 @@ def frd_margins(
     >>> round(m.delay * 10.0, 3)  # pi / 2 / cutoff for P = P_n = 1/s
     1.571
     """
-    from dobkit.frd import frd_loop
-
     loop = frd_loop(P, Q, C, nominal=nominal, delay=delay)
     return [Margins(*_data_margins(loop.omega, np.ascontiguousarray(row))) for row in loop.L]
 
