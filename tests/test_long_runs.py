@@ -36,6 +36,9 @@ def test_reset_while_a_run_is_going_is_fine():
 
 CTRL_C = """
 import os, signal, threading, time
+# Ctrl-C as a terminal's Python has it: a child inherits an ignored SIGINT from its parent, and
+# one pytest-xdist run of the test command had all four cases run to the end uninterrupted
+signal.signal(signal.SIGINT, signal.default_int_handler)
 import numpy as np
 import dobkit
 P = dobkit.tf([1.0], [0.5, 0.0, 0.0])

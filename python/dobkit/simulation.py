@@ -324,7 +324,6 @@ class Loop:
         controller: Any = None,
         delay: float = 0.0,
     ) -> None:
-
         self.delay = real(delay, "delay")
         if not (np.isfinite(self.delay) and self.delay >= 0):
             raise InvalidValueError(f"delay must be finite and >= 0 seconds, got {delay}")
